@@ -1,0 +1,131 @@
+"""The interface that every assistance controller implements.
+
+A controller is reset with the candidate goals of the current subtask and the robot's
+pose, then called once per control step with the robot's pose, the user's command and the
+period. The DMP method, the hindsight-optimization baseline and direct control all follow
+it, so the study can swap them by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from lfdassist._validation import finite_array
+from lfdassist.errors import InvalidInputError
+from lfdassist.spatial import Pose
+
+__all__ = ["ControlOutput", "Controller", "Goal", "validate_step"]
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A candidate goal: a named object and its pose in the base frame.
+
+    Parameters
+    ----------
+    name : str
+        Name of the object (``"bottle"``, ``"cup"``, ...).
+    pose : Pose
+        The object's pose, m (and orientation, if known). Controllers that assist towards
+        an end-effector pose derive it from this (the DMP controller applies its skill's
+        object-relative goal).
+    """
+
+    name: str
+    pose: Pose
+
+
+@dataclass(frozen=True, eq=False)
+class ControlOutput:
+    """What a controller did in one control step.
+
+    Attributes
+    ----------
+    executed : numpy.ndarray, shape (m,)
+        Command sent to the robot, command space (each axis in ``[-1, 1]``).
+    assistive : numpy.ndarray, shape (m,)
+        The assistive command ``u_a`` of the predicted goal, command space (zeros for
+        direct control).
+    belief : numpy.ndarray, shape (n_goals,)
+        Probability of each candidate goal, sums to 1.
+    alpha : float
+        Blending factor in ``[0, 1]`` (0 = the user's command alone).
+    goal : int
+        Index of the predicted goal (the top belief) among the candidates.
+    goal_name : str
+        Name of the predicted goal.
+    """
+
+    executed: np.ndarray
+    assistive: np.ndarray
+    belief: np.ndarray
+    alpha: float
+    goal: int
+    goal_name: str
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A shared-control policy: user command in, robot command out."""
+
+    def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
+        """Start a subtask with candidate ``goals`` from the robot's current ``pose``."""
+        ...
+
+    def step(self, pose: Pose, command: np.ndarray, dt: float) -> ControlOutput:
+        """Run one control step.
+
+        Parameters
+        ----------
+        pose : Pose
+            The robot's current end-effector pose.
+        command : numpy.ndarray, shape (m,)
+            The user's command in command space: 6 axes ``(vx, vy, vz, wx, wy, wz)`` for
+            poses with orientation, else one per position dimension.
+        dt : float
+            Control period, s.
+
+        Returns
+        -------
+        ControlOutput
+        """
+        ...
+
+
+def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.ndarray:
+    """Check one step's inputs and return the command as a float array.
+
+    Parameters
+    ----------
+    pose : Pose
+        The robot's pose (already validated by :class:`Pose`).
+    command : array-like, shape (size,)
+        The user's command, each axis in ``[-1, 1]``.
+    dt : float
+        Control period, s; must be finite and > 0.
+    size : int
+        Expected number of command axes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (size,)
+
+    Raises
+    ------
+    InvalidInputError
+        If the command has the wrong size, is not finite or leaves ``[-1, 1]``, or ``dt``
+        is not a positive finite number.
+    """
+    del pose
+    u = finite_array(command, "user command", (size,))
+    if np.any(np.abs(u) > 1.0 + 1e-9):
+        raise InvalidInputError(
+            f"user command: each axis must lie in [-1, 1] (command space), got {u.tolist()}"
+        )
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise InvalidInputError(f"dt: expected a positive finite period in s, got {dt}")
+    return u

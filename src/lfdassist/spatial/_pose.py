@@ -1,0 +1,145 @@
+"""Poses: a position and, optionally, a unit-quaternion orientation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist._validation import finite_array
+from lfdassist.errors import InvalidInputError
+from lfdassist.spatial._quaternion import (
+    IDENTITY_QUATERNION,
+    normalize_quaternion,
+    quat_conjugate,
+    quat_multiply,
+    quat_rotate,
+)
+
+__all__ = ["Pose"]
+
+
+@dataclass(frozen=True, eq=False)
+class Pose:
+    """A position in the base frame and an optional orientation.
+
+    Position-only poses (``orientation is None``) serve position-only problems of any
+    dimension (2-D handwriting, 3-D reaching). With an orientation the position must be
+    3-D.
+
+    Parameters
+    ----------
+    position : array-like, shape (n,)
+        Position in m.
+    orientation : array-like, shape (4,), optional
+        Unit quaternion ``(qx, qy, qz, qw)``; normalised on construction.
+    """
+
+    position: np.ndarray
+    orientation: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        pos = finite_array(self.position, "pose position", (None,))
+        if pos.size == 0:
+            raise InvalidInputError("pose position: expected at least one coordinate")
+        pos.flags.writeable = False
+        object.__setattr__(self, "position", pos)
+        if self.orientation is not None:
+            if pos.size != 3:
+                raise InvalidInputError(
+                    f"pose: an orientation needs a 3-D position, got {pos.size}-D"
+                )
+            quat = normalize_quaternion(
+                finite_array(self.orientation, "pose orientation", (4,)), "pose orientation"
+            )
+            quat.flags.writeable = False
+            object.__setattr__(self, "orientation", quat)
+
+    @property
+    def dim(self) -> int:
+        """Number of position coordinates."""
+        return int(self.position.size)
+
+    @property
+    def has_orientation(self) -> bool:
+        """Whether the pose carries an orientation."""
+        return self.orientation is not None
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """The orientation, or the identity for position-only poses, shape (4,)."""
+        return IDENTITY_QUATERNION if self.orientation is None else self.orientation
+
+    def compose(self, other: Pose) -> Pose:
+        """Return ``self * other``: ``other`` expressed in the frame of ``self``, mapped out.
+
+        Parameters
+        ----------
+        other : Pose
+            A pose relative to the frame ``self``.
+
+        Returns
+        -------
+        Pose
+            The same pose in the frame that ``self`` is expressed in. It has an orientation
+            when ``other`` has one.
+        """
+        self._check_frame(other)
+        pos = self.position + quat_rotate(self.quaternion, other.position)
+        if other.orientation is None:
+            return Pose(pos)
+        return Pose(pos, quat_multiply(self.quaternion, other.orientation))
+
+    def relative_to(self, frame: Pose) -> Pose:
+        """Express this pose in ``frame`` (the inverse of :meth:`compose`).
+
+        ``frame.compose(self.relative_to(frame))`` equals ``self``.
+        """
+        frame._check_frame(self)
+        inv = quat_conjugate(frame.quaternion)
+        pos = quat_rotate(inv, self.position - frame.position)
+        if self.orientation is None:
+            return Pose(pos)
+        return Pose(pos, quat_multiply(inv, self.orientation))
+
+    def _check_frame(self, other: Pose) -> None:
+        if other.dim != self.dim:
+            raise InvalidInputError(f"pose: dimension mismatch, {self.dim}-D and {other.dim}-D")
+        if self.dim != 3 and self.has_orientation:
+            raise InvalidInputError("pose: frames with orientation must be 3-D")
+
+    def as_array(self) -> np.ndarray:
+        """Position followed by the quaternion (if any), shape (n,) or (7,)."""
+        if self.orientation is None:
+            return self.position.copy()
+        return np.concatenate([self.position, self.orientation])
+
+    @classmethod
+    def from_array(cls, values: npt.ArrayLike, dim: int | None = None) -> Pose:
+        """Build a pose from ``[x, y, z, qx, qy, qz, qw]`` or a bare position.
+
+        Parameters
+        ----------
+        values : array-like, shape (7,) or (n,)
+            Seven numbers are read as a 3-D position and a quaternion, unless ``dim`` says
+            otherwise.
+        dim : int, optional
+            Position dimension; the rest (if 4 numbers) is the quaternion.
+        """
+        arr = finite_array(values, "pose", (None,))
+        n = dim if dim is not None else (3 if arr.size == 7 else arr.size)
+        if arr.size == n:
+            return cls(arr)
+        if arr.size == n + 4:
+            return cls(arr[:n], arr[n:])
+        raise InvalidInputError(
+            f"pose: expected {n} position values, or {n} + 4 with a quaternion; got {arr.size}"
+        )
+
+    def __repr__(self) -> str:
+        pos = np.array2string(self.position, precision=4, separator=", ")
+        if self.orientation is None:
+            return f"Pose({pos})"
+        quat = np.array2string(self.orientation, precision=4, separator=", ")
+        return f"Pose({pos}, {quat})"

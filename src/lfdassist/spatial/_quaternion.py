@@ -1,0 +1,235 @@
+"""Unit quaternions, scalar-last ``(qx, qy, qz, qw)`` throughout lfdassist.
+
+The order is the one of ROS messages, of lfdassist's files and of
+:class:`scipy.spatial.transform.Rotation`, so no conversion is ever needed at a boundary.
+All functions broadcast over leading dimensions: a single quaternion has shape ``(4,)``,
+a batch ``(..., 4)``; rotation vectors have shape ``(..., 3)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist.errors import InvalidInputError
+
+__all__ = [
+    "IDENTITY_QUATERNION",
+    "normalize_quaternion",
+    "quat_angle",
+    "quat_conjugate",
+    "quat_exp",
+    "quat_log",
+    "quat_multiply",
+    "quat_rotate",
+    "quat_to_matrix",
+    "slerp",
+    "smooth_sign_flips",
+]
+
+IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
+"""The identity rotation, shape (4,), scalar-last."""
+
+_SMALL = 1e-12
+
+
+def normalize_quaternion(q: npt.ArrayLike, name: str = "quaternion") -> np.ndarray:
+    """Scale quaternions to unit norm.
+
+    Parameters
+    ----------
+    q : array-like, shape (..., 4)
+        Quaternions ``(qx, qy, qz, qw)``, any non-zero norm.
+    name : str, optional
+        Name used in error messages.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        Unit quaternions.
+
+    Raises
+    ------
+    InvalidInputError
+        If a quaternion is not finite or has (near) zero norm.
+    """
+    arr = np.asarray(q, dtype=float)
+    if arr.shape[-1:] != (4,):
+        raise InvalidInputError(f"{name}: expected shape (..., 4), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name}: contains NaN or Inf; expected finite numbers")
+    norm = np.linalg.norm(arr, axis=-1, keepdims=True)
+    if np.any(norm < 1e-9):
+        raise InvalidInputError(f"{name}: has zero norm; expected a unit quaternion")
+    return arr / norm
+
+
+def quat_multiply(p: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:
+    """Hamilton product ``p * q`` (apply ``q`` first, then ``p``).
+
+    Parameters
+    ----------
+    p, q : array-like, shape (..., 4)
+        Quaternions, scalar-last.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+    """
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    px, py, pz, pw = np.moveaxis(p, -1, 0)
+    qx, qy, qz, qw = np.moveaxis(q, -1, 0)
+    return np.stack(
+        [
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+            pw * qw - px * qx - py * qy - pz * qz,
+        ],
+        axis=-1,
+    )
+
+
+def quat_conjugate(q: npt.ArrayLike) -> np.ndarray:
+    """Conjugate (the inverse of a unit quaternion), shape (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([-q[..., :3], q[..., 3:]], axis=-1)
+
+
+def quat_log(q: npt.ArrayLike) -> np.ndarray:
+    """Logarithm of unit quaternions, taken on the shortest-rotation representative.
+
+    ``q`` and ``-q`` are the same rotation; the log is computed for the one with
+    ``qw >= 0``, so ``2 * quat_log(q)`` is the rotation vector of the rotation, with norm
+    (the angle) in ``[0, pi]``.
+
+    Parameters
+    ----------
+    q : array-like, shape (..., 4)
+        Unit quaternions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+        ``v`` with ``quat_exp(v) == +-q``; ``|v|`` is half the rotation angle (rad).
+    """
+    q = np.asarray(q, dtype=float)
+    sign = np.where(q[..., 3:] < 0.0, -1.0, 1.0)
+    v = q[..., :3] * sign
+    w = q[..., 3] * sign[..., 0]
+    vn = np.linalg.norm(v, axis=-1)
+    half_angle = np.arctan2(vn, w)
+    # half_angle / sin(half_angle) -> 1 as the angle -> 0 (vn ~ sin(half_angle) there).
+    factor = np.where(vn > _SMALL, half_angle / np.maximum(vn, _SMALL), 1.0)
+    return v * factor[..., None]
+
+
+def quat_exp(v: npt.ArrayLike) -> np.ndarray:
+    """Exponential map from ``R^3`` to unit quaternions.
+
+    Parameters
+    ----------
+    v : array-like, shape (..., 3)
+        Half rotation vectors: ``quat_exp(r / 2)`` is the rotation by rotation vector ``r``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+        ``(sin|v| v/|v|, cos|v|)``.
+    """
+    v = np.asarray(v, dtype=float)
+    theta = np.linalg.norm(v, axis=-1, keepdims=True)
+    # np.sinc(x) = sin(pi x)/(pi x): smooth through theta = 0.
+    return np.concatenate([v * np.sinc(theta / np.pi), np.cos(theta)], axis=-1)
+
+
+def quat_angle(q0: npt.ArrayLike, q1: npt.ArrayLike) -> np.ndarray:
+    """Angle of the rotation from ``q0`` to ``q1``.
+
+    Parameters
+    ----------
+    q0, q1 : array-like, shape (..., 4)
+        Unit quaternions.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Angle in rad, in ``[0, pi]``; insensitive to the sign of either quaternion.
+    """
+    d = quat_multiply(quat_conjugate(q0), q1)
+    return 2.0 * np.arctan2(np.linalg.norm(d[..., :3], axis=-1), np.abs(d[..., 3]))
+
+
+def slerp(q0: npt.ArrayLike, q1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
+    """Spherical linear interpolation along the shortest arc.
+
+    Parameters
+    ----------
+    q0, q1 : array-like, shape (..., 4)
+        Unit quaternions at ``t = 0`` and ``t = 1``.
+    t : array-like, shape (...)
+        Interpolation parameter; values outside ``[0, 1]`` extrapolate.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 4)
+    """
+    q0 = np.asarray(q0, dtype=float)
+    t = np.asarray(t, dtype=float)
+    delta = quat_log(quat_multiply(quat_conjugate(q0), q1))
+    return quat_multiply(q0, quat_exp(delta * t[..., None]))
+
+
+def quat_rotate(q: npt.ArrayLike, v: npt.ArrayLike) -> np.ndarray:
+    """Rotate 3-vectors by unit quaternions.
+
+    Parameters
+    ----------
+    q : array-like, shape (..., 4)
+    v : array-like, shape (..., 3)
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3)
+    """
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    u = q[..., :3]
+    w = q[..., 3:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def quat_to_matrix(q: npt.ArrayLike) -> np.ndarray:
+    """Rotation matrices of unit quaternions, shape (..., 3, 3)."""
+    eye = np.eye(3)
+    q = np.asarray(q, dtype=float)
+    cols = [quat_rotate(q, np.broadcast_to(eye[i], (*q.shape[:-1], 3))) for i in range(3)]
+    return np.stack(cols, axis=-1)
+
+
+def smooth_sign_flips(q: npt.ArrayLike) -> np.ndarray:
+    """Make a quaternion sequence continuous by choosing the sign of each sample.
+
+    Recorded orientations often jump between ``q`` and ``-q`` (the same rotation);
+    finite differences across such a jump are meaningless. Each sample is negated when
+    its dot product with the previous (already corrected) sample is negative.
+
+    Parameters
+    ----------
+    q : array-like, shape (N, 4)
+        Unit quaternions in time order.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 4)
+        The same rotations with consistent signs.
+    """
+    q = np.array(q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise InvalidInputError(f"quaternion sequence: expected shape (N, 4), got {q.shape}")
+    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
+    # A flip of sample i changes the sign relation of every later pair: cumulative parity.
+    flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))])
+    return q * flips[:, None]
