@@ -4,6 +4,7 @@ from lfdassist.spatial._distance import DEFAULT_RHO, pose_distance, pose_distanc
 from lfdassist.spatial._pose import Pose
 from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
+    mean_quaternion,
     normalize_quaternion,
     quat_angle,
     quat_conjugate,
@@ -19,6 +20,7 @@ from lfdassist.spatial._quaternion import (
 __all__ = [
     "DEFAULT_RHO",
     "IDENTITY_QUATERNION",
+    "mean_quaternion",
     "Pose",
     "normalize_quaternion",
     "pose_distance",

@@ -15,6 +15,7 @@ from lfdassist.errors import InvalidInputError
 
 __all__ = [
     "IDENTITY_QUATERNION",
+    "mean_quaternion",
     "normalize_quaternion",
     "quat_angle",
     "quat_conjugate",
@@ -233,3 +234,23 @@ def smooth_sign_flips(q: npt.ArrayLike) -> np.ndarray:
     # A flip of sample i changes the sign relation of every later pair: cumulative parity.
     flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))])
     return q * flips[:, None]
+
+
+def mean_quaternion(q: npt.ArrayLike) -> np.ndarray:
+    """Average rotation of unit quaternions, insensitive to their signs.
+
+    The principal eigenvector of ``sum_k q_k q_k^T`` (Markley et al. 2007).
+
+    Parameters
+    ----------
+    q : array-like, shape (K, 4)
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,)
+        Unit quaternion with ``qw >= 0``.
+    """
+    arr = normalize_quaternion(q)
+    _, vecs = np.linalg.eigh(arr.T @ arr)
+    mean = vecs[:, -1]
+    return mean if mean[3] >= 0 else -mean

@@ -1,0 +1,7 @@
+"""``python -m lfdassist``."""
+
+import sys
+
+from lfdassist.cli import main
+
+sys.exit(main())

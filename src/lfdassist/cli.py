@@ -1,0 +1,220 @@
+"""The ``lfdassist`` command-line tool."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import pandas as pd
+import typer
+
+from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
+from lfdassist.command import CommandScale
+from lfdassist.dmp import MODES, Skill, fit_skill
+from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
+from lfdassist.io import Trajectory, read_goals, read_trajectory, write_table, write_trajectory
+from lfdassist.spatial import Pose
+
+__all__ = ["app", "main", "run"]
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Shared autonomy for assistive arms: DMP skills, goal prediction, blended assistance.",
+)
+
+
+def _parse_pose(text: str | None, option: str) -> Pose | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.replace(" ", "").split(",") if v]
+    except ValueError as exc:
+        raise InvalidInputError(
+            f"{option}: expected comma-separated numbers 'x,y[,z][,qx,qy,qz,qw]', got {text!r}"
+        ) from exc
+    try:
+        return Pose.from_array(values)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{option}: {exc}") from exc
+
+
+def _parse_params(items: list[str] | None) -> dict[str, object]:
+    params: dict[str, object] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise InvalidInputError(f"--param: expected NAME=VALUE, got {item!r}")
+        params[name.strip()] = parse_value(value)
+    return params
+
+
+@app.command()
+def learn(
+    demos: Annotated[list[Path], typer.Argument(help="Demonstration tables (CSV or Parquet).")],
+    out: Annotated[Path, typer.Option("--out", help="Skill file to write (JSON).")],
+    goals: Annotated[Path | None, typer.Option(help="Goals file (JSON) with the target.")] = None,
+    target: Annotated[str | None, typer.Option(help="Name of the target in --goals.")] = None,
+    n_basis: Annotated[int, typer.Option("--n-basis", help="Basis functions per dimension.")] = 50,
+    mode: Annotated[str, typer.Option(help=f"Generalisation mode: {', '.join(MODES)}.")] = (
+        "similarity"
+    ),
+    name: Annotated[str | None, typer.Option(help="Skill name (default: file stem).")] = None,
+) -> None:
+    """Fit a skill from one or more demonstrations.
+
+    With --goals and --target the skill's goal is stored relative to that object; otherwise
+    each demonstration's own target_x.. columns are used when present.
+    """
+    if (goals is None) != (target is None):
+        raise InvalidInputError("--goals and --target must be given together")
+    trajectories = [read_trajectory(p) for p in demos]
+    targets: list[Pose | None] | None = None
+    if goals is not None and target is not None:
+        found = {g.name: g.pose for g in read_goals(goals)}
+        if target not in found:
+            raise DataFileError(
+                f"{goals}: no goal named {target!r}; goals are {', '.join(sorted(found))}"
+            )
+        targets = [found[target]] * len(trajectories)
+    skill = fit_skill(trajectories, targets, n_basis, mode, name=name or out.stem)
+    skill.save(out)
+    rel = "relative to its target" if skill.goal_in_object is not None else "absolute"
+    typer.echo(
+        f"learned skill {skill.name!r} from {len(trajectories)} demonstration(s): "
+        f"{skill.dmp.dim}-D{' + orientation' if skill.has_orientation else ''}, "
+        f"{n_basis} bases, mode {mode}, T = {skill.duration:.3f} s, goal {rel} -> {out}"
+    )
+
+
+@app.command()
+def rollout(
+    skill_path: Annotated[Path, typer.Argument(metavar="SKILL", help="Skill file.")],
+    out: Annotated[Path, typer.Option("--out", help="Table to write (CSV or Parquet).")],
+    start: Annotated[str | None, typer.Option(help="Start pose 'x,y,z[,qx,qy,qz,qw]'.")] = None,
+    goal: Annotated[str | None, typer.Option(help="End-effector goal pose.")] = None,
+    target: Annotated[
+        str | None, typer.Option(help="Object pose; the skill's relative goal is applied.")
+    ] = None,
+    duration: Annotated[float | None, typer.Option(help="Duration, s.")] = None,
+    dt: Annotated[float, typer.Option(help="Sample period, s.")] = 0.01,
+) -> None:
+    """Write the open-loop trajectory of a skill (defaults: the demonstrations' own)."""
+    skill = Skill.load(skill_path)
+    if goal is not None and target is not None:
+        raise InvalidInputError("--goal and --target are exclusive")
+    start_pose = _parse_pose(start, "--start") or skill.demo_start
+    target_pose = _parse_pose(target, "--target")
+    goal_pose = _parse_pose(goal, "--goal") or (
+        skill.goal_for(target_pose) if target_pose is not None else skill.demo_goal
+    )
+    if skill.has_orientation:
+        start_pose = _with_orientation(start_pose, skill.demo_start, "--start")
+        goal_pose = _with_orientation(goal_pose, skill.demo_goal, "--goal")
+    result = skill.dmp.rollout(start_pose, goal_pose, duration, dt)
+    write_trajectory(
+        Trajectory(result.t, result.position, result.orientation, twist=result.velocity), out
+    )
+    typer.echo(f"wrote {result.t.size} samples over {result.t[-1]:.3f} s -> {out}")
+
+
+def _with_orientation(pose: Pose, default: Pose, option: str) -> Pose:
+    if pose.dim != 3 or pose.has_orientation:
+        return pose
+    if default.orientation is None:
+        raise InvalidInputError(f"{option}: this skill needs an orientation")
+    return Pose(pose.position, default.orientation)
+
+
+@app.command()
+def predict(
+    method: Annotated[str, typer.Option(help=f"Method: {', '.join(sorted(CONTROLLERS))}.")],
+    goals: Annotated[Path, typer.Option(help="Candidate goals (JSON).")],
+    log: Annotated[Path, typer.Option(help="Recorded log with poses and user twist vx..wz.")],
+    out: Annotated[Path, typer.Option("--out", help="Prediction table (CSV or Parquet).")],
+    skill: Annotated[Path | None, typer.Option(help="Skill file (method dmp).")] = None,
+    param: Annotated[
+        list[str] | None, typer.Option(help="Override a parameter: NAME=VALUE (repeatable).")
+    ] = None,
+    linear_scale: Annotated[float, typer.Option(help="m/s at full deflection.")] = 0.2,
+    angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
+) -> None:
+    """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    params = _parse_params(param)
+    scale = CommandScale(linear_scale, angular_scale)
+    loaded = Skill.load(skill) if skill is not None else None
+    controller = make_controller(method, loaded, params, scale)
+    candidates = read_goals(goals)
+    data = read_trajectory(log)
+    if data.twist is None:
+        raise DataFileError(
+            f"{log}: missing user twist columns; expected vx, vy, vz (and wx, wy, wz with "
+            "quaternion columns)"
+        )
+    commands = scale.to_command(data.twist)
+    periods = np.diff(data.t, prepend=data.t[0] - (data.t[1] - data.t[0]))
+    try:
+        controller.reset(candidates, data.pose(0))
+    except InvalidInputError as exc:
+        raise DataFileError(f"{log}: row 1: {exc}") from exc
+    beliefs = np.empty((len(data), len(candidates)))
+    alphas = np.empty(len(data))
+    top: list[str] = []
+    for i in range(len(data)):
+        try:
+            output = controller.step(data.pose(i), commands[i], float(periods[i]))
+        except InvalidInputError as exc:
+            raise DataFileError(f"{log}: row {i + 1}: {exc}") from exc
+        beliefs[i] = output.belief
+        alphas[i] = output.alpha
+        top.append(output.goal_name)
+    table = pd.DataFrame({"t": data.t})
+    for j, g in enumerate(candidates):
+        table[f"p_{g.name}"] = beliefs[:, j]
+    table["alpha"] = alphas
+    table["goal"] = top
+    write_table(table, out)
+    final = {g.name: round(float(beliefs[-1, j]), 4) for j, g in enumerate(candidates)}
+    typer.echo(f"predicted {len(data)} steps with {method}; final belief {final} -> {out}")
+
+
+@app.command()
+def demo() -> None:
+    """Run the built-in demonstration of the DMP controller and print what it did."""
+    from lfdassist.demo import print_demo
+
+    print_demo()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the tool, turning lfdassist errors into one line and exit code 2."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except LfdassistError as exc:
+        typer.echo(f"lfdassist: error: {exc}", err=True)
+        return 2
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except (typer.Abort, KeyboardInterrupt):
+        typer.echo("lfdassist: aborted", err=True)
+        return 130
+    except Exception as exc:  # click's usage errors
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            return exc.exit_code
+        raise
+    return 0
+
+
+
+def run() -> None:
+    """Console-script entry point."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

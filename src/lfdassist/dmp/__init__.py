@@ -1,0 +1,30 @@
+"""Dynamic Movement Primitives: position and quaternion DMPs, skills, phase estimation."""
+
+from lfdassist.dmp._basis import DEFAULT_ALPHA_X, BasisFunctions, canonical_phase
+from lfdassist.dmp._gains import DMPGains
+from lfdassist.dmp._generalisation import MODES, Mode
+from lfdassist.dmp._orientation import QuaternionDMP
+from lfdassist.dmp._phase import PhaseEstimator, estimate_phase
+from lfdassist.dmp._pose_dmp import PoseDMP, PoseRollout
+from lfdassist.dmp._position import PositionDMP
+from lfdassist.dmp._skill import SKILL_FORMAT, SKILL_VERSION, Demonstration, Skill, fit_skill
+
+__all__ = [
+    "DEFAULT_ALPHA_X",
+    "MODES",
+    "SKILL_FORMAT",
+    "SKILL_VERSION",
+    "BasisFunctions",
+    "DMPGains",
+    "Demonstration",
+    "Mode",
+    "PhaseEstimator",
+    "PoseDMP",
+    "PoseRollout",
+    "PositionDMP",
+    "QuaternionDMP",
+    "Skill",
+    "canonical_phase",
+    "estimate_phase",
+    "fit_skill",
+]

@@ -1,0 +1,109 @@
+"""How a learned forcing term adapts to a new start and goal (DESIGN §3).
+
+Three modes:
+
+``ijspeert``
+    The paper's eq. 2: the forcing term of each dimension scales with ``g - y0``.
+    Singular when ``g ~ y0`` in a dimension and mirrored when a new goal lies on the other
+    side of the start.
+``hoffmann``
+    Hoffmann et al. / Pastor et al. 2009: ``F = K (f(x) - (g - y0) x)`` with a forcing
+    term learned independently of the goal. No singularity; the shape stays in the
+    world frame.
+``similarity``
+    The forcing vector is mapped by the similarity transform that takes the reference
+    start-to-goal displacement onto the new one: a rotation about the vertical (z) axis
+    and a uniform scale in 3-D, a planar rotation and scale in 2-D, a scale alone in other
+    dimensions. "Lift, move over, lower" stays "lift, move over, lower" for any object on
+    the table.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+import numpy as np
+
+from lfdassist.errors import InvalidInputError
+
+__all__ = ["MODES", "Mode", "check_mode", "forcing_transform", "vertical_rotation"]
+
+Mode = Literal["ijspeert", "hoffmann", "similarity"]
+MODES: tuple[str, ...] = get_args(Mode)
+
+_EPS = 1e-6
+
+
+def check_mode(mode: str) -> Mode:
+    """Return ``mode`` if it names a generalisation mode, else raise a clear error."""
+    if mode not in MODES:
+        raise InvalidInputError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
+    return mode  # type: ignore[return-value]
+
+
+def vertical_rotation(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Rotation about z taking the horizontal part of ``reference`` onto that of ``new``.
+
+    Parameters
+    ----------
+    reference, new : numpy.ndarray, shape (3,) or (2,)
+        Displacements (for 2-D vectors, the planar rotation between them).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3) or (2, 2)
+        The identity when either horizontal part is (near) zero.
+    """
+    a, b = reference[:2], new[:2]
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    dim = reference.size
+    if na < _EPS or nb < _EPS:
+        return np.eye(dim)
+    angle = np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b)
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.eye(dim)
+    rot[:2, :2] = [[c, -s], [s, c]]
+    return rot
+
+
+def forcing_transform(
+    mode: Mode,
+    start: np.ndarray,
+    goal: np.ndarray,
+    ref_start: np.ndarray,
+    ref_goal: np.ndarray,
+) -> np.ndarray:
+    """Matrix that maps the reference forcing vector to the one for a new start and goal.
+
+    Used by ``ijspeert`` and ``similarity``; ``hoffmann`` needs no transform (identity).
+
+    Parameters
+    ----------
+    mode : {"ijspeert", "hoffmann", "similarity"}
+    start, goal : numpy.ndarray, shape (d,)
+        New start and goal positions, m.
+    ref_start, ref_goal : numpy.ndarray, shape (d,)
+        Start and goal the forcing term was learned for, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (d, d)
+        The transform; exactly the identity when the new start and goal equal the
+        reference ones.
+    """
+    d = start.size
+    new = goal - start
+    ref = ref_goal - ref_start
+    if mode == "hoffmann":
+        return np.eye(d)
+    if mode == "ijspeert":
+        # Per-dimension amplitude ratio (g - y0) / (g_ref - y0_ref); a reference amplitude
+        # of zero has no defined ratio, and that dimension keeps the learned forcing.
+        safe = np.abs(ref) > _EPS
+        ratio = np.where(safe, new / np.where(safe, ref, 1.0), 1.0)
+        return np.diag(ratio)
+    ref_norm = np.linalg.norm(ref)
+    scale = np.linalg.norm(new) / ref_norm if ref_norm > _EPS else 1.0
+    if d in (2, 3):
+        return scale * vertical_rotation(ref, new)
+    return scale * np.eye(d)

@@ -1,0 +1,128 @@
+"""Real-time phase estimation from the robot's progress (paper eqs. 3-4, Algorithm 1).
+
+The paper's eq. 4 and Algorithm 1 disagree and, read literally, run the phase backwards.
+lfdassist implements the self-consistent reading of DESIGN §4, per candidate goal ``g``:
+
+- ``r_g = d(y_s, g) / d(y_0, g)`` clipped to ``[0, 1]`` (fraction of distance to go),
+- ``t_togo = r_g T`` (eq. 3),
+- ``t_e`` = elapsed time of *active* input (only steps with non-zero user input count),
+- progress ``s_g = t_e / (t_e + t_togo)`` (1 when both are 0),
+- ``x_g = exp(-alpha_x s_g)``.
+
+A user moving along a demonstration at its own pace (distance falling linearly in time)
+has ``t_e = (1 - r_g) T``, so ``s_g = 1 - r_g``: the estimate equals the true phase.
+When the input has been zero for longer than the pause limit (1 s), ``t_e`` restarts
+from 0; the owner of the estimator then makes the current pose the new start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist.dmp._basis import DEFAULT_ALPHA_X
+from lfdassist.errors import InvalidInputError
+
+__all__ = ["PhaseEstimator", "estimate_phase"]
+
+_EPS = 1e-9
+
+
+def estimate_phase(
+    distance: npt.ArrayLike,
+    start_distance: npt.ArrayLike,
+    elapsed: float,
+    duration: float,
+    alpha_x: float = DEFAULT_ALPHA_X,
+) -> np.ndarray:
+    """Phase of each goal's DMP from the robot's progress towards it.
+
+    Parameters
+    ----------
+    distance : array-like, shape (n,)
+        ``d(y_s, g)``: current distance to each goal, m.
+    start_distance : array-like, shape (n,)
+        ``d(y_0, g)``: distance from the movement's start to each goal, m.
+    elapsed : float
+        ``t_e``: active time since the movement started, s.
+    duration : float
+        ``T``: the skill's duration, s.
+    alpha_x : float, optional
+        Phase decay constant.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``x_g`` in ``[exp(-alpha_x), 1]``.
+    """
+    d = np.asarray(distance, dtype=float)
+    d0 = np.asarray(start_distance, dtype=float)
+    # A start at the goal has nothing left to go while the robot is there; once it has
+    # moved away, the whole movement is still to go.
+    ratio = np.where(d0 > _EPS, d / np.maximum(d0, _EPS), np.where(d > _EPS, 1.0, 0.0))
+    t_togo = np.clip(ratio, 0.0, 1.0) * duration
+    total = elapsed + t_togo
+    progress = np.where(total > _EPS, elapsed / np.maximum(total, _EPS), 1.0)
+    return np.exp(-alpha_x * progress)
+
+
+class PhaseEstimator:
+    """Keeps the active elapsed time and the pause timer of Algorithm 1.
+
+    Parameters
+    ----------
+    duration : float
+        ``T``, the skill's duration, s.
+    alpha_x : float, optional
+        Phase decay constant.
+    pause_limit : float, optional
+        Zero input for longer than this (s) restarts the movement (default 1 s).
+    """
+
+    def __init__(
+        self, duration: float, alpha_x: float = DEFAULT_ALPHA_X, pause_limit: float = 1.0
+    ) -> None:
+        if not (np.isfinite(duration) and duration > 0):
+            raise InvalidInputError(f"phase: duration must be a positive number of s, got {duration}")
+        if not (np.isfinite(pause_limit) and pause_limit > 0):
+            raise InvalidInputError(f"phase: pause limit must be > 0 s, got {pause_limit}")
+        self.duration = float(duration)
+        self.alpha_x = float(alpha_x)
+        self.pause_limit = float(pause_limit)
+        self.elapsed = 0.0
+        self.paused = 0.0
+
+    def reset(self) -> None:
+        """Restart: no elapsed time, no pause."""
+        self.elapsed = 0.0
+        self.paused = 0.0
+
+    def advance(self, active: bool, dt: float) -> bool:
+        """Account for one control period.
+
+        Parameters
+        ----------
+        active : bool
+            Whether the user's input was non-zero in this period.
+        dt : float
+            Period, s.
+
+        Returns
+        -------
+        bool
+            True when a pause longer than the limit just ended the movement; the caller
+            then makes the current pose the new start of every goal's DMP.
+        """
+        if active:
+            self.elapsed += dt
+            self.paused = 0.0
+            return False
+        self.paused += dt
+        if self.paused > self.pause_limit:
+            self.reset()
+            return True
+        return False
+
+    def phases(self, distance: npt.ArrayLike, start_distance: npt.ArrayLike) -> np.ndarray:
+        """Current phase of each goal's DMP, shape (n,); see :func:`estimate_phase`."""
+        return estimate_phase(distance, start_distance, self.elapsed, self.duration, self.alpha_x)

@@ -1,0 +1,217 @@
+"""Pose DMP: a position DMP and, for 6-DoF skills, a quaternion DMP sharing one phase."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from lfdassist.dmp._gains import DMPGains
+from lfdassist.dmp._generalisation import check_mode, vertical_rotation
+from lfdassist.dmp._orientation import QuaternionDMP
+from lfdassist.dmp._position import PositionDMP
+from lfdassist.errors import InvalidInputError
+from lfdassist.spatial import Pose
+
+__all__ = ["PoseDMP", "PoseRollout"]
+
+
+@dataclass(frozen=True, eq=False)
+class PoseRollout:
+    """An open-loop rollout.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (K,)
+        s.
+    position : numpy.ndarray, shape (K, n)
+        m.
+    orientation : numpy.ndarray, shape (K, 4) or None
+        Scalar-last unit quaternions.
+    velocity : numpy.ndarray, shape (K, m)
+        Twist ``(vx, vy, vz, wx, wy, wz)`` in m/s and rad/s, or the n linear velocities.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    orientation: np.ndarray | None
+    velocity: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class PoseDMP:
+    """Position DMP plus optional orientation DMP, driven by one phase.
+
+    The state's velocity is a twist: ``(vx, vy, vz, wx, wy, wz)`` (m/s, rad/s) for 6-DoF
+    skills, the ``n`` linear velocities for position-only skills.
+    """
+
+    position: PositionDMP
+    orientation: QuaternionDMP | None = None
+
+    def __post_init__(self) -> None:
+        if self.orientation is not None and self.position.dim != 3:
+            raise InvalidInputError("pose DMP: an orientation DMP needs a 3-D position DMP")
+
+    @property
+    def tau(self) -> float:
+        """Learned duration, s."""
+        return self.position.tau
+
+    @property
+    def dim(self) -> int:
+        """Position dimension."""
+        return self.position.dim
+
+    @property
+    def velocity_size(self) -> int:
+        """Number of twist components: 6 with orientation, else the position dimension."""
+        return 6 if self.orientation is not None else self.dim
+
+    def _rotation(self, start: Pose, goal: Pose) -> np.ndarray | None:
+        """Vertical rotation the position part applies (for ``similarity`` orientation)."""
+        if self.orientation is None or self.orientation.mode != "similarity":
+            return None
+        pos = self.position
+        return vertical_rotation(pos.ref_goal - pos.ref_start, goal.position - start.position)
+
+    def _check(self, pose: Pose, name: str) -> None:
+        if pose.dim != self.dim:
+            raise InvalidInputError(f"{name}: expected a {self.dim}-D position, got {pose.dim}-D")
+        if self.orientation is not None and pose.orientation is None:
+            raise InvalidInputError(f"{name}: this skill needs an orientation")
+
+    def step(
+        self,
+        pose: Pose,
+        velocity: np.ndarray,
+        phase: float,
+        dt: float,
+        start: Pose,
+        goal: Pose,
+    ) -> tuple[Pose, np.ndarray]:
+        """Advance one period from an arbitrary pose and velocity at a given phase.
+
+        Parameters
+        ----------
+        pose : Pose
+            Current pose (the robot's, online).
+        velocity : numpy.ndarray, shape (m,)
+            The DMP's own carried twist, m/s and rad/s.
+        phase : float
+            Phase in ``(0, 1]``.
+        dt : float
+            Period, s.
+        start, goal : Pose
+            Start and goal of the movement.
+
+        Returns
+        -------
+        pose : Pose
+            Pose after the step.
+        velocity : numpy.ndarray, shape (m,)
+            Twist after the step.
+        """
+        for p, name in ((pose, "pose"), (start, "start"), (goal, "goal")):
+            self._check(p, name)
+        n = self.dim
+        y, v = self.position.step(
+            pose.position, velocity[:n], phase, dt, start.position, goal.position
+        )
+        if self.orientation is None:
+            return Pose(y), v
+        q, w = self.orientation.step(
+            pose.quaternion,
+            velocity[n:],
+            phase,
+            dt,
+            start.quaternion,
+            goal.quaternion,
+            self._rotation(start, goal),
+        )
+        return Pose(y, q), np.concatenate([v, w])
+
+    def rollout(
+        self,
+        start: Pose,
+        goal: Pose,
+        duration: float | None = None,
+        dt: float = 0.01,
+        start_velocity: np.ndarray | None = None,
+    ) -> PoseRollout:
+        """Open-loop trajectory from ``start`` to ``goal``.
+
+        Parameters
+        ----------
+        start, goal : Pose
+        duration : float, optional
+            s; default the learned duration.
+        dt : float, optional
+            s.
+        start_velocity : numpy.ndarray, shape (m,), optional
+            Initial twist; default zero.
+
+        Returns
+        -------
+        PoseRollout
+        """
+        self._check(start, "start")
+        self._check(goal, "goal")
+        n = self.dim
+        v0 = None if start_velocity is None else np.asarray(start_velocity, dtype=float)
+        t, y, v = self.position.rollout(
+            start.position, goal.position, duration, dt, None if v0 is None else v0[:n]
+        )
+        if self.orientation is None:
+            return PoseRollout(t, y, None, v)
+        _, q, w = self.orientation.rollout(
+            start.quaternion,
+            goal.quaternion,
+            duration,
+            dt,
+            self._rotation(start, goal),
+            None if v0 is None else v0[n:],
+        )
+        return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
+
+    @classmethod
+    def fit(
+        cls,
+        demos: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray | None]],
+        n_basis: int = 50,
+        mode: str = "similarity",
+        gains: DMPGains | None = None,
+    ) -> PoseDMP:
+        """Fit to demonstrations ``(t, position, orientation-or-None)``.
+
+        Parameters
+        ----------
+        demos : sequence of (t, position, orientation)
+            ``t`` (N_k,) s; ``position`` (N_k, n) m; ``orientation`` (N_k, 4) or None.
+            Either all demonstrations have orientations or none has.
+        n_basis : int, optional
+        mode : {"ijspeert", "hoffmann", "similarity"}, optional
+        gains : DMPGains, optional
+
+        Returns
+        -------
+        PoseDMP
+        """
+        checked = check_mode(mode)
+        has_q = {q is not None for _, _, q in demos}
+        if len(has_q) > 1:
+            raise InvalidInputError(
+                "fit: either every demonstration has orientations or none has"
+            )
+        position = PositionDMP.fit(
+            [(t, y) for t, y, _ in demos], n_basis, checked, gains
+        )
+        if not demos or not has_q.pop():
+            return cls(position)
+        ref = position.ref_goal - position.ref_start
+        rotations = [vertical_rotation(ref, np.asarray(y)[-1] - np.asarray(y)[0]) for _, y, _ in demos]
+        orientation = QuaternionDMP.fit(
+            [(t, q) for t, _, q in demos if q is not None], n_basis, checked, gains, rotations
+        )
+        return cls(position, orientation)

@@ -1,0 +1,320 @@
+"""Skills: a pose DMP whose goal is stored relative to the target object's frame.
+
+The final end-effector pose of each demonstration, expressed in the frame of the object it
+was demonstrated on, is the skill's goal. Applying the skill to any candidate object gives
+that object's goal pose, so a reach demonstrated on the bottle also yields goals at the cup
+and at the bowl. Skills are saved as versioned JSON files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from lfdassist.dmp._basis import BasisFunctions
+from lfdassist.dmp._gains import DMPGains
+from lfdassist.dmp._generalisation import check_mode
+from lfdassist.dmp._orientation import QuaternionDMP
+from lfdassist.dmp._pose_dmp import PoseDMP
+from lfdassist.dmp._position import PositionDMP
+from lfdassist.errors import InvalidInputError, LfdassistError, SkillFileError
+from lfdassist.io._atomic import write_text_atomic
+from lfdassist.spatial import Pose, mean_quaternion
+
+__all__ = ["SKILL_FORMAT", "SKILL_VERSION", "Demonstration", "Skill", "fit_skill"]
+
+SKILL_FORMAT = "lfdassist-skill"
+SKILL_VERSION = 1
+
+
+class Demonstration(Protocol):
+    """What :func:`fit_skill` reads of a demonstration (``lfdassist.io.Trajectory`` fits).
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (N,)
+        s.
+    position : numpy.ndarray, shape (N, n)
+        m.
+    orientation : numpy.ndarray, shape (N, 4) or None
+    target : Pose or None
+        Pose of the object the demonstration was made towards.
+    """
+
+    @property
+    def t(self) -> np.ndarray: ...
+    @property
+    def position(self) -> np.ndarray: ...
+    @property
+    def orientation(self) -> np.ndarray | None: ...
+    @property
+    def target(self) -> Pose | None: ...
+
+
+@dataclass(frozen=True, eq=False)
+class Skill:
+    """A learned motion skill.
+
+    Parameters
+    ----------
+    dmp : PoseDMP
+        The motion model.
+    goal_in_object : Pose or None
+        Goal of the movement in the target object's frame; ``None`` when the skill was
+        learned without a target, in which case a candidate's own pose is the goal.
+    demo_start, demo_goal : Pose
+        Mean start and goal of the demonstrations (base frame).
+    name : str, optional
+    """
+
+    dmp: PoseDMP
+    goal_in_object: Pose | None
+    demo_start: Pose
+    demo_goal: Pose
+    name: str = "skill"
+
+    @property
+    def duration(self) -> float:
+        """``T``: mean demonstration duration, s."""
+        return self.dmp.tau
+
+    @property
+    def has_orientation(self) -> bool:
+        """Whether the skill moves orientation as well as position."""
+        return self.dmp.orientation is not None
+
+    def goal_for(self, target: Pose) -> Pose:
+        """End-effector goal pose when the skill is applied to an object at ``target``.
+
+        Parameters
+        ----------
+        target : Pose
+            The object's pose; a position-only object counts as unrotated.
+
+        Returns
+        -------
+        Pose
+            With an orientation exactly when the skill has one.
+        """
+        if target.dim != self.dmp.dim:
+            raise InvalidInputError(
+                f"skill {self.name!r}: target is {target.dim}-D, the skill is {self.dmp.dim}-D"
+            )
+        goal = target if self.goal_in_object is None else target.compose(self.goal_in_object)
+        if not self.has_orientation:
+            return Pose(goal.position)
+        orientation = goal.orientation if goal.orientation is not None else self.demo_goal.quaternion
+        return Pose(goal.position, orientation)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready description of the skill (the file format)."""
+        pos = self.dmp.position
+        ori = self.dmp.orientation
+        gains = pos.gains
+        return {
+            "format": SKILL_FORMAT,
+            "version": SKILL_VERSION,
+            "name": self.name,
+            "mode": pos.mode,
+            "duration": pos.tau,
+            "gains": {"alpha_z": gains.alpha_z, "beta_z": gains.beta_z, "alpha_x": gains.alpha_x},
+            "basis": {"centers": pos.basis.centers.tolist(), "widths": pos.basis.widths.tolist()},
+            "position": _dmp_dict(pos.weights, pos.ref_start, pos.ref_goal),
+            "orientation": None if ori is None else _dmp_dict(ori.weights, ori.ref_start, ori.ref_goal),
+            "goal_in_object": None if self.goal_in_object is None else _pose_dict(self.goal_in_object),
+            "demo_start": _pose_dict(self.demo_start),
+            "demo_goal": _pose_dict(self.demo_goal),
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the skill as JSON, atomically (a crash leaves any old file intact)."""
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "<skill>") -> Skill:
+        """Rebuild a skill from :meth:`to_dict` output; errors name ``source`` and the key."""
+        reader = _Reader(data, source)
+        fmt = reader.get("format", str)
+        if fmt != SKILL_FORMAT:
+            raise SkillFileError(f"{source}: key 'format': expected {SKILL_FORMAT!r}, got {fmt!r}")
+        version = reader.get("version", int)
+        if version != SKILL_VERSION:
+            raise SkillFileError(
+                f"{source}: key 'version': this lfdassist reads version {SKILL_VERSION}, "
+                f"got {version}"
+            )
+        try:
+            mode = check_mode(reader.get("mode", str))
+            g = reader.get("gains", dict)
+            gains = DMPGains(float(g["alpha_z"]), float(g["beta_z"]), float(g["alpha_x"]))
+            b = reader.get("basis", dict)
+            basis = BasisFunctions(
+                reader.array(b, "basis.centers", "centers"), reader.array(b, "basis.widths", "widths")
+            )
+            tau = float(reader.get("duration", float))
+            p = reader.get("position", dict)
+            position = PositionDMP(
+                reader.array(p, "position.weights", "weights", ndim=2, rows=basis.size),
+                basis,
+                tau,
+                reader.array(p, "position.ref_start", "ref_start"),
+                reader.array(p, "position.ref_goal", "ref_goal"),
+                mode,
+                gains,
+            )
+            o = data.get("orientation")
+            orientation = None
+            if o is not None:
+                orientation = QuaternionDMP(
+                    reader.array(o, "orientation.weights", "weights", ndim=2, rows=basis.size),
+                    basis,
+                    tau,
+                    reader.array(o, "orientation.ref_start", "ref_start"),
+                    reader.array(o, "orientation.ref_goal", "ref_goal"),
+                    mode,
+                    gains,
+                )
+            goal_obj = data.get("goal_in_object")
+            return cls(
+                PoseDMP(position, orientation),
+                None if goal_obj is None else reader.pose(goal_obj, "goal_in_object"),
+                reader.pose(reader.get("demo_start", dict), "demo_start"),
+                reader.pose(reader.get("demo_goal", dict), "demo_goal"),
+                str(data.get("name", "skill")),
+            )
+        except SkillFileError:
+            raise
+        except (LfdassistError, KeyError, TypeError, ValueError) as exc:
+            raise SkillFileError(f"{source}: malformed skill: {exc}") from exc
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Skill:
+        """Read a skill file written by :meth:`save`."""
+        p = Path(path)
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError as exc:
+            raise SkillFileError(f"{p}: no such skill file") from exc
+        except json.JSONDecodeError as exc:
+            raise SkillFileError(
+                f"{p}: line {exc.lineno} column {exc.colno}: invalid JSON ({exc.msg})"
+            ) from exc
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SkillFileError(f"{p}: cannot read skill file ({exc})") from exc
+        return cls.from_dict(data, str(p))
+
+
+def _dmp_dict(weights: np.ndarray, start: np.ndarray, goal: np.ndarray) -> dict[str, Any]:
+    return {"weights": weights.tolist(), "ref_start": start.tolist(), "ref_goal": goal.tolist()}
+
+
+def _pose_dict(pose: Pose) -> dict[str, Any]:
+    ori = None if pose.orientation is None else pose.orientation.tolist()
+    return {"position": pose.position.tolist(), "orientation": ori}
+
+
+class _Reader:
+    """Typed access to a decoded skill file with error messages naming the key."""
+
+    def __init__(self, data: Any, source: str) -> None:
+        if not isinstance(data, dict):
+            raise SkillFileError(f"{source}: expected a JSON object at the top level")
+        self.data = data
+        self.source = source
+
+    def get(self, key: str, kind: type) -> Any:
+        if key not in self.data:
+            raise SkillFileError(f"{self.source}: missing key {key!r}")
+        value = self.data[key]
+        ok = isinstance(value, kind) or (kind is float and isinstance(value, int))
+        if not ok or (kind is int and isinstance(value, bool)):
+            raise SkillFileError(
+                f"{self.source}: key {key!r}: expected {kind.__name__}, got {value!r:.60}"
+            )
+        return value
+
+    def array(
+        self, obj: Any, where: str, key: str, ndim: int = 1, rows: int | None = None
+    ) -> np.ndarray:
+        try:
+            arr = np.array(obj[key], dtype=float)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SkillFileError(f"{self.source}: key {where!r}: expected numbers") from exc
+        if arr.ndim != ndim or (rows is not None and arr.shape[0] != rows):
+            raise SkillFileError(f"{self.source}: key {where!r}: wrong shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise SkillFileError(f"{self.source}: key {where!r}: contains NaN or Inf")
+        return arr
+
+    def pose(self, obj: Any, where: str) -> Pose:
+        if not isinstance(obj, dict):
+            raise SkillFileError(f"{self.source}: key {where!r}: expected an object")
+        position = self.array(obj, f"{where}.position", "position")
+        if obj.get("orientation") is None:
+            return Pose(position)
+        return Pose(position, self.array(obj, f"{where}.orientation", "orientation"))
+
+
+def fit_skill(
+    demos: Sequence[Demonstration],
+    targets: Sequence[Pose | None] | None = None,
+    n_basis: int = 50,
+    mode: str = "similarity",
+    gains: DMPGains | None = None,
+    name: str = "skill",
+) -> Skill:
+    """Learn a skill from demonstrations.
+
+    Parameters
+    ----------
+    demos : sequence of Demonstration
+        One or more demonstrations (e.g. :class:`lfdassist.io.Trajectory`).
+    targets : sequence of Pose or None, optional
+        Pose of the object each demonstration went to; defaults to each demonstration's
+        own ``target``. Either every demonstration has a target or none has.
+    n_basis : int, optional
+        Basis functions per dimension.
+    mode : {"ijspeert", "hoffmann", "similarity"}, optional
+        Generalisation mode (DESIGN §3); ``similarity`` is the default, chosen by
+        measurement (see ``docs/dmp.md``).
+    gains : DMPGains, optional
+    name : str, optional
+
+    Returns
+    -------
+    Skill
+    """
+    if not demos:
+        raise InvalidInputError("fit_skill: expected at least one demonstration")
+    tgts = [d.target for d in demos] if targets is None else list(targets)
+    if len(tgts) != len(demos):
+        raise InvalidInputError(
+            f"fit_skill: {len(demos)} demonstrations but {len(tgts)} targets"
+        )
+    if len({t is None for t in tgts}) > 1:
+        raise InvalidInputError("fit_skill: either every demonstration has a target or none has")
+    dmp = PoseDMP.fit([(d.t, d.position, d.orientation) for d in demos], n_basis, mode, gains)
+    finals = [_pose_at(d, -1) for d in demos]
+    starts = [_pose_at(d, 0) for d in demos]
+    goal_in_object = None
+    if tgts[0] is not None:
+        goal_in_object = _mean_pose([f.relative_to(t) for f, t in zip(finals, tgts, strict=True) if t])
+    return Skill(dmp, goal_in_object, _mean_pose(starts), _mean_pose(finals), name)
+
+
+def _pose_at(demo: Demonstration, index: int) -> Pose:
+    q = demo.orientation
+    return Pose(demo.position[index], None if q is None else q[index])
+
+
+def _mean_pose(poses: Sequence[Pose]) -> Pose:
+    position = np.mean([p.position for p in poses], axis=0)
+    if poses[0].orientation is None:
+        return Pose(position)
+    return Pose(position, mean_quaternion(np.array([p.quaternion for p in poses])))

@@ -1,0 +1,115 @@
+"""DMP goal prediction from the agreement of the user's command with each goal's DMP.
+
+Paper eqs. 5-8: ``C_g = arccos(cos(u_h, u_a(g)))``, ``pi(u_h | g) = exp(-C_g^2)``, the
+product over time and Bayes' rule with a uniform prior; computed in log space.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist._validation import finite_array
+from lfdassist.predict._belief import LogBelief
+
+__all__ = ["DEFAULT_ZERO_ASSIST_COST", "DMPCosinePredictor", "angle_costs"]
+
+DEFAULT_ZERO_ASSIST_COST = float(np.pi / 2)
+"""Cost of a goal whose assistive velocity is (near) zero: the angle of an orthogonal
+command. Such a goal (the robot is at it, or its DMP has stopped) neither agrees nor
+disagrees with the user."""
+
+_EPS = 1e-9
+
+
+def angle_costs(
+    command: np.ndarray,
+    assistive: np.ndarray,
+    mask: np.ndarray | None = None,
+    zero_cost: float = DEFAULT_ZERO_ASSIST_COST,
+) -> np.ndarray:
+    """Angle between the user's command and each goal's assistive command, rad.
+
+    Parameters
+    ----------
+    command : numpy.ndarray, shape (m,)
+        User command ``u_h`` (command space), non-zero.
+    assistive : numpy.ndarray, shape (n, m)
+        Assistive command ``u_a(g)`` of each goal (command space).
+    mask : numpy.ndarray of bool, shape (m,), optional
+        Components to compare; default all.
+    zero_cost : float, optional
+        Cost of a goal whose (masked) assistive command is zero.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        ``C_g`` in ``[0, pi]``; never NaN.
+    """
+    u = command if mask is None else command[mask]
+    a = assistive if mask is None else assistive[:, mask]
+    nu = np.linalg.norm(u)
+    na = np.linalg.norm(a, axis=1)
+    ok = (na > _EPS) & (nu > _EPS)
+    cos = np.where(ok, (a @ u) / np.maximum(na * nu, _EPS), 0.0)
+    return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), zero_cost)
+
+
+class DMPCosinePredictor:
+    """Bayesian goal belief driven by command/DMP angles (paper eqs. 5-8).
+
+    Parameters
+    ----------
+    n_goals : int
+        Number of candidate goals (uniform prior).
+    zero_cost : float, optional
+        See :func:`angle_costs`.
+    floor : float or None, optional
+        Log-belief floor (see :class:`LogBelief`); ``None`` is the paper's form.
+    """
+
+    def __init__(
+        self,
+        n_goals: int,
+        zero_cost: float = DEFAULT_ZERO_ASSIST_COST,
+        floor: float | None = None,
+    ) -> None:
+        self._zero_cost = zero_cost
+        self._floor = floor
+        self.belief = LogBelief(n_goals, floor)
+
+    def reset(self, n_goals: int) -> None:
+        """Uniform belief over ``n_goals`` candidates."""
+        self.belief = LogBelief(n_goals, self._floor)
+
+    def update(
+        self, command: npt.ArrayLike, assistive: npt.ArrayLike, mask: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Fold one step's observation in; steps with zero command leave the belief as is.
+
+        Parameters
+        ----------
+        command : array-like, shape (m,)
+            User command, command space.
+        assistive : array-like, shape (n, m)
+            Each goal's assistive command, command space.
+        mask : numpy.ndarray of bool, shape (m,), optional
+            Components to compare.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            The cost ``C_g`` of each goal for this step (zeros when the command is zero).
+        """
+        u = finite_array(command, "user command", (None,))
+        a = finite_array(assistive, "assistive commands", (None, u.size))
+        if not np.any(u != 0.0):
+            return np.zeros(a.shape[0])
+        costs = angle_costs(u, a, mask, self._zero_cost)
+        self.belief.update(-(costs**2))
+        return costs
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """Current belief per goal, shape (n,)."""
+        return self.belief.probabilities
