@@ -57,8 +57,12 @@ class DMPAssistConfig:
         Whether the goal belief survives a long pause (default True); it is always reset
         by :meth:`DMPController.reset` (new subtask).
     belief_floor : float or None, optional
-        Log-belief floor (see :class:`lfdassist.predict.LogBelief`); ``None`` (default)
-        is the paper's unbounded product.
+        Log-belief floor in nats (see :class:`lfdassist.predict.LogBelief`): no goal's
+        log-belief stays more than this below the top one. Default 20: a belief below
+        ``e^-20`` of the top one changes alpha by less than 1e-8, yet it can recover within
+        a fraction of a second when the user changes goal, where the unbounded sum would
+        need as long as the user had driven elsewhere (any floating-point implementation
+        of eq. 7 has a floor, near ``e^-745``). ``None`` is the paper's unbounded form.
     zero_assist_cost : float, optional
         Angle cost of a goal whose ``u_a`` is zero (rad; default pi/2).
     goal_tolerance : float, optional
@@ -76,7 +80,7 @@ class DMPAssistConfig:
     pause_limit: float = 1.0
     restart_on_pause: bool = True
     keep_belief_on_pause: bool = True
-    belief_floor: float | None = None
+    belief_floor: float | None = 20.0
     zero_assist_cost: float = DEFAULT_ZERO_ASSIST_COST
     goal_tolerance: float = 0.02
     rho: float = DEFAULT_RHO

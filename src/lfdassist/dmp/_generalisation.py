@@ -15,7 +15,10 @@ Three modes:
     start-to-goal displacement onto the new one: a rotation about the vertical (z) axis
     and a uniform scale in 3-D, a planar rotation and scale in 2-D, a scale alone in other
     dimensions. "Lift, move over, lower" stays "lift, move over, lower" for any object on
-    the table.
+    the table. For orientation, the rotation vector from start to goal plays the part of
+    the displacement: it is mapped onto the new one by the smallest rotation and a uniform
+    scale (:func:`alignment_transform`), so a skill applied with the demonstrated relative
+    rotation keeps its forcing unchanged.
 """
 
 from __future__ import annotations
@@ -26,7 +29,14 @@ import numpy as np
 
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["MODES", "Mode", "check_mode", "forcing_transform", "vertical_rotation"]
+__all__ = [
+    "MODES",
+    "Mode",
+    "alignment_transform",
+    "check_mode",
+    "forcing_transform",
+    "vertical_rotation",
+]
 
 Mode = Literal["ijspeert", "hoffmann", "similarity"]
 MODES: tuple[str, ...] = get_args(Mode)
@@ -107,3 +117,38 @@ def forcing_transform(
     if d in (2, 3):
         return scale * vertical_rotation(ref, new)
     return scale * np.eye(d)
+
+
+def alignment_transform(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Smallest rotation taking ``reference`` onto the direction of ``new``, times the scale.
+
+    Parameters
+    ----------
+    reference, new : numpy.ndarray, shape (3,)
+        Reference and new displacement (e.g. rotation vectors, rad).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        ``|new| / |reference| * R`` with ``R reference || new``; the identity when the
+        reference is (near) zero, the scale alone when ``new`` is (near) zero.
+    """
+    nr, nn = np.linalg.norm(reference), np.linalg.norm(new)
+    if nr < _EPS:
+        return np.eye(3)
+    if nn < _EPS:
+        return np.zeros((3, 3))
+    a, b = reference / nr, new / nn
+    axis = np.cross(a, b)
+    sin, cos = np.linalg.norm(axis), float(a @ b)
+    if sin < _EPS:
+        if cos > 0:
+            return (nn / nr) * np.eye(3)
+        # Opposite directions: a half turn about any axis perpendicular to a.
+        perp = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+        perp /= np.linalg.norm(perp)
+        return (nn / nr) * (2.0 * np.outer(perp, perp) - np.eye(3))
+    k = axis / sin
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    rot = np.eye(3) + sin * kx + (1.0 - cos) * kx @ kx
+    return (nn / nr) * rot

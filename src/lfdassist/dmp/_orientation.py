@@ -17,7 +17,12 @@ import numpy as np
 from lfdassist._validation import finite_array
 from lfdassist.dmp._basis import BasisFunctions, canonical_phase
 from lfdassist.dmp._gains import DMPGains
-from lfdassist.dmp._generalisation import Mode, check_mode, forcing_transform
+from lfdassist.dmp._generalisation import (
+    Mode,
+    alignment_transform,
+    check_mode,
+    forcing_transform,
+)
 from lfdassist.dmp._position import DEFAULT_REGULARIZATION, fit_forcing_weights
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import (
@@ -79,9 +84,9 @@ class QuaternionDMP:
     mode : {"ijspeert", "hoffmann", "similarity"}
         ``ijspeert`` scales each axis of the forcing term by the ratio of the new to the
         reference rotation vector ``2 log(g * conj(q0))`` (eq. 2 applied to orientation);
-        ``hoffmann`` uses ``F = K (f(x) - 2 log(g * conj(q0)) x)``; ``similarity`` rotates
-        the forcing term by the rotation about the vertical that the position part of the
-        skill applies (the identity for an orientation-only DMP).
+        ``hoffmann`` uses ``F = K (f(x) - 2 log(g * conj(q0)) x)``; ``similarity`` maps the
+        forcing term by the smallest rotation and the scale that take the reference
+        rotation vector ``2 log(g * conj(q0))`` onto the new one.
     gains : DMPGains
     """
 
@@ -93,29 +98,15 @@ class QuaternionDMP:
     mode: Mode = "similarity"
     gains: DMPGains = DMPGains()
 
-    def transform(
-        self, start: np.ndarray, goal: np.ndarray, rotation: np.ndarray | None = None
-    ) -> np.ndarray:
-        """Forcing transform, shape (3, 3).
-
-        Parameters
-        ----------
-        start, goal : numpy.ndarray, shape (4,)
-            Start and goal orientations.
-        rotation : numpy.ndarray, shape (3, 3), optional
-            The vertical rotation of the position part, used in ``similarity`` mode.
-        """
+    def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Forcing transform for a start and goal orientation (shape (4,) each), (3, 3)."""
+        new = orientation_error(goal, start)
+        ref = orientation_error(self.ref_goal, self.ref_start)
         if self.mode == "ijspeert":
             zero = np.zeros(3)
-            return forcing_transform(
-                "ijspeert",
-                zero,
-                orientation_error(goal, start),
-                zero,
-                orientation_error(self.ref_goal, self.ref_start),
-            )
-        if self.mode == "similarity" and rotation is not None:
-            return rotation
+            return forcing_transform("ijspeert", zero, new, zero, ref)
+        if self.mode == "similarity":
+            return alignment_transform(ref, new)
         return np.eye(3)
 
     def forcing(
@@ -146,7 +137,6 @@ class QuaternionDMP:
         dt: float,
         start: np.ndarray,
         goal: np.ndarray,
-        rotation: np.ndarray | None = None,
         tau: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance one period from an arbitrary state at a given phase.
@@ -160,8 +150,6 @@ class QuaternionDMP:
         dt : float
             Period, s.
         start, goal : numpy.ndarray, shape (4,)
-        rotation : numpy.ndarray, shape (3, 3), optional
-            See :meth:`transform`.
         tau : float, optional
             Temporal scaling, s; default the learned duration.
 
@@ -172,7 +160,7 @@ class QuaternionDMP:
             rad/s.
         """
         tau = self.tau if tau is None else tau
-        f = self.forcing(phase, start, goal, self.transform(start, goal, rotation))
+        f = self.forcing(phase, start, goal, self.transform(start, goal))
         q, eta = self._advance(orientation, tau * angular_velocity, f, goal, dt, tau)
         return q, eta / tau
 
@@ -182,7 +170,6 @@ class QuaternionDMP:
         goal: np.ndarray,
         duration: float | None = None,
         dt: float = 0.01,
-        rotation: np.ndarray | None = None,
         start_velocity: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Integrate open loop with the canonical phase.
@@ -201,7 +188,7 @@ class QuaternionDMP:
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
         n = int(round(tau / dt))
         t = np.arange(n + 1) * dt
-        transform = self.transform(start, goal, rotation)
+        transform = self.transform(start, goal)
         forces = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
         qs = np.empty((n + 1, 4))
         etas = np.empty((n + 1, 3))
@@ -220,7 +207,6 @@ class QuaternionDMP:
         n_basis: int = 50,
         mode: str = "similarity",
         gains: DMPGains | None = None,
-        rotations: Sequence[np.ndarray] | None = None,
         regularization: float = DEFAULT_REGULARIZATION,
     ) -> QuaternionDMP:
         """Fit to one or several orientation demonstrations.
@@ -232,9 +218,6 @@ class QuaternionDMP:
         n_basis : int, optional
         mode : {"ijspeert", "hoffmann", "similarity"}, optional
         gains : DMPGains, optional
-        rotations : sequence of numpy.ndarray, shape (3, 3), optional
-            Per demonstration, the vertical rotation its position part applies relative to
-            the reference (``similarity`` mode); identity if omitted.
         regularization : float, optional
 
         Returns
@@ -254,7 +237,7 @@ class QuaternionDMP:
         basis = BasisFunctions.make(n_basis, gains.alpha_x)
         model = cls(np.zeros((n_basis, 3)), basis, 1.0, ref_start, ref_goal, checked, gains)
         phases, targets, durations = [], [], []
-        for k, (t, q) in enumerate(seqs):
+        for t, q in seqs:
             if t.size < 3 or np.any(np.diff(t) <= 0):
                 raise InvalidInputError("fit: each demonstration needs >= 3 samples, t increasing")
             tau = float(t[-1] - t[0])
@@ -266,8 +249,7 @@ class QuaternionDMP:
             if checked == "hoffmann":
                 target = force / gains.stiffness + orientation_error(q[-1], q[0]) * x[:, None]
             else:
-                rot = None if rotations is None else rotations[k]
-                transform = model.transform(q[0], q[-1], rot)
+                transform = model.transform(q[0], q[-1])
                 target = force @ np.linalg.pinv(transform).T
             phases.append(x)
             targets.append(target)

@@ -118,7 +118,8 @@ class PhaseEstimator:
             self.paused = 0.0
             return False
         self.paused += dt
-        if self.paused > self.pause_limit:
+        # The tolerance keeps float accumulation of dt from deciding the exact boundary.
+        if self.paused > self.pause_limit + 1e-9:
             self.reset()
             return True
         return False

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfdassist.dmp._gains import DMPGains
-from lfdassist.dmp._generalisation import check_mode, vertical_rotation
+from lfdassist.dmp._generalisation import check_mode
 from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._position import PositionDMP
 from lfdassist.errors import InvalidInputError
@@ -69,13 +69,6 @@ class PoseDMP:
         """Number of twist components: 6 with orientation, else the position dimension."""
         return 6 if self.orientation is not None else self.dim
 
-    def _rotation(self, start: Pose, goal: Pose) -> np.ndarray | None:
-        """Vertical rotation the position part applies (for ``similarity`` orientation)."""
-        if self.orientation is None or self.orientation.mode != "similarity":
-            return None
-        pos = self.position
-        return vertical_rotation(pos.ref_goal - pos.ref_start, goal.position - start.position)
-
     def _check(self, pose: Pose, name: str) -> None:
         if pose.dim != self.dim:
             raise InvalidInputError(f"{name}: expected a {self.dim}-D position, got {pose.dim}-D")
@@ -128,7 +121,6 @@ class PoseDMP:
             dt,
             start.quaternion,
             goal.quaternion,
-            self._rotation(start, goal),
         )
         return Pose(y, q), np.concatenate([v, w])
 
@@ -170,7 +162,6 @@ class PoseDMP:
             goal.quaternion,
             duration,
             dt,
-            self._rotation(start, goal),
             None if v0 is None else v0[n:],
         )
         return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
@@ -209,9 +200,7 @@ class PoseDMP:
         )
         if not demos or not has_q.pop():
             return cls(position)
-        ref = position.ref_goal - position.ref_start
-        rotations = [vertical_rotation(ref, np.asarray(y)[-1] - np.asarray(y)[0]) for _, y, _ in demos]
         orientation = QuaternionDMP.fit(
-            [(t, q) for t, _, q in demos if q is not None], n_basis, checked, gains, rotations
+            [(t, q) for t, _, q in demos if q is not None], n_basis, checked, gains
         )
         return cls(position, orientation)

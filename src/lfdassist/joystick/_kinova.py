@@ -1,0 +1,132 @@
+"""The Kinova 3-axis joystick with mode switching (DESIGN §7, paper §II.C).
+
+The handle has three axes, each in ``[-1, 1]``: left-right (positive = right), front-back
+(positive = pushed forward) and twist (positive = counter-clockwise seen from above). A
+button cycles the mode TRANSLATION -> ROTATION -> GRIPPER -> TRANSLATION:
+
+- TRANSLATION: the axes give ``(vx, vy, vz)`` of the 6-axis command (base frame);
+- ROTATION: the same axes give ``(wx, wy, wz)`` (base frame);
+- GRIPPER: the twist axis gives the finger command (positive closes), no motion.
+
+A command holds only the active mode's components. A mode switch happens on the press of
+the button (its rising edge); the tick of the press moves nothing, as on the published
+ADA teleoperation code.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist._validation import finite_array
+from lfdassist.errors import InvalidInputError
+
+__all__ = ["JoystickMode", "JoystickOutput", "KinovaJoystick"]
+
+
+class JoystickMode(enum.Enum):
+    """Control mode of the Kinova joystick, in the order the button cycles them."""
+
+    TRANSLATION = 0
+    ROTATION = 1
+    GRIPPER = 2
+
+    def next(self) -> JoystickMode:
+        """Return the mode that one button press leads to."""
+        members = list(JoystickMode)
+        return members[(members.index(self) + 1) % len(members)]
+
+
+@dataclass(frozen=True, eq=False)
+class JoystickOutput:
+    """What one joystick reading commands.
+
+    Attributes
+    ----------
+    command : numpy.ndarray, shape (6,)
+        ``(vx, vy, vz, wx, wy, wz)`` in command space; only the active mode's axes non-zero.
+    gripper : float
+        Finger command in ``[-1, 1]``, positive closes (non-zero only in GRIPPER mode).
+    mode : JoystickMode
+        The mode after this reading.
+    switched : bool
+        Whether this reading switched the mode.
+    """
+
+    command: np.ndarray
+    gripper: float
+    mode: JoystickMode
+    switched: bool
+
+
+class KinovaJoystick:
+    """Maps handle axes and the mode button to commands.
+
+    Parameters
+    ----------
+    mode : JoystickMode, optional
+        The starting mode (TRANSLATION).
+    """
+
+    def __init__(self, mode: JoystickMode = JoystickMode.TRANSLATION) -> None:
+        self.reset(mode)
+
+    @property
+    def mode(self) -> JoystickMode:
+        """The active mode."""
+        return self._mode
+
+    @property
+    def mode_switches(self) -> int:
+        """Number of mode switches since the last :meth:`reset`."""
+        return self._switches
+
+    def reset(self, mode: JoystickMode = JoystickMode.TRANSLATION) -> None:
+        """Set the mode, release the button and zero the switch count."""
+        if not isinstance(mode, JoystickMode):
+            raise InvalidInputError(f"joystick mode: expected a JoystickMode, got {mode!r}")
+        self._mode = mode
+        self._switches = 0
+        self._button_down = False
+
+    def read(self, axes: npt.ArrayLike, button: bool = False) -> JoystickOutput:
+        """Turn one reading of the handle into a command.
+
+        Parameters
+        ----------
+        axes : array-like, shape (3,)
+            ``(left_right, front_back, twist)``, each in ``[-1, 1]``.
+        button : bool, optional
+            Whether the mode button is held down now; pressing it (up -> down) switches
+            the mode.
+
+        Returns
+        -------
+        JoystickOutput
+
+        Raises
+        ------
+        InvalidInputError
+            If the axes are not three finite numbers in ``[-1, 1]``.
+        """
+        a = finite_array(axes, "joystick axes", (3,))
+        if np.any(np.abs(a) > 1.0 + 1e-9):
+            raise InvalidInputError(f"joystick axes: each must lie in [-1, 1], got {a.tolist()}")
+        pressed = bool(button) and not self._button_down
+        self._button_down = bool(button)
+        command = np.zeros(6)
+        if pressed:
+            self._mode = self._mode.next()
+            self._switches += 1
+            return JoystickOutput(command, 0.0, self._mode, True)
+        gripper = 0.0
+        if self._mode is JoystickMode.TRANSLATION:
+            command[:3] = a
+        elif self._mode is JoystickMode.ROTATION:
+            command[3:] = a
+        else:
+            gripper = float(a[2])
+        return JoystickOutput(command, gripper, self._mode, False)

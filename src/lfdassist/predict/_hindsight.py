@@ -1,0 +1,582 @@
+"""Hindsight-optimization goal prediction with a distance cost (Javdani et al., IJRR 2018).
+
+The model follows the published implementation (personalrobotics/ada_assistance_policy);
+see ``docs/baselines.md`` for the equations and where ours differs from it. For each target
+pose of a goal, with ``d`` the distance to the target position (m) and ``theta`` the angle
+to the target orientation (rad):
+
+- value ``V = H(d; L, delta, c) + w_r * H(theta; L_r, delta_r, c_r)``, with the Huber-like
+  ``H(d) = L/(2 delta) d^2 + c d`` for ``d <= delta`` and ``(L + c) d - L delta / 2`` beyond;
+- cost ``C = dt_user * (H'(d) + w_r * H'(theta))``, ``H'(d) = L/delta d + c`` for
+  ``d <= delta`` and ``L + c`` beyond;
+- ``Q(x, u) = C(x) + V(x')``, ``x'`` = ``x`` moved by the user's twist for ``dt_user``;
+- a goal with several targets uses the target of smallest ``V(x)``;
+- belief ``log b(g) -= Q_g - V_g`` every tick, normalised, top belief clipped at 0.99;
+- per-goal assistance: ``-grad V(x')`` divided by the robot cost multipliers and tapered
+  linearly to zero within ``taper_distance`` / ``taper_angle`` of the target.
+
+Position-only poses (and targets without orientation) use the translation terms only.
+"""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from dataclasses import replace as _dc_replace
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist._validation import finite_array
+from lfdassist.assist._base import Goal, validate_step
+from lfdassist.command import CommandScale, command_size
+from lfdassist.errors import InvalidInputError
+from lfdassist.predict._belief import LogBelief
+from lfdassist.spatial import Pose, quat_conjugate, quat_exp, quat_log, quat_multiply
+
+__all__ = [
+    "HindsightEvaluation",
+    "HindsightModel",
+    "HindsightParams",
+    "HindsightPredictor",
+    "TargetsFn",
+    "clip_top_belief",
+    "huber_cost",
+    "huber_slope",
+    "huber_value",
+    "resolve_targets",
+]
+
+TargetsFn = Callable[[Goal], Sequence[Pose]]
+"""Maps a goal to its target end-effector poses (one or several)."""
+
+PresetName = Literal["additive", "fixed-magnitude"]
+
+
+def resolve_targets(
+    goals: Sequence[Goal], pose: Pose, targets: TargetsFn | None = None
+) -> list[list[Pose]]:
+    """Return the target poses of every goal, checked against the robot's pose.
+
+    Parameters
+    ----------
+    goals : sequence of Goal
+        At least one goal.
+    pose : Pose
+        A pose of the robot; every target must have its dimension.
+    targets : callable, optional
+        ``Goal -> sequence of Pose``; default ``[goal.pose]``.
+
+    Returns
+    -------
+    list of list of Pose
+        One non-empty list per goal, in the order of ``goals``.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no goal, a goal has no target, or a target is not a :class:`Pose` of
+        the robot pose's dimension.
+    """
+    if len(goals) == 0:
+        raise InvalidInputError("goal targets: expected at least one candidate goal")
+    per_goal = []
+    for goal in goals:
+        poses = list(targets(goal)) if targets is not None else [goal.pose]
+        if not poses:
+            raise InvalidInputError(f"goal targets: goal {goal.name!r} has no target pose")
+        for p in poses:
+            if not isinstance(p, Pose):
+                raise InvalidInputError(
+                    f"goal targets: goal {goal.name!r} has a target that is not a Pose: {p!r}"
+                )
+            if p.dim != pose.dim:
+                raise InvalidInputError(
+                    f"goal targets: a target of goal {goal.name!r} is {p.dim}-D, "
+                    f"the robot's pose {pose.dim}-D"
+                )
+        per_goal.append(poses)
+    return per_goal
+
+
+@dataclass(frozen=True)
+class HindsightParams:
+    """Constants of the hindsight-optimization model and of its assistance.
+
+    The defaults are the published ``fixed-magnitude`` setup (the one the study uses);
+    :meth:`preset` gives either published setup and :meth:`replace` overrides any field.
+
+    Parameters
+    ----------
+    translation_linear : float
+        ``L``, slope added beyond the switch distance (value units per m).
+    translation_delta : float
+        ``delta``, switch distance from quadratic to linear, m.
+    translation_constant : float
+        ``c``, constant slope (value units per m).
+    rotation_linear : float
+        ``L_r``, per rad.
+    rotation_delta : float
+        ``delta_r``, rad.
+    rotation_constant : float
+        ``c_r``, per rad.
+    rotation_weight : float
+        ``w_r``, weight of every rotation term against the translation terms.
+    robot_translation_cost : float
+        Divides the translation gradient to give the assistive linear velocity, so the
+        assistance is ``H'(d) / robot_translation_cost`` m/s far from the target.
+    robot_rotation_cost : float
+        Divides the rotation gradient to give the assistive angular velocity, rad/s.
+    dt_user : float
+        Look-ahead: the user's twist is applied for this long to get ``x'``, s (0.1).
+    max_belief : float
+        No goal's belief may exceed this; the excess is spread evenly over the others
+        (0.99). ``1`` disables the clip.
+    taper_distance : float
+        Within this distance of the target the translational assistance shrinks linearly
+        to zero, m (0.02).
+    taper_angle : float
+        Within this angle of the target orientation the rotational assistance shrinks
+        linearly to zero, rad (pi/12).
+    fix_magnitude : bool
+        Rescale the executed command ``u_h + u_a`` to the user's magnitude ``|u_h|``
+        (``True`` in ``fixed-magnitude``, ``False`` in ``additive``).
+    blend_margin : float
+        For the ``blend`` policy: assist towards the top goal only when its belief leads
+        the second one by more than this (0.4).
+    """
+
+    translation_linear: float = 1.55
+    translation_delta: float = 0.11
+    translation_constant: float = 0.2
+    rotation_linear: float = 0.20
+    rotation_delta: float = np.pi / 72.0
+    rotation_constant: float = 0.3
+    rotation_weight: float = 0.20
+    robot_translation_cost: float = 14.0
+    robot_rotation_cost: float = 0.05
+    dt_user: float = 0.1
+    max_belief: float = 0.99
+    taper_distance: float = 0.02
+    taper_angle: float = np.pi / 12.0
+    fix_magnitude: bool = True
+    blend_margin: float = 0.4
+
+    def __post_init__(self) -> None:
+        positive = (
+            "translation_linear",
+            "translation_delta",
+            "rotation_linear",
+            "rotation_delta",
+            "robot_translation_cost",
+            "robot_rotation_cost",
+            "dt_user",
+            "max_belief",
+            "taper_distance",
+            "taper_angle",
+        )
+        non_negative = ("translation_constant", "rotation_constant", "rotation_weight")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "fix_magnitude":
+                if not isinstance(value, bool | np.bool_):
+                    raise InvalidInputError(
+                        f"hindsight fix_magnitude: expected a bool, got {value!r}"
+                    )
+                continue
+            if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+                raise InvalidInputError(f"hindsight {f.name}: expected a number, got {value!r}")
+            if not np.isfinite(float(value)):
+                raise InvalidInputError(
+                    f"hindsight {f.name}: expected a finite number, got {value}"
+                )
+            if f.name in positive and value <= 0:
+                raise InvalidInputError(f"hindsight {f.name}: expected > 0, got {value}")
+            if f.name in non_negative and value < 0:
+                raise InvalidInputError(f"hindsight {f.name}: expected >= 0, got {value}")
+        if self.max_belief > 1.0:
+            raise InvalidInputError(f"hindsight max_belief: expected <= 1, got {self.max_belief}")
+        if not 0.0 <= self.blend_margin < 1.0:
+            raise InvalidInputError(
+                f"hindsight blend_margin: expected a value in [0, 1), got {self.blend_margin}"
+            )
+
+    @classmethod
+    def preset(cls, name: PresetName) -> HindsightParams:
+        """One of the two published setups.
+
+        Parameters
+        ----------
+        name : {"additive", "fixed-magnitude"}
+            ``additive``: assistance always added to the user's twist (``L=2.25,
+            delta=0.07, c=0.2, L_r=0.20, delta_r=pi/32, c_r=0.01, w_r=0.07``, robot cost
+            multipliers 40 and 0.05, no rescale). ``fixed-magnitude``: the executed twist
+            is rescaled to the user's magnitude (``L=1.55, delta=0.11, c=0.2, L_r=0.20,
+            delta_r=pi/72, c_r=0.3, w_r=0.20``, multipliers 14 and 0.05).
+
+        Returns
+        -------
+        HindsightParams
+        """
+        if name == "fixed-magnitude":
+            return cls()
+        if name == "additive":
+            return cls(
+                translation_linear=2.25,
+                translation_delta=0.07,
+                translation_constant=0.2,
+                rotation_linear=0.20,
+                rotation_delta=np.pi / 32.0,
+                rotation_constant=0.01,
+                rotation_weight=0.07,
+                robot_translation_cost=40.0,
+                robot_rotation_cost=0.05,
+                fix_magnitude=False,
+            )
+        raise InvalidInputError(
+            f"hindsight preset: expected 'additive' or 'fixed-magnitude', got {name!r}"
+        )
+
+    def replace(self, **overrides: Any) -> HindsightParams:
+        """Return a copy with some fields changed.
+
+        Raises
+        ------
+        InvalidInputError
+            If a name is not a field (the message lists the valid names) or a value is
+            out of range.
+        """
+        valid = [f.name for f in fields(self)]
+        unknown = sorted(set(overrides) - set(valid))
+        if unknown:
+            raise InvalidInputError(
+                f"hindsight parameters: unknown name(s) {', '.join(unknown)}; "
+                f"valid names are {', '.join(valid)}"
+            )
+        return _dc_replace(self, **overrides)
+
+
+def huber_value(d: npt.ArrayLike, linear: float, delta: float, constant: float) -> np.ndarray:
+    """Huber-like value of a distance: quadratic within ``delta``, linear beyond.
+
+    Parameters
+    ----------
+    d : array-like, shape (...)
+        Distances (m or rad), ``>= 0``.
+    linear, delta, constant : float
+        ``L``, ``delta`` and ``c``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        ``L/(2 delta) d^2 + c d`` for ``d <= delta``, else ``(L + c) d - L delta / 2``
+        (continuous with a continuous slope at ``delta``).
+    """
+    d = np.asarray(d, dtype=float)
+    near = linear / (2.0 * delta) * d * d + constant * d
+    far = (linear + constant) * d - 0.5 * linear * delta
+    return np.where(d <= delta, near, far)
+
+
+def huber_slope(d: npt.ArrayLike, linear: float, delta: float, constant: float) -> np.ndarray:
+    """Slope of :func:`huber_value`: its derivative with respect to the distance.
+
+    Parameters
+    ----------
+    d : array-like, shape (...)
+        Distances (m or rad), ``>= 0``.
+    linear, delta, constant : float
+        ``L``, ``delta`` and ``c``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        ``L/delta d + c`` for ``d <= delta``, else ``L + c``.
+    """
+    d = np.asarray(d, dtype=float)
+    return np.where(d <= delta, linear / delta * d + constant, linear + constant)
+
+
+def huber_cost(
+    d: npt.ArrayLike, linear: float, delta: float, constant: float, dt: float
+) -> np.ndarray:
+    """Cost of applying an action for ``dt`` at distance ``d``: ``dt * H'(d)``.
+
+    Parameters
+    ----------
+    d : array-like, shape (...)
+        Distances (m or rad), ``>= 0``.
+    linear, delta, constant : float
+        ``L``, ``delta`` and ``c``.
+    dt : float
+        Duration of the action, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+    """
+    return dt * huber_slope(d, linear, delta, constant)
+
+
+def clip_top_belief(log_belief: npt.ArrayLike, max_belief: float) -> np.ndarray:
+    """Cap the top belief at ``max_belief`` and spread the excess evenly over the others.
+
+    Parameters
+    ----------
+    log_belief : array-like, shape (n,)
+        Normalised log-beliefs.
+    max_belief : float
+        The cap, in ``(0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Normalised log-beliefs; unchanged when ``n == 1`` or the top one is below the cap.
+    """
+    lb = np.array(log_belief, dtype=float)
+    top = int(np.argmax(lb))
+    if lb.size <= 1 or lb[top] <= np.log(max_belief):
+        return lb
+    share = (np.exp(lb[top]) - max_belief) / (lb.size - 1)
+    # log(p + share) without leaving log space, so beliefs that underflow stay finite.
+    lb = np.logaddexp(lb, np.log(share)) if share > 0 else lb
+    lb[top] = np.log(max_belief)
+    return lb
+
+
+@dataclass(frozen=True, eq=False)
+class HindsightEvaluation:
+    """The model's quantities for every goal at one step.
+
+    Attributes
+    ----------
+    value : numpy.ndarray, shape (n_goals,)
+        ``V_g(x)`` of the goal's selected target.
+    qvalue : numpy.ndarray, shape (n_goals,)
+        ``Q_g(x, u_h) = C(x) + V(x')`` of that target.
+    target : numpy.ndarray of int, shape (n_goals,)
+        Index of the selected target (smallest ``V(x)``) in the goal's target list.
+    assistance : numpy.ndarray, shape (n_goals, m)
+        Assistive twist ``a_g`` per goal, m/s and rad/s: ``(vx, vy, vz, wx, wy, wz)`` for
+        poses with orientation, else the ``n`` linear axes.
+    """
+
+    value: np.ndarray
+    qvalue: np.ndarray
+    target: np.ndarray
+    assistance: np.ndarray
+
+
+class HindsightModel:
+    """Values, Q-values and assistance of every goal, from its target poses.
+
+    Parameters
+    ----------
+    goals : sequence of Goal
+        The candidate goals, at least one.
+    pose : Pose
+        A pose of the robot: fixes the dimension and whether rotation terms are used.
+    params : HindsightParams, optional
+    targets : callable, optional
+        ``Goal -> sequence of Pose``, the target end-effector poses of a goal (default:
+        the goal's own pose). A target's orientation counts only when the robot's pose has
+        one too.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no goal, a goal has no target or a target's dimension differs from
+        the pose's.
+    """
+
+    def __init__(
+        self,
+        goals: Sequence[Goal],
+        pose: Pose,
+        params: HindsightParams | None = None,
+        targets: TargetsFn | None = None,
+    ) -> None:
+        self.params = HindsightParams() if params is None else params
+        self.dim = pose.dim
+        self.rotation = pose.has_orientation
+        per_goal = resolve_targets(goals, pose, targets)
+        n_max = max(len(p) for p in per_goal)
+        # Goals padded to the same number of targets; padded slots never win the argmin.
+        self._valid = np.array([[j < len(p) for j in range(n_max)] for p in per_goal])
+        padded = [p + [p[0]] * (n_max - len(p)) for p in per_goal]
+        self._position = np.array([[t.position for t in p] for p in padded])
+        self._quaternion = np.array([[t.quaternion for t in p] for p in padded])
+        self._oriented = np.array(
+            [[self.rotation and t.has_orientation for t in p] for p in padded]
+        )
+
+    @property
+    def n_goals(self) -> int:
+        """Number of candidate goals."""
+        return int(self._valid.shape[0])
+
+    @property
+    def size(self) -> int:
+        """Number of command / twist axes: 6 with orientation, else the dimension."""
+        return command_size(self.dim, self.rotation)
+
+    def evaluate(self, pose: Pose, twist: npt.ArrayLike) -> HindsightEvaluation:
+        """Evaluate every goal at ``pose`` for the user's ``twist``.
+
+        Parameters
+        ----------
+        pose : Pose
+            The robot's pose, of the model's dimension and orientation presence.
+        twist : array-like, shape (m,)
+            The user's twist, m/s and rad/s (``m`` = :attr:`size`).
+
+        Returns
+        -------
+        HindsightEvaluation
+        """
+        self.check_pose(pose)
+        p = self.params
+        v = finite_array(twist, "user twist", (self.size,))
+        x = pose.position
+        x_next = x + p.dt_user * v[: self.dim]
+        diff_now = x - self._position
+        diff_next = x_next - self._position
+        d_now = np.linalg.norm(diff_now, axis=-1)
+        d_next = np.linalg.norm(diff_next, axis=-1)
+        trans = (p.translation_linear, p.translation_delta, p.translation_constant)
+        value_now = huber_value(d_now, *trans)
+        value_next = huber_value(d_next, *trans)
+        cost = huber_cost(d_now, *trans, p.dt_user)
+        slope = huber_slope(d_next, *trans)
+        # -grad V(x') with the linear taper near the target: diff / max(d, taper) equals
+        # diff / d far away and (diff / d) * (d / taper) within the taper, and stays finite
+        # at d = 0.
+        assist_lin = -(slope / p.robot_translation_cost)[..., None] * (
+            diff_next / np.maximum(d_next, p.taper_distance)[..., None]
+        )
+        assist = assist_lin
+        if self.rotation:
+            q = pose.quaternion
+            q_next = quat_multiply(quat_exp(0.5 * p.dt_user * v[3:]), q)
+            rot = (p.rotation_linear, p.rotation_delta, p.rotation_constant)
+            # Rotation vectors (world frame) from the pose to each target, shortest arc.
+            r_now = 2.0 * quat_log(quat_multiply(self._quaternion, quat_conjugate(q)))
+            r_next = 2.0 * quat_log(quat_multiply(self._quaternion, quat_conjugate(q_next)))
+            a_now = np.linalg.norm(r_now, axis=-1)
+            a_next = np.linalg.norm(r_next, axis=-1)
+            w = np.where(self._oriented, p.rotation_weight, 0.0)
+            value_now = value_now + w * huber_value(a_now, *rot)
+            value_next = value_next + w * huber_value(a_next, *rot)
+            cost = cost + w * huber_cost(a_now, *rot, p.dt_user)
+            rot_slope = w * huber_slope(a_next, *rot) / p.robot_rotation_cost
+            assist_rot = rot_slope[..., None] * (
+                r_next / np.maximum(a_next, p.taper_angle)[..., None]
+            )
+            assist = np.concatenate([assist_lin, assist_rot], axis=-1)
+        masked = np.where(self._valid, value_now, np.inf)
+        best = np.argmin(masked, axis=1)
+        rows = np.arange(self.n_goals)
+        return HindsightEvaluation(
+            value=value_now[rows, best],
+            qvalue=(cost + value_next)[rows, best],
+            target=best,
+            assistance=assist[rows, best],
+        )
+
+    def check_pose(self, pose: Pose) -> None:
+        """Refuse a pose whose dimension or orientation presence differs from the model's."""
+        if pose.dim != self.dim or pose.has_orientation != self.rotation:
+            raise InvalidInputError(
+                f"hindsight: pose is {pose.dim}-D "
+                f"{'with' if pose.has_orientation else 'without'} orientation, expected "
+                f"{self.dim}-D {'with' if self.rotation else 'without'} (as at reset)"
+            )
+
+
+class HindsightPredictor:
+    """Goal belief of the hindsight-optimization method.
+
+    Each call of :meth:`update` (one control tick) adds ``-(Q_g - V_g)`` to the
+    log-belief of every goal, normalises with log-sum-exp and clips the top belief at
+    ``params.max_belief``, as the published implementation does. The update is per tick
+    (the look-ahead is ``params.dt_user`` whatever the period), so the belief's rate per
+    second depends on the control rate; the published system ran at 40 Hz.
+
+    Parameters
+    ----------
+    params : HindsightParams, optional
+        Defaults to the ``fixed-magnitude`` preset.
+    scale : CommandScale, optional
+        Maps the user's command to a twist.
+    targets : callable, optional
+        ``Goal -> sequence of Pose``; default: the goal's pose.
+    """
+
+    def __init__(
+        self,
+        params: HindsightParams | None = None,
+        scale: CommandScale | None = None,
+        targets: TargetsFn | None = None,
+    ) -> None:
+        self.params = HindsightParams() if params is None else params
+        self.scale = CommandScale() if scale is None else scale
+        self._targets = targets
+        self._model: HindsightModel | None = None
+        self._belief: LogBelief | None = None
+        self._goals: tuple[Goal, ...] = ()
+        self._last: HindsightEvaluation | None = None
+
+    def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
+        """Start over with a uniform belief over ``goals`` from ``pose``."""
+        self._model = HindsightModel(goals, pose, self.params, self._targets)
+        self._belief = LogBelief(len(goals))
+        self._goals = tuple(goals)
+        self._last = None
+
+    @property
+    def goals(self) -> tuple[Goal, ...]:
+        """The current candidate goals."""
+        return self._goals
+
+    @property
+    def belief(self) -> np.ndarray:
+        """Current belief over the goals, shape (n_goals,)."""
+        return self._require()[1].probabilities
+
+    @property
+    def evaluation(self) -> HindsightEvaluation | None:
+        """What the last :meth:`update` computed (``None`` before the first)."""
+        return self._last
+
+    def update(self, pose: Pose, command: np.ndarray, dt: float) -> np.ndarray:
+        """Update the belief with one tick of user input.
+
+        Parameters
+        ----------
+        pose : Pose
+            The robot's pose.
+        command : numpy.ndarray, shape (m,)
+            The user's command, command space.
+        dt : float
+            Control period, s (validated; the update itself is per tick).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_goals,)
+            The belief after the update.
+        """
+        model, belief = self._require()
+        model.check_pose(pose)
+        u = validate_step(pose, command, dt, model.size)
+        ev = model.evaluate(pose, self.scale.to_twist(u))
+        belief.set_log(belief.log - (ev.qvalue - ev.value))
+        belief.set_log(clip_top_belief(belief.log, self.params.max_belief))
+        self._last = ev
+        return belief.probabilities
+
+    def _require(self) -> tuple[HindsightModel, LogBelief]:
+        if self._model is None or self._belief is None:
+            raise InvalidInputError("hindsight predictor: call reset(goals, pose) first")
+        return self._model, self._belief

@@ -1,0 +1,242 @@
+"""DMP goal prediction, arbitration, blending and the DMP controller (Algorithm 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfdassist.assist import (
+    DMPAssistConfig,
+    DMPController,
+    Goal,
+    LinearArbitration,
+    SigmoidArbitration,
+    blend,
+)
+from lfdassist.command import CommandScale
+from lfdassist.dmp import Skill
+from lfdassist.errors import InvalidInputError
+from lfdassist.predict import DMPCosinePredictor, LogBelief, angle_costs
+from lfdassist.spatial import Pose, quat_exp, quat_multiply
+
+DT = 0.01
+
+
+def test_angle_costs_known_cases() -> None:
+    u = np.array([1.0, 0.0, 0.0])
+    a = np.array([[2.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 0.0]])
+    costs = angle_costs(u, a)
+    assert costs == pytest.approx([0.0, np.pi, np.pi / 2, np.pi / 2])
+    masked = angle_costs(
+        np.array([1.0, 0, 0, 0, 0, 0]), np.array([[1.0, 0, 0, 0, 0, 5.0]]), np.repeat([1, 0], 3) > 0
+    )
+    assert masked == pytest.approx([0.0])
+
+
+def test_predictor_log_space_does_not_underflow() -> None:
+    predictor = DMPCosinePredictor(3)
+    u = np.array([1.0, 0.0])
+    a = np.array([[1.0, 0.1], [0.0, 1.0], [-1.0, 0.0]])
+    for _ in range(100_000):
+        predictor.update(u, a)
+    p = predictor.probabilities
+    assert np.all(np.isfinite(p))
+    assert p[0] == pytest.approx(1.0)
+    # The paper's product form would have underflowed to 0/0 long ago.
+    assert np.exp(-100_000 * angle_costs(u, a)[1] ** 2) == 0.0
+
+
+def test_belief_floor_option_bounds_ratios() -> None:
+    belief = LogBelief(2, floor=5.0)
+    belief.update([0.0, -100.0])
+    assert belief.log[1] - belief.log[0] == pytest.approx(-5.0)
+
+
+def test_linear_and_sigmoid_arbitration() -> None:
+    lin = LinearArbitration()
+    assert [lin(p) for p in (0.1, 0.2, 0.55, 0.9, 1.0)] == pytest.approx([0, 0, 0.5, 1, 1])
+    sig = SigmoidArbitration()
+    values = [sig(p) for p in np.linspace(0, 1, 11)]
+    assert np.all(np.diff(values) > 0)
+    assert sig(0.55) == pytest.approx(0.5)
+    with pytest.raises(InvalidInputError):
+        LinearArbitration(0.9, 0.2)
+
+
+def test_blend_preserves_the_user_norm_and_weights_directions() -> None:
+    u = np.array([0.6, 0.0, 0.0])
+    a = np.array([0.0, 0.05, 0.0])
+    assert np.allclose(blend(u, a, 0.0), u)
+    full = blend(u, a, 1.0)
+    assert np.allclose(full, [0.0, 0.6, 0.0])
+    half = blend(u, a, 0.5)
+    assert np.linalg.norm(half) == pytest.approx(0.6)
+    assert np.degrees(np.arctan2(half[1], half[0])) == pytest.approx(45.0)
+    literal = blend(u, a, 0.5, "literal")  # small u_a barely turns the command
+    assert np.linalg.norm(literal) == pytest.approx(0.6)
+    assert np.degrees(np.arctan2(literal[1], literal[0])) < 10.0
+    assert np.array_equal(blend(np.zeros(3), a, 1.0), np.zeros(3))
+    # Rescaling never pushes an axis past full deflection.
+    corner = blend(np.array([1.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), 1.0)
+    assert np.max(np.abs(corner)) <= 1.0
+
+
+def _drive(
+    controller: DMPController,
+    pose: Pose,
+    target: Pose,
+    seconds: float,
+    deflection: float = 0.6,
+) -> tuple[Pose, list]:  # type: ignore[type-arg]
+    """Push straight at ``target`` (translation mode) and integrate the executed twist."""
+    scale = CommandScale()
+    outputs = []
+    for _ in range(int(round(seconds / DT))):
+        delta = target.position - pose.position
+        command = np.zeros(6)
+        command[:3] = deflection * delta / max(np.linalg.norm(delta), 1e-9)
+        out = controller.step(pose, command, DT)
+        twist = scale.to_twist(out.executed)
+        pose = Pose(
+            pose.position + DT * twist[:3],
+            quat_multiply(quat_exp(0.5 * DT * twist[3:]), pose.quaternion),
+        )
+        outputs.append(out)
+    return pose, outputs
+
+
+@pytest.mark.parametrize("intended", [0, 1, 2])
+def test_belief_converges_to_the_goal_the_user_drives_to(reach_skill: Skill, scene, intended: int) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    target = controller.goal_poses[intended]
+    _, outputs = _drive(controller, start, target, 3.0)
+    final = outputs[-1]
+    assert final.goal == intended
+    assert final.goal_name == goals[intended].name
+    assert final.belief[intended] > 0.99
+    assert final.alpha == pytest.approx(1.0)
+    tail = np.array([o.goal for o in outputs[-100:]])
+    assert np.all(tail == intended)
+
+
+def test_belief_switches_when_the_user_changes_goal(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    pose, first = _drive(controller, start, controller.goal_poses[1], 1.0)
+    assert first[-1].goal == 1
+    _, second = _drive(controller, pose, controller.goal_poses[2], 4.0)
+    switched = [k for k, o in enumerate(second) if o.goal == 2]
+    assert switched, "belief never moved to the new goal"
+    assert switched[0] * DT < 2.0
+    assert second[-1].goal == 2
+    assert second[-1].belief[2] > 0.99
+
+
+def test_zero_input_gives_zero_output_and_keeps_belief(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    pose, outputs = _drive(controller, start, controller.goal_poses[0], 0.5)
+    before = outputs[-1].belief
+    for _ in range(50):
+        out = controller.step(pose, np.zeros(6), DT)
+        assert np.array_equal(out.executed, np.zeros(6))
+        assert np.allclose(out.belief, before)
+
+
+def test_executed_command_keeps_the_user_magnitude(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    _, outputs = _drive(controller, start, controller.goal_poses[0], 2.0, deflection=0.4)
+    norms = np.array([np.linalg.norm(o.executed) for o in outputs])
+    assert norms == pytest.approx(0.4)
+    # With full assistance the robot also rotates, although the user only translates.
+    assert np.linalg.norm(outputs[-1].executed[3:]) > 0.01
+
+
+def test_pause_over_one_second_restarts_phase_from_current_pose(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    pose, _ = _drive(controller, start, controller.goal_poses[0], 2.0)
+    phase_before = controller.phases
+    assert np.all(phase_before < 0.5)
+    belief_before = controller.belief
+    for _ in range(90):  # 0.9 s: no restart
+        controller.step(pose, np.zeros(6), DT)
+    _drive(controller, pose, controller.goal_poses[0], DT)
+    assert np.all(controller.phases < 0.5)
+    for _ in range(110):  # 1.1 s: restart
+        controller.step(pose, np.zeros(6), DT)
+    _drive(controller, pose, controller.goal_poses[0], DT)
+    expected = np.exp(-reach_skill.dmp.position.gains.alpha_x * DT / (DT + reach_skill.duration))
+    assert controller.phases == pytest.approx(expected, abs=1e-3)
+    assert np.allclose(controller.belief, belief_before, atol=1e-3) or controller.belief[0] > 0.99
+
+
+def test_pause_can_reset_the_belief_when_asked(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill, DMPAssistConfig(keep_belief_on_pause=False))
+    controller.reset(goals, start)
+    pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
+    assert controller.belief[0] > 0.9
+    for _ in range(110):
+        controller.step(pose, np.zeros(6), DT)
+    assert controller.belief == pytest.approx(np.full(3, 1 / 3))
+
+
+def test_at_goal_and_goal_tolerance(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    assert not controller.at_goal(start)
+    _, outputs = _drive(controller, start, controller.goal_poses[0], 3.0)
+    assert outputs[-1].goal == 0
+    goal = controller.goal_poses[0]
+    assert controller.at_goal(goal)
+    assert controller.at_goal(Pose(goal.position + [0.015, 0.0, 0.0], goal.orientation))
+    assert not controller.at_goal(Pose(goal.position + [0.025, 0.0, 0.0], goal.orientation))
+
+
+def test_position_only_2d_problem() -> None:
+    """LASA-like planar skill: goals and commands without orientation."""
+    from lfdassist.dmp import fit_skill
+    from lfdassist.io import Trajectory
+
+    t = np.linspace(0.0, 2.0, 201)
+    s = t / 2.0
+    demo = Trajectory(t, np.stack([0.3 * s, 0.1 * np.sin(np.pi * s)], axis=1))
+    skill = fit_skill([demo], n_basis=20)
+    goals = [Goal("a", Pose([0.3, 0.0])), Goal("b", Pose([0.0, 0.3])), Goal("c", Pose([-0.3, 0.0]))]
+    controller = DMPController(skill)
+    controller.reset(goals, Pose([0.0, 0.0]))
+    pose = Pose([0.0, 0.0])
+    for _ in range(200):
+        out = controller.step(pose, np.array([0.0, 0.5]), DT)
+        pose = Pose(pose.position + DT * 0.2 * out.executed)
+    assert out.goal_name == "b"
+    assert out.executed.shape == (2,)
+
+
+def test_bad_step_inputs_are_refused(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    with pytest.raises(InvalidInputError, match="reset"):
+        controller.step(start, np.zeros(6), DT)
+    controller.reset(goals, start)
+    with pytest.raises(InvalidInputError, match="NaN"):
+        controller.step(start, np.array([np.nan, 0, 0, 0, 0, 0]), DT)
+    with pytest.raises(InvalidInputError, match="shape"):
+        controller.step(start, np.zeros(3), DT)
+    with pytest.raises(InvalidInputError, match=r"\[-1, 1\]"):
+        controller.step(start, np.array([2.0, 0, 0, 0, 0, 0]), DT)
+    with pytest.raises(InvalidInputError, match="dt"):
+        controller.step(start, np.zeros(6), float("inf"))
+    with pytest.raises(InvalidInputError, match="orientation"):
+        controller.step(Pose(start.position), np.zeros(6), DT)
+    with pytest.raises(InvalidInputError, match="at least one"):
+        controller.reset([], start)
