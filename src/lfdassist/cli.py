@@ -134,7 +134,13 @@ def predict(
     goals: Annotated[Path, typer.Option(help="Candidate goals (JSON).")],
     log: Annotated[Path, typer.Option(help="Recorded log with poses and user twist vx..wz.")],
     out: Annotated[Path, typer.Option("--out", help="Prediction table (CSV or Parquet).")],
-    skill: Annotated[Path | None, typer.Option(help="Skill file (method dmp).")] = None,
+    skill: Annotated[
+        Path | None,
+        typer.Option(help="Skill file: needed by dmp; gives the other methods its goal poses."),
+    ] = None,
+    preset: Annotated[
+        str | None, typer.Option(help="Hindsight constants: fixed-magnitude or additive.")
+    ] = None,
     param: Annotated[
         list[str] | None, typer.Option(help="Override a parameter: NAME=VALUE (repeatable).")
     ] = None,
@@ -143,6 +149,10 @@ def predict(
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
     params = _parse_params(param)
+    if preset is not None:
+        if method != "hindsight":
+            raise InvalidInputError("--preset applies to --method hindsight only")
+        params["preset"] = preset
     scale = CommandScale(linear_scale, angular_scale)
     loaded = Skill.load(skill) if skill is not None else None
     controller = make_controller(method, loaded, params, scale)
@@ -189,26 +199,26 @@ def demo() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: run the tool, turning lfdassist errors into one line and exit code 2."""
+    """Run the tool; lfdassist errors become one line on stderr and exit code 2.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code (usage errors: 2, as click reports them).
+    """
     try:
-        app(args=argv, standalone_mode=False)
+        app(args=argv, prog_name="lfdassist")
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except LfdassistError as exc:
         typer.echo(f"lfdassist: error: {exc}", err=True)
         return 2
-    except typer.Exit as exc:
-        return int(exc.exit_code or 0)
-    except (typer.Abort, KeyboardInterrupt):
-        typer.echo("lfdassist: aborted", err=True)
-        return 130
-    except Exception as exc:  # click's usage errors
-        import click
-
-        if isinstance(exc, click.ClickException):
-            exc.show()
-            return exc.exit_code
-        raise
     return 0
-
 
 
 def run() -> None:

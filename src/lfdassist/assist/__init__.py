@@ -3,9 +3,13 @@
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
 from lfdassist.assist._base import ControlOutput, Controller, Goal, validate_step
 from lfdassist.assist._blend import BlendMode, blend
+from lfdassist.assist._direct import DirectController, GoalPredictor
 from lfdassist.assist._dmp import CompareMode, DMPAssistConfig, DMPController
+from lfdassist.assist._factory import CONTROLLERS, make_controller
+from lfdassist.assist._hindsight import HindsightController
 
 __all__ = [
+    "CONTROLLERS",
     "Arbitration",
     "BlendMode",
     "CompareMode",
@@ -13,9 +17,13 @@ __all__ = [
     "Controller",
     "DMPAssistConfig",
     "DMPController",
+    "DirectController",
     "Goal",
+    "GoalPredictor",
+    "HindsightController",
     "LinearArbitration",
     "SigmoidArbitration",
     "blend",
+    "make_controller",
     "validate_step",
 ]

@@ -11,11 +11,16 @@ from dataclasses import fields, replace
 from typing import Any
 
 from lfdassist.assist._arbitration import LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import Controller
+from lfdassist.assist._base import Controller, Goal
+from lfdassist.assist._direct import DirectController
 from lfdassist.assist._dmp import DMPAssistConfig, DMPController
+from lfdassist.assist._hindsight import HindsightController
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
+from lfdassist.predict._distance import DistancePredictor
+from lfdassist.predict._hindsight import HindsightParams, TargetsFn
+from lfdassist.spatial import Pose
 
 __all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller", "parse_value"]
 
@@ -83,10 +88,62 @@ def _make_dmp(skill: Skill | None, params: Mapping[str, Any], scale: CommandScal
     return DMPController(skill, dmp_config_from_params(params, scale))
 
 
+def _skill_targets(skill: Skill | None) -> TargetsFn | None:
+    """With a skill, a goal's target is the skill's end-effector goal at that object."""
+    if skill is None:
+        return None
+
+    def targets(goal: Goal) -> list[Pose]:
+        return [skill.goal_for(goal.pose)]
+
+    return targets
+
+
+def _make_hindsight(
+    skill: Skill | None, params: Mapping[str, Any], scale: CommandScale
+) -> Controller:
+    rest = dict(params)
+    preset = str(rest.pop("preset", "fixed-magnitude"))
+    policy = str(rest.pop("policy", "hindsight"))
+    constants = HindsightParams.preset(preset).replace(**rest)  # type: ignore[arg-type]
+    return HindsightController(constants, policy, scale, _skill_targets(skill))  # type: ignore[arg-type]
+
+
+def _make_distance(
+    skill: Skill | None, params: Mapping[str, Any], scale: CommandScale
+) -> Controller:
+    del scale
+    unknown = set(params) - {"temperature", "rho"}
+    if unknown:
+        raise InvalidInputError(
+            f"distance parameter {sorted(unknown)[0]!r} is unknown; valid names: rho, temperature"
+        )
+    predictor = DistancePredictor(**{k: float(v) for k, v in params.items()}, targets=_skill_targets(skill))
+    return DirectController(predictor)
+
+
+def _make_direct(skill: Skill | None, params: Mapping[str, Any], scale: CommandScale) -> Controller:
+    del skill, scale
+    if params:
+        raise InvalidInputError(f"method 'direct' takes no parameters, got {sorted(params)}")
+    return DirectController()
+
+
 CONTROLLERS: dict[str, Callable[[Skill | None, Mapping[str, Any], CommandScale], Controller]] = {
+    "direct": _make_direct,
+    "distance": _make_distance,
     "dmp": _make_dmp,
+    "hindsight": _make_hindsight,
 }
-"""Controller constructors by method name: ``(skill, params, scale) -> Controller``."""
+"""Controller constructors by method name: ``(skill, params, scale) -> Controller``.
+
+``dmp``: the paper's method (needs a skill). ``hindsight``: Javdani et al.'s hindsight
+optimization (``preset`` = ``fixed-magnitude`` or ``additive``, ``policy`` = ``hindsight`` or
+``blend``, and any :class:`~lfdassist.predict.HindsightParams` field). ``distance``: direct
+control that reports the nearest-goal belief. ``direct``: direct control. With a skill, the
+hindsight and distance methods target the skill's end-effector goal at each object, so all
+methods aim at the same poses.
+"""
 
 
 def make_controller(

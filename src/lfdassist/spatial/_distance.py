@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from lfdassist.errors import InvalidInputError
 from lfdassist.spatial._pose import Pose
 from lfdassist.spatial._quaternion import quat_angle
 
@@ -41,7 +42,15 @@ def pose_distances(
     numpy.ndarray, shape (...)
         Distances in m.
     """
-    dp = np.asarray(p_a, dtype=float) - np.asarray(p_b, dtype=float)
+    a = np.asarray(p_a, dtype=float)
+    b = np.asarray(p_b, dtype=float)
+    if a.shape[-1:] != b.shape[-1:]:
+        raise InvalidInputError(
+            f"pose distance: positions of different dimension, {a.shape[-1:]} and {b.shape[-1:]}"
+        )
+    if not (np.isfinite(rho) and rho >= 0):
+        raise InvalidInputError(f"pose distance: rho must be a finite number >= 0 m/rad, got {rho}")
+    dp = a - b
     d2 = np.sum(dp * dp, axis=-1)
     if q_a is not None and q_b is not None:
         d2 = d2 + (rho * quat_angle(q_a, q_b)) ** 2

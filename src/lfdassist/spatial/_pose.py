@@ -86,6 +86,9 @@ class Pose:
             when ``other`` has one.
         """
         self._check_frame(other)
+        if self.orientation is None:
+            pos = self.position + other.position
+            return Pose(pos, other.orientation)
         pos = self.position + quat_rotate(self.quaternion, other.position)
         if other.orientation is None:
             return Pose(pos)
@@ -97,6 +100,8 @@ class Pose:
         ``frame.compose(self.relative_to(frame))`` equals ``self``.
         """
         frame._check_frame(self)
+        if frame.orientation is None:
+            return Pose(self.position - frame.position, self.orientation)
         inv = quat_conjugate(frame.quaternion)
         pos = quat_rotate(inv, self.position - frame.position)
         if self.orientation is None:
