@@ -20,8 +20,9 @@ def scene():  # type: ignore[no-untyped-def]
     return demo_scene()
 
 
-def lift_move_lower(start: np.ndarray, goal: np.ndarray, lift: float = 0.1, n: int = 301,
-                    duration: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+def lift_move_lower(
+    start: np.ndarray, goal: np.ndarray, lift: float = 0.1, n: int = 301, duration: float = 3.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Position-only min-jerk reach with a vertical bump, shape (n,), (n, 3)."""
     t = np.linspace(0.0, duration, n)
     s = t / duration

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import lift_move_lower
 from scipy.spatial.transform import Rotation
 
+from conftest import lift_move_lower
 from lfdassist.dmp import PoseDMP, PositionDMP, QuaternionDMP, Skill, fit_skill
 from lfdassist.dmp._generalisation import vertical_rotation
 from lfdassist.errors import InvalidInputError, SkillFileError
@@ -149,7 +149,7 @@ def test_step_matches_rollout() -> None:
     worst = 0.0
     for k in range(0, times.size - 1, 17):
         x_mid = np.exp(-alpha_x * (times[k] + 0.5 * dt) / dmp.tau)
-        y1, v1 = dmp.step(path[k], vel[k], x_mid, dt, y[0], y[-1])
+        y1, _ = dmp.step(path[k], vel[k], x_mid, dt, y[0], y[-1])
         worst = max(worst, float(np.linalg.norm(y1 - path[k + 1])))
     assert worst < 1e-6
 
@@ -170,7 +170,7 @@ def test_quaternion_dmp_reaches_goal_from_sign_flipped_demos() -> None:
     flipped = QuaternionDMP.fit([(t, q_flipped)], n_basis=30)
     clean = QuaternionDMP.fit([(t, q_clean)], n_basis=30)
     assert np.allclose(flipped.weights, clean.weights, atol=1e-9)
-    _, q_hat, w_hat = flipped.rollout(q_clean[0], q_clean[-1], dt=0.01)
+    _, q_hat, _ = flipped.rollout(q_clean[0], q_clean[-1], dt=0.01)
     assert np.max(quat_angle(q_hat, q_clean)) < 5e-3
     assert quat_angle(q_hat[-1], q_clean[-1]) < 5e-3
     new_goal = Rotation.from_rotvec([0.5, 0.2, -0.3]).as_quat()

@@ -91,7 +91,7 @@ def _drive(
     """Push straight at ``target`` (translation mode) and integrate the executed twist."""
     scale = CommandScale()
     outputs = []
-    for _ in range(int(round(seconds / DT))):
+    for _ in range(round(seconds / DT)):
         delta = target.position - pose.position
         command = np.zeros(6)
         command[:3] = deflection * delta / max(np.linalg.norm(delta), 1e-9)
@@ -106,7 +106,9 @@ def _drive(
 
 
 @pytest.mark.parametrize("intended", [0, 1, 2])
-def test_belief_converges_to_the_goal_the_user_drives_to(reach_skill: Skill, scene, intended: int) -> None:  # type: ignore[no-untyped-def]
+def test_belief_converges_to_the_goal_the_user_drives_to(
+    reach_skill: Skill, scene, intended: int
+) -> None:  # type: ignore[no-untyped-def]
     start, goals = scene
     controller = DMPController(reach_skill)
     controller.reset(goals, start)

@@ -48,7 +48,12 @@ def _finite(out) -> None:  # type: ignore[no-untyped-def]
     at_target=st.booleans(),
 )
 def test_controllers_never_return_nan(
-    reach_skill: Skill, method: str, start: Pose, goal_poses: list[Pose], steps, at_target: bool  # type: ignore[no-untyped-def]
+    reach_skill: Skill,
+    method: str,
+    start: Pose,
+    goal_poses: list[Pose],
+    steps,
+    at_target: bool,  # type: ignore[no-untyped-def]
 ) -> None:
     goals = [Goal(f"g{i}", p) for i, p in enumerate(goal_poses)]
     controller = make_controller(method, reach_skill if method == "dmp" else None)
@@ -93,7 +98,9 @@ def test_zero_assist_velocity_skill_is_finite(start: np.ndarray, steps: list[np.
     d0=arrays(np.float64, 4, elements=st.floats(0, 10)),
     elapsed=st.floats(0, 100),
 )
-def test_phase_estimate_is_finite_and_in_range(d: np.ndarray, d0: np.ndarray, elapsed: float) -> None:
+def test_phase_estimate_is_finite_and_in_range(
+    d: np.ndarray, d0: np.ndarray, elapsed: float
+) -> None:
     x = estimate_phase(d, d0, elapsed, 2.0)
     assert np.all(np.isfinite(x))
     assert np.all((x <= 1.0) & (x >= np.exp(-np.log(100.0)) - 1e-12))
@@ -102,7 +109,9 @@ def test_phase_estimate_is_finite_and_in_range(d: np.ndarray, d0: np.ndarray, el
 @pytest.mark.parametrize("method", sorted(CONTROLLERS))
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 @pytest.mark.parametrize("where", range(6))
-def test_nan_and_inf_commands_are_refused(reach_skill: Skill, scene, method: str, bad: float, where: int) -> None:  # type: ignore[no-untyped-def]
+def test_nan_and_inf_commands_are_refused(
+    reach_skill: Skill, scene, method: str, bad: float, where: int
+) -> None:  # type: ignore[no-untyped-def]
     start, goals = scene
     controller = make_controller(method, reach_skill if method == "dmp" else None)
     controller.reset(goals, start)

@@ -7,8 +7,8 @@ and direct-control baselines.
 
 from lfdassist.assist import (
     CONTROLLERS,
-    ControlOutput,
     Controller,
+    ControlOutput,
     DirectController,
     DMPAssistConfig,
     DMPController,

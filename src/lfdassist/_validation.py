@@ -8,7 +8,9 @@ import numpy.typing as npt
 from lfdassist.errors import InvalidInputError
 
 
-def finite_array(value: npt.ArrayLike, name: str, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+def finite_array(
+    value: npt.ArrayLike, name: str, shape: tuple[int | None, ...] | None = None
+) -> np.ndarray:
     """Return ``value`` as a float array, refusing NaN/Inf and wrong shapes.
 
     Parameters

@@ -32,9 +32,7 @@ def _min_jerk(s: np.ndarray) -> np.ndarray:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-GRASP_IN_OBJECT = Pose(
-    np.array([-0.06, 0.0, 0.06]), quat_exp(np.array([0.0, np.pi / 4, 0.0]))
-)
+GRASP_IN_OBJECT = Pose(np.array([-0.06, 0.0, 0.06]), quat_exp(np.array([0.0, np.pi / 4, 0.0])))
 """Grasp pose of the synthetic demonstrations in the object's frame: 6 cm behind and above
 its origin, the hand pitched 90 degrees (pointing forward)."""
 
@@ -62,7 +60,7 @@ def synthetic_reach(
     A demonstration with ``t``, ``position`` (N, 3), ``orientation`` (N, 4), ``target``.
     """
     goal = target.compose(GRASP_IN_OBJECT)
-    t = np.arange(int(round(duration / dt)) + 1) * dt
+    t = np.arange(round(duration / dt) + 1) * dt
     s = _min_jerk(t / duration)
     pos = start.position + s[:, None] * (goal.position - start.position)
     pos[:, 2] += lift * np.sin(np.pi * s)

@@ -63,7 +63,9 @@ class SigmoidArbitration:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.steepness) and self.steepness > 0):
-            raise InvalidInputError(f"sigmoid arbitration: steepness must be > 0, got {self.steepness}")
+            raise InvalidInputError(
+                f"sigmoid arbitration: steepness must be > 0, got {self.steepness}"
+            )
 
     def __call__(self, confidence: float) -> float:
         """Blending factor in ``(0, 1)``."""

@@ -15,7 +15,9 @@ BlendMode = Literal["direction", "literal"]
 _EPS = 1e-12
 
 
-def blend(user: np.ndarray, assistive: np.ndarray, alpha: float, mode: BlendMode = "direction") -> np.ndarray:
+def blend(
+    user: np.ndarray, assistive: np.ndarray, alpha: float, mode: BlendMode = "direction"
+) -> np.ndarray:
     """Blend ``u_r = (1 - alpha) u_h + alpha u_a`` and rescale to ``|u_h|``.
 
     Parameters

@@ -243,5 +243,7 @@ class DMPController:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""
         top = int(np.argmax(self._predictor.probabilities))
         target = self._targets[top]
-        d = pose_distances(pose.position, target.position, pose.orientation, target.orientation, self.config.rho)
+        d = pose_distances(
+            pose.position, target.position, pose.orientation, target.orientation, self.config.rho
+        )
         return bool(d < self.config.goal_tolerance)

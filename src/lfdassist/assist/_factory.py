@@ -118,7 +118,9 @@ def _make_distance(
         raise InvalidInputError(
             f"distance parameter {sorted(unknown)[0]!r} is unknown; valid names: rho, temperature"
         )
-    predictor = DistancePredictor(**{k: float(v) for k, v in params.items()}, targets=_skill_targets(skill))
+    predictor = DistancePredictor(
+        **{k: float(v) for k, v in params.items()}, targets=_skill_targets(skill)
+    )
     return DirectController(predictor)
 
 

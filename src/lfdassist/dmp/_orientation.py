@@ -10,7 +10,7 @@ recorded data do no harm.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -96,7 +96,7 @@ class QuaternionDMP:
     ref_start: np.ndarray
     ref_goal: np.ndarray
     mode: Mode = "similarity"
-    gains: DMPGains = DMPGains()
+    gains: DMPGains = field(default_factory=DMPGains)
 
     def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Forcing transform for a start and goal orientation (shape (4,) each), (3, 3)."""
@@ -186,7 +186,7 @@ class QuaternionDMP:
             raise InvalidInputError(f"duration: expected a positive number of s, got {duration}")
         start = normalize_quaternion(finite_array(start, "start orientation", (4,)))
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
-        n = int(round(tau / dt))
+        n = round(tau / dt)
         t = np.arange(n + 1) * dt
         transform = self.transform(start, goal)
         forces = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
@@ -228,8 +228,10 @@ class QuaternionDMP:
         checked = check_mode(mode)
         if not demos:
             raise InvalidInputError("fit: expected at least one demonstration")
-        seqs = [(np.asarray(t, dtype=float), smooth_sign_flips(normalize_quaternion(q)))
-                for t, q in demos]
+        seqs = [
+            (np.asarray(t, dtype=float), smooth_sign_flips(normalize_quaternion(q)))
+            for t, q in demos
+        ]
         starts = np.array([q[0] for _, q in seqs])
         goals = np.array([q[-1] for _, q in seqs])
         ref_start = mean_quaternion(starts)
@@ -256,4 +258,3 @@ class QuaternionDMP:
             durations.append(tau)
         weights = fit_forcing_weights(phases, targets, basis, regularization)
         return cls(weights, basis, float(np.mean(durations)), ref_start, ref_goal, checked, gains)
-

@@ -83,7 +83,9 @@ class PhaseEstimator:
         self, duration: float, alpha_x: float = DEFAULT_ALPHA_X, pause_limit: float = 1.0
     ) -> None:
         if not (np.isfinite(duration) and duration > 0):
-            raise InvalidInputError(f"phase: duration must be a positive number of s, got {duration}")
+            raise InvalidInputError(
+                f"phase: duration must be a positive number of s, got {duration}"
+            )
         if not (np.isfinite(pause_limit) and pause_limit > 0):
             raise InvalidInputError(f"phase: pause limit must be > 0 s, got {pause_limit}")
         self.duration = float(duration)

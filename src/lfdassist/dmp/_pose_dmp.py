@@ -192,12 +192,8 @@ class PoseDMP:
         checked = check_mode(mode)
         has_q = {q is not None for _, _, q in demos}
         if len(has_q) > 1:
-            raise InvalidInputError(
-                "fit: either every demonstration has orientations or none has"
-            )
-        position = PositionDMP.fit(
-            [(t, y) for t, y, _ in demos], n_basis, checked, gains
-        )
+            raise InvalidInputError("fit: either every demonstration has orientations or none has")
+        position = PositionDMP.fit([(t, y) for t, y, _ in demos], n_basis, checked, gains)
         if not demos or not has_q.pop():
             return cls(position)
         orientation = QuaternionDMP.fit(

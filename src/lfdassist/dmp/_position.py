@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -121,7 +121,7 @@ class PositionDMP:
     ref_start: np.ndarray
     ref_goal: np.ndarray
     mode: Mode = "similarity"
-    gains: DMPGains = DMPGains()
+    gains: DMPGains = field(default_factory=DMPGains)
 
     @property
     def dim(self) -> int:
@@ -229,7 +229,7 @@ class PositionDMP:
             raise InvalidInputError(f"dt: expected a positive number of s, got {dt}")
         start = finite_array(start, "start", (self.dim,))
         goal = finite_array(goal, "goal", (self.dim,))
-        n = int(round(tau / dt))
+        n = round(tau / dt)
         t = np.arange(n + 1) * dt
         transform = self.transform(start, goal)
         f_knots = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)

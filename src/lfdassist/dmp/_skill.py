@@ -109,7 +109,9 @@ class Skill:
         goal = target if self.goal_in_object is None else target.compose(self.goal_in_object)
         if not self.has_orientation:
             return Pose(goal.position)
-        orientation = goal.orientation if goal.orientation is not None else self.demo_goal.quaternion
+        orientation = (
+            goal.orientation if goal.orientation is not None else self.demo_goal.quaternion
+        )
         return Pose(goal.position, orientation)
 
     def to_dict(self) -> dict[str, Any]:
@@ -126,8 +128,12 @@ class Skill:
             "gains": {"alpha_z": gains.alpha_z, "beta_z": gains.beta_z, "alpha_x": gains.alpha_x},
             "basis": {"centers": pos.basis.centers.tolist(), "widths": pos.basis.widths.tolist()},
             "position": _dmp_dict(pos.weights, pos.ref_start, pos.ref_goal),
-            "orientation": None if ori is None else _dmp_dict(ori.weights, ori.ref_start, ori.ref_goal),
-            "goal_in_object": None if self.goal_in_object is None else _pose_dict(self.goal_in_object),
+            "orientation": None
+            if ori is None
+            else _dmp_dict(ori.weights, ori.ref_start, ori.ref_goal),
+            "goal_in_object": None
+            if self.goal_in_object is None
+            else _pose_dict(self.goal_in_object),
             "demo_start": _pose_dict(self.demo_start),
             "demo_goal": _pose_dict(self.demo_goal),
         }
@@ -155,7 +161,8 @@ class Skill:
             gains = DMPGains(float(g["alpha_z"]), float(g["beta_z"]), float(g["alpha_x"]))
             b = reader.get("basis", dict)
             basis = BasisFunctions(
-                reader.array(b, "basis.centers", "centers"), reader.array(b, "basis.widths", "widths")
+                reader.array(b, "basis.centers", "centers"),
+                reader.array(b, "basis.widths", "widths"),
             )
             tau = float(reader.get("duration", float))
             p = reader.get("position", dict)
@@ -294,9 +301,7 @@ def fit_skill(
         raise InvalidInputError("fit_skill: expected at least one demonstration")
     tgts = [d.target for d in demos] if targets is None else list(targets)
     if len(tgts) != len(demos):
-        raise InvalidInputError(
-            f"fit_skill: {len(demos)} demonstrations but {len(tgts)} targets"
-        )
+        raise InvalidInputError(f"fit_skill: {len(demos)} demonstrations but {len(tgts)} targets")
     if len({t is None for t in tgts}) > 1:
         raise InvalidInputError("fit_skill: either every demonstration has a target or none has")
     dmp = PoseDMP.fit([(d.t, d.position, d.orientation) for d in demos], n_basis, mode, gains)
@@ -304,7 +309,9 @@ def fit_skill(
     starts = [_pose_at(d, 0) for d in demos]
     goal_in_object = None
     if tgts[0] is not None:
-        goal_in_object = _mean_pose([f.relative_to(t) for f, t in zip(finals, tgts, strict=True) if t])
+        goal_in_object = _mean_pose(
+            [f.relative_to(t) for f, t in zip(finals, tgts, strict=True) if t]
+        )
     return Skill(dmp, goal_in_object, _mean_pose(starts), _mean_pose(finals), name)
 
 

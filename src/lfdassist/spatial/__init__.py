@@ -20,8 +20,8 @@ from lfdassist.spatial._quaternion import (
 __all__ = [
     "DEFAULT_RHO",
     "IDENTITY_QUATERNION",
-    "mean_quaternion",
     "Pose",
+    "mean_quaternion",
     "normalize_quaternion",
     "pose_distance",
     "pose_distances",

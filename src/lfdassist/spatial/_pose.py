@@ -20,7 +20,7 @@ from lfdassist.spatial._quaternion import (
 __all__ = ["Pose"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Pose:
     """A position in the base frame and an optional orientation.
 
@@ -37,21 +37,23 @@ class Pose:
     """
 
     position: np.ndarray
-    orientation: np.ndarray | None = None
+    orientation: np.ndarray | None
 
-    def __post_init__(self) -> None:
-        pos = finite_array(self.position, "pose position", (None,))
+    def __init__(self, position: npt.ArrayLike, orientation: npt.ArrayLike | None = None) -> None:
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "orientation", orientation)
+        pos = finite_array(position, "pose position", (None,))
         if pos.size == 0:
             raise InvalidInputError("pose position: expected at least one coordinate")
         pos.flags.writeable = False
         object.__setattr__(self, "position", pos)
-        if self.orientation is not None:
+        if orientation is not None:
             if pos.size != 3:
                 raise InvalidInputError(
                     f"pose: an orientation needs a 3-D position, got {pos.size}-D"
                 )
             quat = normalize_quaternion(
-                finite_array(self.orientation, "pose orientation", (4,)), "pose orientation"
+                finite_array(orientation, "pose orientation", (4,)), "pose orientation"
             )
             quat.flags.writeable = False
             object.__setattr__(self, "orientation", quat)

@@ -1,0 +1,118 @@
+"""Time of one control step of the DMP controller, against a 100 Hz control period.
+
+The skill is the built-in 6-DoF reach (``lfdassist.demo.learn_demo_skill``: position and
+quaternion DMP, 30 bases) and the scene has three candidate goals (bottle, cup, bowl). A
+scripted user pushes the joystick towards the bottle with 60 % deflection and direction
+noise, as in ``lfdassist.demo.run_demo``, and the pose is integrated from the executed
+command, so every timed step sees a fresh state: phase estimation, one pose-DMP step per
+goal, the belief update, arbitration and the blend. The pose integration and the user
+model are outside the timed region.
+
+Also timed: a step with zero input (no DMP is stepped; only the pause clock runs) and
+``PoseDMP.step`` alone (one goal's position and orientation DMP).
+
+Run: ``.venv/bin/python benchmarks/control_step.py``
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from lfdassist.assist import DMPController
+from lfdassist.command import CommandScale
+from lfdassist.demo import demo_scene, learn_demo_skill
+from lfdassist.spatial import Pose, quat_exp, quat_multiply
+
+DT = 0.01
+"""Control period, s (100 Hz)."""
+
+WARMUP = 200
+STEPS = 2000
+
+
+def report(label: str, samples: np.ndarray) -> None:
+    """Print statistics of per-call times ``samples`` (s)."""
+    us = 1e6 * samples
+    print(
+        f"{label:<34} {us.mean():8.1f} {np.median(us):8.1f} {np.percentile(us, 99):8.1f} "
+        f"{us.max():8.1f} {100 * us.mean() / (1e6 * DT):8.2f} "
+        f"{100 * np.percentile(us, 99) / (1e6 * DT):8.2f}"
+    )
+
+
+def user_command(rng: np.random.Generator, pose: Pose, target: Pose) -> np.ndarray:
+    """Translation command towards ``target``: 60 % deflection, slowing near it, noisy."""
+    delta = target.position - pose.position
+    dist = float(np.linalg.norm(delta))
+    direction = delta / max(dist, 1e-9) + rng.normal(0.0, 0.15, 3)
+    command = np.zeros(6)
+    command[:3] = 0.6 * max(0.1, min(1.0, dist / 0.05)) * direction / np.linalg.norm(direction)
+    return command
+
+
+def time_controller(zero_input: bool) -> np.ndarray:
+    """Per-step times (s) of ``DMPController.step`` over a scripted reach."""
+    rng = np.random.default_rng(0)
+    skill = learn_demo_skill()
+    start, goals = demo_scene()
+    controller = DMPController(skill)
+    controller.reset(goals, start)
+    target = controller.goal_poses[0]
+    scale = CommandScale()
+    pose = start
+    times = np.empty(WARMUP + STEPS)
+    for k in range(WARMUP + STEPS):
+        command = np.zeros(6) if zero_input else user_command(rng, pose, target)
+        begin = time.perf_counter()
+        out = controller.step(pose, command, DT)
+        times[k] = time.perf_counter() - begin
+        twist = scale.to_twist(out.executed)
+        rot = quat_exp(0.5 * DT * twist[3:])
+        pose = Pose(pose.position + DT * twist[:3], quat_multiply(rot, pose.quaternion))
+    return times[WARMUP:]
+
+
+def time_pose_dmp_step() -> np.ndarray:
+    """Per-call times (s) of ``PoseDMP.step`` for one goal, following its own output."""
+    skill = learn_demo_skill()
+    start, goals = demo_scene()
+    goal = skill.goal_for(goals[0].pose)
+    dmp = skill.dmp
+    pose, velocity = start, np.zeros(dmp.velocity_size)
+    alpha_x = dmp.position.gains.alpha_x
+    times = np.empty(WARMUP + STEPS)
+    n = WARMUP + STEPS
+    for k in range(n):
+        phase = float(np.exp(-alpha_x * k / n))
+        begin = time.perf_counter()
+        pose, velocity = dmp.step(pose, velocity, phase, DT, start, goal)
+        times[k] = time.perf_counter() - begin
+    return times[WARMUP:]
+
+
+def main() -> None:
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
+        f"{STEPS} timed calls after {WARMUP} warm-up calls; period {1e3 * DT:.0f} ms"
+    )
+    header = (
+        f"{'':<34} {'mean us':>8} {'median':>8} {'p99':>8} {'max':>8} {'mean %':>8} {'p99 %':>8}"
+    )
+    print(header)
+    print("-" * len(header))
+    cases: list[tuple[str, Callable[[], np.ndarray]]] = [
+        ("DMPController.step, 3 goals", lambda: time_controller(zero_input=False)),
+        ("DMPController.step, zero input", lambda: time_controller(zero_input=True)),
+        ("PoseDMP.step, 1 goal (6-DoF)", time_pose_dmp_step),
+    ]
+    for label, run in cases:
+        report(label, run())
+    print("% = share of the 10 ms control period")
+
+
+if __name__ == "__main__":
+    main()

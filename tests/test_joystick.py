@@ -1,0 +1,108 @@
+"""The Kinova joystick: mode cycling and axis mapping (DESIGN §7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lfdassist.assist._base import Goal
+from lfdassist.assist._direct import DirectController
+from lfdassist.errors import InvalidInputError
+from lfdassist.joystick._kinova import JoystickMode, KinovaJoystick
+from lfdassist.spatial import Pose
+
+AXES = np.array([0.3, -0.7, 0.5])  # left-right, front-back, twist
+
+
+def test_modes_cycle_on_button_presses() -> None:
+    joy = KinovaJoystick()
+    assert joy.mode is JoystickMode.TRANSLATION
+    modes = []
+    for _ in range(4):
+        out = joy.read(np.zeros(3), button=True)
+        assert out.switched
+        modes.append(out.mode)
+        assert not joy.read(np.zeros(3), button=False).switched
+    assert modes == [
+        JoystickMode.ROTATION,
+        JoystickMode.GRIPPER,
+        JoystickMode.TRANSLATION,
+        JoystickMode.ROTATION,
+    ]
+    assert joy.mode_switches == 4
+    joy.reset()
+    assert joy.mode_switches == 0 and joy.mode is JoystickMode.TRANSLATION
+
+
+def test_holding_the_button_switches_once() -> None:
+    joy = KinovaJoystick()
+    outs = [joy.read(AXES, button=True) for _ in range(5)]
+    assert [o.switched for o in outs] == [True, False, False, False, False]
+    assert joy.mode_switches == 1
+    np.testing.assert_array_equal(outs[0].command, 0.0)  # the press tick moves nothing
+    np.testing.assert_array_equal(outs[1].command, [0, 0, 0, *AXES])  # held: rotation mode
+
+
+def test_axis_mapping_per_mode() -> None:
+    joy = KinovaJoystick()
+    out = joy.read(AXES)
+    np.testing.assert_array_equal(out.command, [0.3, -0.7, 0.5, 0.0, 0.0, 0.0])
+    assert out.gripper == 0.0
+    joy.read(np.zeros(3), button=True)
+    out = joy.read(AXES)
+    np.testing.assert_array_equal(out.command, [0.0, 0.0, 0.0, 0.3, -0.7, 0.5])
+    joy.read(np.zeros(3), button=True)
+    joy.read(np.zeros(3))
+    out = joy.read(AXES)
+    assert out.mode is JoystickMode.GRIPPER
+    np.testing.assert_array_equal(out.command, 0.0)
+    assert out.gripper == 0.5  # the twist axis; positive closes
+
+
+def test_joystick_drives_direct_control() -> None:
+    joy = KinovaJoystick(JoystickMode.ROTATION)
+    ctrl = DirectController()
+    pose = Pose([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+    ctrl.reset([Goal("g", Pose([0.3, 0.0, 0.0]))], pose)
+    out = ctrl.step(pose, joy.read(AXES).command, 0.01)
+    np.testing.assert_array_equal(out.executed, [0, 0, 0, *AXES])
+
+
+def test_joystick_refuses_bad_axes() -> None:
+    joy = KinovaJoystick()
+    with pytest.raises(InvalidInputError, match="shape"):
+        joy.read([0.0, 0.0])
+    with pytest.raises(InvalidInputError, match="NaN"):
+        joy.read([np.nan, 0.0, 0.0])
+    with pytest.raises(InvalidInputError, match=r"\[-1, 1\]"):
+        joy.read([1.5, 0.0, 0.0])
+    with pytest.raises(InvalidInputError, match="JoystickMode"):
+        KinovaJoystick(mode=1)  # type: ignore[arg-type]
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    readings=st.lists(
+        st.tuples(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3), st.booleans()),
+        max_size=30,
+    )
+)
+def test_only_the_active_modes_axes_are_set(readings: list[tuple[list[float], bool]]) -> None:
+    joy = KinovaJoystick()
+    presses = 0
+    previous = False
+    for axes, button in readings:
+        out = joy.read(axes, button)
+        presses += button and not previous
+        previous = button
+        assert out.mode is list(JoystickMode)[presses % 3]
+        if out.mode is not JoystickMode.TRANSLATION or out.switched:
+            np.testing.assert_array_equal(out.command[:3], 0.0)
+        if out.mode is not JoystickMode.ROTATION or out.switched:
+            np.testing.assert_array_equal(out.command[3:], 0.0)
+        if out.mode is not JoystickMode.GRIPPER or out.switched:
+            assert out.gripper == 0.0
+        assert np.all(np.isfinite(out.command))
+    assert joy.mode_switches == presses
