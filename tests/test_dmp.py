@@ -79,18 +79,45 @@ def _bulge_side(path: np.ndarray) -> float:
     return float(np.sign(d[0] * mid[1] - d[1] * mid[0]))
 
 
+@pytest.mark.parametrize("distance", [0.2, 0.3, 0.5])
+def test_planar_mode_keeps_the_lift_for_near_and_far_objects(distance: float) -> None:
+    """A reach that lifts 8 cm on the way down to the table keeps its 8 cm at any distance."""
+    start = np.array([0.25, -0.25, 0.30])
+    goal = np.array([0.49, 0.05, 0.11])  # 0.38 m away in plan, 0.19 m lower
+    t, y = lift_move_lower(start, goal, lift=0.08)
+
+    def lift(path: np.ndarray) -> float:
+        s = np.linspace(0.0, 1.0, path.shape[0])
+        line = path[0, 2] + s * (path[-1, 2] - path[0, 2])
+        return float(np.max(path[:, 2] - line))
+
+    rot = Rotation.from_euler("z", 100, degrees=True).as_matrix()
+    plan = goal[:2] - start[:2]
+    new_goal = start + np.append(rot[:2, :2] @ plan * distance / np.linalg.norm(plan), -0.19)
+    demo_lift = lift(PositionDMP.fit([(t, y)], 30, "planar").rollout(start, goal)[1])
+    lifts = {}
+    for mode in ("planar", "similarity"):
+        dmp = PositionDMP.fit([(t, y)], n_basis=30, mode=mode)
+        _, path, _ = dmp.rollout(start, new_goal)
+        assert np.linalg.norm(path[-1] - new_goal) < 5e-3
+        lifts[mode] = lift(path)
+    assert lifts["planar"] == pytest.approx(demo_lift, rel=0.05)
+    if distance == 0.2:  # the uniform scale of `similarity` turns the lift into a sag
+        assert lifts["similarity"] < 0.5 * demo_lift
+
+
 def test_ijspeert_mode_mirrors_where_similarity_does_not() -> None:
     """A goal on the other side in one axis: eq. 2 reflects the shape, similarity rotates it."""
     t, y = _bulging_demo(0.1)
     new_goal = np.array([0.4, -0.1, 0.0])
     sides = {}
-    for mode in ("ijspeert", "similarity"):
+    for mode in ("ijspeert", "similarity", "planar"):
         dmp = PositionDMP.fit([(t, y)], n_basis=40, mode=mode)
         _, path, _ = dmp.rollout(np.zeros(3), new_goal, dt=0.01)
         assert np.linalg.norm(path[-1] - new_goal) < 5e-3
         sides[mode] = _bulge_side(path)
     assert _bulge_side(y) == 1.0
-    assert sides == {"ijspeert": -1.0, "similarity": 1.0}
+    assert sides == {"ijspeert": -1.0, "similarity": 1.0, "planar": 1.0}
 
 
 def test_ijspeert_mode_blows_up_near_its_singularity() -> None:
@@ -98,23 +125,24 @@ def test_ijspeert_mode_blows_up_near_its_singularity() -> None:
     t, y = _bulging_demo(1e-4)
     new_goal = np.array([0.4, 0.1, 0.0])
     peak = {}
-    for mode in ("ijspeert", "similarity", "hoffmann"):
+    for mode in ("ijspeert", "similarity", "planar", "hoffmann"):
         dmp = PositionDMP.fit([(t, y)], n_basis=40, mode=mode)
         _, path, _ = dmp.rollout(np.zeros(3), new_goal, dt=0.01)
         peak[mode] = float(np.max(np.abs(path[:, 1])))
     assert peak["ijspeert"] > 10.0
     assert peak["similarity"] < 0.2
+    assert peak["planar"] < 0.2
     assert peak["hoffmann"] < 0.2
 
 
 def test_modes_agree_on_the_demonstrated_start_and_goal() -> None:
     t, y = lift_move_lower(np.array([0.1, 0.1, 0.2]), np.array([0.3, -0.2, 0.05]))
     paths = []
-    for mode in ("ijspeert", "hoffmann", "similarity"):
+    for mode in ("ijspeert", "hoffmann", "similarity", "planar"):
         dmp = PositionDMP.fit([(t, y)], n_basis=30, mode=mode)
         paths.append(dmp.rollout(y[0], y[-1], dt=0.01)[1])
-    assert np.max(np.abs(paths[0] - paths[1])) < 1e-6
-    assert np.max(np.abs(paths[0] - paths[2])) < 1e-6
+    for other in paths[1:]:
+        assert np.max(np.abs(paths[0] - other)) < 1e-6
 
 
 def test_hoffmann_has_no_singularity_when_goal_equals_start_in_a_dimension() -> None:

@@ -105,31 +105,93 @@ def _drive(
     return pose, outputs
 
 
+def _follow(
+    controller: DMPController,
+    skill: Skill,
+    pose: Pose,
+    target: Pose,
+    seconds: float,
+    deflection: float = 0.6,
+) -> tuple[Pose, list]:  # type: ignore[type-arg]
+    """A demonstration-like user: pure pursuit of the skill's own path to ``target``.
+
+    The user pushes (translation mode) towards the point of the open-loop rollout from the
+    current pose to ``target`` that lies 0.3 s ahead of the closest one.
+    """
+    scale = CommandScale()
+    path = skill.dmp.rollout(pose, target, dt=DT).position
+    outputs = []
+    for _ in range(round(seconds / DT)):
+        nearest = int(np.argmin(np.linalg.norm(path - pose.position, axis=1)))
+        aim = path[min(nearest + 30, path.shape[0] - 1)]
+        if np.linalg.norm(target.position - pose.position) < 0.03:
+            aim = target.position
+        delta = aim - pose.position
+        command = np.zeros(6)
+        command[:3] = deflection * delta / max(np.linalg.norm(delta), 1e-9)
+        out = controller.step(pose, command, DT)
+        twist = scale.to_twist(out.executed)
+        pose = Pose(
+            pose.position + DT * twist[:3],
+            quat_multiply(quat_exp(0.5 * DT * twist[3:]), pose.quaternion),
+        )
+        outputs.append(out)
+    return pose, outputs
+
+
 @pytest.mark.parametrize("intended", [0, 1, 2])
-def test_belief_converges_to_the_goal_the_user_drives_to(
-    reach_skill: Skill, scene, intended: int
-) -> None:  # type: ignore[no-untyped-def]
+def test_belief_converges_to_the_goal_a_demo_like_user_drives_to(
+    reach_skill: Skill,
+    scene,  # type: ignore[no-untyped-def]
+    intended: int,
+) -> None:
     start, goals = scene
     controller = DMPController(reach_skill)
     controller.reset(goals, start)
     target = controller.goal_poses[intended]
-    _, outputs = _drive(controller, start, target, 3.0)
+    _, outputs = _follow(controller, reach_skill, start, target, 3.0)
     final = outputs[-1]
     assert final.goal == intended
     assert final.goal_name == goals[intended].name
     assert final.belief[intended] > 0.99
     assert final.alpha == pytest.approx(1.0)
-    tail = np.array([o.goal for o in outputs[-100:]])
-    assert np.all(tail == intended)
+    assert _stable_from(outputs, intended) < 1.5
+
+
+def _stable_from(outputs: list, goal: int) -> float:  # type: ignore[type-arg]
+    """Time (s) from which the prediction stays on ``goal`` to the end."""
+    top = np.array([o.goal for o in outputs])
+    return next(k for k in range(top.size) if np.all(top[k:] == goal)) * DT
+
+
+@pytest.mark.parametrize("intended", [0, 1, 2])
+def test_belief_converges_for_a_user_going_straight_at_the_goal(
+    reach_skill: Skill,
+    scene,  # type: ignore[no-untyped-def]
+    intended: int,
+) -> None:
+    """Slower (the path does not resemble the lifting demonstrations), but it gets there."""
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    _, outputs = _drive(controller, start, controller.goal_poses[intended], 4.0)
+    assert outputs[-1].goal == intended
+    assert outputs[-1].belief[intended] > 0.99
+    straight = _stable_from(outputs, intended)
+    assert straight < 3.0
+    # The paper's premise: a user whose path resembles the demonstrations is read sooner.
+    controller.reset(goals, start)
+    _, followed = _follow(controller, reach_skill, start, controller.goal_poses[intended], 4.0)
+    assert _stable_from(followed, intended) <= straight
 
 
 def test_belief_switches_when_the_user_changes_goal(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
     start, goals = scene
     controller = DMPController(reach_skill)
     controller.reset(goals, start)
-    pose, first = _drive(controller, start, controller.goal_poses[1], 1.0)
+    pose, first = _follow(controller, reach_skill, start, controller.goal_poses[1], 1.5)
     assert first[-1].goal == 1
-    _, second = _drive(controller, pose, controller.goal_poses[2], 4.0)
+    _, second = _follow(controller, reach_skill, pose, controller.goal_poses[2], 4.0)
     switched = [k for k, o in enumerate(second) if o.goal == 2]
     assert switched, "belief never moved to the new goal"
     assert switched[0] * DT < 2.0
@@ -184,7 +246,7 @@ def test_pause_can_reset_the_belief_when_asked(reach_skill: Skill, scene) -> Non
     start, goals = scene
     controller = DMPController(reach_skill, DMPAssistConfig(keep_belief_on_pause=False))
     controller.reset(goals, start)
-    pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
+    pose, _ = _follow(controller, reach_skill, start, controller.goal_poses[0], 1.5)
     assert controller.belief[0] > 0.9
     for _ in range(110):
         controller.step(pose, np.zeros(6), DT)

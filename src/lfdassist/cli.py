@@ -58,9 +58,7 @@ def learn(
     goals: Annotated[Path | None, typer.Option(help="Goals file (JSON) with the target.")] = None,
     target: Annotated[str | None, typer.Option(help="Name of the target in --goals.")] = None,
     n_basis: Annotated[int, typer.Option("--n-basis", help="Basis functions per dimension.")] = 50,
-    mode: Annotated[str, typer.Option(help=f"Generalisation mode: {', '.join(MODES)}.")] = (
-        "similarity"
-    ),
+    mode: Annotated[str, typer.Option(help=f"Generalisation mode: {', '.join(MODES)}.")] = "planar",
     name: Annotated[str | None, typer.Option(help="Skill name (default: file stem).")] = None,
 ) -> None:
     """Fit a skill from one or more demonstrations.

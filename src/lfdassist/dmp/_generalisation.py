@@ -19,6 +19,13 @@ Three modes:
     the displacement: it is mapped onto the new one by the smallest rotation and a uniform
     scale (:func:`alignment_transform`), so a skill applied with the demonstrated relative
     rotation keeps its forcing unchanged.
+``planar``
+    Like ``similarity`` in the horizontal plane (rotation about z and the scale of the
+    horizontal displacement), while the vertical forcing stays as learned: a lift of
+    8 cm stays 8 cm whatever the distance to the object. (The uniform scale of
+    ``similarity`` also scales the vertical forcing that balances the demonstrated drop
+    to the table, so a near object gets a dip instead of a lift.) In 2-D it equals
+    ``similarity``; orientation is handled as in ``similarity``.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ __all__ = [
     "vertical_rotation",
 ]
 
-Mode = Literal["ijspeert", "hoffmann", "similarity"]
+Mode = Literal["ijspeert", "hoffmann", "similarity", "planar"]
 MODES: tuple[str, ...] = get_args(Mode)
 
 _EPS = 1e-6
@@ -89,7 +96,7 @@ def forcing_transform(
 
     Parameters
     ----------
-    mode : {"ijspeert", "hoffmann", "similarity"}
+    mode : {"ijspeert", "hoffmann", "similarity", "planar"}
     start, goal : numpy.ndarray, shape (d,)
         New start and goal positions, m.
     ref_start, ref_goal : numpy.ndarray, shape (d,)
@@ -112,6 +119,12 @@ def forcing_transform(
         safe = np.abs(ref) > _EPS
         ratio = np.where(safe, new / np.where(safe, ref, 1.0), 1.0)
         return np.diag(ratio)
+    if mode == "planar" and d == 3:
+        ref_h = np.linalg.norm(ref[:2])
+        scale_h = np.linalg.norm(new[:2]) / ref_h if ref_h > _EPS else 1.0
+        transform = vertical_rotation(ref, new)
+        transform[:2, :2] *= scale_h
+        return transform
     ref_norm = np.linalg.norm(ref)
     scale = np.linalg.norm(new) / ref_norm if ref_norm > _EPS else 1.0
     if d in (2, 3):

@@ -81,10 +81,11 @@ class QuaternionDMP:
         Learned duration, s.
     ref_start, ref_goal : numpy.ndarray, shape (4,)
         Reference orientations (scalar-last).
-    mode : {"ijspeert", "hoffmann", "similarity"}
+    mode : {"ijspeert", "hoffmann", "similarity", "planar"}
         ``ijspeert`` scales each axis of the forcing term by the ratio of the new to the
         reference rotation vector ``2 log(g * conj(q0))`` (eq. 2 applied to orientation);
-        ``hoffmann`` uses ``F = K (f(x) - 2 log(g * conj(q0)) x)``; ``similarity`` maps the
+        ``hoffmann`` uses ``F = K (f(x) - 2 log(g * conj(q0)) x)``; ``similarity`` and
+        ``planar`` map the
         forcing term by the smallest rotation and the scale that take the reference
         rotation vector ``2 log(g * conj(q0))`` onto the new one.
     gains : DMPGains
@@ -95,7 +96,7 @@ class QuaternionDMP:
     tau: float
     ref_start: np.ndarray
     ref_goal: np.ndarray
-    mode: Mode = "similarity"
+    mode: Mode = "planar"
     gains: DMPGains = field(default_factory=DMPGains)
 
     def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -105,7 +106,7 @@ class QuaternionDMP:
         if self.mode == "ijspeert":
             zero = np.zeros(3)
             return forcing_transform("ijspeert", zero, new, zero, ref)
-        if self.mode == "similarity":
+        if self.mode in ("similarity", "planar"):
             return alignment_transform(ref, new)
         return np.eye(3)
 
@@ -205,7 +206,7 @@ class QuaternionDMP:
         cls,
         demos: Sequence[tuple[np.ndarray, np.ndarray]],
         n_basis: int = 50,
-        mode: str = "similarity",
+        mode: str = "planar",
         gains: DMPGains | None = None,
         regularization: float = DEFAULT_REGULARIZATION,
     ) -> QuaternionDMP:
@@ -216,7 +217,7 @@ class QuaternionDMP:
         demos : sequence of (t, q)
             ``t`` shape (N_k,), s; ``q`` shape (N_k, 4), unit quaternions (any signs).
         n_basis : int, optional
-        mode : {"ijspeert", "hoffmann", "similarity"}, optional
+        mode : {"ijspeert", "hoffmann", "similarity", "planar"}, optional
         gains : DMPGains, optional
         regularization : float, optional
 

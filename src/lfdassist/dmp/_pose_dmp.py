@@ -171,7 +171,7 @@ class PoseDMP:
         cls,
         demos: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray | None]],
         n_basis: int = 50,
-        mode: str = "similarity",
+        mode: str = "planar",
         gains: DMPGains | None = None,
     ) -> PoseDMP:
         """Fit to demonstrations ``(t, position, orientation-or-None)``.
@@ -182,7 +182,7 @@ class PoseDMP:
             ``t`` (N_k,) s; ``position`` (N_k, n) m; ``orientation`` (N_k, 4) or None.
             Either all demonstrations have orientations or none has.
         n_basis : int, optional
-        mode : {"ijspeert", "hoffmann", "similarity"}, optional
+        mode : {"ijspeert", "hoffmann", "similarity", "planar"}, optional
         gains : DMPGains, optional
 
         Returns

@@ -111,7 +111,7 @@ class PositionDMP:
         Duration of the learned movement, s (the default temporal scaling).
     ref_start, ref_goal : numpy.ndarray, shape (d,)
         Start and goal the weights were learned for, m.
-    mode : {"ijspeert", "hoffmann", "similarity"}
+    mode : {"ijspeert", "hoffmann", "similarity", "planar"}
     gains : DMPGains
     """
 
@@ -120,7 +120,7 @@ class PositionDMP:
     tau: float
     ref_start: np.ndarray
     ref_goal: np.ndarray
-    mode: Mode = "similarity"
+    mode: Mode = "planar"
     gains: DMPGains = field(default_factory=DMPGains)
 
     @property
@@ -251,7 +251,7 @@ class PositionDMP:
         cls,
         demos: Sequence[tuple[np.ndarray, np.ndarray]],
         n_basis: int = 50,
-        mode: str = "similarity",
+        mode: str = "planar",
         gains: DMPGains | None = None,
         regularization: float = DEFAULT_REGULARIZATION,
     ) -> PositionDMP:
@@ -268,7 +268,7 @@ class PositionDMP:
             ``t`` shape (N_k,), s, strictly increasing; ``y`` shape (N_k, d), m.
         n_basis : int, optional
             Basis functions per dimension.
-        mode : {"ijspeert", "hoffmann", "similarity"}, optional
+        mode : {"ijspeert", "hoffmann", "similarity", "planar"}, optional
         gains : DMPGains, optional
         regularization : float, optional
             Relative ridge weight.

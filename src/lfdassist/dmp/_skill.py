@@ -272,7 +272,7 @@ def fit_skill(
     demos: Sequence[Demonstration],
     targets: Sequence[Pose | None] | None = None,
     n_basis: int = 50,
-    mode: str = "similarity",
+    mode: str = "planar",
     gains: DMPGains | None = None,
     name: str = "skill",
 ) -> Skill:
@@ -287,9 +287,9 @@ def fit_skill(
         own ``target``. Either every demonstration has a target or none has.
     n_basis : int, optional
         Basis functions per dimension.
-    mode : {"ijspeert", "hoffmann", "similarity"}, optional
-        Generalisation mode (DESIGN §3); ``similarity`` is the default, chosen by
-        measurement (see ``docs/dmp.md``).
+    mode : {"ijspeert", "hoffmann", "similarity", "planar"}, optional
+        Generalisation mode (DESIGN §3); ``planar`` is the default, chosen by measurement
+        (see ``docs/dmp.md``).
     gains : DMPGains, optional
     name : str, optional
 
