@@ -123,6 +123,12 @@ class DMPController:
         self._predictor = DMPCosinePredictor(
             1, self.config.zero_assist_cost, self.config.belief_floor
         )
+        self._scale_vector = self.config.scale.vector(skill.dmp.velocity_size)
+        self._start_p = self._goal_p = np.zeros((0, skill.dmp.dim))
+        self._start_q: np.ndarray | None = None
+        self._goal_q: np.ndarray | None = None
+        self._transforms: tuple[np.ndarray, np.ndarray | None] = (np.zeros((0, 1, 1)), None)
+        self._start_distance = np.zeros(0)
 
     @property
     def goals(self) -> list[Goal]:
@@ -174,8 +180,19 @@ class DMPController:
     def _restart(self, pose: Pose) -> None:
         """Make ``pose`` the start of every goal's movement, at rest."""
         n = len(self._goals)
+        dmp = self.skill.dmp
         self._starts = [pose] * n
-        self._velocity = np.zeros((n, self.skill.dmp.velocity_size))
+        self._start_p = np.tile(pose.position, (n, 1))
+        self._goal_p = np.array([g.position for g in self._targets])
+        has_q = dmp.orientation is not None
+        self._start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
+        self._goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
+        self._transforms = dmp.transforms(self._start_p, self._goal_p, self._start_q, self._goal_q)
+        rho = self.config.rho
+        self._start_distance = pose_distances(
+            self._start_p, self._goal_p, self._start_q, self._goal_q, rho
+        )
+        self._velocity = np.zeros((n, dmp.velocity_size))
         self._phase.reset()
 
     def _compare_mask(self, command: np.ndarray) -> np.ndarray | None:
@@ -212,7 +229,7 @@ class DMPController:
                 self._predictor.reset(len(self._goals))
         if active:
             self._assist(pose, dt)
-            self._predictor.update(user, self._assistive, self._compare_mask(user))
+            self._predictor._update(user, self._assistive, self._compare_mask(user))
         belief = self._predictor.probabilities
         top = int(np.argmax(belief))
         alpha = self.config.arbitration(float(belief[top]))
@@ -222,22 +239,24 @@ class DMPController:
 
     def _assist(self, pose: Pose, dt: float) -> None:
         """Step every goal's DMP from ``pose`` and store ``u_a(g)`` in command space."""
-        rho = self.config.rho
-        q = pose.orientation
-        goal_p = np.array([g.position for g in self._targets])
-        goal_q = None if q is None else np.array([g.quaternion for g in self._targets])
-        start_p = np.array([s.position for s in self._starts])
-        start_q = None if q is None else np.array([s.quaternion for s in self._starts])
-        distance = pose_distances(pose.position, goal_p, q, goal_q, rho)
-        start_distance = pose_distances(start_p, goal_p, start_q, goal_q, rho)
-        self._phases = self._phase.phases(distance, start_distance)
-        dmp = self.skill.dmp
-        for i, (start, target) in enumerate(zip(self._starts, self._targets, strict=True)):
-            _, velocity = dmp.step(pose, self._velocity[i], self._phases[i], dt, start, target)
-            if not np.all(np.isfinite(velocity)):
-                velocity = np.zeros_like(velocity)
-            self._velocity[i] = velocity
-        self._assistive = self.config.scale.to_command(self._velocity)
+        q = pose.orientation if self._goal_q is not None else None
+        distance = pose_distances(pose.position, self._goal_p, q, self._goal_q, self.config.rho)
+        self._phases = self._phase.phases(distance, self._start_distance)
+        velocity = self.skill.dmp.step_velocities(
+            pose.position,
+            q,
+            self._velocity,
+            self._phases,
+            dt,
+            self._start_p,
+            self._goal_p,
+            self._start_q,
+            self._goal_q,
+            self._transforms,
+        )
+        velocity[~np.all(np.isfinite(velocity), axis=1)] = 0.0
+        self._velocity = velocity
+        self._assistive = velocity / self._scale_vector
 
     def at_goal(self, pose: Pose) -> bool:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""

@@ -100,7 +100,12 @@ class QuaternionDMP:
     gains: DMPGains = field(default_factory=DMPGains)
 
     def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Forcing transform for a start and goal orientation (shape (4,) each), (3, 3)."""
+        """Forcing transform for a start and goal orientation (shape (4,) each), (3, 3).
+
+        Stacks of shape (n, 4) give (n, 3, 3).
+        """
+        if np.ndim(start) == 2:
+            return np.stack([self.transform(a, b) for a, b in zip(start, goal, strict=True)])
         new = orientation_error(goal, start)
         ref = orientation_error(self.ref_goal, self.ref_start)
         if self.mode == "ijspeert":
@@ -113,12 +118,15 @@ class QuaternionDMP:
     def forcing(
         self, x: np.ndarray | float, start: np.ndarray, goal: np.ndarray, transform: np.ndarray
     ) -> np.ndarray:
-        """Forcing term, shape (3,) or (K, 3), for phase ``x`` (scalar or shape (K,))."""
+        """Forcing term, shape (3,) or (K, 3), for phase ``x`` (scalar or shape (K,)).
+
+        Broadcasts like :meth:`PositionDMP.forcing`.
+        """
         raw = self.basis.features(x) @ self.weights
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - orientation_error(goal, start) * xs)
-        return raw @ transform.T
+        return (transform @ raw[..., None])[..., 0]
 
     def _advance(
         self, q: np.ndarray, eta: np.ndarray, f: np.ndarray, goal: np.ndarray, dt: float, tau: float
@@ -128,40 +136,47 @@ class QuaternionDMP:
         eta_dot = (g.alpha_z * (g.beta_z * orientation_error(goal, q) - eta) + f) / tau
         eta = eta + dt * eta_dot
         q = quat_multiply(quat_exp(0.5 * dt * eta / tau), q)
-        return q / np.linalg.norm(q), eta
+        return q / np.linalg.norm(q, axis=-1, keepdims=True), eta
 
     def step(
         self,
         orientation: np.ndarray,
         angular_velocity: np.ndarray,
-        phase: float,
+        phase: float | np.ndarray,
         dt: float,
         start: np.ndarray,
         goal: np.ndarray,
         tau: float | None = None,
+        transform: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance one period from an arbitrary state at a given phase.
 
+        All arguments broadcast over a leading batch of ``n`` movements.
+
         Parameters
         ----------
-        orientation : numpy.ndarray, shape (4,)
-        angular_velocity : numpy.ndarray, shape (3,)
+        orientation : numpy.ndarray, shape (4,) or (n, 4)
+        angular_velocity : numpy.ndarray, shape (3,) or (n, 3)
             rad/s, base frame.
-        phase : float
+        phase : float or numpy.ndarray, shape (n,)
         dt : float
             Period, s.
-        start, goal : numpy.ndarray, shape (4,)
+        start, goal : numpy.ndarray, shape (4,) or (n, 4)
         tau : float, optional
             Temporal scaling, s; default the learned duration.
+        transform : numpy.ndarray, shape (3, 3) or (n, 3, 3), optional
+            :meth:`transform` of ``start`` and ``goal``, if already known.
 
         Returns
         -------
-        orientation : numpy.ndarray, shape (4,)
-        angular_velocity : numpy.ndarray, shape (3,)
+        orientation : numpy.ndarray, shape (4,) or (n, 4)
+        angular_velocity : numpy.ndarray, shape (3,) or (n, 3)
             rad/s.
         """
         tau = self.tau if tau is None else tau
-        f = self.forcing(phase, start, goal, self.transform(start, goal))
+        if transform is None:
+            transform = self.transform(start, goal)
+        f = self.forcing(phase, start, goal, transform)
         q, eta = self._advance(orientation, tau * angular_velocity, f, goal, dt, tau)
         return q, eta / tau
 

@@ -124,6 +124,93 @@ class PoseDMP:
         )
         return Pose(y, q), np.concatenate([v, w])
 
+    def transforms(
+        self,
+        start_position: np.ndarray,
+        goal_position: np.ndarray,
+        start_orientation: np.ndarray | None = None,
+        goal_orientation: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Forcing transforms of ``n`` movements, to be reused while they last.
+
+        Parameters
+        ----------
+        start_position, goal_position : numpy.ndarray, shape (n, d)
+        start_orientation, goal_orientation : numpy.ndarray, shape (n, 4), optional
+
+        Returns
+        -------
+        position : numpy.ndarray, shape (n, d, d)
+        orientation : numpy.ndarray, shape (n, 3, 3) or None
+        """
+        position = self.position.transform(start_position, goal_position)
+        if self.orientation is None or start_orientation is None or goal_orientation is None:
+            return position, None
+        return position, self.orientation.transform(start_orientation, goal_orientation)
+
+    def step_velocities(
+        self,
+        position: np.ndarray,
+        orientation: np.ndarray | None,
+        velocity: np.ndarray,
+        phase: np.ndarray,
+        dt: float,
+        start_position: np.ndarray,
+        goal_position: np.ndarray,
+        start_orientation: np.ndarray | None,
+        goal_orientation: np.ndarray | None,
+        transforms: tuple[np.ndarray, np.ndarray | None],
+    ) -> np.ndarray:
+        """Step ``n`` movements (one per candidate goal) from one pose; their new twists.
+
+        The batch form of :meth:`step` used in the control loop: every movement starts
+        from the robot's current pose with its own carried twist, phase, start and goal.
+
+        Parameters
+        ----------
+        position : numpy.ndarray, shape (d,)
+            The robot's position, m.
+        orientation : numpy.ndarray, shape (4,) or None
+            The robot's orientation (needed when the DMP has one).
+        velocity : numpy.ndarray, shape (n, m)
+            Carried twists, m/s and rad/s.
+        phase : numpy.ndarray, shape (n,)
+        dt : float
+            Period, s.
+        start_position, goal_position : numpy.ndarray, shape (n, d)
+        start_orientation, goal_orientation : numpy.ndarray, shape (n, 4) or None
+        transforms : tuple
+            From :meth:`transforms` for these starts and goals.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, m)
+            Twists after the step.
+        """
+        d = self.dim
+        _, v = self.position.step(
+            position,
+            velocity[:, :d],
+            phase,
+            dt,
+            start_position,
+            goal_position,
+            transform=transforms[0],
+        )
+        if self.orientation is None or orientation is None:
+            return v
+        assert start_orientation is not None and goal_orientation is not None
+        _, w = self.orientation.step(
+            orientation,
+            velocity[:, d:],
+            phase,
+            dt,
+            start_orientation,
+            goal_orientation,
+            transform=transforms[1],
+        )
+        return np.concatenate([v, w], axis=1)
+
     def rollout(
         self,
         start: Pose,

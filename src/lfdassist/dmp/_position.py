@@ -129,7 +129,13 @@ class PositionDMP:
         return int(self.weights.shape[1])
 
     def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Forcing transform for a start and goal, shape (d, d) (see ``_generalisation``)."""
+        """Forcing transform for a start and goal, shape (d, d) (see ``_generalisation``).
+
+        ``start`` and ``goal`` may also be stacks of shape (n, d); the result is then
+        (n, d, d).
+        """
+        if np.ndim(start) == 2:
+            return np.stack([self.transform(a, b) for a, b in zip(start, goal, strict=True)])
         return forcing_transform(self.mode, start, goal, self.ref_start, self.ref_goal)
 
     def forcing(
@@ -137,13 +143,16 @@ class PositionDMP:
     ) -> np.ndarray:
         """Forcing term ``F(x)`` for a start and goal.
 
+        Everything broadcasts: one phase per time step (rollout) or one per goal (a batch
+        of goals stepped together).
+
         Parameters
         ----------
         x : float or numpy.ndarray, shape (K,)
             Phase.
-        start, goal : numpy.ndarray, shape (d,)
+        start, goal : numpy.ndarray, shape (d,) or (K, d)
             Start and goal, m.
-        transform : numpy.ndarray, shape (d, d)
+        transform : numpy.ndarray, shape (d, d) or (K, d, d)
             From :meth:`transform` (computed once per start and goal).
 
         Returns
@@ -154,43 +163,49 @@ class PositionDMP:
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - (goal - start) * xs)
-        return raw @ transform.T
+        return (transform @ raw[..., None])[..., 0]
 
     def step(
         self,
         position: np.ndarray,
         velocity: np.ndarray,
-        phase: float,
+        phase: float | np.ndarray,
         dt: float,
         start: np.ndarray,
         goal: np.ndarray,
         tau: float | None = None,
+        transform: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Advance the system one period from an arbitrary state at a given phase.
 
         The phase is held constant over the step: online, it is estimated from the
-        robot's progress (DESIGN §4), not integrated.
+        robot's progress (DESIGN §4), not integrated. All arguments broadcast, so a
+        batch of ``n`` movements (one per candidate goal) steps in one call.
 
         Parameters
         ----------
-        position, velocity : numpy.ndarray, shape (d,)
+        position, velocity : numpy.ndarray, shape (d,) or (n, d)
             Current position (m) and velocity (m/s).
-        phase : float
+        phase : float or numpy.ndarray, shape (n,)
             Phase ``x`` in ``(0, 1]``.
         dt : float
             Period, s.
-        start, goal : numpy.ndarray, shape (d,)
+        start, goal : numpy.ndarray, shape (d,) or (n, d)
             Start and goal of the movement, m.
         tau : float, optional
             Temporal scaling, s; default the learned duration.
+        transform : numpy.ndarray, shape (d, d) or (n, d, d), optional
+            :meth:`transform` of ``start`` and ``goal``, if already known.
 
         Returns
         -------
-        position, velocity : numpy.ndarray, shape (d,)
+        position, velocity : numpy.ndarray, shape (d,) or (n, d)
             State after the step (m, m/s).
         """
         tau = self.tau if tau is None else tau
-        f = self.forcing(phase, start, goal, self.transform(start, goal))
+        if transform is None:
+            transform = self.transform(start, goal)
+        f = self.forcing(phase, start, goal, transform)
         y, z = _rk4(position, tau * velocity, dt, (f, f, f), goal, tau, self.gains)
         return y, z / tau
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import logsumexp
 
 from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
@@ -58,7 +57,7 @@ class LogBelief:
             ``log p(observation | goal)`` for each goal; finite.
         """
         ll = finite_array(log_likelihood, "log-likelihood", self._log.shape)
-        self.set_log(self._log + ll)
+        self._normalise(self._log + ll)
 
     def set_log(self, log_belief: npt.ArrayLike) -> None:
         """Replace the log-beliefs (unnormalised allowed) and renormalise.
@@ -68,8 +67,11 @@ class LogBelief:
         log_belief : array-like, shape (n,)
             Finite log-beliefs, up to an additive constant.
         """
-        lb = finite_array(log_belief, "log-belief", self._log.shape)
-        lb = lb - np.max(lb)
+        self._normalise(finite_array(log_belief, "log-belief", self._log.shape))
+
+    def _normalise(self, log_belief: np.ndarray) -> None:
+        """Log-sum-exp normalisation (and the floor) of checked, finite log-beliefs."""
+        lb = log_belief - np.max(log_belief)
         if self._floor is not None:
             lb = np.maximum(lb, -self._floor)
-        self._log = lb - logsumexp(lb)
+        self._log = lb - np.log(np.sum(np.exp(lb)))

@@ -48,8 +48,8 @@ def angle_costs(
     """
     u = command if mask is None else command[mask]
     a = assistive if mask is None else assistive[:, mask]
-    nu = np.linalg.norm(u)
-    na = np.linalg.norm(a, axis=1)
+    nu = np.sqrt(u @ u)
+    na = np.sqrt(np.sum(a * a, axis=1))
     ok = (na > _EPS) & (nu > _EPS)
     cos = np.where(ok, (a @ u) / np.maximum(na * nu, _EPS), 0.0)
     return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), zero_cost)
@@ -103,10 +103,14 @@ class DMPCosinePredictor:
         """
         u = finite_array(command, "user command", (None,))
         a = finite_array(assistive, "assistive commands", (None, u.size))
+        return self._update(u, a, mask)
+
+    def _update(self, u: np.ndarray, a: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+        """:meth:`update` on arrays already checked to be finite and of matching shapes."""
         if not np.any(u != 0.0):
             return np.zeros(a.shape[0])
         costs = angle_costs(u, a, mask, self._zero_cost)
-        self.belief.update(-(costs**2))
+        self.belief._normalise(self.belief._log - costs**2)
         return costs
 
     @property

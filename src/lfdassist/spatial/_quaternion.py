@@ -79,17 +79,14 @@ def quat_multiply(p: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:
     """
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    px, py, pz, pw = np.moveaxis(p, -1, 0)
-    qx, qy, qz, qw = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-            pw * qw - px * qx - py * qy - pz * qz,
-        ],
-        axis=-1,
-    )
+    px, py, pz, pw = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    qx, qy, qz, qw = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
+    out[..., 0] = pw * qx + px * qw + py * qz - pz * qy
+    out[..., 1] = pw * qy - px * qz + py * qw + pz * qx
+    out[..., 2] = pw * qz + px * qy - py * qx + pz * qw
+    out[..., 3] = pw * qw - px * qx - py * qy - pz * qz
+    return out
 
 
 def quat_conjugate(q: npt.ArrayLike) -> np.ndarray:
@@ -119,7 +116,7 @@ def quat_log(q: npt.ArrayLike) -> np.ndarray:
     sign = np.where(q[..., 3:] < 0.0, -1.0, 1.0)
     v = q[..., :3] * sign
     w = q[..., 3] * sign[..., 0]
-    vn = np.linalg.norm(v, axis=-1)
+    vn = np.sqrt(np.sum(v * v, axis=-1))
     half_angle = np.arctan2(vn, w)
     # half_angle / sin(half_angle) -> 1 as the angle -> 0 (vn ~ sin(half_angle) there).
     factor = np.where(vn > _SMALL, half_angle / np.maximum(vn, _SMALL), 1.0)
@@ -140,7 +137,7 @@ def quat_exp(v: npt.ArrayLike) -> np.ndarray:
         ``(sin|v| v/|v|, cos|v|)``.
     """
     v = np.asarray(v, dtype=float)
-    theta = np.linalg.norm(v, axis=-1, keepdims=True)
+    theta = np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
     # np.sinc(x) = sin(pi x)/(pi x): smooth through theta = 0.
     return np.concatenate([v * np.sinc(theta / np.pi), np.cos(theta)], axis=-1)
 
@@ -159,7 +156,8 @@ def quat_angle(q0: npt.ArrayLike, q1: npt.ArrayLike) -> np.ndarray:
         Angle in rad, in ``[0, pi]``; insensitive to the sign of either quaternion.
     """
     d = quat_multiply(quat_conjugate(q0), q1)
-    return 2.0 * np.arctan2(np.linalg.norm(d[..., :3], axis=-1), np.abs(d[..., 3]))
+    v = d[..., :3]
+    return 2.0 * np.arctan2(np.sqrt(np.sum(v * v, axis=-1)), np.abs(d[..., 3]))
 
 
 def slerp(q0: npt.ArrayLike, q1: npt.ArrayLike, t: npt.ArrayLike) -> np.ndarray:
