@@ -13,7 +13,13 @@ import numpy.typing as npt
 
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["DEFAULT_ALPHA_X", "BasisFunctions", "canonical_phase"]
+__all__ = [
+    "DEFAULT_ALPHA_X",
+    "BasisFunctions",
+    "canonical_phase",
+    "demo_phase",
+    "rollout_times",
+]
 
 DEFAULT_ALPHA_X = float(np.log(100.0))
 """Phase decay constant such that ``x(T) = 0.01`` when ``tau = T``."""
@@ -37,6 +43,59 @@ def canonical_phase(t: npt.ArrayLike, tau: float, alpha_x: float = DEFAULT_ALPHA
         ``exp(-alpha_x * t / tau)``.
     """
     return np.exp(-alpha_x * np.asarray(t, dtype=float) / tau)
+
+
+def rollout_times(duration: float | None, default: float, dt: float) -> tuple[float, np.ndarray]:
+    """Checked duration (which is also ``tau``) and sample times of an open-loop rollout.
+
+    Parameters
+    ----------
+    duration : float or None
+        Requested duration, s; ``None`` means ``default``.
+    default : float
+        The learned duration, s.
+    dt : float
+        Sample period, s.
+
+    Returns
+    -------
+    tau : float
+    t : numpy.ndarray, shape (K,)
+        ``0, dt, ..., tau`` (rounded to whole periods).
+    """
+    tau = default if duration is None else float(duration)
+    if not (np.isfinite(tau) and tau > 0):
+        raise InvalidInputError(f"duration: expected a positive number of s, got {duration}")
+    if not (np.isfinite(dt) and dt > 0):
+        raise InvalidInputError(f"dt: expected a positive number of s, got {dt}")
+    return tau, np.arange(round(tau / dt) + 1) * dt
+
+
+def demo_phase(t: np.ndarray, alpha_x: float) -> tuple[float, np.ndarray]:
+    """Duration and canonical phase of a demonstration sampled at times ``t``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (N,)
+        Sample times, s.
+    alpha_x : float
+        Phase decay constant.
+
+    Returns
+    -------
+    tau : float
+        ``t[-1] - t[0]``, s.
+    x : numpy.ndarray, shape (N,)
+
+    Raises
+    ------
+    InvalidInputError
+        With fewer than 3 samples or times that do not increase.
+    """
+    if t.size < 3 or np.any(np.diff(t) <= 0):
+        raise InvalidInputError("fit: each demonstration needs >= 3 samples, t increasing")
+    tau = float(t[-1] - t[0])
+    return tau, canonical_phase(t - t[0], tau, alpha_x)
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdassist._validation import finite_array
-from lfdassist.dmp._basis import BasisFunctions, canonical_phase
+from lfdassist.dmp._basis import BasisFunctions, canonical_phase, demo_phase, rollout_times
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import (
     Mode,
@@ -197,13 +197,10 @@ class QuaternionDMP:
         angular_velocity : numpy.ndarray, shape (K, 3)
             rad/s.
         """
-        tau = self.tau if duration is None else float(duration)
-        if not (np.isfinite(tau) and tau > 0):
-            raise InvalidInputError(f"duration: expected a positive number of s, got {duration}")
+        tau, t = rollout_times(duration, self.tau, dt)
         start = normalize_quaternion(finite_array(start, "start orientation", (4,)))
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
-        n = round(tau / dt)
-        t = np.arange(n + 1) * dt
+        n = t.size - 1
         transform = self.transform(start, goal)
         forces = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
         qs = np.empty((n + 1, 4))
@@ -256,10 +253,7 @@ class QuaternionDMP:
         model = cls(np.zeros((n_basis, 3)), basis, 1.0, ref_start, ref_goal, checked, gains)
         phases, targets, durations = [], [], []
         for t, q in seqs:
-            if t.size < 3 or np.any(np.diff(t) <= 0):
-                raise InvalidInputError("fit: each demonstration needs >= 3 samples, t increasing")
-            tau = float(t[-1] - t[0])
-            x = canonical_phase(t - t[0], tau, gains.alpha_x)
+            tau, x = demo_phase(t, gains.alpha_x)
             omega = angular_velocity(t, q)
             omega_dot = np.gradient(omega, t, axis=0, edge_order=2)
             err = orientation_error(q[-1], q)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdassist._validation import finite_array
-from lfdassist.dmp._basis import BasisFunctions, canonical_phase
+from lfdassist.dmp._basis import BasisFunctions, canonical_phase, demo_phase, rollout_times
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import Mode, check_mode, forcing_transform
 from lfdassist.errors import InvalidInputError
@@ -237,15 +237,10 @@ class PositionDMP:
         position : numpy.ndarray, shape (K, d)
         velocity : numpy.ndarray, shape (K, d)
         """
-        tau = self.tau if duration is None else float(duration)
-        if not (np.isfinite(tau) and tau > 0):
-            raise InvalidInputError(f"duration: expected a positive number of s, got {duration}")
-        if not (np.isfinite(dt) and dt > 0):
-            raise InvalidInputError(f"dt: expected a positive number of s, got {dt}")
+        tau, t = rollout_times(duration, self.tau, dt)
         start = finite_array(start, "start", (self.dim,))
         goal = finite_array(goal, "goal", (self.dim,))
-        n = round(tau / dt)
-        t = np.arange(n + 1) * dt
+        n = t.size - 1
         transform = self.transform(start, goal)
         f_knots = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
         f_mid = self.forcing(
@@ -308,10 +303,7 @@ class PositionDMP:
         for t, y in demos:
             t = np.asarray(t, dtype=float)
             y = np.asarray(y, dtype=float)
-            if t.size < 3 or np.any(np.diff(t) <= 0):
-                raise InvalidInputError("fit: each demonstration needs >= 3 samples, t increasing")
-            tau = float(t[-1] - t[0])
-            x = canonical_phase(t - t[0], tau, gains.alpha_x)
+            tau, x = demo_phase(t, gains.alpha_x)
             vel = np.gradient(y, t, axis=0, edge_order=2)
             acc = np.gradient(vel, t, axis=0, edge_order=2)
             start, goal = y[0], y[-1]
