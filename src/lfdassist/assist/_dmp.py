@@ -146,6 +146,11 @@ class DMPController:
         return self._phases.copy()
 
     @property
+    def elapsed(self) -> float:
+        """``t_e``: active input time since the movement (re)started, s."""
+        return self._phase.elapsed
+
+    @property
     def belief(self) -> np.ndarray:
         """Belief per goal, shape (n,)."""
         return self._predictor.probabilities

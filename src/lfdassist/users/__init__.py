@@ -1,0 +1,20 @@
+"""Simulated joystick users, their populations, and the demonstrator."""
+
+from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
+from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
+from lfdassist.users._task import GripperAction, UserTask
+from lfdassist.users._user import SimulatedUser, UserAction
+
+__all__ = [
+    "POPULATIONS",
+    "Demonstrator",
+    "DemonstratorParams",
+    "GripperAction",
+    "PathStyle",
+    "Population",
+    "SimulatedUser",
+    "UserAction",
+    "UserParams",
+    "UserTask",
+    "population",
+]

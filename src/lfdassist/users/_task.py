@@ -1,0 +1,31 @@
+"""What a simulated user wants in the current subtask."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from lfdassist.spatial import Pose
+
+__all__ = ["GripperAction", "UserTask"]
+
+GripperAction = Literal["close", "open"]
+
+
+@dataclass(frozen=True, eq=False)
+class UserTask:
+    """The user's intention for one subtask.
+
+    Parameters
+    ----------
+    target : Pose
+        End-effector pose the user drives to (its orientation matters when given).
+    gripper : {"close", "open"} or None, optional
+        Finger action once the pose is reached (grasp, release), if any.
+    name : str, optional
+        Name of the intended goal, for logs.
+    """
+
+    target: Pose
+    gripper: GripperAction | None = None
+    name: str = ""

@@ -1,0 +1,244 @@
+"""A simulated joystick user driving in closed loop on what the robot actually does.
+
+The user holds an intended target per subtask and looks at the robot's pose as it was a
+reaction time ago. Each control step it decides which joystick mode it needs (translation
+while the position is off, rotation while the orientation is off, the gripper mode for
+the final grasp or release), switches modes with the button when needed (a switch costs a
+dwell time with the handle released), and deflects the three axes of the active mode:
+towards the next point of its own path (straight, or lifting like the demonstrations),
+slowing down near the target, with coloured direction and magnitude noise, and with
+spontaneous pauses. When the robot turns the wrist by itself (assistance), the user keeps
+translating for a while instead of switching to rotation, so good assistance saves mode
+switches.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from lfdassist.joystick import JoystickMode
+from lfdassist.spatial import Pose, quat_angle, quat_conjugate, quat_log, quat_multiply
+from lfdassist.users._noise import OrnsteinUhlenbeck
+from lfdassist.users._params import UserParams
+from lfdassist.users._task import UserTask
+
+__all__ = ["SimulatedUser", "UserAction"]
+
+_LOOKAHEAD = 0.04
+"""Distance along the path ahead of the nearest point that the user aims at, m."""
+
+
+@dataclass(frozen=True, eq=False)
+class UserAction:
+    """One joystick reading.
+
+    Attributes
+    ----------
+    axes : numpy.ndarray, shape (3,)
+        Left-right, front-back and twist deflection, each in ``[-1, 1]``.
+    button : bool
+        Whether the mode button is pressed.
+    state : str
+        What the user is doing: ``moving``, ``switching``, ``pausing``, ``gripping`` or
+        ``done``.
+    """
+
+    axes: np.ndarray
+    button: bool
+    state: str
+
+
+class SimulatedUser:
+    """A joystick user with an individual style.
+
+    Parameters
+    ----------
+    params : UserParams
+    seed : int, optional
+        Seed of the user's noise, pauses and decisions.
+    """
+
+    def __init__(self, params: UserParams, seed: int = 0) -> None:
+        self.params = params
+        self._rng = np.random.default_rng(seed)
+        p = params
+        self._direction = OrnsteinUhlenbeck(3, p.direction_noise, p.noise_time, self._rng)
+        self._magnitude = OrnsteinUhlenbeck(1, p.magnitude_noise, p.noise_time, self._rng)
+        self._task: UserTask | None = None
+        self._path = np.zeros((0, 3))
+        self._seen: deque[tuple[float, Pose]] = deque()
+        self._switch_until = -1.0
+        self._press_at = -1.0
+        self._press_pending = False
+        self._pause_until = -1.0
+        self._wait_since: float | None = None
+        self._last_angle: tuple[float, float] | None = None
+
+    @property
+    def task(self) -> UserTask | None:
+        """The current intention."""
+        return self._task
+
+    def start(self, task: UserTask, pose: Pose, t: float) -> None:
+        """Take up a new subtask from the robot's pose ``pose`` at time ``t`` (s)."""
+        self._task = task
+        start = pose.position
+        goal = task.target.position
+        s = np.linspace(0.0, 1.0, 201)[:, None]
+        path = start + s * (goal - start)
+        if self.params.style == "lift" and path.shape[1] == 3:
+            path[:, 2] += self.params.lift * np.sin(np.pi * s[:, 0])
+        self._path = path
+        self._seen.clear()
+        self._seen.append((t, pose))
+        self._wait_since = None
+        self._last_angle = None
+
+    def _observed(self, t: float, pose: Pose) -> Pose:
+        """The pose as the user perceives it: ``reaction_delay`` old."""
+        self._seen.append((t, pose))
+        while len(self._seen) > 1 and self._seen[1][0] <= t - self.params.reaction_delay:
+            self._seen.popleft()
+        return self._seen[0][1]
+
+    def _wanted_mode(self, t: float, pose: Pose, gripper: float) -> JoystickMode | None:
+        """The mode the user needs now, or None when the subtask is done for the user."""
+        assert self._task is not None
+        p = self.params
+        target = self._task.target
+        distance = float(np.linalg.norm(target.position - pose.position))
+        angle = 0.0
+        if target.orientation is not None and pose.orientation is not None:
+            angle = float(quat_angle(pose.orientation, target.orientation))
+        if distance > p.position_tolerance:
+            return JoystickMode.TRANSLATION
+        if angle > p.angle_tolerance:
+            return JoystickMode.ROTATION
+        action = self._task.gripper
+        if (action == "close" and gripper < 0.95) or (action == "open" and gripper > 0.05):
+            return JoystickMode.GRIPPER
+        return None
+
+    def _assisted_rotation(self, t: float, pose: Pose) -> bool:
+        """Whether the robot is turning towards the target by itself (the user waits)."""
+        assert self._task is not None
+        target = self._task.target
+        if target.orientation is None or pose.orientation is None:
+            return False
+        angle = float(quat_angle(pose.orientation, target.orientation))
+        previous = self._last_angle
+        self._last_angle = (t, angle)
+        if previous is None or t <= previous[0]:
+            return False
+        rate = (previous[1] - angle) / (t - previous[0])
+        return rate > 0.02
+
+    def act(
+        self, t: float, pose: Pose, gripper: float, mode: JoystickMode, dt: float
+    ) -> UserAction:
+        """Read the joystick the user produces at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        pose : Pose
+            The robot's current end-effector pose (the user sees it delayed).
+        gripper : float
+            Finger closure in ``[0, 1]`` (0 open, 1 closed).
+        mode : JoystickMode
+            The joystick's active mode.
+        dt : float
+            Control period, s.
+
+        Returns
+        -------
+        UserAction
+        """
+        zero = np.zeros(3)
+        if self._task is None:
+            return UserAction(zero, False, "done")
+        p = self.params
+        seen = self._observed(t, pose)
+        noise_dir = self._direction.step(dt)
+        noise_mag = float(self._magnitude.step(dt)[0])
+        if t < self._switch_until:
+            press = self._press_pending and t >= self._press_at
+            if press:
+                self._press_pending = False
+            return UserAction(zero, press, "switching")
+        if t < self._pause_until:
+            return UserAction(zero, False, "pausing")
+        wanted = self._wanted_mode(t, seen, gripper)
+        if wanted is None:
+            return UserAction(zero, False, "done")
+        if wanted == JoystickMode.ROTATION and mode == JoystickMode.TRANSLATION:
+            # Patience: while assistance turns the wrist, keep translating (fine) instead.
+            if self._assisted_rotation(t, seen):
+                self._wait_since = t if self._wait_since is None else self._wait_since
+                if t - self._wait_since < p.patience:
+                    return UserAction(
+                        self._translate(seen, noise_dir, noise_mag, fine=True), False, "moving"
+                    )
+            self._wait_since = None
+        if wanted != mode:
+            self._switch_until = t + max(p.switch_dwell, 2.0 * dt)
+            self._press_at = t + 0.5 * p.switch_dwell
+            self._press_pending = True
+            return UserAction(zero, False, "switching")
+        if wanted != JoystickMode.GRIPPER and self._rng.random() < p.pause_rate * dt / 60.0:
+            self._pause_until = t + float(self._rng.lognormal(np.log(p.pause_mean), 0.5))
+            return UserAction(zero, False, "pausing")
+        if wanted == JoystickMode.TRANSLATION:
+            return UserAction(self._translate(seen, noise_dir, noise_mag), False, "moving")
+        if wanted == JoystickMode.ROTATION:
+            return UserAction(self._rotate(seen, noise_dir, noise_mag), False, "moving")
+        sign = 1.0 if self._task.gripper == "close" else -1.0
+        return UserAction(np.array([0.0, 0.0, sign]), False, "gripping")
+
+    def _translate(
+        self, pose: Pose, noise_dir: np.ndarray, noise_mag: float, fine: bool = False
+    ) -> np.ndarray:
+        assert self._task is not None
+        p = self.params
+        pos = pose.position
+        goal = self._task.target.position
+        distance = float(np.linalg.norm(goal - pos))
+        path = self._path
+        nearest = int(np.argmin(np.sum((path - pos) ** 2, axis=1)))
+        ahead = np.cumsum(np.linalg.norm(np.diff(path[nearest:], axis=0), axis=1))
+        index = nearest + int(np.searchsorted(ahead, _LOOKAHEAD))
+        aim = path[min(index, path.shape[0] - 1)]
+        if distance < p.fine_radius:
+            aim = goal
+        delta = aim - pos
+        direction = delta / max(float(np.linalg.norm(delta)), 1e-9)
+        magnitude = p.speed * float(np.clip(distance / p.fine_radius, p.min_speed / p.speed, 1.0))
+        if fine:
+            magnitude = p.min_speed
+        return _deflect(direction, magnitude, noise_dir, noise_mag)
+
+    def _rotate(self, pose: Pose, noise_dir: np.ndarray, noise_mag: float) -> np.ndarray:
+        assert self._task is not None and self._task.target.orientation is not None
+        p = self.params
+        error = 2.0 * quat_log(
+            quat_multiply(self._task.target.orientation, quat_conjugate(pose.quaternion))
+        )
+        angle = float(np.linalg.norm(error))
+        direction = error / max(angle, 1e-9)
+        magnitude = p.speed * float(np.clip(angle / p.fine_angle, p.min_speed / p.speed, 1.0))
+        return _deflect(direction, magnitude, noise_dir, noise_mag)
+
+
+def _deflect(
+    direction: np.ndarray, magnitude: float, noise_dir: np.ndarray, noise_mag: float
+) -> np.ndarray:
+    """Noisy deflection of ``magnitude`` along ``direction``, each axis within [-1, 1]."""
+    noisy = direction + noise_dir - (noise_dir @ direction) * direction
+    noisy = noisy / max(float(np.linalg.norm(noisy)), 1e-9)
+    axes = noisy * magnitude * max(0.0, 1.0 + noise_mag)
+    peak = float(np.max(np.abs(axes)))
+    return axes / peak if peak > 1.0 else axes
