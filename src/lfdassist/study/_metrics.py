@@ -1,0 +1,190 @@
+"""Per-trial measures of the study (DESIGN §10), computed from a trial's step log.
+
+A step log has one row per 100 Hz control step with the columns of DESIGN §11 and more:
+
+- ``t`` (s), ``x, y, z`` (m), ``qx, qy, qz, qw``: the end-effector pose;
+- ``vx, vy, vz, wx, wy, wz``: the user's twist (m/s, rad/s) = command scale x command;
+- ``gripper``: finger closure in ``[0, 1]``;
+- ``deflection``: the joystick's deflection magnitude in ``[0, 1]`` (the norm of the three
+  handle axes, at most 1);
+- ``cmd_*``, ``assist_*``, ``exec_*`` (``*`` = ``vx .. wz``): the user's, the assistive
+  and the executed command, command space;
+- ``alpha``; ``goal`` (the top goal); ``p_<name>`` per object (NaN when not a candidate of
+  the current subtask);
+- ``subtask`` (index), ``intended`` (the user's goal in this subtask), ``mode``,
+  ``switched`` (a mode switch happened in this step), ``state`` (the user's activity).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from lfdassist.errors import InvalidInputError
+
+__all__ = ["AXES", "TrialMetrics", "angle_between", "trial_metrics"]
+
+AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
+"""Twist components, in the order of command vectors."""
+
+_EPS = 1e-9
+
+
+def angle_between(u: np.ndarray, a: np.ndarray, active_only: bool = True) -> np.ndarray:
+    """Angle between command-space vectors row by row, rad; NaN where either is zero.
+
+    Parameters
+    ----------
+    u, a : numpy.ndarray, shape (N, 6)
+        User and assistive commands.
+    active_only : bool, optional
+        Compare within the joystick mode of ``u`` (the translational and/or rotational
+        half that is non-zero), as the DMP predictor does by default; otherwise all six.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+    """
+    if active_only:
+        groups = np.repeat(
+            np.stack([np.any(u[:, :3] != 0, axis=1), np.any(u[:, 3:] != 0, axis=1)], axis=1),
+            3,
+            axis=1,
+        )
+        a = np.where(groups, a, 0.0)
+    nu = np.linalg.norm(u, axis=1)
+    na = np.linalg.norm(a, axis=1)
+    ok = (nu > _EPS) & (na > _EPS)
+    cos = np.einsum("ij,ij->i", u, a) / np.where(ok, nu * na, 1.0)
+    return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), np.nan)
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    """The measures of one trial.
+
+    Attributes
+    ----------
+    time : float
+        Completion time, s (the whole trial when not completed).
+    success : bool
+        Whether every subtask was completed.
+    inputs : float
+        Total joystick input: per-step deflection magnitude summed over steps.
+    input_seconds : float
+        ``inputs`` times the control period, s.
+    angle : float
+        Mean angle between user input and assistive motion on steps where both are
+        non-zero, within the active joystick mode, rad (NaN for direct control).
+    angle_full : float
+        The same over all six components, rad.
+    mode_switches : int
+    switching_share : float
+        Share of the trial time the user spent switching modes.
+    spill : float
+        Liquid spilled outside the bowl, in the world's volume unit.
+    poured : float
+        Liquid that landed in the bowl.
+    accuracy : float
+        Share of steps with input on which the top goal was the intended one.
+    time_to_stable : float
+        Mean over subtasks of the time from the subtask's start until the prediction
+        stays on the intended goal to the subtask's end, s (NaN if it never does).
+    """
+
+    time: float
+    success: bool
+    inputs: float
+    input_seconds: float
+    angle: float
+    angle_full: float
+    mode_switches: int
+    switching_share: float
+    spill: float
+    poured: float
+    accuracy: float
+    time_to_stable: float
+
+    def as_dict(self) -> dict[str, float | int | bool]:
+        """Flat mapping for a results table."""
+        return asdict(self)
+
+
+def _commands(log: pd.DataFrame, prefix: str) -> np.ndarray:
+    return log[[f"{prefix}{a}" for a in AXES]].to_numpy(dtype=float)
+
+
+def trial_metrics(
+    log: pd.DataFrame,
+    dt: float,
+    success: bool,
+    spill: float = 0.0,
+    poured: float = 0.0,
+    assisted: bool = True,
+) -> TrialMetrics:
+    """Measures of one trial from its step log.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Step log (columns above).
+    dt : float
+        Control period, s.
+    success : bool
+        Whether the trial completed every subtask.
+    spill, poured : float, optional
+        Liquid amounts from the world.
+    assisted : bool, optional
+        False for direct control: no angular difference is defined.
+
+    Returns
+    -------
+    TrialMetrics
+    """
+    needed = {"t", "deflection", "switched", "state", "subtask", "intended", "goal"}
+    missing = needed - set(log.columns)
+    if missing:
+        raise InvalidInputError(f"trial log lacks columns {sorted(missing)}")
+    if log.empty:
+        raise InvalidInputError("trial log is empty")
+    user = _commands(log, "cmd_")
+    active = np.any(user != 0.0, axis=1)
+    angle = angle_full = float("nan")
+    if assisted:
+        assist = _commands(log, "assist_")
+        a = angle_between(user, assist, active_only=True)
+        f = angle_between(user, assist, active_only=False)
+        angle = float(np.nanmean(a)) if np.any(np.isfinite(a)) else float("nan")
+        angle_full = float(np.nanmean(f)) if np.any(np.isfinite(f)) else float("nan")
+    correct = (log["goal"] == log["intended"]).to_numpy()
+    accuracy = float(np.mean(correct[active])) if active.any() else float("nan")
+    stable = []
+    for _, part in log.groupby("subtask", sort=True):
+        ok = (part["goal"] == part["intended"]).to_numpy()
+        wrong = np.flatnonzero(~ok)
+        if wrong.size == 0:
+            stable.append(0.0)
+        elif wrong[-1] == ok.size - 1:
+            stable.append(float("nan"))
+        else:
+            t = part["t"].to_numpy()
+            stable.append(float(t[wrong[-1] + 1] - t[0]))
+    deflection = log["deflection"].to_numpy(dtype=float)
+    inputs = float(np.sum(deflection))
+    duration = float(log["t"].iloc[-1] - log["t"].iloc[0] + dt)
+    return TrialMetrics(
+        time=duration,
+        success=bool(success),
+        inputs=inputs,
+        input_seconds=inputs * dt,
+        angle=angle,
+        angle_full=angle_full,
+        mode_switches=int(log["switched"].sum()),
+        switching_share=float(np.mean(log["state"].to_numpy() == "switching")),
+        spill=float(spill),
+        poured=float(poured),
+        accuracy=accuracy,
+        time_to_stable=float(np.nanmean(stable)) if np.any(np.isfinite(stable)) else float("nan"),
+    )
