@@ -1,13 +1,30 @@
-"""The simulated pilot study: statistics and figures (the runner follows with the world)."""
+"""The simulated pilot study: protocol, runner, measures, statistics, figures and report."""
 
 from lfdassist.study._figures import belief_plot, box_plot
+from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
+from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
+from lfdassist.study._report import PAPER_TABLE_I, hypotheses, summary_table, write_report
+from lfdassist.study._runner import TrialResult, completed_keys, run_trials
 from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
 
 __all__ = [
+    "PAPER_TABLE_I",
     "BlockMode",
     "FriedmanResult",
+    "TrialMetrics",
+    "TrialResult",
+    "TrialSpec",
+    "angle_between",
     "belief_plot",
     "block_matrix",
     "box_plot",
+    "completed_keys",
     "friedman_conover",
+    "hypotheses",
+    "method_orders",
+    "run_trials",
+    "summary_table",
+    "trial_metrics",
+    "trial_plan",
+    "write_report",
 ]

@@ -1,0 +1,129 @@
+"""Running the trials of a study: in parallel processes, resumable, atomic per trial."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.io import write_table
+from lfdassist.study._protocol import TrialSpec
+
+__all__ = ["TrialResult", "completed_keys", "run_trials"]
+
+
+@dataclass(frozen=True, eq=False)
+class TrialResult:
+    """What one trial produced.
+
+    Attributes
+    ----------
+    spec : TrialSpec
+    metrics : dict
+        The trial's measures (one row of the trials table).
+    log : pandas.DataFrame
+        The step log.
+    """
+
+    spec: TrialSpec
+    metrics: dict[str, object]
+    log: pd.DataFrame
+
+
+def _paths(out: Path, spec: TrialSpec) -> tuple[Path, Path]:
+    return out / "trials" / f"{spec.key}.parquet", out / "logs" / f"{spec.key}.parquet"
+
+
+def completed_keys(out: Path) -> set[str]:
+    """Keys of the trials whose result file exists in ``out`` (finished trials)."""
+    folder = out / "trials"
+    return {p.stem for p in folder.glob("*.parquet")} if folder.is_dir() else set()
+
+
+def _save(out: Path, result: TrialResult) -> None:
+    """Write the log first, then the trial row: a trial row means a finished trial."""
+    trial_path, log_path = _paths(out, result.spec)
+    write_table(result.log, log_path)
+    spec = result.spec
+    row = {
+        "key": spec.key,
+        "user": spec.user,
+        "method": spec.method,
+        "label": spec.label,
+        "trial": spec.trial,
+        "order": spec.order,
+        "seed": spec.seed,
+        **result.metrics,
+    }
+    write_table(pd.DataFrame([row]), trial_path)
+
+
+def run_trials(
+    plan: Sequence[TrialSpec],
+    run_one: Callable[[TrialSpec], TrialResult],
+    out: str | os.PathLike[str],
+    workers: int = 1,
+    resume: bool = False,
+    progress: bool = True,
+) -> list[str]:
+    """Run the trials of ``plan`` that are not finished yet, writing each as it ends.
+
+    Parameters
+    ----------
+    plan : sequence of TrialSpec
+    run_one : callable
+        ``TrialSpec -> TrialResult``; must be picklable (a module-level function or a
+        :func:`functools.partial` of one) when ``workers > 1``.
+    out : path-like
+        Study folder; ``trials/`` and ``logs/`` are written inside.
+    workers : int, optional
+        Parallel processes (1 runs in this process).
+    resume : bool, optional
+        Keep finished trials of an earlier run and run only the others. Without it,
+        finished trials of an earlier run are an error (nothing is overwritten).
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    list of str
+        Keys of the trials run now.
+    """
+    folder = Path(out)
+    done = completed_keys(folder)
+    if done and not resume:
+        raise InvalidInputError(
+            f"{folder}: holds {len(done)} finished trials of an earlier study; "
+            "use --resume to continue it or choose another --out"
+        )
+    todo = [s for s in plan if s.key not in done]
+    columns = [TimeElapsedColumn(), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()]
+    ran: list[str] = []
+    with Progress(*columns, disable=not progress, transient=False) as bar:
+        task = bar.add_task("trials", total=len(plan), completed=len(plan) - len(todo))
+        if workers <= 1:
+            for spec in todo:
+                _save(folder, run_one(spec))
+                ran.append(spec.key)
+                bar.advance(task)
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(run_one, spec): spec for spec in todo}
+                for future in as_completed(futures):
+                    result = future.result()
+                    _save(folder, result)
+                    ran.append(result.spec.key)
+                    bar.advance(task)
+    return ran
