@@ -11,6 +11,7 @@ joystick does.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +76,7 @@ class Demonstrator:
         self.params = DemonstratorParams() if params is None else params
         self.scale = CommandScale() if scale is None else scale
         self._task: UserTask | None = None
+        self._steps: list[UserTask] = []
         self._phase = "translate"
         self._t0 = 0.0
         self._start = Pose(np.zeros(3))
@@ -82,8 +84,13 @@ class Demonstrator:
         self._switch_until = -1.0
         self._press_pending = False
 
-    def start(self, task: UserTask, pose: Pose, t: float) -> None:
-        """Plan the movement of a new subtask from ``pose`` at time ``t`` (s)."""
+    def start(self, plan: UserTask | Sequence[UserTask], pose: Pose, t: float) -> None:
+        """Plan the movement of a new subtask (one step or several) from ``pose`` at ``t``."""
+        steps = [plan] if isinstance(plan, UserTask) else list(plan)
+        self._steps = steps[1:]
+        self._plan(steps[0], pose, t)
+
+    def _plan(self, task: UserTask, pose: Pose, t: float) -> None:
         self._task = task
         self._start = pose
         self._t0 = t

@@ -15,6 +15,7 @@ switches.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,7 @@ class SimulatedUser:
         self._direction = OrnsteinUhlenbeck(3, p.direction_noise, p.noise_time, self._rng)
         self._magnitude = OrnsteinUhlenbeck(1, p.magnitude_noise, p.noise_time, self._rng)
         self._task: UserTask | None = None
+        self._steps: list[UserTask] = []
         self._path = np.zeros((0, 3))
         self._seen: deque[tuple[float, Pose]] = deque()
         self._switch_until = -1.0
@@ -82,8 +84,28 @@ class SimulatedUser:
         """The current intention."""
         return self._task
 
-    def start(self, task: UserTask, pose: Pose, t: float) -> None:
-        """Take up a new subtask from the robot's pose ``pose`` at time ``t`` (s)."""
+    def start(self, plan: UserTask | Sequence[UserTask], pose: Pose, t: float) -> None:
+        """Take up a new subtask from the robot's pose ``pose`` at time ``t`` (s).
+
+        Parameters
+        ----------
+        plan : UserTask or sequence of UserTask
+            The steps of the subtask in order (e.g. above the bottle, at the grasp,
+            close); the user moves on to the next step when one is reached.
+        pose : Pose
+            The robot's pose now.
+        t : float
+            Time, s.
+        """
+        steps = [plan] if isinstance(plan, UserTask) else list(plan)
+        self._steps = steps[1:]
+        self._begin(steps[0], pose)
+        self._seen.clear()
+        self._seen.append((t, pose))
+        self._last_angle = None
+
+    def _begin(self, task: UserTask, pose: Pose) -> None:
+        """Plan the path of one step from ``pose``."""
         self._task = task
         start = pose.position
         goal = task.target.position
@@ -92,10 +114,7 @@ class SimulatedUser:
         if self.params.style == "lift" and path.shape[1] == 3:
             path[:, 2] += self.params.lift * np.sin(np.pi * s[:, 0])
         self._path = path
-        self._seen.clear()
-        self._seen.append((t, pose))
         self._wait_since = None
-        self._last_angle = None
 
     def _observed(self, t: float, pose: Pose) -> Pose:
         """The pose as the user perceives it: ``reaction_delay`` old."""
@@ -173,6 +192,9 @@ class SimulatedUser:
         if t < self._pause_until:
             return UserAction(zero, False, "pausing")
         wanted = self._wanted_mode(t, seen, gripper)
+        while wanted is None and self._steps:
+            self._begin(self._steps.pop(0), seen)
+            wanted = self._wanted_mode(t, seen, gripper)
         if wanted is None:
             return UserAction(zero, False, "done")
         if wanted == JoystickMode.ROTATION and mode == JoystickMode.TRANSLATION:
