@@ -1,0 +1,293 @@
+"""The interface of both simulation backends: one control step in, an observation out.
+
+A world runs at 100 Hz (``DT = 0.01`` s), like the kinova-ros driver's Cartesian velocity
+interface: every :meth:`World.step` takes one twist (m/s, rad/s, base frame, for the
+end-effector origin) and one finger command, and returns what the controllers and the
+study see. ``step(None)`` is a command that did not arrive: the arm stops (zero twist,
+fingers hold).
+
+The task (grasp, liquid, subtasks) lives in :class:`lfdassist.tasks.TaskEpisode`; both
+backends run it the same way through :class:`TaskWorld`, and differ only in how the arm
+and the bottle move.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+from lfdassist._validation import finite_array
+from lfdassist.assist import Goal
+from lfdassist.errors import InvalidInputError
+from lfdassist.sim._gripper import Gripper
+from lfdassist.spatial import Pose, quat_conjugate, quat_log, quat_multiply
+from lfdassist.tasks import (
+    GraspEvent,
+    LiquidState,
+    SceneLayout,
+    StreamLanding,
+    Subtask,
+    TaskConfig,
+    TaskEpisode,
+    candidate_goals,
+    paper_layout,
+    random_layout,
+)
+
+__all__ = ["DT", "Observation", "TaskWorld", "World", "pose_velocity", "validate_command"]
+
+DT = 0.01
+"""Control period of every world, s (100 Hz)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What a world shows after a step.
+
+    Attributes
+    ----------
+    t : float
+        Time since reset, s.
+    ee_pose : Pose
+        End-effector pose, base frame (origin between the finger pads, z = approach,
+        x = finger closing direction).
+    ee_velocity : numpy.ndarray, shape (6,)
+        Achieved end-effector twist over the last step, m/s and rad/s, base frame.
+    joints : numpy.ndarray or None, shape (6,)
+        Arm joint angles, rad (Kinova's physical angles); None in the kinematic backend.
+    gripper : float
+        Opening between the finger pads, m.
+    grasped : bool
+        Whether the bottle is held.
+    objects : dict of str to Pose
+        ``bottle``, ``cup`` and ``bowl`` frames (base centre, z up).
+    subtask : Subtask
+        The current subtask (index, name, intended goal).
+    candidates : tuple of Goal
+        Candidate goals of the current subtask.
+    intended : str
+        Name of the goal the current subtask asks for.
+    done : tuple of bool
+        Success of each subtask, in order.
+    liquid : LiquidState
+        Liquid in the bottle, poured, in the bowl, in the cup and spilled, ml.
+    stream : StreamLanding or None
+        The stream of this step (mouth, landing point, target), None when not pouring.
+    """
+
+    t: float
+    ee_pose: Pose
+    ee_velocity: np.ndarray
+    joints: np.ndarray | None
+    gripper: float
+    grasped: bool
+    objects: dict[str, Pose]
+    subtask: Subtask
+    candidates: tuple[Goal, ...]
+    intended: str
+    done: tuple[bool, ...]
+    liquid: LiquidState
+    stream: StreamLanding | None
+
+    @property
+    def success(self) -> bool:
+        """Whether every subtask is done."""
+        return all(self.done)
+
+    @property
+    def poured(self) -> float:
+        """Liquid that has left the bottle, ml."""
+        return self.liquid.poured
+
+    @property
+    def spilled(self) -> float:
+        """Liquid on the table, ml."""
+        return self.liquid.spilled
+
+    @property
+    def in_bowl(self) -> float:
+        """Liquid in the bowl, ml."""
+        return self.liquid.in_bowl
+
+
+@runtime_checkable
+class World(Protocol):
+    """A simulated Mico at the table (either backend)."""
+
+    @property
+    def layout(self) -> SceneLayout:
+        """The scene of the current trial."""
+        ...
+
+    def reset(self, layout: SceneLayout | None = None, seed: int | None = None) -> Observation:
+        """Start a trial: the arm at home, the objects at ``layout``'s places.
+
+        ``layout=None`` with ``seed=None`` keeps the current layout; ``layout=None`` with a
+        seed draws :func:`lfdassist.tasks.random_layout` from it.
+        """
+        ...
+
+    def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
+        """Advance one control period (``DT``).
+
+        Parameters
+        ----------
+        twist : array-like, shape (6,), or None
+            ``(vx, vy, vz, wx, wy, wz)``, m/s and rad/s, base frame; None = no command
+            arrived: the arm stops.
+        gripper : float
+            Finger command in ``[-1, 1]``, positive closes.
+        """
+        ...
+
+
+def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.ndarray, float]:
+    """Check a step's command; a missing twist becomes a stop.
+
+    Returns
+    -------
+    tuple of numpy.ndarray, shape (6,), and float
+
+    Raises
+    ------
+    InvalidInputError
+        If the twist is not 6 finite numbers or the gripper command is not finite or
+        leaves ``[-1, 1]``.
+    """
+    if twist is None:
+        return np.zeros(6), 0.0
+    v = finite_array(twist, "twist", (6,))
+    try:
+        g = float(gripper)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"gripper command: expected a number, got {gripper!r}") from exc
+    if not np.isfinite(g) or abs(g) > 1.0 + 1e-9:
+        raise InvalidInputError(f"gripper command: expected a number in [-1, 1], got {gripper}")
+    return v, float(np.clip(g, -1.0, 1.0))
+
+
+def pose_velocity(before: Pose, after: Pose, dt: float) -> np.ndarray:
+    """Average twist that moves ``before`` to ``after`` in ``dt`` s, shape (6,)."""
+    delta = quat_multiply(after.quaternion, quat_conjugate(before.quaternion))
+    return np.concatenate([(after.position - before.position) / dt, 2.0 * quat_log(delta) / dt])
+
+
+class TaskWorld(abc.ABC):
+    """The step pipeline both backends share; subclasses move the arm and the bottle.
+
+    Parameters
+    ----------
+    layout : SceneLayout, optional
+        Default: :func:`lfdassist.tasks.paper_layout`.
+    config : TaskConfig, optional
+    """
+
+    def __init__(self, layout: SceneLayout | None = None, config: TaskConfig | None = None):
+        self._layout = layout or paper_layout()
+        self._config = config or TaskConfig()
+        self._gripper = Gripper()
+        self._episode = TaskEpisode(self._layout, self._config)
+        self._t = 0.0
+        self._last_ee: Pose | None = None
+
+    @property
+    def layout(self) -> SceneLayout:
+        """The scene of the current trial."""
+        return self._layout
+
+    @property
+    def episode(self) -> TaskEpisode:
+        """The task state of the current trial."""
+        return self._episode
+
+    def reset(self, layout: SceneLayout | None = None, seed: int | None = None) -> Observation:
+        """Start a trial (see :meth:`World.reset`)."""
+        if layout is None and seed is not None:
+            layout = random_layout(seed)
+        if layout is not None:
+            if not isinstance(layout, SceneLayout):
+                raise InvalidInputError(f"layout: expected a SceneLayout, got {layout!r}")
+            self._layout = layout
+        self._gripper = Gripper()
+        self._episode = TaskEpisode(self._layout, self._config)
+        self._t = 0.0
+        self._reset_backend()
+        self._last_ee = None
+        return self._observe()
+
+    def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
+        """Advance one control period (see :meth:`World.step`)."""
+        v, g = validate_command(twist, gripper)
+        stop = self._episode.grasp_stop(self._ee_pose(), self._bottle_pose())
+        blocked = self._gripper.step(g, DT, stop)
+        event = self._episode.update_grasp(blocked, self._gripper.opening)
+        if event == GraspEvent.GRASP:
+            self._attach()
+        elif event == GraspEvent.RELEASE:
+            self._release()
+        self._move(v)
+        self._t += DT
+        self._episode.advance(self._bottle_pose(), DT)
+        return self._observe()
+
+    def _observe(self) -> Observation:
+        ee = self._ee_pose()
+        velocity = np.zeros(6) if self._last_ee is None else pose_velocity(self._last_ee, ee, DT)
+        self._last_ee = ee
+        objects = self._object_poses()
+        episode = self._episode
+        subtask = episode.subtask
+        return Observation(
+            t=self._t,
+            ee_pose=ee,
+            ee_velocity=velocity,
+            joints=self._joints(),
+            gripper=self._gripper.opening,
+            grasped=episode.grasped,
+            objects=objects,
+            subtask=subtask,
+            candidates=candidate_goals(subtask, objects, self._layout),
+            intended=subtask.intended,
+            done=tuple(episode.done),
+            liquid=episode.liquid,
+            stream=episode.stream,
+        )
+
+    def _object_poses(self) -> dict[str, Pose]:
+        return {
+            "bottle": self._bottle_pose(),
+            "cup": self._layout.cup.pose,
+            "bowl": self._layout.bowl.pose,
+        }
+
+    @abc.abstractmethod
+    def _reset_backend(self) -> None:
+        """Put the arm at home and the objects at the layout's places."""
+
+    @abc.abstractmethod
+    def _move(self, twist: np.ndarray) -> None:
+        """Move the arm (and a held bottle) for one period under ``twist``."""
+
+    @abc.abstractmethod
+    def _attach(self) -> None:
+        """The fingers closed on the bottle: from now on it moves with the hand."""
+
+    @abc.abstractmethod
+    def _release(self) -> None:
+        """The fingers opened: the bottle is free."""
+
+    @abc.abstractmethod
+    def _ee_pose(self) -> Pose:
+        """End-effector pose now."""
+
+    @abc.abstractmethod
+    def _bottle_pose(self) -> Pose:
+        """Bottle frame now."""
+
+    @abc.abstractmethod
+    def _joints(self) -> np.ndarray | None:
+        """Arm joint angles now, rad, or None."""

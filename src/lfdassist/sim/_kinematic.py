@@ -1,0 +1,122 @@
+"""The kinematic backend: ideal twist integration, the same task, no physics, pure numpy.
+
+For sweeps and fast tests. The end effector follows the commanded twist exactly
+(position ``p += v dt``, orientation ``q <- exp(w dt / 2) q``), kept inside the Mico's
+reach (0.70 m from the shoulder) and above the table (the finger pads 1 cm above it, a held
+bottle standing on it at most). A held bottle moves rigidly with the hand. A released
+bottle drops straight onto the table: it stands upright there if it was tilted less than
+its toppling angle (``atan(radius / (height / 2))``), else it lies on its side. Arm joints
+are not modelled (``Observation.joints`` is None).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lfdassist.sim._base import DT, TaskWorld
+from lfdassist.sim._kinematics import dh_forward
+from lfdassist.sim._mico import D1, HOME_JOINTS
+from lfdassist.spatial import Pose, quat_exp, quat_multiply, quat_rotate
+from lfdassist.tasks import SceneLayout, TaskConfig, bottle_tilt
+
+__all__ = ["KinematicWorld", "home_pose"]
+
+REACH = 0.70
+"""Largest distance of the end-effector origin from the shoulder, m."""
+PAD_CLEARANCE = 0.01
+"""Lowest height of the end-effector origin above the table, m."""
+
+
+def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``(qx, qy, qz, qw)`` of a rotation matrix (Shepperd's method)."""
+    m = rot
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0:
+        s = 2.0 * np.sqrt(trace + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
+    quat = np.array(q)
+    return quat / np.linalg.norm(quat)
+
+
+def home_pose() -> Pose:
+    """End-effector pose of the Mico's home posture (``HOME_JOINTS``), base frame."""
+    frame = dh_forward(HOME_JOINTS)
+    return Pose(frame[:3, 3], _matrix_to_quat(frame[:3, :3]))
+
+
+class KinematicWorld(TaskWorld):
+    """The task with an ideal, massless end effector (see the module docstring).
+
+    Parameters
+    ----------
+    layout : SceneLayout, optional
+        Default: :func:`lfdassist.tasks.paper_layout`.
+    config : TaskConfig, optional
+    """
+
+    def __init__(self, layout: SceneLayout | None = None, config: TaskConfig | None = None):
+        super().__init__(layout, config)
+        self._home = home_pose()
+        self._ee = self._home
+        self._bottle = self._layout.bottle.pose
+        self._held: Pose | None = None
+        self.reset()
+
+    def _reset_backend(self) -> None:
+        self._ee = self._home
+        self._bottle = self._layout.bottle.pose
+        self._held = None
+
+    def _move(self, twist: np.ndarray) -> None:
+        pos = self._ee.position + DT * twist[:3]
+        quat = quat_multiply(quat_exp(0.5 * DT * twist[3:]), self._ee.quaternion)
+        shoulder = np.array([0.0, 0.0, D1])
+        reach = pos - shoulder
+        dist = float(np.linalg.norm(reach))
+        if dist > REACH:
+            pos = shoulder + reach * (REACH / dist)
+        pos[2] = max(pos[2], PAD_CLEARANCE)
+        ee = Pose(pos, quat)
+        if self._held is not None:
+            bottle = ee.compose(self._held)
+            below = min(float(bottle.position[2]), 0.0)
+            if below < 0.0:
+                lift = np.array([0.0, 0.0, -below])
+                ee = Pose(pos + lift, quat)
+                bottle = Pose(bottle.position + lift, bottle.quaternion)
+            self._bottle = bottle
+        self._ee = ee
+
+    def _attach(self) -> None:
+        self._held = self._bottle.relative_to(self._ee)
+
+    def _release(self) -> None:
+        self._held = None
+        bottle = self._layout.bottle
+        pose = self._bottle
+        heading = quat_rotate(pose.quaternion, np.array([1.0, 0.0, 0.0]))
+        yaw = float(np.arctan2(heading[1], heading[0]))
+        upright = quat_exp(np.array([0.0, 0.0, 0.5 * yaw]))
+        if bottle_tilt(pose) <= np.arctan2(bottle.radius, bottle.height / 2.0):
+            self._bottle = Pose([pose.position[0], pose.position[1], 0.0], upright)
+        else:
+            side = quat_multiply(upright, quat_exp(np.array([0.0, np.pi / 4.0, 0.0])))
+            self._bottle = Pose([pose.position[0], pose.position[1], bottle.radius], side)
+
+    def _ee_pose(self) -> Pose:
+        return self._ee
+
+    def _bottle_pose(self) -> Pose:
+        return self._bottle
+
+    def _joints(self) -> np.ndarray | None:
+        return None

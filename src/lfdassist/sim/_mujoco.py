@@ -1,0 +1,168 @@
+"""The MuJoCo backend: the Mico under physics, driven through a Cartesian velocity interface.
+
+Every 10 ms control step: the Jacobian of the end-effector site is taken from MuJoCo,
+:class:`~lfdassist.sim.DifferentialIK` turns the commanded twist into joint velocities
+(joint and speed limits respected), ramped at most at ``MAX_ACCELERATION``; these go to
+the arm's joint servos (an integrated-velocity servo whose activation is the joint's
+position reference, plus velocity feed-forward), the fingers get their position from the
+gripper model, and the physics runs five 2 ms substeps. The bottle is a free body: it
+stands on the table, can be pushed by the arm, is held by a weld to the hand while the
+fingers are closed on it, and falls and settles when they open. A twist of None (no
+command) ramps all joint velocity commands to zero, so the arm stops and holds.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from lfdassist.sim._base import DT, TaskWorld
+from lfdassist.sim._gripper import finger_angle
+from lfdassist.sim._ik import DifferentialIK
+from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
+from lfdassist.sim._scene import scene_xml
+from lfdassist.spatial import Pose
+from lfdassist.tasks import SceneLayout, TaskConfig
+
+__all__ = ["MujocoWorld"]
+
+SUBSTEPS = 5
+"""Physics steps per control step (2 ms each)."""
+MAX_ACCELERATION = 10.0
+"""Largest change of the joint velocity command, rad/s^2 (all joints scaled together, so
+the direction of motion is kept): the joint controllers ramp the velocity, as the
+Kinova's do, instead of jumping to it."""
+MAX_LAG = 0.05
+"""Largest distance, rad, between a joint's position reference and its angle; the servo's
+reference is pulled back to it when the arm is blocked (by a contact), so that it does
+not wind up."""
+
+
+def _wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    return np.array([q[1], q[2], q[3], q[0]])
+
+
+def _xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
+    return np.array([q[3], q[0], q[1], q[2]])
+
+
+class MujocoWorld(TaskWorld):
+    """The task in MuJoCo (see the module docstring).
+
+    Parameters
+    ----------
+    layout : SceneLayout, optional
+        Default: :func:`lfdassist.tasks.paper_layout`.
+    config : TaskConfig, optional
+    ik : DifferentialIK, optional
+        The twist tracker (default: the Mico's limits).
+    """
+
+    def __init__(
+        self,
+        layout: SceneLayout | None = None,
+        config: TaskConfig | None = None,
+        ik: DifferentialIK | None = None,
+    ) -> None:
+        super().__init__(layout, config)
+        self._ik = ik or DifferentialIK()
+        self._built_for: SceneLayout | None = None
+        self._qd = np.zeros(len(JOINT_NAMES))
+        self._build()
+        self.reset()
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The compiled MuJoCo model of the current layout."""
+        return self._model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The MuJoCo state."""
+        return self._data
+
+    def _build(self) -> None:
+        m = mujoco.MjModel.from_xml_string(scene_xml(self._layout))
+        self._model = m
+        self._data = mujoco.MjData(m)
+        joints = [m.joint(n) for n in JOINT_NAMES]
+        self._qadr = np.array([int(j.qposadr[0]) for j in joints])
+        self._dadr = np.array([int(j.dofadr[0]) for j in joints])
+        arm_act = [m.actuator(n) for n in JOINT_NAMES]
+        self._arm_ctrl = np.array([a.id for a in arm_act])
+        self._arm_act = np.array([int(m.actuator_actadr[a.id]) for a in arm_act])
+        self._arm_vel = np.array([m.actuator(f"{n}_velocity").id for n in JOINT_NAMES])
+        self._finger_ctrl = np.array([m.actuator("finger_1").id, m.actuator("finger_2").id])
+        self._finger_qadr = np.array(
+            [int(m.joint("finger_1").qposadr[0]), int(m.joint("finger_2").qposadr[0])]
+        )
+        self._site = m.site("end_effector").id
+        self._hand = m.body("link_6").id
+        self._bottle = m.body("bottle").id
+        self._bottle_qadr = int(m.joint("bottle").qposadr[0])
+        self._weld = m.equality("grasp").id
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+        self._built_for = self._layout
+
+    def _reset_backend(self) -> None:
+        if self._built_for is not self._layout:
+            self._build()
+        m, d = self._model, self._data
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._qadr] = HOME_JOINTS
+        d.act[self._arm_act] = HOME_JOINTS
+        bottle = self._layout.bottle
+        d.qpos[self._bottle_qadr : self._bottle_qadr + 3] = [bottle.xy[0], bottle.xy[1], 0.0]
+        d.qpos[self._bottle_qadr + 3 : self._bottle_qadr + 7] = _xyzw_to_wxyz(
+            bottle.pose.quaternion
+        )
+        d.eq_active[self._weld] = 0
+        self._qd = np.zeros(len(JOINT_NAMES))
+        mujoco.mj_forward(m, d)
+
+    def _move(self, twist: np.ndarray) -> None:
+        m, d = self._model, self._data
+        q = d.qpos[self._qadr]
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._site)
+        jac = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        qd = self._ik.joint_velocities(jac, twist, q, DT)
+        change = qd - self._qd
+        peak = float(np.max(np.abs(change))) / (MAX_ACCELERATION * DT)
+        qd = self._qd + (change / peak if peak > 1.0 else change)
+        self._qd = qd
+        d.ctrl[self._arm_ctrl] = qd
+        d.ctrl[self._arm_vel] = qd
+        lag = d.act[self._arm_act] - q
+        d.act[self._arm_act] = q + np.clip(lag, -MAX_LAG, MAX_LAG)
+        d.ctrl[self._finger_ctrl] = finger_angle(self._gripper.opening)
+        mujoco.mj_step(m, d, SUBSTEPS)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+
+    def _attach(self) -> None:
+        m, d = self._model, self._data
+        hand = Pose(d.xpos[self._hand], _wxyz_to_xyzw(d.xquat[self._hand]))
+        bottle = self._bottle_pose()
+        rel = bottle.relative_to(hand)
+        eq = m.eq_data[self._weld]
+        eq[:3] = 0.0
+        eq[3:6] = rel.position
+        eq[6:10] = _xyzw_to_wxyz(rel.quaternion)
+        d.eq_active[self._weld] = 1
+
+    def _release(self) -> None:
+        self._data.eq_active[self._weld] = 0
+
+    def _ee_pose(self) -> Pose:
+        d = self._data
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, d.site_xmat[self._site])
+        return Pose(d.site_xpos[self._site].copy(), _wxyz_to_xyzw(quat))
+
+    def _bottle_pose(self) -> Pose:
+        d = self._data
+        return Pose(d.xpos[self._bottle].copy(), _wxyz_to_xyzw(d.xquat[self._bottle]))
+
+    def _joints(self) -> np.ndarray | None:
+        return np.array(self._data.qpos[self._qadr])

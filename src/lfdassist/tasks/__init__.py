@@ -1,0 +1,33 @@
+"""The pouring task: the table scene, the three subtasks, their conditions and the liquid.
+
+See :mod:`lfdassist.tasks._layout` for the frames (every object frame: origin at the
+centre of its base on the table top, z up; the table top is ``z = 0`` of the robot's base
+frame) and ``docs/sim.md`` for the whole model.
+"""
+
+from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
+from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
+from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
+from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
+from lfdassist.tasks._subtasks import SUBTASKS, Subtask, candidate_goals
+
+__all__ = [
+    "SUBTASKS",
+    "Bottle",
+    "Container",
+    "GraspEvent",
+    "LiquidState",
+    "PourModel",
+    "SceneLayout",
+    "StreamLanding",
+    "Subtask",
+    "TaskConfig",
+    "TaskEpisode",
+    "TaskTolerances",
+    "bottle_tilt",
+    "candidate_goals",
+    "grasp_fits",
+    "paper_layout",
+    "placed_on",
+    "random_layout",
+]
