@@ -19,27 +19,27 @@ from lfdassist.spatial import (
     Pose,
     quat_angle,
     quat_conjugate,
-    quat_exp,
     quat_log,
     quat_multiply,
     quat_rotate,
 )
-from lfdassist.tasks import PourModel, SceneLayout, bottle_tilt
+from lfdassist.tasks import (
+    POUR_TILT,
+    SceneLayout,
+    bottle_tilt,
+    grasp_pose,
+    hand_orientation,
+    mouth_in_hand,
+    over_container_pose,
+    place_pose,
+    pour_pose,
+    pregrasp_pose,
+)
 
 __all__ = ["ScriptedOperator"]
 
 _GAIN = 2.5
 """Proportional gain of the pose controller, 1/s."""
-
-
-def _radial(xy: np.ndarray) -> np.ndarray:
-    """Hand orientation pointing horizontally away from the base towards ``xy``.
-
-    z (approach) radial, x (finger closing) horizontal and tangential, y up.
-    """
-    yaw = float(np.arctan2(xy[1], xy[0]))
-    base = np.array([0.5, 0.5, 0.5, 0.5])  # z_ee = +x, x_ee = +y, y_ee = +z
-    return quat_multiply(quat_exp(np.array([0.0, 0.0, 0.5 * yaw])), base)
 
 
 class ScriptedOperator:
@@ -59,7 +59,7 @@ class ScriptedOperator:
         self,
         layout: SceneLayout,
         scale: CommandScale | None = None,
-        pour_tilt: float = float(np.deg2rad(115.0)),
+        pour_tilt: float = POUR_TILT,
     ) -> None:
         self.layout = layout
         self.scale = scale or CommandScale()
@@ -82,26 +82,15 @@ class ScriptedOperator:
         )
         return np.concatenate([v, w]), reached
 
-    def _mouth_in_ee(self) -> np.ndarray:
-        assert self._ee_in_bottle is not None
-        inv = quat_conjugate(self._ee_in_bottle.quaternion)
-        mouth_in_bottle = np.array([0.0, 0.0, self.layout.bottle.height])
-        return quat_rotate(inv, mouth_in_bottle - self._ee_in_bottle.position)
-
     def act(self, obs: Observation) -> tuple[np.ndarray, float]:
         """The command for the next step: a twist (m/s, rad/s) and a finger command."""
-        bottle = self.layout.bottle
         stop = np.zeros(6)
         if obs.success:
             return self._retreat(obs)
         if obs.subtask.name == "reach":
-            xy = obs.objects["bottle"].position[:2]
-            grasp_q = _radial(xy)
-            approach = quat_rotate(grasp_q, np.array([0.0, 0.0, 1.0]))
-            grasp = Pose([xy[0], xy[1], 0.5 * bottle.height], grasp_q)
+            grasp = grasp_pose(self.layout, obs.objects["bottle"].position[:2])
             if self.phase == "pregrasp":
-                above = Pose(grasp.position - 0.05 * approach + [0, 0, 0.10], grasp_q)
-                twist, reached = self._toward(obs, above)
+                twist, reached = self._toward(obs, pregrasp_pose(grasp))
                 if reached:
                     self.phase = "grasp"
                 return twist, 0.0
@@ -119,48 +108,31 @@ class ScriptedOperator:
         return self._return(obs)
 
     def _pour(self, obs: Observation) -> np.ndarray:
+        assert self._ee_in_bottle is not None
         bowl = self.layout.bowl
-        carry_q = _radial(bowl.xy)
         if self.phase == "lift":
             target = Pose([*obs.ee_pose.position[:2], 0.25], self._carry)
             twist, reached = self._toward(obs, target)
             if reached:
                 self.phase = "carry"
             return twist
-        mouth_ee = self._mouth_in_ee()
-        roll = 0.0 if self.phase == "carry" else self.pour_tilt
-        axis = quat_rotate(carry_q, np.array([0.0, 0.0, 1.0]))
-        final_q = quat_multiply(quat_exp(0.5 * roll * axis), carry_q)
-        mouth = self._mouth_target(final_q, mouth_ee)
         if self.phase == "carry":
-            clear = self.layout.bowl.height + self.layout.bottle.height + 0.03
-            above = np.array([mouth[0], mouth[1], clear])
-            target = Pose(above - quat_rotate(carry_q, mouth_ee), carry_q)
-            twist, reached = self._toward(obs, target)
+            twist, reached = self._toward(
+                obs, over_container_pose(self.layout, self._ee_in_bottle, bowl)
+            )
             if reached:
                 self.phase = "tilt"
             return twist
-        current = obs.ee_pose.quaternion
-        # Keep the bottle's base above the rim while it turns.
+        # Turn towards the pouring pose while keeping the mouth above its pouring point and
+        # the bottle's base above the rim.
+        final = pour_pose(self.layout, self._ee_in_bottle, bowl, self.pour_tilt)
+        mouth_ee = mouth_in_hand(self.layout, self._ee_in_bottle)
+        mouth = final.position + quat_rotate(final.quaternion, mouth_ee)
         tilt = bottle_tilt(obs.objects["bottle"])
-        bottle = self.layout.bottle
-        mouth[2] = bowl.height + max(0.10, bottle.height * float(np.cos(tilt)) + 0.03)
-        position = mouth - quat_rotate(current, mouth_ee)
-        twist, _ = self._toward(obs, Pose(position, final_q))
+        mouth[2] = bowl.height + max(0.10, self.layout.bottle.height * float(np.cos(tilt)) + 0.03)
+        position = mouth - quat_rotate(obs.ee_pose.quaternion, mouth_ee)
+        twist, _ = self._toward(obs, Pose(position, final.quaternion))
         return twist
-
-    def _mouth_target(self, ee_q: np.ndarray, mouth_ee: np.ndarray) -> np.ndarray:
-        """Mouth position whose stream, at hand orientation ``ee_q``, hits the bowl centre."""
-        bowl = self.layout.bowl
-        height = bowl.height + 0.10
-        assert self._ee_in_bottle is not None
-        bottle_q = quat_multiply(ee_q, quat_conjugate(self._ee_in_bottle.quaternion))
-        axis = quat_rotate(bottle_q, np.array([0.0, 0.0, 1.0]))
-        drop = height - bowl.height
-        start = Pose(np.array([0.0, 0.0, drop]) - self.layout.bottle.height * axis, bottle_q)
-        landing = PourModel().landing(start, self.layout.bottle.height, {})
-        shift = landing.point[:2] - landing.mouth[:2]
-        return np.array([bowl.xy[0] - shift[0], bowl.xy[1] - shift[1], height])
 
     def _return(self, obs: Observation) -> tuple[np.ndarray, float]:
         assert self._ee_in_bottle is not None
@@ -168,15 +140,13 @@ class ScriptedOperator:
         if self.phase in ("lift", "carry", "tilt"):
             self.phase = "untilt"
         if self.phase == "untilt":
-            carry_q = _radial(self.layout.bowl.xy)
-            target = Pose(obs.ee_pose.position, carry_q)
+            target = Pose(obs.ee_pose.position, hand_orientation(self.layout.bowl.xy))
             twist, reached = self._toward(obs, target)
             if reached:
                 self.phase = "above"
             return twist, 0.0
         lift = 0.06 if self.phase == "above" else 0.003
-        bottle_target = Pose(spot.position + [0.0, 0.0, lift], spot.quaternion)
-        twist, reached = self._toward(obs, bottle_target.compose(self._ee_in_bottle))
+        twist, reached = self._toward(obs, place_pose(spot, self._ee_in_bottle, lift))
         if self.phase == "above":
             if reached:
                 self.phase = "lower"

@@ -9,9 +9,22 @@ from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
 from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
 from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
 from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
+from lfdassist.tasks._poses import (
+    POUR_TILT,
+    carry_height,
+    grasp_pose,
+    hand_orientation,
+    mouth_in_hand,
+    over_container_pose,
+    place_pose,
+    pour_pose,
+    pregrasp_pose,
+    tilted_orientation,
+)
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask, candidate_goals
 
 __all__ = [
+    "POUR_TILT",
     "SUBTASKS",
     "Bottle",
     "Container",
@@ -26,8 +39,17 @@ __all__ = [
     "TaskTolerances",
     "bottle_tilt",
     "candidate_goals",
+    "carry_height",
     "grasp_fits",
+    "grasp_pose",
+    "hand_orientation",
+    "mouth_in_hand",
+    "over_container_pose",
     "paper_layout",
+    "place_pose",
     "placed_on",
+    "pour_pose",
+    "pregrasp_pose",
     "random_layout",
+    "tilted_orientation",
 ]
