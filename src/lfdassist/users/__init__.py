@@ -2,10 +2,12 @@
 
 from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
 from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
+from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
 from lfdassist.users._user import SimulatedUser, UserAction
 
 __all__ = [
+    "LIFT_HEIGHT",
     "POPULATIONS",
     "Demonstrator",
     "DemonstratorParams",
@@ -17,4 +19,5 @@ __all__ = [
     "UserParams",
     "UserTask",
     "population",
+    "subtask_plan",
 ]

@@ -142,7 +142,8 @@ class Demonstrator:
                 ref[2] += p.lift * np.sin(np.pi * progress)
                 vel[2] += p.lift * np.pi * np.cos(np.pi * progress) * rate / self._duration
             twist = vel + p.gain * (ref - pose.position)
-            if s >= 1.0 and np.linalg.norm(goal - pose.position) < p.position_tolerance:
+            tol = min(p.position_tolerance, self._task.position_tolerance or np.inf)
+            if s >= 1.0 and np.linalg.norm(goal - pose.position) < tol:
                 self._begin("rotate" if target.orientation is not None else "grip", pose, t)
                 return UserAction(zero, False, "moving")
             return UserAction(self._axes(twist, self.scale.linear), False, "moving")
@@ -157,7 +158,8 @@ class Demonstrator:
             omega = omega + p.gain * 2.0 * quat_log(
                 quat_multiply(ref, quat_conjugate(pose.quaternion))
             )
-            if s >= 1.0 and quat_angle(pose.quaternion, target.orientation) < p.angle_tolerance:
+            tol = min(p.angle_tolerance, self._task.angle_tolerance or np.inf)
+            if s >= 1.0 and quat_angle(pose.quaternion, target.orientation) < tol:
                 self._begin("grip", pose, t)
                 return UserAction(zero, False, "moving")
             return UserAction(self._axes(omega, self.scale.angular), False, "moving")
@@ -167,6 +169,9 @@ class Demonstrator:
             or (action == "close" and gripper >= 0.95)
             or (action == "open" and gripper <= 0.05)
         ):
+            if self._steps:
+                self._plan(self._steps.pop(0), pose, t)
+                return UserAction(zero, False, "moving")
             self._phase = "done"
             return UserAction(zero, False, "done")
         return UserAction(

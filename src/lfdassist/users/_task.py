@@ -24,8 +24,13 @@ class UserTask:
         Finger action once the pose is reached (grasp, release), if any.
     name : str, optional
         Name of the intended goal, for logs.
+    position_tolerance, angle_tolerance : float, optional
+        Tolerances of this step (m, rad), for steps that need more precision than the
+        user's own (a grasp, a placement); default the user's.
     """
 
     target: Pose
     gripper: GripperAction | None = None
     name: str = ""
+    position_tolerance: float | None = None
+    angle_tolerance: float | None = None

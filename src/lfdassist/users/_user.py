@@ -132,9 +132,10 @@ class SimulatedUser:
         angle = 0.0
         if target.orientation is not None and pose.orientation is not None:
             angle = float(quat_angle(pose.orientation, target.orientation))
-        if distance > p.position_tolerance:
+        task = self._task
+        if distance > (task.position_tolerance or p.position_tolerance):
             return JoystickMode.TRANSLATION
-        if angle > p.angle_tolerance:
+        if angle > (task.angle_tolerance or p.angle_tolerance):
             return JoystickMode.ROTATION
         action = self._task.gripper
         if (action == "close" and gripper < 0.95) or (action == "open" and gripper > 0.05):

@@ -1,0 +1,188 @@
+"""One closed-loop run of the task: operator, joystick, controller and world at 100 Hz.
+
+The operator (a simulated user or the demonstrator) reads the world, deflects the Kinova
+joystick; the joystick's command goes through the shared-control controller of the
+current subtask; the executed command, as a twist, and the finger command go to the world.
+When the world moves on to the next subtask, the controller is reset with the new
+candidates (and the skill of that subtask) and the operator is given its new plan. Every
+step is logged (columns: :mod:`lfdassist.study._metrics`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import pandas as pd
+
+from lfdassist.assist import Controller
+from lfdassist.command import CommandScale
+from lfdassist.joystick import JoystickMode, KinovaJoystick
+from lfdassist.sim import DT, Observation, World, gripper_opening
+from lfdassist.spatial import Pose
+from lfdassist.study._metrics import AXES
+from lfdassist.tasks import SceneLayout
+from lfdassist.users import UserAction, UserTask, subtask_plan
+
+__all__ = ["GOAL_NAMES", "LOGLOG_COLUMNS", "Episode", "Operator", "run_episode"]
+
+GOAL_NAMES = ("bottle", "cup", "bowl", "bottle_spot", "free_spot_1", "free_spot_2")
+"""Every candidate goal of the task, in the order of the belief columns."""
+
+_OPEN = gripper_opening(0.0)
+
+
+class Operator(Protocol):
+    """A simulated user or the demonstrator."""
+
+    def start(self, plan: UserTask | list[UserTask], pose: Pose, t: float) -> None:
+        """Take up a subtask's plan."""
+        ...
+
+    def act(
+        self, t: float, pose: Pose, gripper: float, mode: JoystickMode, dt: float
+    ) -> UserAction:
+        """Joystick reading for this step."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class Episode:
+    """A finished run.
+
+    Attributes
+    ----------
+    log : pandas.DataFrame
+        One row per control step.
+    final : Observation
+        The world after the last step.
+    subtask_starts : list of float
+        Start time of each subtask reached, s.
+    """
+
+    log: pd.DataFrame
+    final: Observation
+    subtask_starts: list[float]
+
+
+def _closure(obs: Observation) -> float:
+    """Finger closure as the operator perceives it: 1 holding the bottle, 0 fully open."""
+    return 1.0 if obs.grasped else float(np.clip(1.0 - obs.gripper / _OPEN, 0.0, 1.0))
+
+
+def run_episode(
+    world: World,
+    layout: SceneLayout,
+    operator: Operator,
+    controller_for: Callable[[str], Controller],
+    max_time: float = 240.0,
+    scale: CommandScale | None = None,
+    replan_after: float = 1.5,
+    goal_names: Mapping[str, str] | None = None,
+) -> Episode:
+    """Run the three subtasks until success or ``max_time``.
+
+    Parameters
+    ----------
+    world : World
+        A world already reset.
+    layout : SceneLayout
+        Its layout.
+    operator : Operator
+    controller_for : callable
+        ``subtask name -> Controller`` for that subtask (called at each subtask start).
+    max_time : float, optional
+        Give up after this time, s.
+    scale : CommandScale, optional
+    replan_after : float, optional
+        An operator that has done its plan while the world has not moved on (a missed
+        grasp, say) starts the subtask again after this long, s.
+    goal_names : mapping, optional
+        Goal the operator goes for per subtask; default the world's intended goal.
+
+    Returns
+    -------
+    Episode
+    """
+    scale = scale or CommandScale()
+    joystick = KinovaJoystick()
+    obs = world.step(np.zeros(6), 0.0)
+    rows: dict[str, list[object]] = {k: [] for k in LOG_COLUMNS}
+    starts: list[float] = []
+    hand_in_bottle: Pose | None = None
+    controller: Controller | None = None
+    subtask = -1
+    idle_since: float | None = None
+
+    def begin(o: Observation) -> Controller:
+        nonlocal hand_in_bottle
+        if o.grasped and hand_in_bottle is None:
+            hand_in_bottle = o.ee_pose.relative_to(o.objects["bottle"])
+        goal = (goal_names or {}).get(o.subtask.name, o.intended)
+        target = next(g.pose for g in o.candidates if g.name == goal)
+        plan = subtask_plan(o.subtask.name, goal, target, o.ee_pose, layout, hand_in_bottle)
+        if not o.grasped and o.subtask.name == "reach" and _closure(o) > 0.5:
+            plan.insert(0, UserTask(o.ee_pose, "open", goal))
+        operator.start(plan, o.ee_pose, o.t)
+        c = controller_for(o.subtask.name)
+        c.reset(o.candidates, o.ee_pose)
+        return c
+
+    while not obs.success and obs.t < max_time:
+        if obs.subtask.index != subtask:
+            subtask = obs.subtask.index
+            starts.append(obs.t)
+            controller = begin(obs)
+            idle_since = None
+        assert controller is not None
+        action = operator.act(obs.t, obs.ee_pose, _closure(obs), joystick.mode, DT)
+        if action.state == "done":
+            idle_since = obs.t if idle_since is None else idle_since
+            if obs.t - idle_since > replan_after and obs.subtask.name != "pour":
+                begin(obs)
+                idle_since = None
+        else:
+            idle_since = None
+        reading = joystick.read(action.axes, action.button)
+        out = controller.step(obs.ee_pose, reading.command, DT)
+        _record(
+            rows,
+            obs,
+            action,
+            reading.command,
+            reading.gripper,
+            reading.mode.value,
+            reading.switched,
+            out,
+            scale,
+        )
+        obs = world.step(scale.to_twist(out.executed), reading.gripper)
+    return Episode(pd.DataFrame(rows), obs, starts)
+
+
+LOG_COLUMNS = (
+    ["t", "x", "y", "z", "qx", "qy", "qz", "qw", *AXES, "gripper", "gripper_cmd", "deflection"]
+    + [f"cmd_{a}" for a in AXES]
+    + [f"assist_{a}" for a in AXES]
+    + [f"exec_{a}" for a in AXES]
+    + ["alpha", "goal", *[f"p_{n}" for n in GOAL_NAMES]]
+    + ["subtask", "intended", "mode", "switched", "state", "in_bowl", "spilled"]
+)
+
+
+def _record(rows, obs, action, command, gripper_cmd, mode, switched, out, scale) -> None:  # type: ignore[no-untyped-def]
+    pose = obs.ee_pose
+    twist = scale.to_twist(command)
+    values: list[object] = [obs.t, *pose.position, *pose.quaternion, *twist]
+    values += [_closure(obs), gripper_cmd, min(1.0, float(np.linalg.norm(action.axes)))]
+    values += [*command, *out.assistive, *out.executed, out.alpha, out.goal_name]
+    belief = dict.fromkeys(GOAL_NAMES, np.nan)
+    for g, p in zip(obs.candidates, out.belief, strict=True):
+        belief[g.name] = float(p)
+    values += [belief[n] for n in GOAL_NAMES]
+    values += [obs.subtask.index, obs.intended, mode, bool(switched), action.state]
+    values += [obs.in_bowl, obs.spilled]
+    for key, value in zip(LOG_COLUMNS, values, strict=True):
+        rows[key].append(value)
