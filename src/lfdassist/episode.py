@@ -26,7 +26,7 @@ from lfdassist.study._metrics import AXES
 from lfdassist.tasks import SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
-__all__ = ["GOAL_NAMES", "LOGLOG_COLUMNS", "Episode", "Operator", "run_episode"]
+__all__ = ["GOAL_NAMES", "LOG_COLUMNS", "Episode", "Operator", "run_episode"]
 
 GOAL_NAMES = ("bottle", "cup", "bowl", "bottle_spot", "free_spot_1", "free_spot_2")
 """Every candidate goal of the task, in the order of the belief columns."""
@@ -170,6 +170,7 @@ LOG_COLUMNS = (
     + ["alpha", "goal", *[f"p_{n}" for n in GOAL_NAMES]]
     + ["subtask", "intended", "mode", "switched", "state", "in_bowl", "spilled"]
 )
+"""Columns of a step log (see :mod:`lfdassist.study._metrics` for their meaning)."""
 
 
 def _record(rows, obs, action, command, gripper_cmd, mode, switched, out, scale) -> None:  # type: ignore[no-untyped-def]
