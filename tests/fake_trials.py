@@ -28,7 +28,6 @@ def fake_trial(
     rng = np.random.default_rng(spec.seed)
     time = BASE[spec.method] + rng.normal(0, 4) + spec.user
     metrics = {
-        "population": "demo-like" if spec.user % 2 == 0 else "direct",
         "time": time,
         "success": True,
         "inputs": 25 * time,

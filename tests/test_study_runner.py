@@ -81,7 +81,8 @@ def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path: Path) -> None:
 
 
 def test_report_has_every_output(tmp_path: Path) -> None:
-    plan = trial_plan(6, 3, METHODS)
+    plan = trial_plan(3, 3, METHODS, population="demo-like")
+    plan += trial_plan(3, 3, METHODS, seed=1, population="direct")
     run_trials(plan, fake_trial, tmp_path, progress=False)
     trials = pd.concat(pd.read_parquet(p) for p in sorted((tmp_path / "trials").glob("*.parquet")))
     write_report(trials, METHODS, tmp_path, {"users": 6, "trials": 3})

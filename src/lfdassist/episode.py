@@ -121,7 +121,8 @@ def run_episode(
         if o.grasped and hand_in_bottle is None:
             hand_in_bottle = o.ee_pose.relative_to(o.objects["bottle"])
         goal = (goal_names or {}).get(o.subtask.name, o.intended)
-        target = next(g.pose for g in o.candidates if g.name == goal)
+        spots = layout.spot_poses()
+        target = spots.get(goal) or next(g.pose for g in o.candidates if g.name == goal)
         plan = subtask_plan(o.subtask.name, goal, target, o.ee_pose, layout, hand_in_bottle)
         if not o.grasped and o.subtask.name == "reach" and _closure(o) > 0.5:
             plan.insert(0, UserTask(o.ee_pose, "open", goal))

@@ -30,6 +30,8 @@ class TrialSpec:
         Position of the trial in the user's whole session.
     seed : int
         Seed of everything random in the trial (user noise, layout jitter).
+    population : str
+        The population the user is drawn from.
     """
 
     user: int
@@ -38,11 +40,13 @@ class TrialSpec:
     trial: int
     order: int
     seed: int
+    population: str = ""
 
     @property
     def key(self) -> str:
         """File-name key, unique in a study."""
-        return f"u{self.user:03d}_{self.method}_t{self.trial:02d}"
+        prefix = f"{self.population}_" if self.population else ""
+        return f"{prefix}u{self.user:03d}_{self.method}_t{self.trial:02d}"
 
 
 def method_orders(methods: Sequence[str]) -> list[tuple[str, ...]]:
@@ -57,7 +61,9 @@ def method_orders(methods: Sequence[str]) -> list[tuple[str, ...]]:
     return list(itertools.permutations(methods))
 
 
-def trial_plan(users: int, trials: int, methods: Sequence[str], seed: int = 0) -> list[TrialSpec]:
+def trial_plan(
+    users: int, trials: int, methods: Sequence[str], seed: int = 0, population: str = ""
+) -> list[TrialSpec]:
     """Every trial of the study in session order.
 
     Parameters
@@ -69,6 +75,8 @@ def trial_plan(users: int, trials: int, methods: Sequence[str], seed: int = 0) -
     methods : sequence of str
     seed : int, optional
         Study seed; each trial's seed derives from it, the user and the trial.
+    population : str, optional
+        Population name recorded in each spec (and its key).
 
     Returns
     -------
@@ -86,6 +94,6 @@ def trial_plan(users: int, trials: int, methods: Sequence[str], seed: int = 0) -
                 trial_seed = (
                     seed * 1_000_003 + u * 10_007 + methods.index(method) * 101 + k
                 ) % 2**32
-                plan.append(TrialSpec(u, method, label, k, position, trial_seed))
+                plan.append(TrialSpec(u, method, label, k, position, trial_seed, population))
                 position += 1
     return plan

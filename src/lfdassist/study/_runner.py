@@ -59,6 +59,7 @@ def _save(out: Path, result: TrialResult) -> None:
     spec = result.spec
     row = {
         "key": spec.key,
+        "population": spec.population,
         "user": spec.user,
         "method": spec.method,
         "label": spec.label,

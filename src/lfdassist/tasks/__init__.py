@@ -12,6 +12,7 @@ from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
 from lfdassist.tasks._poses import (
     POUR_TILT,
     carry_height,
+    goal_frame,
     grasp_pose,
     hand_orientation,
     mouth_in_hand,
@@ -40,6 +41,7 @@ __all__ = [
     "bottle_tilt",
     "candidate_goals",
     "carry_height",
+    "goal_frame",
     "grasp_fits",
     "grasp_pose",
     "hand_orientation",

@@ -20,6 +20,7 @@ from lfdassist.tasks._liquid import PourModel
 __all__ = [
     "POUR_TILT",
     "carry_height",
+    "goal_frame",
     "grasp_pose",
     "hand_orientation",
     "mouth_in_hand",
@@ -45,6 +46,24 @@ def hand_orientation(xy: npt.ArrayLike) -> np.ndarray:
     yaw = float(np.arctan2(xy[1], xy[0]))
     base = np.array([0.5, 0.5, 0.5, 0.5])  # z_ee = +x, x_ee = +y, y_ee = +z
     return quat_multiply(quat_exp(np.array([0.0, 0.0, 0.5 * yaw])), base)
+
+
+def goal_frame(position: npt.ArrayLike) -> Pose:
+    """Frame of a round object (or spot) as a goal: at ``position``, z up, x radial.
+
+    Parameters
+    ----------
+    position : array-like, shape (3,)
+        The object's base centre, m.
+
+    Returns
+    -------
+    Pose
+        Rotated about z by the azimuth of ``position`` seen from the robot's base.
+    """
+    p = np.asarray(position, dtype=float)
+    yaw = float(np.arctan2(p[1], p[0]))
+    return Pose(p, quat_exp(np.array([0.0, 0.0, 0.5 * yaw])))
 
 
 def grasp_pose(layout: SceneLayout, xy: npt.ArrayLike) -> Pose:

@@ -5,8 +5,13 @@
 3. ``return``: put the bottle back where it stood and let go. Candidates: ``bottle_spot``
    (the original spot) and the layout's free spots ``free_spot_1``, ``free_spot_2``, ...
 
-Candidate goal poses are object frames (base centre on the table, z up); the spots are
-the bottle's frame standing there. Skills apply their object-relative offsets to them.
+Candidate goal poses are *goal frames* (:func:`lfdassist.tasks.goal_frame`): the origin
+at the object's base centre on the table (for a spot, where the bottle's base stands),
+z up, x pointing horizontally away from the robot's base. The objects are round, so
+their own yaw says nothing about how a hand approaches them; the radial frame does, and a
+skill's goal stored in it (a grasp from the side facing the robot, a pour, a placement)
+carries over to any object anywhere on the table. Skills apply their object-relative
+offsets to these frames.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from dataclasses import dataclass
 from lfdassist.assist import Goal
 from lfdassist.spatial import Pose
 from lfdassist.tasks._layout import SceneLayout
+from lfdassist.tasks._poses import goal_frame
 
 __all__ = ["SUBTASKS", "Subtask", "candidate_goals"]
 
@@ -66,7 +72,9 @@ def candidate_goals(
     tuple of Goal
     """
     if subtask.name == "reach":
-        return tuple(Goal(n, objects[n]) for n in ("bottle", "cup", "bowl"))
-    if subtask.name == "pour":
-        return tuple(Goal(n, objects[n]) for n in ("cup", "bowl"))
-    return layout.spot_goals
+        names: tuple[str, ...] = ("bottle", "cup", "bowl")
+    elif subtask.name == "pour":
+        names = ("cup", "bowl")
+    else:
+        return tuple(Goal(g.name, goal_frame(g.pose.position)) for g in layout.spot_goals)
+    return tuple(Goal(n, goal_frame(objects[n].position)) for n in names)

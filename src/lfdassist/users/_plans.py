@@ -9,6 +9,8 @@ those of :mod:`lfdassist.tasks` (the same the scripted operator uses).
 
 from __future__ import annotations
 
+import numpy as np
+
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 from lfdassist.tasks import (
@@ -21,10 +23,21 @@ from lfdassist.tasks import (
 )
 from lfdassist.users._task import UserTask
 
-__all__ = ["LIFT_HEIGHT", "subtask_plan"]
+__all__ = ["LIFT_HEIGHT", "VIA_TOLERANCE", "subtask_plan"]
 
 LIFT_HEIGHT = 0.25
 """Height the hand lifts the grasped bottle to before carrying it, m."""
+
+VIA_TOLERANCE = 0.04
+"""How close an operator passes a via point (above the bottle, over the container), m.
+
+People treat intermediate points loosely: they head on to the goal once near them, and
+their orientation there does not matter.
+"""
+
+
+def _via(pose: Pose, goal: str) -> UserTask:
+    return UserTask(pose, name=goal, position_tolerance=VIA_TOLERANCE, angle_tolerance=np.pi)
 
 
 def subtask_plan(
@@ -58,7 +71,7 @@ def subtask_plan(
     if subtask == "reach":
         grasp = grasp_pose(layout, goal_pose.position[:2])
         return [
-            UserTask(pregrasp_pose(grasp), name=goal),
+            _via(pregrasp_pose(grasp), goal),
             UserTask(grasp, "close", goal, position_tolerance=0.008, angle_tolerance=0.15),
         ]
     if hand_in_bottle is None:
@@ -70,15 +83,15 @@ def subtask_plan(
         box = containers[goal]
         lifted = Pose([hand.position[0], hand.position[1], LIFT_HEIGHT], hand.quaternion)
         return [
-            UserTask(lifted, name=goal, position_tolerance=0.03, angle_tolerance=0.3),
-            UserTask(over_container_pose(layout, hand_in_bottle, box), name=goal),
+            _via(lifted, goal),
+            _via(over_container_pose(layout, hand_in_bottle, box), goal),
             UserTask(pour_pose(layout, hand_in_bottle, box), name=goal, position_tolerance=0.01),
         ]
     if subtask == "return":
         above = place_pose(goal_pose, hand_in_bottle, 0.06)
         return [
             UserTask(Pose(hand.position, above.quaternion), name=goal, position_tolerance=0.05),
-            UserTask(above, name=goal),
+            _via(above, goal),
             UserTask(
                 place_pose(goal_pose, hand_in_bottle, 0.003),
                 "open",
