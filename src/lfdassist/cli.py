@@ -196,6 +196,111 @@ def demo() -> None:
     print_demo()
 
 
+demos_app = typer.Typer(no_args_is_help=True, help="Demonstrations recorded in simulation.")
+skills_app = typer.Typer(no_args_is_help=True, help="The task's three skills.")
+render_app = typer.Typer(no_args_is_help=True, help="Offscreen images of the simulated world.")
+app.add_typer(demos_app, name="demos")
+app.add_typer(skills_app, name="skills")
+app.add_typer(render_app, name="render")
+
+_BACKEND = typer.Option(help="Simulation backend: kinematic or mujoco.")
+
+
+def _check_backend(backend: str) -> None:
+    from lfdassist.sim import BACKENDS
+
+    if backend not in BACKENDS:
+        raise InvalidInputError(
+            f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}"
+        )
+
+
+@demos_app.command("record")
+def demos_record(
+    out: Annotated[Path, typer.Option("--out", help="Folder for <skill>_<k>.parquet tables.")],
+    n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
+) -> None:
+    """Let the demonstrator teleoperate the task and record each subtask as a table."""
+    from lfdassist.skills import record_demonstrations, write_demonstrations
+
+    _check_backend(backend)
+    if n < 1:
+        raise InvalidInputError(f"--n: expected at least 1, got {n}")
+    paths = write_demonstrations(record_demonstrations(n, backend, seed), out)
+    typer.echo(f"recorded {len(paths)} demonstrations ({n} per skill) -> {out}")
+
+
+@skills_app.command("build")
+def skills_build(
+    out: Annotated[
+        Path | None, typer.Option(help="Folder for demos/ and <skill>.json (default: shipped).")
+    ] = None,
+    n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
+) -> None:
+    """Record demonstrations and learn the reach, pour and return skills from them."""
+    from lfdassist.skills import DATA, build_skills
+
+    _check_backend(backend)
+    skills = build_skills(out, n, backend, seed)
+    where = out or DATA
+    summary = ", ".join(f"{k} (T = {v.duration:.1f} s)" for k, v in skills.items())
+    typer.echo(f"learned {summary} from {n} demonstrations each -> {where}")
+
+
+@skills_app.command("plot")
+def skills_plot(
+    out: Annotated[Path, typer.Option("--out", help="PNG to write.")],
+    skills: Annotated[Path | None, typer.Option(help="Skills folder (default: shipped).")] = None,
+) -> None:
+    """Plot each skill towards its own object and the other candidates."""
+    from lfdassist.skills import DATA, plot_skills, read_demonstrations, shipped_skills
+
+    base = skills or DATA
+    plot_skills(shipped_skills(base), read_demonstrations(base / "demos"), out)
+    typer.echo(f"wrote {out}")
+
+
+@render_app.command("scene")
+def render_scene_command(
+    out: Annotated[Path, typer.Option("--out", help="PNG to write.")],
+    width: Annotated[int, typer.Option(help="Pixels.")] = 800,
+    height: Annotated[int, typer.Option(help="Pixels.")] = 600,
+) -> None:
+    """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
+    from lfdassist.sim import render_scene
+
+    typer.echo(f"wrote {render_scene(out, width=width, height=height)}")
+
+
+@render_app.command("trial")
+def render_trial_command(
+    out: Annotated[Path, typer.Option("--out", help="GIF to write.")],
+    backend: Annotated[str, _BACKEND] = "mujoco",
+) -> None:
+    """Animate a scripted run of the whole task, with the nearest-goal belief drawn."""
+    from lfdassist.sim import render_trial, run_scripted_trial
+
+    _check_backend(backend)
+    trace = run_scripted_trial(backend)
+    typer.echo(f"wrote {render_trial(out, trace)}")
+
+
+@app.command()
+def bench(
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="Write the figures as JSON.")
+    ] = None,
+) -> None:
+    """Time the real-time loop's parts (median and 99th percentile per call)."""
+    from lfdassist.bench import run as run_bench
+
+    run_bench(json_path)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the tool; lfdassist errors become one line on stderr and exit code 2.
 

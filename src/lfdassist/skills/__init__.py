@@ -1,5 +1,6 @@
 """The task's skills: recording demonstrations with the demonstrator, learning, shipped skills."""
 
+from lfdassist.skills._plot import plot_skills
 from lfdassist.skills._record import (
     SKILL_TARGETS,
     SKILLS,
@@ -16,6 +17,7 @@ __all__ = [
     "SKILL_TARGETS",
     "build_skills",
     "learn_skills",
+    "plot_skills",
     "read_demonstrations",
     "record_demonstrations",
     "shipped_skills",
