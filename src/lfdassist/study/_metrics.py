@@ -107,7 +107,7 @@ class TrialMetrics:
     accuracy: float
     time_to_stable: float
 
-    def as_dict(self) -> dict[str, float | int | bool]:
+    def as_dict(self) -> dict[str, object]:
         """Flat mapping for a results table."""
         return asdict(self)
 

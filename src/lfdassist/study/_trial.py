@@ -78,7 +78,7 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
     params = population(spec.population, config.users, seed=config.seed)[spec.user]
     user = SimulatedUser(params, seed=spec.seed)
     layout = paper_layout()
-    world = make_world(config.backend, layout)  # type: ignore[arg-type]
+    world = make_world(config.backend, layout)
     world.reset(layout)
 
     def controller_for(subtask: str):  # type: ignore[no-untyped-def]
@@ -94,7 +94,7 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
         poured=final.in_bowl,
         assisted=spec.method != "direct",
     )
-    return TrialResult(spec, metrics.as_dict(), episode.log)
+    return TrialResult(spec, dict(metrics.as_dict()), episode.log)
 
 
 def default_workers() -> int:
