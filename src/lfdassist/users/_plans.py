@@ -23,7 +23,7 @@ from lfdassist.tasks import (
 )
 from lfdassist.users._task import UserTask
 
-__all__ = ["LIFT_HEIGHT", "VIA_TOLERANCE", "subtask_plan"]
+__all__ = ["CARRY_TILT", "LIFT_HEIGHT", "VIA_TOLERANCE", "subtask_plan"]
 
 LIFT_HEIGHT = 0.25
 """Height the hand lifts the grasped bottle to before carrying it, m."""
@@ -36,8 +36,12 @@ their orientation there does not matter.
 """
 
 
-def _via(pose: Pose, goal: str) -> UserTask:
-    return UserTask(pose, name=goal, position_tolerance=VIA_TOLERANCE, angle_tolerance=np.pi)
+CARRY_TILT = 0.5
+"""How far an operator lets a carried bottle tilt before turning it back upright, rad."""
+
+
+def _via(pose: Pose, goal: str, angle: float = np.pi) -> UserTask:
+    return UserTask(pose, name=goal, position_tolerance=VIA_TOLERANCE, angle_tolerance=angle)
 
 
 def subtask_plan(
@@ -83,15 +87,15 @@ def subtask_plan(
         box = containers[goal]
         lifted = Pose([hand.position[0], hand.position[1], LIFT_HEIGHT], hand.quaternion)
         return [
-            _via(lifted, goal),
-            _via(over_container_pose(layout, hand_in_bottle, box), goal),
+            _via(lifted, goal, CARRY_TILT),
+            _via(over_container_pose(layout, hand_in_bottle, box), goal, CARRY_TILT),
             UserTask(pour_pose(layout, hand_in_bottle, box), name=goal, position_tolerance=0.01),
         ]
     if subtask == "return":
         above = place_pose(goal_pose, hand_in_bottle, 0.06)
         return [
             UserTask(Pose(hand.position, above.quaternion), name=goal, position_tolerance=0.05),
-            _via(above, goal),
+            _via(above, goal, CARRY_TILT),
             UserTask(
                 place_pose(goal_pose, hand_in_bottle, 0.003),
                 "open",

@@ -142,6 +142,20 @@ class SimulatedUser:
             return JoystickMode.GRIPPER
         return None
 
+    def _skip_passed_vias(self, pose: Pose) -> None:
+        """Drop a via point once the robot is nearer the step after it than the via is.
+
+        Assistance that heads straight for the goal can leave a via point behind; a
+        person then goes on to the goal instead of turning back.
+        """
+        while self._task is not None and self._steps:
+            nxt = self._steps[0].target.position
+            via = self._task.target.position
+            if np.linalg.norm(nxt - pose.position) < np.linalg.norm(nxt - via):
+                self._begin(self._steps.pop(0), pose)
+            else:
+                return
+
     def _assisted_rotation(self, t: float, pose: Pose) -> bool:
         """Whether the robot is turning towards the target by itself (the user waits)."""
         assert self._task is not None
@@ -192,6 +206,7 @@ class SimulatedUser:
             return UserAction(zero, press, "switching")
         if t < self._pause_until:
             return UserAction(zero, False, "pausing")
+        self._skip_passed_vias(seen)
         wanted = self._wanted_mode(t, seen, gripper)
         while wanted is None and self._steps:
             self._begin(self._steps.pop(0), seen)
