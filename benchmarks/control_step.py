@@ -11,7 +11,8 @@ model are outside the timed region.
 Also timed: a step with zero input (no DMP is stepped; only the pause clock runs) and
 ``PoseDMP.step`` alone (one goal's position and orientation DMP).
 
-Run: ``.venv/bin/python benchmarks/control_step.py``
+Run: ``.venv/bin/python benchmarks/control_step.py``. The timing suite of issue 7
+(``lfdassist bench``, module ``lfdassist.bench``) measures this and more, with targets.
 """
 
 from __future__ import annotations

@@ -1,12 +1,19 @@
-"""Blending of the user's command with the assistive command (paper eq. 9)."""
+"""Blending of the user's command with the assistive command (paper eq. 9).
+
+The blend runs once per control step on two short vectors, where NumPy's per-call cost
+(about 7 µs for the dozen small operations) is most of the work; it is therefore compiled
+with numba on first use (and cached on disk). ``_blend_into`` is plain Python that numba
+compiles as it is.
+"""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from functools import cache
 from typing import Literal
 
 import numpy as np
-
-from lfdassist.command import limit_to_unit_box
 
 __all__ = ["BlendMode", "blend"]
 
@@ -39,15 +46,51 @@ def blend(
         scaled down uniformly if an axis would exceed 1. If the blend cancels out
         (opposite commands at equal weight), the user's command is executed.
     """
-    norm_u = float(np.linalg.norm(user))
+    u = np.ascontiguousarray(user, dtype=float)
+    out = np.empty_like(u)
+    _compiled()(
+        u, np.ascontiguousarray(assistive, dtype=float), float(alpha), mode == "direction", out
+    )
+    return out
+
+
+@cache
+def _compiled() -> Callable[..., None]:
+    from numba import njit
+
+    kernel: Callable[..., None] = njit(cache=True)(_blend_into)
+    return kernel
+
+
+def _blend_into(
+    user: np.ndarray, assistive: np.ndarray, alpha: float, direction: bool, out: np.ndarray
+) -> None:
+    """:func:`blend` into ``out`` (compiled by numba)."""
+    m = user.size
+    uu = 0.0
+    aa = 0.0
+    for i in range(m):
+        uu += user[i] * user[i]
+        aa += assistive[i] * assistive[i]
+    norm_u, norm_a = math.sqrt(uu), math.sqrt(aa)
     if norm_u < _EPS:
-        return np.zeros_like(user)
-    a = assistive
-    norm_a = float(np.linalg.norm(a))
-    if mode == "direction" and norm_a > _EPS:
-        a = a * (norm_u / norm_a)
-    mixed = (1.0 - alpha) * user + alpha * a
-    norm_m = float(np.linalg.norm(mixed))
+        out[:] = 0.0
+        return
+    scale = norm_u / norm_a if direction and norm_a > _EPS else 1.0
+    mm = 0.0
+    for i in range(m):
+        out[i] = (1.0 - alpha) * user[i] + alpha * (assistive[i] * scale)
+        mm += out[i] * out[i]
+    norm_m = math.sqrt(mm)
     if norm_m < _EPS * max(1.0, norm_u):
-        return limit_to_unit_box(user.copy())
-    return limit_to_unit_box(mixed * (norm_u / norm_m))
+        out[:] = user
+    else:
+        for i in range(m):
+            out[i] = out[i] * (norm_u / norm_m)
+    # Scale down uniformly so that no axis exceeds 1, as command.limit_to_unit_box.
+    peak = 0.0
+    for i in range(m):
+        peak = max(peak, abs(out[i]))
+    if peak > 1.0:
+        for i in range(m):
+            out[i] = out[i] / peak

@@ -10,6 +10,7 @@ the user's command.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -20,7 +21,8 @@ from lfdassist.assist._arbitration import Arbitration, LinearArbitration
 from lfdassist.assist._base import ControlOutput, Goal, validate_step
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.command import CommandScale
-from lfdassist.dmp import PhaseEstimator, Skill
+from lfdassist.dmp import BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
+from lfdassist.dmp._basis import LOGIT_FLOOR
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
 from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
@@ -28,6 +30,17 @@ from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
 __all__ = ["CompareMode", "DMPAssistConfig", "DMPController"]
 
 CompareMode = Literal["active", "full"]
+
+_MAX_AXIS = 1.0 + 1e-9
+"""Largest accepted command axis (``validate_step``'s bound)."""
+
+_NO_ORIENTATION = np.zeros(0)
+_NO_ORIENTATION.flags.writeable = False
+
+_NO_ORIENTATION_DMP = QuaternionDMP(
+    np.zeros((2, 3)), BasisFunctions.make(2), 1.0, np.zeros(4), np.zeros(4)
+)
+"""Stands in for the orientation DMP of a position-only skill (never stepped)."""
 
 
 @dataclass(frozen=True)
@@ -127,8 +140,15 @@ class DMPController:
         self._start_p = self._goal_p = np.zeros((0, skill.dmp.dim))
         self._start_q: np.ndarray | None = None
         self._goal_q: np.ndarray | None = None
-        self._transforms: tuple[np.ndarray, np.ndarray | None] = (np.zeros((0, 1, 1)), None)
         self._start_distance = np.zeros(0)
+        self._belief = np.zeros(0)
+        self._top = 0
+        self._kernel = _StepKernel(skill)
+        # Read once per step: looked up here, not through the skill and the config.
+        self._size = skill.dmp.velocity_size
+        self._dim = skill.dmp.dim
+        self._needs_orientation = skill.dmp.orientation is not None
+        self._by_mode = self.config.compare == "active"
 
     @property
     def goals(self) -> list[Goal]:
@@ -171,14 +191,16 @@ class DMPController:
         self._goals = list(goals)
         self._targets = [self.skill.goal_for(g.pose) for g in self._goals]
         n = len(self._goals)
-        self._predictor.reset(n)
+        self._reset_belief()
         self._assistive = np.zeros((n, self.skill.dmp.velocity_size))
         self._phases = np.ones(n)
         self._restart(pose)
 
     def _check_pose(self, pose: Pose) -> None:
-        dmp = self.skill.dmp
-        if pose.dim != dmp.dim or (dmp.orientation is not None and not pose.has_orientation):
+        if pose.position.size != self._dim or (
+            self._needs_orientation and pose.orientation is None
+        ):
+            dmp = self.skill.dmp
             kind = f"{dmp.dim}-D position" + (" and an orientation" if dmp.orientation else "")
             raise InvalidInputError(f"pose: the skill {self.skill.name!r} needs a {kind}")
 
@@ -192,7 +214,11 @@ class DMPController:
         has_q = dmp.orientation is not None
         self._start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
         self._goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
-        self._transforms = dmp.transforms(self._start_p, self._goal_p, self._start_q, self._goal_q)
+        self._kernel.restart(
+            dmp.forcing_maps(self._start_p, self._goal_p, self._start_q, self._goal_q),
+            self._goal_p,
+            self._goal_q,
+        )
         rho = self.config.rho
         self._start_distance = pose_distances(
             self._start_p, self._goal_p, self._start_q, self._goal_q, rho
@@ -200,11 +226,11 @@ class DMPController:
         self._velocity = np.zeros((n, dmp.velocity_size))
         self._phase.reset()
 
-    def _compare_mask(self, command: np.ndarray) -> np.ndarray | None:
-        if self.config.compare == "full" or command.size != 6:
-            return None
-        groups = [np.any(command[:3] != 0.0), np.any(command[3:] != 0.0)]
-        return np.repeat(groups, 3)
+    def _reset_belief(self) -> None:
+        """Uniform belief over the current goals."""
+        self._predictor.reset(len(self._goals))
+        self._belief = self._predictor.probabilities
+        self._top = int(np.argmax(self._belief))
 
     def step(self, pose: Pose, command: np.ndarray, dt: float) -> ControlOutput:
         """One control step (Algorithm 1's loop body).
@@ -225,43 +251,50 @@ class DMPController:
         if not self._goals:
             raise InvalidInputError("step: call reset(goals, pose) first")
         self._check_pose(pose)
-        size = self.skill.dmp.velocity_size
-        user = validate_step(pose, command, dt, size)
-        active = bool(np.any(user != 0.0))
-        if self._phase.advance(active, dt) and self.config.restart_on_pause:
+        user, peak = _checked_command(pose, command, dt, self._size)
+        active = peak > 0.0
+        config = self.config
+        if self._phase.advance(active, dt) and config.restart_on_pause:
             self._restart(pose)
-            if not self.config.keep_belief_on_pause:
-                self._predictor.reset(len(self._goals))
+            if not config.keep_belief_on_pause:
+                self._reset_belief()
         if active:
             self._assist(pose, dt)
-            self._predictor._update(user, self._assistive, self._compare_mask(user))
-        belief = self._predictor.probabilities
-        top = int(np.argmax(belief))
-        alpha = self.config.arbitration(float(belief[top]))
+            belief = np.empty(len(self._goals))
+            self._top = self._predictor._observe(
+                user, self._assistive, self._kernel.all_axes, self._by_mode,
+                self._kernel.costs, belief,
+            )  # fmt: skip
+            self._belief = belief
+        top = self._top
+        belief = self._belief.copy()
+        alpha = config.arbitration(float(belief[top]))
         assistive = self._assistive[top].copy()
-        executed = blend(user, assistive, alpha, self.config.blend)
+        executed = blend(user, assistive, alpha, config.blend)
         return ControlOutput(executed, assistive, belief, alpha, top, self._goals[top].name)
 
     def _assist(self, pose: Pose, dt: float) -> None:
-        """Step every goal's DMP from ``pose`` and store ``u_a(g)`` in command space."""
+        """Step every goal's DMP from ``pose`` and store ``u_a(g)`` in command space.
+
+        One compiled call (``dmp._kernels.step_goals``): the phase of each goal
+        (:meth:`PhaseEstimator.phases`), then one step of its pose DMP
+        (:meth:`PoseDMP.step_velocities`); non-finite twists count as zero.
+        """
         q = pose.orientation if self._goal_q is not None else None
-        distance = pose_distances(pose.position, self._goal_p, q, self._goal_q, self.config.rho)
-        self._phases = self._phase.phases(distance, self._start_distance)
-        velocity = self.skill.dmp.step_velocities(
+        self._phases = np.empty(len(self._goals))
+        self._assistive = np.empty_like(self._velocity)
+        self._kernel.step(
             pose.position,
-            q,
+            _NO_ORIENTATION if q is None else q,
             self._velocity,
-            self._phases,
+            self._phase.elapsed,
+            self.config.rho,
+            self._start_distance,
             dt,
-            self._start_p,
-            self._goal_p,
-            self._start_q,
-            self._goal_q,
-            self._transforms,
+            self._scale_vector,
+            self._phases,
+            self._assistive,
         )
-        velocity[~np.all(np.isfinite(velocity), axis=1)] = 0.0
-        self._velocity = velocity
-        self._assistive = velocity / self._scale_vector
 
     def at_goal(self, pose: Pose) -> bool:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""
@@ -271,3 +304,110 @@ class DMPController:
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )
         return bool(d < self.config.goal_tolerance)
+
+
+def _checked_command(
+    pose: Pose, command: np.ndarray, dt: float, size: int
+) -> tuple[np.ndarray, float]:
+    """The command as a float array and its largest axis, after ``validate_step``'s checks.
+
+    Valid inputs cost under a microsecond (``validate_step`` takes about seven); anything
+    else goes through ``validate_step``, which raises with the precise reason. (The
+    hindsight predictor checks its inputs the same way.)
+    """
+    try:
+        user = np.array(command, dtype=float)
+    except (TypeError, ValueError):
+        user = np.zeros(0)
+    if user.shape == (size,):
+        values = user.tolist()
+        peak = max(map(abs, values))
+        # A NaN can hide from max(); it cannot from the sum of values that are all <= 1.
+        if peak <= _MAX_AXIS and math.isfinite(sum(values)) and 0.0 < dt < math.inf:
+            return user, peak
+    user = validate_step(pose, command, dt, size)
+    return user, float(np.abs(user).max())
+
+
+class _StepKernel:
+    """A skill's arrays in the form the compiled batch step takes, and the call itself.
+
+    Parameters
+    ----------
+    skill : Skill
+    """
+
+    def __init__(self, skill: Skill) -> None:
+        from lfdassist.dmp import _kernels
+
+        self._kernel = _kernels.step_goals
+        dmp = skill.dmp
+        pos = dmp.position
+        ori = dmp.orientation if dmp.orientation is not None else _NO_ORIENTATION_DMP
+        self._constants = (
+            float(skill.duration),
+            pos.gains.alpha_x,
+        )
+        self._parts = []
+        for part, k in ((pos, dmp.dim), (ori, 3)):
+            basis = part.basis
+            if part.weights.shape != (basis.size, k) or basis.widths.shape != basis.centers.shape:
+                raise InvalidInputError(
+                    f"skill {skill.name!r}: DMP weights of shape {part.weights.shape} do not "
+                    f"fit {basis.size} bases and {k} dimensions"
+                )
+            self._parts.append(
+                (
+                    np.ascontiguousarray(basis.centers, dtype=float),
+                    np.ascontiguousarray(basis.widths, dtype=float),
+                    np.ascontiguousarray(part.weights, dtype=float),
+                    np.array([part.tau, part.gains.alpha_z, part.gains.beta_z], dtype=float),
+                )
+            )
+        self._shared_basis = bool(
+            np.array_equal(pos.basis.centers, ori.basis.centers)
+            and np.array_equal(pos.basis.widths, ori.basis.widths)
+        )
+        self.all_axes = np.ones(dmp.velocity_size, dtype=bool)
+        self.costs = np.zeros(0)
+        self._maps = [np.zeros((0, 1, 1)), np.zeros((0, 1)), np.zeros((0, 3, 3)), np.zeros((0, 3))]
+        self._goal_p = np.zeros((0, dmp.dim))
+        self._goal_q = np.zeros((0, 0))
+
+    def restart(
+        self,
+        maps: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        goal_p: np.ndarray,
+        goal_q: np.ndarray | None,
+    ) -> None:
+        """Take the forcing maps (``PoseDMP.forcing_maps``) and goals of a new movement."""
+        self._maps = [np.ascontiguousarray(m, dtype=float) for m in maps]
+        self._goal_p = np.ascontiguousarray(goal_p, dtype=float)
+        n = goal_p.shape[0]
+        self._goal_q = np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q)
+        self.costs = np.zeros(n)
+
+    def step(
+        self,
+        position: np.ndarray,
+        orientation: np.ndarray,
+        velocity: np.ndarray,
+        elapsed: float,
+        rho: float,
+        start_distance: np.ndarray,
+        dt: float,
+        scale: np.ndarray,
+        phases: np.ndarray,
+        assistive: np.ndarray,
+    ) -> None:
+        """Update every goal's twist in ``velocity``, fill ``phases`` and ``assistive``."""
+        duration, alpha_x = self._constants
+        a_p, b_p, a_q, b_q = self._maps
+        (c_p, w_p, weights_p, gains_p), (c_q, w_q, weights_q, gains_q) = self._parts
+        self._kernel(
+            position, orientation, velocity, elapsed, duration, alpha_x, rho, float(dt),
+            start_distance, self._goal_p, self._goal_q, a_p, b_p, a_q, b_q,
+            c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q, self._shared_basis,
+            LOGIT_FLOOR,
+            scale, phases, assistive,
+        )  # fmt: skip

@@ -11,17 +11,23 @@ The reported ``alpha`` is the weight of the assistance in the executed direction
 ``alpha = |u_a| / (|u_h| + |u_a|)`` (command-space norms), because
 ``u_h + u_a = (|u_h| + |u_a|) ((1 - alpha) u_h/|u_h| + alpha u_a/|u_a|)``, the
 direction-weighted blend of the DMP method; it is 0 when no assistance is executed.
+
+After the predictor's compiled update, the net assistance and the executed command are
+one compiled call too (``_act``, plain Python that numba compiles on first use): in
+NumPy they took about 7 µs of a step that now takes under 20 µs.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
+from functools import cache
 from typing import Literal
 
 import numpy as np
 
 from lfdassist.assist._base import ControlOutput, Goal
-from lfdassist.command import CommandScale, limit_to_unit_box
+from lfdassist.command import CommandScale
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._hindsight import HindsightParams, HindsightPredictor, TargetsFn
 from lfdassist.spatial import Pose
@@ -89,21 +95,24 @@ class HindsightController:
             command space (for ``blend``, the top goal's, also while it is not applied;
             it may leave the unit box); ``alpha`` as in the module docstring.
         """
-        belief = self.predictor.update(pose, command, dt)  # validates the inputs
+        u_h, belief = self.predictor._update(pose, command, dt)  # validates the inputs
         ev = self.predictor.evaluation
         assert ev is not None  # set by update
-        u_h = np.asarray(command, dtype=float)
-        top = int(np.argmax(belief))
-        if self.policy == "hindsight":
-            weights = belief
-            applied = True
-        else:
-            weights = np.zeros_like(belief)
-            weights[top] = 1.0
-            ranked = np.sort(belief)
-            applied = belief.size == 1 or bool(ranked[-1] - ranked[-2] > self.params.blend_margin)
-        u_a = self.scale.to_command(weights @ ev.assistance)
-        executed, alpha = self._combine(u_h, u_a, applied)
+        u_a = np.empty(u_h.size)
+        executed = np.empty(u_h.size)
+        top = int(belief.argmax())
+        alpha = _compiled()(
+            belief,
+            top,
+            ev.assistance,
+            self.predictor._scale_vector,
+            u_h,
+            self.policy == "blend",
+            self.params.blend_margin,
+            self.params.fix_magnitude,
+            u_a,
+            executed,
+        )
         return ControlOutput(
             executed=executed,
             assistive=u_a,
@@ -113,17 +122,96 @@ class HindsightController:
             goal_name=self.predictor.goals[top].name,
         )
 
-    def _combine(self, u_h: np.ndarray, u_a: np.ndarray, applied: bool) -> tuple[np.ndarray, float]:
-        """Return the executed command (in the unit box) and the assistance weight."""
-        n_h = float(np.linalg.norm(u_h))
-        if n_h == 0.0:
-            return np.zeros_like(u_h), 0.0
-        if not applied:
-            return u_h.copy(), 0.0
-        n_a = float(np.linalg.norm(u_a))
-        total = u_h + u_a
-        if self.params.fix_magnitude:
-            n_t = float(np.linalg.norm(total))
-            # u_a exactly cancelling u_h leaves no direction to keep: stand still.
-            total = total * (n_h / n_t) if n_t > 0.0 else np.zeros_like(total)
-        return limit_to_unit_box(total), n_a / (n_h + n_a)
+
+@cache
+def _compiled() -> Callable[..., float]:
+    from numba import njit
+
+    kernel: Callable[..., float] = njit(cache=True)(_act)
+    return kernel
+
+
+def _act(
+    belief: np.ndarray,
+    top: int,
+    assistance: np.ndarray,
+    scale: np.ndarray,
+    u_h: np.ndarray,
+    blend_policy: bool,
+    margin: float,
+    fix_magnitude: bool,
+    u_a: np.ndarray,
+    executed: np.ndarray,
+) -> float:
+    """Net assistance and executed command of one step (compiled by numba).
+
+    Parameters
+    ----------
+    belief : numpy.ndarray, shape (n,)
+        Beliefs after this step's update; ``top`` the index of the largest.
+    assistance : numpy.ndarray, shape (n, m)
+        Per-goal assistive twists, m/s and rad/s.
+    scale : numpy.ndarray, shape (m,)
+        Command scale per axis.
+    u_h : numpy.ndarray, shape (m,)
+        The user's command, command space.
+    blend_policy : bool
+        The ``blend`` policy (else ``hindsight``).
+    margin : float
+        ``params.blend_margin``.
+    fix_magnitude : bool
+        Rescale ``u_h + u_a`` to ``|u_h|``.
+    u_a, executed : numpy.ndarray, shape (m,)
+        Filled with the assistance (command space) and the executed command (in the unit
+        box).
+
+    Returns
+    -------
+    float
+        ``alpha = |u_a| / (|u_h| + |u_a|)`` when assistance is executed, else 0.
+    """
+    n, m = assistance.shape
+    applied = True
+    for i in range(m):
+        if blend_policy:
+            net = assistance[top, i]
+        else:
+            net = 0.0
+            for g in range(n):
+                net += belief[g] * assistance[g, i]
+        u_a[i] = net / scale[i]
+    if blend_policy and n > 1:
+        runner_up = -1.0
+        for g in range(n):
+            if g != top:
+                runner_up = max(runner_up, belief[g])
+        applied = belief[top] - runner_up > margin
+    hh = 0.0
+    aa = 0.0
+    for i in range(m):
+        hh += u_h[i] * u_h[i]
+        aa += u_a[i] * u_a[i]
+    n_h, n_a = math.sqrt(hh), math.sqrt(aa)
+    if n_h == 0.0:
+        executed[:] = 0.0
+        return 0.0
+    if not applied:
+        executed[:] = u_h
+        return 0.0
+    tt = 0.0
+    for i in range(m):
+        executed[i] = u_h[i] + u_a[i]
+        tt += executed[i] * executed[i]
+    if fix_magnitude:
+        n_t = math.sqrt(tt)
+        # u_a exactly cancelling u_h leaves no direction to keep: stand still.
+        for i in range(m):
+            executed[i] = executed[i] * (n_h / n_t) if n_t > 0.0 else 0.0
+    # Scale down uniformly so that no axis exceeds 1, as command.limit_to_unit_box.
+    peak = 0.0
+    for i in range(m):
+        peak = max(peak, abs(executed[i]))
+    if peak > 1.0:
+        for i in range(m):
+            executed[i] = executed[i] / peak
+    return n_a / (n_h + n_a)

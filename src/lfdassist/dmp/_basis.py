@@ -15,14 +15,25 @@ from lfdassist.errors import InvalidInputError
 
 __all__ = [
     "DEFAULT_ALPHA_X",
+    "LOGIT_FLOOR",
     "BasisFunctions",
     "canonical_phase",
     "demo_phase",
+    "rollout_phases",
     "rollout_times",
 ]
 
 DEFAULT_ALPHA_X = float(np.log(100.0))
 """Phase decay constant such that ``x(T) = 0.01`` when ``tau = T``."""
+
+LOGIT_FLOOR = -300.0
+"""Basis activations are clamped below at ``e^-300`` of the largest one.
+
+At ``5e-131`` of the largest, an activation cannot change a double-precision sum or
+product that matters; left unclamped, most of them are subnormal or underflow in
+products, which the CPU handles about a hundred times slower than normal numbers (the
+Gram matrix of a 500-sample fit took 200 µs instead of 60 µs).
+"""
 
 
 def canonical_phase(t: npt.ArrayLike, tau: float, alpha_x: float = DEFAULT_ALPHA_X) -> np.ndarray:
@@ -69,6 +80,28 @@ def rollout_times(duration: float | None, default: float, dt: float) -> tuple[fl
     if not (np.isfinite(dt) and dt > 0):
         raise InvalidInputError(f"dt: expected a positive number of s, got {dt}")
     return tau, np.arange(round(tau / dt) + 1) * dt
+
+
+def rollout_phases(
+    t: np.ndarray, tau: float, dt: float, alpha_x: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Phase at the sample times of a rollout and at the midpoints between them.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (K,)
+        Sample times from :func:`rollout_times`, s.
+    tau, dt : float
+        Temporal scaling and sample period, s.
+    alpha_x : float
+        Phase decay constant.
+
+    Returns
+    -------
+    knots : numpy.ndarray, shape (K,)
+    midpoints : numpy.ndarray, shape (K - 1,)
+    """
+    return canonical_phase(t, tau, alpha_x), canonical_phase(t[:-1] + 0.5 * dt, tau, alpha_x)
 
 
 def demo_phase(t: np.ndarray, alpha_x: float) -> tuple[float, np.ndarray]:
@@ -156,8 +189,18 @@ class BasisFunctions:
         numpy.ndarray, shape (..., N)
             The forcing term is ``features(x) @ weights``.
         """
-        x = np.asarray(x, dtype=float)[..., None]
-        logits = -self.widths * (x - self.centers) ** 2
+        x = np.asarray(x, dtype=float)
+        shape = (self.size,) + (1,) * x.ndim
+        # Bases along the first axis: every operation runs over long contiguous rows of
+        # phases, and each goes in place (about 2.5 times faster for a 1000-step rollout).
+        psi = np.subtract(x, self.centers.reshape(shape))
+        np.square(psi, out=psi)
+        np.multiply(psi, -self.widths.reshape(shape), out=psi)
         # Normalising with the largest logit keeps the ratio finite far from all centres.
-        psi = np.exp(logits - np.max(logits, axis=-1, keepdims=True))
-        return psi * x / np.sum(psi, axis=-1, keepdims=True)
+        psi -= np.max(psi, axis=0)
+        np.maximum(psi, LOGIT_FLOOR, out=psi)
+        np.exp(psi, out=psi)
+        total = np.sum(psi, axis=0)
+        psi *= x
+        psi /= total
+        return np.moveaxis(psi, 0, -1)

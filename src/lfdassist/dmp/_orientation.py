@@ -15,7 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lfdassist._validation import finite_array
-from lfdassist.dmp._basis import BasisFunctions, canonical_phase, demo_phase, rollout_times
+from lfdassist.dmp._basis import (
+    LOGIT_FLOOR,
+    BasisFunctions,
+    canonical_phase,
+    demo_phase,
+    rollout_times,
+)
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import (
     Mode,
@@ -23,19 +29,39 @@ from lfdassist.dmp._generalisation import (
     check_mode,
     forcing_transform,
 )
-from lfdassist.dmp._position import DEFAULT_REGULARIZATION, fit_forcing_weights
+from lfdassist.dmp._position import (
+    DEFAULT_REGULARIZATION,
+    ForcingTargets,
+    _check_weights,
+    broadcast_rows,
+    fit_forcing_weights,
+    step_maps,
+)
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import (
     mean_quaternion,
     normalize_quaternion,
     quat_conjugate,
-    quat_exp,
     quat_log,
     quat_multiply,
     smooth_sign_flips,
 )
 
 __all__ = ["QuaternionDMP", "angular_velocity", "orientation_error"]
+
+
+def _transform(
+    mode: Mode, start: np.ndarray, goal: np.ndarray, ref_start: np.ndarray, ref_goal: np.ndarray
+) -> np.ndarray:
+    """Forcing transform of one start and goal orientation, (3, 3); see ``transform``."""
+    new = orientation_error(goal, start)
+    ref = orientation_error(ref_goal, ref_start)
+    if mode == "ijspeert":
+        zero = np.zeros(3)
+        return forcing_transform("ijspeert", zero, new, zero, ref)
+    if mode in ("similarity", "planar"):
+        return alignment_transform(ref, new)
+    return np.eye(3)
 
 
 def orientation_error(goal: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -106,14 +132,7 @@ class QuaternionDMP:
         """
         if np.ndim(start) == 2:
             return np.stack([self.transform(a, b) for a, b in zip(start, goal, strict=True)])
-        new = orientation_error(goal, start)
-        ref = orientation_error(self.ref_goal, self.ref_start)
-        if self.mode == "ijspeert":
-            zero = np.zeros(3)
-            return forcing_transform("ijspeert", zero, new, zero, ref)
-        if self.mode in ("similarity", "planar"):
-            return alignment_transform(ref, new)
-        return np.eye(3)
+        return _transform(self.mode, start, goal, self.ref_start, self.ref_goal)
 
     def forcing(
         self, x: np.ndarray | float, start: np.ndarray, goal: np.ndarray, transform: np.ndarray
@@ -122,21 +141,45 @@ class QuaternionDMP:
 
         Broadcasts like :meth:`PositionDMP.forcing`.
         """
-        raw = self.basis.features(x) @ self.weights
+        return self._forcing(self.basis.features(x), x, start, goal, transform)
+
+    def _forcing(
+        self,
+        features: np.ndarray,
+        x: np.ndarray | float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        transform: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`forcing` from ``features = basis.features(x)`` already at hand."""
+        raw = features @ self.weights
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - orientation_error(goal, start) * xs)
+        if transform.ndim == 2 and raw.ndim == 2:
+            return raw @ transform.T
         return (transform @ raw[..., None])[..., 0]
 
-    def _advance(
-        self, q: np.ndarray, eta: np.ndarray, f: np.ndarray, goal: np.ndarray, dt: float, tau: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Semi-implicit Euler step on the group: velocity first, then the exponential map."""
-        g = self.gains
-        eta_dot = (g.alpha_z * (g.beta_z * orientation_error(goal, q) - eta) + f) / tau
-        eta = eta + dt * eta_dot
-        q = quat_multiply(quat_exp(0.5 * dt * eta / tau), q)
-        return q / np.linalg.norm(q, axis=-1, keepdims=True), eta
+    def _forcing_map(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` with ``F(x) = A @ (features(x) @ weights) + b * x``, for the kernels.
+
+        Parameters
+        ----------
+        start, goal : numpy.ndarray, shape (n, 4)
+
+        Returns
+        -------
+        A : numpy.ndarray, shape (n, 3, 3)
+        b : numpy.ndarray, shape (n, 3)
+        """
+        n = start.shape[0]
+        if self.mode == "hoffmann":
+            k = self.gains.stiffness
+            return (
+                np.broadcast_to(k * np.eye(3), (n, 3, 3)).copy(),
+                -k * orientation_error(goal, start),
+            )
+        return self.transform(start, goal), np.zeros((n, 3))
 
     def step(
         self,
@@ -173,12 +216,20 @@ class QuaternionDMP:
         angular_velocity : numpy.ndarray, shape (3,) or (n, 3)
             rad/s.
         """
+        from lfdassist.dmp import _kernels
+
         tau = self.tau if tau is None else tau
-        if transform is None:
-            transform = self.transform(start, goal)
-        f = self.forcing(phase, start, goal, transform)
-        q, eta = self._advance(orientation, tau * angular_velocity, f, goal, dt, tau)
-        return q, eta / tau
+        vectors = (orientation, angular_velocity, start, goal)
+        lead, (q, w, s, g), x = broadcast_rows(vectors, phase, 4, 3, 4, 4)
+        a, b = step_maps(self, start, goal, s, g, transform)
+        q_out, w_out = np.empty_like(q), np.empty_like(w)
+        basis, gains = self.basis, self.gains
+        _check_weights(self.weights, basis, 3)
+        _kernels.orientation_steps(
+            q, w, x, a, b, g, basis.centers, basis.widths, LOGIT_FLOOR, self.weights,
+            float(tau), float(dt), gains.alpha_z, gains.beta_z, q_out, w_out,
+        )  # fmt: skip
+        return q_out.reshape(lead + (4,)), w_out.reshape(lead + (3,))
 
     def rollout(
         self,
@@ -200,18 +251,37 @@ class QuaternionDMP:
         tau, t = rollout_times(duration, self.tau, dt)
         start = normalize_quaternion(finite_array(start, "start orientation", (4,)))
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
-        n = t.size - 1
-        transform = self.transform(start, goal)
-        forces = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
-        qs = np.empty((n + 1, 4))
-        etas = np.empty((n + 1, 3))
-        q = start
-        eta = np.zeros(3) if start_velocity is None else tau * np.asarray(start_velocity)
-        qs[0], etas[0] = q, eta
-        for k in range(n):
-            q, eta = self._advance(q, eta, forces[k], goal, dt, tau)
-            qs[k + 1], etas[k + 1] = q, eta
+        x = canonical_phase(t, tau, self.gains.alpha_x)
+        eta0 = np.zeros(3) if start_velocity is None else tau * np.asarray(start_velocity)
+        qs, etas = self._rollout(start, goal, eta0, tau, dt, x, self.basis.features(x))
         return t, qs, etas / tau
+
+    def _rollout(
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        eta0: np.ndarray,
+        tau: float,
+        dt: float,
+        x: np.ndarray,
+        features: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rollout (compiled) from checked inputs and the features of the phases ``x`` (K,).
+
+        Returns the orientations (K, 4) and the scaled angular velocities ``tau * omega``
+        (K, 3).
+        """
+        from lfdassist.dmp import _kernels
+
+        forces = self._forcing(features, x, start, goal, self.transform(start, goal))
+        qs = np.empty((x.size, 4))
+        etas = np.empty((x.size, 3))
+        a = self.gains
+        _kernels.quaternion_rollout(
+            start, np.asarray(eta0, dtype=float), goal, forces, tau, dt, a.alpha_z, a.beta_z,
+            qs, etas,
+        )  # fmt: skip
+        return qs, etas
 
     @classmethod
     def fit(
@@ -239,6 +309,28 @@ class QuaternionDMP:
         """
         gains = DMPGains() if gains is None else gains
         checked = check_mode(mode)
+        data = cls.forcing_targets(demos, checked, gains)
+        basis = BasisFunctions.make(n_basis, gains.alpha_x)
+        weights = fit_forcing_weights(data.phases, data.targets, basis, regularization)
+        return cls(weights, basis, data.tau, data.ref_start, data.ref_goal, checked, gains)
+
+    @staticmethod
+    def forcing_targets(
+        demos: Sequence[tuple[np.ndarray, np.ndarray]], mode: Mode, gains: DMPGains
+    ) -> ForcingTargets:
+        """Phases and forcing-term targets of demonstrations, as :meth:`fit` regresses them.
+
+        Parameters
+        ----------
+        demos : sequence of (t, q)
+            As for :meth:`fit`.
+        mode : {"ijspeert", "hoffmann", "similarity", "planar"}
+        gains : DMPGains
+
+        Returns
+        -------
+        ForcingTargets
+        """
         if not demos:
             raise InvalidInputError("fit: expected at least one demonstration")
         seqs = [
@@ -249,8 +341,6 @@ class QuaternionDMP:
         goals = np.array([q[-1] for _, q in seqs])
         ref_start = mean_quaternion(starts)
         ref_goal = mean_quaternion(goals)
-        basis = BasisFunctions.make(n_basis, gains.alpha_x)
-        model = cls(np.zeros((n_basis, 3)), basis, 1.0, ref_start, ref_goal, checked, gains)
         phases, targets, durations = [], [], []
         for t, q in seqs:
             tau, x = demo_phase(t, gains.alpha_x)
@@ -258,13 +348,12 @@ class QuaternionDMP:
             omega_dot = np.gradient(omega, t, axis=0, edge_order=2)
             err = orientation_error(q[-1], q)
             force = tau**2 * omega_dot - gains.alpha_z * (gains.beta_z * err - tau * omega)
-            if checked == "hoffmann":
+            if mode == "hoffmann":
                 target = force / gains.stiffness + orientation_error(q[-1], q[0]) * x[:, None]
             else:
-                transform = model.transform(q[0], q[-1])
+                transform = _transform(mode, q[0], q[-1], ref_start, ref_goal)
                 target = force @ np.linalg.pinv(transform).T
             phases.append(x)
             targets.append(target)
             durations.append(tau)
-        weights = fit_forcing_weights(phases, targets, basis, regularization)
-        return cls(weights, basis, float(np.mean(durations)), ref_start, ref_goal, checked, gains)
+        return ForcingTargets(phases, targets, float(np.mean(durations)), ref_start, ref_goal)

@@ -7,12 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lfdassist.dmp._basis import BasisFunctions, rollout_phases, rollout_times
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import check_mode
 from lfdassist.dmp._orientation import QuaternionDMP
-from lfdassist.dmp._position import PositionDMP
+from lfdassist.dmp._position import PositionDMP, fit_forcing_weights
 from lfdassist.errors import InvalidInputError
-from lfdassist.spatial import Pose
+from lfdassist.spatial import Pose, normalize_quaternion
 
 __all__ = ["PoseDMP", "PoseRollout"]
 
@@ -148,6 +149,39 @@ class PoseDMP:
             return position, None
         return position, self.orientation.transform(start_orientation, goal_orientation)
 
+    def forcing_maps(
+        self,
+        start_position: np.ndarray,
+        goal_position: np.ndarray,
+        start_orientation: np.ndarray | None = None,
+        goal_orientation: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Forcing of ``n`` movements as ``F(x) = A @ (features(x) @ weights) + b * x``.
+
+        The form of :meth:`transforms` that the compiled step takes: every generalisation
+        mode is a matrix ``A`` (the transform; ``K I`` for ``hoffmann``) and an offset
+        ``b`` (zero; ``-K (g - y0)`` for ``hoffmann``).
+
+        Parameters
+        ----------
+        start_position, goal_position : numpy.ndarray, shape (n, d)
+        start_orientation, goal_orientation : numpy.ndarray, shape (n, 4), optional
+
+        Returns
+        -------
+        A_position : numpy.ndarray, shape (n, d, d)
+        b_position : numpy.ndarray, shape (n, d)
+        A_orientation : numpy.ndarray, shape (n, 3, 3)
+        b_orientation : numpy.ndarray, shape (n, 3)
+            Zeros when the DMP or the movements have no orientation.
+        """
+        a_p, b_p = self.position._forcing_map(start_position, goal_position)
+        n = start_position.shape[0]
+        if self.orientation is None or start_orientation is None or goal_orientation is None:
+            return a_p, b_p, np.zeros((n, 3, 3)), np.zeros((n, 3))
+        a_q, b_q = self.orientation._forcing_map(start_orientation, goal_orientation)
+        return a_p, b_p, a_q, b_q
+
     def step_velocities(
         self,
         position: np.ndarray,
@@ -163,8 +197,10 @@ class PoseDMP:
     ) -> np.ndarray:
         """Step ``n`` movements (one per candidate goal) from one pose; their new twists.
 
-        The batch form of :meth:`step` used in the control loop: every movement starts
-        from the robot's current pose with its own carried twist, phase, start and goal.
+        The batch form of :meth:`step`: every movement starts from the robot's current
+        pose with its own carried twist, phase, start and goal. (The DMP controller runs
+        the compiled equivalent, ``_kernels.step_goals``, which also estimates the
+        phases; tests hold the two together.)
 
         Parameters
         ----------
@@ -239,19 +275,47 @@ class PoseDMP:
         self._check(goal, "goal")
         n = self.dim
         v0 = None if start_velocity is None else np.asarray(start_velocity, dtype=float)
-        t, y, v = self.position.rollout(
-            start.position, goal.position, duration, dt, None if v0 is None else v0[:n]
+        pos, ori = self.position, self.orientation
+        if ori is None or not self._shares_phase(duration):
+            t, y, v = pos.rollout(
+                start.position, goal.position, duration, dt, None if v0 is None else v0[:n]
+            )
+            if ori is None:
+                return PoseRollout(t, y, None, v)
+            _, q, w = ori.rollout(
+                start.quaternion, goal.quaternion, duration, dt, None if v0 is None else v0[n:]
+            )
+            return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
+        # One phase drives both parts: their features at the sample times are the same.
+        tau, t = rollout_times(duration, pos.tau, dt)
+        x_knots, x_mid = rollout_phases(t, tau, dt, pos.gains.alpha_x)
+        features = pos.basis.features(np.concatenate([x_knots, x_mid]))
+        v0 = np.zeros(6) if v0 is None else v0
+        y, z = pos._rollout(
+            np.array(start.position), np.array(goal.position), tau * v0[:n], tau, dt,
+            x_knots, x_mid, features,
+        )  # fmt: skip
+        q, eta = ori._rollout(
+            normalize_quaternion(start.quaternion), normalize_quaternion(goal.quaternion),
+            tau * v0[n:], tau, dt, x_knots, features[: t.size],
+        )  # fmt: skip
+        return PoseRollout(t, y, q, np.concatenate([z, eta], axis=1) / tau)
+
+    def _shares_phase(self, duration: float | None) -> bool:
+        """Whether both parts roll out on the same times, phase and basis."""
+        pos, ori = self.position, self.orientation
+        assert ori is not None
+        return (
+            (duration is not None or pos.tau == ori.tau)
+            and pos.gains.alpha_x == ori.gains.alpha_x
+            and (
+                pos.basis is ori.basis
+                or (
+                    np.array_equal(pos.basis.centers, ori.basis.centers)
+                    and np.array_equal(pos.basis.widths, ori.basis.widths)
+                )
+            )
         )
-        if self.orientation is None:
-            return PoseRollout(t, y, None, v)
-        _, q, w = self.orientation.rollout(
-            start.quaternion,
-            goal.quaternion,
-            duration,
-            dt,
-            None if v0 is None else v0[n:],
-        )
-        return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
 
     @classmethod
     def fit(
@@ -280,10 +344,22 @@ class PoseDMP:
         has_q = {q is not None for _, _, q in demos}
         if len(has_q) > 1:
             raise InvalidInputError("fit: either every demonstration has orientations or none has")
-        position = PositionDMP.fit([(t, y) for t, y, _ in demos], n_basis, checked, gains)
         if not demos or not has_q.pop():
-            return cls(position)
-        orientation = QuaternionDMP.fit(
-            [(t, q) for t, _, q in demos if q is not None], n_basis, checked, gains
+            return cls(PositionDMP.fit([(t, y) for t, y, _ in demos], n_basis, checked, gains))
+        gains = DMPGains() if gains is None else gains
+        pos = PositionDMP.forcing_targets([(t, y) for t, y, _ in demos], checked, gains)
+        ori = QuaternionDMP.forcing_targets(
+            [(t, q) for t, _, q in demos if q is not None], checked, gains
         )
-        return cls(position, orientation)
+        # Both parts are regressed on the same phases, hence the same features and normal
+        # matrix: one solve for the six columns.
+        basis = BasisFunctions.make(n_basis, gains.alpha_x)
+        targets = [
+            np.concatenate([a, b], axis=1) for a, b in zip(pos.targets, ori.targets, strict=True)
+        ]
+        weights = fit_forcing_weights(pos.phases, targets, basis)
+        w_p, w_q = np.ascontiguousarray(weights[:, :3]), np.ascontiguousarray(weights[:, 3:])
+        return cls(
+            PositionDMP(w_p, basis, pos.tau, pos.ref_start, pos.ref_goal, checked, gains),
+            QuaternionDMP(w_q, basis, ori.tau, ori.ref_start, ori.ref_goal, checked, gains),
+        )

@@ -2,18 +2,27 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from lfdassist._validation import finite_array
-from lfdassist.dmp._basis import BasisFunctions, canonical_phase, demo_phase, rollout_times
+from lfdassist.dmp._basis import (
+    LOGIT_FLOOR,
+    BasisFunctions,
+    demo_phase,
+    rollout_phases,
+    rollout_times,
+)
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import Mode, check_mode, forcing_transform
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["PositionDMP", "derivatives", "fit_forcing_weights"]
+__all__ = ["ForcingTargets", "PositionDMP", "derivatives", "fit_forcing_weights"]
 
 DEFAULT_REGULARIZATION = 1e-9
 """Ridge weight of the forcing regression, relative to the mean feature energy."""
@@ -23,6 +32,9 @@ def derivatives(
     y: np.ndarray, z: np.ndarray, f: np.ndarray, goal: np.ndarray, tau: float, gains: DMPGains
 ) -> tuple[np.ndarray, np.ndarray]:
     """Right-hand side of the transformation system.
+
+    The compiled integrators (``_kernels``) evaluate this expression per scalar, in this
+    order; ``tests/test_fast_paths.py`` builds its RK4 reference from this function.
 
     Parameters
     ----------
@@ -44,24 +56,135 @@ def derivatives(
     return z / tau, zd
 
 
-def _rk4(
-    y: np.ndarray,
-    z: np.ndarray,
-    dt: float,
-    forces: tuple[np.ndarray, np.ndarray, np.ndarray],
-    goal: np.ndarray,
-    tau: float,
-    gains: DMPGains,
+class _Stepped(Protocol):
+    """What :func:`step_maps` needs of a position or quaternion DMP."""
+
+    @property
+    def mode(self) -> str: ...
+    @property
+    def ref_start(self) -> np.ndarray: ...
+    @property
+    def ref_goal(self) -> np.ndarray: ...
+
+    def _forcing_map(
+        self, start: np.ndarray, goal: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def broadcast_rows(
+    vectors: Sequence[npt.ArrayLike], phase: npt.ArrayLike, *sizes: int
+) -> tuple[tuple[int, ...], list[np.ndarray], np.ndarray]:
+    """Broadcast the arguments of a ``step`` to rows, for the compiled step kernels.
+
+    Parameters
+    ----------
+    vectors : sequence of array-like, shape (..., k_i)
+        Per-movement vectors (state, start, goal); they broadcast over the leading axes.
+    phase : array-like, shape (...)
+    *sizes : int
+        The expected last-axis length ``k_i`` of each vector; one size stands for all.
+
+    Returns
+    -------
+    lead : tuple of int
+        The broadcast leading shape (``()`` for a single movement).
+    rows : list of numpy.ndarray, shape (n, k_i)
+        C-contiguous float arrays, ``n = prod(lead)``.
+    x : numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    InvalidInputError
+        If a vector's last axis is not its expected size.
+    """
+    arrays = [np.asarray(a, dtype=float) for a in vectors]
+    want = sizes * len(arrays) if len(sizes) == 1 else sizes
+    for a, k in zip(arrays, want, strict=True):
+        if a.shape[-1:] != (k,):
+            raise InvalidInputError(f"step: expected vectors of length {k}, got shape {a.shape}")
+    x = np.asarray(phase, dtype=float)
+    if x.ndim == 0 and all(a.ndim == 1 for a in arrays):
+        return (), [np.ascontiguousarray(a).reshape(1, a.size) for a in arrays], x.reshape(1)
+    lead = np.broadcast_shapes(x.shape, *(a.shape[:-1] for a in arrays))
+    n = math.prod(lead)
+    rows = [
+        np.ascontiguousarray(np.broadcast_to(a, lead + a.shape[-1:])).reshape(n, a.shape[-1])
+        for a in arrays
+    ]
+    return lead, rows, np.ascontiguousarray(np.broadcast_to(x, lead)).reshape(n)
+
+
+def step_maps(
+    dmp: _Stepped,
+    start: npt.ArrayLike,
+    goal: npt.ArrayLike,
+    start_rows: np.ndarray,
+    goal_rows: np.ndarray,
+    transform: np.ndarray | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """One classical Runge-Kutta step; ``forces`` at the start, middle and end of the step."""
-    f0, fm, f1 = forces
-    k1y, k1z = derivatives(y, z, f0, goal, tau, gains)
-    k2y, k2z = derivatives(y + 0.5 * dt * k1y, z + 0.5 * dt * k1z, fm, goal, tau, gains)
-    k3y, k3z = derivatives(y + 0.5 * dt * k2y, z + 0.5 * dt * k2z, fm, goal, tau, gains)
-    k4y, k4z = derivatives(y + dt * k3y, z + dt * k3z, f1, goal, tau, gains)
-    y_new = y + dt / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
-    z_new = z + dt / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
-    return y_new, z_new
+    """Forcing maps ``(A, b)`` of a ``step``'s rows.
+
+    A single start and goal (the common case: one movement stepped again and again) is
+    mapped once and remembered until they change; a ``transform`` given by the caller is
+    used as it is (``hoffmann`` ignores it, as its forcing does).
+
+    Returns
+    -------
+    A : numpy.ndarray, shape (n, k, k)
+    b : numpy.ndarray, shape (n, k)
+    """
+    n = start_rows.shape[0]
+    if transform is not None and dmp.mode != "hoffmann":
+        t = np.asarray(transform, dtype=float)
+        k = t.shape[-1]
+        a = np.ascontiguousarray(np.broadcast_to(t, (n, k, k)) if t.ndim == 2 else t)
+        return a.reshape(n, k, k), np.zeros((n, k))
+    if np.ndim(start) == 1 and np.ndim(goal) == 1:
+        key = (start_rows[0].tobytes(), goal_rows[0].tobytes(), dmp.ref_start.tobytes(),
+               dmp.ref_goal.tobytes())  # fmt: skip
+        memo = dmp.__dict__.get("_step_memo")
+        if memo is None or memo[0] != key:
+            memo = (key, *dmp._forcing_map(start_rows[:1], goal_rows[:1]))
+            object.__setattr__(dmp, "_step_memo", memo)
+        a, b = memo[1], memo[2]
+        if n == 1:
+            return a, b
+        return (
+            np.ascontiguousarray(np.broadcast_to(a, (n, *a.shape[1:]))),
+            np.ascontiguousarray(np.broadcast_to(b, (n, b.shape[1]))),
+        )
+    return dmp._forcing_map(start_rows, goal_rows)
+
+
+def _check_weights(weights: np.ndarray, basis: BasisFunctions, k: int) -> None:
+    """Refuse weights that do not fit the basis (the compiled kernels index them)."""
+    if weights.shape != (basis.size, k) or basis.widths.shape != basis.centers.shape:
+        raise InvalidInputError(
+            f"DMP: weights of shape {weights.shape} do not fit {basis.size} bases and "
+            f"{k} dimensions"
+        )
+
+
+class ForcingTargets(NamedTuple):
+    """What a fit regresses: the forcing-term targets of every demonstration.
+
+    Attributes
+    ----------
+    phases : list of numpy.ndarray, shape (N_k,)
+        Canonical phase of each sample of demonstration ``k``.
+    targets : list of numpy.ndarray, shape (N_k, d)
+        Forcing-term target of each sample, in the reference frame of the weights.
+    tau : float
+        Mean demonstration duration, s.
+    ref_start, ref_goal : numpy.ndarray
+        Reference start and goal of the weights.
+    """
+
+    phases: list[np.ndarray]
+    targets: list[np.ndarray]
+    tau: float
+    ref_start: np.ndarray
+    ref_goal: np.ndarray
 
 
 def fit_forcing_weights(
@@ -159,11 +282,42 @@ class PositionDMP:
         -------
         numpy.ndarray, shape (d,) or (K, d)
         """
-        raw = self.basis.features(x) @ self.weights
+        return self._forcing(self.basis.features(x), x, start, goal, transform)
+
+    def _forcing(
+        self,
+        features: np.ndarray,
+        x: np.ndarray | float,
+        start: np.ndarray,
+        goal: np.ndarray,
+        transform: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`forcing` from ``features = basis.features(x)`` already at hand."""
+        raw = features @ self.weights
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - (goal - start) * xs)
+        if transform.ndim == 2 and raw.ndim == 2:
+            return raw @ transform.T
         return (transform @ raw[..., None])[..., 0]
+
+    def _forcing_map(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` with ``F(x) = A @ (features(x) @ weights) + b * x``, for the kernels.
+
+        Parameters
+        ----------
+        start, goal : numpy.ndarray, shape (n, d)
+
+        Returns
+        -------
+        A : numpy.ndarray, shape (n, d, d)
+        b : numpy.ndarray, shape (n, d)
+        """
+        if self.mode == "hoffmann":
+            k = self.gains.stiffness
+            n, d = start.shape
+            return np.broadcast_to(k * np.eye(d), (n, d, d)).copy(), -k * (goal - start)
+        return self.transform(start, goal), np.zeros(start.shape)
 
     def step(
         self,
@@ -202,12 +356,20 @@ class PositionDMP:
         position, velocity : numpy.ndarray, shape (d,) or (n, d)
             State after the step (m, m/s).
         """
+        from lfdassist.dmp import _kernels
+
         tau = self.tau if tau is None else tau
-        if transform is None:
-            transform = self.transform(start, goal)
-        f = self.forcing(phase, start, goal, transform)
-        y, z = _rk4(position, tau * velocity, dt, (f, f, f), goal, tau, self.gains)
-        return y, z / tau
+        d = self.dim
+        lead, (y, v, s, g), x = broadcast_rows((position, velocity, start, goal), phase, d)
+        a, b = step_maps(self, start, goal, s, g, transform)
+        y_out, v_out = np.empty_like(y), np.empty_like(v)
+        basis, gains = self.basis, self.gains
+        _check_weights(self.weights, basis, d)
+        _kernels.position_steps(
+            y, v, x, a, b, g, basis.centers, basis.widths, LOGIT_FLOOR, self.weights,
+            float(tau), float(dt), gains.alpha_z, gains.beta_z, y_out, v_out,
+        )  # fmt: skip
+        return y_out.reshape(lead + (d,)), v_out.reshape(lead + (d,))
 
     def rollout(
         self,
@@ -240,21 +402,41 @@ class PositionDMP:
         tau, t = rollout_times(duration, self.tau, dt)
         start = finite_array(start, "start", (self.dim,))
         goal = finite_array(goal, "goal", (self.dim,))
-        n = t.size - 1
-        transform = self.transform(start, goal)
-        f_knots = self.forcing(canonical_phase(t, tau, self.gains.alpha_x), start, goal, transform)
-        f_mid = self.forcing(
-            canonical_phase(t[:-1] + 0.5 * dt, tau, self.gains.alpha_x), start, goal, transform
-        )
-        ys = np.empty((n + 1, self.dim))
-        zs = np.empty((n + 1, self.dim))
-        y = start.copy()
-        z = np.zeros(self.dim) if start_velocity is None else tau * np.asarray(start_velocity)
-        ys[0], zs[0] = y, z
-        for k in range(n):
-            y, z = _rk4(y, z, dt, (f_knots[k], f_mid[k], f_knots[k + 1]), goal, tau, self.gains)
-            ys[k + 1], zs[k + 1] = y, z
+        v0 = np.zeros(self.dim) if start_velocity is None else np.asarray(start_velocity)
+        x_knots, x_mid = rollout_phases(t, tau, dt, self.gains.alpha_x)
+        features = self.basis.features(np.concatenate([x_knots, x_mid]))
+        ys, zs = self._rollout(start, goal, tau * v0, tau, dt, x_knots, x_mid, features)
         return t, ys, zs / tau
+
+    def _rollout(
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        z0: np.ndarray,
+        tau: float,
+        dt: float,
+        x_knots: np.ndarray,
+        x_mid: np.ndarray,
+        features: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """RK4 rollout (compiled) from checked inputs and the features of all its phases.
+
+        ``features`` holds the rows of ``x_knots`` (K) then those of ``x_mid`` (K - 1);
+        returns the positions and the scaled velocities ``z = tau * v``, shape (K, d).
+        """
+        from lfdassist.dmp import _kernels
+
+        k = x_knots.size
+        transform = self.transform(start, goal)
+        forces = self._forcing(features, np.concatenate([x_knots, x_mid]), start, goal, transform)
+        ys = np.empty((k, self.dim))
+        zs = np.empty((k, self.dim))
+        a = self.gains
+        _kernels.position_rollout(
+            start, np.asarray(z0, dtype=float), goal, forces[:k], forces[k:], tau, dt,
+            a.alpha_z, a.beta_z, ys, zs,
+        )  # fmt: skip
+        return ys, zs
 
     @classmethod
     def fit(
@@ -289,6 +471,28 @@ class PositionDMP:
         """
         gains = DMPGains() if gains is None else gains
         checked = check_mode(mode)
+        data = cls.forcing_targets(demos, checked, gains)
+        basis = BasisFunctions.make(n_basis, gains.alpha_x)
+        weights = fit_forcing_weights(data.phases, data.targets, basis, regularization)
+        return cls(weights, basis, data.tau, data.ref_start, data.ref_goal, checked, gains)
+
+    @staticmethod
+    def forcing_targets(
+        demos: Sequence[tuple[np.ndarray, np.ndarray]], mode: Mode, gains: DMPGains
+    ) -> ForcingTargets:
+        """Phases and forcing-term targets of demonstrations, as :meth:`fit` regresses them.
+
+        Parameters
+        ----------
+        demos : sequence of (t, y)
+            As for :meth:`fit`.
+        mode : {"ijspeert", "hoffmann", "similarity", "planar"}
+        gains : DMPGains
+
+        Returns
+        -------
+        ForcingTargets
+        """
         if not demos:
             raise InvalidInputError("fit: expected at least one demonstration")
         dims = {np.shape(y)[1] if np.ndim(y) == 2 else -1 for _, y in demos}
@@ -296,7 +500,6 @@ class PositionDMP:
             raise InvalidInputError(
                 "fit: every demonstration needs positions of shape (N, d) with the same d"
             )
-        basis = BasisFunctions.make(n_basis, gains.alpha_x)
         ref_start = np.mean([np.asarray(y)[0] for _, y in demos], axis=0)
         ref_goal = np.mean([np.asarray(y)[-1] for _, y in demos], axis=0)
         phases, targets, durations = [], [], []
@@ -308,13 +511,12 @@ class PositionDMP:
             acc = np.gradient(vel, t, axis=0, edge_order=2)
             start, goal = y[0], y[-1]
             force = tau**2 * acc - gains.alpha_z * (gains.beta_z * (goal - y) - tau * vel)
-            if checked == "hoffmann":
+            if mode == "hoffmann":
                 target = force / gains.stiffness + (goal - start) * x[:, None]
             else:
-                transform = forcing_transform(checked, start, goal, ref_start, ref_goal)
+                transform = forcing_transform(mode, start, goal, ref_start, ref_goal)
                 target = force @ np.linalg.pinv(transform).T
             phases.append(x)
             targets.append(target)
             durations.append(tau)
-        weights = fit_forcing_weights(phases, targets, basis, regularization)
-        return cls(weights, basis, float(np.mean(durations)), ref_start, ref_goal, checked, gains)
+        return ForcingTargets(phases, targets, float(np.mean(durations)), ref_start, ref_goal)

@@ -35,6 +35,7 @@ class LogBelief:
         if floor is not None and not (np.isfinite(floor) and floor > 0):
             raise InvalidInputError(f"belief floor: expected a positive number, got {floor}")
         self._floor = floor
+        self._floor_value = np.inf if floor is None else float(floor)
         self._log = np.full(n, -np.log(n))
 
     @property

@@ -109,9 +109,44 @@ class DMPCosinePredictor:
         """:meth:`update` on arrays already checked to be finite and of matching shapes."""
         if not np.any(u != 0.0):
             return np.zeros(a.shape[0])
-        costs = angle_costs(u, a, mask, self._zero_cost)
-        self.belief._normalise(self.belief._log - costs**2)
+        costs = np.empty(a.shape[0])
+        full = np.ones(u.size, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        self._observe(u, a, full, False, costs, np.empty(a.shape[0]))
         return costs
+
+    def _observe(
+        self,
+        u: np.ndarray,
+        a: np.ndarray,
+        mask: np.ndarray,
+        by_mode: bool,
+        costs: np.ndarray,
+        belief: np.ndarray,
+    ) -> int:
+        """Fold in a non-zero command's observation (compiled); the index of the top goal.
+
+        Parameters
+        ----------
+        u : numpy.ndarray, shape (m,)
+            Checked, non-zero user command, command space.
+        a : numpy.ndarray, shape (n, m)
+            Checked assistive commands, command space.
+        mask : numpy.ndarray of bool, shape (m,)
+            Components compared.
+        by_mode : bool
+            Compare the active joystick mode's half of a 6-axis command instead of
+            ``mask`` (see ``DMPAssistConfig.compare``).
+        costs, belief : numpy.ndarray, shape (n,)
+            Filled with ``C_g`` (as :func:`angle_costs`) and the beliefs after the update.
+        """
+        from lfdassist.predict import _kernels
+
+        return int(
+            _kernels.cosine_update(
+                u, a, mask, by_mode, self._zero_cost, self.belief._log,
+                self.belief._floor_value, costs, belief,
+            )
+        )  # fmt: skip
 
     @property
     def probabilities(self) -> np.ndarray:

@@ -20,6 +20,7 @@ Position-only poses (and targets without orientation) use the translation terms 
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
@@ -53,6 +54,12 @@ TargetsFn = Callable[[Goal], Sequence[Pose]]
 """Maps a goal to its target end-effector poses (one or several)."""
 
 PresetName = Literal["additive", "fixed-magnitude"]
+
+_MAX_AXIS = 1.0 + 1e-9
+"""Largest accepted command axis (``validate_step``'s bound)."""
+
+_NO_ORIENTATION = np.zeros(0)
+_NO_ORIENTATION.flags.writeable = False
 
 
 def resolve_targets(
@@ -411,6 +418,7 @@ class HindsightModel:
         self._oriented = np.array(
             [[self.rotation and t.has_orientation for t in p] for p in padded]
         )
+        self._arrays = (self._position, self._quaternion, self._valid, self._oriented)
 
     @property
     def n_goals(self) -> int:
@@ -495,6 +503,29 @@ class HindsightModel:
             )
 
 
+def _checked_command(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.ndarray:
+    """The command as a float array, after ``validate_step``'s checks.
+
+    Valid inputs cost under a microsecond (``validate_step`` takes about seven); anything
+    else goes through ``validate_step``, which raises with the precise reason. (The DMP
+    controller checks its inputs the same way.)
+    """
+    try:
+        u = np.array(command, dtype=float)
+    except (TypeError, ValueError):
+        u = np.zeros(0)
+    if u.shape == (size,):
+        values = u.tolist()
+        # A NaN can hide from max(); it cannot from the sum of values that are all <= 1.
+        if (
+            max(map(abs, values)) <= _MAX_AXIS
+            and math.isfinite(sum(values))
+            and 0.0 < dt < math.inf
+        ):
+            return u
+    return validate_step(pose, command, dt, size)
+
+
 class HindsightPredictor:
     """Goal belief of the hindsight-optimization method.
 
@@ -527,10 +558,24 @@ class HindsightPredictor:
         self._belief: LogBelief | None = None
         self._goals: tuple[Goal, ...] = ()
         self._last: HindsightEvaluation | None = None
+        p = self.params
+        self._params = np.array(
+            [
+                p.translation_linear, p.translation_delta, p.translation_constant,
+                p.rotation_linear, p.rotation_delta, p.rotation_constant, p.rotation_weight,
+                p.robot_translation_cost, p.robot_rotation_cost, p.dt_user,
+                p.taper_distance, p.taper_angle, p.max_belief,
+            ],
+            dtype=float,
+        )  # fmt: skip
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         """Start over with a uniform belief over ``goals`` from ``pose``."""
+        from lfdassist.predict import _kernels
+
+        self._kernel = _kernels.hindsight_update
         self._model = HindsightModel(goals, pose, self.params, self._targets)
+        self._scale_vector = self.scale.vector(self._model.size)
         self._belief = LogBelief(len(goals))
         self._goals = tuple(goals)
         self._last = None
@@ -553,6 +598,10 @@ class HindsightPredictor:
     def update(self, pose: Pose, command: np.ndarray, dt: float) -> np.ndarray:
         """Update the belief with one tick of user input.
 
+        The compiled form (``predict._kernels.hindsight_update``) of
+        :meth:`HindsightModel.evaluate`, the belief update and :func:`clip_top_belief`;
+        tests hold it to those to 1e-9.
+
         Parameters
         ----------
         pose : Pose
@@ -567,14 +616,37 @@ class HindsightPredictor:
         numpy.ndarray, shape (n_goals,)
             The belief after the update.
         """
+        return self._update(pose, command, dt)[1]
+
+    def _update(self, pose: Pose, command: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update`; returns the checked command (command space) and the belief."""
         model, belief = self._require()
         model.check_pose(pose)
-        u = validate_step(pose, command, dt, model.size)
-        ev = model.evaluate(pose, self.scale.to_twist(u))
-        belief.set_log(belief.log - (ev.qvalue - ev.value))
-        belief.set_log(clip_top_belief(belief.log, self.params.max_belief))
+        u = _checked_command(pose, command, dt, model.size)
+        n = model.n_goals
+        ev = HindsightEvaluation(
+            value=np.empty(n),
+            qvalue=np.empty(n),
+            target=np.empty(n, dtype=np.int64),
+            assistance=np.empty((n, model.size)),
+        )
+        probabilities = np.empty(n)
+        if not self._kernel(
+            pose.position,
+            _NO_ORIENTATION if pose.orientation is None else pose.orientation,
+            u * self._scale_vector,
+            *model._arrays,
+            self._params,
+            belief._log,
+            ev.value,
+            ev.qvalue,
+            ev.target,
+            ev.assistance,
+            probabilities,
+        ):
+            raise InvalidInputError("log-belief: contains NaN or Inf; expected finite numbers")
         self._last = ev
-        return belief.probabilities
+        return u, probabilities
 
     def _require(self) -> tuple[HindsightModel, LogBelief]:
         if self._model is None or self._belief is None:

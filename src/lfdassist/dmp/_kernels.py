@@ -1,0 +1,502 @@
+"""Compiled kernels of the DMP hot loops: rollouts, single steps and the controller's step.
+
+The formulas are those of ``docs/dmp.md`` as the NumPy building blocks state them
+(``_position.derivatives``, ``forcing``, ``_orientation.orientation_error``,
+``_basis.BasisFunctions.features``, ``_phase.estimate_phase``); each kernel evaluates
+them per scalar, in the same order, except that the position rollout applies RK4's
+linear map (see :func:`position_rollout`). ``tests/test_fast_paths.py`` holds every
+kernel to the NumPy form to 1e-9. What NumPy does well stays in NumPy: the basis features
+of a whole rollout are one vectorised expression (NumPy's SIMD exponential is about seven
+times faster than a scalar one); what it does badly, a recurrence over 1000 steps or a
+few 3-vectors per goal and control step, is here.
+
+The module is imported on first use, not with the package (numba takes about 0.15 s to
+import), and the kernels are cached on disk after their first compilation. numba
+invalidates that cache only when the file that defines a kernel changes, so every helper a
+kernel calls is defined in this file (none is imported from another module).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_PHASE_EPS = 1e-9
+"""``_phase._EPS``: distances and times below it count as zero."""
+
+_QUAT_SMALL = 1e-12
+"""``spatial._quaternion._SMALL``: the quaternion log's small-angle threshold."""
+
+_SINC_EPS = float(np.finfo(float).eps)
+"""What ``numpy.sinc`` puts in place of a zero argument."""
+
+
+# --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
+# Quaternions are passed as arrays or tuples of 4 floats and returned as tuples, so that
+# the hot loops allocate nothing.
+
+
+@njit(cache=True)
+def _qmul(p, q):  # type: ignore[no-untyped-def]
+    """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
+    px, py, pz, pw = p[0], p[1], p[2], p[3]
+    qx, qy, qz, qw = q[0], q[1], q[2], q[3]
+    return (
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+        pw * qw - px * qx - py * qy - pz * qz,
+    )
+
+
+@njit(cache=True)
+def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
+    """``2 log(goal * conj(q))``, rad (``_orientation.orientation_error``)."""
+    r = _qmul(goal, (-q[0], -q[1], -q[2], q[3]))
+    sign = -1.0 if r[3] < 0.0 else 1.0
+    vx, vy, vz, w = r[0] * sign, r[1] * sign, r[2] * sign, r[3] * sign
+    vn = math.sqrt(vx * vx + vy * vy + vz * vz)
+    factor = math.atan2(vn, w) / max(vn, _QUAT_SMALL) if vn > _QUAT_SMALL else 1.0
+    return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
+
+
+@njit(cache=True)
+def _qexp(v):  # type: ignore[no-untyped-def]
+    """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
+    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    y = math.pi * (theta / math.pi)
+    if y == 0.0:
+        y = _SINC_EPS
+    s = math.sin(y) / y
+    return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
+
+
+@njit(cache=True)
+def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
+    """Angle between two orientations, rad (``spatial.quat_angle``)."""
+    d = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
+    return 2.0 * math.atan2(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), abs(d[3]))
+
+
+# --- the transformation systems --------------------------------------------------------------
+
+
+@njit(cache=True)
+def _rk4(
+    y: float,
+    z: float,
+    dt: float,
+    f0: float,
+    fm: float,
+    f1: float,
+    goal: float,
+    tau: float,
+    alpha_z: float,
+    beta_z: float,
+) -> tuple[float, float]:
+    """One classical RK4 step of one dimension (``_position._rk4`` with ``derivatives``)."""
+    k1y = z / tau
+    k1z = (alpha_z * (beta_z * (goal - y) - z) + f0) / tau
+    y2, z2 = y + 0.5 * dt * k1y, z + 0.5 * dt * k1z
+    k2y = z2 / tau
+    k2z = (alpha_z * (beta_z * (goal - y2) - z2) + fm) / tau
+    y3, z3 = y + 0.5 * dt * k2y, z + 0.5 * dt * k2z
+    k3y = z3 / tau
+    k3z = (alpha_z * (beta_z * (goal - y3) - z3) + fm) / tau
+    y4, z4 = y + dt * k3y, z + dt * k3z
+    k4y = z4 / tau
+    k4z = (alpha_z * (beta_z * (goal - y4) - z4) + f1) / tau
+    y_new = y + dt / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+    z_new = z + dt / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z)
+    return y_new, z_new
+
+
+@njit(cache=True)
+def position_rollout(
+    y0: np.ndarray,
+    z0: np.ndarray,
+    goal: np.ndarray,
+    f_knots: np.ndarray,
+    f_mid: np.ndarray,
+    tau: float,
+    dt: float,
+    alpha_z: float,
+    beta_z: float,
+    ys: np.ndarray,
+    zs: np.ndarray,
+) -> None:
+    """RK4 rollout of a position DMP (``PositionDMP.rollout``).
+
+    The system is linear and its forcing is known at the three stage times, so one RK4
+    step is a fixed linear map of ``(y, z, f0, f_mid, f1, g)``; its coefficients are
+    :func:`_rk4` applied to unit inputs. The rollout runs that map: 12 multiply-adds per
+    step instead of four stages with eight divisions (about 7 times faster over 1000
+    steps), with the values of RK4 to rounding (1e-13 relative over 1000 steps).
+
+    Parameters
+    ----------
+    y0, z0, goal : numpy.ndarray, shape (d,)
+        Start position (m), start scaled velocity ``tau * v`` (m) and goal (m).
+    f_knots : numpy.ndarray, shape (K, d)
+        Forcing at the sample times; ``f_mid`` shape (K - 1, d) at the midpoints.
+    tau, dt, alpha_z, beta_z : float
+    ys, zs : numpy.ndarray, shape (K, d)
+        Filled with the positions and scaled velocities.
+    """
+    ry = _rk4(1.0, 0.0, dt, 0.0, 0.0, 0.0, 0.0, tau, alpha_z, beta_z)
+    rz = _rk4(0.0, 1.0, dt, 0.0, 0.0, 0.0, 0.0, tau, alpha_z, beta_z)
+    r0 = _rk4(0.0, 0.0, dt, 1.0, 0.0, 0.0, 0.0, tau, alpha_z, beta_z)
+    rm = _rk4(0.0, 0.0, dt, 0.0, 1.0, 0.0, 0.0, tau, alpha_z, beta_z)
+    r1 = _rk4(0.0, 0.0, dt, 0.0, 0.0, 1.0, 0.0, tau, alpha_z, beta_z)
+    rg = _rk4(0.0, 0.0, dt, 0.0, 0.0, 0.0, 1.0, tau, alpha_z, beta_z)
+    n, d = ys.shape[0] - 1, ys.shape[1]
+    for j in range(d):
+        y, z = y0[j], z0[j]
+        gy, gz = rg[0] * goal[j], rg[1] * goal[j]
+        ys[0, j], zs[0, j] = y, z
+        for k in range(n):
+            f0, fm, f1 = f_knots[k, j], f_mid[k, j], f_knots[k + 1, j]
+            y, z = (
+                ry[0] * y + rz[0] * z + r0[0] * f0 + rm[0] * fm + r1[0] * f1 + gy,
+                ry[1] * y + rz[1] * z + r0[1] * f0 + rm[1] * fm + r1[1] * f1 + gz,
+            )
+            ys[k + 1, j], zs[k + 1, j] = y, z
+
+
+@njit(cache=True)
+def _advance_orientation(
+    q: np.ndarray,
+    eta: np.ndarray,
+    f: np.ndarray,
+    goal: np.ndarray,
+    dt: float,
+    tau: float,
+    alpha_z: float,
+    beta_z: float,
+) -> None:
+    """Semi-implicit Euler step of ``q`` and ``eta`` in place (``QuaternionDMP._advance``)."""
+    err = _rotation_error(goal, q)
+    for i in range(3):
+        eta[i] = eta[i] + dt * ((alpha_z * (beta_z * err[i] - eta[i]) + f[i]) / tau)
+    turn = _qexp((0.5 * dt * eta[0] / tau, 0.5 * dt * eta[1] / tau, 0.5 * dt * eta[2] / tau))
+    r = _qmul(turn, q)
+    norm = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3])
+    for i in range(4):
+        q[i] = r[i] / norm
+
+
+@njit(cache=True)
+def quaternion_rollout(
+    q0: np.ndarray,
+    eta0: np.ndarray,
+    goal: np.ndarray,
+    forces: np.ndarray,
+    tau: float,
+    dt: float,
+    alpha_z: float,
+    beta_z: float,
+    qs: np.ndarray,
+    etas: np.ndarray,
+) -> None:
+    """Rollout of a quaternion DMP (``QuaternionDMP.rollout``'s loop).
+
+    Parameters
+    ----------
+    q0 : numpy.ndarray, shape (4,)
+        Start orientation; ``eta0`` shape (3,) the scaled angular velocity ``tau * omega``.
+    goal : numpy.ndarray, shape (4,)
+    forces : numpy.ndarray, shape (K, 3)
+        Forcing at the sample times (the last row is not used).
+    tau, dt, alpha_z, beta_z : float
+    qs : numpy.ndarray, shape (K, 4); etas : numpy.ndarray, shape (K, 3)
+        Filled with the orientations and scaled angular velocities.
+    """
+    q, eta = q0.copy(), eta0.copy()
+    qs[0], etas[0] = q, eta
+    for k in range(qs.shape[0] - 1):
+        _advance_orientation(q, eta, forces[k], goal, dt, tau, alpha_z, beta_z)
+        qs[k + 1], etas[k + 1] = q, eta
+
+
+# --- forcing and one step from an arbitrary state -----------------------------------------
+
+
+@njit(cache=True)
+def _features(
+    x: float, centers: np.ndarray, widths: np.ndarray, floor: float, out: np.ndarray
+) -> None:
+    """Basis features at phase ``x`` into ``out`` (``BasisFunctions.features``)."""
+    n = centers.size
+    top = -math.inf
+    for i in range(n):
+        d = x - centers[i]
+        out[i] = d * d * -widths[i]
+        top = max(top, out[i])
+    clamped = math.exp(floor)
+    total = 0.0
+    for i in range(n):
+        logit = out[i] - top
+        out[i] = math.exp(logit) if logit > floor else clamped
+        total += out[i]
+    for i in range(n):
+        out[i] = out[i] * x / total
+
+
+@njit(cache=True)
+def _forcing(
+    phi: np.ndarray,
+    weights: np.ndarray,
+    matrix: np.ndarray,
+    offset: np.ndarray,
+    x: float,
+    raw: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``F = matrix @ (phi @ weights) + offset * x`` into ``out`` (see ``_forcing_map``)."""
+    n, d = weights.shape
+    for j in range(d):
+        acc = 0.0
+        for i in range(n):
+            acc += phi[i] * weights[i, j]
+        raw[j] = acc
+    for r in range(d):
+        acc = 0.0
+        for j in range(d):
+            acc += matrix[r, j] * raw[j]
+        out[r] = acc + offset[r] * x
+
+
+@njit(cache=True)
+def position_steps(
+    y: np.ndarray,
+    v: np.ndarray,
+    x: np.ndarray,
+    matrix: np.ndarray,
+    offset: np.ndarray,
+    goal: np.ndarray,
+    centers: np.ndarray,
+    widths: np.ndarray,
+    floor: float,
+    weights: np.ndarray,
+    tau: float,
+    dt: float,
+    alpha_z: float,
+    beta_z: float,
+    y_out: np.ndarray,
+    v_out: np.ndarray,
+) -> None:
+    """One step of ``n`` position-DMP states at held phases (``PositionDMP.step``).
+
+    Parameters
+    ----------
+    y, v : numpy.ndarray, shape (n, d)
+        Positions (m) and velocities (m/s).
+    x : numpy.ndarray, shape (n,)
+        Phases.
+    matrix, offset : numpy.ndarray, shapes (n, d, d), (n, d)
+        Forcing maps (``PositionDMP._forcing_map``).
+    goal : numpy.ndarray, shape (n, d)
+    centers, widths : numpy.ndarray, shape (N,)
+    floor : float
+        ``_basis.LOGIT_FLOOR``.
+    weights : numpy.ndarray, shape (N, d)
+    tau, dt, alpha_z, beta_z : float
+    y_out, v_out : numpy.ndarray, shape (n, d)
+        Filled with the state after the step.
+    """
+    n, d = y.shape
+    phi = np.empty(centers.size)
+    raw = np.empty(d)
+    f = np.empty(d)
+    for r in range(n):
+        _features(x[r], centers, widths, floor, phi)
+        _forcing(phi, weights, matrix[r], offset[r], x[r], raw, f)
+        for j in range(d):
+            y_new, z_new = _rk4(
+                y[r, j], tau * v[r, j], dt, f[j], f[j], f[j], goal[r, j], tau, alpha_z, beta_z
+            )
+            y_out[r, j] = y_new
+            v_out[r, j] = z_new / tau
+
+
+@njit(cache=True)
+def orientation_steps(
+    q: np.ndarray,
+    w: np.ndarray,
+    x: np.ndarray,
+    matrix: np.ndarray,
+    offset: np.ndarray,
+    goal: np.ndarray,
+    centers: np.ndarray,
+    widths: np.ndarray,
+    floor: float,
+    weights: np.ndarray,
+    tau: float,
+    dt: float,
+    alpha_z: float,
+    beta_z: float,
+    q_out: np.ndarray,
+    w_out: np.ndarray,
+) -> None:
+    """One step of ``n`` quaternion-DMP states at held phases (``QuaternionDMP.step``).
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (n, 4); w : numpy.ndarray, shape (n, 3)
+        Orientations and angular velocities (rad/s).
+    x : numpy.ndarray, shape (n,)
+    matrix, offset : numpy.ndarray, shapes (n, 3, 3), (n, 3)
+        Forcing maps (``QuaternionDMP._forcing_map``).
+    goal : numpy.ndarray, shape (n, 4)
+    centers, widths, floor, weights, tau, dt, alpha_z, beta_z
+        As for :func:`position_steps` (``weights`` shape (N, 3)).
+    q_out : numpy.ndarray, shape (n, 4); w_out : numpy.ndarray, shape (n, 3)
+        Filled with the state after the step.
+    """
+    phi = np.empty(centers.size)
+    raw = np.empty(3)
+    f = np.empty(3)
+    eta = np.empty(3)
+    for r in range(q.shape[0]):
+        _features(x[r], centers, widths, floor, phi)
+        _forcing(phi, weights, matrix[r], offset[r], x[r], raw, f)
+        q_out[r] = q[r]
+        for i in range(3):
+            eta[i] = tau * w[r, i]
+        _advance_orientation(q_out[r], eta, f, goal[r], dt, tau, alpha_z, beta_z)
+        for i in range(3):
+            w_out[r, i] = eta[i] / tau
+
+
+# --- the DMP controller's step: phase, forcing and one step of every goal's DMP --------------
+
+
+@njit(cache=True)
+def step_goals(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    velocity: np.ndarray,
+    elapsed: float,
+    duration: float,
+    alpha_x: float,
+    rho: float,
+    dt: float,
+    start_distance: np.ndarray,
+    goal_p: np.ndarray,
+    goal_q: np.ndarray,
+    matrix_p: np.ndarray,
+    offset_p: np.ndarray,
+    matrix_q: np.ndarray,
+    offset_q: np.ndarray,
+    centers_p: np.ndarray,
+    widths_p: np.ndarray,
+    weights_p: np.ndarray,
+    gains_p: np.ndarray,
+    centers_q: np.ndarray,
+    widths_q: np.ndarray,
+    weights_q: np.ndarray,
+    gains_q: np.ndarray,
+    shared_basis: bool,
+    floor: float,
+    scale: np.ndarray,
+    phases: np.ndarray,
+    assistive: np.ndarray,
+) -> None:
+    """Estimate every goal's phase and step its DMP one period from the robot's pose.
+
+    The batch behind ``DMPController._assist``: per goal ``g``, the pose distance to its
+    goal gives the phase (``_phase.estimate_phase``), the phase gives the forcing, and one
+    step of the position DMP (RK4, constant forcing) and of the quaternion DMP from the
+    robot's pose with the goal's carried twist gives its new twist (``PoseDMP.step``).
+    Non-finite twists are set to zero. The twists divided by the command scale are the
+    assistive commands.
+
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (d,)
+        The robot's position, m.
+    orientation : numpy.ndarray, shape (4,) or (0,)
+        The robot's orientation; empty for a position-only skill.
+    velocity : numpy.ndarray, shape (n, m)
+        Carried twists (m/s, rad/s); replaced by the twists after the step.
+    elapsed, duration, alpha_x, rho, dt : float
+        ``t_e`` (s), ``T`` (s), the phase decay, the pose-distance weight (m/rad) and the
+        period (s).
+    start_distance : numpy.ndarray, shape (n,)
+        ``d(y_0, g)``, m.
+    goal_p : numpy.ndarray, shape (n, d); goal_q : numpy.ndarray, shape (n, 4) or (n, 0)
+    matrix_p, offset_p : numpy.ndarray, shapes (n, d, d), (n, d)
+        Forcing maps of the position DMP (``PoseDMP.forcing_maps``).
+    matrix_q, offset_q : numpy.ndarray, shapes (n, 3, 3), (n, 3)
+        Those of the quaternion DMP (unused without orientation).
+    centers_p, widths_p : numpy.ndarray, shape (N,); weights_p : numpy.ndarray, (N, d)
+        The position DMP's basis and weights.
+    gains_p : numpy.ndarray, shape (3,)
+        Its ``tau`` (s), ``alpha_z`` and ``beta_z``.
+    centers_q, widths_q, weights_q, gains_q
+        The same of the quaternion DMP (``weights_q`` shape (N_q, 3)).
+    shared_basis : bool
+        Whether both DMPs have the same basis (its features are then computed once).
+    floor : float
+        ``_basis.LOGIT_FLOOR``, the clamp of the logits.
+    scale : numpy.ndarray, shape (m,)
+        Command scale per axis (``CommandScale.vector``).
+    phases : numpy.ndarray, shape (n,)
+        Filled with each goal's phase.
+    assistive : numpy.ndarray, shape (n, m)
+        Filled with ``velocity / scale``, command space.
+    """
+    n, d = goal_p.shape
+    oriented = orientation.size == 4
+    phi = np.empty(centers_p.size)
+    phi_q = np.empty(centers_q.size)
+    raw = np.empty(3 if d < 3 else d)
+    f = np.empty(3 if d < 3 else d)
+    tau, alpha_z, beta_z = gains_p[0], gains_p[1], gains_p[2]
+    tau_q, alpha_q, beta_q = gains_q[0], gains_q[1], gains_q[2]
+    for g in range(n):
+        d2 = 0.0
+        for j in range(d):
+            diff = position[j] - goal_p[g, j]
+            d2 += diff * diff
+        if oriented:
+            angle = rho * _quat_angle(orientation, goal_q[g])
+            d2 = d2 + angle * angle
+        distance = math.sqrt(d2)
+        d0 = start_distance[g]
+        if d0 > _PHASE_EPS:
+            ratio = distance / max(d0, _PHASE_EPS)
+        else:
+            ratio = 1.0 if distance > _PHASE_EPS else 0.0
+        total = elapsed + min(max(ratio, 0.0), 1.0) * duration
+        progress = elapsed / max(total, _PHASE_EPS) if total > _PHASE_EPS else 1.0
+        x = math.exp(-alpha_x * progress)
+        phases[g] = x
+        _features(x, centers_p, widths_p, floor, phi)
+        _forcing(phi, weights_p, matrix_p[g], offset_p[g], x, raw, f)
+        finite = True
+        for j in range(d):
+            _, z = _rk4(
+                position[j], tau * velocity[g, j], dt, f[j], f[j], f[j], goal_p[g, j], tau,
+                alpha_z, beta_z,
+            )  # fmt: skip
+            velocity[g, j] = z / tau
+            finite = finite and math.isfinite(velocity[g, j])
+        if oriented:
+            if shared_basis:
+                phi_q[:] = phi
+            else:
+                _features(x, centers_q, widths_q, floor, phi_q)
+            _forcing(phi_q, weights_q, matrix_q[g], offset_q[g], x, raw, f)
+            err = _rotation_error(goal_q[g], orientation)
+            for i in range(3):
+                eta = tau_q * velocity[g, d + i]
+                eta = eta + dt * ((alpha_q * (beta_q * err[i] - eta) + f[i]) / tau_q)
+                velocity[g, d + i] = eta / tau_q
+                finite = finite and math.isfinite(velocity[g, d + i])
+        if not finite:
+            velocity[g, :] = 0.0
+        for i in range(velocity.shape[1]):
+            assistive[g, i] = velocity[g, i] / scale[i]

@@ -1,0 +1,337 @@
+"""Compiled kernels of the goal predictors' per-step updates.
+
+The NumPy forms are the reference: ``angle_costs`` and ``LogBelief`` (the DMP-cosine
+belief), ``HindsightModel.evaluate``, ``clip_top_belief`` and ``LogBelief`` (the hindsight
+belief). Each kernel does the same arithmetic, per scalar and in the same order where
+NumPy's order is defined, and ``tests/test_fast_paths.py`` holds them together to 1e-9 on
+random inputs. A control step with a handful of goals is a few hundred floating-point
+operations; in NumPy it is some fifty calls of about a microsecond each, here one call.
+
+The module is imported on first use, not with the package (numba takes about 0.15 s to
+import), and the kernels are cached on disk after their first compilation. numba
+invalidates that cache only when the file that defines a kernel changes, so every helper a
+kernel calls is defined in this file (none is imported from another module).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_COSINE_EPS = 1e-9
+"""``_dmp_cosine._EPS``: norms below it count as zero."""
+
+_QUAT_SMALL = 1e-12
+"""``spatial._quaternion._SMALL``: the quaternion log's small-angle threshold."""
+
+_SINC_EPS = float(np.finfo(float).eps)
+"""What ``numpy.sinc`` puts in place of a zero argument."""
+
+_LOG2 = math.log(2.0)
+
+
+# --- log-space beliefs (LogBelief) ----------------------------------------------------------
+
+
+@njit(cache=True)
+def _normalise(log_belief: np.ndarray, floor: float) -> None:
+    """Log-sum-exp normalisation in place, with the floor (``LogBelief._normalise``).
+
+    ``floor`` is ``inf`` for no floor.
+    """
+    n = log_belief.size
+    top = log_belief[0]
+    for i in range(1, n):
+        top = max(top, log_belief[i])
+    total = 0.0
+    for i in range(n):
+        log_belief[i] = max(log_belief[i] - top, -floor)
+        total += math.exp(log_belief[i])
+    shift = math.log(total)
+    for i in range(n):
+        log_belief[i] = log_belief[i] - shift
+
+
+@njit(cache=True)
+def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
+    """Beliefs into ``out`` (``LogBelief.probabilities``); returns the index of the top one."""
+    total = 0.0
+    for i in range(log_belief.size):
+        out[i] = math.exp(log_belief[i])
+        total += out[i]
+    top = 0
+    for i in range(out.size):
+        out[i] = out[i] / total
+        if out[i] > out[top]:
+            top = i
+    return top
+
+
+# --- the DMP-cosine belief (paper eqs. 5-8) --------------------------------------------------
+
+
+@njit(cache=True)
+def cosine_update(
+    command: np.ndarray,
+    assistive: np.ndarray,
+    mask: np.ndarray,
+    by_mode: bool,
+    zero_cost: float,
+    log_belief: np.ndarray,
+    floor: float,
+    costs: np.ndarray,
+    belief: np.ndarray,
+) -> int:
+    """One observation of the DMP-cosine predictor (``DMPCosinePredictor._update``).
+
+    Parameters
+    ----------
+    command : numpy.ndarray, shape (m,)
+        User command, command space, not all zero.
+    assistive : numpy.ndarray, shape (n, m)
+        Each goal's assistive command, command space.
+    mask : numpy.ndarray of bool, shape (m,)
+        Components compared.
+    by_mode : bool
+        Compare, instead of ``mask``, the translational and the rotational half of a
+        6-axis command where it is non-zero (the controller's ``compare="active"``).
+    zero_cost : float
+        Cost of a goal whose compared assistive command is zero, rad.
+    log_belief : numpy.ndarray, shape (n,)
+        Normalised log-beliefs; updated in place.
+    floor : float
+        Log-belief floor, nats (``inf``: none).
+    costs : numpy.ndarray, shape (n,)
+        Filled with ``C_g`` (``angle_costs``).
+    belief : numpy.ndarray, shape (n,)
+        Filled with the beliefs after the update.
+
+    Returns
+    -------
+    int
+        Index of the top belief (the first one of equal tops).
+    """
+    m = command.size
+    use = mask.copy()
+    if by_mode and m == 6:
+        for half in range(2):
+            active = False
+            for i in range(3 * half, 3 * half + 3):
+                active = active or command[i] != 0.0
+            for i in range(3 * half, 3 * half + 3):
+                use[i] = active
+    uu = 0.0
+    for i in range(m):
+        if use[i]:
+            uu += command[i] * command[i]
+    nu = math.sqrt(uu)
+    for g in range(assistive.shape[0]):
+        aa = 0.0
+        au = 0.0
+        for i in range(m):
+            if use[i]:
+                aa += assistive[g, i] * assistive[g, i]
+                au += assistive[g, i] * command[i]
+        na = math.sqrt(aa)
+        if na > _COSINE_EPS and nu > _COSINE_EPS:
+            cos = au / max(na * nu, _COSINE_EPS)
+            costs[g] = math.acos(min(max(cos, -1.0), 1.0))
+        else:
+            costs[g] = zero_cost
+        log_belief[g] = log_belief[g] - costs[g] * costs[g]
+    _normalise(log_belief, floor)
+    return _probabilities(log_belief, belief)
+
+
+# --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
+
+
+@njit(cache=True)
+def _qmul(p, q):  # type: ignore[no-untyped-def]
+    """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
+    px, py, pz, pw = p[0], p[1], p[2], p[3]
+    qx, qy, qz, qw = q[0], q[1], q[2], q[3]
+    return (
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+        pw * qw - px * qx - py * qy - pz * qz,
+    )
+
+
+@njit(cache=True)
+def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
+    """``2 log(target * conj(q))``, rad (``2 spatial.quat_log(...)``)."""
+    r = _qmul(target, (-q[0], -q[1], -q[2], q[3]))
+    sign = -1.0 if r[3] < 0.0 else 1.0
+    vx, vy, vz, w = r[0] * sign, r[1] * sign, r[2] * sign, r[3] * sign
+    vn = math.sqrt(vx * vx + vy * vy + vz * vz)
+    factor = math.atan2(vn, w) / max(vn, _QUAT_SMALL) if vn > _QUAT_SMALL else 1.0
+    return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
+
+
+@njit(cache=True)
+def _qexp(v):  # type: ignore[no-untyped-def]
+    """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
+    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    y = math.pi * (theta / math.pi)
+    if y == 0.0:
+        y = _SINC_EPS
+    s = math.sin(y) / y
+    return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
+
+
+# --- the hindsight-optimization model and belief ---------------------------------------------
+
+
+@njit(cache=True)
+def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[float, float]:
+    """Value and slope of the Huber-like function (``huber_value``, ``huber_slope``)."""
+    if d <= delta:
+        return linear / (2.0 * delta) * d * d + constant * d, linear / delta * d + constant
+    return (linear + constant) * d - 0.5 * linear * delta, linear + constant
+
+
+@njit(cache=True)
+def _logaddexp(a: float, b: float) -> float:
+    """``numpy.logaddexp`` for finite numbers."""
+    if a == b:
+        return a + _LOG2
+    diff = a - b
+    if diff > 0.0:
+        return a + math.log1p(math.exp(-diff))
+    return b + math.log1p(math.exp(diff))
+
+
+@njit(cache=True)
+def hindsight_update(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    twist: np.ndarray,
+    target_p: np.ndarray,
+    target_q: np.ndarray,
+    valid: np.ndarray,
+    oriented: np.ndarray,
+    params: np.ndarray,
+    log_belief: np.ndarray,
+    value: np.ndarray,
+    qvalue: np.ndarray,
+    target: np.ndarray,
+    assistance: np.ndarray,
+    belief: np.ndarray,
+) -> bool:
+    """Evaluate every goal and update the belief by one tick (``HindsightPredictor.update``).
+
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (d,)
+        The robot's position, m.
+    orientation : numpy.ndarray, shape (4,) or (0,)
+        The robot's orientation; empty when the model has no rotation terms.
+    twist : numpy.ndarray, shape (m,)
+        The user's twist, m/s and rad/s.
+    target_p : numpy.ndarray, shape (n, T, d); target_q : numpy.ndarray, shape (n, T, 4)
+        Target poses, padded to ``T`` per goal.
+    valid, oriented : numpy.ndarray of bool, shape (n, T)
+        Real (not padding) targets, and those whose orientation counts.
+    params : numpy.ndarray, shape (13,)
+        ``L, delta, c, L_r, delta_r, c_r, w_r, K_t, K_r, dt_user, taper_distance,
+        taper_angle, max_belief`` (``HindsightParams``).
+    log_belief : numpy.ndarray, shape (n,)
+        Normalised log-beliefs; updated in place unless the update is not finite.
+    value, qvalue : numpy.ndarray, shape (n,); target : numpy.ndarray of int, shape (n,)
+    assistance : numpy.ndarray, shape (n, m); belief : numpy.ndarray, shape (n,)
+        Filled with the :class:`HindsightEvaluation` fields and the beliefs after the
+        update.
+
+    Returns
+    -------
+    bool
+        False when the updated log-belief would not be finite; nothing is updated then
+        (the caller reports the error the NumPy form raises).
+    """
+    lin, delta, const = params[0], params[1], params[2]
+    lin_r, delta_r, const_r, weight_r = params[3], params[4], params[5], params[6]
+    cost_t, cost_r, dt_user = params[7], params[8], params[9]
+    taper_d, taper_a, max_belief = params[10], params[11], params[12]
+    n, n_targets, d = target_p.shape
+    rotation = orientation.size == 4
+    half = np.empty(3)
+    if rotation:
+        for i in range(3):
+            half[i] = 0.5 * dt_user * twist[d + i]
+        q_next = _qmul(_qexp(half), orientation)
+    else:
+        q_next = (0.0, 0.0, 0.0, 1.0)
+    x_next = np.empty(d)
+    for j in range(d):
+        x_next[j] = position[j] + dt_user * twist[j]
+    for g in range(n):
+        best = -1
+        for k in range(n_targets):
+            if not valid[g, k]:
+                continue
+            d_now2 = 0.0
+            for j in range(d):
+                diff = position[j] - target_p[g, k, j]
+                d_now2 += diff * diff
+            v_now, slope_now = _huber(math.sqrt(d_now2), lin, delta, const)
+            w = 0.0
+            if rotation:
+                w = weight_r if oriented[g, k] else 0.0
+                r_now = _rotation_vector(target_q[g, k], orientation)
+                a_now = math.sqrt(r_now[0] * r_now[0] + r_now[1] * r_now[1] + r_now[2] * r_now[2])
+                v_rot, s_rot = _huber(a_now, lin_r, delta_r, const_r)
+                v_now = v_now + w * v_rot
+                cost = dt_user * slope_now + w * (dt_user * s_rot)
+            else:
+                cost = dt_user * slope_now
+            if best >= 0 and not v_now < value[g]:
+                continue
+            best = k
+            value[g] = v_now
+            d_next2 = 0.0
+            for j in range(d):
+                diff = x_next[j] - target_p[g, k, j]
+                d_next2 += diff * diff
+            d_next = math.sqrt(d_next2)
+            v_next, slope = _huber(d_next, lin, delta, const)
+            gain, reach = -(slope / cost_t), max(d_next, taper_d)
+            for j in range(d):
+                assistance[g, j] = gain * ((x_next[j] - target_p[g, k, j]) / reach)
+            if rotation:
+                r_next = _rotation_vector(target_q[g, k], q_next)
+                a_next = math.sqrt(
+                    r_next[0] * r_next[0] + r_next[1] * r_next[1] + r_next[2] * r_next[2]
+                )
+                v_rot, s_rot = _huber(a_next, lin_r, delta_r, const_r)
+                v_next = v_next + w * v_rot
+                gain, reach = w * s_rot / cost_r, max(a_next, taper_a)
+                for i in range(3):
+                    assistance[g, d + i] = gain * (r_next[i] / reach)
+            qvalue[g] = cost + v_next
+        target[g] = best
+    updated = np.empty(n)
+    for g in range(n):
+        updated[g] = log_belief[g] - (qvalue[g] - value[g])
+        if not math.isfinite(updated[g]):
+            return False
+    _normalise(updated, math.inf)
+    top = 0
+    for g in range(1, n):
+        if updated[g] > updated[top]:
+            top = g
+    cap = math.log(max_belief)
+    if n > 1 and updated[top] > cap:
+        share = (math.exp(updated[top]) - max_belief) / (n - 1)
+        if share > 0.0:
+            log_share = math.log(share)
+            for g in range(n):
+                updated[g] = _logaddexp(updated[g], log_share)
+        updated[top] = cap
+    _normalise(updated, math.inf)
+    log_belief[:] = updated
+    _probabilities(log_belief, belief)
+    return True
