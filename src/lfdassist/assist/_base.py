@@ -8,6 +8,7 @@ it, so the study can swap them by name.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -19,6 +20,9 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 
 __all__ = ["ControlOutput", "Controller", "Goal", "validate_step"]
+
+_MAX_AXIS = 1.0 + 1e-9
+"""Largest accepted command axis; the tolerance absorbs rounding in callers' scaling."""
 
 
 @dataclass(frozen=True)
@@ -121,8 +125,22 @@ def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.n
         is not a positive finite number.
     """
     del pose
+    try:
+        u = np.array(command, dtype=float)
+    except (TypeError, ValueError):
+        u = np.zeros(0)
+    if u.shape == (size,):
+        values = u.tolist()
+        # The common case, checked in well under a microsecond. A NaN can hide from
+        # max(); it cannot from the sum of values that are all at most 1 in magnitude.
+        if (
+            max(map(abs, values), default=0.0) <= _MAX_AXIS
+            and math.isfinite(sum(values))
+            and 0.0 < dt < math.inf
+        ):
+            return u
     u = finite_array(command, "user command", (size,))
-    if np.any(np.abs(u) > 1.0 + 1e-9):
+    if np.any(np.abs(u) > _MAX_AXIS):
         raise InvalidInputError(
             f"user command: each axis must lie in [-1, 1] (command space), got {u.tolist()}"
         )

@@ -10,7 +10,6 @@ the user's command.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -31,8 +30,6 @@ __all__ = ["CompareMode", "DMPAssistConfig", "DMPController"]
 
 CompareMode = Literal["active", "full"]
 
-_MAX_AXIS = 1.0 + 1e-9
-"""Largest accepted command axis (``validate_step``'s bound)."""
 
 _NO_ORIENTATION = np.zeros(0)
 _NO_ORIENTATION.flags.writeable = False
@@ -251,7 +248,8 @@ class DMPController:
         if not self._goals:
             raise InvalidInputError("step: call reset(goals, pose) first")
         self._check_pose(pose)
-        user, peak = _checked_command(pose, command, dt, self._size)
+        user = validate_step(pose, command, dt, self._size)
+        peak = max(map(abs, user.tolist()), default=0.0)
         active = peak > 0.0
         config = self.config
         if self._phase.advance(active, dt) and config.restart_on_pause:
@@ -304,29 +302,6 @@ class DMPController:
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )
         return bool(d < self.config.goal_tolerance)
-
-
-def _checked_command(
-    pose: Pose, command: np.ndarray, dt: float, size: int
-) -> tuple[np.ndarray, float]:
-    """The command as a float array and its largest axis, after ``validate_step``'s checks.
-
-    Valid inputs cost under a microsecond (``validate_step`` takes about seven); anything
-    else goes through ``validate_step``, which raises with the precise reason. (The
-    hindsight predictor checks its inputs the same way.)
-    """
-    try:
-        user = np.array(command, dtype=float)
-    except (TypeError, ValueError):
-        user = np.zeros(0)
-    if user.shape == (size,):
-        values = user.tolist()
-        peak = max(map(abs, values))
-        # A NaN can hide from max(); it cannot from the sum of values that are all <= 1.
-        if peak <= _MAX_AXIS and math.isfinite(sum(values)) and 0.0 < dt < math.inf:
-            return user, peak
-    user = validate_step(pose, command, dt, size)
-    return user, float(np.abs(user).max())
 
 
 class _StepKernel:

@@ -20,7 +20,6 @@ Position-only poses (and targets without orientation) use the translation terms 
 
 from __future__ import annotations
 
-import math
 import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
@@ -55,8 +54,6 @@ TargetsFn = Callable[[Goal], Sequence[Pose]]
 
 PresetName = Literal["additive", "fixed-magnitude"]
 
-_MAX_AXIS = 1.0 + 1e-9
-"""Largest accepted command axis (``validate_step``'s bound)."""
 
 _NO_ORIENTATION = np.zeros(0)
 _NO_ORIENTATION.flags.writeable = False
@@ -503,29 +500,6 @@ class HindsightModel:
             )
 
 
-def _checked_command(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.ndarray:
-    """The command as a float array, after ``validate_step``'s checks.
-
-    Valid inputs cost under a microsecond (``validate_step`` takes about seven); anything
-    else goes through ``validate_step``, which raises with the precise reason. (The DMP
-    controller checks its inputs the same way.)
-    """
-    try:
-        u = np.array(command, dtype=float)
-    except (TypeError, ValueError):
-        u = np.zeros(0)
-    if u.shape == (size,):
-        values = u.tolist()
-        # A NaN can hide from max(); it cannot from the sum of values that are all <= 1.
-        if (
-            max(map(abs, values)) <= _MAX_AXIS
-            and math.isfinite(sum(values))
-            and 0.0 < dt < math.inf
-        ):
-            return u
-    return validate_step(pose, command, dt, size)
-
-
 class HindsightPredictor:
     """Goal belief of the hindsight-optimization method.
 
@@ -622,7 +596,7 @@ class HindsightPredictor:
         """:meth:`update`; returns the checked command (command space) and the belief."""
         model, belief = self._require()
         model.check_pose(pose)
-        u = _checked_command(pose, command, dt, model.size)
+        u = validate_step(pose, command, dt, model.size)
         n = model.n_goals
         ev = HindsightEvaluation(
             value=np.empty(n),
