@@ -33,7 +33,7 @@ def test_the_suite_is_well_formed() -> None:
     names = [b.name for b in BENCHMARKS]
     assert len(names) == len(set(names))
     for i, b in enumerate(BENCHMARKS):
-        assert b.unit in ("s", "ms", "us")
+        assert b.unit in (("sim s/s",) if b.rate else ("s", "ms", "us"))
         if b.compare_to is not None:
             assert b.compare_to in names[:i], "a reference figure comes after its own"
     required = {
@@ -45,6 +45,10 @@ def test_the_suite_is_well_formed() -> None:
         "dmp.fit.plain_6d",
         "dmp.fit.pose",
         "dmp.rollout.pose",
+        "sim.step.kinematic",
+        "sim.step.mujoco",
+        "study.throughput.kinematic",
+        "study.throughput.mujoco",
     }
     assert required <= set(names)
 
@@ -112,7 +116,7 @@ def test_further_benchmarks_are_entries_of_the_suite(monkeypatch: pytest.MonkeyP
         "study.throughput.test", "sim s/s", "a stand-in", lambda s: rates, 2000.0, rate=True
     )
     monkeypatch.setattr(bench, "BENCHMARKS", [*BENCHMARKS, step, study])
-    entries = run(only=["sim.step.test", "study.throughput"], settings=QUICK, show=False)
+    entries = run(only=["sim.step.test", "study.throughput.test"], settings=QUICK, show=False)
     assert entries[0]["median"] == pytest.approx(2.0) and entries[0]["samples"] == QUICK.steps
     assert entries[1]["unit"] == "sim s/s" and entries[1]["rate"]
     assert entries[1]["median"] == pytest.approx(2000.0)

@@ -445,6 +445,54 @@ def _startup_first_cold(settings: Settings) -> np.ndarray:
 _SKILL = "built-in reach skill (6-DoF, 30 bases)"
 _DEMO = "500-sample 6-DoF demo (100 Hz), 50 bases"
 
+
+def _world_step(backend: str) -> Callable[[Settings], np.ndarray]:
+    """Per-step times of one 100 Hz step of a world (physics + IK for MuJoCo)."""
+
+    def measure(settings: Settings) -> np.ndarray:
+        from lfdassist.sim import make_world
+        from lfdassist.tasks import paper_layout
+
+        layout = paper_layout()
+        world = make_world(backend, layout)
+        world.reset(layout)
+        twist = np.array([0.02, 0.01, -0.01, 0.0, 0.0, 0.05])
+        times = np.empty(settings.warmup + settings.steps)
+        for k in range(times.size):
+            sign = 1.0 if (k // 200) % 2 == 0 else -1.0
+            begin = time.perf_counter()
+            world.step(sign * twist, 0.0)
+            times[k] = time.perf_counter() - begin
+        return times[settings.warmup :]
+
+    return measure
+
+
+def _study_throughput(backend: str) -> Callable[[Settings], np.ndarray]:
+    """Simulated seconds per wall second of whole study trials (DMP method, one core).
+
+    Each sample is one trial of the study (a simulated user, the DMP controller with the
+    shipped skills, the whole task, the per-step log), capped at 60 simulated seconds.
+    """
+
+    def measure(settings: Settings) -> np.ndarray:
+        from lfdassist.study._protocol import trial_plan
+        from lfdassist.study._trial import StudyConfig, run_study_trial
+
+        config = StudyConfig(backend=backend, max_time=60.0)
+        plan = [s for s in trial_plan(2, 1, ("dmp",), population="demo-like")]
+        runs = max(1, min(len(plan), settings.calls))
+        rates = []
+        for spec in plan[:runs]:
+            begin = time.perf_counter()
+            result = run_study_trial(spec, config)
+            wall = time.perf_counter() - begin
+            rates.append(float(result.metrics["time"]) / wall)  # type: ignore[arg-type]
+        return np.array(rates)
+
+    return measure
+
+
 BENCHMARKS: list[Benchmark] = [
     Benchmark(
         "dmp_controller.step.3_goals",
@@ -479,6 +527,34 @@ BENCHMARKS: list[Benchmark] = [
         "HindsightController.step, 3 goals x 30 target poses (grasps around each object)",
         _hindsight(30),
         target=100.0,
+    ),
+    Benchmark(
+        "sim.step.kinematic",
+        "us",
+        "KinematicWorld.step, one 100 Hz step of the task (twist integration, task conditions)",
+        _world_step("kinematic"),
+    ),
+    Benchmark(
+        "sim.step.mujoco",
+        "us",
+        "MujocoWorld.step, one 100 Hz step (physics substeps, differential IK, task conditions)",
+        _world_step("mujoco"),
+    ),
+    Benchmark(
+        "study.throughput.kinematic",
+        "sim s/s",
+        "study trials (DMP method, simulated user, shipped skills), kinematic backend",
+        _study_throughput("kinematic"),
+        target=2000.0,
+        rate=True,
+    ),
+    Benchmark(
+        "study.throughput.mujoco",
+        "sim s/s",
+        "study trials (DMP method, simulated user, shipped skills), MuJoCo backend",
+        _study_throughput("mujoco"),
+        target=100.0,
+        rate=True,
     ),
     Benchmark(
         "dmp.fit.plain_6d",
