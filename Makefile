@@ -30,6 +30,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/lasa_reproduction.py
 	$(BIN)/python benchmarks/generalisation.py
 	$(BIN)/python benchmarks/control_step.py
+	$(BIN)/python benchmarks/sim_step.py
+	$(BIN)/python benchmarks/users_direct.py
+	$(BIN)/lfdassist bench
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
