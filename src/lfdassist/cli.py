@@ -289,6 +289,17 @@ def render_trial_command(
     typer.echo(f"wrote {render_trial(out, trace)}")
 
 
+def _register_teleop() -> None:
+    from lfdassist.teleop._cli import teleop_command
+
+    app.command("teleop", help="Drive the simulated arm with a gamepad or the keyboard.")(
+        teleop_command
+    )
+
+
+_register_teleop()
+
+
 @app.command()
 def bench(
     json_path: Annotated[

@@ -1,0 +1,113 @@
+"""The ``lfdassist teleop`` command: drive the simulated task live with a gamepad or keys."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from lfdassist.errors import InvalidInputError, LfdassistError
+
+__all__ = ["CONTROLS", "INPUTS", "teleop_command"]
+
+INPUTS = ("gamepad", "keyboard")
+"""Input devices by name."""
+
+CONTROLS = {
+    "keyboard": (
+        "keys: arrows/WASD = x-y, r/f = twist axis (z; fingers in gripper mode, r closes), "
+        "space = mode (translation -> rotation -> gripper), x/backspace = reset, q = quit"
+    ),
+    "gamepad": (
+        "gamepad: left stick = x-y, axis 2 (twist / right stick) = z, button 0 = mode "
+        "(translation -> rotation -> gripper), button 1 = reset; ctrl-c quits"
+    ),
+}
+"""One-line help per input device."""
+
+
+def teleop_command(
+    method: Annotated[str, typer.Option(help="Method: dmp, hindsight, distance or direct.")] = (
+        "dmp"
+    ),
+    input: Annotated[str, typer.Option("--input", help="Input: gamepad or keyboard.")] = (
+        "keyboard"
+    ),
+    record: Annotated[
+        Path | None, typer.Option(help="Folder for <skill>_<k>.parquet demonstrations.")
+    ] = None,
+    frames: Annotated[
+        Path | None, typer.Option(help="Folder for offscreen PNG frames (headless view).")
+    ] = None,
+    backend: Annotated[str, typer.Option(help="Simulation backend: kinematic or mujoco.")] = (
+        "mujoco"
+    ),
+    duration: Annotated[
+        float | None, typer.Option(help="Stop after this long, s (default: success or quit).")
+    ] = None,
+) -> None:
+    """Teleoperate the simulated pouring task live at 100 Hz with shared control.
+
+    The arm stops whenever the input device is gone or silent for 100 ms. Without a
+    display, frames go to --frames and a status line to the terminal.
+    """
+    from lfdassist.assist import make_controller
+    from lfdassist.assist._factory import CONTROLLERS
+    from lfdassist.sim import BACKENDS, make_world
+    from lfdassist.skills import shipped_skills
+    from lfdassist.teleop._input import GamepadInput, InputDevice, KeyboardInput
+    from lfdassist.teleop._loop import LiveView, TeleopLoop
+    from lfdassist.teleop._view import FrameWriter, MujocoViewer, StatusLine, has_display
+
+    if method not in CONTROLLERS:
+        raise InvalidInputError(
+            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
+        )
+    if input not in INPUTS:
+        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
+    if backend not in BACKENDS:
+        raise InvalidInputError(
+            f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}"
+        )
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    skills = shipped_skills()
+    world = make_world(backend)
+    world.reset()
+    views: list[LiveView] = []
+    if has_display() and backend == "mujoco":
+        try:
+            views.append(MujocoViewer(world))
+        except Exception as exc:  # any viewer failure falls back to the headless view
+            typer.echo(f"the MuJoCo viewer did not open ({exc}); falling back", err=True)
+    elif has_display():
+        typer.echo("the MuJoCo viewer needs --backend mujoco; falling back", err=True)
+    else:
+        typer.echo("no display (DISPLAY unset): the MuJoCo viewer cannot open", err=True)
+    if frames is not None:
+        views.append(FrameWriter(frames, world.layout))
+        typer.echo(f"writing a frame every 10 steps to {frames}", err=True)
+    elif not views:
+        typer.echo("pass --frames DIR for offscreen frames; status line below", err=True)
+    views.append(StatusLine())
+    device: InputDevice = GamepadInput() if input == "gamepad" else KeyboardInput()
+    typer.echo(CONTROLS[input], err=True)
+    loop = TeleopLoop(
+        world, device, lambda name: make_controller(method, skills[name]), views=views
+    )
+    try:
+        final = loop.run(duration, realtime=True)
+    except KeyboardInterrupt:
+        final = loop.obs
+    finally:
+        loop.close()
+    done = " ".join("x" if d else "-" for d in final.done)
+    typer.echo(f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps")
+    if record is not None:
+        try:
+            paths = loop.save(record)
+        except OSError as exc:
+            raise LfdassistError(f"{record}: cannot write demonstrations: {exc}") from exc
+        typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
