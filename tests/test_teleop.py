@@ -398,7 +398,7 @@ def test_status_line_and_frames(tmp_path: Path) -> None:
 
 def test_teleop_command_rejects_bad_options() -> None:
     from lfdassist.errors import InvalidInputError
-    from lfdassist.teleop._cli import teleop_command
+    from lfdassist.teleop_command import teleop_command
 
     with pytest.raises(InvalidInputError, match="--method"):
         teleop_command("nope", "keyboard", None, None, "kinematic", None)
@@ -415,7 +415,7 @@ def test_teleop_command_headless_with_the_virtual_gamepad(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     from lfdassist.sim import RenderingUnavailableError
-    from lfdassist.teleop._cli import teleop_command
+    from lfdassist.teleop_command import teleop_command
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

@@ -290,7 +290,7 @@ def render_trial_command(
 
 
 def _register_teleop() -> None:
-    from lfdassist.teleop._cli import teleop_command
+    from lfdassist.teleop_command import teleop_command
 
     app.command("teleop", help="Drive the simulated arm with a gamepad or the keyboard.")(
         teleop_command

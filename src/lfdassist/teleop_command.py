@@ -1,4 +1,4 @@
-"""The ``lfdassist teleop`` command: drive the simulated task live with a gamepad or keys."""
+"""The ``lfdassist teleop`` command (kept outside `lfdassist.teleop` so the CLI loads fast)."""
 
 from __future__ import annotations
 
