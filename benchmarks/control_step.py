@@ -26,7 +26,7 @@ import numpy as np
 from lfdassist.assist import DMPController
 from lfdassist.command import CommandScale
 from lfdassist.demo import demo_scene, learn_demo_skill
-from lfdassist.spatial import Pose, quat_exp, quat_multiply
+from lfdassist.spatial import Pose, integrate_twist
 
 DT = 0.01
 """Control period, s (100 Hz)."""
@@ -72,8 +72,7 @@ def time_controller(zero_input: bool) -> np.ndarray:
         out = controller.step(pose, command, DT)
         times[k] = time.perf_counter() - begin
         twist = scale.to_twist(out.executed)
-        rot = quat_exp(0.5 * DT * twist[3:])
-        pose = Pose(pose.position + DT * twist[:3], quat_multiply(rot, pose.quaternion))
+        pose = integrate_twist(pose, twist, DT)
     return times[WARMUP:]
 
 

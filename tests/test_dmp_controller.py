@@ -17,7 +17,7 @@ from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict import DMPCosinePredictor, LogBelief, angle_costs
-from lfdassist.spatial import Pose, quat_exp, quat_multiply
+from lfdassist.spatial import Pose, integrate_twist
 
 DT = 0.01
 
@@ -97,10 +97,7 @@ def _drive(
         command[:3] = deflection * delta / max(np.linalg.norm(delta), 1e-9)
         out = controller.step(pose, command, DT)
         twist = scale.to_twist(out.executed)
-        pose = Pose(
-            pose.position + DT * twist[:3],
-            quat_multiply(quat_exp(0.5 * DT * twist[3:]), pose.quaternion),
-        )
+        pose = integrate_twist(pose, twist, DT)
         outputs.append(out)
     return pose, outputs
 
@@ -131,10 +128,7 @@ def _follow(
         command[:3] = deflection * delta / max(np.linalg.norm(delta), 1e-9)
         out = controller.step(pose, command, DT)
         twist = scale.to_twist(out.executed)
-        pose = Pose(
-            pose.position + DT * twist[:3],
-            quat_multiply(quat_exp(0.5 * DT * twist[3:]), pose.quaternion),
-        )
+        pose = integrate_twist(pose, twist, DT)
         outputs.append(out)
     return pose, outputs
 

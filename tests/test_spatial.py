@@ -601,3 +601,22 @@ def test_distance_bad_rho_raises(rho: float):
     b = Pose([1.0, 0.0, 0.0], quat_exp(np.array([0.0, 0.0, 0.3])))
     with pytest.raises(InvalidInputError, match="rho"):
         pose_distance(a, b, rho)
+
+
+def test_integrate_twist_moves_and_turns_by_the_twist() -> None:
+    from lfdassist.spatial import integrate_twist
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        q = rng.normal(size=4)
+        pose = Pose(rng.normal(size=3), q)
+        twist = rng.normal(size=6)
+        moved = integrate_twist(pose, twist, 0.01)
+        assert np.allclose(moved.position, pose.position + 0.01 * twist[:3])
+        assert quat_angle(pose.orientation, moved.orientation) == pytest.approx(
+            0.01 * np.linalg.norm(twist[3:])
+        )
+        rot = Rotation.from_rotvec(0.01 * twist[3:]) * Rotation.from_quat(pose.orientation)
+        assert quat_angle(moved.orientation, rot.as_quat()) < 1e-12
+    flat = integrate_twist(Pose([0.0, 1.0]), [2.0, -1.0], 0.5)
+    assert np.allclose(flat.position, [1.0, 0.5]) and flat.orientation is None

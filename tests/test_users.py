@@ -12,7 +12,7 @@ from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
 from lfdassist.joystick import KinovaJoystick
-from lfdassist.spatial import Pose, quat_angle, quat_exp, quat_multiply
+from lfdassist.spatial import Pose, integrate_twist, quat_angle
 from lfdassist.users import (
     Demonstrator,
     SimulatedUser,
@@ -51,10 +51,7 @@ def drive(
         switches += reading.switched
         out = controller.step(pose, reading.command, DT)
         twist = scale.to_twist(out.executed)
-        pose = Pose(
-            pose.position + DT * twist[:3],
-            quat_multiply(quat_exp(0.5 * DT * twist[3:]), pose.quaternion),
-        )
+        pose = integrate_twist(pose, twist, DT)
         grip = float(np.clip(grip + DT * reading.gripper, 0.0, 1.0))
         commands.append(reading.command)
         states.append(action.state)

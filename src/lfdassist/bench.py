@@ -44,7 +44,7 @@ from lfdassist.assist import DMPController, Goal, HindsightController
 from lfdassist.command import CommandScale
 from lfdassist.demo import GRASP_IN_OBJECT, demo_scene, learn_demo_skill, synthetic_reach
 from lfdassist.dmp import PoseDMP, PositionDMP, Skill
-from lfdassist.spatial import Pose, quat_exp, quat_log, quat_multiply
+from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_log
 
 __all__ = [
     "BENCHMARKS",
@@ -189,8 +189,7 @@ def _drive(
         out = controller.step(pose, command, DT)
         times[k] = time.perf_counter() - begin
         twist = scale.to_twist(out.executed)
-        rot = quat_exp(0.5 * DT * twist[3:])
-        pose = Pose(pose.position + DT * twist[:3], quat_multiply(rot, pose.quaternion))
+        pose = integrate_twist(pose, twist, DT)
     return times[settings.warmup :]
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from lfdassist.assist import DMPController, Goal
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill, fit_skill
-from lfdassist.spatial import Pose, pose_distance, quat_exp, quat_multiply, slerp
+from lfdassist.spatial import Pose, integrate_twist, pose_distance, quat_exp, slerp
 
 __all__ = ["DemoRun", "demo_scene", "learn_demo_skill", "print_demo", "run_demo", "synthetic_reach"]
 
@@ -135,8 +135,7 @@ def run_demo(
         command[:3] = deflection * direction / np.linalg.norm(direction)
         out = controller.step(pose, command, dt)
         twist = scale.to_twist(out.executed)
-        rot = quat_exp(0.5 * dt * twist[3:])
-        pose = Pose(pose.position + dt * twist[:3], quat_multiply(rot, pose.quaternion))
+        pose = integrate_twist(pose, twist, dt)
         ts.append((k + 1) * dt)
         beliefs.append(out.belief)
         alphas.append(out.alpha)

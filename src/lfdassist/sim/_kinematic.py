@@ -16,7 +16,7 @@ import numpy as np
 from lfdassist.sim._base import DT, TaskWorld
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
-from lfdassist.spatial import Pose, quat_exp, quat_multiply, quat_rotate
+from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_multiply, quat_rotate
 from lfdassist.tasks import SceneLayout, TaskConfig, bottle_tilt
 
 __all__ = ["KinematicWorld", "home_pose"]
@@ -77,8 +77,8 @@ class KinematicWorld(TaskWorld):
         self._held = None
 
     def _move(self, twist: np.ndarray) -> None:
-        pos = self._ee.position + DT * twist[:3]
-        quat = quat_multiply(quat_exp(0.5 * DT * twist[3:]), self._ee.quaternion)
+        moved = integrate_twist(self._ee, twist, DT)
+        pos, quat = moved.position.copy(), moved.quaternion.copy()
         shoulder = np.array([0.0, 0.0, D1])
         reach = pos - shoulder
         dist = float(np.linalg.norm(reach))

@@ -1,7 +1,7 @@
 """Poses, unit quaternions (scalar-last ``(qx, qy, qz, qw)``) and pose distances."""
 
 from lfdassist.spatial._distance import DEFAULT_RHO, pose_distance, pose_distances
-from lfdassist.spatial._pose import Pose
+from lfdassist.spatial._pose import Pose, integrate_twist
 from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
     mean_quaternion,
@@ -21,6 +21,7 @@ __all__ = [
     "DEFAULT_RHO",
     "IDENTITY_QUATERNION",
     "Pose",
+    "integrate_twist",
     "mean_quaternion",
     "normalize_quaternion",
     "pose_distance",

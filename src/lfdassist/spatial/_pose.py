@@ -14,11 +14,12 @@ from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
     normalize_quaternion,
     quat_conjugate,
+    quat_exp,
     quat_multiply,
     quat_rotate,
 )
 
-__all__ = ["Pose"]
+__all__ = ["Pose", "integrate_twist"]
 
 
 def _as_vector(value: npt.ArrayLike) -> np.ndarray | None:
@@ -173,3 +174,27 @@ class Pose:
             return f"Pose({pos})"
         quat = np.array2string(self.orientation, precision=4, separator=", ")
         return f"Pose({pos}, {quat})"
+
+
+def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
+    """Move ``pose`` by a constant base-frame twist for ``dt`` (exact for the rotation).
+
+    Parameters
+    ----------
+    pose : Pose
+    twist : array-like, shape (6,) or (n,)
+        ``(vx, vy, vz, wx, wy, wz)`` in m/s and rad/s for a pose with orientation (the
+        rotation is applied on the left, about base-frame axes through the pose's
+        origin), or the ``n`` linear velocities of a position-only pose.
+    dt : float
+        Time, s.
+
+    Returns
+    -------
+    Pose
+    """
+    v = np.asarray(twist, dtype=float)
+    position = pose.position + dt * v[: pose.dim]
+    if pose.orientation is None:
+        return Pose(position)
+    return Pose(position, quat_multiply(quat_exp(0.5 * dt * v[3:6]), pose.orientation))
