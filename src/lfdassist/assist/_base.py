@@ -19,7 +19,7 @@ from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 
-__all__ = ["ControlOutput", "Controller", "Goal", "validate_step"]
+__all__ = ["ControlOutput", "Controller", "Goal", "check_pose_kind", "validate_step"]
 
 _MAX_AXIS = 1.0 + 1e-9
 """Largest accepted command axis; the tolerance absorbs rounding in callers' scaling."""
@@ -147,3 +147,30 @@ def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.n
     if not (np.isfinite(dt) and dt > 0.0):
         raise InvalidInputError(f"dt: expected a positive finite period in s, got {dt}")
     return u
+
+
+def check_pose_kind(who: str, pose: Pose, dim: int, has_orientation: bool) -> None:
+    """Refuse a pose of another kind than the one a controller was reset with.
+
+    Parameters
+    ----------
+    who : str
+        Name used at the start of the message (``"direct control"``, ...).
+    pose : Pose
+        The pose of this step.
+    dim : int
+        Position dimension at reset.
+    has_orientation : bool
+        Whether the pose at reset had an orientation.
+
+    Raises
+    ------
+    InvalidInputError
+        If the dimension or the presence of an orientation differs.
+    """
+    if pose.dim != dim or pose.has_orientation != has_orientation:
+        raise InvalidInputError(
+            f"{who}: pose is {pose.dim}-D "
+            f"{'with' if pose.has_orientation else 'without'} orientation, expected "
+            f"{dim}-D {'with' if has_orientation else 'without'} (as at reset)"
+        )

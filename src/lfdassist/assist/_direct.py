@@ -11,7 +11,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from lfdassist.assist._base import ControlOutput, Goal, validate_step
+from lfdassist.assist._base import ControlOutput, Goal, check_pose_kind, validate_step
 from lfdassist.command import command_size
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
@@ -75,10 +75,7 @@ class DirectController:
         """
         if self._pose is None:
             raise InvalidInputError("direct control: call reset(goals, pose) first")
-        if pose.dim != self._pose.dim or pose.has_orientation != self._pose.has_orientation:
-            raise InvalidInputError(
-                "direct control: the pose's dimension or orientation presence changed since reset"
-            )
+        check_pose_kind("direct control", pose, self._pose.dim, self._pose.has_orientation)
         u = validate_step(pose, command, dt, command_size(pose.dim, pose.has_orientation))
         n = len(self._goals)
         belief = (

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.special import softmax
 
-from lfdassist.assist._base import Goal, validate_step
+from lfdassist.assist._base import Goal, check_pose_kind, validate_step
 from lfdassist.command import command_size
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._hindsight import TargetsFn, resolve_targets
@@ -99,11 +99,7 @@ class DistancePredictor:
         """
         if self._pose is None:
             raise InvalidInputError("distance predictor: call reset(goals, pose) first")
-        if pose.dim != self._pose.dim or pose.has_orientation != self._pose.has_orientation:
-            raise InvalidInputError(
-                "distance predictor: the pose's dimension or orientation presence changed "
-                "since reset"
-            )
+        check_pose_kind("distance predictor", pose, self._pose.dim, self._pose.has_orientation)
         validate_step(pose, command, dt, command_size(pose.dim, pose.has_orientation))
         self._belief = self._from_pose(pose)
         return self._belief.copy()

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfdassist._validation import finite_array
-from lfdassist.assist._base import Goal, validate_step
+from lfdassist.assist._base import Goal, check_pose_kind, validate_step
 from lfdassist.command import CommandScale, command_size
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._belief import LogBelief
@@ -492,12 +492,7 @@ class HindsightModel:
 
     def check_pose(self, pose: Pose) -> None:
         """Refuse a pose whose dimension or orientation presence differs from the model's."""
-        if pose.dim != self.dim or pose.has_orientation != self.rotation:
-            raise InvalidInputError(
-                f"hindsight: pose is {pose.dim}-D "
-                f"{'with' if pose.has_orientation else 'without'} orientation, expected "
-                f"{self.dim}-D {'with' if self.rotation else 'without'} (as at reset)"
-            )
+        check_pose_kind("hindsight", pose, self.dim, self.rotation)
 
 
 class HindsightPredictor:
