@@ -298,3 +298,24 @@ def test_bad_step_inputs_are_refused(reach_skill: Skill, scene) -> None:  # type
         controller.step(Pose(start.position), np.zeros(6), DT)
     with pytest.raises(InvalidInputError, match="at least one"):
         controller.reset([], start)
+
+
+def test_velocity_state_robot_steps_from_the_measured_twist(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    scale = CommandScale()
+    twist = np.array([0.05, -0.03, 0.02, 0.0, 0.0, 0.1])
+    assists = {}
+    for state in ("dmp", "robot"):
+        controller = DMPController(reach_skill, DMPAssistConfig(velocity_state=state))
+        controller.reset(goals, start)
+        pose = start
+        for _ in range(5):
+            out = controller.step(pose, np.array([0.5, 0, 0, 0, 0, 0]), DT)
+            pose = integrate_twist(pose, twist, DT)
+        assists[state] = scale.to_twist(out.assistive)
+    # Seeded with the robot's twist, one DMP step changes it by dt * acceleration only.
+    assert np.linalg.norm(assists["robot"] - twist) < 0.02
+    # Its own state starts at rest: after five steps it is far from the robot's twist.
+    assert np.linalg.norm(assists["dmp"] - twist) > 0.05
+    with pytest.raises(InvalidInputError, match="velocity_state"):
+        DMPAssistConfig(velocity_state="measured")  # type: ignore[arg-type]

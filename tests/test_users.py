@@ -176,3 +176,13 @@ def test_demonstrator_records_a_smooth_reach(reach) -> None:  # type: ignore[no-
     moving = np.flatnonzero(np.any(run.commands[:, :3] != 0, axis=1))
     turning = np.flatnonzero(np.any(run.commands[:, 3:] != 0, axis=1))
     assert moving.max() < turning.min()
+
+
+def test_transit_lift_grows_with_the_horizontal_distance() -> None:
+    from lfdassist.users import transit_lift
+
+    start = np.array([0.4, 0.0, 0.3])
+    # A final approach straight down (5 cm back, 10 cm down) gets no lift.
+    assert transit_lift(start, start + [0.05, 0.0, -0.1], 0.08) == 0.0
+    assert transit_lift(start, start + [0.0, 0.125, 0.0], 0.08) == pytest.approx(0.04)
+    assert transit_lift(start, start + [0.3, 0.0, 0.0], 0.08) == pytest.approx(0.08)

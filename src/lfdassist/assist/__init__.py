@@ -4,7 +4,7 @@ from lfdassist.assist._arbitration import Arbitration, LinearArbitration, Sigmoi
 from lfdassist.assist._base import Controller, ControlOutput, Goal, validate_step
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.assist._direct import DirectController, GoalPredictor
-from lfdassist.assist._dmp import CompareMode, DMPAssistConfig, DMPController
+from lfdassist.assist._dmp import CompareMode, DMPAssistConfig, DMPController, VelocityState
 from lfdassist.assist._factory import CONTROLLERS, make_controller
 from lfdassist.assist._hindsight import HindsightController
 
@@ -23,6 +23,7 @@ __all__ = [
     "HindsightController",
     "LinearArbitration",
     "SigmoidArbitration",
+    "VelocityState",
     "blend",
     "make_controller",
     "validate_step",

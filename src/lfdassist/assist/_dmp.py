@@ -24,11 +24,19 @@ from lfdassist.dmp import BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
 from lfdassist.dmp._basis import LOGIT_FLOOR
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
-from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
+from lfdassist.spatial import (
+    DEFAULT_RHO,
+    Pose,
+    pose_distances,
+    quat_conjugate,
+    quat_log,
+    quat_multiply,
+)
 
-__all__ = ["CompareMode", "DMPAssistConfig", "DMPController"]
+__all__ = ["CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
 
 CompareMode = Literal["active", "full"]
+VelocityState = Literal["dmp", "robot"]
 
 
 _NO_ORIENTATION = np.zeros(0)
@@ -80,6 +88,11 @@ class DMPAssistConfig:
         reached (default 0.02 m).
     rho : float, optional
         Rotation weight of the pose distance, m/rad.
+    velocity_state : {"dmp", "robot"}, optional
+        The velocity each goal's DMP steps from. ``dmp`` (default, DESIGN §5): its own
+        carried velocity, as if the DMP ran alongside the robot. ``robot``: the robot's
+        measured twist (the pose difference over the last control period), so that the
+        DMP's acceleration steers the motion the robot actually has.
     scale : CommandScale, optional
         Command-space scale of twists.
     """
@@ -94,9 +107,14 @@ class DMPAssistConfig:
     zero_assist_cost: float = DEFAULT_ZERO_ASSIST_COST
     goal_tolerance: float = 0.02
     rho: float = DEFAULT_RHO
+    velocity_state: VelocityState = "dmp"
     scale: CommandScale = field(default_factory=CommandScale)
 
     def __post_init__(self) -> None:
+        if self.velocity_state not in ("dmp", "robot"):
+            raise InvalidInputError(
+                f"velocity_state: expected 'dmp' or 'robot', got {self.velocity_state!r}"
+            )
         if self.blend not in ("direction", "literal"):
             raise InvalidInputError(f"blend: expected 'direction' or 'literal', got {self.blend!r}")
         if self.compare not in ("active", "full"):
@@ -146,6 +164,8 @@ class DMPController:
         self._dim = skill.dmp.dim
         self._needs_orientation = skill.dmp.orientation is not None
         self._by_mode = self.config.compare == "active"
+        self._measure = self.config.velocity_state == "robot"
+        self._previous: Pose | None = None
 
     @property
     def goals(self) -> list[Goal]:
@@ -222,6 +242,7 @@ class DMPController:
         )
         self._velocity = np.zeros((n, dmp.velocity_size))
         self._phase.reset()
+        self._previous = None
 
     def _reset_belief(self) -> None:
         """Uniform belief over the current goals."""
@@ -256,6 +277,8 @@ class DMPController:
             self._restart(pose)
             if not config.keep_belief_on_pause:
                 self._reset_belief()
+        if self._measure:
+            self._measure_velocity(pose, dt)
         if active:
             self._assist(pose, dt)
             belief = np.empty(len(self._goals))
@@ -270,6 +293,19 @@ class DMPController:
         assistive = self._assistive[top].copy()
         executed = blend(user, assistive, alpha, config.blend)
         return ControlOutput(executed, assistive, belief, alpha, top, self._goals[top].name)
+
+    def _measure_velocity(self, pose: Pose, dt: float) -> None:
+        """Seed every goal's DMP velocity with the robot's twist over the last period."""
+        previous, self._previous = self._previous, pose
+        if previous is None:
+            return
+        twist = np.zeros(self._size)
+        twist[: self._dim] = (pose.position - previous.position) / dt
+        if self._needs_orientation:
+            delta = quat_multiply(pose.quaternion, quat_conjugate(previous.quaternion))
+            twist[self._dim :] = 2.0 * quat_log(delta) / dt
+        if np.all(np.isfinite(twist)):
+            self._velocity[:] = twist
 
     def _assist(self, pose: Pose, dt: float) -> None:
         """Step every goal's DMP from ``pose`` and store ``u_a(g)`` in command space.

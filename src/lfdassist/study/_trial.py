@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from lfdassist.assist import make_controller
 from lfdassist.command import CommandScale
@@ -44,6 +46,9 @@ class StudyConfig:
     skills : str or None
         Folder of ``reach.json``, ``pour.json``, ``return.json``; None: the shipped ones.
     scale : CommandScale
+    params : mapping of str to mapping, optional
+        Parameter overrides per method, as ``make_controller`` takes them
+        (e.g. ``{"dmp": {"velocity_state": "robot"}}``).
     """
 
     users: int = 6
@@ -55,6 +60,7 @@ class StudyConfig:
     max_time: float = 240.0
     skills: str | None = None
     scale: CommandScale = field(default_factory=CommandScale)
+    params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
 
 @functools.lru_cache(maxsize=4)
@@ -82,7 +88,9 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
     world.reset(layout)
 
     def controller_for(subtask: str):  # type: ignore[no-untyped-def]
-        return make_controller(spec.method, skills[subtask], scale=config.scale)
+        return make_controller(
+            spec.method, skills[subtask], config.params.get(spec.method), config.scale
+        )
 
     episode = run_episode(world, layout, user, controller_for, config.max_time, config.scale)
     final = episode.final

@@ -1,6 +1,7 @@
 """Simulated joystick users, their populations, and the demonstrator."""
 
 from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
+from lfdassist.users._lift import transit_lift
 from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
 from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
@@ -20,4 +21,5 @@ __all__ = [
     "UserTask",
     "population",
     "subtask_plan",
+    "transit_lift",
 ]

@@ -19,6 +19,7 @@ import numpy as np
 from lfdassist.command import CommandScale
 from lfdassist.joystick import JoystickMode
 from lfdassist.spatial import Pose, quat_angle, quat_conjugate, quat_log, quat_multiply, slerp
+from lfdassist.users._lift import transit_lift
 from lfdassist.users._task import UserTask
 from lfdassist.users._user import UserAction
 
@@ -139,8 +140,9 @@ class Demonstrator:
             ref = start + progress * (goal - start)
             vel = rate / self._duration * (goal - start)
             if ref.size == 3:
-                ref[2] += p.lift * np.sin(np.pi * progress)
-                vel[2] += p.lift * np.pi * np.cos(np.pi * progress) * rate / self._duration
+                lift = transit_lift(start, goal, p.lift)
+                ref[2] += lift * np.sin(np.pi * progress)
+                vel[2] += lift * np.pi * np.cos(np.pi * progress) * rate / self._duration
             twist = vel + p.gain * (ref - pose.position)
             tol = min(p.position_tolerance, self._task.position_tolerance or np.inf)
             if s >= 1.0 and np.linalg.norm(goal - pose.position) < tol:

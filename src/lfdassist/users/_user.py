@@ -22,6 +22,7 @@ import numpy as np
 
 from lfdassist.joystick import JoystickMode
 from lfdassist.spatial import Pose, quat_angle, quat_conjugate, quat_log, quat_multiply
+from lfdassist.users._lift import transit_lift
 from lfdassist.users._noise import OrnsteinUhlenbeck
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
@@ -112,7 +113,7 @@ class SimulatedUser:
         s = np.linspace(0.0, 1.0, 201)[:, None]
         path = start + s * (goal - start)
         if self.params.style == "lift" and path.shape[1] == 3:
-            path[:, 2] += self.params.lift * np.sin(np.pi * s[:, 0])
+            path[:, 2] += transit_lift(start, goal, self.params.lift) * np.sin(np.pi * s[:, 0])
         self._path = path
         self._wait_since = None
 
