@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 study: $(STAMP)
-	$(BIN)/lfdassist demo
+	$(BIN)/lfdassist study --out study-results --overwrite
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -296,3 +296,16 @@ def test_bad_fit_inputs_are_refused() -> None:
         PositionDMP.fit([lift_move_lower(np.zeros(3), np.ones(3))], mode="euler")
     with pytest.raises(InvalidInputError, match="n_basis"):
         PositionDMP.fit([lift_move_lower(np.zeros(3), np.ones(3))], n_basis=1)
+
+
+def test_planar_mode_shrinks_the_lift_of_a_short_movement() -> None:
+    """A movement restarted 2 cm from its goal does not replay the demonstrated 8 cm lift."""
+    start = np.array([0.25, -0.25, 0.30])
+    goal = np.array([0.49, 0.05, 0.11])
+    t, y = lift_move_lower(start, goal, lift=0.08)
+    dmp = PositionDMP.fit([(t, y)], n_basis=30, mode="planar")
+    near = goal + np.array([-0.02, 0.0, 0.0])
+    _, path, _ = dmp.rollout(near, goal)
+    # The vertical forcing as learned would rise 19 cm here; scaled by the length, 1.8 cm.
+    assert np.max(path[:, 2]) - goal[2] < 0.025
+    assert np.linalg.norm(path[-1] - goal) < 2e-3

@@ -300,6 +300,83 @@ def _register_teleop() -> None:
 _register_teleop()
 
 
+def _split(text: str, option: str) -> tuple[str, ...]:
+    items = tuple(v.strip() for v in text.split(",") if v.strip())
+    if not items:
+        raise InvalidInputError(f"{option}: expected a comma-separated list, got {text!r}")
+    return items
+
+
+def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
+    params: dict[str, dict[str, object]] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        method, dot, field = name.strip().partition(".")
+        if not sep or not dot or not method or not field:
+            raise InvalidInputError(f"--param: expected METHOD.NAME=VALUE, got {item!r}")
+        params.setdefault(method, {})[field] = parse_value(value)
+    return params
+
+
+@app.command()
+def study(
+    out: Annotated[Path, typer.Option("--out", help="Study folder.")] = Path("study-results"),
+    users: Annotated[int, typer.Option(help="Users per population (the paper: 6).")] = 6,
+    trials: Annotated[int, typer.Option(help="Trials per method and user (the paper: 5).")] = 5,
+    methods: Annotated[str, typer.Option(help="Methods, comma-separated.")] = (
+        "dmp,hindsight,direct"
+    ),
+    population: Annotated[
+        str, typer.Option(help="User populations, comma-separated: demo-like, direct, ...")
+    ] = "demo-like,direct",
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Study seed (users and trials).")] = 0,
+    workers: Annotated[
+        int | None, typer.Option(help="Parallel processes (default: all cores).")
+    ] = None,
+    max_time: Annotated[
+        float, typer.Option("--max-time", help="A trial not done by then fails, s.")
+    ] = 180.0,
+    skills: Annotated[
+        Path | None, typer.Option(help="Folder of reach/pour/return.json (default: shipped).")
+    ] = None,
+    param: Annotated[
+        list[str] | None,
+        typer.Option(help="Method parameter METHOD.NAME=VALUE, e.g. dmp.p_max=0.95."),
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="Continue a stopped study in --out.")] = False,
+    overwrite: Annotated[
+        bool, typer.Option(help="Delete an earlier study's outputs in --out first.")
+    ] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Run the paper's pilot study with simulated users and write its report."""
+    from lfdassist.study import StudyConfig, default_workers, run_study
+
+    config = StudyConfig(
+        users=users,
+        trials=trials,
+        methods=_split(methods, "--methods"),
+        populations=_split(population, "--population"),
+        backend=backend,
+        seed=seed,
+        max_time=max_time,
+        skills=None if skills is None else str(skills),
+        params=_study_params(param),
+    )
+    outcome = run_study(
+        config,
+        out,
+        default_workers() if workers is None else workers,
+        resume=resume,
+        overwrite=overwrite,
+        progress=progress,
+    )
+    shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
+    typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    typer.echo(f"ran {len(outcome.ran)} of {len(outcome.trials)} trials -> {out / 'report.md'}")
+
+
 @app.command()
 def bench(
     json_path: Annotated[

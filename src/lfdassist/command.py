@@ -16,7 +16,10 @@ import numpy.typing as npt
 
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["CommandScale", "command_size", "limit_to_unit_box"]
+__all__ = ["AXES", "CommandScale", "command_size", "limit_to_unit_box"]
+
+AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
+"""Twist components, in the order of command vectors."""
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,10 @@ import numpy as np
 import pandas as pd
 
 from lfdassist.assist import Controller
-from lfdassist.command import CommandScale
+from lfdassist.command import AXES, CommandScale
 from lfdassist.joystick import JoystickMode, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
 from lfdassist.spatial import Pose
-from lfdassist.study._metrics import AXES
 from lfdassist.tasks import SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 

@@ -24,7 +24,10 @@ Three modes:
     horizontal displacement), while the vertical forcing stays as learned: a lift of
     8 cm stays 8 cm whatever the distance to the object. (The uniform scale of
     ``similarity`` also scales the vertical forcing that balances the demonstrated drop
-    to the table, so a near object gets a dip instead of a lift.) In 2-D it equals
+    to the table, so a near object gets a dip instead of a lift.) Only a movement shorter
+    than half the demonstrated displacement (:data:`PLANAR_FULL_LIFT`) gets a vertical
+    forcing scaled down in proportion to its length: a movement restarted 2 cm from its
+    goal (after a pause) does not replay the whole lift. In 2-D it equals
     ``similarity``; orientation is handled as in ``similarity``.
 """
 
@@ -38,6 +41,7 @@ from lfdassist.errors import InvalidInputError
 
 __all__ = [
     "MODES",
+    "PLANAR_FULL_LIFT",
     "Mode",
     "alignment_transform",
     "check_mode",
@@ -46,6 +50,10 @@ __all__ = [
 ]
 
 Mode = Literal["ijspeert", "hoffmann", "similarity", "planar"]
+
+PLANAR_FULL_LIFT = 0.5
+"""``planar``: share of the reference displacement from which the vertical forcing is kept
+as learned; a shorter movement scales it by its length over that."""
 MODES: tuple[str, ...] = get_args(Mode)
 
 _EPS = 1e-6
@@ -124,6 +132,9 @@ def forcing_transform(
         scale_h = np.linalg.norm(new[:2]) / ref_h if ref_h > _EPS else 1.0
         transform = vertical_rotation(ref, new)
         transform[:2, :2] *= scale_h
+        ref_norm = np.linalg.norm(ref)
+        if ref_norm > _EPS:
+            transform[2, 2] = min(1.0, np.linalg.norm(new) / (PLANAR_FULL_LIFT * ref_norm))
         return transform
     ref_norm = np.linalg.norm(ref)
     scale = np.linalg.norm(new) / ref_norm if ref_norm > _EPS else 1.0

@@ -6,11 +6,15 @@ from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
 from lfdassist.study._report import PAPER_TABLE_I, hypotheses, summary_table, write_report
 from lfdassist.study._runner import TrialResult, completed_keys, run_trials
 from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
+from lfdassist.study._study import StudyOutcome, check_config, run_study, study_plan
+from lfdassist.study._trial import StudyConfig, default_workers, run_study_trial
 
 __all__ = [
     "PAPER_TABLE_I",
     "BlockMode",
     "FriedmanResult",
+    "StudyConfig",
+    "StudyOutcome",
     "TrialMetrics",
     "TrialResult",
     "TrialSpec",
@@ -18,11 +22,16 @@ __all__ = [
     "belief_plot",
     "block_matrix",
     "box_plot",
+    "check_config",
     "completed_keys",
+    "default_workers",
     "friedman_conover",
     "hypotheses",
     "method_orders",
+    "run_study",
+    "run_study_trial",
     "run_trials",
+    "study_plan",
     "summary_table",
     "trial_metrics",
     "trial_plan",

@@ -22,12 +22,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pandas as pd
 
+from lfdassist.command import AXES
 from lfdassist.errors import InvalidInputError
 
 __all__ = ["AXES", "TrialMetrics", "angle_between", "trial_metrics"]
 
-AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
-"""Twist components, in the order of command vectors."""
 
 _EPS = 1e-9
 

@@ -87,14 +87,16 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
     """Whether H1 and H2 hold in one population, with the reason in words.
 
     H1: direct control takes longer and needs more input than each assisted method
-    (means, and Conover p < 0.05 for direct vs each). H2: the DMP method's angular
-    difference is lower than hindsight optimization's (means, and p < 0.05).
+    (means; Friedman p < 0.05 for time and for inputs, and Conover p < 0.05 for direct
+    vs each). H2: the DMP method's angular difference is lower than hindsight
+    optimization's (means; Friedman and Conover p < 0.05). A post-hoc difference after a
+    Friedman test that finds none does not count.
     """
     verdict: dict[str, tuple[bool | None, str]] = {}
     time, inputs = stats.get("time"), stats.get("inputs")
     if time is not None and inputs is not None and "direct" in time.methods:
         others = [m for m in time.methods if m != "direct"]
-        parts, ok = [], True
+        parts, ok = [], time.pvalue < ALPHA and inputs.pvalue < ALPHA
         for res, name in ((time, "time"), (inputs, "inputs")):
             for m in others:
                 longer = res.means["direct"] > res.means[m]
@@ -113,7 +115,7 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
         lower = angle.means["dmp"] < angle.means["hindsight"]
         p = angle.posthoc[("dmp", "hindsight")]
         verdict["H2"] = (
-            bool(lower and p < ALPHA),
+            bool(lower and angle.pvalue < ALPHA and p < ALPHA),
             f"angle: dmp {angle.means['dmp']:.2f} rad vs hindsight {angle.means['hindsight']:.2f}"
             f" rad (Friedman p {_p(angle.pvalue)}, Conover p {_p(p)})",
         )

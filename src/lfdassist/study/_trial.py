@@ -12,7 +12,6 @@ from typing import Any
 from lfdassist.assist import make_controller
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
-from lfdassist.episode import run_episode
 from lfdassist.sim import DT, make_world
 from lfdassist.skills import shipped_skills
 from lfdassist.study._metrics import trial_metrics
@@ -21,7 +20,7 @@ from lfdassist.study._runner import TrialResult
 from lfdassist.tasks import paper_layout
 from lfdassist.users import SimulatedUser, population
 
-__all__ = ["StudyConfig", "default_workers", "run_study_trial"]
+__all__ = ["StudyConfig", "default_workers", "load_skills", "run_study_trial"]
 
 
 @dataclass(frozen=True)
@@ -55,12 +54,17 @@ class StudyConfig:
     trials: int = 5
     methods: tuple[str, ...] = ("dmp", "hindsight", "direct")
     populations: tuple[str, ...] = ("demo-like", "direct")
-    backend: str = "mujoco"
+    backend: str = "kinematic"
     seed: int = 0
     max_time: float = 240.0
     skills: str | None = None
     scale: CommandScale = field(default_factory=CommandScale)
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+
+def load_skills(folder: str | None) -> dict[str, Skill]:
+    """The skills of a study (``None``: the shipped ones), loaded once per process."""
+    return _skills(None if folder is None else str(Path(folder)))
 
 
 @functools.lru_cache(maxsize=4)
@@ -80,7 +84,9 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
     -------
     TrialResult
     """
-    skills = _skills(None if config.skills is None else str(Path(config.skills)))
+    from lfdassist.episode import run_episode  # it imports the study's log columns
+
+    skills = load_skills(config.skills)
     params = population(spec.population, config.users, seed=config.seed)[spec.user]
     user = SimulatedUser(params, seed=spec.seed)
     layout = paper_layout()

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.spatial import Pose
+from lfdassist.spatial import Pose, quat_conjugate, quat_rotate
 from lfdassist.tasks import (
     SceneLayout,
     grasp_pose,
@@ -40,8 +40,16 @@ CARRY_TILT = 0.5
 """How far an operator lets a carried bottle tilt before turning it back upright, rad."""
 
 
-def _via(pose: Pose, goal: str, angle: float = np.pi) -> UserTask:
-    return UserTask(pose, name=goal, position_tolerance=VIA_TOLERANCE, angle_tolerance=angle)
+def _via(
+    pose: Pose, goal: str, angle: float = np.pi, upright: np.ndarray | None = None
+) -> UserTask:
+    return UserTask(
+        pose,
+        name=goal,
+        position_tolerance=VIA_TOLERANCE,
+        angle_tolerance=angle,
+        upright_axis=upright,
+    )
 
 
 def subtask_plan(
@@ -80,6 +88,8 @@ def subtask_plan(
         ]
     if hand_in_bottle is None:
         raise InvalidInputError(f"plan: the {subtask!r} subtask needs the grasp (hand in bottle)")
+    # The bottle's axis in the hand frame: the user keeps it upright while carrying.
+    axis = quat_rotate(quat_conjugate(hand_in_bottle.quaternion), np.array([0.0, 0.0, 1.0]))
     if subtask == "pour":
         containers = {"bowl": layout.bowl, "cup": layout.cup}
         if goal not in containers:
@@ -87,15 +97,15 @@ def subtask_plan(
         box = containers[goal]
         lifted = Pose([hand.position[0], hand.position[1], LIFT_HEIGHT], hand.quaternion)
         return [
-            _via(lifted, goal, CARRY_TILT),
-            _via(over_container_pose(layout, hand_in_bottle, box), goal, CARRY_TILT),
+            _via(lifted, goal, CARRY_TILT, axis),
+            _via(over_container_pose(layout, hand_in_bottle, box), goal, CARRY_TILT, axis),
             UserTask(pour_pose(layout, hand_in_bottle, box), name=goal, position_tolerance=0.01),
         ]
     if subtask == "return":
         above = place_pose(goal_pose, hand_in_bottle, 0.06)
         return [
             UserTask(Pose(hand.position, above.quaternion), name=goal, position_tolerance=0.05),
-            _via(above, goal, CARRY_TILT),
+            _via(above, goal, CARRY_TILT, axis),
             UserTask(
                 place_pose(goal_pose, hand_in_bottle, 0.003),
                 "open",

@@ -21,13 +21,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from lfdassist.joystick import JoystickMode
-from lfdassist.spatial import Pose, quat_angle, quat_conjugate, quat_log, quat_multiply
+from lfdassist.spatial import (
+    Pose,
+    quat_angle,
+    quat_conjugate,
+    quat_log,
+    quat_multiply,
+    quat_rotate,
+)
 from lfdassist.users._lift import transit_lift
 from lfdassist.users._noise import OrnsteinUhlenbeck
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
 
-__all__ = ["SimulatedUser", "UserAction"]
+__all__ = ["FINISH_MARGIN", "SimulatedUser", "UserAction"]
+
+FINISH_MARGIN = 3.0
+"""A user who is rotating goes back to translation only once the position is off by more
+than this many times its tolerance (a person finishes the turn in hand first)."""
 
 _LOOKAHEAD = 0.04
 """Distance along the path ahead of the nearest point that the user aims at, m."""
@@ -124,8 +135,15 @@ class SimulatedUser:
             self._seen.popleft()
         return self._seen[0][1]
 
-    def _wanted_mode(self, t: float, pose: Pose, gripper: float) -> JoystickMode | None:
-        """The mode the user needs now, or None when the subtask is done for the user."""
+    def _wanted_mode(
+        self, pose: Pose, gripper: float, current: JoystickMode
+    ) -> JoystickMode | None:
+        """The mode the user needs now, or None when the subtask is done for the user.
+
+        Translation first, then rotation, then the gripper; but a user who is rotating
+        finishes the rotation unless the position has drifted by more than
+        ``FINISH_MARGIN`` times its tolerance meanwhile.
+        """
         assert self._task is not None
         p = self.params
         target = self._task.target
@@ -134,9 +152,22 @@ class SimulatedUser:
         if target.orientation is not None and pose.orientation is not None:
             angle = float(quat_angle(pose.orientation, target.orientation))
         task = self._task
-        if distance > (task.position_tolerance or p.position_tolerance):
+        position_tolerance = task.position_tolerance or p.position_tolerance
+        angle_tolerance = task.angle_tolerance or p.angle_tolerance
+        angle_off = angle > angle_tolerance
+        if task.upright_axis is not None and pose.orientation is not None:
+            axis = quat_rotate(pose.orientation, task.upright_axis)
+            if float(np.arccos(np.clip(axis[2], -1.0, 1.0))) > angle_tolerance:
+                return JoystickMode.ROTATION
+        if (
+            current == JoystickMode.ROTATION
+            and angle_off
+            and distance <= FINISH_MARGIN * position_tolerance
+        ):
+            return JoystickMode.ROTATION
+        if distance > position_tolerance:
             return JoystickMode.TRANSLATION
-        if angle > (task.angle_tolerance or p.angle_tolerance):
+        if angle_off:
             return JoystickMode.ROTATION
         action = self._task.gripper
         if (action == "close" and gripper < 0.95) or (action == "open" and gripper > 0.05):
@@ -208,10 +239,10 @@ class SimulatedUser:
         if t < self._pause_until:
             return UserAction(zero, False, "pausing")
         self._skip_passed_vias(seen)
-        wanted = self._wanted_mode(t, seen, gripper)
+        wanted = self._wanted_mode(seen, gripper, mode)
         while wanted is None and self._steps:
             self._begin(self._steps.pop(0), seen)
-            wanted = self._wanted_mode(t, seen, gripper)
+            wanted = self._wanted_mode(seen, gripper, mode)
         if wanted is None:
             return UserAction(zero, False, "done")
         if wanted == JoystickMode.ROTATION and mode == JoystickMode.TRANSLATION:

@@ -1,0 +1,235 @@
+"""The whole simulated study: plan, trials, tables, statistics, figures and report.
+
+:func:`run_study` is what ``lfdassist study`` runs. The study folder holds
+
+- ``study.json``: the settings (a resumed study must use the same ones),
+- ``trials/<key>.parquet`` and ``logs/<key>.parquet``: one row of measures and the step
+  log of every finished trial, each written atomically when the trial ends,
+- ``trials.parquet``: all trial rows in one table,
+- ``summary.csv``, ``stats.json``, ``figures/*.png`` and ``report.md``
+  (:func:`lfdassist.study.write_report`).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from lfdassist.assist import CONTROLLERS, make_controller
+from lfdassist.errors import InvalidInputError
+from lfdassist.io import read_table, write_table, write_text_atomic
+from lfdassist.sim import BACKENDS
+from lfdassist.study._figures import belief_plot
+from lfdassist.study._protocol import TrialSpec, trial_plan
+from lfdassist.study._report import summary_table, write_report
+from lfdassist.study._runner import completed_keys, run_trials
+from lfdassist.study._stats import FriedmanResult
+from lfdassist.study._trial import StudyConfig, load_skills, run_study_trial
+from lfdassist.users import POPULATIONS
+
+__all__ = ["StudyOutcome", "check_config", "run_study", "study_plan"]
+
+_OUTPUTS = ("trials", "logs", "figures", "trials.parquet", "summary.csv", "stats.json")
+_OUTPUTS_TEXT = ("report.md", "study.json")
+
+
+@dataclass(frozen=True, eq=False)
+class StudyOutcome:
+    """What a finished study produced.
+
+    Attributes
+    ----------
+    out : pathlib.Path
+        The study folder.
+    trials : pandas.DataFrame
+        One row per trial (the ``trials.parquet`` table).
+    summary : pandas.DataFrame
+        The Table I layout per population and method (``summary.csv``).
+    stats : dict
+        Friedman and Conover results per population and metric.
+    ran : list of str
+        Keys of the trials run by this call (the others were resumed).
+    """
+
+    out: Path
+    trials: pd.DataFrame
+    summary: pd.DataFrame
+    stats: dict[str, dict[str, FriedmanResult]]
+    ran: list[str]
+
+
+def check_config(config: StudyConfig) -> None:
+    """Refuse settings that cannot run, naming the one that is wrong."""
+    if config.users < 1 or config.trials < 1:
+        raise InvalidInputError(
+            f"study: need >= 1 user and >= 1 trial, got users={config.users}, "
+            f"trials={config.trials}"
+        )
+    if not config.methods or len(set(config.methods)) != len(config.methods):
+        raise InvalidInputError(f"--methods: expected distinct names, got {list(config.methods)}")
+    for m in config.methods:
+        if m not in CONTROLLERS:
+            raise InvalidInputError(
+                f"--methods: unknown method {m!r}; expected some of {', '.join(CONTROLLERS)}"
+            )
+    if not config.populations or len(set(config.populations)) != len(config.populations):
+        raise InvalidInputError(
+            f"--population: expected distinct names, got {list(config.populations)}"
+        )
+    for p in config.populations:
+        if p not in POPULATIONS:
+            raise InvalidInputError(
+                f"--population: unknown population {p!r}; expected some of {', '.join(POPULATIONS)}"
+            )
+    if config.backend not in BACKENDS:
+        raise InvalidInputError(
+            f"--backend: expected one of {', '.join(BACKENDS)}, got {config.backend!r}"
+        )
+    if not (np.isfinite(config.max_time) and config.max_time > 0):
+        raise InvalidInputError(f"--max-time: expected > 0 s, got {config.max_time}")
+    for method, params in config.params.items():
+        if method not in config.methods:
+            raise InvalidInputError(
+                f"--param: method {method!r} is not among --methods {list(config.methods)}"
+            )
+        skills = load_skills(config.skills)
+        make_controller(method, skills["reach"], params, config.scale)
+
+
+def study_plan(config: StudyConfig) -> list[TrialSpec]:
+    """Every trial of the study: per population, the counterbalanced protocol."""
+    plan: list[TrialSpec] = []
+    for population in config.populations:
+        plan += trial_plan(
+            config.users, config.trials, config.methods, config.seed, population=population
+        )
+    return plan
+
+
+def _settings(config: StudyConfig) -> dict[str, object]:
+    settings = asdict(config)
+    settings["methods"] = list(config.methods)
+    settings["populations"] = list(config.populations)
+    settings["params"] = {m: dict(v) for m, v in config.params.items()}
+    return settings
+
+
+def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> None:
+    """Check ``out`` against the settings; clear an earlier study when asked to."""
+    if resume and overwrite:
+        raise InvalidInputError("--resume and --overwrite: choose one")
+    settings = _settings(config)
+    saved_path = out / "study.json"
+    if overwrite:
+        for name in (*_OUTPUTS, *_OUTPUTS_TEXT):
+            path = out / name
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.exists():
+                path.unlink()
+    elif saved_path.exists() and completed_keys(out):
+        saved = json.loads(saved_path.read_text(encoding="utf-8"))
+        if resume and saved != json.loads(json.dumps(settings)):
+            changed = sorted(k for k in settings if saved.get(k) != settings[k])
+            raise InvalidInputError(
+                f"{out}: --resume with other settings than the study there "
+                f"(differs in {', '.join(changed) or 'format'}); use the same ones or "
+                "another --out"
+            )
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(saved_path, json.dumps(settings, indent=1) + "\n")
+
+
+def _trials_table(out: Path, plan: list[TrialSpec]) -> pd.DataFrame:
+    """The rows of the planned trials, in plan order."""
+    rows = [read_table(out / "trials" / f"{spec.key}.parquet") for spec in plan]
+    return pd.concat(rows, ignore_index=True)
+
+
+def _belief_figures(
+    out: Path, plan: list[TrialSpec], methods: tuple[str, ...]
+) -> list[tuple[str, str]]:
+    """Belief over time in the first trial of user 0 with each assisted method."""
+    from lfdassist.episode import GOAL_NAMES
+
+    figures = []
+    for spec in plan:
+        if spec.user != 0 or spec.trial != 0 or spec.method == "direct":
+            continue
+        log = read_table(out / "logs" / f"{spec.key}.parquet")
+        columns = [f"p_{n}" for n in GOAL_NAMES]
+        if log.empty or not set(columns) <= set(log.columns):
+            continue
+        t = log["t"].to_numpy()
+        changes = log["subtask"].to_numpy()
+        boundaries = t[1:][np.diff(changes) != 0].tolist()
+        name = f"figures/belief_{spec.population}_{spec.method}.png"
+        title = f"{spec.method}, {spec.population} user 0, trial 1"
+        belief_plot(t, log[columns].to_numpy(float), GOAL_NAMES, out / name, title, boundaries)
+        figures.append((f"Belief over time: {title}", name))
+    order = {m: i for i, m in enumerate(methods)}
+    return sorted(figures, key=lambda f: order.get(f[1].rsplit("_", 1)[-1][:-4], 0))
+
+
+def run_study(
+    config: StudyConfig,
+    out: str | os.PathLike[str],
+    workers: int = 1,
+    resume: bool = False,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> StudyOutcome:
+    """Run the study of ``config`` into ``out`` and write its report.
+
+    Parameters
+    ----------
+    config : StudyConfig
+    out : path-like
+        Study folder.
+    workers : int, optional
+        Parallel processes for the trials.
+    resume : bool, optional
+        Continue a study in ``out`` that was stopped: its finished trials are kept and
+        only the others run (the settings must be the same).
+    overwrite : bool, optional
+        Delete the outputs of an earlier study in ``out`` first.
+    progress : bool, optional
+        Show a progress bar over the trials.
+
+    Returns
+    -------
+    StudyOutcome
+    """
+    check_config(config)
+    if workers < 1:
+        raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
+    folder = Path(out)
+    _prepare(folder, config, resume, overwrite)
+    plan = study_plan(config)
+    run_one = functools.partial(run_study_trial, config=config)
+    ran = run_trials(plan, run_one, folder, workers, resume, progress)
+    trials = _trials_table(folder, plan)
+    write_table(trials, folder / "trials.parquet")
+    settings: dict[str, object] = {
+        "users per population": config.users,
+        "trials per method": config.trials,
+        "methods": ", ".join(config.methods),
+        "populations": ", ".join(config.populations),
+        "backend": config.backend,
+        "seed": config.seed,
+        "max time (s)": config.max_time,
+        "skills": config.skills or "shipped",
+    }
+    if config.params:
+        settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
+    figures = _belief_figures(folder, plan, config.methods)
+    stats = write_report(trials, config.methods, folder, settings, figures)
+    summary = summary_table(trials, config.methods)
+    return StudyOutcome(folder, trials, summary, stats, ran)

@@ -1,0 +1,105 @@
+"""``lfdassist study`` end to end on a small study with the kinematic backend."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from lfdassist.cli import main
+from lfdassist.episode import LOG_COLUMNS
+from lfdassist.study import StudyConfig, run_study
+
+SMALL = ["--users", "2", "--trials", "1", "--max-time", "12", "--workers", "1", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("study")
+    rc = main(["study", *SMALL, "--population", "direct", "--out", str(out)])
+    assert rc == 0
+    return out
+
+
+def test_every_output_exists_with_its_columns(small_study: Path) -> None:
+    out = small_study
+    trials = pd.read_parquet(out / "trials.parquet")
+    assert len(trials) == 2 * 3
+    measures = {"time", "inputs", "input_seconds", "angle", "success", "mode_switches", "spill"}
+    assert measures | {"accuracy", "time_to_stable", "population", "method", "user"} <= set(
+        trials.columns
+    )
+    assert (trials["time"] > 0).all() and (trials["time"] <= 12.0 + 1e-9).all()
+    assert trials.loc[trials["method"] == "direct", "angle"].isna().all()
+    assisted = trials[trials["method"] != "direct"]
+    assert ((assisted["angle"] >= 0) & (assisted["angle"] <= 3.1416)).all()
+    logs = sorted((out / "logs").glob("*.parquet"))
+    assert len(logs) == 6
+    log = pd.read_parquet(logs[0])
+    assert list(log.columns) == list(LOG_COLUMNS)
+    assert log["t"].iloc[-1] == pytest.approx(trials["time"].max(), abs=12.0)
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary["method"]) == ["dmp", "hindsight", "direct"]
+    assert {"time_s", "inputs", "angle_rad", "success_rate"} <= set(summary.columns)
+    stats = json.loads((out / "stats.json").read_text())
+    assert set(stats["direct"]["hypotheses"]) == {"H1", "H2"}
+    assert stats["direct"]["statistics"]["time"]["n_blocks"] == 2
+    report = (out / "report.md").read_text()
+    assert "H1, direct users" in report and "H2, direct users" in report
+    for figure in ("time_direct", "inputs_direct", "angle_direct", "belief_direct_dmp"):
+        assert f"figures/{figure}.png" in report
+        assert (out / "figures" / f"{figure}.png").read_bytes()[:4] == b"\x89PNG"
+    settings = json.loads((out / "study.json").read_text())
+    assert settings["users"] == 2 and settings["backend"] == "kinematic"
+
+
+def test_resume_runs_nothing_twice_and_refuses_other_settings(
+    small_study: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    before = pd.read_parquet(small_study / "trials.parquet")
+    args = ["study", *SMALL, "--population", "direct", "--out", str(small_study)]
+    assert main(args) == 2  # finished trials there, and neither --resume nor --overwrite
+    assert "--resume" in capsys.readouterr().err
+    assert main([*args, "--resume"]) == 0
+    assert "ran 0 of 6 trials" in capsys.readouterr().out
+    pd.testing.assert_frame_equal(pd.read_parquet(small_study / "trials.parquet"), before)
+    assert main([*args, "--resume", "--seed", "3"]) == 2
+    assert "seed" in capsys.readouterr().err
+
+
+def test_a_stopped_study_resumes_to_the_same_numbers(small_study: Path, tmp_path: Path) -> None:
+    """Delete two finished trials (as if killed before them): resuming reruns only those."""
+    reference = pd.read_parquet(small_study / "trials.parquet")
+    config = StudyConfig(users=2, trials=1, populations=("direct",), max_time=12.0)
+    out = tmp_path / "again"
+    first = run_study(config, out, progress=False)
+    assert len(first.ran) == 6
+    pd.testing.assert_frame_equal(first.trials, reference)  # same seed, same numbers
+    removed = sorted((out / "trials").glob("*.parquet"))[:2]
+    for path in removed:
+        path.unlink()
+    second = run_study(config, out, resume=True, progress=False)
+    assert sorted(second.ran) == sorted(p.stem for p in removed)
+    pd.testing.assert_frame_equal(second.trials, reference)
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--methods", "dmp,teleport", "unknown method 'teleport'"),
+        ("--population", "robots", "unknown population 'robots'"),
+        ("--backend", "gazebo", "--backend"),
+        ("--users", "0", "need >= 1 user"),
+        ("--param", "p_max=0.9", "METHOD.NAME=VALUE"),
+        ("--param", "direct.p_max=0.9", "takes no parameters"),
+    ],
+)
+def test_bad_settings_are_refused_with_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str, value: str, message: str
+) -> None:
+    out = tmp_path / "bad"
+    assert main(["study", *SMALL, option, value, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not (out / "trials").exists() or not any((out / "trials").iterdir())
