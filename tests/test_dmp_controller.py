@@ -319,3 +319,66 @@ def test_velocity_state_robot_steps_from_the_measured_twist(reach_skill: Skill, 
     assert np.linalg.norm(assists["dmp"] - twist) > 0.05
     with pytest.raises(InvalidInputError, match="velocity_state"):
         DMPAssistConfig(velocity_state="measured")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("handover", [True, False])
+def test_handover_at_the_goal_executes_the_user_command(
+    reach_skill: Skill,
+    scene,  # type: ignore[no-untyped-def]
+    handover: bool,
+) -> None:
+    start, goals = scene
+    controller = DMPController(reach_skill, DMPAssistConfig(handover_at_goal=handover))
+    controller.reset(goals, start)
+    _drive(controller, start, controller.goal_poses[0], 2.0)
+    assert controller.belief[0] > 0.9
+    goal = controller.goal_poses[0]
+    near = Pose(goal.position + [0.01, 0.0, 0.0], goal.orientation)  # within 2 cm
+    before = controller.belief
+    command = np.array([0.0, 0.3, 0.0, 0.0, 0.0, 0.0])  # sideways, not towards the goal
+    out = controller.step(near, command, DT)
+    if handover:
+        assert np.array_equal(out.executed, command) and out.alpha == 0.0
+        assert np.array_equal(out.belief, before)
+    else:
+        assert out.alpha == 1.0
+        # The DMP's residual velocity at its goal, scaled up to the user's speed.
+        assert np.linalg.norm(out.executed) == pytest.approx(0.3)
+        assert abs(out.executed[1]) < 0.25
+    far = Pose(goal.position + [0.05, 0.0, 0.0], goal.orientation)
+    assert controller.step(far, command, DT).alpha > 0.9
+
+
+def test_a_mode_switch_is_not_a_pause(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    phases = {}
+    for noticed in (False, True):
+        controller = DMPController(reach_skill)
+        controller.reset(goals, start)
+        pose, _ = _drive(controller, start, controller.goal_poses[0], 2.0)
+        for k in range(130):  # 1.3 s without deflection, a button press at 0.6 s
+            if noticed and k == 60:
+                controller.notice_input()
+            controller.step(pose, np.zeros(6), DT)
+        _drive(controller, pose, controller.goal_poses[0], DT)
+        phases[noticed] = controller.phases
+    assert np.all(phases[False] > 0.98)  # restarted: phase back at its start (one step in)
+    assert np.all(phases[True] < 0.5)  # the movement goes on
+
+
+def test_blend_axes_active_keeps_a_rotation_command_a_rotation(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    rotate = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.4])
+    executed = {}
+    for axes in ("all", "active"):
+        controller = DMPController(reach_skill, DMPAssistConfig(blend_axes=axes))
+        controller.reset(goals, start)
+        pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
+        assert controller.step(pose, rotate, DT).alpha == 1.0
+        executed[axes] = controller.step(pose, rotate, DT).executed
+    # The paper's 6-DoF blend turns much of the rotation command into translation.
+    assert np.linalg.norm(executed["all"][:3]) > 0.2
+    assert np.array_equal(executed["active"][:3], np.zeros(3))
+    assert np.linalg.norm(executed["active"]) == pytest.approx(0.4)
+    with pytest.raises(InvalidInputError, match="blend_axes"):
+        DMPAssistConfig(blend_axes="some")  # type: ignore[arg-type]

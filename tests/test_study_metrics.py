@@ -69,3 +69,12 @@ def test_angle_between_is_nan_for_zero_vectors_and_symmetric() -> None:
     assert np.all((angle_between(u, a, False) >= 0) & (angle_between(u, a, False) <= np.pi))
     u[0] = 0.0
     assert np.isnan(angle_between(u, a)[0])
+
+
+def test_a_failed_trial_counts_with_the_time_limit() -> None:
+    ok = trial_metrics(_log(), DT, success=True, time_limit=240.0)
+    assert (ok.time, ok.duration, ok.outcome) == (pytest.approx(2.0), pytest.approx(2.0), "success")
+    lost = trial_metrics(_log(), DT, success=False, time_limit=240.0, outcome="liquid lost")
+    assert (lost.time, lost.duration, lost.outcome) == (240.0, pytest.approx(2.0), "liquid lost")
+    timeout = trial_metrics(_log(), DT, success=False)
+    assert (timeout.time, timeout.outcome) == (pytest.approx(2.0), "timeout")

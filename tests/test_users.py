@@ -11,9 +11,10 @@ from lfdassist.assist import Controller, DMPController, make_controller
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
-from lfdassist.joystick import KinovaJoystick
-from lfdassist.spatial import Pose, integrate_twist, quat_angle
+from lfdassist.joystick import JoystickMode, KinovaJoystick
+from lfdassist.spatial import Pose, integrate_twist, quat_angle, quat_multiply
 from lfdassist.users import (
+    STUCK_TIME,
     Demonstrator,
     SimulatedUser,
     UserParams,
@@ -186,3 +187,81 @@ def test_transit_lift_grows_with_the_horizontal_distance() -> None:
     assert transit_lift(start, start + [0.05, 0.0, -0.1], 0.08) == 0.0
     assert transit_lift(start, start + [0.0, 0.125, 0.0], 0.08) == pytest.approx(0.04)
     assert transit_lift(start, start + [0.3, 0.0, 0.0], 0.08) == pytest.approx(0.08)
+
+
+def _still_user(task: UserTask, start: Pose, **params: float) -> SimulatedUser:
+    """A noiseless user without reaction delay or pauses, started on ``task`` at ``start``."""
+    base = {
+        "direction_noise": 0.0,
+        "magnitude_noise": 0.0,
+        "pause_rate": 0.0,
+        "reaction_delay": 0.0,
+    }
+    user = SimulatedUser(UserParams(**{**base, **params}), seed=0)  # type: ignore[arg-type]
+    user.start(task, start, 0.0)
+    return user
+
+
+def _tilted(pose: Pose, angle: float) -> Pose:
+    half = 0.5 * angle
+    tilt = np.array([np.sin(half), 0.0, 0.0, np.cos(half)])
+    return Pose(pose.position, quat_multiply(tilt, pose.quaternion))
+
+
+def test_a_carried_bottle_is_turned_upright_before_going_on(reach) -> None:  # type: ignore[no-untyped-def]
+    start, _, _ = reach
+    far = Pose(start.position + [0.3, 0.0, 0.0], start.quaternion)
+    axis = np.array([0.0, 0.0, 1.0])  # the bottle's axis in the hand frame
+    task = UserTask(far, angle_tolerance=0.5, position_tolerance=0.04, upright_axis=axis)
+    hand_up = Pose(start.position, np.array([0.0, 0.0, 0.0, 1.0]))
+    upright = _still_user(task, hand_up)
+    assert upright.act(0.0, hand_up, 1.0, JoystickMode.TRANSLATION, DT).state == "moving"
+    tilted = _still_user(task, hand_up)
+    # Tilted by 0.7 rad > 0.5 rad while 30 cm from the target: rotate first.
+    action = tilted.act(0.0, _tilted(hand_up, 0.7), 1.0, JoystickMode.TRANSLATION, DT)
+    assert action.state == "switching"
+    plain = UserTask(far, angle_tolerance=0.5, position_tolerance=0.04)
+    unwatched = _still_user(plain, hand_up)
+    action = unwatched.act(0.0, _tilted(hand_up, 0.7), 1.0, JoystickMode.TRANSLATION, DT)
+    assert action.state == "moving"
+
+
+def test_a_user_finishes_a_turn_unless_the_position_drifts_far(reach) -> None:  # type: ignore[no-untyped-def]
+    start, _, _ = reach
+    target = Pose(start.position, np.array([0.0, 0.0, 0.0, 1.0]))
+    task = UserTask(target, position_tolerance=0.01, angle_tolerance=0.1)
+    off = _tilted(target, 0.5)
+    for drift, expected in ((0.02, "moving"), (0.04, "switching")):
+        user = _still_user(task, off)
+        pose = Pose(off.position + [drift, 0.0, 0.0], off.quaternion)
+        action = user.act(0.0, pose, 0.0, JoystickMode.ROTATION, DT)
+        # 2 cm < 3 x 1 cm: keep rotating; 4 cm: back to translation.
+        assert action.state == expected
+        if expected == "moving":
+            assert np.linalg.norm(action.axes) > 0
+
+
+def test_a_user_that_gets_nowhere_tries_the_other_mode(reach) -> None:  # type: ignore[no-untyped-def]
+    start, _, _ = reach
+    target = Pose(start.position + [0.2, 0.0, 0.0], np.array([0.0, 0.0, 0.0, 1.0]))
+    task = UserTask(target, position_tolerance=0.01, angle_tolerance=0.1)
+    stuck = _tilted(Pose(start.position, target.quaternion), 0.5)  # the robot never moves
+    user = _still_user(task, stuck)
+    states = []
+    for k in range(int((STUCK_TIME + 1.0) / DT)):
+        states.append(user.act(k * DT, stuck, 0.0, JoystickMode.TRANSLATION, DT).state)
+    first_switch = states.index("switching")
+    assert first_switch * DT == pytest.approx(STUCK_TIME, abs=0.05)
+    assert set(states[:first_switch]) == {"moving"}
+
+
+def test_axis_users_deflect_one_translation_axis_at_a_time(reach) -> None:  # type: ignore[no-untyped-def]
+    start, goals, task = reach
+    user = SimulatedUser(UserParams(style="axis", direction_noise=0.0), seed=3)
+    run = drive(user, make_controller("direct"), goals, start, task)
+    assert run.states[-1] == "done"
+    translating = run.commands[np.any(run.commands[:, :3] != 0, axis=1), :3]
+    assert len(translating) > 100
+    assert np.all(np.count_nonzero(translating, axis=1) == 1)
+    assert len({int(np.argmax(np.abs(c))) for c in translating}) >= 2  # it changes axis
+    assert population("axis", 2)[0].style == "axis"

@@ -96,3 +96,24 @@ def test_demonstrations_record_and_learn_from_the_command_line(tmp_path: Path) -
     assert np.linalg.norm(skill.goal_for(demo.target).position - demo.position[-1]) < 1e-9
     table = pd.read_parquet(files[1])
     assert {"t", "x", "qw", "vx", "wz", "gripper", "target_x"} <= set(table.columns)
+
+
+def test_pouring_into_the_wrong_container_ends_the_run_as_lost() -> None:
+    """The demonstrator pours into the cup although the task wants the bowl."""
+    layout = paper_layout()
+    world = make_world("kinematic", layout)
+    world.reset(layout)
+    episode = run_episode(
+        world,
+        layout,
+        Demonstrator(),
+        lambda _: make_controller("direct"),
+        120.0,
+        goal_names={"pour": "cup"},
+    )
+    final = episode.final
+    assert episode.outcome == "liquid lost" and not final.success
+    assert final.liquid.in_cup > 0.2 * layout.bottle.liquid
+    # It ends as soon as the bowl can no longer get 80 %, long before the time limit.
+    assert final.liquid.in_bowl + final.liquid.in_bottle < 0.8 * layout.bottle.liquid
+    assert final.t < 100.0

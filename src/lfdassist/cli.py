@@ -328,7 +328,7 @@ def study(
     ),
     population: Annotated[
         str, typer.Option(help="User populations, comma-separated: demo-like, direct, ...")
-    ] = "demo-like,direct",
+    ] = "demo-like,direct,axis",
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Study seed (users and trials).")] = 0,
     workers: Annotated[

@@ -10,11 +10,13 @@ step is logged (columns: :mod:`lfdassist.study._metrics`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from lfdassist.assist import Controller
@@ -22,7 +24,8 @@ from lfdassist.command import AXES, CommandScale
 from lfdassist.joystick import JoystickMode, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
 from lfdassist.spatial import Pose
-from lfdassist.tasks import SceneLayout
+from lfdassist.spatial._quaternion import _F64
+from lfdassist.tasks import SceneLayout, TaskConfig
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
 __all__ = ["GOAL_NAMES", "LOG_COLUMNS", "Episode", "Operator", "run_episode"]
@@ -59,16 +62,22 @@ class Episode:
         The world after the last step.
     subtask_starts : list of float
         Start time of each subtask reached, s.
+    outcome : {"success", "timeout", "liquid lost"}
+        How the run ended: every subtask done; ``max_time`` reached; or too little
+        liquid left in the bottle to reach the pour target (poured elsewhere), which
+        ends the run at once since the task can no longer be completed.
     """
 
     log: pd.DataFrame
     final: Observation
     subtask_starts: list[float]
+    outcome: str = "success"
 
 
 def _closure(obs: Observation) -> float:
     """Finger closure as the operator perceives it: 1 holding the bottle, 0 fully open."""
-    return 1.0 if obs.grasped else float(np.clip(1.0 - obs.gripper / _OPEN, 0.0, 1.0))
+    # numpy.clip of one number, without its overhead.
+    return 1.0 if obs.grasped else float(min(max(1.0 - obs.gripper / _OPEN, 0.0), 1.0))
 
 
 def run_episode(
@@ -80,6 +89,7 @@ def run_episode(
     scale: CommandScale | None = None,
     replan_after: float = 1.5,
     goal_names: Mapping[str, str] | None = None,
+    pour_target: float = TaskConfig().pour_target,
 ) -> Episode:
     """Run the three subtasks until success or ``max_time``.
 
@@ -100,6 +110,9 @@ def run_episode(
         grasp, say) starts the subtask again after this long, s.
     goal_names : mapping, optional
         Goal the operator goes for per subtask; default the world's intended goal.
+    pour_target : float, optional
+        The world's pour target (share of the liquid that must reach the bowl); the run
+        ends as failed once the bowl and the bottle together hold less.
 
     Returns
     -------
@@ -108,7 +121,7 @@ def run_episode(
     scale = scale or CommandScale()
     joystick = KinovaJoystick()
     obs = world.step(np.zeros(6), 0.0)
-    rows: dict[str, list[object]] = {k: [] for k in LOG_COLUMNS}
+    records: list[list[object]] = []
     starts: list[float] = []
     hand_in_bottle: Pose | None = None
     controller: Controller | None = None
@@ -130,14 +143,17 @@ def run_episode(
         c.reset(o.candidates, o.ee_pose)
         return c
 
-    while not obs.success and obs.t < max_time:
+    needed = pour_target * layout.bottle.liquid - 1e-9
+    lost = False
+    while not obs.success and obs.t < max_time and not lost:
         if obs.subtask.index != subtask:
             subtask = obs.subtask.index
             starts.append(obs.t)
             controller = begin(obs)
             idle_since = None
         assert controller is not None
-        action = operator.act(obs.t, obs.ee_pose, _closure(obs), joystick.mode, DT)
+        closure = _closure(obs)
+        action = operator.act(obs.t, obs.ee_pose, closure, joystick.mode, DT)
         if action.state == "done":
             idle_since = obs.t if idle_since is None else idle_since
             if obs.t - idle_since > replan_after and obs.subtask.name != "pour":
@@ -146,20 +162,32 @@ def run_episode(
         else:
             idle_since = None
         reading = joystick.read(action.axes, action.button)
+        if reading.switched:
+            notice = getattr(controller, "notice_input", None)
+            if notice is not None:
+                notice()
         out = controller.step(obs.ee_pose, reading.command, DT)
-        _record(
-            rows,
-            obs,
-            action,
-            reading.command,
-            reading.gripper,
-            reading.mode.value,
-            reading.switched,
-            out,
-            scale,
+        records.append(
+            _record(
+                obs,
+                closure,
+                action,
+                reading.command,
+                reading.gripper,
+                reading.mode.value,
+                reading.switched,
+                out,
+                scale,
+            )
         )
         obs = world.step(scale.to_twist(out.executed), reading.gripper)
-    return Episode(pd.DataFrame(rows), obs, starts)
+        liquid = obs.liquid
+        lost = obs.subtask.name == "pour" and liquid.in_bowl + liquid.in_bottle < needed
+    # One list per column, as the DataFrame is built from (the same values, transposed).
+    columns = [list(c) for c in zip(*records, strict=True)] if records else None
+    rows = {k: [] if columns is None else columns[i] for i, k in enumerate(LOG_COLUMNS)}
+    outcome = "success" if obs.success else ("liquid lost" if lost else "timeout")
+    return Episode(pd.DataFrame(rows), obs, starts, outcome)
 
 
 LOG_COLUMNS = (
@@ -173,17 +201,42 @@ LOG_COLUMNS = (
 """Columns of a step log (see :mod:`lfdassist.study._metrics` for their meaning)."""
 
 
-def _record(rows, obs, action, command, gripper_cmd, mode, switched, out, scale) -> None:  # type: ignore[no-untyped-def]
+def _values(a: npt.ArrayLike) -> list[object]:
+    """The entries of a vector, as iterating it gives them (float64 arrays: as floats)."""
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is _F64:
+        values: list[object] = a.tolist()
+        return values
+    return list(a)  # type: ignore[arg-type]
+
+
+def _norm(a: npt.ArrayLike) -> float:
+    """``float(numpy.linalg.norm(a))``; for a float64 vector without its overhead."""
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is _F64:
+        # What numpy.linalg.norm computes for a vector: the root of its dot product.
+        return math.sqrt(a.dot(a))
+    return float(np.linalg.norm(a))
+
+
+def _record(obs, closure, action, command, gripper_cmd, mode, switched, out, scale) -> list[object]:  # type: ignore[no-untyped-def]
+    """One row of the log, in the order of ``LOG_COLUMNS``."""
     pose = obs.ee_pose
-    twist = scale.to_twist(command)
-    values: list[object] = [obs.t, *pose.position, *pose.quaternion, *twist]
-    values += [_closure(obs), gripper_cmd, min(1.0, float(np.linalg.norm(action.axes)))]
-    values += [*command, *out.assistive, *out.executed, out.alpha, out.goal_name]
+    command_values = _values(command)
+    if type(scale) is CommandScale and len(command_values) == 6:
+        # CommandScale.to_twist, elementwise: the same products.
+        factors = (scale.linear,) * 3 + (scale.angular,) * 3
+        twist: list[object] = [c * f for c, f in zip(command_values, factors, strict=True)]  # type: ignore[operator]
+    else:
+        twist = _values(scale.to_twist(command))
+    values: list[object] = [obs.t, *_values(pose.position), *_values(pose.quaternion), *twist]
+    values += [closure, gripper_cmd, min(1.0, _norm(action.axes))]
+    values += [*command_values, *_values(out.assistive), *_values(out.executed)]
+    values += [out.alpha, out.goal_name]
     belief = dict.fromkeys(GOAL_NAMES, np.nan)
-    for g, p in zip(obs.candidates, out.belief, strict=True):
-        belief[g.name] = float(p)
+    for g, p in zip(obs.candidates, _values(out.belief), strict=True):
+        belief[g.name] = float(p)  # type: ignore[arg-type]
     values += [belief[n] for n in GOAL_NAMES]
     values += [obs.subtask.index, obs.intended, mode, bool(switched), action.state]
     values += [obs.in_bowl, obs.spilled]
-    for key, value in zip(LOG_COLUMNS, values, strict=True):
-        rows[key].append(value)
+    if len(values) != len(LOG_COLUMNS):
+        raise ValueError(f"log record: {len(values)} values for {len(LOG_COLUMNS)} columns")
+    return values

@@ -4,13 +4,20 @@ from lfdassist.assist._arbitration import Arbitration, LinearArbitration, Sigmoi
 from lfdassist.assist._base import Controller, ControlOutput, Goal, validate_step
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.assist._direct import DirectController, GoalPredictor
-from lfdassist.assist._dmp import CompareMode, DMPAssistConfig, DMPController, VelocityState
+from lfdassist.assist._dmp import (
+    BlendAxes,
+    CompareMode,
+    DMPAssistConfig,
+    DMPController,
+    VelocityState,
+)
 from lfdassist.assist._factory import CONTROLLERS, make_controller
 from lfdassist.assist._hindsight import HindsightController
 
 __all__ = [
     "CONTROLLERS",
     "Arbitration",
+    "BlendAxes",
     "BlendMode",
     "CompareMode",
     "ControlOutput",

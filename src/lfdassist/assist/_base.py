@@ -74,7 +74,12 @@ class ControlOutput:
 
 @runtime_checkable
 class Controller(Protocol):
-    """A shared-control policy: user command in, robot command out."""
+    """A shared-control policy: user command in, robot command out.
+
+    A controller may also have a ``notice_input()`` method, which the episode and teleop
+    loops call when the user presses the mode button (input that is not a deflection);
+    the DMP controller uses it so that a mode switch does not count as a pause.
+    """
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         """Start a subtask with candidate ``goals`` from the robot's current ``pose``."""

@@ -33,10 +33,11 @@ from lfdassist.spatial import (
     quat_multiply,
 )
 
-__all__ = ["CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
+__all__ = ["BlendAxes", "CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
 
 CompareMode = Literal["active", "full"]
 VelocityState = Literal["dmp", "robot"]
+BlendAxes = Literal["all", "active"]
 
 
 _NO_ORIENTATION = np.zeros(0)
@@ -60,6 +61,13 @@ class DMPAssistConfig:
     blend : {"direction", "literal"}, optional
         ``direction`` scales ``u_a`` to ``|u_h|`` before blending (default); ``literal``
         is the paper's eq. 9 as written. Both rescale the result to ``|u_h|``.
+    blend_axes : {"all", "active"}, optional
+        Components of ``u_a`` blended into the command. ``all`` (default, the paper's
+        6-DoF blend): the assistance also moves the axes of the other joystick mode
+        (e.g. turns the wrist while the user translates), and at full assistance a
+        rotation command is executed along the DMP's direction, which may be a pure
+        translation. ``active``: only the components of the mode the user is in, so a
+        rotation command always rotates.
     compare : {"active", "full"}, optional
         Components of ``u_a`` compared with ``u_h`` in the likelihood. ``active``
         (default) compares within the joystick mode the user is in (translation and/or
@@ -88,6 +96,14 @@ class DMPAssistConfig:
         reached (default 0.02 m).
     rho : float, optional
         Rotation weight of the pose distance, m/rad.
+    handover_at_goal : bool, optional
+        Within ``goal_tolerance`` of the predicted goal's pose the DMP has finished its
+        movement; the controller then executes the user's command unchanged (alpha 0)
+        and does not update the belief, so the user does the last millimetres (a grasp,
+        the pour's final tilt, a placement) alone. Without it (False, the paper's
+        literal form) the direction blend scales the DMP's vanishing velocity at its goal
+        up to the user's speed, so the robot moves in whatever direction the residual
+        points. Default True.
     velocity_state : {"dmp", "robot"}, optional
         The velocity each goal's DMP steps from. ``dmp`` (default, DESIGN §5): its own
         carried velocity, as if the DMP ran alongside the robot. ``robot``: the robot's
@@ -99,6 +115,7 @@ class DMPAssistConfig:
 
     arbitration: Arbitration = field(default_factory=LinearArbitration)
     blend: BlendMode = "direction"
+    blend_axes: BlendAxes = "all"
     compare: CompareMode = "active"
     pause_limit: float = 1.0
     restart_on_pause: bool = True
@@ -107,6 +124,7 @@ class DMPAssistConfig:
     zero_assist_cost: float = DEFAULT_ZERO_ASSIST_COST
     goal_tolerance: float = 0.02
     rho: float = DEFAULT_RHO
+    handover_at_goal: bool = True
     velocity_state: VelocityState = "dmp"
     scale: CommandScale = field(default_factory=CommandScale)
 
@@ -117,6 +135,10 @@ class DMPAssistConfig:
             )
         if self.blend not in ("direction", "literal"):
             raise InvalidInputError(f"blend: expected 'direction' or 'literal', got {self.blend!r}")
+        if self.blend_axes not in ("all", "active"):
+            raise InvalidInputError(
+                f"blend_axes: expected 'all' or 'active', got {self.blend_axes!r}"
+            )
         if self.compare not in ("active", "full"):
             raise InvalidInputError(f"compare: expected 'active' or 'full', got {self.compare!r}")
         if not (np.isfinite(self.goal_tolerance) and self.goal_tolerance > 0):
@@ -165,6 +187,7 @@ class DMPController:
         self._needs_orientation = skill.dmp.orientation is not None
         self._by_mode = self.config.compare == "active"
         self._measure = self.config.velocity_state == "robot"
+        self._active_axes_only = self.config.blend_axes == "active"
         self._previous: Pose | None = None
 
     @property
@@ -279,8 +302,11 @@ class DMPController:
                 self._reset_belief()
         if self._measure:
             self._measure_velocity(pose, dt)
+        handover = False
         if active:
             self._assist(pose, dt)
+            handover = config.handover_at_goal and self._near(pose, self._top)
+        if active and not handover:
             belief = np.empty(len(self._goals))
             self._top = self._predictor._observe(
                 user, self._assistive, self._kernel.all_axes, self._by_mode,
@@ -289,10 +315,33 @@ class DMPController:
             self._belief = belief
         top = self._top
         belief = self._belief.copy()
-        alpha = config.arbitration(float(belief[top]))
         assistive = self._assistive[top].copy()
-        executed = blend(user, assistive, alpha, config.blend)
+        if handover:
+            return ControlOutput(user.copy(), assistive, belief, 0.0, top, self._goals[top].name)
+        alpha = config.arbitration(float(belief[top]))
+        if self._active_axes_only:
+            executed = blend(user, self._within_mode(user, assistive), alpha, config.blend)
+        else:
+            executed = blend(user, assistive, alpha, config.blend)
         return ControlOutput(executed, assistive, belief, alpha, top, self._goals[top].name)
+
+    def _within_mode(self, user: np.ndarray, assistive: np.ndarray) -> np.ndarray:
+        """``assistive`` without the components of the joystick mode not in use."""
+        kept = assistive.copy()
+        d = self._dim
+        if not np.any(user[:d]):
+            kept[:d] = 0.0
+        if not np.any(user[d:]):
+            kept[d:] = 0.0
+        return kept
+
+    def notice_input(self) -> None:
+        """The user operated the joystick without deflecting it (pressed the mode button).
+
+        A mode switch is not a pause: the pause of Algorithm 1 (``pause_limit`` without
+        input) counts from the last deflection or button press.
+        """
+        self._phase.paused = 0.0
 
     def _measure_velocity(self, pose: Pose, dt: float) -> None:
         """Seed every goal's DMP velocity with the robot's twist over the last period."""
@@ -332,8 +381,11 @@ class DMPController:
 
     def at_goal(self, pose: Pose) -> bool:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""
-        top = int(np.argmax(self._predictor.probabilities))
-        target = self._targets[top]
+        return self._near(pose, int(np.argmax(self._predictor.probabilities)))
+
+    def _near(self, pose: Pose, goal: int) -> bool:
+        """Whether ``pose`` is within ``goal_tolerance`` of goal ``goal``'s pose."""
+        target = self._targets[goal]
         d = pose_distances(
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )

@@ -14,6 +14,7 @@ and the bottle move.
 from __future__ import annotations
 
 import abc
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -25,6 +26,7 @@ from lfdassist.assist import Goal
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim._gripper import Gripper
 from lfdassist.spatial import Pose, quat_conjugate, quat_log, quat_multiply
+from lfdassist.spatial._quaternion import _F64, _conj, _log, _mul
 from lfdassist.tasks import (
     GraspEvent,
     LiquidState,
@@ -160,6 +162,16 @@ def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.nd
     """
     if twist is None:
         return np.zeros(6), 0.0
+    if (
+        type(twist) is np.ndarray
+        and twist.shape == (6,)
+        and twist.dtype is _F64
+        and math.isfinite(sum(twist.tolist()))
+        and type(gripper) is float
+        and abs(gripper) <= 1.0
+    ):
+        # The common case, checked cheaply (a sum is finite when every term is).
+        return twist.copy(), gripper
     v = finite_array(twist, "twist", (6,))
     try:
         g = float(gripper)
@@ -172,6 +184,25 @@ def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.nd
 
 def pose_velocity(before: Pose, after: Pose, dt: float) -> np.ndarray:
     """Average twist that moves ``before`` to ``after`` in ``dt`` s, shape (6,)."""
+    if (
+        before.orientation is not None
+        and after.orientation is not None
+        and type(dt) is float
+        and dt != 0.0
+    ):
+        # One pose pair: the formula below in floats, same operations in the same order.
+        wx, wy, wz = _log(_mul(after.orientation.tolist(), _conj(before.orientation.tolist())))
+        (ax, ay, az), (bx, by, bz) = after.position.tolist(), before.position.tolist()
+        return np.array(
+            [
+                (ax - bx) / dt,
+                (ay - by) / dt,
+                (az - bz) / dt,
+                2.0 * wx / dt,
+                2.0 * wy / dt,
+                2.0 * wz / dt,
+            ]
+        )
     delta = quat_multiply(after.quaternion, quat_conjugate(before.quaternion))
     return np.concatenate([(after.position - before.position) / dt, 2.0 * quat_log(delta) / dt])
 
@@ -193,6 +224,10 @@ class TaskWorld(abc.ABC):
         self._episode = TaskEpisode(self._layout, self._config)
         self._t = 0.0
         self._last_ee: Pose | None = None
+        self._candidates_cache: (
+            tuple[SceneLayout, Subtask, tuple[Goal, ...], tuple[tuple[str, bytes, bytes], ...]]
+            | None
+        ) = None
 
     @property
     def layout(self) -> SceneLayout:
@@ -231,14 +266,16 @@ class TaskWorld(abc.ABC):
             self._release()
         self._move(v)
         self._t += DT
-        self._episode.advance(self._bottle_pose(), DT)
-        return self._observe()
+        bottle = self._bottle_pose()
+        self._episode.advance(bottle, DT)
+        return self._observe(bottle)
 
-    def _observe(self) -> Observation:
+    def _observe(self, bottle: Pose | None = None) -> Observation:
+        """The observation now; ``bottle`` is the bottle's pose when already known."""
         ee = self._ee_pose()
         velocity = np.zeros(6) if self._last_ee is None else pose_velocity(self._last_ee, ee, DT)
         self._last_ee = ee
-        objects = self._object_poses()
+        objects = self._object_poses(bottle)
         episode = self._episode
         subtask = episode.subtask
         return Observation(
@@ -250,16 +287,40 @@ class TaskWorld(abc.ABC):
             grasped=episode.grasped,
             objects=objects,
             subtask=subtask,
-            candidates=candidate_goals(subtask, objects, self._layout),
+            candidates=self._candidates(subtask, objects),
             intended=subtask.intended,
             done=tuple(episode.done),
             liquid=episode.liquid,
             stream=episode.stream,
         )
 
-    def _object_poses(self) -> dict[str, Pose]:
+    def _candidates(self, subtask: Subtask, objects: dict[str, Pose]) -> tuple[Goal, ...]:
+        """:func:`~lfdassist.tasks.candidate_goals`, reused while its inputs stay the same.
+
+        A subtask's goals are the goal frames of the objects they are named after (or the
+        layout's spots), so the last result holds while the subtask, the layout and the
+        poses of those objects stay the same (most of the time: they stand still).
+        """
+        cached = self._candidates_cache
+        if cached is not None and cached[0] is self._layout and cached[1] == subtask:
+            for name, position, quaternion in cached[3]:
+                pose = objects[name]
+                if pose.position.tobytes() != position or pose.quaternion.tobytes() != quaternion:
+                    break
+            else:
+                return cached[2]
+        goals = candidate_goals(subtask, objects, self._layout)
+        used = tuple(
+            (g.name, objects[g.name].position.tobytes(), objects[g.name].quaternion.tobytes())
+            for g in goals
+            if g.name in objects
+        )
+        self._candidates_cache = (self._layout, subtask, goals, used)
+        return goals
+
+    def _object_poses(self, bottle: Pose | None = None) -> dict[str, Pose]:
         return {
-            "bottle": self._bottle_pose(),
+            "bottle": self._bottle_pose() if bottle is None else bottle,
             "cup": self._layout.cup.pose,
             "bowl": self._layout.bowl.pose,
         }

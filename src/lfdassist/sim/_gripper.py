@@ -117,5 +117,6 @@ class Gripper:
         if stop_at is not None and command > 0 and self.opening >= stop_at - 1e-9:
             floor = max(floor, stop_at)
             blocked = target <= stop_at
-        self.opening = float(np.clip(target, floor, self.max_opening))
+        # numpy.clip of one number, without its overhead.
+        self.opening = float(min(max(target, floor), self.max_opening))
         return blocked

@@ -87,21 +87,30 @@ class DifferentialIK:
             Joint velocities, rad/s, each within its speed limit.
         """
         n = jacobian.shape[1]
-        free = np.ones(n, dtype=bool)
         qd = np.zeros(n)
-        hi = self.upper - self.limit_margin
-        lo = self.lower + self.limit_margin
+        # The limit checks on floats (the same comparisons as the array formulas).
+        hi = (self.upper - self.limit_margin).tolist()
+        lo = (self.lower + self.limit_margin).tolist()
+        angles = np.asarray(joints).tolist()
+        free = [True] * n
         for _ in range(n):
-            qd = np.zeros(n)
-            if not free.any():
+            if all(free):
+                # Every joint free (the usual case): the whole Jacobian, no masking.
+                qd = self._solve(jacobian, twist)
+            else:
+                qd = np.zeros(n)
+                if not any(free):
+                    break
+                mask = np.array(free)
+                qd[mask] = self._solve(jacobian[:, mask], twist)
+            blocked = [
+                f and ((a + v * dt > h and v > 0) or (a + v * dt < low and v < 0))
+                for f, a, v, h, low in zip(free, angles, qd.tolist(), hi, lo, strict=True)
+            ]
+            if not any(blocked):
                 break
-            qd[free] = self._solve(jacobian[:, free], twist)
-            ahead = joints + qd * dt
-            blocked = free & (((ahead > hi) & (qd > 0)) | ((ahead < lo) & (qd < 0)))
-            if not blocked.any():
-                break
-            free &= ~blocked
+            free = [f and not b for f, b in zip(free, blocked, strict=True)]
         else:
-            qd[~free] = 0.0
+            qd[~np.array(free, dtype=bool)] = 0.0
         peak = float(np.max(np.abs(qd) / self.speed_limits))
         return qd / peak if peak > 1.0 else qd

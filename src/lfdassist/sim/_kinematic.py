@@ -11,12 +11,15 @@ are not modelled (``Observation.joints`` is None).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from lfdassist.sim._base import DT, TaskWorld
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
 from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_multiply, quat_rotate
+from lfdassist.spatial._pose import _pose
 from lfdassist.tasks import SceneLayout, TaskConfig, bottle_tilt
 
 __all__ = ["KinematicWorld", "home_pose"]
@@ -77,22 +80,26 @@ class KinematicWorld(TaskWorld):
         self._held = None
 
     def _move(self, twist: np.ndarray) -> None:
+        # Float arithmetic in the order of the array formulas: the same numbers, faster.
         moved = integrate_twist(self._ee, twist, DT)
-        pos, quat = moved.position.copy(), moved.quaternion.copy()
-        shoulder = np.array([0.0, 0.0, D1])
-        reach = pos - shoulder
-        dist = float(np.linalg.norm(reach))
+        x, y, z = moved.position.tolist()
+        quat = moved.quaternion.tolist()
+        reach = np.array([x - 0.0, y - 0.0, z - D1])
+        # numpy.linalg.norm of a vector is the square root of its dot product.
+        dist = math.sqrt(reach.dot(reach))
         if dist > REACH:
-            pos = shoulder + reach * (REACH / dist)
-        pos[2] = max(pos[2], PAD_CLEARANCE)
-        ee = Pose(pos, quat)
+            rx, ry, rz = reach.tolist()
+            s = REACH / dist
+            x, y, z = 0.0 + rx * s, 0.0 + ry * s, D1 + rz * s
+        z = max(z, PAD_CLEARANCE)
+        ee = _pose(x, y, z, quat)
         if self._held is not None:
             bottle = ee.compose(self._held)
             below = min(float(bottle.position[2]), 0.0)
             if below < 0.0:
-                lift = np.array([0.0, 0.0, -below])
-                ee = Pose(pos + lift, quat)
-                bottle = Pose(bottle.position + lift, bottle.quaternion)
+                ee = _pose(x + 0.0, y + 0.0, z + -below, quat)
+                bx, by, bz = bottle.position.tolist()
+                bottle = _pose(bx + 0.0, by + 0.0, bz + -below, bottle.quaternion.tolist())
             self._bottle = bottle
         self._ee = ee
 

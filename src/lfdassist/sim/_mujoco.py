@@ -22,6 +22,7 @@ from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
 from lfdassist.sim._scene import scene_xml
 from lfdassist.spatial import Pose
+from lfdassist.spatial._pose import _pose
 from lfdassist.tasks import SceneLayout, TaskConfig
 
 __all__ = ["MujocoWorld"]
@@ -101,8 +102,14 @@ class MujocoWorld(TaskWorld):
         self._bottle = m.body("bottle").id
         self._bottle_qadr = int(m.joint("bottle").qposadr[0])
         self._weld = m.equality("grasp").id
-        self._jacp = np.zeros((3, m.nv))
-        self._jacr = np.zeros((3, m.nv))
+        # One buffer for both Jacobians (rows 0-2 translation, 3-5 rotation).
+        self._jac = np.zeros((6, m.nv))
+        self._jacp = self._jac[:3]
+        self._jacr = self._jac[3:]
+        first = int(self._dadr[0])
+        contiguous = np.array_equal(self._dadr, np.arange(first, first + len(self._dadr)))
+        self._dof_span = slice(first, first + len(self._dadr)) if contiguous else None
+        self._finger_for = (float("nan"), 0.0)
         self._built_for = self._layout
 
     def _reset_backend(self) -> None:
@@ -125,7 +132,12 @@ class MujocoWorld(TaskWorld):
         m, d = self._model, self._data
         q = d.qpos[self._qadr]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._site)
-        jac = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        dofs = self._dof_span
+        if dofs is None:
+            jac = np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        else:
+            # The arm's columns of both Jacobians side by side in one buffer: a view.
+            jac = self._jac[:, dofs]
         qd = self._ik.joint_velocities(jac, twist, q, DT)
         change = qd - self._qd
         peak = float(np.max(np.abs(change))) / (MAX_ACCELERATION * DT)
@@ -134,8 +146,12 @@ class MujocoWorld(TaskWorld):
         d.ctrl[self._arm_ctrl] = qd
         d.ctrl[self._arm_vel] = qd
         lag = d.act[self._arm_act] - q
-        d.act[self._arm_act] = q + np.clip(lag, -MAX_LAG, MAX_LAG)
-        d.ctrl[self._finger_ctrl] = finger_angle(self._gripper.opening)
+        # numpy.clip without its overhead (the same minimum of the maximum).
+        d.act[self._arm_act] = q + np.minimum(np.maximum(lag, -MAX_LAG), MAX_LAG)
+        opening = self._gripper.opening
+        if opening != self._finger_for[0]:
+            self._finger_for = (opening, finger_angle(opening))
+        d.ctrl[self._finger_ctrl] = self._finger_for[1]
         mujoco.mj_step(m, d, SUBSTEPS)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
@@ -158,11 +174,15 @@ class MujocoWorld(TaskWorld):
         d = self._data
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, d.site_xmat[self._site])
-        return Pose(d.site_xpos[self._site].copy(), _wxyz_to_xyzw(quat))
+        w, x, y, z = quat.tolist()
+        px, py, pz = d.site_xpos[self._site].tolist()
+        return _pose(px, py, pz, [x, y, z, w])
 
     def _bottle_pose(self) -> Pose:
         d = self._data
-        return Pose(d.xpos[self._bottle].copy(), _wxyz_to_xyzw(d.xquat[self._bottle]))
+        w, x, y, z = d.xquat[self._bottle].tolist()
+        px, py, pz = d.xpos[self._bottle].tolist()
+        return _pose(px, py, pz, [x, y, z, w])
 
     def _joints(self) -> np.ndarray | None:
         return np.array(self._data.qpos[self._qadr])

@@ -11,7 +11,12 @@ import numpy.typing as npt
 from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial._quaternion import (
+    _F64,
     IDENTITY_QUATERNION,
+    _conj,
+    _exp,
+    _mul,
+    _rotate,
     normalize_quaternion,
     quat_conjugate,
     quat_exp,
@@ -50,10 +55,8 @@ class Pose:
     orientation: np.ndarray | None
 
     def __init__(self, position: npt.ArrayLike, orientation: npt.ArrayLike | None = None) -> None:
-        object.__setattr__(self, "position", position)
-        object.__setattr__(self, "orientation", orientation)
-        # Poses are made every control step: valid input takes a fast path (about 3 µs
-        # instead of 20), anything else the checks that name what is wrong.
+        # Poses are made every control step: valid input takes a fast path, anything else
+        # the checks that name what is wrong.
         pos = _as_vector(position)
         # A sum is finite when every term is (or, rarely, overflows: then the slow path).
         if pos is None or pos.ndim != 1 or pos.size == 0 or not math.isfinite(sum(pos.tolist())):
@@ -61,26 +64,30 @@ class Pose:
             if pos.size == 0:
                 raise InvalidInputError("pose position: expected at least one coordinate")
         pos.flags.writeable = False
-        object.__setattr__(self, "position", pos)
+        quat = None
         if orientation is not None:
             if pos.size != 3:
                 raise InvalidInputError(
                     f"pose: an orientation needs a 3-D position, got {pos.size}-D"
                 )
-            raw = _as_vector(orientation)
-            norm = math.nan
+            if type(orientation) is np.ndarray and orientation.dtype is _F64:
+                raw: np.ndarray | None = orientation
+            else:
+                raw = _as_vector(orientation)
             if raw is not None and raw.shape == (4,):
                 x, y, z, w = raw.tolist()
                 # The order of numpy.linalg.norm(q, axis=-1), so the result is the same.
                 norm = math.sqrt(((x * x + y * y) + z * z) + w * w)
-            if raw is not None and 1e-9 <= norm < math.inf:
-                quat = raw / norm
-            else:
+                if 1e-9 <= norm < math.inf:
+                    quat = np.array([x / norm, y / norm, z / norm, w / norm])
+            if quat is None:
                 quat = normalize_quaternion(
                     finite_array(orientation, "pose orientation", (4,)), "pose orientation"
                 )
             quat.flags.writeable = False
-            object.__setattr__(self, "orientation", quat)
+        fields = self.__dict__
+        fields["position"] = pos
+        fields["orientation"] = quat
 
     @property
     def dim(self) -> int:
@@ -115,6 +122,11 @@ class Pose:
         if self.orientation is None:
             pos = self.position + other.position
             return Pose(pos, other.orientation)
+        if other.orientation is not None:
+            q = self.orientation.tolist()
+            px, py, pz = self.position.tolist()
+            rx, ry, rz = _rotate(q, other.position.tolist())
+            return _pose(px + rx, py + ry, pz + rz, _mul(q, other.orientation.tolist()))
         pos = self.position + quat_rotate(self.quaternion, other.position)
         if other.orientation is None:
             return Pose(pos)
@@ -128,6 +140,11 @@ class Pose:
         frame._check_frame(self)
         if frame.orientation is None:
             return Pose(self.position - frame.position, self.orientation)
+        if self.orientation is not None:
+            inv_q = _conj(frame.orientation.tolist())
+            (px, py, pz), (fx, fy, fz) = self.position.tolist(), frame.position.tolist()
+            x, y, z = _rotate(inv_q, [px - fx, py - fy, pz - fz])
+            return _pose(x, y, z, _mul(inv_q, self.orientation.tolist()))
         inv = quat_conjugate(frame.quaternion)
         pos = quat_rotate(inv, self.position - frame.position)
         if self.orientation is None:
@@ -176,6 +193,27 @@ class Pose:
         return f"Pose({pos}, {quat})"
 
 
+def _pose(x: float, y: float, z: float, q: list[float]) -> Pose:
+    """``Pose([x, y, z], q)`` for internal callers that pass floats.
+
+    The result is the same, orientation normalised the same way; finite input skips the
+    conversions and checks (anything else goes through :class:`Pose`, which refuses it).
+    """
+    qx, qy, qz, qw = q
+    norm = math.sqrt(((qx * qx + qy * qy) + qz * qz) + qw * qw)
+    if not (1e-9 <= norm < math.inf and math.isfinite(x + y + z)):
+        return Pose([x, y, z], q)
+    pos = np.array([x, y, z])
+    pos.flags.writeable = False
+    quat = np.array([qx / norm, qy / norm, qz / norm, qw / norm])
+    quat.flags.writeable = False
+    pose = object.__new__(Pose)
+    fields = pose.__dict__
+    fields["position"] = pos
+    fields["orientation"] = quat
+    return pose
+
+
 def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
     """Move ``pose`` by a constant base-frame twist for ``dt`` (exact for the rotation).
 
@@ -193,6 +231,20 @@ def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
     -------
     Pose
     """
+    if (
+        pose.orientation is not None
+        and type(twist) is np.ndarray
+        and twist.shape == (6,)
+        and twist.dtype is _F64
+        and type(dt) is float
+    ):
+        vx, vy, vz, wx, wy, wz = twist.tolist()
+        half = 0.5 * dt
+        turn = _exp([half * wx, half * wy, half * wz])
+        if turn is not None:
+            px, py, pz = pose.position.tolist()
+            quat = _mul(turn, pose.orientation.tolist())
+            return _pose(px + dt * vx, py + dt * vy, pz + dt * vz, quat)
     v = np.asarray(twist, dtype=float)
     position = pose.position + dt * v[: pose.dim]
     if pose.orientation is None:

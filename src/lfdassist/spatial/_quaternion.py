@@ -8,6 +8,8 @@ a batch ``(..., 4)``; rotation vectors have shape ``(..., 3)``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -32,6 +34,78 @@ IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
 """The identity rotation, shape (4,), scalar-last."""
 
 _SMALL = 1e-12
+_EPS = float(np.finfo(float).eps)
+_F64 = np.dtype(np.float64)
+
+# Fast paths. Most calls are on one quaternion or one 3-vector, where numpy's per-call
+# overhead dominates; for those, plain float arithmetic in the same order as the array
+# formulas gives bit-identical results (elementwise IEEE operations; numpy sums few
+# elements left to right; ``sin``, ``cos`` and ``sqrt`` agree with the math module's).
+# ``arctan2`` does not always agree with ``math.atan2``, so it stays numpy's.
+
+
+def _floats(a: object, n: int) -> list[float] | None:
+    """The entries of a float64 vector of length ``n`` as floats, else None."""
+    if type(a) is np.ndarray and a.shape == (n,) and a.dtype is _F64:
+        values: list[float] = a.tolist()
+        return values
+    return None
+
+
+def _mul(p: list[float], q: list[float]) -> list[float]:
+    """Hamilton product of two quaternions given as floats (as :func:`quat_multiply`)."""
+    px, py, pz, pw = p
+    qx, qy, qz, qw = q
+    return [
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+        pw * qw - px * qx - py * qy - pz * qz,
+    ]
+
+
+def _conj(q: list[float]) -> list[float]:
+    """Conjugate of a quaternion given as floats."""
+    return [-q[0], -q[1], -q[2], q[3]]
+
+
+def _rotate(q: list[float], v: list[float]) -> list[float]:
+    """A 3-vector rotated by a quaternion, floats in and out (as :func:`quat_rotate`)."""
+    ux, uy, uz, w = q
+    vx, vy, vz = v
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return [
+        vx + w * tx + (uy * tz - uz * ty),
+        vy + w * ty + (uz * tx - ux * tz),
+        vz + w * tz + (ux * ty - uy * tx),
+    ]
+
+
+def _exp(v: list[float]) -> list[float] | None:
+    """:func:`quat_exp` of one finite half rotation vector given as floats, else None."""
+    x, y, z = v
+    theta = math.sqrt(x * x + y * y + z * z)
+    if not math.isfinite(theta):
+        return None
+    # numpy.sinc(theta / pi), step by step.
+    arg = math.pi * (theta / math.pi)
+    if arg == 0.0:
+        arg = _EPS
+    s = math.sin(arg) / arg
+    return [x * s, y * s, z * s, math.cos(theta)]
+
+
+def _log(q: list[float]) -> list[float]:
+    """:func:`quat_log` of one quaternion given as floats."""
+    sign = -1.0 if q[3] < 0.0 else 1.0
+    x, y, z, w = q[0] * sign, q[1] * sign, q[2] * sign, q[3] * sign
+    vn = math.sqrt(x * x + y * y + z * z)
+    if vn > _SMALL:
+        factor = float(np.arctan2(vn, w)) / vn
+        return [x * factor, y * factor, z * factor]
+    return [x, y, z]
 
 
 def normalize_quaternion(q: npt.ArrayLike, name: str = "quaternion") -> np.ndarray:
@@ -77,6 +151,11 @@ def quat_multiply(p: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:
     -------
     numpy.ndarray, shape (..., 4)
     """
+    pl = _floats(p, 4)
+    if pl is not None:
+        ql = _floats(q, 4)
+        if ql is not None:
+            return np.array(_mul(pl, ql))
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
     px, py, pz, pw = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
@@ -91,6 +170,9 @@ def quat_multiply(p: npt.ArrayLike, q: npt.ArrayLike) -> np.ndarray:
 
 def quat_conjugate(q: npt.ArrayLike) -> np.ndarray:
     """Conjugate (the inverse of a unit quaternion), shape (..., 4)."""
+    ql = _floats(q, 4)
+    if ql is not None:
+        return np.array(_conj(ql))
     q = np.asarray(q, dtype=float)
     return np.concatenate([-q[..., :3], q[..., 3:]], axis=-1)
 
@@ -112,6 +194,9 @@ def quat_log(q: npt.ArrayLike) -> np.ndarray:
     numpy.ndarray, shape (..., 3)
         ``v`` with ``quat_exp(v) == +-q``; ``|v|`` is half the rotation angle (rad).
     """
+    ql = _floats(q, 4)
+    if ql is not None:
+        return np.array(_log(ql))
     q = np.asarray(q, dtype=float)
     sign = np.where(q[..., 3:] < 0.0, -1.0, 1.0)
     v = q[..., :3] * sign
@@ -136,6 +221,11 @@ def quat_exp(v: npt.ArrayLike) -> np.ndarray:
     numpy.ndarray, shape (..., 4)
         ``(sin|v| v/|v|, cos|v|)``.
     """
+    vl = _floats(v, 3)
+    if vl is not None:
+        e = _exp(vl)
+        if e is not None:
+            return np.array(e)
     v = np.asarray(v, dtype=float)
     theta = np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
     # np.sinc(x) = sin(pi x)/(pi x): smooth through theta = 0.
@@ -155,6 +245,13 @@ def quat_angle(q0: npt.ArrayLike, q1: npt.ArrayLike) -> np.ndarray:
     numpy.ndarray, shape (...)
         Angle in rad, in ``[0, pi]``; insensitive to the sign of either quaternion.
     """
+    al = _floats(q0, 4)
+    if al is not None:
+        bl = _floats(q1, 4)
+        if bl is not None:
+            x, y, z, w = _mul(_conj(al), bl)
+            angle: np.ndarray = 2.0 * np.arctan2(math.sqrt(x * x + y * y + z * z), abs(w))
+            return angle
     d = quat_multiply(quat_conjugate(q0), q1)
     v = d[..., :3]
     return 2.0 * np.arctan2(np.sqrt(np.sum(v * v, axis=-1)), np.abs(d[..., 3]))
@@ -192,6 +289,11 @@ def quat_rotate(q: npt.ArrayLike, v: npt.ArrayLike) -> np.ndarray:
     -------
     numpy.ndarray, shape (..., 3)
     """
+    ql = _floats(q, 4)
+    if ql is not None:
+        vl = _floats(v, 3)
+        if vl is not None:
+            return np.array(_rotate(ql, vl))
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
     u = q[..., :3]

@@ -67,7 +67,13 @@ class TrialMetrics:
     Attributes
     ----------
     time : float
-        Completion time, s (the whole trial when not completed).
+        Completion time, s. A failed trial counts with the time limit when one is given
+        (the time a participant would have spent before the trial was stopped), else
+        with its duration.
+    duration : float
+        How long the trial ran, s.
+    outcome : str
+        ``success``, ``timeout`` or ``liquid lost`` (see :class:`lfdassist.episode.Episode`).
     success : bool
         Whether every subtask was completed.
     inputs : float
@@ -94,6 +100,8 @@ class TrialMetrics:
     """
 
     time: float
+    duration: float
+    outcome: str
     success: bool
     inputs: float
     input_seconds: float
@@ -122,6 +130,8 @@ def trial_metrics(
     spill: float = 0.0,
     poured: float = 0.0,
     assisted: bool = True,
+    time_limit: float | None = None,
+    outcome: str | None = None,
 ) -> TrialMetrics:
     """Measures of one trial from its step log.
 
@@ -136,7 +146,12 @@ def trial_metrics(
     spill, poured : float, optional
         Liquid amounts from the world.
     assisted : bool, optional
-        False for direct control: no angular difference is defined.
+        False for direct control: no angular difference, and no goal prediction to
+        score (``accuracy`` and ``time_to_stable`` are NaN).
+    time_limit : float, optional
+        The trial's time limit, s: a failed trial's ``time``.
+    outcome : str, optional
+        How the trial ended; default ``success`` or ``timeout`` from ``success``.
 
     Returns
     -------
@@ -158,7 +173,7 @@ def trial_metrics(
         angle = float(np.nanmean(a)) if np.any(np.isfinite(a)) else float("nan")
         angle_full = float(np.nanmean(f)) if np.any(np.isfinite(f)) else float("nan")
     correct = (log["goal"] == log["intended"]).to_numpy()
-    accuracy = float(np.mean(correct[active])) if active.any() else float("nan")
+    accuracy = float(np.mean(correct[active])) if active.any() and assisted else float("nan")
     stable = []
     for _, part in log.groupby("subtask", sort=True):
         ok = (part["goal"] == part["intended"]).to_numpy()
@@ -173,8 +188,11 @@ def trial_metrics(
     deflection = log["deflection"].to_numpy(dtype=float)
     inputs = float(np.sum(deflection))
     duration = float(log["t"].iloc[-1] - log["t"].iloc[0] + dt)
+    failed_time = duration if time_limit is None else max(duration, float(time_limit))
     return TrialMetrics(
-        time=duration,
+        time=duration if success else failed_time,
+        duration=duration,
+        outcome=outcome or ("success" if success else "timeout"),
         success=bool(success),
         inputs=inputs,
         input_seconds=inputs * dt,
@@ -185,5 +203,7 @@ def trial_metrics(
         spill=float(spill),
         poured=float(poured),
         accuracy=accuracy,
-        time_to_stable=float(np.nanmean(stable)) if np.any(np.isfinite(stable)) else float("nan"),
+        time_to_stable=(
+            float(np.nanmean(stable)) if assisted and np.any(np.isfinite(stable)) else float("nan")
+        ),
     )

@@ -51,6 +51,9 @@ def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
                     "angle_rad": d["angle"].mean(),
                     "angle_full_rad": d["angle_full"].mean(),
                     "success_rate": d["success"].mean(),
+                    "liquid_lost_rate": (
+                        (d["outcome"] == "liquid lost").mean() if "outcome" in d else np.nan
+                    ),
                     "mode_switches": d["mode_switches"].mean(),
                     "switching_share": d["switching_share"].mean(),
                     "accuracy": d["accuracy"].mean(),

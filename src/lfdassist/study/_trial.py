@@ -53,7 +53,7 @@ class StudyConfig:
     users: int = 6
     trials: int = 5
     methods: tuple[str, ...] = ("dmp", "hindsight", "direct")
-    populations: tuple[str, ...] = ("demo-like", "direct")
+    populations: tuple[str, ...] = ("demo-like", "direct", "axis")
     backend: str = "kinematic"
     seed: int = 0
     max_time: float = 240.0
@@ -107,6 +107,8 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
         spill=final.spilled,
         poured=final.in_bowl,
         assisted=spec.method != "direct",
+        time_limit=config.max_time,
+        outcome=episode.outcome,
     )
     return TrialResult(spec, dict(metrics.as_dict()), episode.log)
 

@@ -207,6 +207,10 @@ class TeleopLoop:
             axes = apply_dead_zone(state.axes, self.dead_zone)
             reading = self.joystick.read(axes, state.button_mode)
             assert self._controller is not None
+            if reading.switched:
+                notice = getattr(self._controller, "notice_input", None)
+                if notice is not None:
+                    notice()
             out = self._controller.step(obs.ee_pose, reading.command, DT)
             self._record(obs, reading, out, False)
             self.obs = self.world.step(self.scale.to_twist(out.executed), reading.gripper)

@@ -5,11 +5,13 @@ from lfdassist.users._lift import transit_lift
 from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
 from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
-from lfdassist.users._user import SimulatedUser, UserAction
+from lfdassist.users._user import FINISH_MARGIN, STUCK_TIME, SimulatedUser, UserAction
 
 __all__ = [
+    "FINISH_MARGIN",
     "LIFT_HEIGHT",
     "POPULATIONS",
+    "STUCK_TIME",
     "Demonstrator",
     "DemonstratorParams",
     "GripperAction",

@@ -11,8 +11,8 @@ from lfdassist.errors import InvalidInputError
 
 __all__ = ["POPULATIONS", "PathStyle", "Population", "UserParams", "population"]
 
-PathStyle = Literal["straight", "lift"]
-Population = Literal["demo-like", "direct", "novice", "expert", "mixed"]
+PathStyle = Literal["straight", "lift", "axis"]
+Population = Literal["demo-like", "direct", "axis", "novice", "expert", "mixed"]
 POPULATIONS: tuple[str, ...] = get_args(Population)
 
 
@@ -22,10 +22,13 @@ class UserParams:
 
     Parameters
     ----------
-    style : {"lift", "straight"}
-        Path shape in translation: ``lift`` rises by ``lift`` over the straight line on the
-        way (lift, move over, lower, as the demonstrations do); ``straight`` goes straight
-        at the target.
+    style : {"lift", "straight", "axis"}
+        Path shape: ``lift`` rises by ``lift`` over the straight line on the way (lift,
+        move over, lower, as the demonstrations do); ``straight`` goes straight at the
+        target; ``axis`` deflects one joystick axis at a time in translation (the one with
+        the largest remaining error, kept until another is twice as large or it is
+        done), the way joystick users often break a 3-D motion into single-axis moves;
+        its rotations are single gestures like the others'.
     lift : float
         Height of the mid-course lift over the straight line, m.
     speed : float
@@ -80,7 +83,7 @@ class UserParams:
     def __post_init__(self) -> None:
         if self.style not in get_args(PathStyle):
             raise InvalidInputError(
-                f"user style: expected 'lift' or 'straight', got {self.style!r}"
+                f"user style: expected 'lift', 'straight' or 'axis', got {self.style!r}"
             )
         for f in fields(self):
             if f.name == "style":
@@ -128,11 +131,12 @@ def population(name: str, n: int, seed: int = 0) -> list[UserParams]:
 
     Parameters
     ----------
-    name : {"demo-like", "direct", "novice", "expert", "mixed"}
+    name : {"demo-like", "direct", "axis", "novice", "expert", "mixed"}
         ``demo-like``: paths that lift like the demonstrations, half experts; ``direct``:
-        straight at the goal, half experts; ``novice`` / ``expert``: one skill level, half
-        of each path style; ``mixed``: as the paper's pilot, half with robotics experience,
-        half of each path style.
+        straight at the goal, half experts; ``axis``: one joystick axis at a time, half
+        experts; ``novice`` / ``expert``: one skill level, half lift and half straight;
+        ``mixed``: as the paper's pilot, half with robotics experience, half lift and half
+        straight.
     n : int
         Number of users.
     seed : int, optional
@@ -157,6 +161,8 @@ def population(name: str, n: int, seed: int = 0) -> list[UserParams]:
             style: PathStyle = "lift"
         elif name == "direct":
             style = "straight"
+        elif name == "axis":
+            style = "axis"
         else:
             style = "lift" if (i // 2) % 2 == 0 else "straight"
         users.append(_draw(rng, skill, style))

@@ -34,11 +34,15 @@ from lfdassist.users._noise import OrnsteinUhlenbeck
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
 
-__all__ = ["FINISH_MARGIN", "SimulatedUser", "UserAction"]
+__all__ = ["FINISH_MARGIN", "STUCK_TIME", "SimulatedUser", "UserAction"]
 
 FINISH_MARGIN = 3.0
 """A user who is rotating goes back to translation only once the position is off by more
 than this many times its tolerance (a person finishes the turn in hand first)."""
+
+STUCK_TIME = 4.0
+"""How long a user keeps working in one mode without getting closer before trying the
+other part of the error (translation or rotation) for as long, s."""
 
 _LOOKAHEAD = 0.04
 """Distance along the path ahead of the nearest point that the user aims at, m."""
@@ -90,6 +94,10 @@ class SimulatedUser:
         self._pause_until = -1.0
         self._wait_since: float | None = None
         self._last_angle: tuple[float, float] | None = None
+        self._progress: tuple[tuple[JoystickMode, int], float, float] | None = None
+        self._avoided = JoystickMode.GRIPPER
+        self._avoid_until = -1.0
+        self._axis = -1
 
     @property
     def task(self) -> UserTask | None:
@@ -115,6 +123,7 @@ class SimulatedUser:
         self._seen.clear()
         self._seen.append((t, pose))
         self._last_angle = None
+        self._progress = None
 
     def _begin(self, task: UserTask, pose: Pose) -> None:
         """Plan the path of one step from ``pose``."""
@@ -202,6 +211,50 @@ class SimulatedUser:
         rate = (previous[1] - angle) / (t - previous[0])
         return rate > 0.02
 
+    def _errors(self, pose: Pose) -> tuple[float, float]:
+        """Position and orientation error to the current step over their tolerances."""
+        assert self._task is not None
+        p, task = self.params, self._task
+        target = task.target
+        distance = float(np.linalg.norm(target.position - pose.position))
+        angle = 0.0
+        if target.orientation is not None and pose.orientation is not None:
+            angle = float(quat_angle(pose.orientation, target.orientation))
+        return (
+            distance / (task.position_tolerance or p.position_tolerance),
+            angle / (task.angle_tolerance or p.angle_tolerance),
+        )
+
+    def _unstick(self, t: float, pose: Pose, wanted: JoystickMode) -> JoystickMode:
+        """The mode to work in, given that the wanted one may be getting nowhere.
+
+        When translating (rotating) has not reduced the error of the current step by a
+        tenth for ``STUCK_TIME``, the user works on the other part of the error for as
+        long (if it has one), as a person whose robot does not give way tries another
+        way round.
+        """
+        if wanted not in (JoystickMode.TRANSLATION, JoystickMode.ROTATION):
+            self._progress = None
+            return wanted
+        errors = self._errors(pose)
+        other = (
+            JoystickMode.ROTATION
+            if wanted == JoystickMode.TRANSLATION
+            else JoystickMode.TRANSLATION
+        )
+        other_error = errors[0] if other == JoystickMode.TRANSLATION else errors[1]
+        if t < self._avoid_until and wanted == self._avoided:
+            return other if other_error > 1.0 else wanted
+        error = errors[0] if wanted == JoystickMode.TRANSLATION else errors[1]
+        key = (wanted, id(self._task))
+        if self._progress is None or self._progress[0] != key or error < 0.9 * self._progress[1]:
+            self._progress = (key, error, t)
+        elif t - self._progress[2] > STUCK_TIME and other_error > 1.0:
+            self._avoided, self._avoid_until = wanted, t + STUCK_TIME
+            self._progress = None
+            return other
+        return wanted
+
     def act(
         self, t: float, pose: Pose, gripper: float, mode: JoystickMode, dt: float
     ) -> UserAction:
@@ -245,6 +298,7 @@ class SimulatedUser:
             wanted = self._wanted_mode(seen, gripper, mode)
         if wanted is None:
             return UserAction(zero, False, "done")
+        wanted = self._unstick(t, seen, wanted)
         if wanted == JoystickMode.ROTATION and mode == JoystickMode.TRANSLATION:
             # Patience: while assistance turns the wrist, keep translating (fine) instead.
             if self._assisted_rotation(t, seen):
@@ -285,11 +339,23 @@ class SimulatedUser:
         if distance < p.fine_radius:
             aim = goal
         delta = aim - pos
+        if p.style == "axis":
+            delta = self._one_axis(
+                goal - pos, self._task.position_tolerance or p.position_tolerance
+            )
         direction = delta / max(float(np.linalg.norm(delta)), 1e-9)
         magnitude = p.speed * float(np.clip(distance / p.fine_radius, p.min_speed / p.speed, 1.0))
         if fine:
             magnitude = p.min_speed
         return _deflect(direction, magnitude, noise_dir, noise_mag)
+
+    def _one_axis(self, error: np.ndarray, tolerance: float) -> np.ndarray:
+        """``error`` (translation) reduced to the axis an axis-at-a-time user deflects now."""
+        axis = _largest_axis(error, self._axis, tolerance)
+        self._axis = axis
+        single = np.zeros(3)
+        single[axis] = error[axis]
+        return single
 
     def _rotate(self, pose: Pose, noise_dir: np.ndarray, noise_mag: float) -> np.ndarray:
         assert self._task is not None and self._task.target.orientation is not None
@@ -301,6 +367,18 @@ class SimulatedUser:
         direction = error / max(angle, 1e-9)
         magnitude = p.speed * float(np.clip(angle / p.fine_angle, p.min_speed / p.speed, 1.0))
         return _deflect(direction, magnitude, noise_dir, noise_mag)
+
+
+def _largest_axis(error: np.ndarray, current: int, tolerance: float) -> int:
+    """The joystick axis an axis-at-a-time user works on for ``error``, shape (3,).
+
+    The current axis is kept while its component is above half the tolerance and at
+    least half the largest component; otherwise the largest component's axis.
+    """
+    size = np.abs(error)
+    if 0 <= current < 3 and size[current] > 0.5 * tolerance and 2.0 * size[current] >= size.max():
+        return current
+    return int(np.argmax(size))
 
 
 def _deflect(
