@@ -103,3 +103,14 @@ def test_bad_settings_are_refused_with_a_clear_error(
     assert main(["study", *SMALL, option, value, "--out", str(out)]) == 2
     assert message in capsys.readouterr().err
     assert not (out / "trials").exists() or not any((out / "trials").iterdir())
+
+
+def test_a_study_of_direct_control_alone_reports_without_angle(tmp_path: Path) -> None:
+    config = StudyConfig(
+        users=2, trials=1, methods=("direct",), populations=("direct",), max_time=12.0
+    )
+    result = run_study(config, tmp_path, progress=False)
+    assert list(result.summary["method"]) == ["direct"]
+    assert (tmp_path / "figures" / "time_direct.png").exists()
+    assert not (tmp_path / "figures" / "angle_direct.png").exists()
+    assert "H1, direct users: not tested" in (tmp_path / "report.md").read_text()

@@ -48,6 +48,7 @@ def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
                     "time_s": d["time"].mean(),
                     "inputs": d["inputs"].mean(),
                     "input_seconds": d["input_seconds"].mean(),
+                    "time_success_s": d.loc[d["success"].astype(bool), "time"].mean(),
                     "angle_rad": d["angle"].mean(),
                     "angle_full_rad": d["angle_full"].mean(),
                     "success_rate": d["success"].mean(),
@@ -110,6 +111,15 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
                     f"(Conover p {_p(p)})"
                 )
         parts.insert(0, f"Friedman p: time {_p(time.pvalue)}, inputs {_p(inputs.pvalue)}")
+        slower = [m for m in others if time.means["direct"] > time.means[m]]
+        if not slower:
+            parts.insert(0, "direct control is faster than every assisted method")
+        elif len(slower) < len(others):
+            faster = [m for m in others if m not in slower]
+            parts.insert(
+                0,
+                f"direct control is slower than {', '.join(slower)} only, not {', '.join(faster)}",
+            )
         verdict["H1"] = (bool(ok), "; ".join(parts))
     else:
         verdict["H1"] = (None, "needs direct control and an assisted method")
@@ -117,10 +127,13 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
     if angle is not None and {"dmp", "hindsight"} <= set(angle.methods):
         lower = angle.means["dmp"] < angle.means["hindsight"]
         p = angle.posthoc[("dmp", "hindsight")]
+        holds = bool(lower and angle.pvalue < ALPHA and p < ALPHA)
+        reason = "" if holds else ("not significantly; " if lower else "it is not lower; ")
         verdict["H2"] = (
-            bool(lower and angle.pvalue < ALPHA and p < ALPHA),
-            f"angle: dmp {angle.means['dmp']:.2f} rad vs hindsight {angle.means['hindsight']:.2f}"
-            f" rad (Friedman p {_p(angle.pvalue)}, Conover p {_p(p)})",
+            holds,
+            f"{reason}angle: dmp {angle.means['dmp']:.2f} rad vs hindsight "
+            f"{angle.means['hindsight']:.2f} rad (Friedman p {_p(angle.pvalue)}, "
+            f"Conover p {_p(p)})",
         )
     else:
         verdict["H2"] = (None, "needs the dmp and hindsight methods")
@@ -169,12 +182,14 @@ def write_report(
     for population, part in trials.groupby("population", sort=True):
         for metric, (title, ylabel) in METRICS.items():
             shown = [m for m in methods if metric != "angle" or m != "direct"]
+            if not shown:
+                continue
             name = f"figures/{metric}_{population}.png"
             box_plot(part, metric, shown, folder / name, f"{title} ({population})", ylabel)
             figures.append((str(population), metric, name))
     write_text_atomic(
         folder / "report.md",
-        _markdown(summary, verdicts, settings, methods, figures, belief_figures),
+        _markdown(summary, verdicts, settings, methods, figures, belief_figures, _outcomes(trials)),
     )
     return stats
 
@@ -186,6 +201,7 @@ def _markdown(
     methods: Sequence[str],
     figures: Sequence[tuple[object, str, str]],
     belief_figures: Sequence[tuple[str, str]],
+    outcomes: pd.DataFrame | None = None,
 ) -> str:
     lines = ["# Simulated pilot study", ""]
     lines += ["Settings: " + ", ".join(f"{k} = {v}" for k, v in settings.items()), ""]
@@ -228,6 +244,17 @@ def _markdown(
         "deflection of 0.25 at 100 Hz).",
         "",
     ]
+    if outcomes is not None and not outcomes.empty:
+        lines += [
+            "## How the trials ended",
+            "",
+            "A failed trial counts with the time limit as its completion time. `liquid lost`:"
+            " less than the pour target left for the bowl (poured into the cup or spilled);"
+            " the trial ends there.",
+            "",
+            _table(outcomes),
+            "",
+        ]
     lines += ["## More measures", "", _table(summary), ""]
     lines += ["## Figures", ""]
     for group, metric, figure in figures:
@@ -236,6 +263,14 @@ def _markdown(
         lines += ["", f"![{title}]({figure})"]
     lines.append("")
     return "\n".join(lines)
+
+
+def _outcomes(trials: pd.DataFrame) -> pd.DataFrame | None:
+    """Trials per population, method and outcome (success, timeout, liquid lost)."""
+    if "outcome" not in trials:
+        return None
+    table = trials.groupby(["population", "method", "outcome"]).size().unstack(fill_value=0)
+    return table.reset_index().rename_axis(columns=None)
 
 
 def _num(value: float, digits: int = 2) -> str:

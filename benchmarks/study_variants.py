@@ -1,0 +1,88 @@
+"""What the simulated study's result depends on: each method's options, per population.
+
+Runs a small study (default 4 users x 2 trials per population, kinematic backend) for the
+paper's form of each method and for the documented options that change how assistance
+acts, and prints one table: mean completion time (failed trials at the time limit),
+success rate, total input and angular difference per variant and population. Direct
+control is run once as the reference.
+
+    .venv/bin/python benchmarks/study_variants.py [--users 4] [--trials 2] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from lfdassist.study import StudyConfig, default_workers, run_study
+
+VARIANTS: dict[str, tuple[str, dict[str, object]]] = {
+    "direct control": ("direct", {}),
+    "dmp (defaults)": ("dmp", {}),
+    "dmp, no handover at goal (literal)": ("dmp", {"handover_at_goal": False}),
+    "dmp, blend active axes": ("dmp", {"blend_axes": "active"}),
+    "dmp, robot velocity": ("dmp", {"velocity_state": "robot"}),
+    "dmp, active axes + robot velocity": (
+        "dmp",
+        {"blend_axes": "active", "velocity_state": "robot"},
+    ),
+    "hindsight (fixed magnitude)": ("hindsight", {}),
+    "hindsight, position only (rotation_weight 0)": ("hindsight", {"rotation_weight": 0.0}),
+}
+
+
+def main() -> None:
+    """Run every variant and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--users", type=int, default=4)
+    parser.add_argument("--trials", type=int, default=2)
+    parser.add_argument("--populations", default="demo-like,direct,axis")
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args()
+    populations = tuple(args.populations.split(","))
+    base = args.out or Path(tempfile.mkdtemp(prefix="lfdassist-variants-"))
+    rows = []
+    start = time.perf_counter()
+    for k, (name, (method, params)) in enumerate(VARIANTS.items()):
+        config = StudyConfig(
+            users=args.users,
+            trials=args.trials,
+            methods=(method,),
+            populations=populations,
+            params={method: params} if params else {},
+        )
+        outcome = run_study(
+            config, base / f"v{k}", default_workers(), overwrite=True, progress=False
+        )
+        for population, part in outcome.trials.groupby("population", sort=False):
+            rows.append(
+                {
+                    "variant": name,
+                    "population": population,
+                    "time_s": part["time"].mean(),
+                    "success": part["success"].mean(),
+                    "lost": (part["outcome"] == "liquid lost").mean(),
+                    "inputs": part["inputs"].mean(),
+                    "angle_rad": part["angle"].mean(),
+                }
+            )
+    table = pd.DataFrame(rows)
+    wide = table.pivot_table(
+        index="variant", columns="population", values=["time_s", "success"], sort=False
+    )
+    pd.set_option("display.width", 200)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    print()
+    print(wide.round(2).to_string())
+    print(
+        f"\n{args.users} users x {args.trials} trials per population, kinematic backend; "
+        f"wall time {time.perf_counter() - start:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
