@@ -114,3 +114,13 @@ def test_a_study_of_direct_control_alone_reports_without_angle(tmp_path: Path) -
     assert (tmp_path / "figures" / "time_direct.png").exists()
     assert not (tmp_path / "figures" / "angle_direct.png").exists()
     assert "H1, direct users: not tested" in (tmp_path / "report.md").read_text()
+
+
+def test_one_user_gives_tables_but_no_test(tmp_path: Path) -> None:
+    config = StudyConfig(
+        users=1, trials=1, methods=("dmp", "direct"), populations=("direct",), max_time=12.0
+    )
+    result = run_study(config, tmp_path, progress=False)
+    assert len(result.trials) == 2 and result.stats == {"direct": {}}
+    report = (tmp_path / "report.md").read_text()
+    assert "H1, direct users: not tested.** needs direct control" in report

@@ -13,7 +13,7 @@ import pandas as pd
 
 from lfdassist.io import write_table, write_text_atomic
 from lfdassist.study._figures import box_plot
-from lfdassist.study._stats import FriedmanResult, friedman_conover
+from lfdassist.study._stats import FriedmanResult, block_matrix, friedman_conover
 
 __all__ = ["PAPER_TABLE_I", "hypotheses", "study_statistics", "summary_table", "write_report"]
 
@@ -69,16 +69,18 @@ def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
 def study_statistics(
     trials: pd.DataFrame, methods: Sequence[str]
 ) -> dict[str, dict[str, FriedmanResult]]:
-    """Friedman + Conover per population and metric (angle: assisted methods only)."""
+    """Friedman + Conover per population and metric (angle: assisted methods only).
+
+    A metric is left out where fewer than two users have it for every method compared
+    (no test is possible with one block).
+    """
     out: dict[str, dict[str, FriedmanResult]] = {}
     for population, part in trials.groupby("population", sort=True):
         res: dict[str, FriedmanResult] = {}
-        for metric in ("time", "inputs"):
-            if len(methods) >= 2:
-                res[metric] = friedman_conover(part, metric, methods)
         assisted = [m for m in methods if m != "direct"]
-        if len(assisted) >= 2:
-            res["angle"] = friedman_conover(part, "angle", assisted)
+        for metric, compared in (("time", methods), ("inputs", methods), ("angle", assisted)):
+            if len(compared) >= 2 and len(block_matrix(part, metric, compared)) >= 2:
+                res[metric] = friedman_conover(part, metric, compared)
         out[str(population)] = res
     return out
 
@@ -122,7 +124,7 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
             )
         verdict["H1"] = (bool(ok), "; ".join(parts))
     else:
-        verdict["H1"] = (None, "needs direct control and an assisted method")
+        verdict["H1"] = (None, "needs direct control, an assisted method and at least 2 users")
     angle = stats.get("angle")
     if angle is not None and {"dmp", "hindsight"} <= set(angle.methods):
         lower = angle.means["dmp"] < angle.means["hindsight"]
@@ -136,7 +138,7 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
             f"Conover p {_p(p)})",
         )
     else:
-        verdict["H2"] = (None, "needs the dmp and hindsight methods")
+        verdict["H2"] = (None, "needs the dmp and hindsight methods and at least 2 users")
     return verdict
 
 

@@ -56,7 +56,7 @@ class StudyConfig:
     populations: tuple[str, ...] = ("demo-like", "direct", "axis")
     backend: str = "kinematic"
     seed: int = 0
-    max_time: float = 240.0
+    max_time: float = 180.0
     skills: str | None = None
     scale: CommandScale = field(default_factory=CommandScale)
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
