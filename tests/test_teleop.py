@@ -33,6 +33,7 @@ from lfdassist.teleop import (
     KeyboardInput,
     StatusLine,
     TeleopLoop,
+    TeleopStep,
     apply_dead_zone,
     status_text,
 )
@@ -391,6 +392,101 @@ def test_status_line_and_frames(tmp_path: Path) -> None:
         from PIL import Image
 
         assert Image.open(frames.written[0]).size == (160, 120)
+
+
+def test_overlay_text_and_belief_markers() -> None:
+    import mujoco
+
+    from lfdassist.teleop import add_belief_markers, overlay_text
+
+    device = FakeDevice()
+    loop = make_loop(device, "dmp", backend="mujoco")
+    device.state = InputState(np.array([0.0, 0.5, -0.3]), False, False, True)
+    step = loop.step()
+    labels, values = overlay_text(step)
+    rows = dict(zip(labels.split("\n"), values.split("\n"), strict=True))
+    assert rows["mode"] == "translation" and rows["subtask"].startswith("1: reach")
+    assert float(rows["alpha"]) == pytest.approx(step.output.alpha, abs=0.005)  # type: ignore[union-attr]
+    for goal, p in zip(step.obs.candidates, step.output.belief, strict=True):  # type: ignore[union-attr]
+        value, *bar = rows[f"belief {goal.name}"].split(" ")
+        assert float(value) == pytest.approx(p, abs=0.005)
+        assert len("".join(bar)) == round(20 * p)
+    scene = mujoco.MjvScene(loop.world.model, maxgeom=10)  # type: ignore[attr-defined]
+    scene.ngeom = 5
+    assert add_belief_markers(scene, step) == 3 == scene.ngeom
+    stopped = TeleopStep(step.obs, step.reading, None, True, False)
+    assert "STOPPED" in overlay_text(stopped)[1] and add_belief_markers(scene, stopped) == 0
+
+
+class FakeViewerHandle:
+    """``mujoco.viewer.Handle`` stand-in; ``set_texts`` blocks until ``release`` is set."""
+
+    def __init__(self, model: object) -> None:
+        import contextlib
+        import threading
+
+        import mujoco
+
+        self.user_scn = mujoco.MjvScene(model, maxgeom=10)
+        self.texts: list[tuple[object, ...]] = []
+        self.syncs = 0
+        self.called = threading.Event()
+        self.release = threading.Event()
+        self.received = threading.Event()
+        self.closed = threading.Event()
+        self.lock = contextlib.nullcontext
+        self.render_thread = threading.Thread(target=self.closed.wait, daemon=True)
+        self.render_thread.start()
+
+    def is_running(self) -> bool:
+        return not self.closed.is_set()
+
+    def set_texts(self, texts: tuple[object, ...]) -> None:
+        self.called.set()
+        self.release.wait(timeout=10.0)
+        self.texts.append(texts)
+        self.received.set()
+
+    def sync(self) -> None:
+        self.syncs += 1
+
+    def close(self) -> None:
+        self.closed.set()
+
+
+def test_live_viewer_shows_the_overlay_without_holding_up_the_loop(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import mujoco.viewer
+
+    from lfdassist.teleop import MujocoViewer
+
+    handles: list[FakeViewerHandle] = []
+
+    def launch(model: object, data: object, **kwargs: object) -> FakeViewerHandle:
+        assert kwargs == {"show_left_ui": False, "show_right_ui": False}
+        handles.append(FakeViewerHandle(model))
+        return handles[-1]
+
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch)
+    device = FakeDevice()
+    loop = make_loop(device, "dmp", backend="mujoco")
+    viewer = MujocoViewer(loop.world)
+    loop.views.append(viewer)
+    handle = handles[0]
+    device.state = InputState(np.array([0.0, 0.5, -0.3]), False, False, True)
+    for _ in range(4):  # set_texts is blocked: the steps go on regardless
+        loop.step()
+    assert handle.syncs == 2 and handle.user_scn.ngeom == 3
+    assert handle.called.wait(timeout=10.0) and not handle.texts
+    handle.release.set()
+    assert handle.received.wait(timeout=10.0), "the overlay text never reached the viewer"
+    loop.close()
+    assert handle.closed.is_set() and not handle.render_thread.is_alive()
+    _font, corner, labels, values = handle.texts[-1]
+    assert corner == mujoco.mjtGridPos.mjGRID_TOPLEFT
+    assert "mode" in str(labels) and "alpha" in str(labels) and "belief cup" in str(labels)
+    assert "translation" in str(values)
 
 
 # -- the command ------------------------------------------------------------------------------

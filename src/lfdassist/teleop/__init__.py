@@ -29,8 +29,10 @@ from lfdassist.teleop._view import (
     FrameWriter,
     MujocoViewer,
     StatusLine,
+    add_belief_markers,
     belief_of,
     has_display,
+    overlay_text,
     status_text,
 )
 from lfdassist.teleop._virtual import VirtualJoystick, sdl_library
@@ -52,10 +54,12 @@ __all__ = [
     "TeleopLoop",
     "TeleopStep",
     "VirtualJoystick",
+    "add_belief_markers",
     "apply_dead_zone",
     "belief_of",
     "closure",
     "has_display",
+    "overlay_text",
     "sdl_library",
     "status_text",
 ]

@@ -1,15 +1,20 @@
 """Live views of a teleoperation run: offscreen frames, a status line, the MuJoCo viewer.
 
-Headless (no ``DISPLAY``) the interactive :mod:`mujoco.viewer` cannot open, so the
-fallback is :class:`FrameWriter` (a PNG every N steps, drawn by
-:class:`~lfdassist.sim.SceneRenderer` with the belief per candidate, plus the mode, alpha
-and subtask) and :class:`StatusLine` (one line, rewritten in place, on the terminal).
+With a display, :class:`MujocoViewer` shows the world in :mod:`mujoco.viewer` with the
+same overlay as the frames: :func:`overlay_text` (time, subtask, mode, alpha, predicted
+goal, belief bars) in the top-left corner and :func:`add_belief_markers` (a sphere over
+each candidate, growing with its probability) in the scene. Headless (no ``DISPLAY``)
+the viewer cannot open, so the fallback is :class:`FrameWriter` (a PNG every N steps,
+drawn by :class:`~lfdassist.sim.SceneRenderer` with the belief per candidate, plus the
+mode, alpha and subtask) and :class:`StatusLine` (one line, rewritten in place, on the
+terminal).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import threading
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -19,7 +24,16 @@ from PIL import Image, ImageDraw
 from lfdassist.sim import SceneRenderer
 from lfdassist.teleop._loop import TeleopStep
 
-__all__ = ["FrameWriter", "MujocoViewer", "StatusLine", "belief_of", "has_display", "status_text"]
+__all__ = [
+    "FrameWriter",
+    "MujocoViewer",
+    "StatusLine",
+    "add_belief_markers",
+    "belief_of",
+    "has_display",
+    "overlay_text",
+    "status_text",
+]
 
 
 def has_display() -> bool:
@@ -45,6 +59,82 @@ def status_text(step: TeleopStep) -> str:
         return head + (" | RESET" if step.reset else " | STOPPED (no input)")
     belief = " ".join(f"{k} {v:.2f}" for k, v in belief_of(step).items())
     return head + f" | alpha {step.output.alpha:.2f} | -> {step.output.goal_name} | {belief}"
+
+
+def overlay_text(step: TeleopStep) -> tuple[str, str]:
+    """The live view's overlay as two columns (labels, values), one row per line.
+
+    Rows: time, subtask, joystick mode, alpha, predicted goal (or STOPPED / RESET), then
+    the belief per candidate as a bar of ``#`` (20 = probability 1) and its value.
+
+    Parameters
+    ----------
+    step : TeleopStep
+
+    Returns
+    -------
+    tuple of str
+        Labels and values, one line per row (as :meth:`mujoco.viewer.Handle.set_texts`
+        takes them).
+    """
+    obs = step.obs
+    done = " ".join("x" if ok else "-" for ok in obs.done)
+    labels = ["t", "subtask", "mode"]
+    values = [
+        f"{obs.t:.2f} s",
+        f"{obs.subtask.index + 1}: {obs.subtask.name} [{done}]",
+        step.reading.mode.name.lower(),
+    ]
+    if step.output is None:
+        labels.append("arm")
+        values.append("RESET" if step.reset else "STOPPED (no input)")
+    else:
+        labels += ["alpha", "goal"]
+        values += [f"{step.output.alpha:.2f}", step.output.goal_name]
+        for name, p in belief_of(step).items():
+            labels.append(f"belief {name}")
+            values.append(f"{p:.2f} " + "#" * round(20 * min(max(p, 0.0), 1.0)))
+    return "\n".join(labels), "\n".join(values)
+
+
+def add_belief_markers(scene: Any, step: TeleopStep) -> int:
+    """Replace the geoms of ``scene`` by one sphere over each candidate goal.
+
+    As :class:`~lfdassist.sim.SceneRenderer` draws them: radius and green grow with the
+    probability, the most probable goal is bright green. Nothing is drawn when the arm
+    was stopped.
+
+    Parameters
+    ----------
+    scene : mujoco.MjvScene
+        E.g. the viewer's ``user_scn``; its ``ngeom`` is reset.
+    step : TeleopStep
+
+    Returns
+    -------
+    int
+        Spheres drawn.
+    """
+    import mujoco
+
+    scene.ngeom = 0
+    belief = belief_of(step)
+    if not belief:
+        return 0
+    top = max(belief, key=lambda k: belief[k])
+    for goal in step.obs.candidates:
+        if scene.ngeom >= scene.maxgeom:
+            break
+        p = float(belief.get(goal.name, 0.0))
+        pos = goal.pose.position + np.array([0.0, 0.0, 0.26 if goal.name != "bowl" else 0.14])
+        rgba = [0.1, 0.85, 0.2, 0.95] if goal.name == top else [1.0 - p, 0.35 + 0.65 * p, 0.2, 0.85]
+        mujoco.mjv_initGeom(
+            scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
+            np.array([0.008 + 0.03 * p, 0.0, 0.0]), pos, np.eye(3).ravel(),
+            np.array(rgba, dtype=np.float32),
+        )  # fmt: skip
+        scene.ngeom += 1
+    return int(scene.ngeom)
 
 
 class StatusLine:
@@ -141,12 +231,21 @@ class FrameWriter:
 class MujocoViewer:
     """The interactive MuJoCo viewer on a MuJoCo world (needs a display).
 
+    Every sync it shows :func:`overlay_text` in the top-left corner and the belief
+    spheres of :func:`add_belief_markers` in the scene. The text is handed to the viewer
+    by a helper thread: :meth:`mujoco.viewer.Handle.set_texts` waits for the viewer to
+    draw a frame, which would hold up the 100 Hz loop (by ~0.1 s per call with software
+    OpenGL).
+
     Parameters
     ----------
     world : MujocoWorld
         Its model and data are shown.
     every : int, optional
         Steps between syncs.
+    show_ui : bool, optional
+        Open with the viewer's side panels shown (default False, so the overlay and the
+        scene are not covered; Tab and Shift+Tab toggle them).
 
     Raises
     ------
@@ -154,17 +253,53 @@ class MujocoViewer:
         If the viewer cannot open (no display, no GLFW).
     """
 
-    def __init__(self, world: Any, every: int = 2) -> None:
+    def __init__(self, world: Any, every: int = 2, show_ui: bool = False) -> None:
         import mujoco.viewer
 
         self.every = max(1, int(every))
-        self._handle = mujoco.viewer.launch_passive(world.model, world.data)
+        before = set(threading.enumerate())
+        self._handle = mujoco.viewer.launch_passive(
+            world.model, world.data, show_left_ui=show_ui, show_right_ui=show_ui
+        )
+        self._viewer_threads = [t for t in threading.enumerate() if t not in before]
+        self._texts: tuple[str, str] | None = None
+        self._wake = threading.Event()
+        self._closing = False
+        self._pusher = threading.Thread(target=self._push_texts, name="overlay", daemon=True)
+        self._pusher.start()
+
+    def _push_texts(self) -> None:
+        import mujoco
+
+        font, corner = mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT
+        while True:
+            self._wake.wait()
+            self._wake.clear()
+            texts = self._texts
+            if self._closing:
+                return
+            if texts is not None and self._handle.is_running():
+                self._handle.set_texts((font, corner, *texts))
 
     def update(self, step: TeleopStep, count: int) -> None:
-        """Sync the viewer if it is due."""
-        if count % self.every == 0 and self._handle.is_running():
-            self._handle.sync()
+        """Update the overlay and sync the viewer if it is due."""
+        if count % self.every or not self._handle.is_running():
+            return
+        self._texts = overlay_text(step)
+        self._wake.set()
+        with self._handle.lock():
+            add_belief_markers(self._handle.user_scn, step)
+        self._handle.sync()
 
     def close(self) -> None:
-        """Close the window."""
+        """Close the window and wait (up to 5 s) for the viewer's threads to end.
+
+        Leaving them running would let the interpreter's exit tear GLFW down under a
+        frame being drawn (an X error, a crash or a hang at exit).
+        """
+        self._closing = True
+        self._wake.set()
+        self._pusher.join(timeout=2.0)
         self._handle.close()
+        for thread in self._viewer_threads:
+            thread.join(timeout=5.0)
