@@ -191,3 +191,175 @@ def test_noise_factors_follow_changed_parameters() -> None:
         decay = np.exp(-dt / 0.5)
         value = decay * value + sigma * np.sqrt(1.0 - decay**2) * b_rng.normal(size=3)
         _same(a.step(dt), value)
+
+
+# --- the simulated user, the joystick, the task checks and the arbitration ---------------
+
+
+def _bits(x: float) -> bytes:
+    return np.float64(x).tobytes()
+
+
+def test_clip_float_is_numpy_clip_bit_for_bit() -> None:
+    import itertools
+
+    from lfdassist._validation import clip_float
+
+    values = [-0.0, 0.0, 1.0, -1.0, 0.5, 2.0, -2.0, np.nan, np.inf, -np.inf, 1e-300, 0.2]
+    for x, lo, hi in itertools.product(values, repeat=3):
+        for arg in (x, np.float64(x)):
+            got, want = clip_float(arg, lo, hi), float(np.clip(arg, lo, hi))
+            assert type(got) is float
+            assert _bits(got) == _bits(want) or (np.isnan(got) and np.isnan(want))
+
+
+def _reference_aim(path: np.ndarray, pos: np.ndarray, lookahead: float) -> int:
+    """What SimulatedUser._translate computed per step before the segments were kept."""
+    nearest = int(np.argmin(np.sum((path - pos) ** 2, axis=1)))
+    ahead = np.cumsum(np.linalg.norm(np.diff(path[nearest:], axis=0), axis=1))
+    return nearest + int(np.searchsorted(ahead, lookahead))
+
+
+def test_aim_index_matches_the_per_step_formula() -> None:
+    from lfdassist.users import _user
+
+    kernel = _user._compiled_aim()  # what _translate calls once numba is loaded
+    rng = np.random.default_rng(7)
+    s = np.linspace(0.0, 1.0, 201)[:, None]
+    for trial in range(400):
+        dim = 2 if trial % 5 == 0 else 3
+        start = rng.normal(size=dim) * rng.choice([0.01, 0.3])
+        goal = start + rng.normal(size=dim) * rng.choice([0.0, 1e-3, 0.03, 0.3, 1.0])
+        path = start + s * (goal - start)
+        if dim == 3 and trial % 3 == 0:
+            path[:, 2] += rng.uniform(0.0, 0.2) * np.sin(np.pi * s[:, 0])
+        if trial % 7 == 0:
+            path = rng.normal(size=(201, dim))
+        segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        positions = [path[i] + rng.normal(size=dim) * 1e-3 for i in rng.integers(0, 201, 5)]
+        positions += [path[0].copy(), path[-1].copy(), 0.5 * (path[50] + path[51])]
+        for pos in positions:
+            want = _reference_aim(path, pos, _user._LOOKAHEAD)
+            assert _user._aim_index(path, pos, segments) == want
+            assert _user._aim_index(np.asfortranarray(path), pos, segments) == want  # NumPy
+            assert kernel(path, pos, segments, _user._LOOKAHEAD) == want
+    # The lengths kept per path are those of every suffix of it.
+    path = rng.normal(size=(201, 3))
+    full = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    for n in range(201):
+        _same(np.linalg.norm(np.diff(path[n:], axis=0), axis=1), full[n:])
+
+
+def _reference_deflect(
+    direction: np.ndarray, magnitude: float, noise_dir: np.ndarray, noise_mag: float
+) -> np.ndarray:
+    noisy = direction + noise_dir - (noise_dir @ direction) * direction
+    noisy = noisy / max(float(np.linalg.norm(noisy)), 1e-9)
+    axes = noisy * magnitude * max(0.0, 1.0 + noise_mag)
+    peak = float(np.max(np.abs(axes)))
+    return axes / peak if peak > 1.0 else axes
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+def test_user_deflection_matches_the_array_formula() -> None:
+    from lfdassist.users._user import _deflect
+
+    rng = np.random.default_rng(8)
+    for v, e in zip(_vectors(rng, 300), _vectors(rng, 300), strict=True):
+        direction = v / max(float(np.linalg.norm(v)), 1e-9)
+        for magnitude, mag_noise in ((0.5, 0.1), (3.0, 0.8), (1.0, -1.5), (0.2, 0.0)):
+            _same(
+                _deflect(direction, magnitude, e, mag_noise),
+                _reference_deflect(direction, magnitude, e, mag_noise),
+            )
+    odd = np.array([np.nan, 0.0, 1.0])
+    _same(_deflect(odd, 2.0, np.zeros(3), 0.0), _reference_deflect(odd, 2.0, np.zeros(3), 0.0))
+
+
+def test_user_offsets_are_recomputed_for_a_new_pose_or_step() -> None:
+    from lfdassist.users import SimulatedUser, UserTask, population
+
+    user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=1)
+    a = UserTask(Pose([0.4, 0.1, 0.3], [0.0, 0.0, 0.0, 1.0]))
+    b = UserTask(Pose([0.2, -0.1, 0.2], [0.0, 0.0, 0.3826834, 0.9238795]))
+    pose = Pose([0.3, 0.0, 0.25], [0.1, 0.0, 0.0, 0.99498744])
+    user.start([a, b], pose, 0.0)
+    for task in (a, b):
+        user._begin(task, pose)
+        for p in (pose, Pose(pose.position + 0.01, pose.orientation), pose):
+            distance = float(np.linalg.norm(task.target.position - p.position))
+            angle = float(quat_angle(p.orientation, task.target.orientation))
+            assert user._offsets(p) == (distance, angle)
+
+
+def test_joystick_fast_path_reads_and_refuses_as_before() -> None:
+    from lfdassist.joystick import JoystickMode, KinovaJoystick
+
+    rng = np.random.default_rng(9)
+    for mode in JoystickMode:
+        stick = KinovaJoystick(mode)
+        for axes in [*rng.uniform(-1.0, 1.0, size=(50, 3)), np.array([-0.0, 1.0, -1.0])]:
+            for given in (axes, axes.tolist()):
+                out = stick.read(given)
+                want = np.zeros(6)
+                if mode is JoystickMode.TRANSLATION:
+                    want[:3] = axes
+                elif mode is JoystickMode.ROTATION:
+                    want[3:] = axes
+                _same(out.command, want)
+                assert np.signbit(out.command).tolist() == np.signbit(want).tolist()
+                expected = float(axes[2]) if mode is JoystickMode.GRIPPER else 0.0
+                assert _bits(out.gripper) == _bits(expected) and type(out.gripper) is float
+                assert out.mode is mode and not out.switched
+    stick = KinovaJoystick()
+    for bad in (
+        np.array([np.nan, 0.0, 0.0]),
+        np.array([0.5, np.inf, 0.0]),
+        np.array([1.5, 0.0, 0.0]),
+        np.array([0.0, 0.0]),
+        np.array([0.1, 0.2, 0.3], dtype=np.float32) * 9,
+        [0.0, "x", 0.0],
+    ):
+        with pytest.raises(InvalidInputError):
+            stick.read(bad)
+    assert stick.mode is JoystickMode.TRANSLATION and stick.mode_switches == 0
+    assert stick.read(np.zeros(3), True).switched
+
+
+def test_task_checks_match_the_array_formulas() -> None:
+    from lfdassist.assist import LinearArbitration
+    from lfdassist.tasks import PourModel, TaskTolerances, bottle_tilt, grasp_fits, paper_layout
+    from lfdassist.tasks._axes import frame_axis
+
+    rng = np.random.default_rng(10)
+    bottle = paper_layout().bottle
+    tol = TaskTolerances()
+    pour = PourModel()
+    arbitration = LinearArbitration()
+    for q, ee in zip(_quats(rng, 300), _poses(rng, 304), strict=True):
+        pose = Pose(rng.normal(size=3) * 0.05, q)
+        for k in range(3):
+            _same(frame_axis(q, k), frame_axis(list(q), k))
+        axis = frame_axis(pose.quaternion, 2)
+        tilt = bottle_tilt(pose)
+        assert _bits(tilt) == _bits(float(np.arccos(np.clip(axis[2], -1.0, 1.0))))
+        rel = ee.position - pose.position
+        along = float(rel @ axis)
+        radial = float(np.linalg.norm(rel - along * axis))
+        off = float(np.arcsin(np.clip(abs(frame_axis(ee.quaternion, 0) @ axis), 0.0, 1.0)))
+        want = (
+            radial <= tol.grasp_radial
+            and tol.grasp_low * bottle.height <= along <= tol.grasp_high * bottle.height
+            and off <= tol.grasp_angle
+        )
+        assert grasp_fits(ee, pose, bottle, tol) == want
+        for fill in (0.0, 0.3, 1.0):
+            threshold = pour.threshold_full + (pour.threshold_empty - pour.threshold_full) * (
+                1.0 - fill
+            )
+            ref = pour.max_flow * float(np.clip((tilt - threshold) / pour.saturation, 0, 1))
+            assert _bits(pour.flow(tilt, fill)) == _bits(ref if fill > 0 else 0.0)
+    for p in [*rng.uniform(-0.1, 1.1, 200), 0.2, 0.9, -0.0, np.nan]:
+        ref = float(np.clip((p - 0.2) / (0.9 - 0.2), 0.0, 1.0))
+        got = arbitration(p)
+        assert _bits(got) == _bits(ref) or (np.isnan(got) and np.isnan(ref))

@@ -7,6 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
+from lfdassist._validation import clip_float
 from lfdassist.errors import InvalidInputError
 
 __all__ = ["Arbitration", "LinearArbitration", "SigmoidArbitration"]
@@ -43,7 +44,7 @@ class LinearArbitration:
 
     def __call__(self, confidence: float) -> float:
         """Blending factor in ``[0, 1]``."""
-        return float(np.clip((confidence - self.p_min) / (self.p_max - self.p_min), 0.0, 1.0))
+        return clip_float((confidence - self.p_min) / (self.p_max - self.p_min), 0.0, 1.0)
 
 
 @dataclass(frozen=True)

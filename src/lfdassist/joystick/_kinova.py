@@ -16,6 +16,7 @@ ADA teleoperation code.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,11 @@ from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 
 __all__ = ["JoystickMode", "JoystickOutput", "KinovaJoystick"]
+
+_MAX_AXIS = 1.0 + 1e-9
+"""Largest accepted axis deflection; the tolerance absorbs rounding in callers' scaling."""
+
+_F64 = np.dtype(np.float64)
 
 
 class JoystickMode(enum.Enum):
@@ -112,21 +118,32 @@ class KinovaJoystick:
         InvalidInputError
             If the axes are not three finite numbers in ``[-1, 1]``.
         """
-        a = finite_array(axes, "joystick axes", (3,))
-        if np.any(np.abs(a) > 1.0 + 1e-9):
-            raise InvalidInputError(f"joystick axes: each must lie in [-1, 1], got {a.tolist()}")
+        values: list[float] | None = None
+        if type(axes) is np.ndarray and axes.shape == (3,) and axes.dtype is _F64:
+            # The common case, checked without NumPy calls. A NaN can hide from max(); it
+            # cannot from the sum of values that are all at most 1 in magnitude.
+            values = axes.tolist()
+            if not (max(map(abs, values)) <= _MAX_AXIS and math.isfinite(sum(values))):
+                values = None
+        if values is None:
+            a = finite_array(axes, "joystick axes", (3,))
+            if np.any(np.abs(a) > _MAX_AXIS):
+                raise InvalidInputError(
+                    f"joystick axes: each must lie in [-1, 1], got {a.tolist()}"
+                )
+            values = a.tolist()
         pressed = bool(button) and not self._button_down
         self._button_down = bool(button)
-        command = np.zeros(6)
         if pressed:
             self._mode = self._mode.next()
             self._switches += 1
-            return JoystickOutput(command, 0.0, self._mode, True)
+            return JoystickOutput(np.zeros(6), 0.0, self._mode, True)
         gripper = 0.0
         if self._mode is JoystickMode.TRANSLATION:
-            command[:3] = a
+            command = np.array([values[0], values[1], values[2], 0.0, 0.0, 0.0])
         elif self._mode is JoystickMode.ROTATION:
-            command[3:] = a
+            command = np.array([0.0, 0.0, 0.0, values[0], values[1], values[2]])
         else:
-            gripper = float(a[2])
+            command = np.zeros(6)
+            gripper = values[2]
         return JoystickOutput(command, gripper, self._mode, False)

@@ -6,6 +6,9 @@ product over time and Bayes' rule with a uniform prior; computed in log space.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import cache
+
 import numpy as np
 import numpy.typing as npt
 
@@ -53,6 +56,15 @@ def angle_costs(
     ok = (na > _EPS) & (nu > _EPS)
     cos = np.where(ok, (a @ u) / np.maximum(na * nu, _EPS), 0.0)
     return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), zero_cost)
+
+
+@cache
+def _cosine_update() -> Callable[..., int]:
+    """The compiled update (``predict._kernels``, imported on first use)."""
+    from lfdassist.predict import _kernels
+
+    kernel: Callable[..., int] = _kernels.cosine_update
+    return kernel
 
 
 class DMPCosinePredictor:
@@ -139,12 +151,11 @@ class DMPCosinePredictor:
         costs, belief : numpy.ndarray, shape (n,)
             Filled with ``C_g`` (as :func:`angle_costs`) and the beliefs after the update.
         """
-        from lfdassist.predict import _kernels
-
+        belief_state = self.belief
         return int(
-            _kernels.cosine_update(
-                u, a, mask, by_mode, self._zero_cost, self.belief._log,
-                self.belief._floor_value, costs, belief,
+            _cosine_update()(
+                u, a, mask, by_mode, self._zero_cost, belief_state._log,
+                belief_state._floor_value, costs, belief,
             )
         )  # fmt: skip
 

@@ -25,7 +25,7 @@ def frame_axis(q: np.ndarray, k: int) -> np.ndarray:
     numpy.ndarray, shape (3,)
         The ``k``-th column of the rotation matrix.
     """
-    x, y, z, w = (float(v) for v in q)
+    x, y, z, w = q.tolist() if type(q) is np.ndarray and q.shape == (4,) else map(float, q)
     if k == 0:
         return np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
     if k == 1:

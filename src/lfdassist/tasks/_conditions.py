@@ -6,10 +6,12 @@ same conditions in either.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from lfdassist._validation import clip_float
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 from lfdassist.tasks._axes import frame_axis
@@ -83,9 +85,11 @@ def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances)
     axis = frame_axis(bottle_pose.quaternion, 2)
     rel = ee.position - bottle_pose.position
     along = float(rel @ axis)
-    radial = float(np.linalg.norm(rel - along * axis))
+    off_axis = rel - along * axis
+    # What numpy.linalg.norm computes for a vector: the root of its dot product.
+    radial = math.sqrt(off_axis.dot(off_axis))
     closing = frame_axis(ee.quaternion, 0)
-    off_plane = float(np.arcsin(np.clip(abs(closing @ axis), 0.0, 1.0)))
+    off_plane = float(np.arcsin(clip_float(abs(float(closing @ axis)), 0.0, 1.0)))
     return (
         radial <= tol.grasp_radial
         and tol.grasp_low * bottle.height <= along <= tol.grasp_high * bottle.height
@@ -95,7 +99,8 @@ def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances)
 
 def placed_on(bottle_pose: Pose, spot: Pose, tol: TaskTolerances) -> bool:
     """Whether the bottle stands upright on the table within tolerance of ``spot``."""
-    horizontal = float(np.linalg.norm(bottle_pose.position[:2] - spot.position[:2]))
+    offset = bottle_pose.position[:2] - spot.position[:2]
+    horizontal = math.sqrt(offset.dot(offset))
     return (
         horizontal <= tol.place_distance
         and abs(float(bottle_pose.position[2])) <= tol.resting_height

@@ -14,11 +14,13 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from lfdassist._validation import clip_float
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 from lfdassist.tasks._axes import frame_axis
@@ -32,8 +34,14 @@ GRAVITY = 9.81
 
 def bottle_tilt(pose: Pose) -> float:
     """Angle between the bottle's axis (its frame's z) and the vertical, rad in [0, pi]."""
-    axis = frame_axis(pose.quaternion, 2)
-    return float(np.arccos(np.clip(axis[2], -1.0, 1.0)))
+    x, y, _, _ = _xyzw(pose.quaternion)
+    # The z component of frame_axis(q, 2), the same products in the same order.
+    return float(np.arccos(clip_float(1 - 2 * (x * x + y * y), -1.0, 1.0)))
+
+
+def _xyzw(q: np.ndarray) -> list[float]:
+    """The components of a unit quaternion, shape (4,), as floats."""
+    return q.tolist() if type(q) is np.ndarray and q.shape == (4,) else [float(v) for v in q]
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +108,7 @@ class PourModel:
         threshold = self.threshold_full + (self.threshold_empty - self.threshold_full) * (
             1.0 - min(fill, 1.0)
         )
-        return self.max_flow * float(np.clip((tilt - threshold) / self.saturation, 0.0, 1.0))
+        return self.max_flow * clip_float((tilt - threshold) / self.saturation, 0.0, 1.0)
 
     def landing(
         self, bottle: Pose, height: float, containers: Mapping[str, Container]
@@ -125,13 +133,20 @@ class PourModel:
         velocity = self.exit_speed * axis
         for name, box in sorted(containers.items(), key=lambda kv: -kv[1].height):
             if mouth[2] <= box.height:
-                if np.linalg.norm(mouth[:2] - box.xy) < box.radius:
+                if _norm(mouth[:2] - box.xy) < box.radius:
                     return StreamLanding(mouth, mouth.copy(), name)
                 continue
             point = _ballistic(mouth, velocity, box.height)
-            if np.linalg.norm(point[:2] - box.xy) < box.radius:
+            if _norm(point[:2] - box.xy) < box.radius:
                 return StreamLanding(mouth, point, name)
         return StreamLanding(mouth, _ballistic(mouth, velocity, 0.0), "table")
+
+
+def _norm(v: np.ndarray) -> float:
+    """``numpy.linalg.norm`` of a float vector: the root of its dot product."""
+    if v.ndim == 1 and v.dtype == np.float64 and v.flags.c_contiguous:
+        return math.sqrt(v.dot(v))
+    return float(np.linalg.norm(v))
 
 
 def _ballistic(start: np.ndarray, velocity: np.ndarray, z: float) -> np.ndarray:

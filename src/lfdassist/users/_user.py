@@ -14,12 +14,16 @@ switches.
 
 from __future__ import annotations
 
+import math
+import sys
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
+from lfdassist._validation import clip_float
 from lfdassist.joystick import JoystickMode
 from lfdassist.spatial import (
     Pose,
@@ -46,6 +50,8 @@ other part of the error (translation or rotation) for as long, s."""
 
 _LOOKAHEAD = 0.04
 """Distance along the path ahead of the nearest point that the user aims at, m."""
+
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +93,9 @@ class SimulatedUser:
         self._task: UserTask | None = None
         self._steps: list[UserTask] = []
         self._path = np.zeros((0, 3))
+        self._segments = np.zeros(0)
+        self._compiled_path = False
+        self._offsets_memo: tuple[Pose, UserTask, float, float] | None = None
         self._seen: deque[tuple[float, Pose]] = deque()
         self._switch_until = -1.0
         self._press_at = -1.0
@@ -135,6 +144,9 @@ class SimulatedUser:
         if self.params.style == "lift" and path.shape[1] == 3:
             path[:, 2] += transit_lift(start, goal, self.params.lift) * np.sin(np.pi * s[:, 0])
         self._path = path
+        # The lengths of the path's segments, once per path (``_translate`` needs them).
+        self._segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        self._compiled_path = _compilable(path, self._segments)
         self._wait_since = None
 
     def _observed(self, t: float, pose: Pose) -> Pose:
@@ -155,18 +167,14 @@ class SimulatedUser:
         """
         assert self._task is not None
         p = self.params
-        target = self._task.target
-        distance = float(np.linalg.norm(target.position - pose.position))
-        angle = 0.0
-        if target.orientation is not None and pose.orientation is not None:
-            angle = float(quat_angle(pose.orientation, target.orientation))
+        distance, angle = self._offsets(pose)
         task = self._task
         position_tolerance = task.position_tolerance or p.position_tolerance
         angle_tolerance = task.angle_tolerance or p.angle_tolerance
         angle_off = angle > angle_tolerance
         if task.upright_axis is not None and pose.orientation is not None:
             axis = quat_rotate(pose.orientation, task.upright_axis)
-            if float(np.arccos(np.clip(axis[2], -1.0, 1.0))) > angle_tolerance:
+            if float(np.arccos(clip_float(float(axis[2]), -1.0, 1.0))) > angle_tolerance:
                 return JoystickMode.ROTATION
         if (
             current == JoystickMode.ROTATION
@@ -192,7 +200,7 @@ class SimulatedUser:
         while self._task is not None and self._steps:
             nxt = self._steps[0].target.position
             via = self._task.target.position
-            if np.linalg.norm(nxt - pose.position) < np.linalg.norm(nxt - via):
+            if _norm(nxt - pose.position) < _norm(nxt - via):
                 self._begin(self._steps.pop(0), pose)
             else:
                 return
@@ -203,7 +211,7 @@ class SimulatedUser:
         target = self._task.target
         if target.orientation is None or pose.orientation is None:
             return False
-        angle = float(quat_angle(pose.orientation, target.orientation))
+        angle = self._offsets(pose)[1]
         previous = self._last_angle
         self._last_angle = (t, angle)
         if previous is None or t <= previous[0]:
@@ -211,15 +219,30 @@ class SimulatedUser:
         rate = (previous[1] - angle) / (t - previous[0])
         return rate > 0.02
 
+    def _offsets(self, pose: Pose) -> tuple[float, float]:
+        """Distance, m, and angle, rad, from ``pose`` to the current step's target.
+
+        The angle is 0 unless both have an orientation. Several decisions of one step
+        need them for the same (immutable) pose and step: they are computed once.
+        """
+        task = self._task
+        assert task is not None
+        memo = self._offsets_memo
+        if memo is not None and memo[0] is pose and memo[1] is task:
+            return memo[2], memo[3]
+        target = task.target
+        distance = _norm(target.position - pose.position)
+        angle = 0.0
+        if target.orientation is not None and pose.orientation is not None:
+            angle = float(quat_angle(pose.orientation, target.orientation))
+        self._offsets_memo = (pose, task, distance, angle)
+        return distance, angle
+
     def _errors(self, pose: Pose) -> tuple[float, float]:
         """Position and orientation error to the current step over their tolerances."""
         assert self._task is not None
         p, task = self.params, self._task
-        target = task.target
-        distance = float(np.linalg.norm(target.position - pose.position))
-        angle = 0.0
-        if target.orientation is not None and pose.orientation is not None:
-            angle = float(quat_angle(pose.orientation, target.orientation))
+        distance, angle = self._offsets(pose)
         return (
             distance / (task.position_tolerance or p.position_tolerance),
             angle / (task.angle_tolerance or p.angle_tolerance),
@@ -330,21 +353,28 @@ class SimulatedUser:
         p = self.params
         pos = pose.position
         goal = self._task.target.position
-        distance = float(np.linalg.norm(goal - pos))
-        path = self._path
-        nearest = int(np.argmin(np.sum((path - pos) ** 2, axis=1)))
-        ahead = np.cumsum(np.linalg.norm(np.diff(path[nearest:], axis=0), axis=1))
-        index = nearest + int(np.searchsorted(ahead, _LOOKAHEAD))
-        aim = path[min(index, path.shape[0] - 1)]
-        if distance < p.fine_radius:
-            aim = goal
-        delta = aim - pos
+        distance = self._offsets(pose)[0]  # |goal - pos|
         if p.style == "axis":
             delta = self._one_axis(
                 goal - pos, self._task.position_tolerance or p.position_tolerance
             )
-        direction = delta / max(float(np.linalg.norm(delta)), 1e-9)
-        magnitude = p.speed * float(np.clip(distance / p.fine_radius, p.min_speed / p.speed, 1.0))
+        elif distance < p.fine_radius:
+            delta = goal - pos
+        else:
+            # The point _LOOKAHEAD along the path ahead of the point nearest ``pos``.
+            path = self._path
+            if (
+                self._compiled_path
+                and pos.dtype is _F64
+                and pos.shape == (path.shape[1],)
+                and "numba" in sys.modules
+            ):
+                index: int = _compiled_aim()(path, pos, self._segments, _LOOKAHEAD)
+            else:
+                index = _aim_index(path, pos, self._segments)
+            delta = path[min(index, path.shape[0] - 1)] - pos
+        direction = delta / max(_norm(delta), 1e-9)
+        magnitude = p.speed * clip_float(distance / p.fine_radius, p.min_speed / p.speed, 1.0)
         if fine:
             magnitude = p.min_speed
         return _deflect(direction, magnitude, noise_dir, noise_mag)
@@ -363,9 +393,9 @@ class SimulatedUser:
         error = 2.0 * quat_log(
             quat_multiply(self._task.target.orientation, quat_conjugate(pose.quaternion))
         )
-        angle = float(np.linalg.norm(error))
+        angle = _norm(error)
         direction = error / max(angle, 1e-9)
-        magnitude = p.speed * float(np.clip(angle / p.fine_angle, p.min_speed / p.speed, 1.0))
+        magnitude = p.speed * clip_float(angle / p.fine_angle, p.min_speed / p.speed, 1.0)
         return _deflect(direction, magnitude, noise_dir, noise_mag)
 
 
@@ -385,8 +415,123 @@ def _deflect(
     direction: np.ndarray, magnitude: float, noise_dir: np.ndarray, noise_mag: float
 ) -> np.ndarray:
     """Noisy deflection of ``magnitude`` along ``direction``, each axis within [-1, 1]."""
-    noisy = direction + noise_dir - (noise_dir @ direction) * direction
-    noisy = noisy / max(float(np.linalg.norm(noisy)), 1e-9)
-    axes = noisy * magnitude * max(0.0, 1.0 + noise_mag)
-    peak = float(np.max(np.abs(axes)))
-    return axes / peak if peak > 1.0 else axes
+    if not (
+        type(direction) is np.ndarray
+        and direction.dtype is _F64
+        and direction.shape == (3,)
+        and type(noise_dir) is np.ndarray
+        and noise_dir.dtype is _F64
+        and noise_dir.shape == (3,)
+    ):
+        noisy = direction + noise_dir - (noise_dir @ direction) * direction
+        noisy = noisy / max(float(np.linalg.norm(noisy)), 1e-9)
+        axes = noisy * magnitude * max(0.0, 1.0 + noise_mag)
+        peak = float(np.max(np.abs(axes)))
+        return axes / peak if peak > 1.0 else axes
+    # The same elementwise operations on floats (the dot products stay NumPy's).
+    along = float(noise_dir @ direction)
+    (d0, d1, d2), (e0, e1, e2) = direction.tolist(), noise_dir.tolist()
+    n0, n1, n2 = (d0 + e0) - along * d0, (d1 + e1) - along * d1, (d2 + e2) - along * d2
+    size = max(_norm(np.array([n0, n1, n2])), 1e-9)
+    gain = max(0.0, 1.0 + noise_mag)
+    a0, a1, a2 = (
+        (n0 / size) * magnitude * gain,
+        (n1 / size) * magnitude * gain,
+        (n2 / size) * magnitude * gain,
+    )
+    if math.isnan(a0 + a1 + a2):
+        peak = float(np.max(np.abs(np.array([a0, a1, a2]))))  # NaN propagates, as in NumPy
+    else:
+        peak = max(abs(a0), abs(a1), abs(a2))
+    if peak > 1.0:
+        return np.array([a0 / peak, a1 / peak, a2 / peak])
+    return np.array([a0, a1, a2])
+
+
+def _norm(v: np.ndarray) -> float:
+    """``float(numpy.linalg.norm(v))``; for a contiguous float64 vector without overhead."""
+    if v.dtype is _F64 and v.ndim == 1 and v.flags.c_contiguous:
+        # What numpy.linalg.norm computes for a vector: the root of its dot product.
+        return math.sqrt(v.dot(v))
+    return float(np.linalg.norm(v))
+
+
+def _aim_index(path: np.ndarray, pos: np.ndarray, segments: np.ndarray) -> int:
+    """Index of the point ``_LOOKAHEAD`` along ``path`` from its point nearest ``pos``.
+
+    The same numbers as ::
+
+        nearest = int(np.argmin(np.sum((path - pos) ** 2, axis=1)))
+        ahead = np.cumsum(segments[nearest:])
+        index = nearest + int(np.searchsorted(ahead, _LOOKAHEAD))
+
+    (``segments`` the lengths of the path's segments, as ``_begin`` computes them); may
+    be past the last point. Compiled for paths of 2-D and 3-D points once numba is loaded
+    (the controllers load it; a trial with direct control alone does not pay for it),
+    else those NumPy calls without their Python wrappers.
+    """
+    if (
+        _compilable(path, segments)
+        and pos.dtype is _F64
+        and pos.shape == (path.shape[1],)
+        and "numba" in sys.modules
+    ):
+        index: int = _compiled_aim()(path, pos, segments, _LOOKAHEAD)
+        return index
+    squares = path - pos
+    squares *= squares  # ** 2
+    nearest = int(np.add.reduce(squares, axis=1).argmin())
+    return nearest + int(np.add.accumulate(segments[nearest:]).searchsorted(_LOOKAHEAD))
+
+
+def _compilable(path: np.ndarray, segments: np.ndarray) -> bool:
+    """Whether the compiled :func:`_aim_index` takes ``path`` and its ``segments``."""
+    return (
+        path.ndim == 2
+        and path.shape[1] in (2, 3)
+        and path.shape[0] == segments.shape[0] + 1
+        and path.dtype is _F64
+        and path.flags.c_contiguous
+        and segments.dtype is _F64
+    )
+
+
+@cache
+def _compiled_aim() -> Callable[..., int]:
+    from numba import njit
+
+    kernel: Callable[..., int] = njit(cache=True)(_aim_index_loop)
+    return kernel
+
+
+def _aim_index_loop(
+    path: np.ndarray, pos: np.ndarray, segments: np.ndarray, lookahead: float
+) -> int:
+    """:func:`_aim_index` as loops (compiled by numba).
+
+    A row's squared distance adds the squared components left to right, as NumPy's sum
+    over a row of 2 or 3 does; the first minimum (or NaN) wins, as in ``numpy.argmin``.
+    The running sum is ``numpy.cumsum``'s; the first index where it is not below
+    ``lookahead`` is ``numpy.searchsorted``'s (which sorts NaN last).
+    """
+    n, dim = path.shape
+    nearest = 0
+    best = 0.0
+    for i in range(n):
+        d = path[i, 0] - pos[0]
+        total = d * d
+        for k in range(1, dim):
+            d = path[i, k] - pos[k]
+            total += d * d
+        if total != total:
+            nearest = i
+            break
+        if i == 0 or total < best:
+            nearest = i
+            best = total
+    ahead = 0.0
+    for j in range(nearest, n - 1):
+        ahead += segments[j]
+        if not ahead < lookahead:
+            return j
+    return n - 1
