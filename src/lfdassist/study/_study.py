@@ -160,9 +160,9 @@ def _belief_figures(
     from lfdassist.episode import GOAL_NAMES
 
     figures = []
-    for spec in plan:
-        if spec.user != 0 or spec.trial != 0 or spec.method == "direct":
-            continue
+    first = [s for s in plan if s.user == 0 and s.trial == 0 and s.method != "direct"]
+    order = {m: i for i, m in enumerate(methods)}
+    for spec in sorted(first, key=lambda s: (s.population, order[s.method])):
         log = read_table(out / "logs" / f"{spec.key}.parquet")
         columns = [f"p_{n}" for n in GOAL_NAMES]
         if log.empty or not set(columns) <= set(log.columns):
@@ -174,8 +174,7 @@ def _belief_figures(
         title = f"{spec.method}, {spec.population} user 0, trial 1"
         belief_plot(t, log[columns].to_numpy(float), GOAL_NAMES, out / name, title, boundaries)
         figures.append((f"Belief over time: {title}", name))
-    order = {m: i for i, m in enumerate(methods)}
-    return sorted(figures, key=lambda f: order.get(f[1].rsplit("_", 1)[-1][:-4], 0))
+    return figures
 
 
 def run_study(
