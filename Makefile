@@ -32,6 +32,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/control_step.py
 	$(BIN)/python benchmarks/sim_step.py
 	$(BIN)/python benchmarks/users_direct.py
+	$(BIN)/python benchmarks/study_variants.py
 	$(BIN)/lfdassist bench
 
 clean:
