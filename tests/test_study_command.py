@@ -124,3 +124,10 @@ def test_one_user_gives_tables_but_no_test(tmp_path: Path) -> None:
     assert len(result.trials) == 2 and result.stats == {"direct": {}}
     report = (tmp_path / "report.md").read_text()
     assert "H1, direct users: not tested.** needs direct control" in report
+
+
+def test_parallel_workers_give_the_same_numbers(small_study: Path, tmp_path: Path) -> None:
+    reference = pd.read_parquet(small_study / "trials.parquet")
+    config = StudyConfig(users=2, trials=1, populations=("direct",), max_time=12.0)
+    result = run_study(config, tmp_path, workers=2, progress=False)
+    pd.testing.assert_frame_equal(result.trials, reference)

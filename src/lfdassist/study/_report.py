@@ -189,10 +189,9 @@ def write_report(
             name = f"figures/{metric}_{population}.png"
             box_plot(part, metric, shown, folder / name, f"{title} ({population})", ylabel)
             figures.append((str(population), metric, name))
-    write_text_atomic(
-        folder / "report.md",
-        _markdown(summary, verdicts, settings, methods, figures, belief_figures, _outcomes(trials)),
-    )
+    outcomes = _outcomes(trials, methods)
+    text = _markdown(summary, verdicts, settings, methods, figures, belief_figures, outcomes)
+    write_text_atomic(folder / "report.md", text)
     return stats
 
 
@@ -267,12 +266,16 @@ def _markdown(
     return "\n".join(lines)
 
 
-def _outcomes(trials: pd.DataFrame) -> pd.DataFrame | None:
+def _outcomes(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame | None:
     """Trials per population, method and outcome (success, timeout, liquid lost)."""
     if "outcome" not in trials:
         return None
     table = trials.groupby(["population", "method", "outcome"]).size().unstack(fill_value=0)
-    return table.reset_index().rename_axis(columns=None)
+    order = {m: i for i, m in enumerate(methods)}
+    table = table.reset_index().rename_axis(columns=None)
+    return table.sort_values(
+        ["population", "method"], key=lambda c: c.map(order) if c.name == "method" else c
+    ).reset_index(drop=True)
 
 
 def _num(value: float, digits: int = 2) -> str:
