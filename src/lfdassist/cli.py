@@ -327,7 +327,10 @@ def study(
         "dmp,hindsight,direct"
     ),
     population: Annotated[
-        str, typer.Option(help="User populations, comma-separated: demo-like, direct, ...")
+        str,
+        typer.Option(
+            help="User populations, comma-separated: demo-like, direct, axis, novice, expert, mixed"
+        ),
     ] = "demo-like,direct,axis",
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Study seed (users and trials).")] = 0,
