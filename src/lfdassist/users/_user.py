@@ -166,11 +166,9 @@ class SimulatedUser:
         ``FINISH_MARGIN`` times its tolerance meanwhile.
         """
         assert self._task is not None
-        p = self.params
         distance, angle = self._offsets(pose)
         task = self._task
-        position_tolerance = task.position_tolerance or p.position_tolerance
-        angle_tolerance = task.angle_tolerance or p.angle_tolerance
+        position_tolerance, angle_tolerance = self._tolerances()
         angle_off = angle > angle_tolerance
         if task.upright_axis is not None and pose.orientation is not None:
             axis = quat_rotate(pose.orientation, task.upright_axis)
@@ -238,15 +236,20 @@ class SimulatedUser:
         self._offsets_memo = (pose, task, distance, angle)
         return distance, angle
 
-    def _errors(self, pose: Pose) -> tuple[float, float]:
-        """Position and orientation error to the current step over their tolerances."""
+    def _tolerances(self) -> tuple[float, float]:
+        """Position (m) and angle (rad) tolerance of the current step: its own or the user's."""
         assert self._task is not None
         p, task = self.params, self._task
-        distance, angle = self._offsets(pose)
         return (
-            distance / (task.position_tolerance or p.position_tolerance),
-            angle / (task.angle_tolerance or p.angle_tolerance),
+            task.position_tolerance or p.position_tolerance,
+            task.angle_tolerance or p.angle_tolerance,
         )
+
+    def _errors(self, pose: Pose) -> tuple[float, float]:
+        """Position and orientation error to the current step over their tolerances."""
+        distance, angle = self._offsets(pose)
+        position_tolerance, angle_tolerance = self._tolerances()
+        return distance / position_tolerance, angle / angle_tolerance
 
     def _unstick(self, t: float, pose: Pose, wanted: JoystickMode) -> JoystickMode:
         """The mode to work in, given that the wanted one may be getting nowhere.
@@ -355,9 +358,7 @@ class SimulatedUser:
         goal = self._task.target.position
         distance = self._offsets(pose)[0]  # |goal - pos|
         if p.style == "axis":
-            delta = self._one_axis(
-                goal - pos, self._task.position_tolerance or p.position_tolerance
-            )
+            delta = self._one_axis(goal - pos, self._tolerances()[0])
         elif distance < p.fine_radius:
             delta = goal - pos
         else:
