@@ -131,3 +131,11 @@ def test_parallel_workers_give_the_same_numbers(small_study: Path, tmp_path: Pat
     config = StudyConfig(users=2, trials=1, populations=("direct",), max_time=12.0)
     result = run_study(config, tmp_path, workers=2, progress=False)
     pd.testing.assert_frame_equal(result.trials, reference)
+
+
+def test_the_study_api_is_served_from_the_package_root() -> None:
+    import lfdassist
+
+    assert lfdassist.StudyConfig is StudyConfig and lfdassist.run_study is run_study
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        lfdassist.nothing  # noqa: B018

@@ -17,6 +17,7 @@ from lfdassist.assist import (
     LinearArbitration,
     SigmoidArbitration,
     make_controller,
+    notice_input,
 )
 from lfdassist.command import CommandScale
 from lfdassist.dmp import DMPGains, PoseDMP, PositionDMP, QuaternionDMP, Skill, fit_skill
@@ -33,6 +34,18 @@ from lfdassist.predict import (
 from lfdassist.spatial import Pose, pose_distance
 
 __version__ = "0.1.0"
+
+_LAZY = {"StudyConfig", "StudyOutcome", "run_study"}
+"""Names of :mod:`lfdassist.study` served from here on first use (it imports matplotlib)."""
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        from lfdassist import study
+
+        return getattr(study, name)
+    raise AttributeError(f"module 'lfdassist' has no attribute {name!r}")
+
 
 __all__ = [
     "CONTROLLERS",
@@ -63,13 +76,17 @@ __all__ = [
     "SigmoidArbitration",
     "Skill",
     "SkillFileError",
+    "StudyConfig",
+    "StudyOutcome",
     "Trajectory",
     "__version__",
     "fit_skill",
     "make_controller",
+    "notice_input",
     "pose_distance",
     "read_goals",
     "read_trajectory",
+    "run_study",
     "write_goals",
     "write_trajectory",
 ]

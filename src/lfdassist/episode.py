@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from lfdassist.assist import Controller
+from lfdassist.assist import Controller, notice_input
 from lfdassist.command import AXES, CommandScale
 from lfdassist.joystick import JoystickMode, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
@@ -163,9 +163,7 @@ def run_episode(
             idle_since = None
         reading = joystick.read(action.axes, action.button)
         if reading.switched:
-            notice = getattr(controller, "notice_input", None)
-            if notice is not None:
-                notice()
+            notice_input(controller)
         out = controller.step(obs.ee_pose, reading.command, DT)
         records.append(
             _record(

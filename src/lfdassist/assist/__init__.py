@@ -1,7 +1,7 @@
 """Arbitration and the shared-control controllers, all behind one interface."""
 
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import Controller, ControlOutput, Goal, validate_step
+from lfdassist.assist._base import Controller, ControlOutput, Goal, notice_input, validate_step
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.assist._direct import DirectController, GoalPredictor
 from lfdassist.assist._dmp import (
@@ -33,5 +33,6 @@ __all__ = [
     "VelocityState",
     "blend",
     "make_controller",
+    "notice_input",
     "validate_step",
 ]

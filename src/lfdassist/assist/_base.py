@@ -19,7 +19,14 @@ from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 
-__all__ = ["ControlOutput", "Controller", "Goal", "check_pose_kind", "validate_step"]
+__all__ = [
+    "ControlOutput",
+    "Controller",
+    "Goal",
+    "check_pose_kind",
+    "notice_input",
+    "validate_step",
+]
 
 _MAX_AXIS = 1.0 + 1e-9
 """Largest accepted command axis; the tolerance absorbs rounding in callers' scaling."""
@@ -103,6 +110,16 @@ class Controller(Protocol):
         ControlOutput
         """
         ...
+
+
+def notice_input(controller: Controller) -> None:
+    """Tell ``controller`` that the user pressed the mode button, if it wants to know.
+
+    Calls its ``notice_input()`` method where it has one (see :class:`Controller`).
+    """
+    notice = getattr(controller, "notice_input", None)
+    if notice is not None:
+        notice()
 
 
 def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.ndarray:

@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 import pandas as pd
 
-from lfdassist.assist import Controller, ControlOutput
+from lfdassist.assist import Controller, ControlOutput, notice_input
 from lfdassist.command import CommandScale
 from lfdassist.io import Trajectory, write_trajectory
 from lfdassist.joystick import JoystickMode, JoystickOutput, KinovaJoystick
@@ -208,9 +208,7 @@ class TeleopLoop:
             reading = self.joystick.read(axes, state.button_mode)
             assert self._controller is not None
             if reading.switched:
-                notice = getattr(self._controller, "notice_input", None)
-                if notice is not None:
-                    notice()
+                notice_input(self._controller)
             out = self._controller.step(obs.ee_pose, reading.command, DT)
             self._record(obs, reading, out, False)
             self.obs = self.world.step(self.scale.to_twist(out.executed), reading.gripper)
