@@ -30,6 +30,7 @@ def _log(n: int = 200) -> pd.DataFrame:
     goal[t >= 1.0] = "bowl"
     goal[(t >= 1.0) & (t < 1.2)] = "cup"
     data["goal"] = goal
+    data["alpha"] = np.where(t < 0.5, 0.2, 1.0)
     for i, a in enumerate(AXES):
         data[f"cmd_{a}"] = cmd[:, i]
         data[f"assist_{a}"] = assist[:, i]
@@ -51,6 +52,10 @@ def test_trial_metrics_on_a_known_log() -> None:
     # Stable after 0.3 s in subtask 0 and after 0.2 s in subtask 1.
     assert m.time_to_stable == pytest.approx(0.25)
     assert (m.spill, m.poured, m.success) == (1.5, 98.0, True)
+    # cup -> bottle in subtask 0, cup -> bowl in subtask 1 (the subtask change is not one).
+    assert m.prediction_switches == 2
+    # alpha 0.2 on the 50 input steps before 0.5 s, 1.0 on the 100 after.
+    assert m.mean_alpha == pytest.approx((50 * 0.2 + 100 * 1.0) / 150)
 
 
 def test_direct_control_has_no_angle_and_bad_logs_are_refused() -> None:

@@ -97,6 +97,12 @@ class TrialMetrics:
     time_to_stable : float
         Mean over subtasks of the time from the subtask's start until the prediction
         stays on the intended goal to the subtask's end, s (NaN if it never does).
+    prediction_switches : int
+        Changes of the predicted (top) goal within subtasks (assisted methods; a measure
+        of how stable the prediction is).
+    mean_alpha : float
+        Mean blending factor over the steps with input (NaN without an ``alpha`` column
+        or for direct control).
     """
 
     time: float
@@ -113,6 +119,8 @@ class TrialMetrics:
     poured: float
     accuracy: float
     time_to_stable: float
+    prediction_switches: int = 0
+    mean_alpha: float = float("nan")
 
     def as_dict(self) -> dict[str, object]:
         """Flat mapping for a results table."""
@@ -175,7 +183,10 @@ def trial_metrics(
     correct = (log["goal"] == log["intended"]).to_numpy()
     accuracy = float(np.mean(correct[active])) if active.any() and assisted else float("nan")
     stable = []
+    switches = 0
     for _, part in log.groupby("subtask", sort=True):
+        goals = part["goal"].to_numpy()
+        switches += int(np.count_nonzero(goals[1:] != goals[:-1]))
         ok = (part["goal"] == part["intended"]).to_numpy()
         wrong = np.flatnonzero(~ok)
         if wrong.size == 0:
@@ -205,5 +216,11 @@ def trial_metrics(
         accuracy=accuracy,
         time_to_stable=(
             float(np.nanmean(stable)) if assisted and np.any(np.isfinite(stable)) else float("nan")
+        ),
+        prediction_switches=switches if assisted else 0,
+        mean_alpha=(
+            float(np.mean(log["alpha"].to_numpy(dtype=float)[active]))
+            if assisted and "alpha" in log and active.any()
+            else float("nan")
         ),
     )

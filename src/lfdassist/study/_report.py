@@ -59,6 +59,10 @@ def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
                     "switching_share": d["switching_share"].mean(),
                     "accuracy": d["accuracy"].mean(),
                     "time_to_stable_s": d["time_to_stable"].mean(),
+                    "prediction_switches": (
+                        d["prediction_switches"].mean() if "prediction_switches" in d else np.nan
+                    ),
+                    "mean_alpha": d["mean_alpha"].mean() if "mean_alpha" in d else np.nan,
                     "spill": d["spill"].mean(),
                     "n_trials": len(d),
                 }
