@@ -97,9 +97,9 @@ class TrialMetrics:
     time_to_stable : float
         Mean over subtasks of the time from the subtask's start until the prediction
         stays on the intended goal to the subtask's end, s (NaN if it never does).
-    prediction_switches : int
-        Changes of the predicted (top) goal within subtasks (assisted methods; a measure
-        of how stable the prediction is).
+    prediction_switches : float
+        Changes of the predicted (top) goal within subtasks, a measure of how stable the
+        prediction is (NaN for direct control).
     mean_alpha : float
         Mean blending factor over the steps with input (NaN without an ``alpha`` column
         or for direct control).
@@ -119,7 +119,7 @@ class TrialMetrics:
     poured: float
     accuracy: float
     time_to_stable: float
-    prediction_switches: int = 0
+    prediction_switches: float = float("nan")
     mean_alpha: float = float("nan")
 
     def as_dict(self) -> dict[str, object]:
@@ -217,7 +217,7 @@ def trial_metrics(
         time_to_stable=(
             float(np.nanmean(stable)) if assisted and np.any(np.isfinite(stable)) else float("nan")
         ),
-        prediction_switches=switches if assisted else 0,
+        prediction_switches=float(switches) if assisted else float("nan"),
         mean_alpha=(
             float(np.mean(log["alpha"].to_numpy(dtype=float)[active]))
             if assisted and "alpha" in log and active.any()
