@@ -139,3 +139,14 @@ def test_the_study_api_is_served_from_the_package_root() -> None:
     assert lfdassist.StudyConfig is StudyConfig and lfdassist.run_study is run_study
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         lfdassist.nothing  # noqa: B018
+
+
+def test_overwrite_deletes_nothing_outside_a_study_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mine = tmp_path / "figures" / "holiday.png"
+    mine.parent.mkdir()
+    mine.write_bytes(b"not a study figure")
+    assert main(["study", *SMALL, "--overwrite", "--out", str(tmp_path)]) == 2
+    assert "not a study folder" in capsys.readouterr().err
+    assert mine.read_bytes() == b"not a study figure"

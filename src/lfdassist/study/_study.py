@@ -128,7 +128,13 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
     settings = _settings(config)
     saved_path = out / "study.json"
     if overwrite:
-        for name in (*_OUTPUTS, *_OUTPUTS_TEXT):
+        found = [n for n in (*_OUTPUTS, *_OUTPUTS_TEXT) if (out / n).exists()]
+        if found and not saved_path.exists():
+            raise InvalidInputError(
+                f"{out}: --overwrite refused, the folder holds {', '.join(found)} but no "
+                "study.json, so it is not a study folder; choose another --out"
+            )
+        for name in found:
             path = out / name
             if path.is_dir():
                 shutil.rmtree(path)
