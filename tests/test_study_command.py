@@ -67,6 +67,10 @@ def test_resume_runs_nothing_twice_and_refuses_other_settings(
     pd.testing.assert_frame_equal(pd.read_parquet(small_study / "trials.parquet"), before)
     assert main([*args, "--resume", "--seed", "3"]) == 2
     assert "seed" in capsys.readouterr().err
+    # A refused run without --resume leaves the saved settings alone.
+    assert main([*args, "--seed", "3"]) == 2
+    assert main([*args, "--resume", "--seed", "3"]) == 2
+    assert json.loads((small_study / "study.json").read_text())["seed"] == 0
 
 
 def test_a_stopped_study_resumes_to_the_same_numbers(small_study: Path, tmp_path: Path) -> None:

@@ -140,9 +140,14 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
                 shutil.rmtree(path)
             elif path.exists():
                 path.unlink()
+    elif completed_keys(out) and not resume:
+        raise InvalidInputError(
+            f"{out}: holds {len(completed_keys(out))} finished trials of an earlier study; "
+            "use --resume to continue it, --overwrite to replace it, or another --out"
+        )
     elif saved_path.exists() and completed_keys(out):
         saved = json.loads(saved_path.read_text(encoding="utf-8"))
-        if resume and saved != json.loads(json.dumps(settings)):
+        if saved != json.loads(json.dumps(settings)):
             changed = sorted(k for k in settings if saved.get(k) != settings[k])
             raise InvalidInputError(
                 f"{out}: --resume with other settings than the study there "
