@@ -24,14 +24,7 @@ from lfdassist.dmp import BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
 from lfdassist.dmp._basis import LOGIT_FLOOR
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
-from lfdassist.spatial import (
-    DEFAULT_RHO,
-    Pose,
-    pose_distances,
-    quat_conjugate,
-    quat_log,
-    quat_multiply,
-)
+from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances, pose_velocity
 
 __all__ = ["BlendAxes", "CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
 
@@ -348,11 +341,10 @@ class DMPController:
         previous, self._previous = self._previous, pose
         if previous is None:
             return
-        twist = np.zeros(self._size)
-        twist[: self._dim] = (pose.position - previous.position) / dt
         if self._needs_orientation:
-            delta = quat_multiply(pose.quaternion, quat_conjugate(previous.quaternion))
-            twist[self._dim :] = 2.0 * quat_log(delta) / dt
+            twist = pose_velocity(previous, pose, dt)
+        else:
+            twist = (pose.position - previous.position) / dt
         if np.all(np.isfinite(twist)):
             self._velocity[:] = twist
 

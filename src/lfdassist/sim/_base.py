@@ -25,8 +25,8 @@ from lfdassist._validation import finite_array
 from lfdassist.assist import Goal
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim._gripper import Gripper
-from lfdassist.spatial import Pose, quat_conjugate, quat_log, quat_multiply
-from lfdassist.spatial._quaternion import _F64, _conj, _log, _mul
+from lfdassist.spatial import Pose, pose_velocity
+from lfdassist.spatial._quaternion import _F64
 from lfdassist.tasks import (
     GraspEvent,
     LiquidState,
@@ -180,31 +180,6 @@ def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.nd
     if not np.isfinite(g) or abs(g) > 1.0 + 1e-9:
         raise InvalidInputError(f"gripper command: expected a number in [-1, 1], got {gripper}")
     return v, float(np.clip(g, -1.0, 1.0))
-
-
-def pose_velocity(before: Pose, after: Pose, dt: float) -> np.ndarray:
-    """Average twist that moves ``before`` to ``after`` in ``dt`` s, shape (6,)."""
-    if (
-        before.orientation is not None
-        and after.orientation is not None
-        and type(dt) is float
-        and dt != 0.0
-    ):
-        # One pose pair: the formula below in floats, same operations in the same order.
-        wx, wy, wz = _log(_mul(after.orientation.tolist(), _conj(before.orientation.tolist())))
-        (ax, ay, az), (bx, by, bz) = after.position.tolist(), before.position.tolist()
-        return np.array(
-            [
-                (ax - bx) / dt,
-                (ay - by) / dt,
-                (az - bz) / dt,
-                2.0 * wx / dt,
-                2.0 * wy / dt,
-                2.0 * wz / dt,
-            ]
-        )
-    delta = quat_multiply(after.quaternion, quat_conjugate(before.quaternion))
-    return np.concatenate([(after.position - before.position) / dt, 2.0 * quat_log(delta) / dt])
 
 
 class TaskWorld(abc.ABC):

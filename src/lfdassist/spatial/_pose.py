@@ -15,16 +15,18 @@ from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
     _conj,
     _exp,
+    _log,
     _mul,
     _rotate,
     normalize_quaternion,
     quat_conjugate,
     quat_exp,
+    quat_log,
     quat_multiply,
     quat_rotate,
 )
 
-__all__ = ["Pose", "integrate_twist"]
+__all__ = ["Pose", "integrate_twist", "pose_velocity"]
 
 
 def _as_vector(value: npt.ArrayLike) -> np.ndarray | None:
@@ -250,3 +252,43 @@ def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
     if pose.orientation is None:
         return Pose(position)
     return Pose(position, quat_multiply(quat_exp(0.5 * dt * v[3:6]), pose.orientation))
+
+
+def pose_velocity(before: Pose, after: Pose, dt: float) -> np.ndarray:
+    """Average twist that moves ``before`` to ``after`` in ``dt`` s.
+
+    The inverse of :func:`integrate_twist` for poses with orientation.
+
+    Parameters
+    ----------
+    before, after : Pose
+        Poses with orientation.
+    dt : float
+        Time between them, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        ``(vx, vy, vz, wx, wy, wz)`` in m/s and rad/s, base frame.
+    """
+    if (
+        before.orientation is not None
+        and after.orientation is not None
+        and type(dt) is float
+        and dt != 0.0
+    ):
+        # One pose pair: the formula below in floats, same operations in the same order.
+        wx, wy, wz = _log(_mul(after.orientation.tolist(), _conj(before.orientation.tolist())))
+        (ax, ay, az), (bx, by, bz) = after.position.tolist(), before.position.tolist()
+        return np.array(
+            [
+                (ax - bx) / dt,
+                (ay - by) / dt,
+                (az - bz) / dt,
+                2.0 * wx / dt,
+                2.0 * wy / dt,
+                2.0 * wz / dt,
+            ]
+        )
+    delta = quat_multiply(after.quaternion, quat_conjugate(before.quaternion))
+    return np.concatenate([(after.position - before.position) / dt, 2.0 * quat_log(delta) / dt])
