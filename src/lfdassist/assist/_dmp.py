@@ -160,6 +160,7 @@ class DMPController:
         self._velocity = np.zeros((0, skill.dmp.velocity_size))
         self._assistive = np.zeros((0, skill.dmp.velocity_size))
         self._phases = np.zeros(0)
+        self._distances = np.zeros(0)
         self._phase = PhaseEstimator(
             skill.duration, skill.dmp.position.gains.alpha_x, self.config.pause_limit
         )
@@ -298,7 +299,10 @@ class DMPController:
         handover = False
         if active:
             self._assist(pose, dt)
-            handover = config.handover_at_goal and self._near(pose, self._top)
+            # The step just measured every goal's pose distance from this pose.
+            handover = config.handover_at_goal and bool(
+                self._distances[self._top] < config.goal_tolerance
+            )
         if active and not handover:
             belief = np.empty(len(self._goals))
             self._top = self._predictor._observe(
@@ -358,6 +362,7 @@ class DMPController:
         q = pose.orientation if self._goal_q is not None else None
         self._phases = np.empty(len(self._goals))
         self._assistive = np.empty_like(self._velocity)
+        self._distances = np.empty(len(self._goals))
         self._kernel.step(
             pose.position,
             _NO_ORIENTATION if q is None else q,
@@ -369,15 +374,12 @@ class DMPController:
             self._scale_vector,
             self._phases,
             self._assistive,
+            self._distances,
         )
 
     def at_goal(self, pose: Pose) -> bool:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""
-        return self._near(pose, int(np.argmax(self._predictor.probabilities)))
-
-    def _near(self, pose: Pose, goal: int) -> bool:
-        """Whether ``pose`` is within ``goal_tolerance`` of goal ``goal``'s pose."""
-        target = self._targets[goal]
+        target = self._targets[int(np.argmax(self._predictor.probabilities))]
         d = pose_distances(
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )
@@ -454,8 +456,9 @@ class _StepKernel:
         scale: np.ndarray,
         phases: np.ndarray,
         assistive: np.ndarray,
+        distances: np.ndarray,
     ) -> None:
-        """Update every goal's twist in ``velocity``, fill ``phases`` and ``assistive``."""
+        """Update each goal's twist in ``velocity``; fill phases, assistive, distances."""
         duration, alpha_x = self._constants
         a_p, b_p, a_q, b_q = self._maps
         (c_p, w_p, weights_p, gains_p), (c_q, w_q, weights_q, gains_q) = self._parts
@@ -464,5 +467,5 @@ class _StepKernel:
             start_distance, self._goal_p, self._goal_q, a_p, b_p, a_q, b_q,
             c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q, self._shared_basis,
             LOGIT_FLOOR,
-            scale, phases, assistive,
+            scale, phases, assistive, distances,
         )  # fmt: skip

@@ -403,6 +403,7 @@ def step_goals(
     scale: np.ndarray,
     phases: np.ndarray,
     assistive: np.ndarray,
+    distances: np.ndarray,
 ) -> None:
     """Estimate every goal's phase and step its DMP one period from the robot's pose.
 
@@ -447,6 +448,9 @@ def step_goals(
         Filled with each goal's phase.
     assistive : numpy.ndarray, shape (n, m)
         Filled with ``velocity / scale``, command space.
+    distances : numpy.ndarray, shape (n,)
+        Filled with the pose distance ``d(y_s, g)`` to each goal, m (rotation weighted
+        by ``rho``).
     """
     n, d = goal_p.shape
     oriented = orientation.size == 4
@@ -465,6 +469,7 @@ def step_goals(
             angle = rho * _quat_angle(orientation, goal_q[g])
             d2 = d2 + angle * angle
         distance = math.sqrt(d2)
+        distances[g] = distance
         d0 = start_distance[g]
         if d0 > _PHASE_EPS:
             ratio = distance / max(d0, _PHASE_EPS)
