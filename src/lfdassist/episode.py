@@ -25,7 +25,7 @@ from lfdassist.joystick import JoystickMode, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
 from lfdassist.spatial import Pose
 from lfdassist.spatial._quaternion import _F64
-from lfdassist.tasks import SceneLayout, TaskConfig
+from lfdassist.tasks import SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
 __all__ = ["GOAL_NAMES", "LOG_COLUMNS", "Episode", "Operator", "run_episode"]
@@ -89,7 +89,6 @@ def run_episode(
     scale: CommandScale | None = None,
     replan_after: float = 1.5,
     goal_names: Mapping[str, str] | None = None,
-    pour_target: float = TaskConfig().pour_target,
 ) -> Episode:
     """Run the three subtasks until success or ``max_time``.
 
@@ -110,9 +109,6 @@ def run_episode(
         grasp, say) starts the subtask again after this long, s.
     goal_names : mapping, optional
         Goal the operator goes for per subtask; default the world's intended goal.
-    pour_target : float, optional
-        The world's pour target (share of the liquid that must reach the bowl); the run
-        ends as failed once the bowl and the bottle together hold less.
 
     Returns
     -------
@@ -143,9 +139,7 @@ def run_episode(
         c.reset(o.candidates, o.ee_pose)
         return c
 
-    needed = pour_target * layout.bottle.liquid - 1e-9
-    lost = False
-    while not obs.success and obs.t < max_time and not lost:
+    while not obs.success and obs.t < max_time and not obs.lost:
         if obs.subtask.index != subtask:
             subtask = obs.subtask.index
             starts.append(obs.t)
@@ -179,12 +173,10 @@ def run_episode(
             )
         )
         obs = world.step(scale.to_twist(out.executed), reading.gripper)
-        liquid = obs.liquid
-        lost = obs.subtask.name == "pour" and liquid.in_bowl + liquid.in_bottle < needed
     # One list per column, as the DataFrame is built from (the same values, transposed).
     columns = [list(c) for c in zip(*records, strict=True)] if records else None
     rows = {k: [] if columns is None else columns[i] for i, k in enumerate(LOG_COLUMNS)}
-    outcome = "success" if obs.success else ("liquid lost" if lost else "timeout")
+    outcome = "success" if obs.success else ("liquid lost" if obs.lost else "timeout")
     return Episode(pd.DataFrame(rows), obs, starts, outcome)
 
 

@@ -79,6 +79,9 @@ class Observation:
         Liquid in the bottle, poured, in the bowl, in the cup and spilled, ml.
     stream : StreamLanding or None
         The stream of this step (mouth, landing point, target), None when not pouring.
+    lost : bool
+        Whether the task can no longer be completed: too little liquid is left for the
+        bowl to reach the pour target (:attr:`lfdassist.tasks.TaskEpisode.lost`).
     """
 
     t: float
@@ -94,6 +97,7 @@ class Observation:
     done: tuple[bool, ...]
     liquid: LiquidState
     stream: StreamLanding | None
+    lost: bool = False
 
     @property
     def success(self) -> bool:
@@ -267,6 +271,7 @@ class TaskWorld(abc.ABC):
             done=tuple(episode.done),
             liquid=episode.liquid,
             stream=episode.stream,
+            lost=episode.lost,
         )
 
     def _candidates(self, subtask: Subtask, objects: dict[str, Pose]) -> tuple[Goal, ...]:

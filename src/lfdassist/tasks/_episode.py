@@ -141,12 +141,27 @@ class TaskEpisode:
         if self._subtask == 0 and self.grasped:
             self._finish()
         elif self._subtask == 1:
-            if self.liquid.in_bowl >= self.config.pour_target * self.layout.bottle.liquid - 1e-9:
+            if self.liquid.in_bowl >= self._pour_needed():
                 self._finish()
         elif self._subtask == 2 and not self.done[2] and not self.grasped:
             home = self.layout.bottle.pose
             if placed_on(bottle_pose, home, self.config.tolerances):
                 self.done[2] = True
+
+    @property
+    def lost(self) -> bool:
+        """Whether the pour can no longer succeed.
+
+        True in the pour subtask once the bowl and the bottle together hold less than
+        ``pour_target`` of the liquid (it went into the cup or on the table).
+        """
+        if self._subtask != 1:
+            return False
+        return self.liquid.in_bowl + self.liquid.in_bottle < self._pour_needed()
+
+    def _pour_needed(self) -> float:
+        """Liquid the bowl must hold to finish the pour, ml (less a rounding margin)."""
+        return self.config.pour_target * self.layout.bottle.liquid - 1e-9
 
     def _finish(self) -> None:
         self.done[self._subtask] = True
