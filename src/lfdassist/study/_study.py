@@ -140,12 +140,12 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
                 shutil.rmtree(path)
             elif path.exists():
                 path.unlink()
-    elif completed_keys(out) and not resume:
+    elif (finished := completed_keys(out)) and not resume:
         raise InvalidInputError(
-            f"{out}: holds {len(completed_keys(out))} finished trials of an earlier study; "
+            f"{out}: holds {len(finished)} finished trials of an earlier study; "
             "use --resume to continue it, --overwrite to replace it, or another --out"
         )
-    elif saved_path.exists() and completed_keys(out):
+    elif saved_path.exists() and finished:
         saved = json.loads(saved_path.read_text(encoding="utf-8"))
         if saved != json.loads(json.dumps(settings)):
             changed = sorted(k for k in settings if saved.get(k) != settings[k])
