@@ -37,6 +37,8 @@ __version__ = "0.1.0"
 
 _LAZY = {"StudyConfig", "StudyOutcome", "run_study"}
 """Names of :mod:`lfdassist.study` served from here on first use (it imports matplotlib)."""
+_LAZY_ENGINE = {"run_compiled_episode"}
+"""Names of :mod:`lfdassist.engine` served from here on first use (it imports numba)."""
 
 
 def __getattr__(name: str) -> object:
@@ -44,6 +46,10 @@ def __getattr__(name: str) -> object:
         from lfdassist import study
 
         return getattr(study, name)
+    if name in _LAZY_ENGINE:
+        from lfdassist import engine
+
+        return getattr(engine, name)
     raise AttributeError(f"module 'lfdassist' has no attribute {name!r}")
 
 
@@ -86,6 +92,7 @@ __all__ = [
     "pose_distance",
     "read_goals",
     "read_trajectory",
+    "run_compiled_episode",
     "run_study",
     "write_goals",
     "write_trajectory",

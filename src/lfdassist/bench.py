@@ -467,11 +467,14 @@ def _world_step(backend: str) -> Callable[[Settings], np.ndarray]:
     return measure
 
 
-def _study_throughput(backend: str) -> Callable[[Settings], np.ndarray]:
+def _study_throughput(backend: str, engine: str = "auto") -> Callable[[Settings], np.ndarray]:
     """Simulated seconds per wall second of whole study trials (DMP method, one core).
 
     Each sample is one trial of the study (a simulated user, the DMP controller with the
-    shipped skills, the whole task, the per-step log), capped at 60 simulated seconds.
+    shipped skills, the whole task, the per-step log and the trial's metrics), capped at
+    60 simulated seconds, after one untimed trial (kernels loaded, skills read). ``engine``
+    as in :func:`lfdassist.study.run_study_trial`: ``auto`` runs kinematic trials in the
+    compiled loop, ``python`` in ``run_episode``.
     """
 
     def measure(settings: Settings) -> np.ndarray:
@@ -479,14 +482,18 @@ def _study_throughput(backend: str) -> Callable[[Settings], np.ndarray]:
         from lfdassist.study._trial import StudyConfig, run_study_trial
 
         config = StudyConfig(backend=backend, max_time=60.0)
-        plan = [s for s in trial_plan(2, 1, ("dmp",), population="demo-like")]
-        runs = max(1, min(len(plan), settings.calls))
+        plan = [s for s in trial_plan(6, 2, ("dmp",), population="demo-like")]
+        run_study_trial(plan[0], config, engine)
+        runs = max(2, min(len(plan) - 1, settings.calls // 20))
         rates = []
-        for spec in plan[:runs]:
+        begin_all = time.perf_counter()
+        for spec in plan[1 : 1 + runs]:
             begin = time.perf_counter()
-            result = run_study_trial(spec, config)
+            result = run_study_trial(spec, config, engine)
             wall = time.perf_counter() - begin
             rates.append(float(result.metrics["time"]) / wall)  # type: ignore[arg-type]
+            if time.perf_counter() - begin_all > 10 * settings.budget and len(rates) >= 2:
+                break
         return np.array(rates)
 
     return measure
@@ -542,9 +549,17 @@ BENCHMARKS: list[Benchmark] = [
     Benchmark(
         "study.throughput.kinematic",
         "sim s/s",
-        "study trials (DMP method, simulated user, shipped skills), kinematic backend",
+        "study trials (DMP method, simulated user, shipped skills), kinematic backend, "
+        "compiled loop",
         _study_throughput("kinematic"),
         target=2000.0,
+        rate=True,
+    ),
+    Benchmark(
+        "study.throughput.kinematic_python",
+        "sim s/s",
+        "the same trials in the Python loop (run_episode), for comparison",
+        _study_throughput("kinematic", "python"),
         rate=True,
     ),
     Benchmark(

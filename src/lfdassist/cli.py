@@ -352,6 +352,13 @@ def study(
         bool, typer.Option(help="Delete an earlier study's outputs in --out first.")
     ] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    engine: Annotated[
+        str,
+        typer.Option(
+            help="auto: kinematic DMP and direct trials in the compiled loop (the same "
+            "trials, faster); python: every trial in the Python loop."
+        ),
+    ] = "auto",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     from lfdassist.study import StudyConfig, default_workers, run_study
@@ -374,6 +381,7 @@ def study(
         resume=resume,
         overwrite=overwrite,
         progress=progress,
+        engine=engine,
     )
     shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
     typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))

@@ -28,7 +28,15 @@ from lfdassist.spatial._quaternion import _F64
 from lfdassist.tasks import SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
-__all__ = ["GOAL_NAMES", "LOG_COLUMNS", "Episode", "Operator", "run_episode"]
+__all__ = [
+    "GOAL_NAMES",
+    "LOG_COLUMNS",
+    "Episode",
+    "Operator",
+    "closure",
+    "plan_subtask",
+    "run_episode",
+]
 
 GOAL_NAMES = ("bottle", "cup", "bowl", "bottle_spot", "free_spot_1", "free_spot_2")
 """Every candidate goal of the task, in the order of the belief columns."""
@@ -74,10 +82,47 @@ class Episode:
     outcome: str = "success"
 
 
-def _closure(obs: Observation) -> float:
+def closure(obs: Observation) -> float:
     """Finger closure as the operator perceives it: 1 holding the bottle, 0 fully open."""
     # numpy.clip of one number, without its overhead.
     return 1.0 if obs.grasped else float(min(max(1.0 - obs.gripper / _OPEN, 0.0), 1.0))
+
+
+def plan_subtask(
+    obs: Observation,
+    layout: SceneLayout,
+    hand_in_bottle: Pose | None,
+    goal_names: Mapping[str, str] | None = None,
+) -> tuple[list[UserTask], Pose | None]:
+    """The operator's plan for the subtask of ``obs``, and the grasp.
+
+    Parameters
+    ----------
+    obs : Observation
+        The world now.
+    layout : SceneLayout
+    hand_in_bottle : Pose or None
+        The grasp (hand pose in the bottle frame) once known; taken from ``obs`` when the
+        bottle is held and it is not known yet.
+    goal_names : mapping, optional
+        Goal the operator goes for per subtask; default the world's intended goal.
+
+    Returns
+    -------
+    plan : list of UserTask
+        The steps of the subtask; a reach with the fingers more than half closed opens
+        them first.
+    hand_in_bottle : Pose or None
+    """
+    if obs.grasped and hand_in_bottle is None:
+        hand_in_bottle = obs.ee_pose.relative_to(obs.objects["bottle"])
+    goal = (goal_names or {}).get(obs.subtask.name, obs.intended)
+    spots = layout.spot_poses()
+    target = spots.get(goal) or next(g.pose for g in obs.candidates if g.name == goal)
+    plan = subtask_plan(obs.subtask.name, goal, target, obs.ee_pose, layout, hand_in_bottle)
+    if not obs.grasped and obs.subtask.name == "reach" and closure(obs) > 0.5:
+        plan.insert(0, UserTask(obs.ee_pose, "open", goal))
+    return plan, hand_in_bottle
 
 
 def run_episode(
@@ -126,14 +171,7 @@ def run_episode(
 
     def begin(o: Observation) -> Controller:
         nonlocal hand_in_bottle
-        if o.grasped and hand_in_bottle is None:
-            hand_in_bottle = o.ee_pose.relative_to(o.objects["bottle"])
-        goal = (goal_names or {}).get(o.subtask.name, o.intended)
-        spots = layout.spot_poses()
-        target = spots.get(goal) or next(g.pose for g in o.candidates if g.name == goal)
-        plan = subtask_plan(o.subtask.name, goal, target, o.ee_pose, layout, hand_in_bottle)
-        if not o.grasped and o.subtask.name == "reach" and _closure(o) > 0.5:
-            plan.insert(0, UserTask(o.ee_pose, "open", goal))
+        plan, hand_in_bottle = plan_subtask(o, layout, hand_in_bottle, goal_names)
         operator.start(plan, o.ee_pose, o.t)
         c = controller_for(o.subtask.name)
         c.reset(o.candidates, o.ee_pose)
@@ -146,12 +184,14 @@ def run_episode(
             controller = begin(obs)
             idle_since = None
         assert controller is not None
-        closure = _closure(obs)
-        action = operator.act(obs.t, obs.ee_pose, closure, joystick.mode, DT)
+        finger = closure(obs)
+        action = operator.act(obs.t, obs.ee_pose, finger, joystick.mode, DT)
         if action.state == "done":
             idle_since = obs.t if idle_since is None else idle_since
             if obs.t - idle_since > replan_after and obs.subtask.name != "pour":
-                begin(obs)
+                # The operator starts the subtask again; the controller goes on.
+                plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
+                operator.start(plan, obs.ee_pose, obs.t)
                 idle_since = None
         else:
             idle_since = None
@@ -162,7 +202,7 @@ def run_episode(
         records.append(
             _record(
                 obs,
-                closure,
+                finger,
                 action,
                 reading.command,
                 reading.gripper,
@@ -207,7 +247,7 @@ def _norm(a: npt.ArrayLike) -> float:
     return float(np.linalg.norm(a))
 
 
-def _record(obs, closure, action, command, gripper_cmd, mode, switched, out, scale) -> list[object]:  # type: ignore[no-untyped-def]
+def _record(obs, finger, action, command, gripper_cmd, mode, switched, out, scale) -> list[object]:  # type: ignore[no-untyped-def]
     """One row of the log, in the order of ``LOG_COLUMNS``."""
     pose = obs.ee_pose
     command_values = _values(command)
@@ -218,7 +258,7 @@ def _record(obs, closure, action, command, gripper_cmd, mode, switched, out, sca
     else:
         twist = _values(scale.to_twist(command))
     values: list[object] = [obs.t, *_values(pose.position), *_values(pose.quaternion), *twist]
-    values += [closure, gripper_cmd, min(1.0, _norm(action.axes))]
+    values += [finger, gripper_cmd, min(1.0, _norm(action.axes))]
     values += [*command_values, *_values(out.assistive), *_values(out.executed)]
     values += [out.alpha, out.goal_name]
     belief = dict.fromkeys(GOAL_NAMES, np.nan)

@@ -19,9 +19,25 @@ kernel calls is defined in this file (none is imported from another module).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _kernel(function: _F) -> _F:
+    """``njit(cache=True)`` without numba's reference counting of array arguments.
+
+    A compiled function that takes arrays takes and gives back a reference to each on
+    every call (two atomic operations an array); in the compiled trial loop
+    (``lfdassist.engine``) that was 40 % of a step. The functions compiled this way never
+    allocate an array, which is all the reference counting is for.
+    """
+    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
+
 
 _PHASE_EPS = 1e-9
 """``_phase._EPS``: distances and times below it count as zero."""
@@ -38,7 +54,7 @@ _SINC_EPS = float(np.finfo(float).eps)
 # the hot loops allocate nothing.
 
 
-@njit(cache=True)
+@_kernel
 def _qmul(p, q):  # type: ignore[no-untyped-def]
     """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
     px, py, pz, pw = p[0], p[1], p[2], p[3]
@@ -51,7 +67,7 @@ def _qmul(p, q):  # type: ignore[no-untyped-def]
     )
 
 
-@njit(cache=True)
+@_kernel
 def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
     """``2 log(goal * conj(q))``, rad (``_orientation.orientation_error``)."""
     r = _qmul(goal, (-q[0], -q[1], -q[2], q[3]))
@@ -62,7 +78,7 @@ def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
     return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
 
 
-@njit(cache=True)
+@_kernel
 def _qexp(v):  # type: ignore[no-untyped-def]
     """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
     theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -73,7 +89,7 @@ def _qexp(v):  # type: ignore[no-untyped-def]
     return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
 
 
-@njit(cache=True)
+@_kernel
 def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
     """Angle between two orientations, rad (``spatial.quat_angle``)."""
     d = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
@@ -83,7 +99,7 @@ def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
 # --- the transformation systems --------------------------------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def _rk4(
     y: float,
     z: float,
@@ -223,7 +239,7 @@ def quaternion_rollout(
 # --- forcing and one step from an arbitrary state -----------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def _features(
     x: float, centers: np.ndarray, widths: np.ndarray, floor: float, out: np.ndarray
 ) -> None:
@@ -244,28 +260,44 @@ def _features(
         out[i] = out[i] * x / total
 
 
-@njit(cache=True)
+@_kernel
 def _forcing(
     phi: np.ndarray,
     weights: np.ndarray,
     matrix: np.ndarray,
     offset: np.ndarray,
+    row: int,
     x: float,
     raw: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """``F = matrix @ (phi @ weights) + offset * x`` into ``out`` (see ``_forcing_map``)."""
+    """``F = matrix[row] @ (phi @ weights) + offset[row] * x`` into ``out`` (``_forcing_map``).
+
+    The maps of every goal or row come whole and are indexed here: a view per call would
+    cost a reference count taken and given back.
+    """
     n, d = weights.shape
-    for j in range(d):
-        acc = 0.0
+    if d == 3:
+        # The three sums side by side: each adds its terms in the same order as below,
+        # and the independent chains overlap instead of waiting on each other.
+        acc0 = acc1 = acc2 = 0.0
         for i in range(n):
-            acc += phi[i] * weights[i, j]
-        raw[j] = acc
+            p = phi[i]
+            acc0 += p * weights[i, 0]
+            acc1 += p * weights[i, 1]
+            acc2 += p * weights[i, 2]
+        raw[0], raw[1], raw[2] = acc0, acc1, acc2
+    else:
+        for j in range(d):
+            acc = 0.0
+            for i in range(n):
+                acc += phi[i] * weights[i, j]
+            raw[j] = acc
     for r in range(d):
         acc = 0.0
         for j in range(d):
-            acc += matrix[r, j] * raw[j]
-        out[r] = acc + offset[r] * x
+            acc += matrix[row, r, j] * raw[j]
+        out[r] = acc + offset[row, r] * x
 
 
 @njit(cache=True)
@@ -312,7 +344,7 @@ def position_steps(
     f = np.empty(d)
     for r in range(n):
         _features(x[r], centers, widths, floor, phi)
-        _forcing(phi, weights, matrix[r], offset[r], x[r], raw, f)
+        _forcing(phi, weights, matrix, offset, r, x[r], raw, f)
         for j in range(d):
             y_new, z_new = _rk4(
                 y[r, j], tau * v[r, j], dt, f[j], f[j], f[j], goal[r, j], tau, alpha_z, beta_z
@@ -361,7 +393,7 @@ def orientation_steps(
     eta = np.empty(3)
     for r in range(q.shape[0]):
         _features(x[r], centers, widths, floor, phi)
-        _forcing(phi, weights, matrix[r], offset[r], x[r], raw, f)
+        _forcing(phi, weights, matrix, offset, r, x[r], raw, f)
         q_out[r] = q[r]
         for i in range(3):
             eta[i] = tau * w[r, i]
@@ -452,12 +484,60 @@ def step_goals(
         Filled with the pose distance ``d(y_s, g)`` to each goal, m (rotation weighted
         by ``rho``).
     """
+    d = goal_p.shape[1]
+    step_goals_into(
+        position, orientation, velocity, elapsed, duration, alpha_x, rho, dt,
+        start_distance, goal_p, goal_q, matrix_p, offset_p, matrix_q, offset_q,
+        centers_p, widths_p, weights_p, gains_p, centers_q, widths_q, weights_q, gains_q,
+        shared_basis, floor, scale, phases, assistive, distances,
+        np.empty(centers_p.size), np.empty(centers_q.size), np.empty(max(d, 3)),
+        np.empty(max(d, 3)),
+    )  # fmt: skip
+
+
+@_kernel
+def step_goals_into(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    velocity: np.ndarray,
+    elapsed: float,
+    duration: float,
+    alpha_x: float,
+    rho: float,
+    dt: float,
+    start_distance: np.ndarray,
+    goal_p: np.ndarray,
+    goal_q: np.ndarray,
+    matrix_p: np.ndarray,
+    offset_p: np.ndarray,
+    matrix_q: np.ndarray,
+    offset_q: np.ndarray,
+    centers_p: np.ndarray,
+    widths_p: np.ndarray,
+    weights_p: np.ndarray,
+    gains_p: np.ndarray,
+    centers_q: np.ndarray,
+    widths_q: np.ndarray,
+    weights_q: np.ndarray,
+    gains_q: np.ndarray,
+    shared_basis: bool,
+    floor: float,
+    scale: np.ndarray,
+    phases: np.ndarray,
+    assistive: np.ndarray,
+    distances: np.ndarray,
+    phi: np.ndarray,
+    phi_q: np.ndarray,
+    raw: np.ndarray,
+    f: np.ndarray,
+) -> None:
+    """:func:`step_goals` with its scratch arrays given (for a caller that steps often).
+
+    ``phi`` and ``phi_q`` hold one value per basis function of each DMP; ``raw`` and
+    ``f`` at least ``max(d, 3)`` values.
+    """
     n, d = goal_p.shape
     oriented = orientation.size == 4
-    phi = np.empty(centers_p.size)
-    phi_q = np.empty(centers_q.size)
-    raw = np.empty(3 if d < 3 else d)
-    f = np.empty(3 if d < 3 else d)
     tau, alpha_z, beta_z = gains_p[0], gains_p[1], gains_p[2]
     tau_q, alpha_q, beta_q = gains_q[0], gains_q[1], gains_q[2]
     for g in range(n):
@@ -466,7 +546,8 @@ def step_goals(
             diff = position[j] - goal_p[g, j]
             d2 += diff * diff
         if oriented:
-            angle = rho * _quat_angle(orientation, goal_q[g])
+            goal = (goal_q[g, 0], goal_q[g, 1], goal_q[g, 2], goal_q[g, 3])
+            angle = rho * _quat_angle(orientation, goal)
             d2 = d2 + angle * angle
         distance = math.sqrt(d2)
         distances[g] = distance
@@ -480,7 +561,7 @@ def step_goals(
         x = math.exp(-alpha_x * progress)
         phases[g] = x
         _features(x, centers_p, widths_p, floor, phi)
-        _forcing(phi, weights_p, matrix_p[g], offset_p[g], x, raw, f)
+        _forcing(phi, weights_p, matrix_p, offset_p, g, x, raw, f)
         finite = True
         for j in range(d):
             _, z = _rk4(
@@ -491,17 +572,19 @@ def step_goals(
             finite = finite and math.isfinite(velocity[g, j])
         if oriented:
             if shared_basis:
-                phi_q[:] = phi
+                for i in range(phi.size):
+                    phi_q[i] = phi[i]
             else:
                 _features(x, centers_q, widths_q, floor, phi_q)
-            _forcing(phi_q, weights_q, matrix_q[g], offset_q[g], x, raw, f)
-            err = _rotation_error(goal_q[g], orientation)
+            _forcing(phi_q, weights_q, matrix_q, offset_q, g, x, raw, f)
+            err = _rotation_error(goal, orientation)
             for i in range(3):
                 eta = tau_q * velocity[g, d + i]
                 eta = eta + dt * ((alpha_q * (beta_q * err[i] - eta) + f[i]) / tau_q)
                 velocity[g, d + i] = eta / tau_q
                 finite = finite and math.isfinite(velocity[g, d + i])
         if not finite:
-            velocity[g, :] = 0.0
+            for i in range(velocity.shape[1]):
+                velocity[g, i] = 0.0
         for i in range(velocity.shape[1]):
             assistive[g, i] = velocity[g, i] / scale[i]

@@ -16,9 +16,25 @@ kernel calls is defined in this file (none is imported from another module).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _kernel(function: _F) -> _F:
+    """``njit(cache=True)`` without numba's reference counting of array arguments.
+
+    A compiled function that takes arrays takes and gives back a reference to each on
+    every call (two atomic operations an array); in the compiled trial loop
+    (``lfdassist.engine``) that was 40 % of a step. The functions compiled this way never
+    allocate an array, which is all the reference counting is for.
+    """
+    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
+
 
 _COSINE_EPS = 1e-9
 """``_dmp_cosine._EPS``: norms below it count as zero."""
@@ -35,7 +51,7 @@ _LOG2 = math.log(2.0)
 # --- log-space beliefs (LogBelief) ----------------------------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def _normalise(log_belief: np.ndarray, floor: float) -> None:
     """Log-sum-exp normalisation in place, with the floor (``LogBelief._normalise``).
 
@@ -54,7 +70,7 @@ def _normalise(log_belief: np.ndarray, floor: float) -> None:
         log_belief[i] = log_belief[i] - shift
 
 
-@njit(cache=True)
+@_kernel
 def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
     """Beliefs into ``out`` (``LogBelief.probabilities``); returns the index of the top one."""
     total = 0.0
@@ -72,7 +88,7 @@ def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
 # --- the DMP-cosine belief (paper eqs. 5-8) --------------------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def cosine_update(
     command: np.ndarray,
     assistive: np.ndarray,
@@ -114,24 +130,21 @@ def cosine_update(
         Index of the top belief (the first one of equal tops).
     """
     m = command.size
-    use = mask.copy()
-    if by_mode and m == 6:
-        for half in range(2):
-            active = False
-            for i in range(3 * half, 3 * half + 3):
-                active = active or command[i] != 0.0
-            for i in range(3 * half, 3 * half + 3):
-                use[i] = active
+    # The components compared: ``mask``, or by mode the halves where the command is
+    # non-zero (decided here per component, without an array to allocate).
+    halves = by_mode and m == 6
+    moving = halves and (command[0] != 0.0 or command[1] != 0.0 or command[2] != 0.0)
+    turning = halves and (command[3] != 0.0 or command[4] != 0.0 or command[5] != 0.0)
     uu = 0.0
     for i in range(m):
-        if use[i]:
+        if (moving if i < 3 else turning) if halves else mask[i]:
             uu += command[i] * command[i]
     nu = math.sqrt(uu)
     for g in range(assistive.shape[0]):
         aa = 0.0
         au = 0.0
         for i in range(m):
-            if use[i]:
+            if (moving if i < 3 else turning) if halves else mask[i]:
                 aa += assistive[g, i] * assistive[g, i]
                 au += assistive[g, i] * command[i]
         na = math.sqrt(aa)

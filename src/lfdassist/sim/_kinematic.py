@@ -111,9 +111,9 @@ class KinematicWorld(TaskWorld):
         bottle = self._layout.bottle
         pose = self._bottle
         heading = quat_rotate(pose.quaternion, np.array([1.0, 0.0, 0.0]))
-        yaw = float(np.arctan2(heading[1], heading[0]))
+        yaw = math.atan2(float(heading[1]), float(heading[0]))
         upright = quat_exp(np.array([0.0, 0.0, 0.5 * yaw]))
-        if bottle_tilt(pose) <= np.arctan2(bottle.radius, bottle.height / 2.0):
+        if bottle_tilt(pose) <= math.atan2(bottle.radius, bottle.height / 2.0):
             self._bottle = Pose([pose.position[0], pose.position[1], 0.0], upright)
         else:
             side = quat_multiply(upright, quat_exp(np.array([0.0, np.pi / 4.0, 0.0])))

@@ -41,7 +41,10 @@ _F64 = np.dtype(np.float64)
 # overhead dominates; for those, plain float arithmetic in the same order as the array
 # formulas gives bit-identical results (elementwise IEEE operations; numpy sums few
 # elements left to right; ``sin``, ``cos`` and ``sqrt`` agree with the math module's).
-# ``arctan2`` does not always agree with ``math.atan2``, so it stays numpy's.
+# ``arctan2`` of one pair is ``math.atan2`` (the C library's, as in the compiled kernels of
+# ``lfdassist.dmp``, ``lfdassist.predict`` and ``lfdassist.engine``); NumPy's vectorised
+# ``arctan2`` of the array formulas differs from it in the last bit for a few % of
+# arguments, so single and batched results agree to an ulp or two, not bit for bit.
 
 
 def _floats(a: object, n: int) -> list[float] | None:
@@ -103,7 +106,7 @@ def _log(q: list[float]) -> list[float]:
     x, y, z, w = q[0] * sign, q[1] * sign, q[2] * sign, q[3] * sign
     vn = math.sqrt(x * x + y * y + z * z)
     if vn > _SMALL:
-        factor = float(np.arctan2(vn, w)) / vn
+        factor = math.atan2(vn, w) / vn
         return [x * factor, y * factor, z * factor]
     return [x, y, z]
 
@@ -250,8 +253,9 @@ def quat_angle(q0: npt.ArrayLike, q1: npt.ArrayLike) -> np.ndarray:
         bl = _floats(q1, 4)
         if bl is not None:
             x, y, z, w = _mul(_conj(al), bl)
-            angle: np.ndarray = 2.0 * np.arctan2(math.sqrt(x * x + y * y + z * z), abs(w))
-            return angle
+            # A NumPy scalar, as the batch formula gives for one pair.
+            angle = 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+            return np.float64(angle)  # type: ignore[return-value]
     d = quat_multiply(quat_conjugate(q0), q1)
     v = d[..., :3]
     return 2.0 * np.arctan2(np.sqrt(np.sum(v * v, axis=-1)), np.abs(d[..., 3]))

@@ -7,9 +7,16 @@ from lfdassist.study._report import PAPER_TABLE_I, hypotheses, summary_table, wr
 from lfdassist.study._runner import TrialResult, completed_keys, run_trials
 from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
 from lfdassist.study._study import StudyOutcome, check_config, run_study, study_plan
-from lfdassist.study._trial import StudyConfig, default_workers, run_study_trial
+from lfdassist.study._trial import (
+    ENGINES,
+    StudyConfig,
+    compiled_methods,
+    default_workers,
+    run_study_trial,
+)
 
 __all__ = [
+    "ENGINES",
     "PAPER_TABLE_I",
     "BlockMode",
     "FriedmanResult",
@@ -23,6 +30,7 @@ __all__ = [
     "block_matrix",
     "box_plot",
     "check_config",
+    "compiled_methods",
     "completed_keys",
     "default_workers",
     "friedman_conover",

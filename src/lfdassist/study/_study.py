@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from lfdassist.assist import CONTROLLERS, make_controller
+from lfdassist.engine import warm_up
 from lfdassist.errors import InvalidInputError
 from lfdassist.io import read_table, write_table, write_text_atomic
 from lfdassist.sim import BACKENDS
@@ -31,7 +32,7 @@ from lfdassist.study._protocol import TrialSpec, trial_plan
 from lfdassist.study._report import summary_table, write_report
 from lfdassist.study._runner import completed_keys, run_trials
 from lfdassist.study._stats import FriedmanResult
-from lfdassist.study._trial import StudyConfig, load_skills, run_study_trial
+from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
 from lfdassist.users import POPULATIONS
 
 __all__ = ["StudyOutcome", "check_config", "run_study", "study_plan"]
@@ -195,6 +196,7 @@ def run_study(
     resume: bool = False,
     overwrite: bool = False,
     progress: bool = True,
+    engine: str = "auto",
 ) -> StudyOutcome:
     """Run the study of ``config`` into ``out`` and write its report.
 
@@ -212,6 +214,10 @@ def run_study(
         Delete the outputs of an earlier study in ``out`` first.
     progress : bool, optional
         Show a progress bar over the trials.
+    engine : {"auto", "python"}, optional
+        Where the trials run (:data:`lfdassist.study.ENGINES`): ``auto`` runs the
+        kinematic trials of the DMP and direct methods in the compiled loop of
+        :mod:`lfdassist.engine`, the same trials bit for bit, some 30 times faster.
 
     Returns
     -------
@@ -220,10 +226,15 @@ def run_study(
     check_config(config)
     if workers < 1:
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
+    compiled = compiled_methods(config, engine)
     folder = Path(out)
     _prepare(folder, config, resume, overwrite)
     plan = study_plan(config)
-    run_one = functools.partial(run_study_trial, config=config)
+    if compiled:
+        # Load (or, the first time, compile) the loop here, once: the workers are forked
+        # from this process and find it ready.
+        warm_up()
+    run_one = functools.partial(run_study_trial, config=config, engine=engine)
     ran = run_trials(plan, run_one, folder, workers, resume, progress)
     trials = _trials_table(folder, plan)
     write_table(trials, folder / "trials.parquet")

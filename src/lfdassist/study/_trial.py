@@ -5,13 +5,14 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from lfdassist.assist import make_controller
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
+from lfdassist.errors import InvalidInputError
 from lfdassist.sim import DT, make_world
 from lfdassist.skills import shipped_skills
 from lfdassist.study._metrics import trial_metrics
@@ -20,7 +21,19 @@ from lfdassist.study._runner import TrialResult
 from lfdassist.tasks import paper_layout
 from lfdassist.users import SimulatedUser, population
 
-__all__ = ["StudyConfig", "default_workers", "load_skills", "run_study_trial"]
+__all__ = [
+    "ENGINES",
+    "StudyConfig",
+    "compiled_methods",
+    "default_workers",
+    "load_skills",
+    "run_study_trial",
+]
+
+ENGINES = ("auto", "python")
+"""How trials run: ``auto``, in the compiled loop (:mod:`lfdassist.engine`) where it runs
+the method on the backend and in Python otherwise; ``python``, always in
+:func:`lfdassist.episode.run_episode`. Both give the same trials bit for bit."""
 
 
 @dataclass(frozen=True)
@@ -72,18 +85,38 @@ def _skills(folder: str | None) -> dict[str, Skill]:
     return shipped_skills(folder)
 
 
-def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
+def compiled_methods(config: StudyConfig, engine: str = "auto") -> set[str]:
+    """The methods of ``config`` whose trials run in the compiled loop under ``engine``."""
+    from lfdassist.engine import compiled_kind
+
+    if engine not in ENGINES:
+        raise InvalidInputError(f"--engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "python" or config.backend != "kinematic":
+        return set()
+    skills = load_skills(config.skills)
+    return {
+        m
+        for m in config.methods
+        if compiled_kind(make_controller(m, skills["reach"], config.params.get(m), config.scale))
+        is not None
+    }
+
+
+def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") -> TrialResult:
     """Run one trial: the spec's user does the whole task with the spec's method.
 
     Parameters
     ----------
     spec : TrialSpec
     config : StudyConfig
+    engine : {"auto", "python"}, optional
+        Where the trial runs (:data:`ENGINES`); the result is the same.
 
     Returns
     -------
     TrialResult
     """
+    from lfdassist.engine import run_compiled_episode
     from lfdassist.episode import run_episode  # it imports the study's log columns
 
     skills = load_skills(config.skills)
@@ -98,7 +131,9 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
             spec.method, skills[subtask], config.params.get(spec.method), config.scale
         )
 
-    episode = run_episode(world, layout, user, controller_for, config.max_time, config.scale)
+    compiled = _runs_compiled(spec.method, config, engine)
+    run = run_compiled_episode if compiled else run_episode
+    episode = run(world, layout, user, controller_for, config.max_time, config.scale)  # type: ignore[arg-type]
     final = episode.final
     metrics = trial_metrics(
         episode.log,
@@ -111,6 +146,26 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig) -> TrialResult:
         outcome=episode.outcome,
     )
     return TrialResult(spec, dict(metrics.as_dict()), episode.log)
+
+
+_COMPILED: dict[tuple[object, ...], bool] = {}
+
+
+def _runs_compiled(method: str, config: StudyConfig, engine: str) -> bool:
+    """Whether ``method``'s trials run compiled (:func:`compiled_methods`), remembered."""
+    params = config.params.get(method) or {}
+    key = (
+        method,
+        repr(sorted(params.items())),
+        config.backend,
+        config.skills,
+        config.scale,
+        engine,
+    )
+    if key not in _COMPILED:
+        one = replace(config, methods=(method,), params={method: params} if params else {})
+        _COMPILED[key] = method in compiled_methods(one, engine)
+    return _COMPILED[key]
 
 
 def default_workers() -> int:

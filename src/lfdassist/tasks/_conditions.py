@@ -89,7 +89,7 @@ def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances)
     # What numpy.linalg.norm computes for a vector: the root of its dot product.
     radial = math.sqrt(off_axis.dot(off_axis))
     closing = frame_axis(ee.quaternion, 0)
-    off_plane = float(np.arcsin(clip_float(abs(float(closing @ axis)), 0.0, 1.0)))
+    off_plane = math.asin(clip_float(abs(float(closing @ axis)), 0.0, 1.0))
     return (
         radial <= tol.grasp_radial
         and tol.grasp_low * bottle.height <= along <= tol.grasp_high * bottle.height

@@ -36,7 +36,7 @@ def bottle_tilt(pose: Pose) -> float:
     """Angle between the bottle's axis (its frame's z) and the vertical, rad in [0, pi]."""
     x, y, _, _ = _xyzw(pose.quaternion)
     # The z component of frame_axis(q, 2), the same products in the same order.
-    return float(np.arccos(clip_float(1 - 2 * (x * x + y * y), -1.0, 1.0)))
+    return math.acos(clip_float(1 - 2 * (x * x + y * y), -1.0, 1.0))
 
 
 def _xyzw(q: np.ndarray) -> list[float]:

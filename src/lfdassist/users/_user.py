@@ -172,7 +172,7 @@ class SimulatedUser:
         angle_off = angle > angle_tolerance
         if task.upright_axis is not None and pose.orientation is not None:
             axis = quat_rotate(pose.orientation, task.upright_axis)
-            if float(np.arccos(clip_float(float(axis[2]), -1.0, 1.0))) > angle_tolerance:
+            if math.acos(clip_float(float(axis[2]), -1.0, 1.0)) > angle_tolerance:
                 return JoystickMode.ROTATION
         if (
             current == JoystickMode.ROTATION

@@ -1,0 +1,243 @@
+"""The compiled loop (lfdassist.engine) against the Python loop it stands for.
+
+Every comparison is exact: the compiled loop must give the same log, bit for bit, the same
+final world and draw the same random numbers as ``run_episode``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import lfdassist.engine._episode as compiled_episode
+from lfdassist.assist import make_controller
+from lfdassist.command import CommandScale
+from lfdassist.engine import _kernels as k
+from lfdassist.engine import compiled_kind, run_compiled_episode
+from lfdassist.episode import Episode, run_episode
+from lfdassist.errors import InvalidInputError
+from lfdassist.sim import make_world
+from lfdassist.study import StudyConfig
+from lfdassist.study._protocol import trial_plan
+from lfdassist.study._trial import compiled_methods, load_skills, run_study_trial
+from lfdassist.tasks import paper_layout
+from lfdassist.users import SimulatedUser, population
+
+SCALE = CommandScale()
+
+
+def _trial(
+    method: str,
+    pop: str,
+    user: int,
+    seed: int,
+    compiled: bool,
+    max_time: float = 180.0,
+    params: dict[str, object] | None = None,
+) -> tuple[Episode, SimulatedUser]:
+    skills = load_skills(None)
+    person = SimulatedUser(population(pop, 6, seed=0)[user], seed=seed)
+    layout = paper_layout()
+    world = make_world("kinematic", layout)
+    world.reset(layout)
+
+    def controller_for(subtask: str):  # type: ignore[no-untyped-def]
+        return make_controller(method, skills[subtask], params, SCALE)
+
+    run = run_compiled_episode if compiled else run_episode
+    return run(world, layout, person, controller_for, max_time, SCALE), person  # type: ignore[arg-type]
+
+
+def _same_episode(a: Episode, b: Episode) -> None:
+    pd.testing.assert_frame_equal(a.log, b.log, check_exact=True)
+    assert a.subtask_starts == b.subtask_starts
+    assert a.outcome == b.outcome
+    fa, fb = a.final, b.final
+    assert (fa.t, fa.gripper, fa.grasped, fa.done, fa.lost) == (
+        fb.t,
+        fb.gripper,
+        fb.grasped,
+        fb.done,
+        fb.lost,
+    )
+    assert fa.subtask == fb.subtask and fa.liquid == fb.liquid
+    for name in ("bottle", "cup", "bowl"):
+        assert np.array_equal(fa.objects[name].as_array(), fb.objects[name].as_array())
+    assert np.array_equal(fa.ee_pose.as_array(), fb.ee_pose.as_array())
+    assert np.array_equal(fa.ee_velocity, fb.ee_velocity)
+    assert [g.name for g in fa.candidates] == [g.name for g in fb.candidates]
+    assert (fa.stream is None) == (fb.stream is None)
+    if fa.stream is not None and fb.stream is not None:
+        assert fa.stream.target == fb.stream.target
+        assert np.array_equal(fa.stream.point, fb.stream.point)
+
+
+@pytest.mark.parametrize(
+    ("method", "pop", "user", "seed"),
+    [
+        ("dmp", "demo-like", 0, 11),  # lifting users
+        ("dmp", "direct", 1, 12),  # straight paths
+        ("dmp", "axis", 2, 13),  # one axis at a time
+        ("direct", "demo-like", 3, 14),
+        ("direct", "axis", 0, 15),
+    ],
+)
+def test_whole_trials_are_the_python_loops_bit_for_bit(
+    method: str, pop: str, user: int, seed: int
+) -> None:
+    python, person_a = _trial(method, pop, user, seed, compiled=False)
+    fast, person_b = _trial(method, pop, user, seed, compiled=True)
+    # Long enough to see every subtask (and both ends of a trial) in some of them.
+    assert len(python.log) > 1000
+    _same_episode(python, fast)
+    # The same random numbers were drawn, in the same number.
+    assert person_a._rng.bit_generator.state == person_b._rng.bit_generator.state
+
+
+def test_the_trials_cover_every_subtask_and_outcome() -> None:
+    """The trials above are not all alike: they reach every subtask, and end differently."""
+    outcomes: set[str] = set()
+    subtasks: set[int] = set()
+    states: set[str] = set()
+    switches = 0
+    for method, pop, user, seed in [
+        ("dmp", "demo-like", 0, 11),
+        ("dmp", "direct", 1, 12),
+        ("dmp", "axis", 2, 13),
+        ("direct", "demo-like", 3, 14),
+        ("direct", "axis", 0, 15),
+    ]:
+        episode, _ = _trial(method, pop, user, seed, compiled=True)
+        outcomes.add(episode.outcome)
+        subtasks |= set(episode.log["subtask"].unique().tolist())
+        states |= set(episode.log["state"])
+        switches += int(episode.log["switched"].sum())
+    assert subtasks == {0, 1, 2}
+    assert states == {"moving", "switching", "pausing", "gripping", "done"}
+    assert switches > 20
+    assert "success" in outcomes
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"velocity_state": "robot"},
+        {"blend_axes": "active"},
+        {"handover_at_goal": False},
+        {"keep_belief_on_pause": False},
+        {"restart_on_pause": False},
+        {"belief_floor": None},
+        {"blend": "literal", "compare": "full"},
+        {"p_min": 0.1, "p_max": 0.5, "pause_limit": 0.5, "goal_tolerance": 0.05},
+    ],
+)
+def test_every_dmp_option_runs_compiled_the_same(params: dict[str, object]) -> None:
+    python, _ = _trial("dmp", "demo-like", 1, 21, compiled=False, max_time=45.0, params=params)
+    fast, _ = _trial("dmp", "demo-like", 1, 21, compiled=True, max_time=45.0, params=params)
+    _same_episode(python, fast)
+
+
+def test_the_blas_fallback_gives_the_same_trial(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where BLAS's dot is not the fused chain, the loop calls BLAS: the same numbers."""
+    monkeypatch.setattr(compiled_episode, "_dot_mode", lambda: 0.0)
+    python, _ = _trial("dmp", "axis", 4, 31, compiled=False, max_time=30.0)
+    fast, _ = _trial("dmp", "axis", 4, 31, compiled=True, max_time=30.0)
+    _same_episode(python, fast)
+
+
+def test_dot_mode_is_what_numpy_computes() -> None:
+    rng = np.random.default_rng(5)
+    a, b = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
+    fused = np.empty(500)
+    k.probe_dot(a, b, fused)
+    same = all(float(x.dot(y)) == f for x, y, f in zip(a, b, fused, strict=True))
+    assert compiled_episode._dot_mode() == (1.0 if same else 0.0)
+
+
+def test_only_what_the_loop_runs_is_accepted() -> None:
+    skills = load_skills(None)
+    reach = skills["reach"]
+    assert compiled_kind(make_controller("dmp", reach)) == k.KIND_DMP
+    assert compiled_kind(make_controller("direct", reach)) == k.KIND_DIRECT
+    assert compiled_kind(make_controller("hindsight", reach)) is None
+    assert compiled_kind(make_controller("distance", reach)) is None
+    assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) is None
+
+    layout = paper_layout()
+    user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0)
+
+    def hindsight(subtask: str):  # type: ignore[no-untyped-def]
+        return make_controller("hindsight", skills[subtask])
+
+    world = make_world("kinematic", layout)
+    with pytest.raises(InvalidInputError, match="HindsightController is not supported"):
+        run_compiled_episode(world, layout, user, hindsight, 5.0)
+    with pytest.raises(InvalidInputError, match="KinematicWorld"):
+        run_compiled_episode(make_world("mujoco", layout), layout, user, hindsight, 5.0)
+    moved = make_world("kinematic", layout)
+    moved.step(np.zeros(6), 0.0)
+    with pytest.raises(InvalidInputError, match="freshly reset"):
+        run_compiled_episode(moved, layout, user, hindsight, 5.0)
+    with pytest.raises(InvalidInputError, match="layout must be the world's"):
+        run_compiled_episode(make_world("kinematic"), paper_layout(), user, hindsight, 5.0)
+
+
+def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
+    """NaN never reaches the arm: the world step refuses it and leaves the state as it was."""
+    world = make_world("kinematic", paper_layout())
+    loop = compiled_episode._Loop(
+        world,
+        SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0),
+        lambda s: make_controller("direct"),
+        10.0,
+        SCALE,
+        1.5,
+        None,
+    )
+    before = loop.F.copy()
+    twist = np.array([0.0, np.nan, 0.0, 0.0, 0.0, 0.0])
+    k.world_step(loop.F, loop.I, loop.W, loop.boxes, twist, 0.0, loop.S)
+    assert loop.I[k.ERROR] == k.ERR_TWIST
+    assert np.array_equal(loop.F, before)
+    assert "not finite" in compiled_episode._ERRORS[k.ERR_TWIST]
+
+
+def test_study_trials_run_compiled_where_they_can_and_agree() -> None:
+    config = StudyConfig(users=2, trials=1, max_time=40.0)
+    assert compiled_methods(config) == {"dmp", "direct"}
+    assert compiled_methods(config, "python") == set()
+    assert compiled_methods(StudyConfig(backend="mujoco")) == set()
+    with pytest.raises(InvalidInputError, match="--engine"):
+        compiled_methods(config, "fast")
+    for spec in trial_plan(2, 1, ("dmp", "direct", "hindsight"), population="axis")[:3]:
+        fast = run_study_trial(spec, config, "auto")
+        python = run_study_trial(spec, config, "python")
+        assert fast.metrics.keys() == python.metrics.keys()
+        for name, value in fast.metrics.items():
+            other = python.metrics[name]
+            assert value == other or (value != value and other != other), name
+        pd.testing.assert_frame_equal(fast.log, python.log, check_exact=True)
+
+
+def test_one_compiled_loop_serves_every_method() -> None:
+    """Direct and DMP trials pass the loop arrays of the same types: it compiles once."""
+    _trial("direct", "demo-like", 0, 1, compiled=True, max_time=2.0)
+    _trial("dmp", "demo-like", 0, 1, compiled=True, max_time=2.0)
+    assert len(k.advance.signatures) == 1
+
+
+def test_the_kernels_the_loop_calls_are_the_ones_it_was_cached_with() -> None:
+    """numba's cache of engine/_kernels.py does not notice a change of the files it calls.
+
+    When this fails, update ``DEPENDENCIES`` in ``lfdassist/engine/_kernels.py`` with the
+    hashes below: changing that file refreshes the compiled loop.
+    """
+    root = Path(k.__file__).resolve().parents[1]
+    now = {
+        name: hashlib.sha256((root / name).read_bytes()).hexdigest()[:16] for name in k.DEPENDENCIES
+    }
+    assert now == k.DEPENDENCIES
