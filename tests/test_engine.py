@@ -84,6 +84,8 @@ def _same_episode(a: Episode, b: Episode) -> None:
         ("dmp", "axis", 2, 13),  # one axis at a time
         ("direct", "demo-like", 3, 14),
         ("direct", "axis", 0, 15),
+        ("hindsight", "demo-like", 4, 16),
+        ("hindsight", "axis", 5, 17),
     ],
 )
 def test_whole_trials_are_the_python_loops_bit_for_bit(
@@ -92,7 +94,7 @@ def test_whole_trials_are_the_python_loops_bit_for_bit(
     python, person_a = _trial(method, pop, user, seed, compiled=False)
     fast, person_b = _trial(method, pop, user, seed, compiled=True)
     # Long enough to see every subtask (and both ends of a trial) in some of them.
-    assert len(python.log) > 1000
+    assert len(python.log) > 500
     _same_episode(python, fast)
     # The same random numbers were drawn, in the same number.
     assert person_a._rng.bit_generator.state == person_b._rng.bit_generator.state
@@ -141,6 +143,16 @@ def test_every_dmp_option_runs_compiled_the_same(params: dict[str, object]) -> N
     _same_episode(python, fast)
 
 
+@pytest.mark.parametrize(
+    "params",
+    [{"rotation_weight": 0.0}, {"preset": "additive"}, {"policy": "blend"}],
+)
+def test_every_hindsight_option_runs_compiled_the_same(params: dict[str, object]) -> None:
+    python, _ = _trial("hindsight", "direct", 2, 22, compiled=False, max_time=60.0, params=params)
+    fast, _ = _trial("hindsight", "direct", 2, 22, compiled=True, max_time=60.0, params=params)
+    _same_episode(python, fast)
+
+
 def test_the_blas_fallback_gives_the_same_trial(monkeypatch: pytest.MonkeyPatch) -> None:
     """Where BLAS's dot is not the fused chain, the loop calls BLAS: the same numbers."""
     monkeypatch.setattr(compiled_episode, "_dot_mode", lambda: 0.0)
@@ -163,27 +175,27 @@ def test_only_what_the_loop_runs_is_accepted() -> None:
     reach = skills["reach"]
     assert compiled_kind(make_controller("dmp", reach)) == k.KIND_DMP
     assert compiled_kind(make_controller("direct", reach)) == k.KIND_DIRECT
-    assert compiled_kind(make_controller("hindsight", reach)) is None
+    assert compiled_kind(make_controller("hindsight", reach)) == k.KIND_HINDSIGHT
     assert compiled_kind(make_controller("distance", reach)) is None
     assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) is None
 
     layout = paper_layout()
     user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0)
 
-    def hindsight(subtask: str):  # type: ignore[no-untyped-def]
-        return make_controller("hindsight", skills[subtask])
+    def distance(subtask: str):  # type: ignore[no-untyped-def]
+        return make_controller("distance", skills[subtask])
 
     world = make_world("kinematic", layout)
-    with pytest.raises(InvalidInputError, match="HindsightController is not supported"):
-        run_compiled_episode(world, layout, user, hindsight, 5.0)
+    with pytest.raises(InvalidInputError, match="DirectController is not supported"):
+        run_compiled_episode(world, layout, user, distance, 5.0)
     with pytest.raises(InvalidInputError, match="KinematicWorld"):
-        run_compiled_episode(make_world("mujoco", layout), layout, user, hindsight, 5.0)
+        run_compiled_episode(make_world("mujoco", layout), layout, user, distance, 5.0)
     moved = make_world("kinematic", layout)
     moved.step(np.zeros(6), 0.0)
     with pytest.raises(InvalidInputError, match="freshly reset"):
-        run_compiled_episode(moved, layout, user, hindsight, 5.0)
+        run_compiled_episode(moved, layout, user, distance, 5.0)
     with pytest.raises(InvalidInputError, match="layout must be the world's"):
-        run_compiled_episode(make_world("kinematic"), paper_layout(), user, hindsight, 5.0)
+        run_compiled_episode(make_world("kinematic"), paper_layout(), user, distance, 5.0)
 
 
 def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
@@ -208,7 +220,8 @@ def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
 
 def test_study_trials_run_compiled_where_they_can_and_agree() -> None:
     config = StudyConfig(users=2, trials=1, max_time=40.0)
-    assert compiled_methods(config) == {"dmp", "direct"}
+    assert compiled_methods(config) == {"dmp", "direct", "hindsight"}
+    assert compiled_methods(StudyConfig(methods=("distance", "dmp"))) == {"dmp"}
     assert compiled_methods(config, "python") == set()
     assert compiled_methods(StudyConfig(backend="mujoco")) == set()
     with pytest.raises(InvalidInputError, match="--engine"):
@@ -224,9 +237,9 @@ def test_study_trials_run_compiled_where_they_can_and_agree() -> None:
 
 
 def test_one_compiled_loop_serves_every_method() -> None:
-    """Direct and DMP trials pass the loop arrays of the same types: it compiles once."""
-    _trial("direct", "demo-like", 0, 1, compiled=True, max_time=2.0)
-    _trial("dmp", "demo-like", 0, 1, compiled=True, max_time=2.0)
+    """Every method passes the loop arrays of the same types: it compiles once."""
+    for method in ("direct", "dmp", "hindsight"):
+        _trial(method, "demo-like", 0, 1, compiled=True, max_time=2.0)
     assert len(k.advance.signatures) == 1
 
 

@@ -193,10 +193,12 @@ def _act(
         aa += u_a[i] * u_a[i]
     n_h, n_a = math.sqrt(hh), math.sqrt(aa)
     if n_h == 0.0:
-        executed[:] = 0.0
+        for i in range(m):
+            executed[i] = 0.0
         return 0.0
     if not applied:
-        executed[:] = u_h
+        for i in range(m):
+            executed[i] = u_h[i]
         return 0.0
     tt = 0.0
     for i in range(m):

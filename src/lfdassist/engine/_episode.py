@@ -21,7 +21,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from lfdassist.assist import Controller, DirectController, DMPController, LinearArbitration
+from lfdassist.assist import (
+    Controller,
+    DirectController,
+    DMPController,
+    HindsightController,
+    LinearArbitration,
+)
 from lfdassist.command import AXES, CommandScale
 from lfdassist.dmp._basis import LOGIT_FLOOR
 from lfdassist.engine import _kernels as k
@@ -71,11 +77,14 @@ def compiled_kind(controller: Controller) -> int | None:
     """The loop's code for ``controller`` (``KIND_DMP``, ``KIND_DIRECT``), None if unsupported.
 
     Supported: a :class:`DMPController` whose skill has a 3-D position and a quaternion
-    orientation and whose arbitration is :class:`LinearArbitration`, and a
-    :class:`DirectController` without a predictor.
+    orientation and whose arbitration is :class:`LinearArbitration`, a
+    :class:`HindsightController` (on 3-D poses with orientation, checked at its reset)
+    and a :class:`DirectController` without a predictor.
     """
     if type(controller) is DirectController and controller.predictor is None:
         return k.KIND_DIRECT
+    if type(controller) is HindsightController:
+        return k.KIND_HINDSIGHT
     if type(controller) is DMPController:
         dmp = controller.skill.dmp
         if (
@@ -280,6 +289,23 @@ class _Loop:
         self.Z = tuple(np.zeros(n) for n in (1, 1, 3, 3))
         self.scale_vec = np.ones(6)
         self.all_axes = np.ones(6, dtype=np.bool_)
+        self.H = self._hindsight_arrays(
+            (np.zeros((n, 1, 3)), np.zeros((n, 1, 4)), np.ones((n, 1), dtype=np.bool_),
+             np.ones((n, 1), dtype=np.bool_)),
+            np.zeros(13),
+        )  # fmt: skip
+
+    @staticmethod
+    def _hindsight_arrays(
+        model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], params: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """``engine._kernels._hindsight``'s tuple: the model's arrays and scratch."""
+        n = model[0].shape[0]
+        target_p, target_q, valid, oriented = (np.ascontiguousarray(a) for a in model)
+        return (
+            target_p, target_q, valid, oriented, params, np.zeros(n), np.zeros(n),
+            np.zeros(n, dtype=np.int64), np.zeros(6), np.zeros(3), np.zeros(n),
+        )  # fmt: skip
 
     # --- events ------------------------------------------------------------------------------
 
@@ -368,6 +394,8 @@ class _Loop:
         self._controller_arrays(kind, n)
         if isinstance(controller, DMPController):
             self._take_dmp(controller, everything=True)
+        elif isinstance(controller, HindsightController):
+            self._take_hindsight(controller)
         self.F[k.ELAPSED] = 0.0
         self.F[k.PAUSED] = 0.0
         self.I[k.HAS_PREVIOUS] = 0
@@ -411,6 +439,21 @@ class _Loop:
         self.scale_vec = c._scale_vector
         self.all_axes = kernel.all_axes
 
+    def _take_hindsight(self, c: HindsightController) -> None:
+        """Read the hindsight controller's model, belief and constants (after its reset)."""
+        predictor = c.predictor
+        model, belief = predictor._require()
+        if model.dim != 3 or not model.rotation:
+            raise InvalidInputError(
+                "compiled episode: the hindsight controller needs 3-D poses with orientation"
+            )
+        self.H = self._hindsight_arrays(model._arrays, predictor._params)
+        self.log_belief = belief._log
+        self.scale_vec = predictor._scale_vector
+        self.C[k.C_BLEND_MARGIN] = c.params.blend_margin
+        self.CI[k.CI_BLEND_POLICY] = c.policy == "blend"
+        self.CI[k.CI_FIX_MAGNITUDE] = c.params.fix_magnitude
+
     def restart(self) -> None:
         """``DMPController._restart`` at the pose now, after a pause."""
         c = self.controller
@@ -429,14 +472,17 @@ class _Loop:
         while True:
             (c_p, w_p, weights_p, gains_p), (c_q, w_q, weights_q, gains_q) = self.parts
             a_p, b_p, a_q, b_q = self.maps
+            u, top_a, within, executed, twist, position, orientation, seen = self.scratch
+            phi, phi_q, raw, f = self.Z
             event = k.advance(
                 self.F, self.I, self.W, self.boxes, self.U, self.style, self.plan_f,
-                self.plan_i, self.path, self.segments, self.blocks, _PATH, _SIN_PATH, self.seen_t,
-                self.seen_p, self.user._rng, self.C, self.CI, self.velocity,
+                self.plan_i, self.path, self.segments, self.blocks, _PATH, _SIN_PATH,
+                self.seen_t, self.seen_p, self.user._rng, self.C, self.CI, self.velocity,
                 self.assistive, self.phases, self.distances, self.log_belief, self.belief,
                 self.costs, self.start_distance, self.goal_p, self.goal_q, a_p, b_p, a_q,
                 b_q, c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q,
-                self.scale_vec, self.all_axes, *self.scratch, *self.Z, self.S, self.LF, self.LI,  # type: ignore[call-arg]
+                self.scale_vec, self.all_axes, u, top_a, within, executed, twist, position,
+                orientation, seen, phi, phi_q, raw, f, self.H, self.S, self.LF, self.LI,
             )  # fmt: skip
             if event == k.EV_END:
                 return
@@ -504,6 +550,7 @@ _ERRORS = {
     k.ERR_SEEN: "compiled episode: the user's reaction delay holds too many poses",
     k.ERR_POSE: "compiled episode: a pose became non-finite",
     k.ERR_ROWS: "compiled episode: more steps than max_time allows",
+    k.ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
 }
 
 

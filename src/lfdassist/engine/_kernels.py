@@ -46,15 +46,17 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from lfdassist.assist._blend import _blend_into
+from lfdassist.assist._hindsight import _act as _hindsight_act_py
 from lfdassist.dmp._kernels import step_goals_into
-from lfdassist.predict._kernels import cosine_update
+from lfdassist.predict._kernels import cosine_update, hindsight_update_into
 
 __all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
 
 DEPENDENCIES = {
+    "assist/_hindsight.py": "8e70bf5959b73f84",
     "assist/_blend.py": "75f41d4e63eca921",
     "dmp/_kernels.py": "1a7c5bdc240ac2f2",
-    "predict/_kernels.py": "2c8a4c4aaeb206fa",
+    "predict/_kernels.py": "c61b12623a87dbb5",
 }
 """SHA-256 (first 16 hex digits) of the files whose compiled functions this one calls."""
 
@@ -73,6 +75,7 @@ def _kernel(function: _F) -> _F:
 
 
 _blend = _kernel(_blend_into)
+_hindsight_act = _kernel(_hindsight_act_py)
 
 
 @intrinsic
@@ -242,7 +245,8 @@ C_P_MAX = 6
 C_ZERO_COST = 7
 C_FLOOR = 8
 C_LOGIT_FLOOR = 9
-N_C = 10
+C_BLEND_MARGIN = 10
+N_C = 11
 CI_KIND = 0
 CI_RESTART = 1
 CI_HANDOVER = 2
@@ -251,9 +255,12 @@ CI_ACTIVE_AXES = 4
 CI_BY_MODE = 5
 CI_DIRECTION = 6
 CI_SHARED_BASIS = 7
-N_CI = 8
+CI_BLEND_POLICY = 8
+CI_FIX_MAGNITUDE = 9
+N_CI = 10
 KIND_DIRECT = 0
 KIND_DMP = 1
+KIND_HINDSIGHT = 2
 
 # --- codes -----------------------------------------------------------------------------------
 TRANSLATION = 0
@@ -274,6 +281,7 @@ ERR_TWIST = 1
 ERR_SEEN = 2
 ERR_POSE = 3
 ERR_ROWS = 4
+ERR_BELIEF = 5
 TARGET_TABLE = 0
 
 # --- log columns -----------------------------------------------------------------------------
@@ -1206,6 +1214,7 @@ def _control(
     u: np.ndarray, top_a: np.ndarray, within: np.ndarray, executed: np.ndarray,
     position: np.ndarray, orientation: np.ndarray,
     phi: np.ndarray, phi_q: np.ndarray, raw: np.ndarray, f: np.ndarray,
+    H: tuple[np.ndarray, ...],
 ) -> float:  # fmt: skip
     """The controller's step after its phase advanced (``DMPController.step`` or direct).
 
@@ -1225,6 +1234,11 @@ def _control(
             belief[g] = 1.0 / n
         I[TOP] = 0
         return 0.0
+    if CI[CI_KIND] == KIND_HINDSIGHT:
+        return _hindsight(
+            F, I, C, CI, assistive, log_belief, belief, scale_vec, u, top_a, executed,
+            position, orientation, H,
+        )  # fmt: skip
     active = _peak(u) > 0.0
     if CI[CI_MEASURE]:
         if I[HAS_PREVIOUS]:
@@ -1290,6 +1304,43 @@ def _control(
 
 
 @_kernel
+def _hindsight(
+    F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, assistance: np.ndarray,
+    log_belief: np.ndarray, belief: np.ndarray, scale_vec: np.ndarray, u: np.ndarray,
+    top_a: np.ndarray, executed: np.ndarray, position: np.ndarray, orientation: np.ndarray,
+    H: tuple[np.ndarray, ...],
+) -> float:  # fmt: skip
+    """``HindsightController.step`` (its predictor's compiled update, then its ``_act``).
+
+    ``H``: the model's target positions, quaternions, valid and oriented flags, the
+    constants, and scratch for the values, Q-values, chosen targets, the user's twist,
+    the next position and the updated log-belief.
+    """
+    target_p, target_q, valid, oriented, params, value, qvalue, target, twist, x_next, upd = H
+    for j in range(6):
+        twist[j] = u[j] * scale_vec[j]
+    for j in range(3):
+        position[j] = F[EE + j]
+    for j in range(4):
+        orientation[j] = F[EE + 3 + j]
+    if not hindsight_update_into(
+        position, orientation, twist, target_p, target_q, valid, oriented, params,
+        log_belief, value, qvalue, target, assistance, belief, x_next, upd,
+    ):  # fmt: skip
+        I[ERROR] = ERR_BELIEF
+        return 0.0
+    top = 0
+    for g in range(1, belief.size):  # numpy.argmax: the first of equal tops
+        if belief[g] > belief[top]:
+            top = g
+    I[TOP] = top
+    return _hindsight_act(
+        belief, top, assistance, scale_vec, u, CI[CI_BLEND_POLICY] != 0,
+        C[C_BLEND_MARGIN], CI[CI_FIX_MAGNITUDE] != 0, top_a, executed,
+    )  # fmt: skip
+
+
+@_kernel
 def advance(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray,
     U: np.ndarray, style: int, plan_f: np.ndarray, plan_i: np.ndarray,
@@ -1306,6 +1357,7 @@ def advance(
     u: np.ndarray, top_a: np.ndarray, within: np.ndarray, executed: np.ndarray,
     twist: np.ndarray, position: np.ndarray, orientation: np.ndarray, seen: np.ndarray,
     phi: np.ndarray, phi_q: np.ndarray, raw: np.ndarray, f: np.ndarray,
+    H: tuple[np.ndarray, ...],
     S: np.ndarray, LF: np.ndarray, LI: np.ndarray,
 ) -> int:  # fmt: skip
     """Run the loop of ``run_episode`` until the trial ends or Python has to act.
@@ -1372,7 +1424,7 @@ def advance(
             F, I, C, CI, dt, velocity, assistive, phases, distances, log_belief, belief,
             costs, start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q, c_p, w_p, weights_p,
             gains_p, c_q, w_q, weights_q, gains_q, scale_vec, all_axes, u, top_a,
-            within, executed, position, orientation, phi, phi_q, raw, f,
+            within, executed, position, orientation, phi, phi_q, raw, f, H,
         )  # fmt: skip
         row = I[ROWS]
         if row >= LF.shape[0]:
@@ -1403,6 +1455,8 @@ def advance(
         I[ROWS] = row + 1
         for j in range(6):  # CommandScale.to_twist of the executed command
             twist[j] = executed[j] * (linear if j < 3 else angular)
+        if I[ERROR]:
+            return EV_ERROR
         _world_step(F, I, W, boxes, twist, F[GRIPPER_CMD], S)
         I[STAGE] = 0
         if I[ERROR]:

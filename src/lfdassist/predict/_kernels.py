@@ -161,7 +161,7 @@ def cosine_update(
 # --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def _qmul(p, q):  # type: ignore[no-untyped-def]
     """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
     px, py, pz, pw = p[0], p[1], p[2], p[3]
@@ -174,7 +174,7 @@ def _qmul(p, q):  # type: ignore[no-untyped-def]
     )
 
 
-@njit(cache=True)
+@_kernel
 def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
     """``2 log(target * conj(q))``, rad (``2 spatial.quat_log(...)``)."""
     r = _qmul(target, (-q[0], -q[1], -q[2], q[3]))
@@ -185,7 +185,7 @@ def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
     return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
 
 
-@njit(cache=True)
+@_kernel
 def _qexp(v):  # type: ignore[no-untyped-def]
     """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
     theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -199,7 +199,7 @@ def _qexp(v):  # type: ignore[no-untyped-def]
 # --- the hindsight-optimization model and belief ---------------------------------------------
 
 
-@njit(cache=True)
+@_kernel
 def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[float, float]:
     """Value and slope of the Huber-like function (``huber_value``, ``huber_slope``)."""
     if d <= delta:
@@ -207,7 +207,7 @@ def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[floa
     return (linear + constant) * d - 0.5 * linear * delta, linear + constant
 
 
-@njit(cache=True)
+@_kernel
 def _logaddexp(a: float, b: float) -> float:
     """``numpy.logaddexp`` for finite numbers."""
     if a == b:
@@ -265,20 +265,48 @@ def hindsight_update(
         False when the updated log-belief would not be finite; nothing is updated then
         (the caller reports the error the NumPy form raises).
     """
+    n, _, d = target_p.shape
+    return hindsight_update_into(
+        position, orientation, twist, target_p, target_q, valid, oriented, params,
+        log_belief, value, qvalue, target, assistance, belief, np.empty(d), np.empty(n),
+    )  # fmt: skip
+
+
+@_kernel
+def hindsight_update_into(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    twist: np.ndarray,
+    target_p: np.ndarray,
+    target_q: np.ndarray,
+    valid: np.ndarray,
+    oriented: np.ndarray,
+    params: np.ndarray,
+    log_belief: np.ndarray,
+    value: np.ndarray,
+    qvalue: np.ndarray,
+    target: np.ndarray,
+    assistance: np.ndarray,
+    belief: np.ndarray,
+    x_next: np.ndarray,
+    updated: np.ndarray,
+) -> bool:
+    """:func:`hindsight_update` with its scratch given: ``x_next`` (d,), ``updated`` (n,)."""
     lin, delta, const = params[0], params[1], params[2]
     lin_r, delta_r, const_r, weight_r = params[3], params[4], params[5], params[6]
     cost_t, cost_r, dt_user = params[7], params[8], params[9]
     taper_d, taper_a, max_belief = params[10], params[11], params[12]
     n, n_targets, d = target_p.shape
     rotation = orientation.size == 4
-    half = np.empty(3)
     if rotation:
-        for i in range(3):
-            half[i] = 0.5 * dt_user * twist[d + i]
+        half = (
+            0.5 * dt_user * twist[d],
+            0.5 * dt_user * twist[d + 1],
+            0.5 * dt_user * twist[d + 2],
+        )
         q_next = _qmul(_qexp(half), orientation)
     else:
         q_next = (0.0, 0.0, 0.0, 1.0)
-    x_next = np.empty(d)
     for j in range(d):
         x_next[j] = position[j] + dt_user * twist[j]
     for g in range(n):
@@ -326,7 +354,6 @@ def hindsight_update(
                     assistance[g, d + i] = gain * (r_next[i] / reach)
             qvalue[g] = cost + v_next
         target[g] = best
-    updated = np.empty(n)
     for g in range(n):
         updated[g] = log_belief[g] - (qvalue[g] - value[g])
         if not math.isfinite(updated[g]):
@@ -345,6 +372,7 @@ def hindsight_update(
                 updated[g] = _logaddexp(updated[g], log_share)
         updated[top] = cap
     _normalise(updated, math.inf)
-    log_belief[:] = updated
+    for g in range(n):
+        log_belief[g] = updated[g]
     _probabilities(log_belief, belief)
     return True
