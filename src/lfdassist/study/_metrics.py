@@ -128,7 +128,13 @@ class TrialMetrics:
 
 
 def _commands(log: pd.DataFrame, prefix: str) -> np.ndarray:
-    return log[[f"{prefix}{a}" for a in AXES]].to_numpy(dtype=float)
+    # Column by column, without building the sub-frame: the array of
+    # ``log[columns].to_numpy()``, its layout (column-major) included, which the
+    # reductions of ``angle_between`` depend on in the last bit.
+    out = np.empty((len(log), len(AXES)), order="F")
+    for i, a in enumerate(AXES):
+        out[:, i] = log[f"{prefix}{a}"].to_numpy(dtype=float)
+    return out
 
 
 def trial_metrics(
@@ -180,21 +186,26 @@ def trial_metrics(
         f = angle_between(user, assist, active_only=False)
         angle = float(np.nanmean(a)) if np.any(np.isfinite(a)) else float("nan")
         angle_full = float(np.nanmean(f)) if np.any(np.isfinite(f)) else float("nan")
-    correct = (log["goal"] == log["intended"]).to_numpy()
+    correct = (log["goal"] == log["intended"]).to_numpy(dtype=bool)
     accuracy = float(np.mean(correct[active])) if active.any() and assisted else float("nan")
     stable = []
     switches = 0
-    for _, part in log.groupby("subtask", sort=True):
-        goals = part["goal"].to_numpy()
+    subtask = log["subtask"].to_numpy()
+    all_goals = log["goal"].to_numpy()
+    all_t = log["t"].to_numpy()
+    # Per subtask, in order, the rows in log order (as ``groupby("subtask", sort=True)``).
+    for index in np.unique(subtask):
+        rows = subtask == index
+        goals = all_goals[rows]
         switches += int(np.count_nonzero(goals[1:] != goals[:-1]))
-        ok = (part["goal"] == part["intended"]).to_numpy()
+        ok = correct[rows]
         wrong = np.flatnonzero(~ok)
         if wrong.size == 0:
             stable.append(0.0)
         elif wrong[-1] == ok.size - 1:
             stable.append(float("nan"))
         else:
-            t = part["t"].to_numpy()
+            t = all_t[rows]
             stable.append(float(t[wrong[-1] + 1] - t[0]))
     deflection = log["deflection"].to_numpy(dtype=float)
     inputs = float(np.sum(deflection))
