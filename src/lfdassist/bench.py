@@ -467,34 +467,48 @@ def _world_step(backend: str) -> Callable[[Settings], np.ndarray]:
     return measure
 
 
+_STUDY_TRIALS = """
+import json, sys, time
+from lfdassist.study._protocol import trial_plan
+from lfdassist.study._trial import StudyConfig, run_study_trial
+backend, engine, runs = sys.argv[1], sys.argv[2], int(sys.argv[3])
+config = StudyConfig(backend=backend, max_time=60.0)
+plan = trial_plan(6, 2, ("dmp",), population="demo-like")
+run_study_trial(plan[0], config, engine)
+rates = []
+for spec in plan[1 : 1 + runs]:
+    begin = time.perf_counter()
+    result = run_study_trial(spec, config, engine)
+    rates.append(float(result.metrics["time"]) / (time.perf_counter() - begin))
+print(json.dumps(rates))
+"""
+"""Study trials in a fresh interpreter: argv backend, engine, number of timed trials."""
+
+
 def _study_throughput(backend: str, engine: str = "auto") -> Callable[[Settings], np.ndarray]:
     """Simulated seconds per wall second of whole study trials (DMP method, one core).
 
     Each sample is one trial of the study (a simulated user, the DMP controller with the
     shipped skills, the whole task, the per-step log and the trial's metrics), capped at
-    60 simulated seconds, after one untimed trial (kernels loaded, skills read). ``engine``
-    as in :func:`lfdassist.study.run_study_trial`: ``auto`` runs kinematic trials in the
+    60 simulated seconds, after one untimed trial (kernels loaded, skills read). They run
+    in a fresh interpreter, as in a study's worker process: in the suite's own process,
+    the objects of the benchmarks before make every garbage collection slower (a third
+    of the rate of compiled trials). ``engine`` as in
+    :func:`lfdassist.study.run_study_trial`: ``auto`` runs kinematic trials in the
     compiled loop, ``python`` in ``run_episode``.
     """
 
     def measure(settings: Settings) -> np.ndarray:
-        from lfdassist.study._protocol import trial_plan
-        from lfdassist.study._trial import StudyConfig, run_study_trial
-
-        config = StudyConfig(backend=backend, max_time=60.0)
-        plan = [s for s in trial_plan(6, 2, ("dmp",), population="demo-like")]
-        run_study_trial(plan[0], config, engine)
-        runs = max(2, min(len(plan) - 1, settings.calls // 20))
-        rates = []
-        begin_all = time.perf_counter()
-        for spec in plan[1 : 1 + runs]:
-            begin = time.perf_counter()
-            result = run_study_trial(spec, config, engine)
-            wall = time.perf_counter() - begin
-            rates.append(float(result.metrics["time"]) / wall)  # type: ignore[arg-type]
-            if time.perf_counter() - begin_all > 10 * settings.budget and len(rates) >= 2:
-                break
-        return np.array(rates)
+        runs = max(2, min(11, settings.calls // 20))
+        if engine == "python" or backend == "mujoco":
+            runs = max(2, runs // 3)  # slow trials: fewer
+        out = subprocess.run(
+            [sys.executable, "-c", _STUDY_TRIALS, backend, engine, str(runs)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return np.array(json.loads(out.stdout.strip().splitlines()[-1]))
 
     return measure
 
