@@ -19,25 +19,11 @@ kernel calls is defined in this file (none is imported from another module).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
 
-_F = TypeVar("_F", bound=Callable[..., Any])
-
-
-def _kernel(function: _F) -> _F:
-    """``njit(cache=True)`` without numba's reference counting of array arguments.
-
-    A compiled function that takes arrays takes and gives back a reference to each on
-    every call (two atomic operations an array); in the compiled trial loop
-    (``lfdassist.engine``) that was 40 % of a step. The functions compiled this way never
-    allocate an array, which is all the reference counting is for.
-    """
-    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
-
+from lfdassist._compile import kernel
 
 _PHASE_EPS = 1e-9
 """``_phase._EPS``: distances and times below it count as zero."""
@@ -54,7 +40,7 @@ _SINC_EPS = float(np.finfo(float).eps)
 # the hot loops allocate nothing.
 
 
-@_kernel
+@kernel
 def _qmul(p, q):  # type: ignore[no-untyped-def]
     """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
     px, py, pz, pw = p[0], p[1], p[2], p[3]
@@ -67,7 +53,7 @@ def _qmul(p, q):  # type: ignore[no-untyped-def]
     )
 
 
-@_kernel
+@kernel
 def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
     """``2 log(goal * conj(q))``, rad (``_orientation.orientation_error``)."""
     r = _qmul(goal, (-q[0], -q[1], -q[2], q[3]))
@@ -78,7 +64,7 @@ def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
     return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
 
 
-@_kernel
+@kernel
 def _qexp(v):  # type: ignore[no-untyped-def]
     """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
     theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -89,7 +75,7 @@ def _qexp(v):  # type: ignore[no-untyped-def]
     return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
 
 
-@_kernel
+@kernel
 def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
     """Angle between two orientations, rad (``spatial.quat_angle``)."""
     d = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
@@ -99,7 +85,7 @@ def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
 # --- the transformation systems --------------------------------------------------------------
 
 
-@_kernel
+@kernel
 def _rk4(
     y: float,
     z: float,
@@ -239,7 +225,7 @@ def quaternion_rollout(
 # --- forcing and one step from an arbitrary state -----------------------------------------
 
 
-@_kernel
+@kernel
 def _features(
     x: float, centers: np.ndarray, widths: np.ndarray, floor: float, out: np.ndarray
 ) -> None:
@@ -260,7 +246,7 @@ def _features(
         out[i] = out[i] * x / total
 
 
-@_kernel
+@kernel
 def _forcing(
     phi: np.ndarray,
     weights: np.ndarray,
@@ -495,7 +481,7 @@ def step_goals(
     )  # fmt: skip
 
 
-@_kernel
+@kernel
 def step_goals_into(
     position: np.ndarray,
     orientation: np.ndarray,

@@ -37,17 +37,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from lfdassist._compile import kernel
 from lfdassist.assist._blend import _blend_into
 from lfdassist.assist._hindsight import _act as _hindsight_act_py
-from lfdassist.dmp._kernels import step_goals_into
+from lfdassist.dmp._kernels import _qexp, _quat_angle, step_goals_into
+from lfdassist.dmp._kernels import _qmul as _mul
 from lfdassist.predict._kernels import cosine_update, hindsight_update_into
 
 __all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
@@ -55,27 +56,14 @@ __all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
 DEPENDENCIES = {
     "assist/_hindsight.py": "8e70bf5959b73f84",
     "assist/_blend.py": "75f41d4e63eca921",
-    "dmp/_kernels.py": "1a7c5bdc240ac2f2",
-    "predict/_kernels.py": "c61b12623a87dbb5",
+    "dmp/_kernels.py": "4b638ccfef4b22b1",
+    "predict/_kernels.py": "66a785ca72112004",
 }
 """SHA-256 (first 16 hex digits) of the files whose compiled functions this one calls."""
 
-_F = TypeVar("_F", bound=Callable[..., Any])
 
-
-def _kernel(function: _F) -> _F:
-    """``njit(cache=True)`` without numba's reference counting of array arguments.
-
-    A compiled function that takes arrays takes and gives back a reference to each on
-    every call (two atomic operations an array); in the compiled trial loop
-    (``lfdassist.engine``) that was 40 % of a step. The functions compiled this way never
-    allocate an array, which is all the reference counting is for.
-    """
-    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
-
-
-_blend = _kernel(_blend_into)
-_hindsight_act = _kernel(_hindsight_act_py)
+_blend = kernel(_blend_into)
+_hindsight_act = kernel(_hindsight_act_py)
 
 
 @intrinsic
@@ -313,43 +301,31 @@ _EPS = float(np.finfo(float).eps)
 # --- scalars and quaternions, as lfdassist.spatial's float paths -----------------------------
 
 
-@_kernel
+@kernel
 def _pymax(a: float, b: float) -> float:
     """Python's ``max(a, b)``: ``a`` unless ``b > a``."""
     return b if b > a else a
 
 
-@_kernel
+@kernel
 def _pymin(a: float, b: float) -> float:
     """Python's ``min(a, b)``: ``a`` unless ``b < a``."""
     return b if b < a else a
 
 
-@_kernel
+@kernel
 def _clip(x: float, lo: float, hi: float) -> float:
     """``lfdassist._validation.clip_float`` (``lo <= hi``)."""
     y = lo if x < lo else x
     return hi if y > hi else y
 
 
-@_kernel
-def _mul(p, q):  # type: ignore[no-untyped-def]
-    px, py, pz, pw = p
-    qx, qy, qz, qw = q
-    return (
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-        pw * qw - px * qx - py * qy - pz * qz,
-    )
-
-
-@_kernel
+@kernel
 def _conj(q):  # type: ignore[no-untyped-def]
     return (-q[0], -q[1], -q[2], q[3])
 
 
-@_kernel
+@kernel
 def _rotate(q, v):  # type: ignore[no-untyped-def]
     ux, uy, uz, w = q
     vx, vy, vz = v
@@ -363,17 +339,7 @@ def _rotate(q, v):  # type: ignore[no-untyped-def]
     )
 
 
-@_kernel
-def _exp(x: float, y: float, z: float):  # type: ignore[no-untyped-def]
-    theta = math.sqrt(x * x + y * y + z * z)
-    arg = math.pi * (theta / math.pi)
-    if arg == 0.0:
-        arg = _EPS
-    s = math.sin(arg) / arg
-    return (x * s, y * s, z * s, math.cos(theta))
-
-
-@_kernel
+@kernel
 def _log(q):  # type: ignore[no-untyped-def]
     sign = -1.0 if q[3] < 0.0 else 1.0
     x, y, z, w = q[0] * sign, q[1] * sign, q[2] * sign, q[3] * sign
@@ -384,23 +350,17 @@ def _log(q):  # type: ignore[no-untyped-def]
     return (x, y, z)
 
 
-@_kernel
-def _quat_angle(a, b):  # type: ignore[no-untyped-def]
-    x, y, z, w = _mul(_conj(a), b)
-    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
-
-
-@_kernel
+@kernel
 def _get_q(a: np.ndarray, i: int):  # type: ignore[no-untyped-def]
     return (a[i], a[i + 1], a[i + 2], a[i + 3])
 
 
-@_kernel
+@kernel
 def _get_p(a: np.ndarray, i: int):  # type: ignore[no-untyped-def]
     return (a[i], a[i + 1], a[i + 2])
 
 
-@_kernel
+@kernel
 def _set_pose(F: np.ndarray, I: np.ndarray, i: int, x: float, y: float, z: float, q) -> None:  # type: ignore[no-untyped-def]
     """``spatial._pose._pose``: store a position and the normalised quaternion at ``F[i:]``."""
     qx, qy, qz, qw = q
@@ -416,7 +376,7 @@ def _set_pose(F: np.ndarray, I: np.ndarray, i: int, x: float, y: float, z: float
     F[i + 6] = qw / norm
 
 
-@_kernel
+@kernel
 def _dot3(S: np.ndarray, a, b) -> float:  # type: ignore[no-untyped-def]
     """``numpy.dot`` of two 3-vectors, as NumPy's BLAS computes it on this machine.
 
@@ -431,13 +391,13 @@ def _dot3(S: np.ndarray, a, b) -> float:  # type: ignore[no-untyped-def]
     return float(np.dot(S[0], S[1]))
 
 
-@_kernel
+@kernel
 def _norm3(S: np.ndarray, a) -> float:  # type: ignore[no-untyped-def]
     """``numpy.linalg.norm`` of a 3-vector: the root of its dot product."""
     return math.sqrt(_dot3(S, a, a))
 
 
-@_kernel
+@kernel
 def _norm2(S: np.ndarray, x: float, y: float) -> float:
     """``numpy.linalg.norm`` of a 2-vector (see :func:`_dot3`)."""
     if S[2, 0] == 1.0:
@@ -447,7 +407,7 @@ def _norm2(S: np.ndarray, x: float, y: float) -> float:
     return math.sqrt(np.dot(S[0, :2], S[0, :2]))
 
 
-@_kernel
+@kernel
 def probe_dot(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """The fused chain of :func:`_dot3` for each row pair of ``a`` and ``b`` (n, 2 or 3)."""
     for i in range(a.shape[0]):
@@ -457,21 +417,21 @@ def probe_dot(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
             out[i] = _fma(a[i, 2], b[i, 2], _fma(a[i, 1], b[i, 1], a[i, 0] * b[i, 0]))
 
 
-@_kernel
+@kernel
 def _axis_z(q):  # type: ignore[no-untyped-def]
     """``tasks._axes.frame_axis(q, 2)``."""
     x, y, z, w = q
     return (2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y))
 
 
-@_kernel
+@kernel
 def _axis_x(q):  # type: ignore[no-untyped-def]
     """``tasks._axes.frame_axis(q, 0)``."""
     x, y, z, w = q
     return (1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y))
 
 
-@_kernel
+@kernel
 def _tilt(q) -> float:  # type: ignore[no-untyped-def]
     """``tasks.bottle_tilt``."""
     x, y = q[0], q[1]
@@ -481,7 +441,7 @@ def _tilt(q) -> float:  # type: ignore[no-untyped-def]
 # --- the kinematic world and the task --------------------------------------------------------
 
 
-@_kernel
+@kernel
 def _grasp_fits(F: np.ndarray, W: np.ndarray, S: np.ndarray) -> bool:
     """``tasks.grasp_fits`` of the end effector and the bottle now."""
     axis = _axis_z(_get_q(F, BOTTLE + 3))
@@ -499,12 +459,12 @@ def _grasp_fits(F: np.ndarray, W: np.ndarray, S: np.ndarray) -> bool:
     )
 
 
-@_kernel
+@kernel
 def _move(F: np.ndarray, I: np.ndarray, W: np.ndarray, v: np.ndarray, S: np.ndarray) -> None:
     """``KinematicWorld._move``: integrate the twist, keep in reach, carry the bottle."""
     dt = W[W_DT]
     half = 0.5 * dt
-    turn = _exp(half * v[3], half * v[4], half * v[5])
+    turn = _qexp((half * v[3], half * v[4], half * v[5]))
     quat = _mul(turn, _get_q(F, EE + 3))
     # integrate_twist's Pose, normalised
     _set_pose(F, I, EE, F[EE] + dt * v[0], F[EE + 1] + dt * v[1], F[EE + 2] + dt * v[2], quat)
@@ -531,7 +491,7 @@ def _move(F: np.ndarray, I: np.ndarray, W: np.ndarray, v: np.ndarray, S: np.ndar
             _set_pose(F, I, BOTTLE, bx + 0.0, by + 0.0, bz + -below, bq)
 
 
-@_kernel
+@kernel
 def _attach(F: np.ndarray, I: np.ndarray) -> None:
     """``KinematicWorld._attach``: the bottle relative to the hand."""
     inv = _conj(_get_q(F, EE + 3))
@@ -542,23 +502,23 @@ def _attach(F: np.ndarray, I: np.ndarray) -> None:
     I[HELD_FLAG] = 1
 
 
-@_kernel
+@kernel
 def _release(F: np.ndarray, I: np.ndarray, W: np.ndarray) -> None:
     """``KinematicWorld._release``: the bottle drops onto the table, upright or on its side."""
     I[HELD_FLAG] = 0
     q = _get_q(F, BOTTLE + 3)
     heading = _rotate(q, (1.0, 0.0, 0.0))
     yaw = math.atan2(heading[1], heading[0])
-    upright = _exp(0.0, 0.0, 0.5 * yaw)
+    upright = _qexp((0.0, 0.0, 0.5 * yaw))
     px, py = F[BOTTLE], F[BOTTLE + 1]
     if _tilt(q) <= W[W_TOPPLE]:
         _set_pose(F, I, BOTTLE, px, py, 0.0, upright)
     else:
-        side = _mul(upright, _exp(0.0, np.pi / 4.0, 0.0))
+        side = _mul(upright, _qexp((0.0, np.pi / 4.0, 0.0)))
         _set_pose(F, I, BOTTLE, px, py, W[W_RADIUS], side)
 
 
-@_kernel
+@kernel
 def _ballistic(mouth, velocity, z: float, gravity: float):  # type: ignore[no-untyped-def]
     """``tasks._liquid._ballistic``."""
     drop = _pymax(mouth[2] - z, 0.0)
@@ -567,7 +527,7 @@ def _ballistic(mouth, velocity, z: float, gravity: float):  # type: ignore[no-un
     return (mouth[0] + velocity[0] * t, mouth[1] + velocity[1] * t, z)
 
 
-@_kernel
+@kernel
 def _pour(F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray, S: np.ndarray) -> None:
     """``TaskEpisode._pour`` with ``PourModel.flow`` and ``PourModel.landing``.
 
@@ -623,12 +583,12 @@ def _pour(F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray, S: np.
     F[LIQUID + 4] = F[LIQUID + 4] + (volume if target == TARGET_TABLE else 0.0)
 
 
-@_kernel
+@kernel
 def _pour_needed(W: np.ndarray) -> float:
     return W[W_POUR_TARGET] * W[W_LIQUID] - 1e-9
 
 
-@_kernel
+@kernel
 def _advance_task(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray, S: np.ndarray
 ) -> None:
@@ -653,13 +613,13 @@ def _advance_task(
             I[DONE + 2] = 1
 
 
-@_kernel
+@kernel
 def lost(F: np.ndarray, I: np.ndarray, W: np.ndarray) -> bool:
     """``TaskEpisode.lost``."""
     return I[SUBTASK] == 1 and F[LIQUID + 2] + F[LIQUID] < _pour_needed(W)
 
 
-@_kernel
+@kernel
 def _world_step(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray,
     twist: np.ndarray, g: float, S: np.ndarray,
@@ -700,7 +660,7 @@ def _world_step(
 # --- the simulated user ----------------------------------------------------------------------
 
 
-@_kernel
+@kernel
 def _begin(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int, plan_f: np.ndarray,
     task: int, pose: np.ndarray, path: np.ndarray, segments: np.ndarray, blocks: np.ndarray,
@@ -755,7 +715,7 @@ _BLOCK = 16
 """Path points per bounding sphere of the nearest-point search."""
 
 
-@_kernel
+@kernel
 def _aim(
     path: np.ndarray, pos: np.ndarray, segments: np.ndarray, blocks: np.ndarray,
     lookahead: float, I: np.ndarray,
@@ -812,7 +772,7 @@ def _aim(
     return n - 1
 
 
-@_kernel
+@kernel
 def _offsets(plan_f: np.ndarray, plan_i: np.ndarray, task: int, pose: np.ndarray, S: np.ndarray):  # type: ignore[no-untyped-def]
     """``SimulatedUser._offsets``: distance, m, and angle, rad, to the step's target."""
     distance = _norm3(
@@ -827,7 +787,7 @@ def _offsets(plan_f: np.ndarray, plan_i: np.ndarray, task: int, pose: np.ndarray
     return distance, angle
 
 
-@_kernel
+@kernel
 def _offsets_now(
     F: np.ndarray, I: np.ndarray, plan_f: np.ndarray, plan_i: np.ndarray,
     pose: np.ndarray, S: np.ndarray,
@@ -843,7 +803,7 @@ def _offsets_now(
     return F[OFF_DISTANCE], F[OFF_ANGLE]
 
 
-@_kernel
+@kernel
 def _wanted_mode(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, plan_f: np.ndarray,
     plan_i: np.ndarray, pose: np.ndarray, gripper: float, current: int, S: np.ndarray,
@@ -870,7 +830,7 @@ def _wanted_mode(
     return NO_MODE
 
 
-@_kernel
+@kernel
 def _deflect(direction, magnitude: float, nd, nm: float, S: np.ndarray):  # type: ignore[no-untyped-def]
     """``users._user._deflect`` (the float path)."""
     along = _dot3(S, nd, direction)
@@ -889,7 +849,7 @@ def _deflect(direction, magnitude: float, nd, nm: float, S: np.ndarray):  # type
     return (a0, a1, a2)
 
 
-@_kernel
+@kernel
 def _translate(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int, plan_f: np.ndarray,
     plan_i: np.ndarray,
@@ -935,7 +895,7 @@ def _translate(
     return _deflect(direction, magnitude, nd, nm, S)
 
 
-@_kernel
+@kernel
 def _rotate_axes(
     I: np.ndarray, U: np.ndarray, plan_f: np.ndarray, pose: np.ndarray,
     nd: tuple[float, float, float], nm: float, S: np.ndarray,
@@ -953,7 +913,7 @@ def _rotate_axes(
     return _deflect(direction, magnitude, nd, nm, S)
 
 
-@_kernel
+@kernel
 def _observed(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, seen_t: np.ndarray, seen_p: np.ndarray
 ) -> int:
@@ -974,7 +934,7 @@ def _observed(
     return I[SEEN_HEAD]
 
 
-@_kernel
+@kernel
 def _unstick(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, plan_f: np.ndarray, plan_i: np.ndarray,
     pose: np.ndarray, wanted: int, S: np.ndarray,
@@ -1011,7 +971,7 @@ def _unstick(
     return wanted
 
 
-@_kernel
+@kernel
 def _act(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int,
     plan_f: np.ndarray, plan_i: np.ndarray, path: np.ndarray, segments: np.ndarray,
@@ -1126,7 +1086,7 @@ def _act(
     I[ACTION] = MOVING
 
 
-@_kernel
+@kernel
 def user_start(
     F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int,
     plan_f: np.ndarray, n_steps: int, path: np.ndarray, segments: np.ndarray,
@@ -1152,7 +1112,7 @@ def user_start(
 # --- the joystick and the controller ---------------------------------------------------------
 
 
-@_kernel
+@kernel
 def _read_joystick(F: np.ndarray, I: np.ndarray) -> None:
     """``KinovaJoystick.read`` of this step's deflection and button into ``F[COMMAND]``."""
     button = I[BUTTON] != 0
@@ -1178,7 +1138,7 @@ def _read_joystick(F: np.ndarray, I: np.ndarray) -> None:
         F[GRIPPER_CMD] = F[AXES + 2]
 
 
-@_kernel
+@kernel
 def _phase_advance(F: np.ndarray, C: np.ndarray, active: bool, dt: float) -> bool:
     """``PhaseEstimator.advance``: True when a pause just ended the movement."""
     if active:
@@ -1193,7 +1153,7 @@ def _phase_advance(F: np.ndarray, C: np.ndarray, active: bool, dt: float) -> boo
     return False
 
 
-@_kernel
+@kernel
 def _peak(u: np.ndarray) -> float:
     peak = 0.0
     for i in range(u.size):
@@ -1201,7 +1161,7 @@ def _peak(u: np.ndarray) -> float:
     return peak
 
 
-@_kernel
+@kernel
 def _control(
     F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, dt: float,
     velocity: np.ndarray, assistive: np.ndarray, phases: np.ndarray, distances: np.ndarray,
@@ -1303,7 +1263,7 @@ def _control(
     return alpha
 
 
-@_kernel
+@kernel
 def _hindsight(
     F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, assistance: np.ndarray,
     log_belief: np.ndarray, belief: np.ndarray, scale_vec: np.ndarray, u: np.ndarray,
@@ -1340,7 +1300,7 @@ def _hindsight(
     )  # fmt: skip
 
 
-@_kernel
+@kernel
 def advance(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray,
     U: np.ndarray, style: int, plan_f: np.ndarray, plan_i: np.ndarray,
@@ -1463,7 +1423,7 @@ def advance(
             return EV_ERROR
 
 
-@_kernel
+@kernel
 def world_step(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray,
     twist: np.ndarray, g: float, S: np.ndarray,

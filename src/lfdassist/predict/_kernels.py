@@ -16,25 +16,11 @@ kernel calls is defined in this file (none is imported from another module).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
 
-_F = TypeVar("_F", bound=Callable[..., Any])
-
-
-def _kernel(function: _F) -> _F:
-    """``njit(cache=True)`` without numba's reference counting of array arguments.
-
-    A compiled function that takes arrays takes and gives back a reference to each on
-    every call (two atomic operations an array); in the compiled trial loop
-    (``lfdassist.engine``) that was 40 % of a step. The functions compiled this way never
-    allocate an array, which is all the reference counting is for.
-    """
-    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
-
+from lfdassist._compile import kernel
 
 _COSINE_EPS = 1e-9
 """``_dmp_cosine._EPS``: norms below it count as zero."""
@@ -51,7 +37,7 @@ _LOG2 = math.log(2.0)
 # --- log-space beliefs (LogBelief) ----------------------------------------------------------
 
 
-@_kernel
+@kernel
 def _normalise(log_belief: np.ndarray, floor: float) -> None:
     """Log-sum-exp normalisation in place, with the floor (``LogBelief._normalise``).
 
@@ -70,7 +56,7 @@ def _normalise(log_belief: np.ndarray, floor: float) -> None:
         log_belief[i] = log_belief[i] - shift
 
 
-@_kernel
+@kernel
 def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
     """Beliefs into ``out`` (``LogBelief.probabilities``); returns the index of the top one."""
     total = 0.0
@@ -88,7 +74,7 @@ def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
 # --- the DMP-cosine belief (paper eqs. 5-8) --------------------------------------------------
 
 
-@_kernel
+@kernel
 def cosine_update(
     command: np.ndarray,
     assistive: np.ndarray,
@@ -161,7 +147,7 @@ def cosine_update(
 # --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
 
 
-@_kernel
+@kernel
 def _qmul(p, q):  # type: ignore[no-untyped-def]
     """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
     px, py, pz, pw = p[0], p[1], p[2], p[3]
@@ -174,7 +160,7 @@ def _qmul(p, q):  # type: ignore[no-untyped-def]
     )
 
 
-@_kernel
+@kernel
 def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
     """``2 log(target * conj(q))``, rad (``2 spatial.quat_log(...)``)."""
     r = _qmul(target, (-q[0], -q[1], -q[2], q[3]))
@@ -185,7 +171,7 @@ def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
     return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
 
 
-@_kernel
+@kernel
 def _qexp(v):  # type: ignore[no-untyped-def]
     """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
     theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -199,7 +185,7 @@ def _qexp(v):  # type: ignore[no-untyped-def]
 # --- the hindsight-optimization model and belief ---------------------------------------------
 
 
-@_kernel
+@kernel
 def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[float, float]:
     """Value and slope of the Huber-like function (``huber_value``, ``huber_slope``)."""
     if d <= delta:
@@ -207,7 +193,7 @@ def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[floa
     return (linear + constant) * d - 0.5 * linear * delta, linear + constant
 
 
-@_kernel
+@kernel
 def _logaddexp(a: float, b: float) -> float:
     """``numpy.logaddexp`` for finite numbers."""
     if a == b:
@@ -272,7 +258,7 @@ def hindsight_update(
     )  # fmt: skip
 
 
-@_kernel
+@kernel
 def hindsight_update_into(
     position: np.ndarray,
     orientation: np.ndarray,
