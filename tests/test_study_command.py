@@ -98,6 +98,7 @@ def test_a_stopped_study_resumes_to_the_same_numbers(small_study: Path, tmp_path
         ("--users", "0", "need >= 1 user"),
         ("--param", "p_max=0.9", "METHOD.NAME=VALUE"),
         ("--param", "direct.p_max=0.9", "takes no parameters"),
+        ("--engine", "fast", "--engine: expected one of auto, python"),
     ],
 )
 def test_bad_settings_are_refused_with_a_clear_error(
@@ -135,6 +136,20 @@ def test_parallel_workers_give_the_same_numbers(small_study: Path, tmp_path: Pat
     config = StudyConfig(users=2, trials=1, populations=("direct",), max_time=12.0)
     result = run_study(config, tmp_path, workers=2, progress=False)
     pd.testing.assert_frame_equal(result.trials, reference)
+
+
+def test_the_python_loop_gives_the_same_study(small_study: Path, tmp_path: Path) -> None:
+    """``--engine python`` runs every trial in run_episode: the same trials and report."""
+    out = tmp_path / "python"
+    rc = main(["study", *SMALL, "--population", "direct", "--engine", "python", "--out", str(out)])
+    assert rc == 0
+    reference = pd.read_parquet(small_study / "trials.parquet")
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "trials.parquet"), reference)
+    for name in sorted((small_study / "logs").iterdir()):
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(out / "logs" / name.name), pd.read_parquet(name), check_exact=True
+        )
+    assert (out / "summary.csv").read_text() == (small_study / "summary.csv").read_text()
 
 
 def test_the_study_api_is_served_from_the_package_root() -> None:
