@@ -243,6 +243,19 @@ def test_one_compiled_loop_serves_every_method() -> None:
     assert len(k.advance.signatures) == 1
 
 
+def test_trials_in_threads_do_not_share_their_logs() -> None:
+    """Log buffers are reused, but only by one trial at a time: two threads, two trials."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    cases = [("dmp", "direct", 0, 41), ("hindsight", "axis", 1, 42)]
+    alone = [_trial(*case, compiled=True, max_time=20.0)[0] for case in cases]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        futures = [pool.submit(_trial, *case, True, 20.0) for case in cases]
+        together = [f.result()[0] for f in futures]
+    for a, b in zip(alone, together, strict=True):
+        _same_episode(a, b)
+
+
 def test_the_kernels_the_loop_calls_are_the_ones_it_was_cached_with() -> None:
     """numba's cache of engine/_kernels.py does not notice a change of the files it calls.
 

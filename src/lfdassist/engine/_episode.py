@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -112,13 +113,31 @@ def _exact_pose(values: np.ndarray) -> Pose:
     return pose
 
 
-@functools.lru_cache(maxsize=2)
-def _log_buffers(rows: int) -> tuple[np.ndarray, np.ndarray]:
-    """The step log's buffers, reused by the trials of a process (its pages stay mapped).
+_POOL = threading.local()
+"""Per thread, the log buffers of the last finished trial (``_POOL.free``)."""
 
-    :meth:`_Loop.log` copies what a trial wrote, so a trial never sees another's rows.
+
+def _log_buffers(rows: int) -> tuple[np.ndarray, np.ndarray]:
+    """Log buffers of at least ``rows`` rows: the last trial's in this thread, or new ones.
+
+    Reusing them keeps their pages mapped (new ones cost a page fault per 4 KiB written).
+    A trial borrows them for as long as it runs (:func:`_give_back`), so trials running
+    at the same time, in other threads or inside one another, never share them; and
+    :meth:`_Loop.log` copies what a trial wrote.
     """
+    free = getattr(_POOL, "free", None)
+    if free is not None and free[0].shape[0] >= rows:
+        _POOL.free = None
+        buffers: tuple[np.ndarray, np.ndarray] = free
+        return buffers
     return np.empty((rows, k.N_LOG)), np.empty((rows, k.N_LOG_INT), dtype=np.int64)
+
+
+def _give_back(buffers: tuple[np.ndarray, np.ndarray]) -> None:
+    """Return a finished trial's log buffers to this thread's pool (the larger are kept)."""
+    free = getattr(_POOL, "free", None)
+    if free is None or free[0].shape[0] < buffers[0].shape[0]:
+        _POOL.free = buffers
 
 
 @functools.cache
@@ -602,10 +621,14 @@ def run_compiled_episode(
         world, operator, controller_for, max_time, scale or CommandScale(), replan_after,
         goal_names,
     )  # fmt: skip
-    loop.run()
-    final = loop.observation()
+    try:
+        loop.run()
+        final = loop.observation()
+        log = loop.log()
+    finally:
+        _give_back((loop.LF, loop.LI))
     outcome = "success" if final.success else ("liquid lost" if final.lost else "timeout")
-    return Episode(loop.log(), final, loop.starts, outcome)
+    return Episode(log, final, loop.starts, outcome)
 
 
 def warm_up() -> None:
