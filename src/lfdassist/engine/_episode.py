@@ -3,12 +3,11 @@
 :func:`run_compiled_episode` takes what :func:`lfdassist.episode.run_episode` takes, for
 the combination the compiled loop (``engine._kernels``) implements: a freshly reset
 :class:`~lfdassist.sim.KinematicWorld`, a fresh :class:`~lfdassist.users.SimulatedUser`,
-and controllers that are :class:`~lfdassist.assist.DMPController` (with a position and
-quaternion skill and the linear arbitration) or :class:`~lfdassist.assist.DirectController`
-without a predictor. The rest of a trial happens a few times per trial and stays here, in
-the Python objects it belongs to: the plan of each subtask, the controller's reset, the
-restart of its movements after a pause. :func:`compiled_kind` says whether a controller
-is one the loop runs.
+and controllers that :func:`compiled_kind` accepts (the DMP controller with a position
+and quaternion skill and the linear arbitration, the hindsight controller, direct control
+without a predictor). What happens a few times per trial stays here, in the Python
+objects it belongs to: the plan of each subtask, the controller's reset, the restart of
+the DMP controller's movements after a pause.
 """
 
 from __future__ import annotations
@@ -51,9 +50,13 @@ _STATES = ("moving", "switching", "pausing", "gripping", "done")
 _TARGETS = ("table", "cup", "bowl")
 """Stream targets by code."""
 _MAX_PLAN = 16
+"""Most steps of one plan."""
 _SEEN = 512
+"""Most poses the user's reaction delay holds (5 s of them)."""
 _PATH = np.linspace(0.0, 1.0, 201)
-_SIN_PATH = np.sin(np.pi * _PATH[:, None][:, 0])
+"""The path parameter of ``SimulatedUser._begin`` (its ``s``)."""
+_SIN_PATH = np.sin(np.pi * _PATH)
+"""``sin(pi s)``, the shape of its lift."""
 
 
 @functools.cache
@@ -75,7 +78,9 @@ def _dot_mode() -> float:
 
 
 def compiled_kind(controller: Controller) -> int | None:
-    """The loop's code for ``controller`` (``KIND_DMP``, ``KIND_DIRECT``), None if unsupported.
+    """The loop's code for ``controller`` (``KIND_DMP``, ``KIND_HINDSIGHT``, ``KIND_DIRECT``).
+
+    None if the compiled loop does not run it.
 
     Supported: a :class:`DMPController` whose skill has a 3-D position and a quaternion
     orientation and whose arbitration is :class:`LinearArbitration`, a

@@ -9,7 +9,8 @@ gives the same log bit for bit (``tests/test_engine.py``):
 - the joystick: :class:`lfdassist.joystick.KinovaJoystick`;
 - the controller: :class:`lfdassist.assist.DMPController` (its batched DMP step, belief
   update and blend are the kernels of ``lfdassist.dmp``, ``lfdassist.predict`` and
-  ``lfdassist.assist``, called here) or direct control;
+  ``lfdassist.assist``, called here), :class:`lfdassist.assist.HindsightController` (its
+  predictor's update and its action, the same way) or direct control;
 - the world: :class:`lfdassist.sim.KinematicWorld` with its
   :class:`lfdassist.tasks.TaskEpisode` (gripper, grasp, liquid, subtasks);
 - the loop: :func:`lfdassist.episode.run_episode`, one log row per step.
@@ -20,13 +21,12 @@ plan of a subtask, a controller's reset and the restart of its movements after a
 to go on from where it stopped (``I[STAGE]``).
 
 State lives in arrays: ``F`` (floats) and ``I`` (integers), indexed by the constants below.
-Dot products of vectors go through ``numpy.dot`` (BLAS, as NumPy's ``dot`` and ``@`` in
-the Python code); the C library's ``atan2``, ``acos``, ``asin`` and ``exp`` are the ones
-the Python code calls through :mod:`math`.
-
-The functions that take arrays are inlined into :func:`advance` (``inline="always"``):
-a call passes every array with a reference count taken and given back, which cost more
-than the work of most of them.
+Dot products of vectors are what NumPy's ``dot`` and ``@`` give in the Python code (the
+fused chain of OpenBLAS's ``ddot``, or BLAS itself: :func:`_dot3`); the C library's
+``atan2``, ``acos``, ``asin`` and ``exp`` are the ones the Python code calls through
+:mod:`math`. Arrays are passed whole and indexed, not sliced, and every function is
+compiled without numba's reference counting (``lfdassist._compile.kernel``): none
+allocates.
 
 numba's disk cache is invalidated by a change of this file only, not of the kernels it
 calls in other files: :data:`DEPENDENCIES` lists their hashes, and a test fails when one
