@@ -19,9 +19,13 @@ kernel calls is defined in this file (none is imported from another module).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from lfdassist._compile import kernel
 
@@ -225,6 +229,29 @@ def quaternion_rollout(
 # --- forcing and one step from an arbitrary state -----------------------------------------
 
 
+@intrinsic
+def _exp_intrinsic(typingctx, x):  # type: ignore[no-untyped-def]
+    """The C library's ``exp`` called as a function (the same as ``math.exp``).
+
+    ``math.exp`` compiles to LLVM's ``llvm.exp`` intrinsic, which LLVM may evaluate on
+    both sides of a branch: in the compiled trial loop, ``_features`` then took the
+    exponential of every logit, most of them far below the floor, each through the C
+    library's underflow handling (``__kernel_standard``). A call of the library function
+    may set ``errno``, so it stays inside its branch.
+    """
+    del typingctx, x
+    sig = types.float64(types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()])
+        return builder.call(cgutils.get_or_insert_function(builder.module, fnty, "exp"), args)
+
+    return sig, codegen
+
+
+_exp_call: Callable[[float], float] = _exp_intrinsic  # type: ignore[assignment]
+
+
 @kernel
 def _features(
     x: float, centers: np.ndarray, widths: np.ndarray, floor: float, out: np.ndarray
@@ -240,7 +267,7 @@ def _features(
     total = 0.0
     for i in range(n):
         logit = out[i] - top
-        out[i] = math.exp(logit) if logit > floor else clamped
+        out[i] = _exp_call(logit) if logit > floor else clamped
         total += out[i]
     for i in range(n):
         out[i] = out[i] * x / total

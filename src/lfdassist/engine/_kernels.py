@@ -56,7 +56,7 @@ __all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
 DEPENDENCIES = {
     "assist/_hindsight.py": "8e70bf5959b73f84",
     "assist/_blend.py": "75f41d4e63eca921",
-    "dmp/_kernels.py": "4b638ccfef4b22b1",
+    "dmp/_kernels.py": "46077fe62cbcf011",
     "predict/_kernels.py": "66a785ca72112004",
 }
 """SHA-256 (first 16 hex digits) of the files whose compiled functions this one calls."""
