@@ -256,6 +256,33 @@ def test_trials_in_threads_do_not_share_their_logs() -> None:
         _same_episode(a, b)
 
 
+_COLD = """
+from lfdassist.engine import warm_up
+from lfdassist.assist import make_controller
+from lfdassist.study._trial import StudyConfig, run_study_trial
+from lfdassist.study._protocol import trial_plan
+warm_up()
+config = StudyConfig(users=1, trials=1, max_time=3.0)
+for spec in trial_plan(1, 1, ("dmp", "hindsight", "direct"), population="demo-like"):
+    assert run_study_trial(spec, config, "auto").metrics["duration"] > 2.9
+print("ok")
+"""
+
+
+def test_the_loop_compiles_on_a_machine_with_an_empty_cache(tmp_path: Path) -> None:
+    """A fresh machine compiles the loop first (``make study`` calls ``warm_up``)."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", _COLD], env=env, capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip().endswith("ok")
+
+
 def test_the_kernels_the_loop_calls_are_the_ones_it_was_cached_with() -> None:
     """numba's cache of engine/_kernels.py does not notice a change of the files it calls.
 

@@ -56,10 +56,10 @@ def blend(
 
 @cache
 def _compiled() -> Callable[..., None]:
-    from numba import njit
+    """The compiled :func:`_blend_into` (also called by ``lfdassist.engine``'s loop)."""
+    from lfdassist._compile import kernel
 
-    kernel: Callable[..., None] = njit(cache=True)(_blend_into)
-    return kernel
+    return kernel(_blend_into)
 
 
 def _blend_into(
@@ -74,7 +74,8 @@ def _blend_into(
         aa += assistive[i] * assistive[i]
     norm_u, norm_a = math.sqrt(uu), math.sqrt(aa)
     if norm_u < _EPS:
-        out[:] = 0.0
+        for i in range(m):
+            out[i] = 0.0
         return
     scale = norm_u / norm_a if direction and norm_a > _EPS else 1.0
     mm = 0.0
@@ -83,7 +84,8 @@ def _blend_into(
         mm += out[i] * out[i]
     norm_m = math.sqrt(mm)
     if norm_m < _EPS * max(1.0, norm_u):
-        out[:] = user
+        for i in range(m):
+            out[i] = user[i]
     else:
         for i in range(m):
             out[i] = out[i] * (norm_u / norm_m)

@@ -125,10 +125,10 @@ class HindsightController:
 
 @cache
 def _compiled() -> Callable[..., float]:
-    from numba import njit
+    """The compiled :func:`_act` (also called by ``lfdassist.engine``'s loop)."""
+    from lfdassist._compile import kernel
 
-    kernel: Callable[..., float] = njit(cache=True)(_act)
-    return kernel
+    return kernel(_act)
 
 
 def _act(

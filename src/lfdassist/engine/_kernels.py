@@ -45,8 +45,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from lfdassist._compile import kernel
-from lfdassist.assist._blend import _blend_into
-from lfdassist.assist._hindsight import _act as _hindsight_act_py
+from lfdassist.assist import _blend as _blend_module
+from lfdassist.assist import _hindsight as _hindsight_module
 from lfdassist.dmp._kernels import _qexp, _quat_angle, step_goals_into
 from lfdassist.dmp._kernels import _qmul as _mul
 from lfdassist.predict._kernels import cosine_update, hindsight_update_into
@@ -54,16 +54,18 @@ from lfdassist.predict._kernels import cosine_update, hindsight_update_into
 __all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
 
 DEPENDENCIES = {
-    "assist/_hindsight.py": "8e70bf5959b73f84",
-    "assist/_blend.py": "75f41d4e63eca921",
+    "assist/_hindsight.py": "bac8ae29a5aef29f",
+    "assist/_blend.py": "b45b2d28dc43c30c",
     "dmp/_kernels.py": "46077fe62cbcf011",
     "predict/_kernels.py": "66a785ca72112004",
 }
 """SHA-256 (first 16 hex digits) of the files whose compiled functions this one calls."""
 
 
-_blend = kernel(_blend_into)
-_hindsight_act = kernel(_hindsight_act_py)
+# The very dispatchers the Python controllers call: numba's cache keeps one compiled
+# form per function and signature, whatever the options of the dispatcher that wrote it.
+_blend = _blend_module._compiled()
+_hindsight_act = _hindsight_module._compiled()
 
 
 @intrinsic
