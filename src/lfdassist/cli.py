@@ -355,8 +355,8 @@ def study(
     engine: Annotated[
         str,
         typer.Option(
-            help="auto: kinematic DMP and direct trials in the compiled loop (the same "
-            "trials, faster); python: every trial in the Python loop."
+            help="auto: kinematic trials of dmp, hindsight and direct in the compiled loop "
+            "(the same trials, faster); python: every trial in the Python loop."
         ),
     ] = "auto",
 ) -> None:

@@ -216,8 +216,9 @@ def run_study(
         Show a progress bar over the trials.
     engine : {"auto", "python"}, optional
         Where the trials run (:data:`lfdassist.study.ENGINES`): ``auto`` runs the
-        kinematic trials of the DMP and direct methods in the compiled loop of
-        :mod:`lfdassist.engine`, the same trials bit for bit, some 30 times faster.
+        kinematic trials of the ``dmp``, ``hindsight`` and ``direct`` methods in the
+        compiled loop of :mod:`lfdassist.engine`, the same trials bit for bit, some 30
+        times faster.
 
     Returns
     -------
