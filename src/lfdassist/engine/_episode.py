@@ -13,7 +13,6 @@ the DMP controller's movements after a pause.
 from __future__ import annotations
 
 import functools
-import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -34,7 +33,7 @@ from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim import DT, KinematicWorld, Observation, gripper_opening
-from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH
+from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH, toppling_angle
 from lfdassist.sim._mico import D1
 from lfdassist.spatial import Pose, pose_velocity
 from lfdassist.tasks import SUBTASKS, LiquidState, SceneLayout, StreamLanding, candidate_goals
@@ -232,7 +231,7 @@ class _Loop:
         W[k.W_CLOSING_TIME] = gripper.closing_time
         W[k.W_MAX_OPENING], W[k.W_MIN_OPENING] = gripper.max_opening, gripper.min_opening
         W[k.W_REACH], W[k.W_D1], W[k.W_PAD] = REACH, D1, PAD_CLEARANCE
-        W[k.W_TOPPLE] = math.atan2(bottle.radius, bottle.height / 2.0)
+        W[k.W_TOPPLE] = toppling_angle(bottle)
         W[k.W_OPEN] = gripper_opening(0.0)
         W[k.W_LINEAR], W[k.W_ANGULAR] = self.scale.linear, self.scale.angular
         W[k.W_GRAVITY] = GRAVITY

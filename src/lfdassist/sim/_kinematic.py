@@ -20,9 +20,9 @@ from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
 from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_multiply, quat_rotate
 from lfdassist.spatial._pose import _pose
-from lfdassist.tasks import SceneLayout, TaskConfig, bottle_tilt
+from lfdassist.tasks import Bottle, SceneLayout, TaskConfig, bottle_tilt
 
-__all__ = ["KinematicWorld", "home_pose"]
+__all__ = ["KinematicWorld", "home_pose", "toppling_angle"]
 
 REACH = 0.70
 """Largest distance of the end-effector origin from the shoulder, m."""
@@ -48,6 +48,11 @@ def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
     quat = np.array(q)
     return quat / np.linalg.norm(quat)
+
+
+def toppling_angle(bottle: Bottle) -> float:
+    """Tilt, rad, beyond which a released bottle falls on its side: ``atan(r / (h / 2))``."""
+    return math.atan2(bottle.radius, bottle.height / 2.0)
 
 
 def home_pose() -> Pose:
@@ -113,7 +118,7 @@ class KinematicWorld(TaskWorld):
         heading = quat_rotate(pose.quaternion, np.array([1.0, 0.0, 0.0]))
         yaw = math.atan2(float(heading[1]), float(heading[0]))
         upright = quat_exp(np.array([0.0, 0.0, 0.5 * yaw]))
-        if bottle_tilt(pose) <= math.atan2(bottle.radius, bottle.height / 2.0):
+        if bottle_tilt(pose) <= toppling_angle(bottle):
             self._bottle = Pose([pose.position[0], pose.position[1], 0.0], upright)
         else:
             side = quat_multiply(upright, quat_exp(np.array([0.0, np.pi / 4.0, 0.0])))

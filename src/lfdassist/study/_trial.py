@@ -5,7 +5,7 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -163,8 +163,7 @@ def _runs_compiled(method: str, config: StudyConfig, engine: str) -> bool:
         engine,
     )
     if key not in _COMPILED:
-        one = replace(config, methods=(method,), params={method: params} if params else {})
-        _COMPILED[key] = method in compiled_methods(one, engine)
+        _COMPILED[key] = method in compiled_methods(config, engine)
     return _COMPILED[key]
 
 
