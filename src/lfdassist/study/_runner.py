@@ -71,6 +71,14 @@ def _save(out: Path, result: TrialResult) -> None:
     write_table(pd.DataFrame([row]), trial_path)
 
 
+def _run_and_save(
+    run_one: Callable[[TrialSpec], TrialResult], folder: Path, spec: TrialSpec
+) -> str:
+    """Run one trial and write it (in a worker process); its key."""
+    _save(folder, run_one(spec))
+    return spec.key
+
+
 def run_trials(
     plan: Sequence[TrialSpec],
     run_one: Callable[[TrialSpec], TrialResult],
@@ -121,10 +129,10 @@ def run_trials(
                 bar.advance(task)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(run_one, spec): spec for spec in todo}
+                # Each worker writes its own trials: only the keys come back, not the
+                # logs (a trial's log is megabytes; this process would write them all).
+                futures = [pool.submit(_run_and_save, run_one, folder, spec) for spec in todo]
                 for future in as_completed(futures):
-                    result = future.result()
-                    _save(folder, result)
-                    ran.append(result.spec.key)
+                    ran.append(future.result())
                     bar.advance(task)
     return ran
