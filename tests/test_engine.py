@@ -6,7 +6,6 @@ final world and draw the same random numbers as ``run_episode``.
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -281,16 +280,3 @@ def test_the_loop_compiles_on_a_machine_with_an_empty_cache(tmp_path: Path) -> N
     )
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().endswith("ok")
-
-
-def test_the_kernels_the_loop_calls_are_the_ones_it_was_cached_with() -> None:
-    """numba's cache of engine/_kernels.py does not notice a change of the files it calls.
-
-    When this fails, update ``DEPENDENCIES`` in ``lfdassist/engine/_kernels.py`` with the
-    hashes below: changing that file refreshes the compiled loop.
-    """
-    root = Path(k.__file__).resolve().parents[1]
-    now = {
-        name: hashlib.sha256((root / name).read_bytes()).hexdigest()[:16] for name in k.DEPENDENCIES
-    }
-    assert now == k.DEPENDENCIES

@@ -1,25 +1,89 @@
-"""The numba decorator of lfdassist's compiled kernels."""
+"""The numba decorators of lfdassist's compiled kernels, and where their cache lives.
+
+Every compiled function of the package is made by :func:`kernel` (no numba runtime, the
+loops' kernels) or :func:`compiled` (with the runtime, for functions that allocate).
+Both cache the machine code on disk. numba's own cache is invalidated only by a change
+of the file that defines a function, not of the files whose kernels it calls, so the
+cache directory is keyed by a hash of every source file of the package that defines a
+kernel: a change to any of them starts a fresh cache, and kernels may call each other
+across modules and packages.
+
+With ``NUMBA_DISABLE_JIT=1`` every kernel runs as plain Python (for debugging).
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from functools import cache
+from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["kernel"]
+__all__ = ["cache_directory", "compiled", "jit_disabled", "kernel", "source_digest"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+
+_PACKAGE = Path(__file__).resolve().parent
+_MARKERS = (b"@kernel", b"kernel(", b"@compiled", b"compiled(")
+
+
+@cache
+def cache_directory() -> Path:
+    """The directory of this source tree's compiled kernels.
+
+    ``$NUMBA_CACHE_DIR`` (or ``$XDG_CACHE_HOME/lfdassist``, default ``~/.cache/lfdassist``)
+    joined with ``numba-`` and the first 16 hex digits of the SHA-256 of every module of
+    the package that defines a kernel.
+    """
+    root = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "lfdassist"
+    )
+    return Path(root) / f"numba-{source_digest(_PACKAGE)}"
+
+
+def source_digest(package: Path) -> str:
+    """First 16 hex digits of the SHA-256 of the modules below ``package`` that define kernels."""
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        text = path.read_bytes()
+        if any(marker in text for marker in _MARKERS):
+            digest.update(path.relative_to(package).as_posix().encode())
+            digest.update(text)
+    return digest.hexdigest()[:16]
+
+
+def _use_cache_directory() -> None:
+    from numba import config
+
+    config.CACHE_DIR = str(cache_directory())
+
+
+def jit_disabled() -> bool:
+    """Whether numba runs every kernel as Python (``NUMBA_DISABLE_JIT=1``)."""
+    from numba import config
+
+    return bool(config.DISABLE_JIT)
 
 
 def kernel(function: _F) -> _F:
     """``numba.njit(cache=True)`` without numba's reference counting of array arguments.
 
     A compiled function that takes arrays takes and gives back a reference to each on
-    every call (two atomic operations an array); in the compiled trial loop
-    (``lfdassist.engine``) that was 40 % of a step. Functions compiled this way must never
+    every call (two atomic operations an array). Functions compiled this way must never
     allocate an array, which is all the reference counting is for (numba refuses to
     compile one that does). ``_nrt`` is a numba option without documentation; numba is
     pinned to 0.68.
     """
     from numba import njit
 
-    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
+    _use_cache_directory()
+    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload,no-any-return]
+
+
+def compiled(function: _F) -> _F:
+    """``numba.njit(cache=True)``, in this tree's cache: for kernels that allocate."""
+    from numba import njit
+
+    _use_cache_directory()
+    return njit(cache=True)(function)  # type: ignore[no-any-return]

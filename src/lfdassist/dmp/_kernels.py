@@ -11,9 +11,8 @@ times faster than a scalar one); what it does badly, a recurrence over 1000 step
 few 3-vectors per goal and control step, is here.
 
 The module is imported on first use, not with the package (numba takes about 0.15 s to
-import), and the kernels are cached on disk after their first compilation. numba
-invalidates that cache only when the file that defines a kernel changes, so every helper a
-kernel calls is defined in this file (none is imported from another module).
+import), and the kernels are cached on disk after their first compilation
+(:mod:`lfdassist._compile`). Quaternion helpers are :mod:`lfdassist.spatial.kernels`.
 """
 
 from __future__ import annotations
@@ -23,67 +22,18 @@ from collections.abc import Callable
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from lfdassist._compile import kernel
+from lfdassist._compile import compiled, jit_disabled, kernel
+from lfdassist.spatial.kernels import qexp as _qexp
+from lfdassist.spatial.kernels import qmul as _qmul
+from lfdassist.spatial.kernels import quat_angle as _quat_angle
+from lfdassist.spatial.kernels import rotation_error as _rotation_error
 
 _PHASE_EPS = 1e-9
 """``_phase._EPS``: distances and times below it count as zero."""
-
-_QUAT_SMALL = 1e-12
-"""``spatial._quaternion._SMALL``: the quaternion log's small-angle threshold."""
-
-_SINC_EPS = float(np.finfo(float).eps)
-"""What ``numpy.sinc`` puts in place of a zero argument."""
-
-
-# --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
-# Quaternions are passed as arrays or tuples of 4 floats and returned as tuples, so that
-# the hot loops allocate nothing.
-
-
-@kernel
-def _qmul(p, q):  # type: ignore[no-untyped-def]
-    """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
-    px, py, pz, pw = p[0], p[1], p[2], p[3]
-    qx, qy, qz, qw = q[0], q[1], q[2], q[3]
-    return (
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-        pw * qw - px * qx - py * qy - pz * qz,
-    )
-
-
-@kernel
-def _rotation_error(goal, q):  # type: ignore[no-untyped-def]
-    """``2 log(goal * conj(q))``, rad (``_orientation.orientation_error``)."""
-    r = _qmul(goal, (-q[0], -q[1], -q[2], q[3]))
-    sign = -1.0 if r[3] < 0.0 else 1.0
-    vx, vy, vz, w = r[0] * sign, r[1] * sign, r[2] * sign, r[3] * sign
-    vn = math.sqrt(vx * vx + vy * vy + vz * vz)
-    factor = math.atan2(vn, w) / max(vn, _QUAT_SMALL) if vn > _QUAT_SMALL else 1.0
-    return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
-
-
-@kernel
-def _qexp(v):  # type: ignore[no-untyped-def]
-    """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
-    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    y = math.pi * (theta / math.pi)
-    if y == 0.0:
-        y = _SINC_EPS
-    s = math.sin(y) / y
-    return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
-
-
-@kernel
-def _quat_angle(q0, q1):  # type: ignore[no-untyped-def]
-    """Angle between two orientations, rad (``spatial.quat_angle``)."""
-    d = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
-    return 2.0 * math.atan2(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), abs(d[3]))
 
 
 # --- the transformation systems --------------------------------------------------------------
@@ -119,7 +69,7 @@ def _rk4(
     return y_new, z_new
 
 
-@njit(cache=True)
+@compiled
 def position_rollout(
     y0: np.ndarray,
     z0: np.ndarray,
@@ -171,7 +121,7 @@ def position_rollout(
             ys[k + 1, j], zs[k + 1, j] = y, z
 
 
-@njit(cache=True)
+@compiled
 def _advance_orientation(
     q: np.ndarray,
     eta: np.ndarray,
@@ -193,7 +143,7 @@ def _advance_orientation(
         q[i] = r[i] / norm
 
 
-@njit(cache=True)
+@compiled
 def quaternion_rollout(
     q0: np.ndarray,
     eta0: np.ndarray,
@@ -249,7 +199,8 @@ def _exp_intrinsic(typingctx, x):  # type: ignore[no-untyped-def]
     return sig, codegen
 
 
-_exp_call: Callable[[float], float] = _exp_intrinsic  # type: ignore[assignment]
+# Without the JIT (debugging), the intrinsic cannot be called: Python's exp is the same.
+_exp_call: Callable[[float], float] = math.exp if jit_disabled() else _exp_intrinsic  # type: ignore[assignment]
 
 
 @kernel
@@ -313,7 +264,7 @@ def _forcing(
         out[r] = acc + offset[row, r] * x
 
 
-@njit(cache=True)
+@compiled
 def position_steps(
     y: np.ndarray,
     v: np.ndarray,
@@ -366,7 +317,7 @@ def position_steps(
             v_out[r, j] = z_new / tau
 
 
-@njit(cache=True)
+@compiled
 def orientation_steps(
     q: np.ndarray,
     w: np.ndarray,
@@ -418,7 +369,7 @@ def orientation_steps(
 # --- the DMP controller's step: phase, forcing and one step of every goal's DMP --------------
 
 
-@njit(cache=True)
+@compiled
 def step_goals(
     position: np.ndarray,
     orientation: np.ndarray,

@@ -27,10 +27,6 @@ fused chain of OpenBLAS's ``ddot``, or BLAS itself: :func:`_dot3`); the C librar
 :mod:`math`. Arrays are passed whole and indexed, not sliced, and every function is
 compiled without numba's reference counting (``lfdassist._compile.kernel``): none
 allocates.
-
-numba's disk cache is invalidated by a change of this file only, not of the kernels it
-calls in other files: :data:`DEPENDENCIES` lists their hashes, and a test fails when one
-changes without this file (bump the hash here, which refreshes the cache).
 """
 
 from __future__ import annotations
@@ -51,15 +47,7 @@ from lfdassist.dmp._kernels import _qexp, _quat_angle, step_goals_into
 from lfdassist.dmp._kernels import _qmul as _mul
 from lfdassist.predict._kernels import cosine_update, hindsight_update_into
 
-__all__ = ["DEPENDENCIES", "advance", "probe_dot", "user_start", "world_step"]
-
-DEPENDENCIES = {
-    "assist/_hindsight.py": "bac8ae29a5aef29f",
-    "assist/_blend.py": "b45b2d28dc43c30c",
-    "dmp/_kernels.py": "46077fe62cbcf011",
-    "predict/_kernels.py": "66a785ca72112004",
-}
-"""SHA-256 (first 16 hex digits) of the files whose compiled functions this one calls."""
+__all__ = ["advance", "probe_dot", "user_start", "world_step"]
 
 
 # The very dispatchers the Python controllers call: numba's cache keeps one compiled

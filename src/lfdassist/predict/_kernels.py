@@ -8,9 +8,8 @@ random inputs. A control step with a handful of goals is a few hundred floating-
 operations; in NumPy it is some fifty calls of about a microsecond each, here one call.
 
 The module is imported on first use, not with the package (numba takes about 0.15 s to
-import), and the kernels are cached on disk after their first compilation. numba
-invalidates that cache only when the file that defines a kernel changes, so every helper a
-kernel calls is defined in this file (none is imported from another module).
+import), and the kernels are cached on disk after their first compilation
+(:mod:`lfdassist._compile`). Quaternion helpers are :mod:`lfdassist.spatial.kernels`.
 """
 
 from __future__ import annotations
@@ -18,18 +17,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from lfdassist._compile import kernel
+from lfdassist._compile import compiled, kernel
+from lfdassist.spatial.kernels import qexp as _qexp
+from lfdassist.spatial.kernels import qmul as _qmul
+from lfdassist.spatial.kernels import rotation_error as _rotation_error
 
 _COSINE_EPS = 1e-9
 """``_dmp_cosine._EPS``: norms below it count as zero."""
-
-_QUAT_SMALL = 1e-12
-"""``spatial._quaternion._SMALL``: the quaternion log's small-angle threshold."""
-
-_SINC_EPS = float(np.finfo(float).eps)
-"""What ``numpy.sinc`` puts in place of a zero argument."""
 
 _LOG2 = math.log(2.0)
 
@@ -144,44 +139,6 @@ def cosine_update(
     return _probabilities(log_belief, belief)
 
 
-# --- quaternions (scalar-last), as in lfdassist.spatial --------------------------------------
-
-
-@kernel
-def _qmul(p, q):  # type: ignore[no-untyped-def]
-    """Hamilton product ``p * q`` (``spatial.quat_multiply``)."""
-    px, py, pz, pw = p[0], p[1], p[2], p[3]
-    qx, qy, qz, qw = q[0], q[1], q[2], q[3]
-    return (
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-        pw * qw - px * qx - py * qy - pz * qz,
-    )
-
-
-@kernel
-def _rotation_vector(target, q):  # type: ignore[no-untyped-def]
-    """``2 log(target * conj(q))``, rad (``2 spatial.quat_log(...)``)."""
-    r = _qmul(target, (-q[0], -q[1], -q[2], q[3]))
-    sign = -1.0 if r[3] < 0.0 else 1.0
-    vx, vy, vz, w = r[0] * sign, r[1] * sign, r[2] * sign, r[3] * sign
-    vn = math.sqrt(vx * vx + vy * vy + vz * vz)
-    factor = math.atan2(vn, w) / max(vn, _QUAT_SMALL) if vn > _QUAT_SMALL else 1.0
-    return 2.0 * (vx * factor), 2.0 * (vy * factor), 2.0 * (vz * factor)
-
-
-@kernel
-def _qexp(v):  # type: ignore[no-untyped-def]
-    """Exponential map of a half rotation vector (``spatial.quat_exp``)."""
-    theta = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    y = math.pi * (theta / math.pi)
-    if y == 0.0:
-        y = _SINC_EPS
-    s = math.sin(y) / y
-    return v[0] * s, v[1] * s, v[2] * s, math.cos(theta)
-
-
 # --- the hindsight-optimization model and belief ---------------------------------------------
 
 
@@ -204,7 +161,7 @@ def _logaddexp(a: float, b: float) -> float:
     return b + math.log1p(math.exp(diff))
 
 
-@njit(cache=True)
+@compiled
 def hindsight_update(
     position: np.ndarray,
     orientation: np.ndarray,
@@ -308,7 +265,7 @@ def hindsight_update_into(
             w = 0.0
             if rotation:
                 w = weight_r if oriented[g, k] else 0.0
-                r_now = _rotation_vector(target_q[g, k], orientation)
+                r_now = _rotation_error(target_q[g, k], orientation)
                 a_now = math.sqrt(r_now[0] * r_now[0] + r_now[1] * r_now[1] + r_now[2] * r_now[2])
                 v_rot, s_rot = _huber(a_now, lin_r, delta_r, const_r)
                 v_now = v_now + w * v_rot
@@ -329,7 +286,7 @@ def hindsight_update_into(
             for j in range(d):
                 assistance[g, j] = gain * ((x_next[j] - target_p[g, k, j]) / reach)
             if rotation:
-                r_next = _rotation_vector(target_q[g, k], q_next)
+                r_next = _rotation_error(target_q[g, k], q_next)
                 a_next = math.sqrt(
                     r_next[0] * r_next[0] + r_next[1] * r_next[1] + r_next[2] * r_next[2]
                 )
