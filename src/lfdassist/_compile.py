@@ -56,14 +56,14 @@ def source_digest(package: Path) -> str:
 def _use_cache_directory() -> None:
     from numba import config
 
-    config.CACHE_DIR = str(cache_directory())
+    config.CACHE_DIR = str(cache_directory())  # type: ignore[attr-defined]
 
 
 def jit_disabled() -> bool:
     """Whether numba runs every kernel as Python (``NUMBA_DISABLE_JIT=1``)."""
     from numba import config
 
-    return bool(config.DISABLE_JIT)
+    return bool(config.DISABLE_JIT)  # type: ignore[attr-defined]
 
 
 def kernel(function: _F) -> _F:
@@ -78,7 +78,7 @@ def kernel(function: _F) -> _F:
     from numba import njit
 
     _use_cache_directory()
-    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload,no-any-return]
+    return njit(cache=True, _nrt=False)(function)  # type: ignore[call-overload]
 
 
 def compiled(function: _F) -> _F:
@@ -86,4 +86,4 @@ def compiled(function: _F) -> _F:
     from numba import njit
 
     _use_cache_directory()
-    return njit(cache=True)(function)  # type: ignore[no-any-return]
+    return njit(cache=True)(function)  # type: ignore[return-value]
