@@ -106,3 +106,31 @@ def test_only_the_active_modes_axes_are_set(readings: list[tuple[list[float], bo
             assert out.gripper == 0.0
         assert np.all(np.isfinite(out.command))
     assert joy.mode_switches == presses
+
+
+def test_the_kernel_runs_as_python_with_the_jit_disabled() -> None:
+    """``NUMBA_DISABLE_JIT=1`` runs the joystick's kernel as Python, with the same readings."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np\n"
+        "from lfdassist.joystick import KinovaJoystick\n"
+        "j = KinovaJoystick()\n"
+        "rng = np.random.default_rng(3)\n"
+        "out = []\n"
+        "for i in range(60):\n"
+        "    r = j.read(rng.uniform(-1, 1, 3), button=bool(i % 7 == 0))\n"
+        "    out.append([*r.command, r.gripper, r.mode.value, r.switched])\n"
+        "print(repr(np.array(out, dtype=float).tolist()))\n"
+    )
+    runs = []
+    for disabled in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disabled)
+        done = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+        )
+        runs.append(np.array(eval(done.stdout)))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert runs[0][:, 7].max() == 2.0  # every mode was visited

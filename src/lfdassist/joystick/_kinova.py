@@ -16,8 +16,9 @@ ADA teleoperation code.
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
+from functools import cache
+from types import ModuleType
 
 import numpy as np
 import numpy.typing as npt
@@ -29,8 +30,6 @@ __all__ = ["JoystickMode", "JoystickOutput", "KinovaJoystick"]
 
 _MAX_AXIS = 1.0 + 1e-9
 """Largest accepted axis deflection; the tolerance absorbs rounding in callers' scaling."""
-
-_F64 = np.dtype(np.float64)
 
 
 class JoystickMode(enum.Enum):
@@ -71,6 +70,9 @@ class JoystickOutput:
 class KinovaJoystick:
     """Maps handle axes and the mode button to commands.
 
+    The mode logic is :func:`lfdassist.joystick.kernels.read_joystick` on this joystick's
+    state record (the compiled study loop calls the same kernel).
+
     Parameters
     ----------
     mode : JoystickMode, optional
@@ -78,25 +80,24 @@ class KinovaJoystick:
     """
 
     def __init__(self, mode: JoystickMode = JoystickMode.TRANSLATION) -> None:
+        self._state = np.zeros(1, _kernels().JOYSTICK_STATE)
         self.reset(mode)
 
     @property
     def mode(self) -> JoystickMode:
         """The active mode."""
-        return self._mode
+        return _MODES[int(self._state[0]["mode"])]
 
     @property
     def mode_switches(self) -> int:
         """Number of mode switches since the last :meth:`reset`."""
-        return self._switches
+        return int(self._state[0]["switches"])
 
     def reset(self, mode: JoystickMode = JoystickMode.TRANSLATION) -> None:
         """Set the mode, release the button and zero the switch count."""
         if not isinstance(mode, JoystickMode):
             raise InvalidInputError(f"joystick mode: expected a JoystickMode, got {mode!r}")
-        self._mode = mode
-        self._switches = 0
-        self._button_down = False
+        self._state[0] = (mode.value, False, 0, False, 0.0)
 
     def read(self, axes: npt.ArrayLike, button: bool = False) -> JoystickOutput:
         """Turn one reading of the handle into a command.
@@ -118,32 +119,22 @@ class KinovaJoystick:
         InvalidInputError
             If the axes are not three finite numbers in ``[-1, 1]``.
         """
-        values: list[float] | None = None
-        if type(axes) is np.ndarray and axes.shape == (3,) and axes.dtype is _F64:
-            # The common case, checked without NumPy calls. A NaN can hide from max(); it
-            # cannot from the sum of values that are all at most 1 in magnitude.
-            values = axes.tolist()
-            if not (max(map(abs, values)) <= _MAX_AXIS and math.isfinite(sum(values))):
-                values = None
-        if values is None:
-            a = finite_array(axes, "joystick axes", (3,))
-            if np.any(np.abs(a) > _MAX_AXIS):
-                raise InvalidInputError(
-                    f"joystick axes: each must lie in [-1, 1], got {a.tolist()}"
-                )
-            values = a.tolist()
-        pressed = bool(button) and not self._button_down
-        self._button_down = bool(button)
-        if pressed:
-            self._mode = self._mode.next()
-            self._switches += 1
-            return JoystickOutput(np.zeros(6), 0.0, self._mode, True)
-        gripper = 0.0
-        if self._mode is JoystickMode.TRANSLATION:
-            command = np.array([values[0], values[1], values[2], 0.0, 0.0, 0.0])
-        elif self._mode is JoystickMode.ROTATION:
-            command = np.array([0.0, 0.0, 0.0, values[0], values[1], values[2]])
-        else:
-            command = np.zeros(6)
-            gripper = values[2]
-        return JoystickOutput(command, gripper, self._mode, False)
+        a = finite_array(axes, "joystick axes", (3,))
+        if np.any(np.abs(a) > _MAX_AXIS):
+            raise InvalidInputError(f"joystick axes: each must lie in [-1, 1], got {a.tolist()}")
+        command = np.zeros(6)
+        _kernels().read_joystick(self._state, np.ascontiguousarray(a), bool(button), command)
+        s = self._state[0]
+        return JoystickOutput(command, float(s["gripper"]), self.mode, bool(s["switched"]))
+
+
+_MODES = tuple(JoystickMode)
+"""Modes by code (the kernel's ``mode``)."""
+
+
+@cache
+def _kernels() -> ModuleType:
+    """The kernel module, imported on first use (numba loads with it)."""
+    from lfdassist.joystick import _kernels as module
+
+    return module
