@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import lfdassist.engine._episode as compiled_episode
-from lfdassist.assist import make_controller
+from lfdassist.assist import DMPAssistConfig, DMPController, make_controller
 from lfdassist.command import CommandScale
 from lfdassist.engine import _kernels as k
 from lfdassist.engine import compiled_kind, run_compiled_episode
@@ -176,7 +176,9 @@ def test_only_what_the_loop_runs_is_accepted() -> None:
     assert compiled_kind(make_controller("direct", reach)) == k.KIND_DIRECT
     assert compiled_kind(make_controller("hindsight", reach)) == k.KIND_HINDSIGHT
     assert compiled_kind(make_controller("distance", reach)) is None
-    assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) is None
+    assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) == k.KIND_DMP
+    custom = DMPController(reach, DMPAssistConfig(arbitration=lambda p: min(1.0, 2.0 * p)))
+    assert compiled_kind(custom) is None
 
     layout = paper_layout()
     user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0)

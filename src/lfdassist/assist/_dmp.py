@@ -6,25 +6,30 @@ space, is that goal's assistive command ``u_a(g)``. The angle between the user's
 and each ``u_a(g)`` drives the goal belief, the top belief sets the blending factor, and
 the blend of the user's command with the top goal's ``u_a`` is executed with the norm of
 the user's command.
+
+The control step is the kernels of ``assist/_dmp_step.py`` over the arrays this
+controller holds (:meth:`DMPController.kernel_arrays`); Python does the reset and the
+restart of the movements after a pause.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cache
+from types import ModuleType
 from typing import Literal
 
 import numpy as np
 
-from lfdassist.assist._arbitration import Arbitration, LinearArbitration
+from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
 from lfdassist.assist._base import ControlOutput, Goal, validate_step
-from lfdassist.assist._blend import BlendMode, blend
+from lfdassist.assist._blend import BlendMode
 from lfdassist.command import CommandScale
-from lfdassist.dmp import BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
-from lfdassist.dmp._basis import LOGIT_FLOOR
+from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
-from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
-from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances, pose_velocity
+from lfdassist.predict import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
+from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
 
 __all__ = ["BlendAxes", "CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
 
@@ -32,9 +37,6 @@ CompareMode = Literal["active", "full"]
 VelocityState = Literal["dmp", "robot"]
 BlendAxes = Literal["all", "active"]
 
-
-_NO_ORIENTATION = np.zeros(0)
-_NO_ORIENTATION.flags.writeable = False
 
 _NO_ORIENTATION_DMP = QuaternionDMP(
     np.zeros((2, 3)), BasisFunctions.make(2), 1.0, np.zeros(4), np.zeros(4)
@@ -154,35 +156,58 @@ class DMPController:
     def __init__(self, skill: Skill, config: DMPAssistConfig | None = None) -> None:
         self.skill = skill
         self.config = DMPAssistConfig() if config is None else config
+        config = self.config
+        if not (np.isfinite(config.pause_limit) and config.pause_limit > 0):
+            raise InvalidInputError(f"pause limit: must be > 0 s, got {config.pause_limit}")
+        k = _kernels()
+        dmp = skill.dmp
+        self._size = dmp.velocity_size
+        self._dim = dmp.dim
+        self._needs_orientation = dmp.orientation is not None
         self._goals: list[Goal] = []
         self._targets: list[Pose] = []
-        self._starts: list[Pose] = []
-        self._velocity = np.zeros((0, skill.dmp.velocity_size))
-        self._assistive = np.zeros((0, skill.dmp.velocity_size))
-        self._phases = np.zeros(0)
-        self._distances = np.zeros(0)
-        self._phase = PhaseEstimator(
-            skill.duration, skill.dmp.position.gains.alpha_x, self.config.pause_limit
+        self._predictor = DMPCosinePredictor(1, config.zero_assist_cost, config.belief_floor)
+        self._scale_vector = config.scale.vector(self._size)
+        self._all_axes = np.ones(self._size, dtype=bool)
+        self._skill_arrays = _skill_arrays(skill)
+        self._state = np.zeros(1, k.DMP_STATE)
+        self._constants = np.zeros(1, k.DMP_CONSTANTS)
+        self._arbitrate = _transfer_code(config.arbitration)
+        transfer, a, b = self._arbitrate or (-1, 0.0, 0.0)
+        pos, ori = dmp.position, dmp.orientation or _NO_ORIENTATION_DMP
+        shared = bool(
+            np.array_equal(pos.basis.centers, ori.basis.centers)
+            and np.array_equal(pos.basis.widths, ori.basis.widths)
         )
-        self._predictor = DMPCosinePredictor(
-            1, self.config.zero_assist_cost, self.config.belief_floor
-        )
-        self._scale_vector = self.config.scale.vector(skill.dmp.velocity_size)
-        self._start_p = self._goal_p = np.zeros((0, skill.dmp.dim))
-        self._start_q: np.ndarray | None = None
-        self._goal_q: np.ndarray | None = None
-        self._start_distance = np.zeros(0)
-        self._belief = np.zeros(0)
-        self._top = 0
-        self._kernel = _StepKernel(skill)
-        # Read once per step: looked up here, not through the skill and the config.
-        self._size = skill.dmp.velocity_size
-        self._dim = skill.dmp.dim
-        self._needs_orientation = skill.dmp.orientation is not None
-        self._by_mode = self.config.compare == "active"
-        self._measure = self.config.velocity_state == "robot"
-        self._active_axes_only = self.config.blend_axes == "active"
-        self._previous: Pose | None = None
+        self._constants[0] = (
+            float(skill.duration), pos.gains.alpha_x, config.rho, config.pause_limit,
+            config.goal_tolerance, transfer, a, b, config.zero_assist_cost,
+            self._predictor.belief.floor_value, LOGIT_FLOOR, config.restart_on_pause,
+            config.handover_at_goal, config.velocity_state == "robot",
+            config.blend_axes == "active", config.compare == "active",
+            config.blend == "direction", shared,
+        )  # fmt: skip
+        q = 4 if self._needs_orientation else 0
+        self._pose = (np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
+        sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
+        self._scratch = (*(np.zeros(n) for n in sizes), np.zeros(self._size))
+        self._u = np.zeros(self._size)
+        self._executed = np.zeros(self._size)
+        self._set_goal_arrays(0)
+        self._movement: tuple[np.ndarray, ...] = (
+            np.zeros(0), np.zeros((0, self._dim)), np.zeros((0, q)),
+            np.zeros((0, self._dim, self._dim)), np.zeros((0, self._dim)),
+            np.zeros((0, 3, 3)), np.zeros((0, 3)),
+        )  # fmt: skip
+
+    def _set_goal_arrays(self, n: int) -> None:
+        """Per-goal arrays for ``n`` goals (the belief's taken from the predictor)."""
+        self._velocity = np.zeros((n, self._size))
+        self._assistive = np.zeros((n, self._size))
+        self._phases = np.ones(n)
+        self._distances = np.zeros(n)
+        self._belief = np.full(n, 1.0 / max(n, 1))
+        self._costs = np.zeros(n)
 
     @property
     def goals(self) -> list[Goal]:
@@ -202,12 +227,28 @@ class DMPController:
     @property
     def elapsed(self) -> float:
         """``t_e``: active input time since the movement (re)started, s."""
-        return self._phase.elapsed
+        return float(self._state[0]["elapsed"])
 
     @property
     def belief(self) -> np.ndarray:
         """Belief per goal, shape (n,)."""
-        return self._predictor.probabilities
+        return self._belief.copy()
+
+    def kernel_arrays(self) -> tuple[object, ...]:
+        """The arrays the step kernels work on, live (for a compiled loop that steps it).
+
+        ``(state, constants, skill, movement, goals, scale, all_axes)`` as
+        ``assist/_dmp_step.py`` describes them. They are replaced at :meth:`reset` and
+        after a pause's restart; the pose, command and scratch arrays are the loop's own.
+        """
+        goals = (
+            self._velocity, self._assistive, self._phases, self._distances,
+            self._predictor.belief.array, self._belief, self._costs,
+        )  # fmt: skip
+        return (
+            self._state, self._constants, self._skill_arrays, self._movement, goals,
+            self._scale_vector, self._all_axes,
+        )  # fmt: skip
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         """Start a subtask: uniform belief, each goal's movement starting at ``pose``.
@@ -224,10 +265,8 @@ class DMPController:
         self._check_pose(pose)
         self._goals = list(goals)
         self._targets = [self.skill.goal_for(g.pose) for g in self._goals]
-        n = len(self._goals)
+        self._set_goal_arrays(len(self._goals))
         self._reset_belief()
-        self._assistive = np.zeros((n, self.skill.dmp.velocity_size))
-        self._phases = np.ones(n)
         self._restart(pose)
 
     def _check_pose(self, pose: Pose) -> None:
@@ -238,34 +277,43 @@ class DMPController:
             kind = f"{dmp.dim}-D position" + (" and an orientation" if dmp.orientation else "")
             raise InvalidInputError(f"pose: the skill {self.skill.name!r} needs a {kind}")
 
+    def restart(self, pose: Pose) -> None:
+        """Make ``pose`` the start of every goal's movement, at rest (after a long pause).
+
+        Resets the belief too unless ``keep_belief_on_pause``; :meth:`step` calls it when
+        a pause ends the movement, a compiled loop on the kernels' signal.
+        """
+        self._restart(pose)
+        if not self.config.keep_belief_on_pause:
+            self._reset_belief()
+
     def _restart(self, pose: Pose) -> None:
-        """Make ``pose`` the start of every goal's movement, at rest."""
         n = len(self._goals)
         dmp = self.skill.dmp
-        self._starts = [pose] * n
-        self._start_p = np.tile(pose.position, (n, 1))
-        self._goal_p = np.array([g.position for g in self._targets])
+        start_p = np.tile(pose.position, (n, 1))
+        goal_p = np.ascontiguousarray([g.position for g in self._targets], dtype=float)
         has_q = dmp.orientation is not None
-        self._start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
-        self._goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
-        self._kernel.restart(
-            dmp.forcing_maps(self._start_p, self._goal_p, self._start_q, self._goal_q),
-            self._goal_p,
-            self._goal_q,
+        start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
+        goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
+        maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q)
+        start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
+        self._movement = (
+            np.ascontiguousarray(start_distance, dtype=float),
+            goal_p,
+            np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q),
+            *(np.ascontiguousarray(m, dtype=float) for m in maps),
         )
-        rho = self.config.rho
-        self._start_distance = pose_distances(
-            self._start_p, self._goal_p, self._start_q, self._goal_q, rho
-        )
-        self._velocity = np.zeros((n, dmp.velocity_size))
-        self._phase.reset()
-        self._previous = None
+        self._velocity[:] = 0.0
+        state = self._state[0]
+        state["elapsed"] = 0.0
+        state["paused"] = 0.0
+        state["has_previous"] = False
 
     def _reset_belief(self) -> None:
         """Uniform belief over the current goals."""
         self._predictor.reset(len(self._goals))
-        self._belief = self._predictor.probabilities
-        self._top = int(np.argmax(self._belief))
+        self._belief[:] = self._predictor.probabilities
+        self._state[0]["top"] = int(np.argmax(self._belief))
 
     def step(self, pose: Pose, command: np.ndarray, dt: float) -> ControlOutput:
         """One control step (Algorithm 1's loop body).
@@ -286,51 +334,37 @@ class DMPController:
         if not self._goals:
             raise InvalidInputError("step: call reset(goals, pose) first")
         self._check_pose(pose)
-        user = validate_step(pose, command, dt, self._size)
-        peak = max(map(abs, user.tolist()), default=0.0)
-        active = peak > 0.0
-        config = self.config
-        if self._phase.advance(active, dt) and config.restart_on_pause:
-            self._restart(pose)
-            if not config.keep_belief_on_pause:
-                self._reset_belief()
-        if self._measure:
-            self._measure_velocity(pose, dt)
-        handover = False
-        if active:
-            self._assist(pose, dt)
-            # The step just measured every goal's pose distance from this pose.
-            handover = config.handover_at_goal and bool(
-                self._distances[self._top] < config.goal_tolerance
-            )
-        if active and not handover:
-            belief = np.empty(len(self._goals))
-            self._top = self._predictor._observe(
-                user, self._assistive, self._kernel.all_axes, self._by_mode,
-                self._kernel.costs, belief,
+        u = self._u
+        u[:] = validate_step(pose, command, dt, self._size)
+        k = _kernels()
+        if k.advance_phase(self._state, self._constants, u, dt):
+            self.restart(pose)
+        position, orientation = self._pose[0], self._pose[1]
+        position[:] = pose.position
+        if orientation.size:
+            orientation[:] = pose.quaternion
+        state, constants, skill, movement, goals, scale, axes = self.kernel_arrays()
+        if self._arbitrate is not None:
+            alpha = k.step(
+                state, constants, skill, movement, goals, self._pose, scale, axes, u,
+                float(dt), self._scratch, self._executed,
             )  # fmt: skip
-            self._belief = belief
-        top = self._top
-        belief = self._belief.copy()
-        assistive = self._assistive[top].copy()
-        if handover:
-            return ControlOutput(user.copy(), assistive, belief, 0.0, top, self._goals[top].name)
-        alpha = config.arbitration(float(belief[top]))
-        if self._active_axes_only:
-            executed = blend(user, self._within_mode(user, assistive), alpha, config.blend)
         else:
-            executed = blend(user, assistive, alpha, config.blend)
-        return ControlOutput(executed, assistive, belief, alpha, top, self._goals[top].name)
-
-    def _within_mode(self, user: np.ndarray, assistive: np.ndarray) -> np.ndarray:
-        """``assistive`` without the components of the joystick mode not in use."""
-        kept = assistive.copy()
-        d = self._dim
-        if not np.any(user[:d]):
-            kept[:d] = 0.0
-        if not np.any(user[d:]):
-            kept[d:] = 0.0
-        return kept
+            k.update(
+                state, constants, skill, movement, goals, self._pose, scale, axes, u,
+                float(dt), self._scratch,
+            )  # fmt: skip
+            confidence = float(self._belief[self._state[0]["top"]])
+            alpha = k.execute(
+                state, constants, self._assistive, u,
+                float(self.config.arbitration(confidence)), self._dim, self._scratch[4],
+                self._executed,
+            )  # fmt: skip
+        top = int(self._state[0]["top"])
+        return ControlOutput(
+            self._executed.copy(), self._assistive[top].copy(), self._belief.copy(),
+            float(alpha), top, self._goals[top].name,
+        )  # fmt: skip
 
     def notice_input(self) -> None:
         """The user operated the joystick without deflecting it (pressed the mode button).
@@ -338,44 +372,7 @@ class DMPController:
         A mode switch is not a pause: the pause of Algorithm 1 (``pause_limit`` without
         input) counts from the last deflection or button press.
         """
-        self._phase.paused = 0.0
-
-    def _measure_velocity(self, pose: Pose, dt: float) -> None:
-        """Seed every goal's DMP velocity with the robot's twist over the last period."""
-        previous, self._previous = self._previous, pose
-        if previous is None:
-            return
-        if self._needs_orientation:
-            twist = pose_velocity(previous, pose, dt)
-        else:
-            twist = (pose.position - previous.position) / dt
-        if np.all(np.isfinite(twist)):
-            self._velocity[:] = twist
-
-    def _assist(self, pose: Pose, dt: float) -> None:
-        """Step every goal's DMP from ``pose`` and store ``u_a(g)`` in command space.
-
-        One compiled call (``dmp._kernels.step_goals``): the phase of each goal
-        (:meth:`PhaseEstimator.phases`), then one step of its pose DMP
-        (:meth:`PoseDMP.step_velocities`); non-finite twists count as zero.
-        """
-        q = pose.orientation if self._goal_q is not None else None
-        self._phases = np.empty(len(self._goals))
-        self._assistive = np.empty_like(self._velocity)
-        self._distances = np.empty(len(self._goals))
-        self._kernel.step(
-            pose.position,
-            _NO_ORIENTATION if q is None else q,
-            self._velocity,
-            self._phase.elapsed,
-            self.config.rho,
-            self._start_distance,
-            dt,
-            self._scale_vector,
-            self._phases,
-            self._assistive,
-            self._distances,
-        )
+        self._state[0]["paused"] = 0.0
 
     def at_goal(self, pose: Pose) -> bool:
         """Whether ``pose`` is within ``goal_tolerance`` of the predicted goal's pose."""
@@ -386,86 +383,41 @@ class DMPController:
         return bool(d < self.config.goal_tolerance)
 
 
-class _StepKernel:
-    """A skill's arrays in the form the compiled batch step takes, and the call itself.
+def _transfer_code(arbitration: Arbitration) -> tuple[int, float, float] | None:
+    """The step kernel's code and parameters of ``arbitration``; None for another kind."""
+    k = _kernels()
+    if type(arbitration) is LinearArbitration:
+        return k.LINEAR, arbitration.p_min, arbitration.p_max
+    if type(arbitration) is SigmoidArbitration:
+        return k.SIGMOID, arbitration.center, arbitration.steepness
+    return None
 
-    Parameters
-    ----------
-    skill : Skill
-    """
 
-    def __init__(self, skill: Skill) -> None:
-        from lfdassist.dmp import _kernels
-
-        self._kernel = _kernels.step_goals
-        dmp = skill.dmp
-        pos = dmp.position
-        ori = dmp.orientation if dmp.orientation is not None else _NO_ORIENTATION_DMP
-        self._constants = (
-            float(skill.duration),
-            pos.gains.alpha_x,
-        )
-        self._parts = []
-        for part, k in ((pos, dmp.dim), (ori, 3)):
-            basis = part.basis
-            if part.weights.shape != (basis.size, k) or basis.widths.shape != basis.centers.shape:
-                raise InvalidInputError(
-                    f"skill {skill.name!r}: DMP weights of shape {part.weights.shape} do not "
-                    f"fit {basis.size} bases and {k} dimensions"
-                )
-            self._parts.append(
-                (
-                    np.ascontiguousarray(basis.centers, dtype=float),
-                    np.ascontiguousarray(basis.widths, dtype=float),
-                    np.ascontiguousarray(part.weights, dtype=float),
-                    np.array([part.tau, part.gains.alpha_z, part.gains.beta_z], dtype=float),
-                )
+def _skill_arrays(skill: Skill) -> tuple[np.ndarray, ...]:
+    """The skill's bases, weights and gains in the form the step kernels take."""
+    dmp = skill.dmp
+    pos = dmp.position
+    ori = dmp.orientation if dmp.orientation is not None else _NO_ORIENTATION_DMP
+    arrays: list[np.ndarray] = []
+    for part, k in ((pos, dmp.dim), (ori, 3)):
+        basis = part.basis
+        if part.weights.shape != (basis.size, k) or basis.widths.shape != basis.centers.shape:
+            raise InvalidInputError(
+                f"skill {skill.name!r}: DMP weights of shape {part.weights.shape} do not "
+                f"fit {basis.size} bases and {k} dimensions"
             )
-        self._shared_basis = bool(
-            np.array_equal(pos.basis.centers, ori.basis.centers)
-            and np.array_equal(pos.basis.widths, ori.basis.widths)
-        )
-        self.all_axes = np.ones(dmp.velocity_size, dtype=bool)
-        self.costs = np.zeros(0)
-        self._maps = [np.zeros((0, 1, 1)), np.zeros((0, 1)), np.zeros((0, 3, 3)), np.zeros((0, 3))]
-        self._goal_p = np.zeros((0, dmp.dim))
-        self._goal_q = np.zeros((0, 0))
+        arrays += [
+            np.ascontiguousarray(basis.centers, dtype=float),
+            np.ascontiguousarray(basis.widths, dtype=float),
+            np.ascontiguousarray(part.weights, dtype=float),
+            np.array([part.tau, part.gains.alpha_z, part.gains.beta_z], dtype=float),
+        ]
+    return tuple(arrays)
 
-    def restart(
-        self,
-        maps: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-        goal_p: np.ndarray,
-        goal_q: np.ndarray | None,
-    ) -> None:
-        """Take the forcing maps (``PoseDMP.forcing_maps``) and goals of a new movement."""
-        self._maps = [np.ascontiguousarray(m, dtype=float) for m in maps]
-        self._goal_p = np.ascontiguousarray(goal_p, dtype=float)
-        n = goal_p.shape[0]
-        self._goal_q = np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q)
-        self.costs = np.zeros(n)
 
-    def step(
-        self,
-        position: np.ndarray,
-        orientation: np.ndarray,
-        velocity: np.ndarray,
-        elapsed: float,
-        rho: float,
-        start_distance: np.ndarray,
-        dt: float,
-        scale: np.ndarray,
-        phases: np.ndarray,
-        assistive: np.ndarray,
-        distances: np.ndarray,
-    ) -> None:
-        """Update each goal's twist in ``velocity``; fill phases, assistive, distances."""
-        duration, alpha_x = self._constants
-        a_p, b_p, a_q, b_q = self._maps
-        (c_p, w_p, weights_p, gains_p), (c_q, w_q, weights_q, gains_q) = self._parts
-        self._kernel(
-            position, orientation, velocity, elapsed, duration, alpha_x, rho, float(dt),
-            start_distance, self._goal_p, self._goal_q, a_p, b_p, a_q, b_q,
-            c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q, self._shared_basis,
-            LOGIT_FLOOR,
-            scale, phases, assistive, distances,
-        )  # fmt: skip
+@cache
+def _kernels() -> ModuleType:
+    """The step kernels, imported on first use (numba loads with them)."""
+    from lfdassist.assist import _dmp_step
+
+    return _dmp_step

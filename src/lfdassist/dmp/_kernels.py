@@ -552,3 +552,24 @@ def step_goals_into(
                 velocity[g, i] = 0.0
         for i in range(velocity.shape[1]):
             assistive[g, i] = velocity[g, i] / scale[i]
+
+
+@kernel
+def phase_clock(state: np.ndarray, pause_limit: float, active: bool, dt: float) -> bool:
+    """Algorithm 1's clock: True when a pause longer than ``pause_limit`` just ended.
+
+    ``state[0]`` has ``elapsed`` (active time since the movement started, s) and
+    ``paused`` (time without input, s). A tolerance of 1e-9 s keeps the float sum of the
+    periods from deciding the exact boundary.
+    """
+    s = state[0]
+    if active:
+        s["elapsed"] = s["elapsed"] + dt
+        s["paused"] = 0.0
+        return False
+    s["paused"] = s["paused"] + dt
+    if s["paused"] > pause_limit + 1e-9:
+        s["elapsed"] = 0.0
+        s["paused"] = 0.0
+        return True
+    return False

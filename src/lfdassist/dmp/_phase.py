@@ -27,6 +27,9 @@ __all__ = ["PhaseEstimator", "estimate_phase"]
 
 _EPS = 1e-9
 
+PHASE_CLOCK = np.dtype([("elapsed", np.float64), ("paused", np.float64)])
+"""The clock of :class:`PhaseEstimator` (``dmp.kernels.phase_clock`` runs it)."""
+
 
 def estimate_phase(
     distance: npt.ArrayLike,
@@ -91,13 +94,11 @@ class PhaseEstimator:
         self.duration = float(duration)
         self.alpha_x = float(alpha_x)
         self.pause_limit = float(pause_limit)
-        self.elapsed = 0.0
-        self.paused = 0.0
+        self._clock = np.zeros(1, PHASE_CLOCK)
 
     def reset(self) -> None:
         """Restart: no elapsed time, no pause."""
-        self.elapsed = 0.0
-        self.paused = 0.0
+        self._clock[0] = (0.0, 0.0)
 
     def advance(self, active: bool, dt: float) -> bool:
         """Account for one control period.
@@ -115,16 +116,23 @@ class PhaseEstimator:
             True when a pause longer than the limit just ended the movement; the caller
             then makes the current pose the new start of every goal's DMP.
         """
-        if active:
-            self.elapsed += dt
-            self.paused = 0.0
-            return False
-        self.paused += dt
-        # The tolerance keeps float accumulation of dt from deciding the exact boundary.
-        if self.paused > self.pause_limit + 1e-9:
-            self.reset()
-            return True
-        return False
+        from lfdassist.dmp._kernels import phase_clock
+
+        return bool(phase_clock(self._clock, self.pause_limit, bool(active), float(dt)))
+
+    @property
+    def elapsed(self) -> float:
+        """``t_e``: active time since the movement (re)started, s."""
+        return float(self._clock[0]["elapsed"])
+
+    @property
+    def paused(self) -> float:
+        """Time since the last input, s."""
+        return float(self._clock[0]["paused"])
+
+    @paused.setter
+    def paused(self, value: float) -> None:
+        self._clock[0]["paused"] = value
 
     def phases(self, distance: npt.ArrayLike, start_distance: npt.ArrayLike) -> np.ndarray:
         """Current phase of each goal's DMP, shape (n,); see :func:`estimate_phase`."""

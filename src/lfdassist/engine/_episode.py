@@ -25,10 +25,8 @@ from lfdassist.assist import (
     DirectController,
     DMPController,
     HindsightController,
-    LinearArbitration,
 )
 from lfdassist.command import AXES, CommandScale
-from lfdassist.dmp._basis import LOGIT_FLOOR
 from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
@@ -82,7 +80,7 @@ def compiled_kind(controller: Controller) -> int | None:
     None if the compiled loop does not run it.
 
     Supported: a :class:`DMPController` whose skill has a 3-D position and a quaternion
-    orientation and whose arbitration is :class:`LinearArbitration`, a
+    orientation and whose arbitration is linear or sigmoid, a
     :class:`HindsightController` (on 3-D poses with orientation, checked at its reset)
     and a :class:`DirectController` without a predictor.
     """
@@ -92,13 +90,44 @@ def compiled_kind(controller: Controller) -> int | None:
         return k.KIND_HINDSIGHT
     if type(controller) is DMPController:
         dmp = controller.skill.dmp
-        if (
-            dmp.dim == 3
-            and dmp.orientation is not None
-            and type(controller.config.arbitration) is LinearArbitration
-        ):
+        constants = controller.kernel_arrays()[1]
+        assert isinstance(constants, np.ndarray)
+        if dmp.dim == 3 and dmp.orientation is not None and constants[0]["transfer"] >= 0:
             return k.KIND_DMP
     return None
+
+
+def _scratch(n_p: int, n_q: int) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Pose arrays and scratch of the DMP step kernels (3-D with orientation).
+
+    For ``n_p`` and ``n_q`` basis functions of the position and quaternion DMPs.
+    """
+    pose = (np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(4))
+    return pose, (np.zeros(n_p), np.zeros(n_q), np.zeros(3), np.zeros(3), np.zeros(6))
+
+
+def _dmp_scratch(c: DMPController) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """:func:`_scratch` for ``c``'s skill."""
+    skill = c.kernel_arrays()[2]
+    assert isinstance(skill, tuple)
+    return _scratch(skill[0].size, skill[4].size)
+
+
+def _stand_in(n: int) -> tuple[object, ...]:
+    """Arrays of the types of ``DMPController.kernel_arrays()`` for a loop without one."""
+    from lfdassist.assist.kernels import DMP_CONSTANTS, DMP_STATE
+
+    one, three = np.zeros(1), np.zeros(3)
+    skill = (one, one, np.zeros((1, 3)), three, one, one, np.zeros((1, 3)), three)
+    movement = (
+        np.zeros(n), np.zeros((n, 3)), np.zeros((n, 4)), np.zeros((n, 3, 3)),
+        np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3)),
+    )  # fmt: skip
+    goals = (np.zeros((n, 6)), np.zeros((n, 6)), *(np.zeros(n) for _ in range(5)))
+    return (
+        np.zeros(1, DMP_STATE), np.zeros(1, DMP_CONSTANTS), skill, movement, goals,
+        np.ones(6), np.ones(6, dtype=np.bool_),
+    )  # fmt: skip
 
 
 def _exact_pose(values: np.ndarray) -> Pose:
@@ -202,9 +231,9 @@ class _Loop:
         self.I = np.zeros(k.N_INT, dtype=np.int64)
         self.S = np.zeros((3, 3))
         self.S[2, 0] = _dot_mode()
-        # scratch of the compiled step: user command, top assistive, within-mode, executed,
-        # twist; position, orientation; the pose the user acts on
-        self.scratch = [np.zeros(n) for n in (6, 6, 6, 6, 6, 3, 4, 7)]
+        # scratch of the compiled step: user command, top assistive, executed, twist; the
+        # pose the user acts on
+        self.scratch = [np.zeros(n) for n in (6, 6, 6, 6, 7)]
         self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
         self._world_constants(max_time, replan_after)
         self._user_constants()
@@ -292,26 +321,17 @@ class _Loop:
         self.seen_p = np.zeros((_SEEN, 7))
 
     def _controller_arrays(self, kind: int, n: int) -> None:
-        """Arrays of a controller of ``kind`` over ``n`` goals, empty of a DMP's skill."""
+        """Arrays of a controller of ``kind`` over ``n`` goals; stand-ins for the others.
+
+        Every kind passes arrays of the same types, so one compiled loop serves all.
+        """
         self.C = np.zeros(k.N_C)
         self.CI = np.zeros(k.N_CI, dtype=np.int64)
         self.CI[k.CI_KIND] = kind
-        self.velocity = np.zeros((n, 6))
-        self.assistive = np.zeros((n, 6))
-        self.phases = np.zeros(n)
-        self.distances = np.zeros(n)
-        self.log_belief = np.zeros(n)
-        self.belief = np.full(n, 1.0 / n)
-        self.costs = np.zeros(n)
-        self.start_distance = np.zeros(n)
-        self.goal_p = np.zeros((n, 3))
-        self.goal_q = np.zeros((n, 4))
-        self.maps = [np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3))]
-        empty = (np.zeros(1), np.ones(1), np.zeros((1, 3)), np.ones(3))
-        self.parts = [empty, empty]
-        self.Z = tuple(np.zeros(n) for n in (1, 1, 3, 3))
-        self.scale_vec = np.ones(6)
-        self.all_axes = np.ones(6, dtype=np.bool_)
+        self.D = _stand_in(n)
+        self.P, self.SC = _scratch(1, 1)
+        self.HB = (np.zeros(n), np.full(n, 1.0 / n), np.zeros((n, 6)), np.ones(6))
+        self.shown = np.zeros(n)
         self.H = self._hindsight_arrays(
             (np.zeros((n, 1, 3)), np.zeros((n, 1, 4)), np.ones((n, 1), dtype=np.bool_),
              np.ones((n, 1), dtype=np.bool_)),
@@ -416,51 +436,14 @@ class _Loop:
         n = len(obs.candidates)
         self._controller_arrays(kind, n)
         if isinstance(controller, DMPController):
-            self._take_dmp(controller, everything=True)
+            self._take_dmp(controller)
         elif isinstance(controller, HindsightController):
             self._take_hindsight(controller)
-        self.F[k.ELAPSED] = 0.0
-        self.F[k.PAUSED] = 0.0
-        self.I[k.HAS_PREVIOUS] = 0
 
-    def _take_dmp(self, c: DMPController, everything: bool, belief: bool = True) -> None:
-        """Read the DMP controller's arrays (after a reset or a restart, and its belief)."""
-        kernel = c._kernel
-        self.velocity = c._velocity
-        self.start_distance = c._start_distance
-        self.goal_p = kernel._goal_p
-        self.goal_q = kernel._goal_q
-        self.maps = kernel._maps
-        self.costs = kernel.costs
-        if belief:
-            self.log_belief = c._predictor.belief._log
-            self.C[k.C_FLOOR] = c._predictor.belief._floor_value
-            self.belief = c._belief.copy()
-            self.I[k.TOP] = c._top
-        if not everything:
-            return
-        config = c.config
-        arbitration = config.arbitration
-        assert isinstance(arbitration, LinearArbitration)
-        duration, alpha_x = kernel._constants
-        C, CI = self.C, self.CI
-        C[k.C_DURATION], C[k.C_ALPHA_X], C[k.C_RHO] = duration, alpha_x, config.rho
-        C[k.C_PAUSE_LIMIT], C[k.C_GOAL_TOLERANCE] = config.pause_limit, config.goal_tolerance
-        C[k.C_P_MIN], C[k.C_P_MAX] = arbitration.p_min, arbitration.p_max
-        C[k.C_ZERO_COST], C[k.C_LOGIT_FLOOR] = config.zero_assist_cost, LOGIT_FLOOR
-        CI[k.CI_RESTART] = config.restart_on_pause
-        CI[k.CI_HANDOVER] = config.handover_at_goal
-        CI[k.CI_MEASURE] = config.velocity_state == "robot"
-        CI[k.CI_ACTIVE_AXES] = config.blend_axes == "active"
-        CI[k.CI_BY_MODE] = config.compare == "active"
-        CI[k.CI_DIRECTION] = config.blend == "direction"
-        CI[k.CI_SHARED_BASIS] = kernel._shared_basis
-        self.parts = kernel._parts
-        # step_goals_into's scratch: features of each DMP, the raw and mapped forcing
-        sizes = (kernel._parts[0][0].size, kernel._parts[1][0].size, 3, 3)
-        self.Z = tuple(np.zeros(n) for n in sizes)
-        self.scale_vec = c._scale_vector
-        self.all_axes = kernel.all_axes
+    def _take_dmp(self, c: DMPController) -> None:
+        """Step the DMP controller's own arrays (after its reset or a restart)."""
+        self.D = c.kernel_arrays()
+        self.P, self.SC = _dmp_scratch(c)
 
     def _take_hindsight(self, c: HindsightController) -> None:
         """Read the hindsight controller's model, belief and constants (after its reset)."""
@@ -471,41 +454,31 @@ class _Loop:
                 "compiled episode: the hindsight controller needs 3-D poses with orientation"
             )
         self.H = self._hindsight_arrays(model._arrays, predictor._params)
-        self.log_belief = belief._log
-        self.scale_vec = predictor._scale_vector
+        n = self.shown.size
+        self.HB = (belief._log, np.zeros(n), np.zeros((n, 6)), predictor._scale_vector)
         self.C[k.C_BLEND_MARGIN] = c.params.blend_margin
         self.CI[k.CI_BLEND_POLICY] = c.policy == "blend"
         self.CI[k.CI_FIX_MAGNITUDE] = c.params.fix_magnitude
 
     def restart(self) -> None:
-        """``DMPController._restart`` at the pose now, after a pause."""
+        """``DMPController.restart`` at the pose now, after a pause."""
         c = self.controller
         assert isinstance(c, DMPController)
-        c._restart(_exact_pose(self.F[k.EE : k.EE + 7]))
-        reset = not c.config.keep_belief_on_pause
-        if reset:
-            c._reset_belief()
-        self._take_dmp(c, everything=False, belief=reset)
-        self.I[k.HAS_PREVIOUS] = 0
+        c.restart(_exact_pose(self.F[k.EE : k.EE + 7]))
+        self._take_dmp(c)
 
     def run(self) -> None:
         """Run the loop to the end of the trial."""
         z = np.zeros(6)
         k.world_step(self.F, self.I, self.W, self.boxes, z, 0.0, self.S)
+        u, top_a, executed, twist, seen = self.scratch
         while True:
-            (c_p, w_p, weights_p, gains_p), (c_q, w_q, weights_q, gains_q) = self.parts
-            a_p, b_p, a_q, b_q = self.maps
-            u, top_a, within, executed, twist, position, orientation, seen = self.scratch
-            phi, phi_q, raw, f = self.Z
             event = k.advance(
                 self.F, self.I, self.W, self.boxes, self.U, self.style, self.plan_f,
                 self.plan_i, self.path, self.segments, self.blocks, _PATH, _SIN_PATH,
-                self.seen_t, self.seen_p, self.user._rng, self.C, self.CI, self.velocity,
-                self.assistive, self.phases, self.distances, self.log_belief, self.belief,
-                self.costs, self.start_distance, self.goal_p, self.goal_q, a_p, b_p, a_q,
-                b_q, c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q,
-                self.scale_vec, self.all_axes, u, top_a, within, executed, twist, position,
-                orientation, seen, phi, phi_q, raw, f, self.H, self.S, self.LF, self.LI,
+                self.seen_t, self.seen_p, self.user._rng, self.CI, self.D, self.P, self.SC,
+                self.C, self.H, self.HB, u, top_a, executed, self.shown, twist, seen, self.S,
+                self.LF, self.LI,
             )  # fmt: skip
             if event == k.EV_END:
                 return

@@ -41,19 +41,13 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from lfdassist._compile import kernel
-from lfdassist.assist import _blend as _blend_module
-from lfdassist.assist import _hindsight as _hindsight_module
-from lfdassist.dmp._kernels import _qexp, _quat_angle, step_goals_into
-from lfdassist.dmp._kernels import _qmul as _mul
-from lfdassist.predict._kernels import cosine_update, hindsight_update_into
+from lfdassist.assist.kernels import dmp_advance_phase, dmp_step, hindsight_act
+from lfdassist.predict.kernels import hindsight_update_into
+from lfdassist.spatial.kernels import qexp as _qexp
+from lfdassist.spatial.kernels import qmul as _mul
+from lfdassist.spatial.kernels import quat_angle as _quat_angle
 
 __all__ = ["advance", "probe_dot", "user_start", "world_step"]
-
-
-# The very dispatchers the Python controllers call: numba's cache keeps one compiled
-# form per function and signature, whatever the options of the dispatcher that wrote it.
-_blend = _blend_module._compiled()
-_hindsight_act = _hindsight_module._compiled()
 
 
 @intrinsic
@@ -95,9 +89,6 @@ AVOID_UNTIL = 49
 NOISE_DIR = 50  # 3
 NOISE_MAG = 53
 IDLE_SINCE = 54
-ELAPSED = 55
-PAUSED = 56
-PREVIOUS = 57  # 7: the controller's previous pose (velocity_state="robot")
 AXES = 64  # 3: this step's deflection
 CLOSURE = 67
 COMMAND = 68  # 6: this step's joystick command
@@ -133,7 +124,6 @@ MODE = 24
 BUTTON_DOWN = 25
 SWITCHES = 26
 TOP = 27
-HAS_PREVIOUS = 28
 BUTTON = 29
 ACTION = 30
 SWITCHED = 31
@@ -213,29 +203,12 @@ CLOSE = 1
 OPEN = 2
 
 # --- controller constants C and CI -----------------------------------------------------------
-C_DURATION = 0
-C_ALPHA_X = 1
-C_RHO = 2
-C_PAUSE_LIMIT = 3
-C_GOAL_TOLERANCE = 4
-C_P_MIN = 5
-C_P_MAX = 6
-C_ZERO_COST = 7
-C_FLOOR = 8
-C_LOGIT_FLOOR = 9
-C_BLEND_MARGIN = 10
-N_C = 11
+C_BLEND_MARGIN = 0
+N_C = 1
 CI_KIND = 0
-CI_RESTART = 1
-CI_HANDOVER = 2
-CI_MEASURE = 3
-CI_ACTIVE_AXES = 4
-CI_BY_MODE = 5
-CI_DIRECTION = 6
-CI_SHARED_BASIS = 7
-CI_BLEND_POLICY = 8
-CI_FIX_MAGNITUDE = 9
-N_CI = 10
+CI_BLEND_POLICY = 1
+CI_FIX_MAGNITUDE = 2
+N_CI = 3
 KIND_DIRECT = 0
 KIND_DMP = 1
 KIND_HINDSIGHT = 2
@@ -1129,144 +1102,67 @@ def _read_joystick(F: np.ndarray, I: np.ndarray) -> None:
 
 
 @kernel
-def _phase_advance(F: np.ndarray, C: np.ndarray, active: bool, dt: float) -> bool:
-    """``PhaseEstimator.advance``: True when a pause just ended the movement."""
-    if active:
-        F[ELAPSED] += dt
-        F[PAUSED] = 0.0
-        return False
-    F[PAUSED] += dt
-    if F[PAUSED] > C[C_PAUSE_LIMIT] + 1e-9:
-        F[ELAPSED] = 0.0
-        F[PAUSED] = 0.0
-        return True
-    return False
-
-
-@kernel
-def _peak(u: np.ndarray) -> float:
-    peak = 0.0
-    for i in range(u.size):
-        peak = _pymax(peak, abs(u[i]))
-    return peak
-
-
-@kernel
 def _control(
-    F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, dt: float,
-    velocity: np.ndarray, assistive: np.ndarray, phases: np.ndarray, distances: np.ndarray,
-    log_belief: np.ndarray, belief: np.ndarray, costs: np.ndarray,
-    start_distance: np.ndarray, goal_p: np.ndarray, goal_q: np.ndarray,
-    a_p: np.ndarray, b_p: np.ndarray, a_q: np.ndarray, b_q: np.ndarray,
-    c_p: np.ndarray, w_p: np.ndarray, weights_p: np.ndarray, gains_p: np.ndarray,
-    c_q: np.ndarray, w_q: np.ndarray, weights_q: np.ndarray, gains_q: np.ndarray,
-    scale_vec: np.ndarray, all_axes: np.ndarray,
-    u: np.ndarray, top_a: np.ndarray, within: np.ndarray, executed: np.ndarray,
-    position: np.ndarray, orientation: np.ndarray,
-    phi: np.ndarray, phi_q: np.ndarray, raw: np.ndarray, f: np.ndarray,
-    H: tuple[np.ndarray, ...],
+    F: np.ndarray, I: np.ndarray, CI: np.ndarray, dt: float, D: tuple, P: tuple,
+    SC: tuple, u: np.ndarray, top_a: np.ndarray, executed: np.ndarray, shown: np.ndarray,
+    C: np.ndarray, H: tuple[np.ndarray, ...], HB: tuple[np.ndarray, ...],
 ) -> float:  # fmt: skip
-    """The controller's step after its phase advanced (``DMPController.step`` or direct).
+    """The controller's step after its phase advanced: the controller's own kernels.
 
-    Fills ``u`` (the user's command), ``top_a`` (the top goal's assistive command),
-    ``executed``, ``belief`` and ``I[TOP]``; returns alpha. ``within``, ``position``,
-    ``orientation``, ``phi`` ... ``f`` are scratch. Arrays are passed whole and indexed,
-    never sliced: a view costs a reference count taken and given back.
+    ``D`` is the DMP controller's ``kernel_arrays()`` (stand-ins for the other kinds),
+    ``P`` the pose arrays of its step (filled here), ``SC`` its scratch; ``HB`` the
+    hindsight controller's belief arrays (log-belief, belief, assistance, scale).
+    Fills ``top_a`` (the top goal's assistive command), ``executed``, ``shown`` (the
+    belief logged) and ``I[TOP]``; returns alpha.
     """
-    for j in range(6):
-        u[j] = F[COMMAND + j]
-    n = belief.size
+    n = shown.size
     if CI[CI_KIND] == KIND_DIRECT:
         for j in range(6):
             top_a[j] = 0.0
             executed[j] = u[j]
         for g in range(n):
-            belief[g] = 1.0 / n
+            shown[g] = 1.0 / n
         I[TOP] = 0
         return 0.0
     if CI[CI_KIND] == KIND_HINDSIGHT:
-        return _hindsight(
-            F, I, C, CI, assistive, log_belief, belief, scale_vec, u, top_a, executed,
-            position, orientation, H,
-        )  # fmt: skip
-    active = _peak(u) > 0.0
-    if CI[CI_MEASURE]:
-        if I[HAS_PREVIOUS]:
-            # spatial.pose_velocity(previous, pose, dt)
-            wx, wy, wz = _log(_mul(_get_q(F, EE + 3), _conj(_get_q(F, PREVIOUS + 3))))
-            twist = (
-                (F[EE] - F[PREVIOUS]) / dt,
-                (F[EE + 1] - F[PREVIOUS + 1]) / dt,
-                (F[EE + 2] - F[PREVIOUS + 2]) / dt,
-                2.0 * wx / dt,
-                2.0 * wy / dt,
-                2.0 * wz / dt,
-            )
-            finite = True
-            for j in range(6):
-                finite = finite and math.isfinite(twist[j])
-            if finite:
-                for g in range(velocity.shape[0]):
-                    for j in range(6):
-                        velocity[g, j] = twist[j]
-        for j in range(7):
-            F[PREVIOUS + j] = F[EE + j]
-        I[HAS_PREVIOUS] = 1
-    handover = False
-    top = I[TOP]
-    if active:
-        for j in range(3):
-            position[j] = F[EE + j]
-        for j in range(4):
-            orientation[j] = F[EE + 3 + j]
-        step_goals_into(
-            position, orientation, velocity, F[ELAPSED], C[C_DURATION], C[C_ALPHA_X],
-            C[C_RHO], dt, start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q,
-            c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q,
-            CI[CI_SHARED_BASIS] != 0, C[C_LOGIT_FLOOR], scale_vec, phases, assistive, distances,
-            phi, phi_q, raw, f,
-        )  # fmt: skip
-        handover = CI[CI_HANDOVER] != 0 and distances[top] < C[C_GOAL_TOLERANCE]
-    if active and not handover:
-        top = cosine_update(
-            u, assistive, all_axes, CI[CI_BY_MODE] != 0, C[C_ZERO_COST], log_belief,
-            C[C_FLOOR], costs, belief,
-        )  # fmt: skip
-        I[TOP] = top
+        alpha = _hindsight(F, I, C, CI, u, top_a, executed, P[0], P[1], H, HB)
+        for g in range(n):
+            shown[g] = HB[1][g]
+        return alpha
+    position, orientation = P[0], P[1]
+    for j in range(3):
+        position[j] = F[EE + j]
+    for j in range(4):
+        orientation[j] = F[EE + 3 + j]
+    state, constants, skill, movement, goals, scale, all_axes = D
+    alpha = dmp_step(
+        state, constants, skill, movement, goals, P, scale, all_axes, u, dt, SC, executed
+    )
+    top = state[0]["top"]
+    I[TOP] = top
+    assistive, belief = goals[1], goals[5]
     for j in range(6):
         top_a[j] = assistive[top, j]
-    if handover:
-        for j in range(6):
-            executed[j] = u[j]
-        return 0.0
-    alpha = _clip((belief[top] - C[C_P_MIN]) / (C[C_P_MAX] - C[C_P_MIN]), 0.0, 1.0)
-    if CI[CI_ACTIVE_AXES]:
-        # DMPController._within_mode
-        translating = not (u[0] == 0.0 and u[1] == 0.0 and u[2] == 0.0)
-        rotating = not (u[3] == 0.0 and u[4] == 0.0 and u[5] == 0.0)
-        for j in range(6):
-            keep = translating if j < 3 else rotating
-            within[j] = top_a[j] if keep else 0.0
-        _blend(u, within, alpha, CI[CI_DIRECTION] != 0, executed)
-    else:
-        _blend(u, top_a, alpha, CI[CI_DIRECTION] != 0, executed)
+    for g in range(n):
+        shown[g] = belief[g]
     return alpha
 
 
 @kernel
 def _hindsight(
-    F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, assistance: np.ndarray,
-    log_belief: np.ndarray, belief: np.ndarray, scale_vec: np.ndarray, u: np.ndarray,
+    F: np.ndarray, I: np.ndarray, C: np.ndarray, CI: np.ndarray, u: np.ndarray,
     top_a: np.ndarray, executed: np.ndarray, position: np.ndarray, orientation: np.ndarray,
-    H: tuple[np.ndarray, ...],
+    H: tuple[np.ndarray, ...], HB: tuple[np.ndarray, ...],
 ) -> float:  # fmt: skip
-    """``HindsightController.step`` (its predictor's compiled update, then its ``_act``).
+    """``HindsightController.step`` (its predictor's compiled update, then its action).
 
     ``H``: the model's target positions, quaternions, valid and oriented flags, the
     constants, and scratch for the values, Q-values, chosen targets, the user's twist,
-    the next position and the updated log-belief.
+    the next position and the updated log-belief; ``HB``: log-belief, belief,
+    assistance per goal and the command scale.
     """
     target_p, target_q, valid, oriented, params, value, qvalue, target, twist, x_next, upd = H
+    log_belief, belief, assistance, scale_vec = HB
     for j in range(6):
         twist[j] = u[j] * scale_vec[j]
     for j in range(3):
@@ -1284,7 +1180,7 @@ def _hindsight(
         if belief[g] > belief[top]:
             top = g
     I[TOP] = top
-    return _hindsight_act(
+    return hindsight_act(
         belief, top, assistance, scale_vec, u, CI[CI_BLEND_POLICY] != 0,
         C[C_BLEND_MARGIN], CI[CI_FIX_MAGNITUDE] != 0, top_a, executed,
     )  # fmt: skip
@@ -1296,19 +1192,10 @@ def advance(
     U: np.ndarray, style: int, plan_f: np.ndarray, plan_i: np.ndarray,
     path: np.ndarray, segments: np.ndarray, blocks: np.ndarray, s_col: np.ndarray,
     sin_s: np.ndarray, seen_t: np.ndarray, seen_p: np.ndarray, rng: np.random.Generator,
-    C: np.ndarray, CI: np.ndarray,
-    velocity: np.ndarray, assistive: np.ndarray, phases: np.ndarray, distances: np.ndarray,
-    log_belief: np.ndarray, belief: np.ndarray, costs: np.ndarray,
-    start_distance: np.ndarray, goal_p: np.ndarray, goal_q: np.ndarray,
-    a_p: np.ndarray, b_p: np.ndarray, a_q: np.ndarray, b_q: np.ndarray,
-    c_p: np.ndarray, w_p: np.ndarray, weights_p: np.ndarray, gains_p: np.ndarray,
-    c_q: np.ndarray, w_q: np.ndarray, weights_q: np.ndarray, gains_q: np.ndarray,
-    scale_vec: np.ndarray, all_axes: np.ndarray,
-    u: np.ndarray, top_a: np.ndarray, within: np.ndarray, executed: np.ndarray,
-    twist: np.ndarray, position: np.ndarray, orientation: np.ndarray, seen: np.ndarray,
-    phi: np.ndarray, phi_q: np.ndarray, raw: np.ndarray, f: np.ndarray,
-    H: tuple[np.ndarray, ...],
-    S: np.ndarray, LF: np.ndarray, LI: np.ndarray,
+    CI: np.ndarray, D: tuple, P: tuple, SC: tuple, C: np.ndarray,
+    H: tuple[np.ndarray, ...], HB: tuple[np.ndarray, ...],
+    u: np.ndarray, top_a: np.ndarray, executed: np.ndarray, shown: np.ndarray,
+    twist: np.ndarray, seen: np.ndarray, S: np.ndarray, LF: np.ndarray, LI: np.ndarray,
 ) -> int:  # fmt: skip
     """Run the loop of ``run_episode`` until the trial ends or Python has to act.
 
@@ -1360,22 +1247,16 @@ def advance(
         if stage == 2:
             _read_joystick(F, I)
             stage = 3
+            for j in range(6):
+                u[j] = F[COMMAND + j]
             if CI[CI_KIND] == KIND_DMP:
                 if I[SWITCHED]:
-                    F[PAUSED] = 0.0  # DMPController.notice_input
-                active = False
-                for j in range(6):
-                    active = active or F[COMMAND + j] != 0.0
-                if _phase_advance(F, C, active, dt) and CI[CI_RESTART]:
+                    D[0][0]["paused"] = 0.0  # DMPController.notice_input
+                if dmp_advance_phase(D[0], D[1], u, dt):
                     I[STAGE] = 3
                     return EV_RESTART
         # stage 3: the rest of the controller's step, the log row, the world's step
-        alpha = _control(
-            F, I, C, CI, dt, velocity, assistive, phases, distances, log_belief, belief,
-            costs, start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q, c_p, w_p, weights_p,
-            gains_p, c_q, w_q, weights_q, gains_q, scale_vec, all_axes, u, top_a,
-            within, executed, position, orientation, phi, phi_q, raw, f, H,
-        )  # fmt: skip
+        alpha = _control(F, I, CI, dt, D, P, SC, u, top_a, executed, shown, C, H, HB)
         row = I[ROWS]
         if row >= LF.shape[0]:
             I[ERROR] = ERR_ROWS
@@ -1393,7 +1274,7 @@ def advance(
             LF[row, L_CMD + j] = F[COMMAND + j]
             LF[row, L_ASSIST + j] = top_a[j]
             LF[row, L_EXEC + j] = executed[j]
-            LF[row, L_BELIEF + j] = belief[j] if j < belief.size else np.nan
+            LF[row, L_BELIEF + j] = shown[j] if j < shown.size else np.nan
         LF[row, L_ALPHA] = alpha
         LF[row, L_IN_BOWL] = F[LIQUID + 2]
         LF[row, L_SPILLED] = F[LIQUID + 4]

@@ -44,6 +44,16 @@ class LogBelief:
         return self._log.copy()
 
     @property
+    def array(self) -> np.ndarray:
+        """The normalised log-beliefs themselves, shape (n,), for compiled updates in place."""
+        return self._log
+
+    @property
+    def floor_value(self) -> float:
+        """The floor in nats; ``inf`` for none."""
+        return self._floor_value
+
+    @property
     def probabilities(self) -> np.ndarray:
         """Beliefs, shape (n,), summing to 1."""
         p = np.exp(self._log)

@@ -1,0 +1,255 @@
+"""The DMP controller's control step as compiled kernels: the one implementation.
+
+:class:`lfdassist.assist.DMPController` holds the arrays below and calls these kernels;
+the compiled study loop calls the same kernels on its own copies of them. Python keeps
+what happens a few times per movement: the reset and the restart after a pause (the
+forcing maps of each goal's DMP, ``PoseDMP.forcing_maps``).
+
+Per control step, with the user's command ``u`` (command space, shape (m,)):
+
+1. :func:`advance_phase`: the phase estimator's clock (active time ``t_e``, the pause
+   timer); True when a pause longer than the limit has just ended the movement (the
+   caller then restarts every goal's DMP from the current pose).
+2. :func:`update`: with ``velocity_state="robot"`` each goal's carried twist becomes the
+   robot's measured twist; on a step with input, every goal's DMP is stepped from the
+   robot's pose (``dmp.kernels.step_goals_into``: the phase from the progress, one DMP
+   step, ``u_a(g)`` in command space), the predicted goal's hand-over is decided, and,
+   unless handed over, the belief takes the observation (``predict.kernels.cosine_update``).
+3. :func:`execute`: ``alpha`` from the top belief (:func:`transfer`) and the blend of ``u``
+   with the top goal's ``u_a`` (``assist._blend``), or ``u`` itself on hand-over.
+
+:func:`step` is 2 and 3 for the arbitrations :func:`transfer` knows (linear, sigmoid).
+
+Records (one-row structured arrays):
+
+- :data:`DMP_STATE`: ``elapsed`` and ``paused`` (s, the phase clock), ``top`` (the
+  predicted goal), ``handover``, ``has_previous`` (a pose measured at the last step);
+- :data:`DMP_CONSTANTS`: the skill's ``duration`` and ``alpha_x``, ``rho``,
+  ``pause_limit``, ``goal_tolerance``, the arbitration (``transfer`` code and its two
+  parameters), ``zero_cost``, the belief ``floor`` (``inf``: none), ``logit_floor``, and
+  the options as flags.
+
+Arrays: ``skill`` = ``(centers_p, widths_p, weights_p, gains_p, centers_q, widths_q,
+weights_q, gains_q)``; ``movement`` = ``(start_distance, goal_p, goal_q, matrix_p,
+offset_p, matrix_q, offset_q)`` (shapes as ``step_goals_into``); ``goals`` =
+``(velocity, assistive, phases, distances, log_belief, belief, costs)`` (n goals);
+``pose`` = ``(position, orientation, previous_position, previous_orientation)``
+(orientation arrays empty for a position-only skill); ``scratch`` = ``(phi, phi_q, raw,
+f, within)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from lfdassist._compile import kernel
+from lfdassist.assist._blend import _compiled
+from lfdassist.dmp.kernels import phase_clock, step_goals_into
+from lfdassist.predict.kernels import cosine_update
+from lfdassist.spatial.kernels import qconj, qlog, qmul
+
+__all__ = [
+    "DMP_CONSTANTS",
+    "DMP_STATE",
+    "LINEAR",
+    "SIGMOID",
+    "advance_phase",
+    "execute",
+    "step",
+    "transfer",
+    "update",
+]
+
+LINEAR = 0
+SIGMOID = 1
+
+DMP_STATE = np.dtype(
+    [
+        ("elapsed", np.float64),
+        ("paused", np.float64),
+        ("top", np.int64),
+        ("handover", np.bool_),
+        ("has_previous", np.bool_),
+    ]
+)
+
+DMP_CONSTANTS = np.dtype(
+    [
+        ("duration", np.float64),
+        ("alpha_x", np.float64),
+        ("rho", np.float64),
+        ("pause_limit", np.float64),
+        ("goal_tolerance", np.float64),
+        ("transfer", np.int64),
+        ("transfer_a", np.float64),
+        ("transfer_b", np.float64),
+        ("zero_cost", np.float64),
+        ("floor", np.float64),
+        ("logit_floor", np.float64),
+        ("restart_on_pause", np.bool_),
+        ("handover_at_goal", np.bool_),
+        ("measure_velocity", np.bool_),
+        ("active_axes", np.bool_),
+        ("by_mode", np.bool_),
+        ("direction", np.bool_),
+        ("shared_basis", np.bool_),
+    ]
+)
+
+_blend = _compiled()
+
+
+@kernel
+def transfer(kind: int, confidence: float, a: float, b: float) -> float:
+    """The arbitration's blending factor for the top belief ``confidence``.
+
+    ``LINEAR`` (paper eq. 11): ``clip((p - a) / (b - a), 0, 1)`` with ``a = p_min``,
+    ``b = p_max``; ``SIGMOID``: ``1 / (1 + exp(-b (p - a)))`` with ``a`` the centre and
+    ``b`` the steepness.
+    """
+    if kind == LINEAR:
+        return min(max((confidence - a) / (b - a), 0.0), 1.0)
+    return 1.0 / (1.0 + math.exp(-b * (confidence - a)))
+
+
+@kernel
+def advance_phase(state: np.ndarray, constants: np.ndarray, u: np.ndarray, dt: float) -> bool:
+    """Step 1: the phase clock on this step's command; True when the movement must restart.
+
+    Only with ``restart_on_pause``; without it the clock still runs (a long pause zeroes
+    the active time).
+    """
+    active = False
+    for j in range(u.size):
+        active = active or u[j] != 0.0
+    ended = phase_clock(state, constants[0]["pause_limit"], active, dt)
+    return ended and constants[0]["restart_on_pause"]
+
+
+@kernel
+def update(
+    state: np.ndarray,
+    constants: np.ndarray,
+    skill: tuple[np.ndarray, ...],
+    movement: tuple[np.ndarray, ...],
+    goals: tuple[np.ndarray, ...],
+    pose: tuple[np.ndarray, ...],
+    scale: np.ndarray,
+    all_axes: np.ndarray,
+    u: np.ndarray,
+    dt: float,
+    scratch: tuple[np.ndarray, ...],
+) -> None:
+    """Step 2: measured velocity, every goal's DMP step, hand-over and belief."""
+    s, c = state[0], constants[0]
+    velocity, assistive, phases, distances, log_belief, belief, costs = goals
+    position, orientation, previous_p, previous_q = pose
+    c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q = skill
+    start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q = movement
+    phi, phi_q, raw, f, _ = scratch
+    d = position.size
+    oriented = orientation.size == 4
+    if c["measure_velocity"]:
+        if s["has_previous"]:
+            finite = True
+            for j in range(d):
+                raw[j] = (position[j] - previous_p[j]) / dt
+                finite = finite and math.isfinite(raw[j])
+            if oriented:
+                wx, wy, wz = qlog(qmul(orientation, qconj(previous_q)))
+                f[0], f[1], f[2] = 2.0 * wx / dt, 2.0 * wy / dt, 2.0 * wz / dt
+                finite = finite and math.isfinite(f[0] + f[1] + f[2])
+            if finite:
+                for g in range(velocity.shape[0]):
+                    for j in range(d):
+                        velocity[g, j] = raw[j]
+                    if oriented:
+                        for j in range(3):
+                            velocity[g, d + j] = f[j]
+        for j in range(d):
+            previous_p[j] = position[j]
+        for j in range(previous_q.size):
+            previous_q[j] = orientation[j]
+        s["has_previous"] = True
+    active = False
+    for j in range(u.size):
+        active = active or u[j] != 0.0
+    s["handover"] = False
+    if not active:
+        return
+    step_goals_into(
+        position, orientation, velocity, s["elapsed"], c["duration"], c["alpha_x"], c["rho"],
+        dt, start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q, c_p, w_p, weights_p, gains_p,
+        c_q, w_q, weights_q, gains_q, c["shared_basis"], c["logit_floor"], scale, phases,
+        assistive, distances, phi, phi_q, raw, f,
+    )  # fmt: skip
+    s["handover"] = c["handover_at_goal"] and distances[s["top"]] < c["goal_tolerance"]
+    if not s["handover"]:
+        s["top"] = cosine_update(
+            u, assistive, all_axes, c["by_mode"], c["zero_cost"], log_belief, c["floor"],
+            costs, belief,
+        )  # fmt: skip
+
+
+@kernel
+def execute(
+    state: np.ndarray,
+    constants: np.ndarray,
+    assistive: np.ndarray,
+    u: np.ndarray,
+    alpha: float,
+    d: int,
+    within: np.ndarray,
+    executed: np.ndarray,
+) -> float:
+    """Step 3 with ``alpha`` given: the executed command; returns the alpha applied.
+
+    On hand-over the user's command itself (alpha 0). With ``active_axes`` only the
+    components of the joystick mode in use (the first ``d`` = translation, the rest =
+    rotation, whichever part of ``u`` is non-zero) of the top goal's ``u_a`` are blended.
+    """
+    s, c = state[0], constants[0]
+    top = s["top"]
+    m = u.size
+    if s["handover"]:
+        for j in range(m):
+            executed[j] = u[j]
+        return 0.0
+    translating = False
+    rotating = False
+    for j in range(m):
+        if u[j] != 0.0:
+            if j < d:
+                translating = True
+            else:
+                rotating = True
+    for j in range(m):
+        keep = not c["active_axes"] or (translating if j < d else rotating)
+        within[j] = assistive[top, j] if keep else 0.0
+    _blend(u, within, alpha, c["direction"], executed)
+    return alpha
+
+
+@kernel
+def step(
+    state: np.ndarray,
+    constants: np.ndarray,
+    skill: tuple[np.ndarray, ...],
+    movement: tuple[np.ndarray, ...],
+    goals: tuple[np.ndarray, ...],
+    pose: tuple[np.ndarray, ...],
+    scale: np.ndarray,
+    all_axes: np.ndarray,
+    u: np.ndarray,
+    dt: float,
+    scratch: tuple[np.ndarray, ...],
+    executed: np.ndarray,
+) -> float:
+    """Steps 2 and 3 with the arbitration of ``constants``; returns alpha."""
+    update(state, constants, skill, movement, goals, pose, scale, all_axes, u, dt, scratch)
+    c = constants[0]
+    belief = goals[5]
+    alpha = transfer(c["transfer"], belief[state[0]["top"]], c["transfer_a"], c["transfer_b"])
+    return execute(state, constants, goals[1], u, alpha, pose[0].size, scratch[4], executed)
