@@ -446,16 +446,17 @@ class _Loop:
         self.P, self.SC = _dmp_scratch(c)
 
     def _take_hindsight(self, c: HindsightController) -> None:
-        """Read the hindsight controller's model, belief and constants (after its reset)."""
+        """Step the hindsight controller's own arrays (after its reset)."""
         predictor = c.predictor
-        model, belief = predictor._require()
-        if model.dim != 3 or not model.rotation:
+        model = predictor.model
+        if model is None or model.dim != 3 or not model.rotation:
             raise InvalidInputError(
                 "compiled episode: the hindsight controller needs 3-D poses with orientation"
             )
-        self.H = self._hindsight_arrays(model._arrays, predictor._params)
+        *targets, params, log_belief, scale = predictor.kernel_arrays()
+        self.H = self._hindsight_arrays((targets[0], targets[1], targets[2], targets[3]), params)
         n = self.shown.size
-        self.HB = (belief._log, np.zeros(n), np.zeros((n, 6)), predictor._scale_vector)
+        self.HB = (log_belief, np.zeros(n), np.zeros((n, 6)), scale)
         self.C[k.C_BLEND_MARGIN] = c.params.blend_margin
         self.CI[k.CI_BLEND_POLICY] = c.policy == "blend"
         self.CI[k.CI_FIX_MAGNITUDE] = c.params.fix_magnitude

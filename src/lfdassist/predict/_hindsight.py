@@ -617,6 +617,26 @@ class HindsightPredictor:
         self._last = ev
         return u, probabilities
 
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays its compiled update works on, live (for a loop that runs it itself).
+
+        ``(target_p, target_q, valid, oriented, params, log_belief, scale)``: the model's
+        targets (``HindsightModel``), the constants, the log-belief (updated in place)
+        and the command scale per axis. Replaced at :meth:`reset`.
+
+        Raises
+        ------
+        InvalidInputError
+            Before :meth:`reset`.
+        """
+        model, belief = self._require()
+        return (*model._arrays, self._params, belief.array, self._scale_vector)
+
+    @property
+    def model(self) -> HindsightModel | None:
+        """The targets of the current goals (None before :meth:`reset`)."""
+        return self._model
+
     def _require(self) -> tuple[HindsightModel, LogBelief]:
         if self._model is None or self._belief is None:
             raise InvalidInputError("hindsight predictor: call reset(goals, pose) first")
