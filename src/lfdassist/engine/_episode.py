@@ -30,6 +30,7 @@ from lfdassist.command import AXES, CommandScale
 from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
+from lfdassist.joystick.kernels import JOYSTICK_STATE
 from lfdassist.sim import DT, KinematicWorld, Observation, gripper_opening
 from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH, toppling_angle
 from lfdassist.sim._mico import D1
@@ -234,6 +235,8 @@ class _Loop:
         # scratch of the compiled step: user command, top assistive, executed, twist; the
         # pose the user acts on
         self.scratch = [np.zeros(n) for n in (6, 6, 6, 6, 7)]
+        self.J = np.zeros(1, JOYSTICK_STATE)  # translation mode, button up
+        self.axes = np.zeros(3)
         self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
         self._world_constants(max_time, replan_after)
         self._user_constants()
@@ -284,7 +287,6 @@ class _Loop:
         )  # fmt: skip
         I[k.STREAM] = -1
         I[k.LOOP_SUBTASK] = -1
-        I[k.MODE] = k.TRANSLATION
 
     def _user_constants(self) -> None:
         user = self.user
@@ -478,8 +480,8 @@ class _Loop:
                 self.F, self.I, self.W, self.boxes, self.U, self.style, self.plan_f,
                 self.plan_i, self.path, self.segments, self.blocks, _PATH, _SIN_PATH,
                 self.seen_t, self.seen_p, self.user._rng, self.CI, self.D, self.P, self.SC,
-                self.C, self.H, self.HB, u, top_a, executed, self.shown, twist, seen, self.S,
-                self.LF, self.LI,
+                self.C, self.H, self.HB, self.J, self.axes, u, top_a, executed, self.shown,
+                twist, seen, self.S, self.LF, self.LI,
             )  # fmt: skip
             if event == k.EV_END:
                 return

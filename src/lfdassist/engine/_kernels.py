@@ -42,6 +42,7 @@ from numba.extending import intrinsic
 
 from lfdassist._compile import kernel
 from lfdassist.assist.kernels import dmp_advance_phase, dmp_step, hindsight_act
+from lfdassist.joystick.kernels import read_joystick
 from lfdassist.predict.kernels import hindsight_update_into
 from lfdassist.spatial.kernels import qexp as _qexp
 from lfdassist.spatial.kernels import qmul as _mul
@@ -91,8 +92,6 @@ NOISE_MAG = 53
 IDLE_SINCE = 54
 AXES = 64  # 3: this step's deflection
 CLOSURE = 67
-COMMAND = 68  # 6: this step's joystick command
-GRIPPER_CMD = 74
 OFF_DISTANCE = 75  # the user's offsets from the step's target, computed once a step
 OFF_ANGLE = 76
 N_FLOAT = 77
@@ -120,13 +119,9 @@ LOOP_SUBTASK = 20
 HAS_IDLE = 21
 STAGE = 22
 ROWS = 23
-MODE = 24
-BUTTON_DOWN = 25
-SWITCHES = 26
 TOP = 27
 BUTTON = 29
 ACTION = 30
-SWITCHED = 31
 ERROR = 32
 HAS_LAST_EE = 33
 NEAREST = 34  # the user's last nearest path point (where the search starts)
@@ -1076,32 +1071,6 @@ def user_start(
 
 
 @kernel
-def _read_joystick(F: np.ndarray, I: np.ndarray) -> None:
-    """``KinovaJoystick.read`` of this step's deflection and button into ``F[COMMAND]``."""
-    button = I[BUTTON] != 0
-    pressed = button and not I[BUTTON_DOWN]
-    I[BUTTON_DOWN] = 1 if button else 0
-    for j in range(6):
-        F[COMMAND + j] = 0.0
-    F[GRIPPER_CMD] = 0.0
-    I[SWITCHED] = 0
-    if pressed:
-        I[MODE] = (I[MODE] + 1) % 3
-        I[SWITCHES] += 1
-        I[SWITCHED] = 1
-        return
-    mode = I[MODE]
-    if mode == TRANSLATION:
-        for j in range(3):
-            F[COMMAND + j] = F[AXES + j]
-    elif mode == ROTATION:
-        for j in range(3):
-            F[COMMAND + 3 + j] = F[AXES + j]
-    else:
-        F[GRIPPER_CMD] = F[AXES + 2]
-
-
-@kernel
 def _control(
     F: np.ndarray, I: np.ndarray, CI: np.ndarray, dt: float, D: tuple, P: tuple,
     SC: tuple, u: np.ndarray, top_a: np.ndarray, executed: np.ndarray, shown: np.ndarray,
@@ -1194,6 +1163,7 @@ def advance(
     sin_s: np.ndarray, seen_t: np.ndarray, seen_p: np.ndarray, rng: np.random.Generator,
     CI: np.ndarray, D: tuple, P: tuple, SC: tuple, C: np.ndarray,
     H: tuple[np.ndarray, ...], HB: tuple[np.ndarray, ...],
+    J: np.ndarray, axes: np.ndarray,
     u: np.ndarray, top_a: np.ndarray, executed: np.ndarray, shown: np.ndarray,
     twist: np.ndarray, seen: np.ndarray, S: np.ndarray, LF: np.ndarray, LI: np.ndarray,
 ) -> int:  # fmt: skip
@@ -1228,7 +1198,7 @@ def advance(
             F[CLOSURE] = closure
             _act(
                 F, I, U, style, plan_f, plan_i, path, segments, blocks, s_col, sin_s, seen_t,
-                seen_p, seen, rng, closure, I[MODE], dt, S,
+                seen_p, seen, rng, closure, J[0]["mode"], dt, S,
             )  # fmt: skip
             if I[ERROR]:
                 return EV_ERROR
@@ -1245,12 +1215,12 @@ def advance(
                 I[HAS_IDLE] = 0
             stage = 2
         if stage == 2:
-            _read_joystick(F, I)
+            for j in range(3):
+                axes[j] = F[AXES + j]
+            read_joystick(J, axes, I[BUTTON] != 0, u)
             stage = 3
-            for j in range(6):
-                u[j] = F[COMMAND + j]
             if CI[CI_KIND] == KIND_DMP:
-                if I[SWITCHED]:
+                if J[0]["switched"]:
                     D[0][0]["paused"] = 0.0  # DMPController.notice_input
                 if dmp_advance_phase(D[0], D[1], u, dt):
                     I[STAGE] = 3
@@ -1266,12 +1236,12 @@ def advance(
         for j in range(7):
             LF[row, L_POSE + j] = F[EE + j]
         for k in range(6):
-            LF[row, L_TWIST + k] = F[COMMAND + k] * (linear if k < 3 else angular)
+            LF[row, L_TWIST + k] = u[k] * (linear if k < 3 else angular)
         LF[row, L_CLOSURE] = F[CLOSURE]
-        LF[row, L_GRIPPER_CMD] = F[GRIPPER_CMD]
+        LF[row, L_GRIPPER_CMD] = J[0]["gripper"]
         LF[row, L_DEFLECTION] = _pymin(1.0, _norm3(S, _get_p(F, AXES)))
         for j in range(6):
-            LF[row, L_CMD + j] = F[COMMAND + j]
+            LF[row, L_CMD + j] = u[j]
             LF[row, L_ASSIST + j] = top_a[j]
             LF[row, L_EXEC + j] = executed[j]
             LF[row, L_BELIEF + j] = shown[j] if j < shown.size else np.nan
@@ -1280,15 +1250,15 @@ def advance(
         LF[row, L_SPILLED] = F[LIQUID + 4]
         LI[row, LI_GOAL] = I[TOP]
         LI[row, LI_SUBTASK] = I[SUBTASK]
-        LI[row, LI_MODE] = I[MODE]
-        LI[row, LI_SWITCHED] = I[SWITCHED]
+        LI[row, LI_MODE] = J[0]["mode"]
+        LI[row, LI_SWITCHED] = J[0]["switched"]
         LI[row, LI_STATE] = I[ACTION]
         I[ROWS] = row + 1
         for j in range(6):  # CommandScale.to_twist of the executed command
             twist[j] = executed[j] * (linear if j < 3 else angular)
         if I[ERROR]:
             return EV_ERROR
-        _world_step(F, I, W, boxes, twist, F[GRIPPER_CMD], S)
+        _world_step(F, I, W, boxes, twist, J[0]["gripper"], S)
         I[STAGE] = 0
         if I[ERROR]:
             return EV_ERROR
