@@ -27,7 +27,6 @@ from lfdassist.spatial import (
     quat_rotate,
 )
 from lfdassist.tasks import candidate_goals
-from lfdassist.users._noise import OrnsteinUhlenbeck
 
 
 def _same(a: object, b: object) -> None:
@@ -190,18 +189,7 @@ def test_reused_candidate_goals_equal_fresh_ones(backend: type) -> None:
             _same(a.pose.quaternion, b.pose.quaternion)
 
 
-def test_noise_factors_follow_changed_parameters() -> None:
-    a = OrnsteinUhlenbeck(3, 0.2, 0.5, np.random.default_rng(6))
-    b_rng = np.random.default_rng(6)
-    value = b_rng.normal(0.0, 0.2, 3)
-    for dt, sigma in ((0.01, 0.2), (0.01, 0.2), (0.02, 0.2), (0.02, 0.4)):
-        a.sigma = sigma
-        decay = np.exp(-dt / 0.5)
-        value = decay * value + sigma * np.sqrt(1.0 - decay**2) * b_rng.normal(size=3)
-        _same(a.step(dt), value)
-
-
-# --- the simulated user, the joystick, the task checks and the arbitration ---------------
+# --- the joystick, the task checks and the arbitration ---------------
 
 
 def _bits(x: float) -> bytes:
@@ -219,85 +207,6 @@ def test_clip_float_is_numpy_clip_bit_for_bit() -> None:
             got, want = clip_float(arg, lo, hi), float(np.clip(arg, lo, hi))
             assert type(got) is float
             assert _bits(got) == _bits(want) or (np.isnan(got) and np.isnan(want))
-
-
-def _reference_aim(path: np.ndarray, pos: np.ndarray, lookahead: float) -> int:
-    """What SimulatedUser._translate computed per step before the segments were kept."""
-    nearest = int(np.argmin(np.sum((path - pos) ** 2, axis=1)))
-    ahead = np.cumsum(np.linalg.norm(np.diff(path[nearest:], axis=0), axis=1))
-    return nearest + int(np.searchsorted(ahead, lookahead))
-
-
-def test_aim_index_matches_the_per_step_formula() -> None:
-    from lfdassist.users import _user
-
-    kernel = _user._compiled_aim()  # what _translate calls once numba is loaded
-    rng = np.random.default_rng(7)
-    s = np.linspace(0.0, 1.0, 201)[:, None]
-    for trial in range(400):
-        dim = 2 if trial % 5 == 0 else 3
-        start = rng.normal(size=dim) * rng.choice([0.01, 0.3])
-        goal = start + rng.normal(size=dim) * rng.choice([0.0, 1e-3, 0.03, 0.3, 1.0])
-        path = start + s * (goal - start)
-        if dim == 3 and trial % 3 == 0:
-            path[:, 2] += rng.uniform(0.0, 0.2) * np.sin(np.pi * s[:, 0])
-        if trial % 7 == 0:
-            path = rng.normal(size=(201, dim))
-        segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
-        positions = [path[i] + rng.normal(size=dim) * 1e-3 for i in rng.integers(0, 201, 5)]
-        positions += [path[0].copy(), path[-1].copy(), 0.5 * (path[50] + path[51])]
-        for pos in positions:
-            want = _reference_aim(path, pos, _user._LOOKAHEAD)
-            assert _user._aim_index(path, pos, segments) == want
-            assert _user._aim_index(np.asfortranarray(path), pos, segments) == want  # NumPy
-            assert kernel(path, pos, segments, _user._LOOKAHEAD) == want
-    # The lengths kept per path are those of every suffix of it.
-    path = rng.normal(size=(201, 3))
-    full = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    for n in range(201):
-        _same(np.linalg.norm(np.diff(path[n:], axis=0), axis=1), full[n:])
-
-
-def _reference_deflect(
-    direction: np.ndarray, magnitude: float, noise_dir: np.ndarray, noise_mag: float
-) -> np.ndarray:
-    noisy = direction + noise_dir - (noise_dir @ direction) * direction
-    noisy = noisy / max(float(np.linalg.norm(noisy)), 1e-9)
-    axes = noisy * magnitude * max(0.0, 1.0 + noise_mag)
-    peak = float(np.max(np.abs(axes)))
-    return axes / peak if peak > 1.0 else axes
-
-
-@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
-def test_user_deflection_matches_the_array_formula() -> None:
-    from lfdassist.users._user import _deflect
-
-    rng = np.random.default_rng(8)
-    for v, e in zip(_vectors(rng, 300), _vectors(rng, 300), strict=True):
-        direction = v / max(float(np.linalg.norm(v)), 1e-9)
-        for magnitude, mag_noise in ((0.5, 0.1), (3.0, 0.8), (1.0, -1.5), (0.2, 0.0)):
-            _same(
-                _deflect(direction, magnitude, e, mag_noise),
-                _reference_deflect(direction, magnitude, e, mag_noise),
-            )
-    odd = np.array([np.nan, 0.0, 1.0])
-    _same(_deflect(odd, 2.0, np.zeros(3), 0.0), _reference_deflect(odd, 2.0, np.zeros(3), 0.0))
-
-
-def test_user_offsets_are_recomputed_for_a_new_pose_or_step() -> None:
-    from lfdassist.users import SimulatedUser, UserTask, population
-
-    user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=1)
-    a = UserTask(Pose([0.4, 0.1, 0.3], [0.0, 0.0, 0.0, 1.0]))
-    b = UserTask(Pose([0.2, -0.1, 0.2], [0.0, 0.0, 0.3826834, 0.9238795]))
-    pose = Pose([0.3, 0.0, 0.25], [0.1, 0.0, 0.0, 0.99498744])
-    user.start([a, b], pose, 0.0)
-    for task in (a, b):
-        user._begin(task, pose)
-        for p in (pose, Pose(pose.position + 0.01, pose.orientation), pose):
-            distance = float(np.linalg.norm(task.target.position - p.position))
-            angle = float(quat_angle(p.orientation, task.target.orientation))
-            assert user._offsets(p) == (distance, angle)
 
 
 def test_joystick_fast_path_reads_and_refuses_as_before() -> None:

@@ -2,49 +2,11 @@
 
 :class:`lfdassist.users.SimulatedUser` holds the user's state and calls these kernels;
 a compiled loop of another package calls the same kernels through
-:mod:`lfdassist.users.kernels` (never this module).
+:mod:`lfdassist.users.kernels` (never this module). Every kernel also runs as Python with
+``NUMBA_DISABLE_JIT=1``.
 
-Interface
----------
-State and constants are one-row structured arrays (records):
-
-- ``state = new_user_state(params, rng)``: a ``np.zeros(1, USER_STATE)`` with the timers
-  unset and the initial colour of the noise drawn from ``rng`` (direction, then
-  magnitude). The kernels update it in place; after :func:`user_act`, its ``axes``
-  (3,), ``button`` and ``action`` fields are the step's joystick reading.
-- ``constants = user_params(params, dt)``: a ``np.zeros(1, USER_PARAMS)`` of the
-  user's parameters; the noise's decay and spread are those of a control period of
-  ``dt`` s (build it again for another period).
-
-Arrays owned by the caller, written by the kernels:
-
-- ``plan_f`` (n, ``PLAN_COLUMNS``), float: per plan step, the target position (3, m),
-  quaternion (4, ``x, y, z, w``), position tolerance (m), angle tolerance (rad), upright
-  axis (3) (:func:`fill_plan` writes them);
-- ``plan_i`` (n, 3), int64: has orientation (0 or 1), gripper action (``NO_ACTION``,
-  ``CLOSE`` or ``OPEN``), has an upright axis (0 or 1);
-- ``path`` (3, ``PATH_POINTS``), ``segments`` (``PATH_POINTS - 1``,) and ``blocks``
-  (``PATH_BLOCKS``, 4): the current step's path (points as columns, m), the lengths of
-  its segments (m) and the bounding spheres of its runs of ``_BLOCK`` points (centre,
-  radius; m), rewritten when a step begins;
-- ``seen_t`` (cap,) and ``seen_p`` (cap, 7): the ring buffer of the poses the user has
-  seen (time, s; position, quaternion), ``cap`` at least the number of control periods
-  in the reaction delay plus 2.
-
-Kernels:
-
-- ``user_start(state, params, plan_f, n_steps, path, segments, blocks, seen_t, seen_p,
-  t, pose)``: take up the plan of the first ``n_steps`` rows from ``pose``
-  (7,) at time ``t`` (s);
-- ``user_act(state, params, plan_f, plan_i, path, segments, blocks, seen_t, seen_p,
-  rng, t, pose, gripper, mode, dt) -> int``: the joystick reading at time ``t`` for the
-  end-effector pose ``pose`` (7,) now, the finger closure ``gripper`` in ``[0, 1]``, the
-  joystick's mode code ``mode`` (``TRANSLATION``, ``ROTATION``, ``GRIPPER``) and the
-  control period ``dt`` (s); returns the action code (``MOVING`` ... ``DONE``), also in
-  ``state["action"]``. ``rng`` is the user's ``numpy.random.Generator``: per step,
-  three normal draws of the direction noise, one of the magnitude noise, then (when the
-  user would deflect) one uniform draw for a pause and, for a pause, one log-normal.
-  ``ERROR_SEEN`` in ``state["error"]`` (and ``DONE``) when the ring buffer is full.
+The interface (records, arrays, arguments, the order of the random draws) is
+documented in :mod:`lfdassist.users.kernels`, which exports it.
 
 Norms and dot products are plain sums of products in index order.
 """
@@ -323,8 +285,9 @@ def _begin(
 ) -> None:  # fmt: skip
     """Take up plan step ``task`` and plan its path from ``pose`` (7,).
 
-    Straight from the position of ``pose`` to the target, lifted by ``transit_lift`` of
-    the two times ``sin(pi s)`` for a lifting user.
+    ``PATH_POINTS`` points straight from the position of ``pose`` to the target, for a
+    lifting user raised by ``transit_lift(start, target, lift)`` times ``sin(pi s)``
+    (``s`` from 0 to 1 along the path).
     """
     s = state[0]
     c = params[0]
@@ -344,6 +307,20 @@ def _begin(
         lift = c["lift"] * min(max((horizontal - start) / (full - start), 0.0), 1.0)
         for i in range(n):
             path[2, i] = path[2, i] + lift * _SIN_S[i]
+    _measure(path, segments, blocks)
+    s["nearest"] = 0
+    s["off_task"] = -1
+    s["has_wait"] = False
+
+
+@kernel
+def _measure(path: np.ndarray, segments: np.ndarray, blocks: np.ndarray) -> None:
+    """The lengths of the segments of ``path`` (3, n) and its blocks' bounding spheres.
+
+    ``segments`` (n - 1,), m; ``blocks`` (ceil(n / _BLOCK), 4): the centre (the mean) and
+    radius of each run of ``_BLOCK`` points, m.
+    """
+    n = path.shape[1]
     for i in range(n - 1):
         a = path[0, i + 1] - path[0, i]
         b = path[1, i + 1] - path[1, i]
@@ -364,9 +341,6 @@ def _begin(
             radius = max(radius, math.sqrt(a * a + b * b + e * e))
         # Widened so that rounding never excludes the block that holds the nearest point.
         blocks[blk, 3] = radius * (1.0 + 1e-9) + 1e-12
-    s["nearest"] = 0
-    s["off_task"] = -1
-    s["has_wait"] = False
 
 
 @kernel

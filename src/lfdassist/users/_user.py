@@ -167,8 +167,6 @@ class SimulatedUser:
         """
         k = _kernels()
         state = self._state
-        if state[0]["task"] < 0:
-            return UserAction(np.zeros(3), False, "done")
         if dt != self._constants[0]["dt"]:
             self._constants = k.user_params(self.params, dt)
         if state[0]["seen_count"] == self._seen_t.shape[0]:
