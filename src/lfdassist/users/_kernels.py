@@ -21,7 +21,7 @@ import numpy as np
 from lfdassist._compile import kernel
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial.kernels import qrotate, quat_angle, rotation_error
-from lfdassist.users._lift import LIFT_FULL, LIFT_START
+from lfdassist.users._lift import compiled_lift_height
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
 
@@ -150,13 +150,13 @@ USER_PARAMS = np.dtype(
         ("lookahead", np.float64),  # m
         ("finish_margin", np.float64),
         ("stuck_time", np.float64),  # s
-        ("lift_start", np.float64),  # m
-        ("lift_full", np.float64),  # m
         ("style", np.int64),
     ]
 )
 """The simulated user's constants, one row."""
 
+
+_lift_height = compiled_lift_height()
 
 # --- building state and constants (Python) ---------------------------------------------------
 
@@ -203,7 +203,6 @@ def user_params(params: UserParams, dt: float) -> np.ndarray:
         p.magnitude_noise, p.noise_time, dt
     )
     r["lookahead"], r["finish_margin"], r["stuck_time"] = _LOOKAHEAD, FINISH_MARGIN, STUCK_TIME
-    r["lift_start"], r["lift_full"] = LIFT_START, LIFT_FULL
     r["style"] = _STYLES[p.style]
     return out
 
@@ -301,10 +300,7 @@ def _begin(
         path[1, i] = sy + _S[i] * dy
         path[2, i] = sz + _S[i] * dz
     if c["style"] == STYLE_LIFT:
-        # users._lift.transit_lift
-        horizontal = np.hypot(dx, dy)
-        start, full = c["lift_start"], c["lift_full"]
-        lift = c["lift"] * min(max((horizontal - start) / (full - start), 0.0), 1.0)
+        lift = _lift_height(dx, dy, c["lift"])
         for i in range(n):
             path[2, i] = path[2, i] + lift * _SIN_S[i]
     _measure(path, segments, blocks)
@@ -477,8 +473,8 @@ def _deflect(
     e0, e1, e2 = e[0], e[1], e[2]
     along = e0 * d0 + e1 * d1 + e2 * d2
     n0, n1, n2 = (d0 + e0) - along * d0, (d1 + e1) - along * d1, (d2 + e2) - along * d2
-    # NaN cannot reach max() here: poses, targets and noise are finite (Pose and
-    # UserParams check them; the compiled world flags a pose that is not).
+    # Poses, targets and noise are finite (Pose and UserParams check them). A pose that
+    # is not gives NaN axes: max() keeps a NaN first argument, and NaN > 1.0 is False.
     size = max(math.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-9)
     gain = max(0.0, 1.0 + s["noise_magnitude"])
     a0 = (n0 / size) * magnitude * gain

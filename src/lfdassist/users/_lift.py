@@ -8,9 +8,12 @@ none at :data:`LIFT_START` to the full lift at :data:`LIFT_FULL`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import cache
+
 import numpy as np
 
-__all__ = ["LIFT_FULL", "LIFT_START", "transit_lift"]
+__all__ = ["LIFT_FULL", "LIFT_START", "lift_height", "transit_lift"]
 
 LIFT_START = 0.05
 """Horizontal distance up to which a movement is an approach without lift, m."""
@@ -35,5 +38,22 @@ def transit_lift(start: np.ndarray, goal: np.ndarray, lift: float) -> float:
         Lift of this movement, m: 0 for a horizontal distance up to ``LIFT_START``,
         ``lift`` from ``LIFT_FULL`` on, linear in between.
     """
-    horizontal = float(np.hypot(goal[0] - start[0], goal[1] - start[1]))
-    return lift * float(np.clip((horizontal - LIFT_START) / (LIFT_FULL - LIFT_START), 0.0, 1.0))
+    return float(lift_height(goal[0] - start[0], goal[1] - start[1], lift))
+
+
+def lift_height(dx: float, dy: float, lift: float) -> float:
+    """:func:`transit_lift` of a movement by ``(dx, dy)`` horizontally, m.
+
+    Plain Python that numba compiles as it is (:func:`compiled_lift_height`), for the
+    simulated user's kernels.
+    """
+    horizontal = np.hypot(dx, dy)
+    return lift * min(max((horizontal - LIFT_START) / (LIFT_FULL - LIFT_START), 0.0), 1.0)
+
+
+@cache
+def compiled_lift_height() -> Callable[[float, float, float], float]:
+    """The compiled :func:`lift_height` (loads numba)."""
+    from lfdassist._compile import kernel
+
+    return kernel(lift_height)

@@ -93,6 +93,7 @@ class SimulatedUser:
         self._path = np.zeros((3, k.PATH_POINTS))
         self._segments = np.zeros(k.PATH_POINTS - 1)
         self._blocks = np.zeros((k.PATH_BLOCKS, 4))
+        # 0.64 s of poses at 10 ms; act doubles the ring buffer when it is full.
         self._seen_t = np.zeros(64)
         self._seen_p = np.zeros((64, 7))
         self._pose = np.zeros(7)
