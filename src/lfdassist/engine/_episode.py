@@ -37,24 +37,13 @@ from lfdassist.sim._mico import D1
 from lfdassist.spatial import Pose, pose_velocity
 from lfdassist.tasks import SUBTASKS, LiquidState, SceneLayout, StreamLanding, candidate_goals
 from lfdassist.tasks._liquid import GRAVITY
-from lfdassist.users import FINISH_MARGIN, STUCK_TIME, SimulatedUser, UserTask
-from lfdassist.users._lift import LIFT_FULL, LIFT_START
-from lfdassist.users._user import _LOOKAHEAD
+from lfdassist.users import SimulatedUser
+from lfdassist.users.kernels import ACTION_NAMES
 
 __all__ = ["compiled_kind", "run_compiled_episode", "warm_up"]
 
-_STATES = ("moving", "switching", "pausing", "gripping", "done")
-"""User states by code (``engine._kernels.MOVING`` ... ``IDLE``)."""
 _TARGETS = ("table", "cup", "bowl")
 """Stream targets by code."""
-_MAX_PLAN = 16
-"""Most steps of one plan."""
-_SEEN = 512
-"""Most poses the user's reaction delay holds (5 s of them)."""
-_PATH = np.linspace(0.0, 1.0, 201)
-"""The path parameter of ``SimulatedUser._begin`` (its ``s``)."""
-_SIN_PATH = np.sin(np.pi * _PATH)
-"""``sin(pi s)``, the shape of its lift."""
 
 
 @functools.cache
@@ -239,7 +228,7 @@ class _Loop:
         self.axes = np.zeros(3)
         self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
         self._world_constants(max_time, replan_after)
-        self._user_constants()
+        self.UA = user.kernel_arrays(DT)
         self._controller_arrays(k.KIND_DIRECT, 1)
 
     # --- set-up ------------------------------------------------------------------------------
@@ -287,40 +276,6 @@ class _Loop:
         )  # fmt: skip
         I[k.STREAM] = -1
         I[k.LOOP_SUBTASK] = -1
-
-    def _user_constants(self) -> None:
-        user = self.user
-        p = user.params
-        U = np.zeros(k.N_U)
-        U[k.U_SPEED], U[k.U_MIN_SPEED] = p.speed, p.min_speed
-        U[k.U_FINE_RADIUS], U[k.U_FINE_ANGLE] = p.fine_radius, p.fine_angle
-        U[k.U_DELAY], U[k.U_DWELL] = p.reaction_delay, p.switch_dwell
-        U[k.U_PAUSE_RATE], U[k.U_PAUSE_LOG_MEAN] = p.pause_rate, float(np.log(p.pause_mean))
-        U[k.U_PATIENCE], U[k.U_LIFT] = p.patience, p.lift
-        U[k.U_DIR_DECAY], U[k.U_DIR_SPREAD] = user._direction.factors(DT)
-        U[k.U_MAG_DECAY], U[k.U_MAG_SPREAD] = user._magnitude.factors(DT)
-        U[k.U_LOOKAHEAD], U[k.U_FINISH_MARGIN], U[k.U_STUCK_TIME] = (
-            _LOOKAHEAD, FINISH_MARGIN, STUCK_TIME,
-        )  # fmt: skip
-        U[k.U_LIFT_START], U[k.U_LIFT_FULL] = LIFT_START, LIFT_FULL
-        self.U = U
-        styles = {"lift": k.STYLE_LIFT, "straight": k.STYLE_STRAIGHT, "axis": k.STYLE_AXIS}
-        self.style = styles[p.style]
-        F, I = self.F, self.I
-        F[k.NOISE_DIR : k.NOISE_DIR + 3] = user._direction.value
-        F[k.NOISE_MAG] = float(user._magnitude.value[0])
-        F[k.SWITCH_UNTIL], F[k.PRESS_AT] = user._switch_until, user._press_at
-        F[k.PAUSE_UNTIL], F[k.AVOID_UNTIL] = user._pause_until, user._avoid_until
-        I[k.PRESS_PENDING] = int(user._press_pending)
-        I[k.AVOIDED] = user._avoided.value
-        I[k.AXIS] = user._axis
-        self.plan_f = np.zeros((_MAX_PLAN, k.N_PLAN))
-        self.plan_i = np.zeros((_MAX_PLAN, 3), dtype=np.int64)
-        self.path = np.zeros((3, _PATH.size))
-        self.segments = np.zeros(_PATH.size - 1)
-        self.blocks = np.zeros((-(-_PATH.size // k._BLOCK), 4))
-        self.seen_t = np.zeros(_SEEN)
-        self.seen_p = np.zeros((_SEEN, 7))
 
     def _controller_arrays(self, kind: int, n: int) -> None:
         """Arrays of a controller of ``kind`` over ``n`` goals; stand-ins for the others.
@@ -395,30 +350,8 @@ class _Loop:
         plan, self.hand_in_bottle = plan_subtask(
             obs, self.layout, self.hand_in_bottle, self.goal_names
         )
-        if len(plan) > _MAX_PLAN:
-            raise InvalidInputError(f"compiled episode: a plan of {len(plan)} steps is too long")
-        self._write_plan(plan)
-        k.user_start(
-            self.F, self.I, self.U, self.style, self.plan_f, len(plan), self.path,
-            self.segments, self.blocks, _PATH, _SIN_PATH, self.seen_t, self.seen_p,
-        )  # fmt: skip
-
-    def _write_plan(self, plan: Sequence[UserTask]) -> None:
-        p = self.user.params
-        for i, task in enumerate(plan):
-            target = task.target
-            row = self.plan_f[i]
-            row[:3] = target.position
-            row[3:7] = target.quaternion
-            row[k.P_TOL] = task.position_tolerance or p.position_tolerance
-            row[k.P_ANGLE_TOL] = task.angle_tolerance or p.angle_tolerance
-            upright = task.upright_axis
-            if upright is not None:
-                if not (type(upright) is np.ndarray and upright.shape == (3,)):
-                    raise InvalidInputError("compiled episode: upright_axis must have shape (3,)")
-                row[k.P_UPRIGHT : k.P_UPRIGHT + 3] = upright
-            gripper = {None: 0, "close": k.CLOSE, "open": k.OPEN}[task.gripper]
-            self.plan_i[i] = (target.orientation is not None, gripper, upright is not None)
+        self.user.start(plan, obs.ee_pose, obs.t)
+        self.UA = self.user.kernel_arrays(DT)
 
     def start_subtask(self) -> None:
         """A new subtask: the user's plan, a new controller, reset at the pose now."""
@@ -477,11 +410,9 @@ class _Loop:
         u, top_a, executed, twist, seen = self.scratch
         while True:
             event = k.advance(
-                self.F, self.I, self.W, self.boxes, self.U, self.style, self.plan_f,
-                self.plan_i, self.path, self.segments, self.blocks, _PATH, _SIN_PATH,
-                self.seen_t, self.seen_p, self.user._rng, self.CI, self.D, self.P, self.SC,
-                self.C, self.H, self.HB, self.J, self.axes, u, top_a, executed, self.shown,
-                twist, seen, self.S, self.LF, self.LI,
+                self.F, self.I, self.W, self.boxes, self.UA, self.user.rng, self.CI, self.D,
+                self.P, self.SC, self.C, self.H, self.HB, self.J, self.axes, u, top_a,
+                executed, self.shown, twist, seen, self.S, self.LF, self.LI,
             )  # fmt: skip
             if event == k.EV_END:
                 return
@@ -531,7 +462,7 @@ class _Loop:
         columns["intended"] = _strings(subtask, [s.intended for s in SUBTASKS])
         columns["mode"] = LI[:, k.LI_MODE]
         columns["switched"] = LI[:, k.LI_SWITCHED].astype(bool)
-        columns["state"] = _strings(LI[:, k.LI_STATE], _STATES)
+        columns["state"] = _strings(LI[:, k.LI_STATE], ACTION_NAMES)
         columns["in_bowl"] = LF[:, k.L_IN_BOWL]
         columns["spilled"] = LF[:, k.L_SPILLED]
         if list(columns) != LOG_COLUMNS:

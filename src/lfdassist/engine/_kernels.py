@@ -46,9 +46,10 @@ from lfdassist.joystick.kernels import read_joystick
 from lfdassist.predict.kernels import hindsight_update_into
 from lfdassist.spatial.kernels import qexp as _qexp
 from lfdassist.spatial.kernels import qmul as _mul
-from lfdassist.spatial.kernels import quat_angle as _quat_angle
+from lfdassist.users.kernels import DONE as USER_DONE
+from lfdassist.users.kernels import ERROR_SEEN, user_act
 
-__all__ = ["advance", "probe_dot", "user_start", "world_step"]
+__all__ = ["advance", "probe_dot", "world_step"]
 
 
 @intrinsic
@@ -78,22 +79,9 @@ OPENING = 29
 LIQUID = 30  # 5: in_bottle, poured, in_bowl, in_cup, spilled
 MOUTH = 35  # 3: the last stream's mouth
 POINT = 38  # 3: and landing point
-SWITCH_UNTIL = 41
-PRESS_AT = 42
-PAUSE_UNTIL = 43
-WAIT_SINCE = 44
-LAST_T = 45
-LAST_ANGLE = 46
-PROGRESS_ERROR = 47
-PROGRESS_T = 48
-AVOID_UNTIL = 49
-NOISE_DIR = 50  # 3
-NOISE_MAG = 53
 IDLE_SINCE = 54
 AXES = 64  # 3: this step's deflection
 CLOSURE = 67
-OFF_DISTANCE = 75  # the user's offsets from the step's target, computed once a step
-OFF_ANGLE = 76
 N_FLOAT = 77
 
 # --- integer state I -------------------------------------------------------------------------
@@ -102,19 +90,6 @@ HELD_FLAG = 1
 SUBTASK = 2
 DONE = 3  # 3
 STREAM = 6  # -1 none, else a target code
-HAS_TASK = 7
-TASK = 8
-N_STEPS = 9
-PRESS_PENDING = 10
-HAS_WAIT = 11
-HAS_LAST_ANGLE = 12
-HAS_PROGRESS = 13
-PROGRESS_MODE = 14
-PROGRESS_TASK = 15
-AVOIDED = 16
-AXIS = 17
-SEEN_HEAD = 18
-SEEN_COUNT = 19
 LOOP_SUBTASK = 20
 HAS_IDLE = 21
 STAGE = 22
@@ -124,8 +99,6 @@ BUTTON = 29
 ACTION = 30
 ERROR = 32
 HAS_LAST_EE = 33
-NEAREST = 34  # the user's last nearest path point (where the search starts)
-OFF_TASK = 35  # the plan step of OFF_DISTANCE and OFF_ANGLE, -1 none
 N_INT = 36
 
 # --- world and loop constants W --------------------------------------------------------------
@@ -163,40 +136,6 @@ W_ANGULAR = 36
 W_GRAVITY = 37
 N_W = 38
 
-# --- user constants U ------------------------------------------------------------------------
-U_SPEED = 0
-U_MIN_SPEED = 1
-U_FINE_RADIUS = 2
-U_FINE_ANGLE = 3
-U_DELAY = 4
-U_DWELL = 5
-U_PAUSE_RATE = 6
-U_PAUSE_LOG_MEAN = 7
-U_PATIENCE = 8
-U_LIFT = 9
-U_DIR_DECAY = 10
-U_DIR_SPREAD = 11
-U_MAG_DECAY = 12
-U_MAG_SPREAD = 13
-U_LOOKAHEAD = 14
-U_FINISH_MARGIN = 15
-U_STUCK_TIME = 16
-U_LIFT_START = 17
-U_LIFT_FULL = 18
-N_U = 19
-STYLE_LIFT = 0
-STYLE_STRAIGHT = 1
-STYLE_AXIS = 2
-
-# plan rows: target position (3), quaternion (4), position and angle tolerance, upright
-# axis (3); plan_i rows: has orientation, gripper action, has upright axis
-P_TOL = 7
-P_ANGLE_TOL = 8
-P_UPRIGHT = 9
-N_PLAN = 12
-CLOSE = 1
-OPEN = 2
-
 # --- controller constants C and CI -----------------------------------------------------------
 C_BLEND_MARGIN = 0
 N_C = 1
@@ -209,15 +148,6 @@ KIND_DMP = 1
 KIND_HINDSIGHT = 2
 
 # --- codes -----------------------------------------------------------------------------------
-TRANSLATION = 0
-ROTATION = 1
-GRIPPER = 2
-NO_MODE = -1
-MOVING = 0
-SWITCHING = 1
-PAUSING = 2
-GRIPPING = 3
-IDLE = 4  # the user's "done"
 EV_END = 0
 EV_SUBTASK = 1
 EV_REPLAN = 2
@@ -615,458 +545,6 @@ def _world_step(
     _advance_task(F, I, W, boxes, S)
 
 
-# --- the simulated user ----------------------------------------------------------------------
-
-
-@kernel
-def _begin(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int, plan_f: np.ndarray,
-    task: int, pose: np.ndarray, path: np.ndarray, segments: np.ndarray, blocks: np.ndarray,
-    s_col: np.ndarray, sin_s: np.ndarray,
-) -> None:  # fmt: skip
-    """``SimulatedUser._begin``: take up plan step ``task`` and plan its path from ``pose``.
-
-    ``path`` holds the points as columns, shape (3, n); ``blocks`` the bounding spheres
-    of runs of ``_BLOCK`` points (centre, radius), for :func:`_aim`.
-    """
-    I[TASK] = task
-    sx, sy, sz = pose[0], pose[1], pose[2]
-    gx, gy, gz = plan_f[task, 0], plan_f[task, 1], plan_f[task, 2]
-    dx, dy, dz = gx - sx, gy - sy, gz - sz
-    n = path.shape[1]
-    for i in range(n):
-        path[0, i] = sx + s_col[i] * dx
-        path[1, i] = sy + s_col[i] * dy
-        path[2, i] = sz + s_col[i] * dz
-    if style == STYLE_LIFT:
-        # users._lift.transit_lift
-        horizontal = np.hypot(gx - sx, gy - sy)
-        start, full = U[U_LIFT_START], U[U_LIFT_FULL]
-        lift = U[U_LIFT] * _clip((horizontal - start) / (full - start), 0.0, 1.0)
-        for i in range(n):
-            path[2, i] = path[2, i] + lift * sin_s[i]
-    for i in range(n - 1):
-        a = path[0, i + 1] - path[0, i]
-        b = path[1, i + 1] - path[1, i]
-        c = path[2, i + 1] - path[2, i]
-        segments[i] = math.sqrt(a * a + b * b + c * c)
-    for b in range(blocks.shape[0]):
-        lo, hi = b * _BLOCK, min(n, (b + 1) * _BLOCK)
-        for j in range(3):
-            total = 0.0
-            for i in range(lo, hi):
-                total += path[j, i]
-            blocks[b, j] = total / (hi - lo)
-        radius = 0.0
-        for i in range(lo, hi):
-            a = path[0, i] - blocks[b, 0]
-            c = path[1, i] - blocks[b, 1]
-            e = path[2, i] - blocks[b, 2]
-            radius = max(radius, math.sqrt(a * a + c * c + e * e))
-        blocks[b, 3] = radius * (1.0 + 1e-9) + 1e-12
-    I[NEAREST] = 0
-    I[OFF_TASK] = -1
-    I[HAS_WAIT] = 0
-
-
-_BLOCK = 16
-"""Path points per bounding sphere of the nearest-point search."""
-
-
-@kernel
-def _aim(
-    path: np.ndarray, pos: np.ndarray, segments: np.ndarray, blocks: np.ndarray,
-    lookahead: float, I: np.ndarray,
-) -> int:  # fmt: skip
-    """``users._user._aim_index``, with the same numbers: the aim point's index.
-
-    The point ``lookahead`` along the path ahead of the point nearest ``pos`` (the first
-    of equal nearest ones).
-    Only runs of points whose bounding sphere can hold a point as near as the best so
-    far are searched (a margin of 1e-9 of the squared distance keeps rounding out of it);
-    the search's first bound is the nearest point of the last step (``I[NEAREST]``).
-    """
-    n = path.shape[1]
-    px, py, pz = pos[0], pos[1], pos[2]
-    nearest = 0
-    if not math.isfinite(px + py + pz):
-        for i in range(n):
-            a = path[0, i] - px
-            total = a * a
-            a = path[1, i] - py
-            total += a * a
-            a = path[2, i] - pz
-            total += a * a
-            if total != total:
-                nearest = i
-                break
-    else:
-        hint = I[NEAREST]
-        a, b, c = path[0, hint] - px, path[1, hint] - py, path[2, hint] - pz
-        bound = a * a + b * b + c * c
-        best = math.inf
-        for blk in range(blocks.shape[0]):
-            a, b, c = blocks[blk, 0] - px, blocks[blk, 1] - py, blocks[blk, 2] - pz
-            gap = math.sqrt(a * a + b * b + c * c) - blocks[blk, 3]
-            if gap > 0.0 and gap * gap > bound * (1.0 + 1e-9):
-                continue
-            for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
-                a = path[0, i] - px
-                total = a * a
-                a = path[1, i] - py
-                total += a * a
-                a = path[2, i] - pz
-                total += a * a
-                if total < best:
-                    best = total
-                    nearest = i
-            bound = min(bound, best)
-        I[NEAREST] = nearest
-    ahead = 0.0
-    for j in range(nearest, n - 1):
-        ahead += segments[j]
-        if not ahead < lookahead:
-            return j
-    return n - 1
-
-
-@kernel
-def _offsets(plan_f: np.ndarray, plan_i: np.ndarray, task: int, pose: np.ndarray, S: np.ndarray):  # type: ignore[no-untyped-def]
-    """``SimulatedUser._offsets``: distance, m, and angle, rad, to the step's target."""
-    distance = _norm3(
-        S,
-        (plan_f[task, 0] - pose[0], plan_f[task, 1] - pose[1], plan_f[task, 2] - pose[2]),
-    )
-    angle = 0.0
-    if plan_i[task, 0]:
-        angle = _quat_angle(
-            _get_q(pose, 3), (plan_f[task, 3], plan_f[task, 4], plan_f[task, 5], plan_f[task, 6])
-        )
-    return distance, angle
-
-
-@kernel
-def _offsets_now(
-    F: np.ndarray, I: np.ndarray, plan_f: np.ndarray, plan_i: np.ndarray,
-    pose: np.ndarray, S: np.ndarray,
-) -> tuple[float, float]:  # fmt: skip
-    """:func:`_offsets` of the current step and this ``act``'s pose, computed once.
-
-    As ``SimulatedUser._offsets`` remembers them.
-    """
-    task = I[TASK]
-    if I[OFF_TASK] != task:
-        F[OFF_DISTANCE], F[OFF_ANGLE] = _offsets(plan_f, plan_i, task, pose, S)
-        I[OFF_TASK] = task
-    return F[OFF_DISTANCE], F[OFF_ANGLE]
-
-
-@kernel
-def _wanted_mode(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, plan_f: np.ndarray,
-    plan_i: np.ndarray, pose: np.ndarray, gripper: float, current: int, S: np.ndarray,
-) -> int:  # fmt: skip
-    """``SimulatedUser._wanted_mode``; ``NO_MODE`` for None."""
-    task = I[TASK]
-    distance, angle = _offsets_now(F, I, plan_f, plan_i, pose, S)
-    position_tolerance, angle_tolerance = plan_f[task, P_TOL], plan_f[task, P_ANGLE_TOL]
-    angle_off = angle > angle_tolerance
-    if plan_i[task, 2]:
-        u = (plan_f[task, P_UPRIGHT], plan_f[task, P_UPRIGHT + 1], plan_f[task, P_UPRIGHT + 2])
-        axis = _rotate(_get_q(pose, 3), u)
-        if math.acos(_clip(axis[2], -1.0, 1.0)) > angle_tolerance:
-            return ROTATION
-    if current == ROTATION and angle_off and distance <= U[U_FINISH_MARGIN] * position_tolerance:
-        return ROTATION
-    if distance > position_tolerance:
-        return TRANSLATION
-    if angle_off:
-        return ROTATION
-    action = plan_i[task, 1]
-    if (action == CLOSE and gripper < 0.95) or (action == OPEN and gripper > 0.05):
-        return GRIPPER
-    return NO_MODE
-
-
-@kernel
-def _deflect(direction, magnitude: float, nd, nm: float, S: np.ndarray):  # type: ignore[no-untyped-def]
-    """``users._user._deflect`` (the float path)."""
-    along = _dot3(S, nd, direction)
-    d0, d1, d2 = direction
-    e0, e1, e2 = nd
-    n0, n1, n2 = (d0 + e0) - along * d0, (d1 + e1) - along * d1, (d2 + e2) - along * d2
-    size = _pymax(_norm3(S, (n0, n1, n2)), 1e-9)
-    gain = _pymax(0.0, 1.0 + nm)
-    a0 = (n0 / size) * magnitude * gain
-    a1 = (n1 / size) * magnitude * gain
-    a2 = (n2 / size) * magnitude * gain
-    # NaN propagates, as in NumPy's max
-    peak = math.nan if math.isnan(a0 + a1 + a2) else _pymax(_pymax(abs(a0), abs(a1)), abs(a2))
-    if peak > 1.0:
-        return (a0 / peak, a1 / peak, a2 / peak)
-    return (a0, a1, a2)
-
-
-@kernel
-def _translate(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int, plan_f: np.ndarray,
-    plan_i: np.ndarray,
-    pose: np.ndarray, nd: tuple[float, float, float], nm: float, fine: bool,
-    path: np.ndarray, segments: np.ndarray, blocks: np.ndarray, S: np.ndarray,
-) -> tuple[float, float, float]:  # fmt: skip
-    """``SimulatedUser._translate``."""
-    task = I[TASK]
-    gx, gy, gz = plan_f[task, 0], plan_f[task, 1], plan_f[task, 2]
-    distance = _offsets_now(F, I, plan_f, plan_i, pose, S)[0]
-    fine_radius = U[U_FINE_RADIUS]
-    if style == STYLE_AXIS:
-        error = (gx - pose[0], gy - pose[1], gz - pose[2])
-        tolerance = plan_f[task, P_TOL]
-        size = (abs(error[0]), abs(error[1]), abs(error[2]))
-        current = I[AXIS]
-        largest = max(size[0], size[1], size[2])
-        if 0 <= current < 3 and size[current] > 0.5 * tolerance and 2.0 * size[current] >= largest:
-            axis = current
-        else:
-            axis = 0
-            for k in range(1, 3):
-                if size[k] > size[axis]:
-                    axis = k
-        I[AXIS] = axis
-        delta = (
-            error[0] if axis == 0 else 0.0,
-            error[1] if axis == 1 else 0.0,
-            error[2] if axis == 2 else 0.0,
-        )
-    elif distance < fine_radius:
-        delta = (gx - pose[0], gy - pose[1], gz - pose[2])
-    else:
-        index = _aim(path, pose, segments, blocks, U[U_LOOKAHEAD], I)
-        row = min(index, path.shape[1] - 1)
-        delta = (path[0, row] - pose[0], path[1, row] - pose[1], path[2, row] - pose[2])
-    scale = _pymax(_norm3(S, delta), 1e-9)
-    direction = (delta[0] / scale, delta[1] / scale, delta[2] / scale)
-    speed = U[U_SPEED]
-    magnitude = speed * _clip(distance / fine_radius, U[U_MIN_SPEED] / speed, 1.0)
-    if fine:
-        magnitude = U[U_MIN_SPEED]
-    return _deflect(direction, magnitude, nd, nm, S)
-
-
-@kernel
-def _rotate_axes(
-    I: np.ndarray, U: np.ndarray, plan_f: np.ndarray, pose: np.ndarray,
-    nd: tuple[float, float, float], nm: float, S: np.ndarray,
-) -> tuple[float, float, float]:  # fmt: skip
-    """``SimulatedUser._rotate``."""
-    task = I[TASK]
-    target = (plan_f[task, 3], plan_f[task, 4], plan_f[task, 5], plan_f[task, 6])
-    lx, ly, lz = _log(_mul(target, _conj(_get_q(pose, 3))))
-    error = (2.0 * lx, 2.0 * ly, 2.0 * lz)
-    angle = _norm3(S, error)
-    scale = _pymax(angle, 1e-9)
-    direction = (error[0] / scale, error[1] / scale, error[2] / scale)
-    speed = U[U_SPEED]
-    magnitude = speed * _clip(angle / U[U_FINE_ANGLE], U[U_MIN_SPEED] / speed, 1.0)
-    return _deflect(direction, magnitude, nd, nm, S)
-
-
-@kernel
-def _observed(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, seen_t: np.ndarray, seen_p: np.ndarray
-) -> int:
-    """``SimulatedUser._observed``: remember the pose now; the row of the one it acts on."""
-    cap = seen_t.shape[0]
-    if I[SEEN_COUNT] >= cap:
-        I[ERROR] = ERR_SEEN
-        return I[SEEN_HEAD]
-    t = F[T]
-    tail = (I[SEEN_HEAD] + I[SEEN_COUNT]) % cap
-    seen_t[tail] = t
-    for j in range(7):
-        seen_p[tail, j] = F[EE + j]
-    I[SEEN_COUNT] += 1
-    while I[SEEN_COUNT] > 1 and seen_t[(I[SEEN_HEAD] + 1) % cap] <= t - U[U_DELAY]:
-        I[SEEN_HEAD] = (I[SEEN_HEAD] + 1) % cap
-        I[SEEN_COUNT] -= 1
-    return I[SEEN_HEAD]
-
-
-@kernel
-def _unstick(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, plan_f: np.ndarray, plan_i: np.ndarray,
-    pose: np.ndarray, wanted: int, S: np.ndarray,
-) -> int:  # fmt: skip
-    """``SimulatedUser._unstick``."""
-    if wanted != TRANSLATION and wanted != ROTATION:
-        I[HAS_PROGRESS] = 0
-        return wanted
-    t = F[T]
-    task = I[TASK]
-    distance, angle = _offsets_now(F, I, plan_f, plan_i, pose, S)
-    e0, e1 = distance / plan_f[task, P_TOL], angle / plan_f[task, P_ANGLE_TOL]
-    other = ROTATION if wanted == TRANSLATION else TRANSLATION
-    other_error = e0 if other == TRANSLATION else e1
-    if t < F[AVOID_UNTIL] and wanted == I[AVOIDED]:
-        return other if other_error > 1.0 else wanted
-    error = e0 if wanted == TRANSLATION else e1
-    if (
-        not I[HAS_PROGRESS]
-        or I[PROGRESS_MODE] != wanted
-        or I[PROGRESS_TASK] != task
-        or error < 0.9 * F[PROGRESS_ERROR]
-    ):
-        I[HAS_PROGRESS] = 1
-        I[PROGRESS_MODE] = wanted
-        I[PROGRESS_TASK] = task
-        F[PROGRESS_ERROR] = error
-        F[PROGRESS_T] = t
-    elif t - F[PROGRESS_T] > U[U_STUCK_TIME] and other_error > 1.0:
-        I[AVOIDED] = wanted
-        F[AVOID_UNTIL] = t + U[U_STUCK_TIME]
-        I[HAS_PROGRESS] = 0
-        return other
-    return wanted
-
-
-@kernel
-def _act(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int,
-    plan_f: np.ndarray, plan_i: np.ndarray, path: np.ndarray, segments: np.ndarray,
-    blocks: np.ndarray, s_col: np.ndarray, sin_s: np.ndarray, seen_t: np.ndarray,
-    seen_p: np.ndarray, pose: np.ndarray, rng: np.random.Generator, gripper: float,
-    mode: int, dt: float, S: np.ndarray,
-) -> None:  # fmt: skip
-    """``SimulatedUser.act``: this step's deflection into ``F[AXES]``, button, state."""
-    F[AXES], F[AXES + 1], F[AXES + 2] = 0.0, 0.0, 0.0
-    I[BUTTON] = 0
-    I[OFF_TASK] = -1
-    if not I[HAS_TASK]:
-        I[ACTION] = IDLE
-        return
-    t = F[T]
-    row = _observed(F, I, U, seen_t, seen_p)
-    for j in range(7):  # the pose the user acts on (into the scratch ``pose``)
-        pose[j] = seen_p[row, j]
-    # OrnsteinUhlenbeck.step: decay * value + spread * normal(size), direction then magnitude
-    decay, spread = U[U_DIR_DECAY], U[U_DIR_SPREAD]
-    for k in range(3):
-        F[NOISE_DIR + k] = decay * F[NOISE_DIR + k] + spread * (0.0 + 1.0 * rng.standard_normal())
-    F[NOISE_MAG] = U[U_MAG_DECAY] * F[NOISE_MAG] + U[U_MAG_SPREAD] * (
-        0.0 + 1.0 * rng.standard_normal()
-    )
-    nd = (F[NOISE_DIR], F[NOISE_DIR + 1], F[NOISE_DIR + 2])
-    nm = F[NOISE_MAG]
-    if t < F[SWITCH_UNTIL]:
-        press = I[PRESS_PENDING] and t >= F[PRESS_AT]
-        if press:
-            I[PRESS_PENDING] = 0
-        I[BUTTON] = 1 if press else 0
-        I[ACTION] = SWITCHING
-        return
-    if t < F[PAUSE_UNTIL]:
-        I[ACTION] = PAUSING
-        return
-    # _skip_passed_vias
-    while I[TASK] + 1 < I[N_STEPS]:
-        nxt = I[TASK] + 1
-        via = I[TASK]
-        to_pose = _norm3(
-            S, (plan_f[nxt, 0] - pose[0], plan_f[nxt, 1] - pose[1], plan_f[nxt, 2] - pose[2])
-        )
-        to_via = _norm3(
-            S,
-            (
-                plan_f[nxt, 0] - plan_f[via, 0],
-                plan_f[nxt, 1] - plan_f[via, 1],
-                plan_f[nxt, 2] - plan_f[via, 2],
-            ),
-        )
-        if to_pose < to_via:
-            _begin(F, I, U, style, plan_f, nxt, pose, path, segments, blocks, s_col, sin_s)
-        else:
-            break
-    wanted = _wanted_mode(F, I, U, plan_f, plan_i, pose, gripper, mode, S)
-    while wanted == NO_MODE and I[TASK] + 1 < I[N_STEPS]:
-        _begin(F, I, U, style, plan_f, I[TASK] + 1, pose, path, segments, blocks, s_col, sin_s)
-        wanted = _wanted_mode(F, I, U, plan_f, plan_i, pose, gripper, mode, S)
-    if wanted == NO_MODE:
-        I[ACTION] = IDLE
-        return
-    wanted = _unstick(F, I, U, plan_f, plan_i, pose, wanted, S)
-    task = I[TASK]
-    if wanted == ROTATION and mode == TRANSLATION:
-        # _assisted_rotation
-        assisted = False
-        if plan_i[task, 0]:
-            angle = _offsets_now(F, I, plan_f, plan_i, pose, S)[1]
-            had, prev_t, prev_angle = I[HAS_LAST_ANGLE], F[LAST_T], F[LAST_ANGLE]
-            I[HAS_LAST_ANGLE] = 1
-            F[LAST_T] = t
-            F[LAST_ANGLE] = angle
-            if had and not t <= prev_t:
-                assisted = (prev_angle - angle) / (t - prev_t) > 0.02
-        if assisted:
-            if not I[HAS_WAIT]:
-                I[HAS_WAIT] = 1
-                F[WAIT_SINCE] = t
-            if t - F[WAIT_SINCE] < U[U_PATIENCE]:
-                axes = _translate(
-                    F, I, U, style, plan_f, plan_i, pose, nd, nm, True, path, segments, blocks, S
-                )
-                F[AXES], F[AXES + 1], F[AXES + 2] = axes
-                I[ACTION] = MOVING
-                return
-        I[HAS_WAIT] = 0
-    if wanted != mode:
-        F[SWITCH_UNTIL] = t + _pymax(U[U_DWELL], 2.0 * dt)
-        F[PRESS_AT] = t + 0.5 * U[U_DWELL]
-        I[PRESS_PENDING] = 1
-        I[ACTION] = SWITCHING
-        return
-    if wanted != GRIPPER and rng.random() < U[U_PAUSE_RATE] * dt / 60.0:
-        F[PAUSE_UNTIL] = t + rng.lognormal(U[U_PAUSE_LOG_MEAN], 0.5)
-        I[ACTION] = PAUSING
-        return
-    if wanted == TRANSLATION:
-        axes = _translate(
-            F, I, U, style, plan_f, plan_i, pose, nd, nm, False, path, segments, blocks, S
-        )
-    elif wanted == ROTATION:
-        axes = _rotate_axes(I, U, plan_f, pose, nd, nm, S)
-    else:
-        sign = 1.0 if plan_i[task, 1] == CLOSE else -1.0
-        axes = (0.0, 0.0, sign)
-        F[AXES], F[AXES + 1], F[AXES + 2] = axes
-        I[ACTION] = GRIPPING
-        return
-    F[AXES], F[AXES + 1], F[AXES + 2] = axes
-    I[ACTION] = MOVING
-
-
-@kernel
-def user_start(
-    F: np.ndarray, I: np.ndarray, U: np.ndarray, style: int,
-    plan_f: np.ndarray, n_steps: int, path: np.ndarray, segments: np.ndarray,
-    blocks: np.ndarray, s_col: np.ndarray, sin_s: np.ndarray, seen_t: np.ndarray,
-    seen_p: np.ndarray,
-) -> None:  # fmt: skip
-    """``SimulatedUser.start``: take up the plan from the end effector's pose now.
-
-    The plan is the first ``n_steps`` rows of ``plan_f`` (and ``plan_i``).
-    """
-    I[N_STEPS] = n_steps
-    I[HAS_TASK] = 1
-    _begin(F, I, U, style, plan_f, 0, F[EE : EE + 7], path, segments, blocks, s_col, sin_s)
-    I[SEEN_HEAD] = 0
-    I[SEEN_COUNT] = 1
-    seen_t[0] = F[T]
-    for j in range(7):
-        seen_p[0, j] = F[EE + j]
-    I[HAS_LAST_ANGLE] = 0
-    I[HAS_PROGRESS] = 0
-
-
 # --- the joystick and the controller ---------------------------------------------------------
 
 
@@ -1158,9 +636,7 @@ def _hindsight(
 @kernel
 def advance(
     F: np.ndarray, I: np.ndarray, W: np.ndarray, boxes: np.ndarray,
-    U: np.ndarray, style: int, plan_f: np.ndarray, plan_i: np.ndarray,
-    path: np.ndarray, segments: np.ndarray, blocks: np.ndarray, s_col: np.ndarray,
-    sin_s: np.ndarray, seen_t: np.ndarray, seen_p: np.ndarray, rng: np.random.Generator,
+    UA: tuple[np.ndarray, ...], rng: np.random.Generator,
     CI: np.ndarray, D: tuple, P: tuple, SC: tuple, C: np.ndarray,
     H: tuple[np.ndarray, ...], HB: tuple[np.ndarray, ...],
     J: np.ndarray, axes: np.ndarray,
@@ -1196,14 +672,21 @@ def advance(
             opened = _pymin(_pymax(1.0 - F[OPENING] / W[W_OPEN], 0.0), 1.0)
             closure = 1.0 if I[GRASPED] else opened
             F[CLOSURE] = closure
-            _act(
-                F, I, U, style, plan_f, plan_i, path, segments, blocks, s_col, sin_s, seen_t,
-                seen_p, seen, rng, closure, J[0]["mode"], dt, S,
+            for j in range(7):
+                seen[j] = F[EE + j]
+            us, up, plan_f, plan_i, path, segments, blocks, seen_t, seen_p = UA
+            I[ACTION] = user_act(
+                us, up, plan_f, plan_i, path, segments, blocks, seen_t, seen_p, rng, F[T],
+                seen, closure, J[0]["mode"], dt,
             )  # fmt: skip
-            if I[ERROR]:
+            if us[0]["error"] == ERROR_SEEN:
+                I[ERROR] = ERR_SEEN
                 return EV_ERROR
+            for j in range(3):
+                F[AXES + j] = us[0]["axes"][j]
+            I[BUTTON] = us[0]["button"]
             t = F[T]
-            if I[ACTION] == IDLE:
+            if I[ACTION] == USER_DONE:
                 if not I[HAS_IDLE]:
                     I[HAS_IDLE] = 1
                     F[IDLE_SINCE] = t

@@ -180,6 +180,29 @@ class SimulatedUser:
         s = state[0]
         return UserAction(s["axes"].copy(), bool(s["button"]), k.ACTION_NAMES[code])
 
+    def kernel_arrays(self, dt: float) -> tuple[np.ndarray, ...]:
+        """The arrays ``user_act`` works on, live, for a compiled loop that steps the user.
+
+        ``(state, constants, plan_f, plan_i, path, segments, blocks, seen_t, seen_p)`` as
+        :mod:`lfdassist.users.kernels` describes them, with the constants of the period
+        ``dt`` (s) and room in the seen-pose buffer for the whole reaction delay (a
+        compiled loop cannot grow it). The plan arrays are replaced at :meth:`start`;
+        the generator is :attr:`rng`.
+        """
+        if dt != self._constants[0]["dt"]:
+            self._constants = _kernels().user_params(self.params, dt)
+        while self._seen_t.shape[0] < self.params.reaction_delay / dt + 4:
+            self._grow_seen()
+        return (
+            self._state, self._constants, self._plan_f, self._plan_i, self._path,
+            self._segments, self._blocks, self._seen_t, self._seen_p,
+        )  # fmt: skip
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The generator of the user's noise, pauses and decisions."""
+        return self._rng
+
     def _grow_seen(self) -> None:
         """Double the seen-pose ring buffer, its rows in order from the oldest."""
         s = self._state[0]
