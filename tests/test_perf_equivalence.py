@@ -8,8 +8,6 @@ input; agreement is bit for bit (``numpy.array_equal``), not to a tolerance.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -334,40 +332,11 @@ def test_joystick_fast_path_reads_and_refuses_as_before() -> None:
     assert stick.read(np.zeros(3), True).switched
 
 
-def test_task_checks_match_the_array_formulas() -> None:
+def test_arbitration_matches_the_array_formula() -> None:
     from lfdassist.assist import LinearArbitration
-    from lfdassist.tasks import PourModel, TaskTolerances, bottle_tilt, grasp_fits, paper_layout
-    from lfdassist.tasks._axes import frame_axis
 
     rng = np.random.default_rng(10)
-    bottle = paper_layout().bottle
-    tol = TaskTolerances()
-    pour = PourModel()
     arbitration = LinearArbitration()
-    for q, ee in zip(_quats(rng, 300), _poses(rng, 304), strict=True):
-        pose = Pose(rng.normal(size=3) * 0.05, q)
-        for k in range(3):
-            _same(frame_axis(q, k), frame_axis(list(q), k))
-        axis = frame_axis(pose.quaternion, 2)
-        tilt = bottle_tilt(pose)
-        # One arccos, the C library's (as in the compiled loop of lfdassist.engine).
-        assert _bits(tilt) == _bits(math.acos(float(np.clip(axis[2], -1.0, 1.0))))
-        rel = ee.position - pose.position
-        along = float(rel @ axis)
-        radial = float(np.linalg.norm(rel - along * axis))
-        off = math.asin(float(np.clip(abs(frame_axis(ee.quaternion, 0) @ axis), 0.0, 1.0)))
-        want = (
-            radial <= tol.grasp_radial
-            and tol.grasp_low * bottle.height <= along <= tol.grasp_high * bottle.height
-            and off <= tol.grasp_angle
-        )
-        assert grasp_fits(ee, pose, bottle, tol) == want
-        for fill in (0.0, 0.3, 1.0):
-            threshold = pour.threshold_full + (pour.threshold_empty - pour.threshold_full) * (
-                1.0 - fill
-            )
-            ref = pour.max_flow * float(np.clip((tilt - threshold) / pour.saturation, 0, 1))
-            assert _bits(pour.flow(tilt, fill)) == _bits(ref if fill > 0 else 0.0)
     for p in [*rng.uniform(-0.1, 1.1, 200), 0.2, 0.9, -0.0, np.nan]:
         ref = float(np.clip((p - 0.2) / (0.9 - 0.2), 0.0, 1.0))
         got = arbitration(p)

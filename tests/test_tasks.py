@@ -19,7 +19,6 @@ from lfdassist.tasks import (
     candidate_goals,
     grasp_fits,
     paper_layout,
-    placed_on,
     random_layout,
 )
 
@@ -109,15 +108,9 @@ def test_grasp_fits_only_around_the_bottle() -> None:
     assert not grasp_fits(vertical, bottle.pose, bottle, tol)
 
 
-def test_placed_on_needs_upright_resting_and_close() -> None:
-    spot = paper_layout().bottle.pose
-    tol = TaskTolerances()
-    x, y = spot.position[:2]
-    assert placed_on(Pose([x + 0.02, y, 0.0]), spot, tol)
-    assert not placed_on(Pose([x + 0.05, y, 0.0]), spot, tol)
-    assert not placed_on(Pose([x, y, 0.02]), spot, tol)
-    assert not placed_on(_tilted([x, y, 0.0], np.deg2rad(20)), spot, tol)
+def test_bottle_tilt_is_the_angle_from_the_vertical() -> None:
     assert bottle_tilt(_tilted([0, 0, 0], 0.3)) == pytest.approx(0.3)
+    assert bottle_tilt(_tilted([0, 0, 0], 2.5, axis=1)) == pytest.approx(2.5)
 
 
 def test_candidates_and_episode_progress() -> None:

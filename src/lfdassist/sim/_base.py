@@ -6,9 +6,11 @@ end-effector origin) and one finger command, and returns what the controllers an
 study see. ``step(None)`` is a command that did not arrive: the arm stops (zero twist,
 fingers hold).
 
-The task (grasp, liquid, subtasks) lives in :class:`lfdassist.tasks.TaskEpisode`; both
-backends run it the same way through :class:`TaskWorld`, and differ only in how the arm
-and the bottle move.
+The task (grasp, liquid, subtasks) lives in :class:`lfdassist.tasks.TaskEpisode` and the
+fingers in :class:`~lfdassist.sim.Gripper`; both backends run the same kernels of theirs
+(:mod:`lfdassist.tasks.kernels`, :mod:`lfdassist.sim.kernels`) in the same order, and
+differ only in how the arm and the bottle move. :class:`TaskWorld` holds what they share:
+the reset, the observation and the candidate goals.
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ from lfdassist.sim._gripper import Gripper
 from lfdassist.spatial import Pose, pose_velocity
 from lfdassist.spatial._quaternion import _F64
 from lfdassist.tasks import (
-    GraspEvent,
     LiquidState,
     SceneLayout,
     StreamLanding,
@@ -187,7 +188,7 @@ def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.nd
 
 
 class TaskWorld(abc.ABC):
-    """The step pipeline both backends share; subclasses move the arm and the bottle.
+    """What both backends share: the task, the gripper, the reset and the observation.
 
     Parameters
     ----------
@@ -233,21 +234,14 @@ class TaskWorld(abc.ABC):
         self._last_ee = None
         return self._observe()
 
+    @property
+    def gripper(self) -> Gripper:
+        """The gripper of the current trial."""
+        return self._gripper
+
+    @abc.abstractmethod
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Advance one control period (see :meth:`World.step`)."""
-        v, g = validate_command(twist, gripper)
-        stop = self._episode.grasp_stop(self._ee_pose(), self._bottle_pose())
-        blocked = self._gripper.step(g, DT, stop)
-        event = self._episode.update_grasp(blocked, self._gripper.opening)
-        if event == GraspEvent.GRASP:
-            self._attach()
-        elif event == GraspEvent.RELEASE:
-            self._release()
-        self._move(v)
-        self._t += DT
-        bottle = self._bottle_pose()
-        self._episode.advance(bottle, DT)
-        return self._observe(bottle)
 
     def _observe(self, bottle: Pose | None = None) -> Observation:
         """The observation now; ``bottle`` is the bottle's pose when already known."""
@@ -308,18 +302,6 @@ class TaskWorld(abc.ABC):
     @abc.abstractmethod
     def _reset_backend(self) -> None:
         """Put the arm at home and the objects at the layout's places."""
-
-    @abc.abstractmethod
-    def _move(self, twist: np.ndarray) -> None:
-        """Move the arm (and a held bottle) for one period under ``twist``."""
-
-    @abc.abstractmethod
-    def _attach(self) -> None:
-        """The fingers closed on the bottle: from now on it moves with the hand."""
-
-    @abc.abstractmethod
-    def _release(self) -> None:
-        """The fingers opened: the bottle is free."""
 
     @abc.abstractmethod
     def _ee_pose(self) -> Pose:

@@ -9,7 +9,7 @@ closing stops where the fingers meet an object (``stop_at``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -62,9 +62,12 @@ def finger_angle(opening: float) -> float:
     return float(np.interp(opening, _OPENINGS[::-1], _ANGLES[::-1]))
 
 
-@dataclass
 class Gripper:
     """Opening state of the gripper, driven by a velocity command.
+
+    The state is a one-row :data:`lfdassist.sim.kernels.GRIPPER_STATE` record
+    (:attr:`state`), its constants a :data:`~lfdassist.sim.kernels.GRIPPER_PARAMS` record
+    (:attr:`params`); :meth:`step` runs :func:`lfdassist.sim.kernels.gripper_step` on them.
 
     Parameters
     ----------
@@ -74,19 +77,36 @@ class Gripper:
         Initial opening, m; default fully open.
     """
 
-    closing_time: float = 1.2
-    opening: float = float(_OPENINGS[0])
-
     max_opening = float(_OPENINGS[0])
     """Opening when fully open, m."""
     min_opening = float(_OPENINGS[-1])
     """Opening when fully closed, m."""
 
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.closing_time) and self.closing_time > 0):
-            raise InvalidInputError(
-                f"gripper closing time: expected > 0 s, got {self.closing_time}"
-            )
+    def __init__(self, closing_time: float = 1.2, opening: float = max_opening) -> None:
+        from lfdassist.sim import _kernels
+
+        if not (np.isfinite(closing_time) and closing_time > 0):
+            raise InvalidInputError(f"gripper closing time: expected > 0 s, got {closing_time}")
+        self.params = np.zeros(1, _kernels.GRIPPER_PARAMS)
+        p = self.params[0]
+        p["closing_time"] = closing_time
+        p["min_opening"], p["max_opening"] = self.min_opening, self.max_opening
+        self.state = np.zeros(1, _kernels.GRIPPER_STATE)
+        self.state[0]["opening"] = opening
+
+    @property
+    def closing_time(self) -> float:
+        """Time from fully open to fully closed at full command, s."""
+        return float(self.params[0]["closing_time"])
+
+    @property
+    def opening(self) -> float:
+        """Distance between the finger pads, m."""
+        return float(self.state[0]["opening"])
+
+    @opening.setter
+    def opening(self, value: float) -> None:
+        self.state[0]["opening"] = value
 
     @property
     def angle(self) -> float:
@@ -110,13 +130,7 @@ class Gripper:
         bool
             Whether closing was stopped at ``stop_at`` during this step.
         """
-        speed = (self.max_opening - self.min_opening) / self.closing_time
-        target = self.opening - command * speed * dt
-        floor = self.min_opening
-        blocked = False
-        if stop_at is not None and command > 0 and self.opening >= stop_at - 1e-9:
-            floor = max(floor, stop_at)
-            blocked = target <= stop_at
-        # numpy.clip of one number, without its overhead.
-        self.opening = float(min(max(target, floor), self.max_opening))
-        return blocked
+        from lfdassist.sim import _kernels
+
+        stop = math.nan if stop_at is None else float(stop_at)
+        return bool(_kernels.gripper_step(self.state, self.params, command, dt, stop))

@@ -1,4 +1,4 @@
-"""The kinematic backend: ideal twist integration, the same task, no physics, pure numpy.
+"""The kinematic backend: ideal twist integration, the same task, no physics.
 
 For sweeps and fast tests. The end effector follows the commanded twist exactly
 (position ``p += v dt``, orientation ``q <- exp(w dt / 2) q``), kept inside the Mico's
@@ -7,6 +7,9 @@ bottle standing on it at most). A held bottle moves rigidly with the hand. A rel
 bottle drops straight onto the table: it stands upright there if it was tilted less than
 its toppling angle (``atan(radius / (height / 2))``), else it lies on its side. Arm joints
 are not modelled (``Observation.joints`` is None).
+
+The step is one compiled kernel, :func:`lfdassist.sim.kernels.kinematic_step`, which the
+compiled study loop calls as well.
 """
 
 from __future__ import annotations
@@ -14,15 +17,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
-from lfdassist.sim._base import DT, TaskWorld
+from lfdassist.errors import InvalidInputError
+from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
-from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_multiply, quat_rotate
-from lfdassist.spatial._pose import _pose
-from lfdassist.tasks import Bottle, SceneLayout, TaskConfig, bottle_tilt
+from lfdassist.spatial import Pose
+from lfdassist.tasks import Bottle, SceneLayout, TaskConfig
 
-__all__ = ["KinematicWorld", "home_pose", "toppling_angle"]
+__all__ = ["KinematicWorld", "home_pose", "kinematic_params", "toppling_angle"]
 
 REACH = 0.70
 """Largest distance of the end-effector origin from the shoulder, m."""
@@ -61,8 +65,54 @@ def home_pose() -> Pose:
     return Pose(frame[:3, 3], _matrix_to_quat(frame[:3, :3]))
 
 
+def kinematic_params(layout: SceneLayout) -> np.ndarray:
+    """The :data:`lfdassist.sim.kernels.KINEMATIC_PARAMS` record of a trial on ``layout``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (1,), dtype KINEMATIC_PARAMS
+    """
+    from lfdassist.sim import _kernels
+
+    params = np.zeros(1, _kernels.KINEMATIC_PARAMS)
+    p = params[0]
+    p["dt"], p["reach"], p["shoulder"], p["pad_clearance"] = DT, REACH, D1, PAD_CLEARANCE
+    p["topple"], p["radius"] = toppling_angle(layout.bottle), layout.bottle.radius
+    return params
+
+
+def _record_pose(values: np.ndarray) -> Pose:
+    """The pose stored in a record's (7,) field, exactly as stored.
+
+    The kernels store normalised quaternions; normalising again (as :class:`Pose` does)
+    could move the last bit, and the observation would differ from the state.
+    """
+    position = np.array(values[:3])
+    position.flags.writeable = False
+    quaternion = np.array(values[3:7])
+    quaternion.flags.writeable = False
+    pose = object.__new__(Pose)
+    pose.__dict__["position"] = position
+    pose.__dict__["orientation"] = quaternion
+    return pose
+
+
+_ERRORS = {
+    1: "twist: expected 6 finite numbers",
+    2: "gripper command: expected a number in [-1, 1]",
+    3: "kinematic world: the twist moved the end effector to a pose that is not finite",
+}
+"""The message of each error code of :func:`lfdassist.sim.kernels.kinematic_step`."""
+
+
 class KinematicWorld(TaskWorld):
     """The task with an ideal, massless end effector (see the module docstring).
+
+    Its state is a one-row :data:`lfdassist.sim.kernels.KINEMATIC_STATE` record
+    (:attr:`state`), its constants a :data:`~lfdassist.sim.kernels.KINEMATIC_PARAMS`
+    record (:attr:`params`); :meth:`step` runs
+    :func:`lfdassist.sim.kernels.kinematic_step` on them with the gripper's and the
+    task's records (:attr:`gripper`, :attr:`episode`).
 
     Parameters
     ----------
@@ -72,63 +122,48 @@ class KinematicWorld(TaskWorld):
     """
 
     def __init__(self, layout: SceneLayout | None = None, config: TaskConfig | None = None):
+        from lfdassist.sim import _kernels
+
         super().__init__(layout, config)
-        self._home = home_pose()
-        self._ee = self._home
-        self._bottle = self._layout.bottle.pose
-        self._held: Pose | None = None
+        self._home = home_pose().as_array()
+        self.state = np.zeros(1, _kernels.KINEMATIC_STATE)
+        self.params = kinematic_params(self._layout)
         self.reset()
 
     def _reset_backend(self) -> None:
-        self._ee = self._home
-        self._bottle = self._layout.bottle.pose
-        self._held = None
+        self.params = kinematic_params(self._layout)
+        s = self.state[0]
+        s["t"] = 0.0
+        s["ee"] = self._home
+        s["bottle"] = self._layout.bottle.pose.as_array()
+        s["held"] = 0.0
+        s["holding"] = False
 
-    def _move(self, twist: np.ndarray) -> None:
-        # Float arithmetic in the order of the array formulas: the same numbers, faster.
-        moved = integrate_twist(self._ee, twist, DT)
-        x, y, z = moved.position.tolist()
-        quat = moved.quaternion.tolist()
-        reach = np.array([x - 0.0, y - 0.0, z - D1])
-        # numpy.linalg.norm of a vector is the square root of its dot product.
-        dist = math.sqrt(reach.dot(reach))
-        if dist > REACH:
-            rx, ry, rz = reach.tolist()
-            s = REACH / dist
-            x, y, z = 0.0 + rx * s, 0.0 + ry * s, D1 + rz * s
-        z = max(z, PAD_CLEARANCE)
-        ee = _pose(x, y, z, quat)
-        if self._held is not None:
-            bottle = ee.compose(self._held)
-            below = min(float(bottle.position[2]), 0.0)
-            if below < 0.0:
-                ee = _pose(x + 0.0, y + 0.0, z + -below, quat)
-                bx, by, bz = bottle.position.tolist()
-                bottle = _pose(bx + 0.0, by + 0.0, bz + -below, bottle.quaternion.tolist())
-            self._bottle = bottle
-        self._ee = ee
+    def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
+        """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""
+        from lfdassist.sim import _kernels
 
-    def _attach(self) -> None:
-        self._held = self._bottle.relative_to(self._ee)
-
-    def _release(self) -> None:
-        self._held = None
-        bottle = self._layout.bottle
-        pose = self._bottle
-        heading = quat_rotate(pose.quaternion, np.array([1.0, 0.0, 0.0]))
-        yaw = math.atan2(float(heading[1]), float(heading[0]))
-        upright = quat_exp(np.array([0.0, 0.0, 0.5 * yaw]))
-        if bottle_tilt(pose) <= toppling_angle(bottle):
-            self._bottle = Pose([pose.position[0], pose.position[1], 0.0], upright)
-        else:
-            side = quat_multiply(upright, quat_exp(np.array([0.0, np.pi / 4.0, 0.0])))
-            self._bottle = Pose([pose.position[0], pose.position[1], bottle.radius], side)
+        v, g = validate_command(twist, gripper)
+        code = _kernels.kinematic_step(
+            self.state,
+            self.params,
+            self._gripper.state,
+            self._gripper.params,
+            self._episode.state,
+            self._episode.params,
+            v,
+            g,
+        )
+        if code != _kernels.STEP_OK:
+            raise InvalidInputError(_ERRORS[code])
+        self._t = float(self.state[0]["t"])
+        return self._observe()
 
     def _ee_pose(self) -> Pose:
-        return self._ee
+        return _record_pose(self.state[0]["ee"])
 
     def _bottle_pose(self) -> Pose:
-        return self._bottle
+        return _record_pose(self.state[0]["bottle"])
 
     def _joints(self) -> np.ndarray | None:
         return None

@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
-from lfdassist.sim._base import DT, TaskWorld
+from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
 from lfdassist.sim._gripper import finger_angle
 from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
 from lfdassist.sim._scene import scene_xml
 from lfdassist.spatial import Pose
 from lfdassist.spatial._pose import _pose
-from lfdassist.tasks import SceneLayout, TaskConfig
+from lfdassist.tasks import GraspEvent, SceneLayout, TaskConfig
 
 __all__ = ["MujocoWorld"]
 
@@ -128,7 +129,30 @@ class MujocoWorld(TaskWorld):
         self._qd = np.zeros(len(JOINT_NAMES))
         mujoco.mj_forward(m, d)
 
+    def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
+        """Advance one control period (see :meth:`lfdassist.sim.World.step`).
+
+        The order of :func:`lfdassist.sim.kernels.kinematic_step`, with MuJoCo moving the
+        arm and the bottle: where closing fingers would meet the bottle, the fingers,
+        grasp or release, the motion, the time, the task.
+        """
+        v, g = validate_command(twist, gripper)
+        episode = self._episode
+        stop = episode.grasp_stop(self._ee_pose(), self._bottle_pose())
+        blocked = self._gripper.step(g, DT, stop)
+        event = episode.update_grasp(blocked, self._gripper.opening)
+        if event == GraspEvent.GRASP:
+            self._attach()
+        elif event == GraspEvent.RELEASE:
+            self._release()
+        self._move(v)
+        self._t += DT
+        bottle = self._bottle_pose()
+        episode.advance(bottle, DT)
+        return self._observe(bottle)
+
     def _move(self, twist: np.ndarray) -> None:
+        """Move the arm for one period under ``twist``: IK, servos, fingers, physics."""
         m, d = self._model, self._data
         q = d.qpos[self._qadr]
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._site)
@@ -157,6 +181,7 @@ class MujocoWorld(TaskWorld):
         mujoco.mj_comPos(m, d)
 
     def _attach(self) -> None:
+        """Weld the bottle to the hand where it is now."""
         m, d = self._model, self._data
         hand = Pose(d.xpos[self._hand], _wxyz_to_xyzw(d.xquat[self._hand]))
         bottle = self._bottle_pose()
@@ -168,6 +193,7 @@ class MujocoWorld(TaskWorld):
         d.eq_active[self._weld] = 1
 
     def _release(self) -> None:
+        """Let the bottle go."""
         self._data.eq_active[self._weld] = 0
 
     def _ee_pose(self) -> Pose:

@@ -24,9 +24,8 @@ from lfdassist.sim._kinematic import KinematicWorld
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer
 from lfdassist.sim._scripted import ScriptedOperator
-from lfdassist.spatial import Pose
+from lfdassist.spatial import Pose, quat_rotate
 from lfdassist.tasks import SceneLayout, paper_layout
-from lfdassist.tasks._axes import frame_axis
 
 __all__ = [
     "BACKENDS",
@@ -39,6 +38,8 @@ __all__ = [
 
 BACKENDS = ("mujoco", "kinematic")
 """Names of the simulation backends."""
+_UP = np.array([0.0, 0.0, 1.0])
+"""The z axis of a frame: the bottle's axis in its own frame."""
 
 
 def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> TaskWorld:
@@ -97,7 +98,7 @@ def distance_beliefs(
     for obs in trace:
         bottle = obs.objects["bottle"]
         if obs.subtask.name == "pour":
-            point = bottle.position + height * frame_axis(bottle.quaternion, 2)
+            point = bottle.position + height * quat_rotate(bottle.quaternion, _UP)
         elif obs.subtask.name == "return":
             point = bottle.position
         else:

@@ -5,7 +5,7 @@ centre of its base on the table top, z up; the table top is ``z = 0`` of the rob
 frame) and ``docs/sim.md`` for the whole model.
 """
 
-from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
+from lfdassist.tasks._conditions import TaskTolerances, grasp_fits
 from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
 from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
 from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
@@ -49,7 +49,6 @@ __all__ = [
     "over_container_pose",
     "paper_layout",
     "place_pose",
-    "placed_on",
     "pour_pose",
     "pregrasp_pose",
     "random_layout",

@@ -1,24 +1,22 @@
-"""Physical conditions of the task: can the fingers close on the bottle, is it back home.
+"""The tolerances of the task's conditions, and whether the fingers can close on the bottle.
 
-Both simulation backends use these functions, so that a subtask succeeds under exactly the
-same conditions in either.
+The conditions themselves are the task's kernels (:mod:`lfdassist.tasks.kernels`), which
+both simulation backends run, so that a subtask succeeds under exactly the same
+conditions in either.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from lfdassist._validation import clip_float
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
-from lfdassist.tasks._axes import frame_axis
 from lfdassist.tasks._layout import Bottle
-from lfdassist.tasks._liquid import bottle_tilt
+from lfdassist.tasks._liquid import pose_array
 
-__all__ = ["TaskTolerances", "grasp_fits", "placed_on"]
+__all__ = ["TaskTolerances", "grasp_fits"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +66,11 @@ class TaskTolerances:
 def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances) -> bool:
     """Whether closing the fingers now would close them on the bottle.
 
+    :func:`lfdassist.tasks.kernels.grasp_fits`: the end-effector origin within
+    ``tol.grasp_radial`` of the bottle's axis, between ``tol.grasp_low`` and
+    ``tol.grasp_high`` of its height along it, the closing direction within
+    ``tol.grasp_angle`` of the plane perpendicular to the axis.
+
     Parameters
     ----------
     ee : Pose
@@ -82,27 +85,7 @@ def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances)
     -------
     bool
     """
-    axis = frame_axis(bottle_pose.quaternion, 2)
-    rel = ee.position - bottle_pose.position
-    along = float(rel @ axis)
-    off_axis = rel - along * axis
-    # What numpy.linalg.norm computes for a vector: the root of its dot product.
-    radial = math.sqrt(off_axis.dot(off_axis))
-    closing = frame_axis(ee.quaternion, 0)
-    off_plane = math.asin(clip_float(abs(float(closing @ axis)), 0.0, 1.0))
-    return (
-        radial <= tol.grasp_radial
-        and tol.grasp_low * bottle.height <= along <= tol.grasp_high * bottle.height
-        and off_plane <= tol.grasp_angle
-    )
+    from lfdassist.tasks import _kernels
 
-
-def placed_on(bottle_pose: Pose, spot: Pose, tol: TaskTolerances) -> bool:
-    """Whether the bottle stands upright on the table within tolerance of ``spot``."""
-    offset = bottle_pose.position[:2] - spot.position[:2]
-    horizontal = math.sqrt(offset.dot(offset))
-    return (
-        horizontal <= tol.place_distance
-        and abs(float(bottle_pose.position[2])) <= tol.resting_height
-        and bottle_tilt(bottle_pose) <= tol.upright
-    )
+    params = _kernels.condition_params(bottle, tol)
+    return bool(_kernels.grasp_fits(params, pose_array(ee), pose_array(bottle_pose)))

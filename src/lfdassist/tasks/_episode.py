@@ -13,15 +13,14 @@ and, once the bottle has moved, lets the episode pour and advance
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
-from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
+from lfdassist.tasks._conditions import TaskTolerances
 from lfdassist.tasks._layout import SceneLayout
-from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
+from lfdassist.tasks._liquid import PourModel, StreamLanding, pose_array
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask
 
 __all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskEpisode"]
@@ -79,6 +78,11 @@ class GraspEvent:
 class TaskEpisode:
     """Grasp, liquid and subtask progress of one trial.
 
+    The state is a one-row :data:`lfdassist.tasks.kernels.TASK_STATE` record
+    (:attr:`state`), the trial's constants a :data:`~lfdassist.tasks.kernels.TASK_PARAMS`
+    record (:attr:`params`); the methods run the task's kernels on them
+    (:mod:`lfdassist.tasks.kernels`), and the attributes below read them.
+
     Parameters
     ----------
     layout : SceneLayout
@@ -86,30 +90,66 @@ class TaskEpisode:
     """
 
     def __init__(self, layout: SceneLayout, config: TaskConfig | None = None) -> None:
+        from lfdassist.tasks import _kernels
+
         self.layout = layout
         self.config = config or TaskConfig()
-        self.grasped = False
-        self.done = [False] * len(SUBTASKS)
-        self.liquid = LiquidState(in_bottle=layout.bottle.liquid)
-        self.stream: StreamLanding | None = None
-        self._subtask = 0
+        self.params = _kernels.task_params(layout, self.config)
+        self.state = _kernels.task_state(self.params)
+
+    @property
+    def grasped(self) -> bool:
+        """Whether the bottle is held."""
+        return bool(self.state[0]["grasped"])
+
+    @property
+    def done(self) -> list[bool]:
+        """Success of each subtask, in order."""
+        return [bool(d) for d in self.state[0]["done"]]
+
+    @property
+    def liquid(self) -> LiquidState:
+        """Where the liquid is now."""
+        return LiquidState(*self.state[0]["liquid"].tolist())
+
+    @property
+    def stream(self) -> StreamLanding | None:
+        """The stream of the last step, None if nothing poured."""
+        from lfdassist.tasks import _kernels
+
+        s = self.state[0]
+        code = int(s["stream"])
+        if code == _kernels.NO_STREAM:
+            return None
+        return StreamLanding(s["mouth"].copy(), s["landing"].copy(), _kernels.TARGETS[code])
 
     @property
     def subtask(self) -> Subtask:
         """The current subtask (the last one once everything is done)."""
-        return SUBTASKS[self._subtask]
+        return SUBTASKS[int(self.state[0]["subtask"])]
 
     @property
     def success(self) -> bool:
         """Whether all subtasks are done."""
-        return all(self.done)
+        return bool(self.state[0]["done"].all())
+
+    @property
+    def lost(self) -> bool:
+        """Whether the pour can no longer succeed.
+
+        True in the pour subtask once the bowl and the bottle together hold less than
+        ``pour_target`` of the liquid (it went into the cup or on the table).
+        """
+        from lfdassist.tasks import _kernels
+
+        return bool(_kernels.lost(self.state, self.params))
 
     def grasp_stop(self, ee: Pose, bottle_pose: Pose) -> float | None:
         """Opening, m, at which closing fingers meet the bottle, or None if they miss it."""
-        bottle = self.layout.bottle
-        if self.grasped or grasp_fits(ee, bottle_pose, bottle, self.config.tolerances):
-            return 2.0 * bottle.radius
-        return None
+        from lfdassist.tasks import _kernels
+
+        stop = _kernels.grasp_stop(self.state, self.params, pose_array(ee), pose_array(bottle_pose))
+        return None if math.isnan(stop) else float(stop)
 
     def update_grasp(self, blocked: bool, opening: float) -> str:
         """Decide grasp and release after the gripper moved.
@@ -126,67 +166,17 @@ class TaskEpisode:
         str
             A :class:`GraspEvent` value.
         """
-        diameter = 2.0 * self.layout.bottle.radius
-        if not self.grasped and blocked:
-            self.grasped = True
-            return GraspEvent.GRASP
-        if self.grasped and opening > diameter + self.config.tolerances.release_margin:
-            self.grasped = False
-            return GraspEvent.RELEASE
-        return GraspEvent.NONE
+        from lfdassist.tasks import _kernels
+
+        event = _kernels.update_grasp(self.state, self.params, bool(blocked), float(opening))
+        return _EVENTS[event]
 
     def advance(self, bottle_pose: Pose, dt: float) -> None:
         """Pour for ``dt`` s from the bottle at ``bottle_pose`` and update the subtasks."""
-        self._pour(bottle_pose, dt)
-        if self._subtask == 0 and self.grasped:
-            self._finish()
-        elif self._subtask == 1:
-            if self.liquid.in_bowl >= self._pour_needed():
-                self._finish()
-        elif self._subtask == 2 and not self.done[2] and not self.grasped:
-            home = self.layout.bottle.pose
-            if placed_on(bottle_pose, home, self.config.tolerances):
-                self.done[2] = True
+        from lfdassist.tasks import _kernels
 
-    @property
-    def lost(self) -> bool:
-        """Whether the pour can no longer succeed.
+        _kernels.advance_task(self.state, self.params, pose_array(bottle_pose), float(dt))
 
-        True in the pour subtask once the bowl and the bottle together hold less than
-        ``pour_target`` of the liquid (it went into the cup or on the table).
-        """
-        if self._subtask != 1:
-            return False
-        return self.liquid.in_bowl + self.liquid.in_bottle < self._pour_needed()
 
-    def _pour_needed(self) -> float:
-        """Liquid the bowl must hold to finish the pour, ml (less a rounding margin)."""
-        return self.config.pour_target * self.layout.bottle.liquid - 1e-9
-
-    def _finish(self) -> None:
-        self.done[self._subtask] = True
-        self._subtask = min(self._subtask + 1, len(SUBTASKS) - 1)
-
-    def _pour(self, bottle_pose: Pose, dt: float) -> None:
-        bottle = self.layout.bottle
-        state = self.liquid
-        fill = state.in_bottle / bottle.liquid
-        volume = min(self.config.pour.flow(bottle_tilt(bottle_pose), fill) * dt, state.in_bottle)
-        if volume <= 0.0:
-            self.stream = None
-            return
-        landing = self.config.pour.landing(
-            bottle_pose, bottle.height, {"cup": self.layout.cup, "bowl": self.layout.bowl}
-        )
-        self.stream = landing
-        self.liquid = LiquidState(
-            in_bottle=max(state.in_bottle - volume, 0.0),
-            poured=state.poured + volume,
-            in_bowl=state.in_bowl + (volume if landing.target == "bowl" else 0.0),
-            in_cup=state.in_cup + (volume if landing.target == "cup" else 0.0),
-            spilled=state.spilled + (volume if landing.target == "table" else 0.0),
-        )
-
-    def fill(self) -> float:
-        """Fraction of the initial liquid still in the bottle."""
-        return float(np.clip(self.liquid.in_bottle / self.layout.bottle.liquid, 0.0, 1.0))
+_EVENTS = (GraspEvent.NONE, GraspEvent.GRASP, GraspEvent.RELEASE)
+"""The :class:`GraspEvent` of each event code of :func:`lfdassist.tasks.kernels.update_grasp`."""

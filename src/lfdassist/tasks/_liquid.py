@@ -14,34 +14,32 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from lfdassist._validation import clip_float
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
-from lfdassist.tasks._axes import frame_axis
 from lfdassist.tasks._layout import Container
 
-__all__ = ["PourModel", "StreamLanding", "bottle_tilt"]
+__all__ = ["PourModel", "StreamLanding", "bottle_tilt", "pose_array"]
 
 GRAVITY = 9.81
 """m/s^2."""
 
 
+def pose_array(pose: Pose) -> np.ndarray:
+    """Position and quaternion of ``pose`` (the identity for a position-only one), shape (7,)."""
+    return np.concatenate((pose.position, pose.quaternion))
+
+
 def bottle_tilt(pose: Pose) -> float:
     """Angle between the bottle's axis (its frame's z) and the vertical, rad in [0, pi]."""
-    x, y, _, _ = _xyzw(pose.quaternion)
-    # The z component of frame_axis(q, 2), the same products in the same order.
-    return math.acos(clip_float(1 - 2 * (x * x + y * y), -1.0, 1.0))
+    from lfdassist.tasks import _kernels
 
-
-def _xyzw(q: np.ndarray) -> list[float]:
-    """The components of a unit quaternion, shape (4,), as floats."""
-    return q.tolist() if type(q) is np.ndarray and q.shape == (4,) else [float(v) for v in q]
+    x, y, z, w = pose.quaternion.tolist()
+    return float(_kernels.tilt((x, y, z, w)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,12 +101,18 @@ class PourModel:
         fill : float
             Fraction of the initial volume still in the bottle, in [0, 1].
         """
-        if fill <= 0.0:
-            return 0.0
-        threshold = self.threshold_full + (self.threshold_empty - self.threshold_full) * (
-            1.0 - min(fill, 1.0)
+        from lfdassist.tasks import _kernels
+
+        return float(
+            _kernels.pour_flow(
+                float(tilt),
+                float(fill),
+                self.threshold_full,
+                self.threshold_empty,
+                self.saturation,
+                self.max_flow,
+            )
         )
-        return self.max_flow * clip_float((tilt - threshold) / self.saturation, 0.0, 1.0)
 
     def landing(
         self, bottle: Pose, height: float, containers: Mapping[str, Container]
@@ -128,30 +132,11 @@ class PourModel:
         -------
         StreamLanding
         """
-        axis = frame_axis(bottle.quaternion, 2)
-        mouth = bottle.position + height * axis
-        velocity = self.exit_speed * axis
-        for name, box in sorted(containers.items(), key=lambda kv: -kv[1].height):
-            if mouth[2] <= box.height:
-                if _norm(mouth[:2] - box.xy) < box.radius:
-                    return StreamLanding(mouth, mouth.copy(), name)
-                continue
-            point = _ballistic(mouth, velocity, box.height)
-            if _norm(point[:2] - box.xy) < box.radius:
-                return StreamLanding(mouth, point, name)
-        return StreamLanding(mouth, _ballistic(mouth, velocity, 0.0), "table")
+        from lfdassist.tasks import _kernels
 
-
-def _norm(v: np.ndarray) -> float:
-    """``numpy.linalg.norm`` of a float vector: the root of its dot product."""
-    if v.ndim == 1 and v.dtype == np.float64 and v.flags.c_contiguous:
-        return math.sqrt(v.dot(v))
-    return float(np.linalg.norm(v))
-
-
-def _ballistic(start: np.ndarray, velocity: np.ndarray, z: float) -> np.ndarray:
-    """Point where a free fall from ``start`` with ``velocity`` crosses height ``z``."""
-    drop = max(start[2] - z, 0.0)
-    vz = velocity[2]
-    t = (vz + np.sqrt(vz * vz + 2.0 * GRAVITY * drop)) / GRAVITY
-    return np.array([start[0] + velocity[0] * t, start[1] + velocity[1] * t, z])
+        names, rows = _kernels.container_rows(containers)
+        mouth, point = np.zeros(3), np.zeros(3)
+        row = _kernels.landing(
+            pose_array(bottle), float(height), self.exit_speed, GRAVITY, rows, mouth, point
+        )
+        return StreamLanding(mouth, point, "table" if row < 0 else names[row])
