@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lfdassist.errors import InvalidInputError
 from lfdassist.sim import KinematicWorld, ScriptedOperator
 from lfdassist.sim import kernels as sk
 from lfdassist.sim._kinematic import REACH, toppling_angle
@@ -286,6 +287,8 @@ def test_bad_commands_change_nothing() -> None:
     for a, b in zip(before, records, strict=True):
         assert a.tobytes() == b.tobytes()
     assert sk.kinematic_step(*records, np.full(6, 1e306), 0.0) == sk.BAD_POSE
+    with pytest.raises(InvalidInputError, match="not finite"):
+        KinematicWorld().step(np.full(6, 1e306))
 
 
 _REPLAY = """

@@ -219,6 +219,11 @@ class TaskWorld(abc.ABC):
         """The task state of the current trial."""
         return self._episode
 
+    @property
+    def gripper(self) -> Gripper:
+        """The gripper of the current trial."""
+        return self._gripper
+
     def reset(self, layout: SceneLayout | None = None, seed: int | None = None) -> Observation:
         """Start a trial (see :meth:`World.reset`)."""
         if layout is None and seed is not None:
@@ -233,11 +238,6 @@ class TaskWorld(abc.ABC):
         self._reset_backend()
         self._last_ee = None
         return self._observe()
-
-    @property
-    def gripper(self) -> Gripper:
-        """The gripper of the current trial."""
-        return self._gripper
 
     @abc.abstractmethod
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:

@@ -182,7 +182,6 @@ def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
     q = qmul(turn, (ee[3], ee[4], ee[5], ee[6]))
     x, y, z = ee[0] + dt * twist[0], ee[1] + dt * twist[1], ee[2] + dt * twist[2]
     ok = _store_pose(ee, x, y, z, q)
-    q = (ee[3], ee[4], ee[5], ee[6])
     shoulder, reach = p["shoulder"], p["reach"]
     dz = z - shoulder
     dist = math.sqrt(x * x + y * y + dz * dz)
@@ -190,16 +189,20 @@ def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
         scale = reach / dist
         x, y, z = x * scale, y * scale, shoulder + dz * scale
     z = max(z, p["pad_clearance"])
+    # Stored as a new pose: the quaternion normalised once more. Only its last bit can
+    # change, but the DMP trials amplify it, and the study's results come from these bits.
+    ok = _store_pose(ee, x, y, z, (ee[3], ee[4], ee[5], ee[6])) and ok
     if s["holding"]:
+        q = (ee[3], ee[4], ee[5], ee[6])
         held = s["held"]
         rx, ry, rz = qrotate(q, (held[0], held[1], held[2]))
         bx, by, bz = x + rx, y + ry, z + rz
         if bz < 0.0:
-            z -= bz
+            ee[2] = z - bz
             bz = 0.0
-        ok = _store_pose(s["bottle"], bx, by, bz, qmul(q, (held[3], held[4], held[5], held[6])))
-    ee[0], ee[1], ee[2] = x, y, z
-    return ok and math.isfinite(x + y + z)
+        bq = qmul(q, (held[3], held[4], held[5], held[6]))
+        ok = _store_pose(s["bottle"], bx, by, bz, bq) and ok
+    return ok
 
 
 @kernel

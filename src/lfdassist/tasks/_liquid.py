@@ -10,6 +10,10 @@
   freely. It lands in the first container whose rim plane it crosses inside the rim
   (higher rims first); a mouth already inside a container pours into it; otherwise the
   liquid is spilled on the table.
+
+The formulas are the task's kernels (:func:`lfdassist.tasks.kernels.tilt`,
+:func:`~lfdassist.tasks.kernels.pour_flow`, :func:`~lfdassist.tasks.kernels.landing`);
+:class:`PourModel` holds their parameters and calls them.
 """
 
 from __future__ import annotations
