@@ -189,7 +189,7 @@ def test_move_integrates_the_twist_and_clamps_to_the_reach() -> None:
     for _ in range(50):
         before = state[0]["ee"].copy()
         twist = rng.normal(size=6) * [0.1, 0.1, 0.1, 0.5, 0.5, 0.5]
-        assert sk.move(state, params, twist)
+        sk.move(state, params, twist)
         after = state[0]["ee"]
         turn = quat_exp(0.5 * 0.01 * twist[3:])
         np.testing.assert_allclose(after[3:], quat_multiply(turn, before[3:]), atol=1e-12)
@@ -284,11 +284,12 @@ def test_bad_commands_change_nothing() -> None:
     assert sk.kinematic_step(*records, bad, 0.0) == sk.BAD_TWIST
     assert sk.kinematic_step(*records, np.zeros(6), 1.5) == sk.BAD_GRIPPER
     assert sk.kinematic_step(*records, np.zeros(6), math.inf) == sk.BAD_GRIPPER
+    # finite, but too large to move by: its squares overflow
+    assert sk.kinematic_step(*records, np.full(6, 1e200), 0.0) == sk.BAD_TWIST
     for a, b in zip(before, records, strict=True):
         assert a.tobytes() == b.tobytes()
-    assert sk.kinematic_step(*records, np.full(6, 1e306), 0.0) == sk.BAD_POSE
-    with pytest.raises(InvalidInputError, match="not finite"):
-        KinematicWorld().step(np.full(6, 1e306))
+    with pytest.raises(InvalidInputError, match="finite sum"):
+        KinematicWorld().step(np.full(6, 1e200))
 
 
 _REPLAY = """

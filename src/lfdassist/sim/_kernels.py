@@ -15,8 +15,8 @@ and the compiled study loop)::
 - ``task``, ``task_params``: the task's records (:mod:`lfdassist.tasks.kernels`);
 - ``twist``: shape (6,), ``(vx, vy, vz, wx, wy, wz)``, m/s and rad/s, base frame;
   ``command``: the finger command in ``[-1, 1]``, positive closes;
-- returns :data:`STEP_OK`, or an error code: :data:`BAD_TWIST` or :data:`BAD_GRIPPER`
-  (nothing changed), :data:`BAD_POSE` (the step made a pose that is not finite).
+- returns :data:`STEP_OK`, or an error code (and then nothing changed): :data:`BAD_TWIST`
+  or :data:`BAD_GRIPPER`.
 
 It does what :meth:`lfdassist.sim.TaskWorld.step` does for the MuJoCo world, in the same
 order: check the command; where closing fingers would meet the bottle
@@ -49,7 +49,6 @@ from lfdassist.tasks.kernels import (
 
 __all__ = [
     "BAD_GRIPPER",
-    "BAD_POSE",
     "BAD_TWIST",
     "GRIPPER_PARAMS",
     "GRIPPER_STATE",
@@ -65,11 +64,9 @@ __all__ = [
 
 STEP_OK = 0
 BAD_TWIST = 1
-"""The twist was not six finite numbers: nothing happened."""
+"""The twist was not six finite numbers whose squares have a finite sum: nothing happened."""
 BAD_GRIPPER = 2
 """The finger command was not a finite number in ``[-1, 1]``: nothing happened."""
-BAD_POSE = 3
-"""The motion made a pose that is not finite (a twist too large to integrate)."""
 
 KINEMATIC_STATE = np.dtype(
     [
@@ -111,13 +108,12 @@ openings when fully closed and fully open, m."""
 @kernel
 def _store_pose(
     pose: np.ndarray, x: float, y: float, z: float, q: tuple[float, float, float, float]
-) -> bool:
-    """Write a position and the normalised ``q`` into ``pose`` (7,); whether both are finite."""
+) -> None:
+    """Write a position and the normalised quaternion ``q`` into ``pose`` (7,)."""
     qx, qy, qz, qw = q
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     pose[0], pose[1], pose[2] = x, y, z
     pose[3], pose[4], pose[5], pose[6] = qx / norm, qy / norm, qz / norm, qw / norm
-    return 1e-9 <= norm < math.inf and math.isfinite(x + y + z)
 
 
 @kernel
@@ -160,18 +156,13 @@ def gripper_step(
 
 
 @kernel
-def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
+def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> None:
     """Move the end effector (and a held bottle) for one period under ``twist`` (6,).
 
     ``p += v dt``, ``q <- exp(w dt / 2) q``; then the position is pulled back onto the
     sphere of radius ``reach`` about the shoulder if it left it, and up to
     ``pad_clearance`` above the table. A held bottle keeps its pose in the hand frame; if
     that puts its base below the table, hand and bottle are lifted until it stands on it.
-
-    Returns
-    -------
-    bool
-        Whether the new poses are finite.
     """
     s = world[0]
     p = params[0]
@@ -181,7 +172,7 @@ def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
     turn = qexp((half * twist[3], half * twist[4], half * twist[5]))
     q = qmul(turn, (ee[3], ee[4], ee[5], ee[6]))
     x, y, z = ee[0] + dt * twist[0], ee[1] + dt * twist[1], ee[2] + dt * twist[2]
-    ok = _store_pose(ee, x, y, z, q)
+    _store_pose(ee, x, y, z, q)
     shoulder, reach = p["shoulder"], p["reach"]
     dz = z - shoulder
     dist = math.sqrt(x * x + y * y + dz * dz)
@@ -191,7 +182,7 @@ def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
     z = max(z, p["pad_clearance"])
     # Stored as a new pose: the quaternion normalised once more. Only its last bit can
     # change, but the DMP trials amplify it, and the study's results come from these bits.
-    ok = _store_pose(ee, x, y, z, (ee[3], ee[4], ee[5], ee[6])) and ok
+    _store_pose(ee, x, y, z, (ee[3], ee[4], ee[5], ee[6]))
     if s["holding"]:
         q = (ee[3], ee[4], ee[5], ee[6])
         held = s["held"]
@@ -201,8 +192,7 @@ def move(world: np.ndarray, params: np.ndarray, twist: np.ndarray) -> bool:
             ee[2] = z - bz
             bz = 0.0
         bq = qmul(q, (held[3], held[4], held[5], held[6]))
-        ok = _store_pose(s["bottle"], bx, by, bz, bq) and ok
-    return ok
+        _store_pose(s["bottle"], bx, by, bz, bq)
 
 
 @kernel
@@ -252,11 +242,14 @@ def kinematic_step(
     Returns
     -------
     int
-        :data:`STEP_OK`, :data:`BAD_TWIST`, :data:`BAD_GRIPPER` or :data:`BAD_POSE`.
+        :data:`STEP_OK`, :data:`BAD_TWIST` or :data:`BAD_GRIPPER`.
     """
+    # Finite squares keep every pose the motion makes finite.
+    square = 0.0
     for j in range(6):
-        if not math.isfinite(twist[j]):
-            return BAD_TWIST
+        square += twist[j] * twist[j]
+    if not math.isfinite(square):
+        return BAD_TWIST
     if not (math.isfinite(command) and abs(command) <= 1.0 + 1e-9):
         return BAD_GRIPPER
     command = min(max(command, -1.0), 1.0)
@@ -269,7 +262,7 @@ def kinematic_step(
         attach(world)
     elif event == EVENT_RELEASE:
         release(world, world_params)
-    ok = move(world, world_params, twist)
+    move(world, world_params, twist)
     s["t"] += dt
     advance_task(task, task_params, s["bottle"], dt)
-    return STEP_OK if ok else BAD_POSE
+    return STEP_OK

@@ -98,9 +98,8 @@ def _record_pose(values: np.ndarray) -> Pose:
 
 
 _ERRORS = {
-    1: "twist: expected 6 finite numbers",
+    1: "twist: expected 6 finite numbers whose squares have a finite sum",
     2: "gripper command: expected a number in [-1, 1]",
-    3: "kinematic world: the twist moved the end effector to a pose that is not finite",
 }
 """The message of each error code of :func:`lfdassist.sim.kernels.kinematic_step`."""
 

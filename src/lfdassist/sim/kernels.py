@@ -7,7 +7,6 @@ module imports numba. :func:`kinematic_step` is the whole step of the kinematic 
 
 from lfdassist.sim._kernels import (
     BAD_GRIPPER,
-    BAD_POSE,
     BAD_TWIST,
     GRIPPER_PARAMS,
     GRIPPER_STATE,
@@ -24,7 +23,6 @@ from lfdassist.sim._kinematic import kinematic_params
 
 __all__ = [
     "BAD_GRIPPER",
-    "BAD_POSE",
     "BAD_TWIST",
     "GRIPPER_PARAMS",
     "GRIPPER_STATE",
