@@ -10,6 +10,8 @@ closing stops where the fingers meet an object (``stop_at``).
 from __future__ import annotations
 
 import math
+from functools import cache
+from types import ModuleType
 
 import numpy as np
 
@@ -17,6 +19,15 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import quat_multiply, quat_rotate
 
 __all__ = ["FINGER_ANGLE_MAX", "Gripper", "finger_angle", "gripper_opening"]
+
+
+@cache
+def _kernels() -> ModuleType:
+    """The kinematic world's and the gripper's kernels, imported on first use (with numba)."""
+    from lfdassist.sim import _kernels
+
+    return _kernels
+
 
 FINGER_ANGLE_MAX = 1.3
 """Finger angle when fully closed, rad."""
@@ -83,15 +94,13 @@ class Gripper:
     """Opening when fully closed, m."""
 
     def __init__(self, closing_time: float = 1.2, opening: float = max_opening) -> None:
-        from lfdassist.sim import _kernels
-
         if not (np.isfinite(closing_time) and closing_time > 0):
             raise InvalidInputError(f"gripper closing time: expected > 0 s, got {closing_time}")
-        self.params = np.zeros(1, _kernels.GRIPPER_PARAMS)
+        self.params = np.zeros(1, _kernels().GRIPPER_PARAMS)
         p = self.params[0]
         p["closing_time"] = closing_time
         p["min_opening"], p["max_opening"] = self.min_opening, self.max_opening
-        self.state = np.zeros(1, _kernels.GRIPPER_STATE)
+        self.state = np.zeros(1, _kernels().GRIPPER_STATE)
         self.state[0]["opening"] = opening
 
     @property
@@ -130,7 +139,5 @@ class Gripper:
         bool
             Whether closing was stopped at ``stop_at`` during this step.
         """
-        from lfdassist.sim import _kernels
-
         stop = math.nan if stop_at is None else float(stop_at)
-        return bool(_kernels.gripper_step(self.state, self.params, command, dt, stop))
+        return bool(_kernels().gripper_step(self.state, self.params, command, dt, stop))

@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
+from lfdassist.sim._gripper import _kernels
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
 from lfdassist.spatial import Pose
@@ -72,9 +73,7 @@ def kinematic_params(layout: SceneLayout) -> np.ndarray:
     -------
     numpy.ndarray, shape (1,), dtype KINEMATIC_PARAMS
     """
-    from lfdassist.sim import _kernels
-
-    params = np.zeros(1, _kernels.KINEMATIC_PARAMS)
+    params = np.zeros(1, _kernels().KINEMATIC_PARAMS)
     p = params[0]
     p["dt"], p["reach"], p["shoulder"], p["pad_clearance"] = DT, REACH, D1, PAD_CLEARANCE
     p["topple"], p["radius"] = toppling_angle(layout.bottle), layout.bottle.radius
@@ -121,11 +120,9 @@ class KinematicWorld(TaskWorld):
     """
 
     def __init__(self, layout: SceneLayout | None = None, config: TaskConfig | None = None):
-        from lfdassist.sim import _kernels
-
         super().__init__(layout, config)
         self._home = home_pose().as_array()
-        self.state = np.zeros(1, _kernels.KINEMATIC_STATE)
+        self.state = np.zeros(1, _kernels().KINEMATIC_STATE)
         self.params = kinematic_params(self._layout)
         self.reset()
 
@@ -140,10 +137,8 @@ class KinematicWorld(TaskWorld):
 
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""
-        from lfdassist.sim import _kernels
-
         v, g = validate_command(twist, gripper)
-        code = _kernels.kinematic_step(
+        code = _kernels().kinematic_step(
             self.state,
             self.params,
             self._gripper.state,
@@ -153,7 +148,7 @@ class KinematicWorld(TaskWorld):
             v,
             g,
         )
-        if code != _kernels.STEP_OK:
+        if code != _kernels().STEP_OK:
             raise InvalidInputError(_ERRORS[code])
         self._t = float(self.state[0]["t"])
         return self._observe()

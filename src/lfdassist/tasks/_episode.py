@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cache
+from types import ModuleType
 
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
@@ -24,6 +26,14 @@ from lfdassist.tasks._liquid import PourModel, StreamLanding, pose_array
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask
 
 __all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskEpisode"]
+
+
+@cache
+def _kernels() -> ModuleType:
+    """The task's kernels, imported on first use (numba loads with them)."""
+    from lfdassist.tasks import _kernels
+
+    return _kernels
 
 
 @dataclass(frozen=True)
@@ -90,12 +100,10 @@ class TaskEpisode:
     """
 
     def __init__(self, layout: SceneLayout, config: TaskConfig | None = None) -> None:
-        from lfdassist.tasks import _kernels
-
         self.layout = layout
         self.config = config or TaskConfig()
-        self.params = _kernels.task_params(layout, self.config)
-        self.state = _kernels.task_state(self.params)
+        self.params = _kernels().task_params(layout, self.config)
+        self.state = _kernels().task_state(self.params)
 
     @property
     def grasped(self) -> bool:
@@ -115,13 +123,11 @@ class TaskEpisode:
     @property
     def stream(self) -> StreamLanding | None:
         """The stream of the last step, None if nothing poured."""
-        from lfdassist.tasks import _kernels
-
         s = self.state[0]
         code = int(s["stream"])
-        if code == _kernels.NO_STREAM:
+        if code == _kernels().NO_STREAM:
             return None
-        return StreamLanding(s["mouth"].copy(), s["landing"].copy(), _kernels.TARGETS[code])
+        return StreamLanding(s["mouth"].copy(), s["landing"].copy(), _kernels().TARGETS[code])
 
     @property
     def subtask(self) -> Subtask:
@@ -140,15 +146,13 @@ class TaskEpisode:
         True in the pour subtask once the bowl and the bottle together hold less than
         ``pour_target`` of the liquid (it went into the cup or on the table).
         """
-        from lfdassist.tasks import _kernels
-
-        return bool(_kernels.lost(self.state, self.params))
+        return bool(_kernels().lost(self.state, self.params))
 
     def grasp_stop(self, ee: Pose, bottle_pose: Pose) -> float | None:
         """Opening, m, at which closing fingers meet the bottle, or None if they miss it."""
-        from lfdassist.tasks import _kernels
-
-        stop = _kernels.grasp_stop(self.state, self.params, pose_array(ee), pose_array(bottle_pose))
+        stop = _kernels().grasp_stop(
+            self.state, self.params, pose_array(ee), pose_array(bottle_pose)
+        )
         return None if math.isnan(stop) else float(stop)
 
     def update_grasp(self, blocked: bool, opening: float) -> str:
@@ -166,16 +170,12 @@ class TaskEpisode:
         str
             A :class:`GraspEvent` value.
         """
-        from lfdassist.tasks import _kernels
-
-        event = _kernels.update_grasp(self.state, self.params, bool(blocked), float(opening))
+        event = _kernels().update_grasp(self.state, self.params, bool(blocked), float(opening))
         return _EVENTS[event]
 
     def advance(self, bottle_pose: Pose, dt: float) -> None:
         """Pour for ``dt`` s from the bottle at ``bottle_pose`` and update the subtasks."""
-        from lfdassist.tasks import _kernels
-
-        _kernels.advance_task(self.state, self.params, pose_array(bottle_pose), float(dt))
+        _kernels().advance_task(self.state, self.params, pose_array(bottle_pose), float(dt))
 
 
 _EVENTS = (GraspEvent.NONE, GraspEvent.GRASP, GraspEvent.RELEASE)
