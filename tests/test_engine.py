@@ -152,23 +152,6 @@ def test_every_hindsight_option_runs_compiled_the_same(params: dict[str, object]
     _same_episode(python, fast)
 
 
-def test_the_blas_fallback_gives_the_same_trial(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Where BLAS's dot is not the fused chain, the loop calls BLAS: the same numbers."""
-    monkeypatch.setattr(compiled_episode, "_dot_mode", lambda: 0.0)
-    python, _ = _trial("dmp", "axis", 4, 31, compiled=False, max_time=30.0)
-    fast, _ = _trial("dmp", "axis", 4, 31, compiled=True, max_time=30.0)
-    _same_episode(python, fast)
-
-
-def test_dot_mode_is_what_numpy_computes() -> None:
-    rng = np.random.default_rng(5)
-    a, b = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
-    fused = np.empty(500)
-    k.probe_dot(a, b, fused)
-    same = all(float(x.dot(y)) == f for x, y, f in zip(a, b, fused, strict=True))
-    assert compiled_episode._dot_mode() == (1.0 if same else 0.0)
-
-
 def test_only_what_the_loop_runs_is_accepted() -> None:
     skills = load_skills(None)
     reach = skills["reach"]
@@ -211,11 +194,11 @@ def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
         1.5,
         None,
     )
-    before = loop.F.copy()
+    before = [record.copy() for record in loop.WT]
     twist = np.array([0.0, np.nan, 0.0, 0.0, 0.0, 0.0])
-    k.world_step(loop.F, loop.I, loop.W, loop.boxes, twist, 0.0, loop.S)
-    assert loop.I[k.ERROR] == k.ERR_TWIST
-    assert np.array_equal(loop.F, before)
+    assert k.world_step(loop.loop, loop.WT, twist, 0.0) != k.STEP_OK
+    for was, now in zip(before, loop.WT, strict=True):
+        assert was.tobytes() == now.tobytes()
     assert "not finite" in compiled_episode._ERRORS[k.ERR_TWIST]
 
 

@@ -1,11 +1,11 @@
-"""One trial in the compiled loop: the same episode as ``run_episode``, bit for bit, faster.
+"""One trial in the compiled loop: the episode of ``run_episode``, on the same kernels, faster.
 
 :func:`run_compiled_episode` takes what :func:`lfdassist.episode.run_episode` takes, for
 the combination the compiled loop (``engine._kernels``) implements: a freshly reset
 :class:`~lfdassist.sim.KinematicWorld`, a fresh :class:`~lfdassist.users.SimulatedUser`,
 and controllers that :func:`compiled_kind` accepts (the DMP controller with a position
-and quaternion skill and the linear arbitration, the hindsight controller, direct control
-without a predictor). What happens a few times per trial stays here, in the Python
+and quaternion skill and a linear or sigmoid arbitration, the hindsight controller,
+direct control without a predictor). What happens a few times per trial stays here, in the Python
 objects it belongs to: the plan of each subtask, the controller's reset, the restart of
 the DMP controller's movements after a pause.
 """
@@ -32,36 +32,12 @@ from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
 from lfdassist.joystick.kernels import JOYSTICK_STATE
 from lfdassist.sim import DT, KinematicWorld, Observation, gripper_opening
-from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH, toppling_angle
-from lfdassist.sim._mico import D1
 from lfdassist.spatial import Pose, pose_velocity
-from lfdassist.tasks import SUBTASKS, LiquidState, SceneLayout, StreamLanding, candidate_goals
-from lfdassist.tasks._liquid import GRAVITY
+from lfdassist.tasks import SUBTASKS, SceneLayout, candidate_goals
 from lfdassist.users import SimulatedUser
 from lfdassist.users.kernels import ACTION_NAMES
 
 __all__ = ["compiled_kind", "run_compiled_episode", "warm_up"]
-
-_TARGETS = ("table", "cup", "bowl")
-"""Stream targets by code."""
-
-
-@functools.cache
-def _dot_mode() -> float:
-    """1.0 when NumPy's ``dot`` of 2- and 3-vectors is the fused chain of ``_kernels._dot3``.
-
-    That is what OpenBLAS's ``ddot`` computes on CPUs with fused multiply-add; elsewhere
-    (0.0) the compiled loop calls BLAS itself, the same numbers, slower.
-    """
-    rng = np.random.default_rng(0)
-    for size in (2, 3):
-        a = rng.normal(size=(256, size)) * rng.choice([1e-6, 1.0, 1e6], (256, 1))
-        b = rng.normal(size=(256, size))
-        fused = np.empty(256)
-        k.probe_dot(a, b, fused)
-        if not all(float(x.dot(y)) == f for x, y, f in zip(a, b, fused, strict=True)):
-            return 0.0
-    return 1.0
 
 
 def compiled_kind(controller: Controller) -> int | None:
@@ -101,6 +77,18 @@ def _dmp_scratch(c: DMPController) -> tuple[tuple[np.ndarray, ...], tuple[np.nda
     skill = c.kernel_arrays()[2]
     assert isinstance(skill, tuple)
     return _scratch(skill[0].size, skill[4].size)
+
+
+def _hindsight_arrays(
+    model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], params: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """The hindsight model's arrays (contiguous) and the scratch of its update."""
+    n = model[0].shape[0]
+    target_p, target_q, valid, oriented = (np.ascontiguousarray(a) for a in model)
+    return (
+        target_p, target_q, valid, oriented, params, np.zeros(n), np.zeros(n),
+        np.zeros(n, dtype=np.int64), np.zeros(6), np.zeros(3), np.zeros(n),
+    )  # fmt: skip
 
 
 def _stand_in(n: int) -> tuple[object, ...]:
@@ -187,7 +175,11 @@ def _strings(codes: np.ndarray, names: Sequence[str]) -> Any:
 
 
 class _Loop:
-    """The arrays of one compiled trial and the Python side of its events."""
+    """The arrays of one compiled trial and the Python side of its events.
+
+    The world's, the user's and the controllers' own records and arrays are the ones the
+    compiled loop steps: at the end of a trial the objects hold its final state.
+    """
 
     def __init__(
         self,
@@ -203,7 +195,7 @@ class _Loop:
             raise InvalidInputError(
                 f"compiled episode: expected a KinematicWorld, got {type(world).__name__}"
             )
-        if world._t != 0.0 or world.episode.subtask.index != 0:
+        if world.state[0]["t"] != 0.0 or world.episode.subtask.index != 0:
             raise InvalidInputError("compiled episode: the world must be freshly reset")
         if type(user) is not SimulatedUser or user.task is not None:
             raise InvalidInputError("compiled episode: expected a SimulatedUser not yet started")
@@ -211,138 +203,75 @@ class _Loop:
         self.layout: SceneLayout = world.layout
         self.user = user
         self.controller_for = controller_for
-        self.scale = scale
         self.goal_names = goal_names
         self.hand_in_bottle: Pose | None = None
         self.controller: Controller | None = None
         self.candidates: dict[int, tuple[str, ...]] = {}
         self.starts: list[float] = []
-        self.F = np.zeros(k.N_FLOAT)
-        self.I = np.zeros(k.N_INT, dtype=np.int64)
-        self.S = np.zeros((3, 3))
-        self.S[2, 0] = _dot_mode()
-        # scratch of the compiled step: user command, top assistive, executed, twist; the
-        # pose the user acts on
-        self.scratch = [np.zeros(n) for n in (6, 6, 6, 6, 7)]
-        self.J = np.zeros(1, JOYSTICK_STATE)  # translation mode, button up
-        self.axes = np.zeros(3)
-        self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
-        self._world_constants(max_time, replan_after)
-        self.UA = user.kernel_arrays(DT)
-        self._controller_arrays(k.KIND_DIRECT, 1)
-
-    # --- set-up ------------------------------------------------------------------------------
-
-    def _world_constants(self, max_time: float, replan_after: float) -> None:
-        world, layout = self.world, self.layout
-        config = world._config
-        tol, pour, bottle = config.tolerances, config.pour, layout.bottle
-        gripper = world._gripper
-        W = np.zeros(k.N_W)
-        W[k.W_DT], W[k.W_MAX_TIME], W[k.W_REPLAN] = DT, max_time, replan_after
-        W[k.W_RADIUS], W[k.W_HEIGHT], W[k.W_LIQUID] = bottle.radius, bottle.height, bottle.liquid
-        W[k.W_HOME : k.W_HOME + 7] = bottle.pose.as_array()
-        W[k.W_GRASP_RADIAL], W[k.W_GRASP_LOW] = tol.grasp_radial, tol.grasp_low
-        W[k.W_GRASP_HIGH], W[k.W_GRASP_ANGLE] = tol.grasp_high, tol.grasp_angle
-        W[k.W_RELEASE], W[k.W_PLACE] = tol.release_margin, tol.place_distance
-        W[k.W_UPRIGHT], W[k.W_RESTING] = tol.upright, tol.resting_height
-        W[k.W_THRESHOLD_FULL], W[k.W_THRESHOLD_EMPTY] = pour.threshold_full, pour.threshold_empty
-        W[k.W_SATURATION], W[k.W_MAX_FLOW] = pour.saturation, pour.max_flow
-        W[k.W_EXIT_SPEED], W[k.W_POUR_TARGET] = pour.exit_speed, config.pour_target
-        W[k.W_CLOSING_TIME] = gripper.closing_time
-        W[k.W_MAX_OPENING], W[k.W_MIN_OPENING] = gripper.max_opening, gripper.min_opening
-        W[k.W_REACH], W[k.W_D1], W[k.W_PAD] = REACH, D1, PAD_CLEARANCE
-        W[k.W_TOPPLE] = toppling_angle(bottle)
-        W[k.W_OPEN] = gripper_opening(0.0)
-        W[k.W_LINEAR], W[k.W_ANGULAR] = self.scale.linear, self.scale.angular
-        W[k.W_GRAVITY] = GRAVITY
-        self.W = W
-        # PourModel.landing: containers by falling rim height (a stable sort, as there)
-        containers = {"cup": layout.cup, "bowl": layout.bowl}
-        ordered = sorted(containers.items(), key=lambda kv: -kv[1].height)
-        self.boxes = np.array(
-            [
-                [box.height, box.xy[0], box.xy[1], box.radius, _TARGETS.index(name)]
-                for name, box in ordered
-            ]
-        )
-        F, I = self.F, self.I
-        F[k.EE : k.EE + 7] = world._ee.as_array()
-        F[k.BOTTLE : k.BOTTLE + 7] = world._bottle.as_array()
-        F[k.OPENING] = gripper.opening
-        liquid = world.episode.liquid
-        F[k.LIQUID : k.LIQUID + 5] = (
-            liquid.in_bottle, liquid.poured, liquid.in_bowl, liquid.in_cup, liquid.spilled,
+        self.WT = (
+            world.state, world.params, world.gripper.state, world.gripper.params,
+            world.episode.state, world.episode.params,
         )  # fmt: skip
-        I[k.STREAM] = -1
-        I[k.LOOP_SUBTASK] = -1
+        self.UA = user.kernel_arrays(DT)
+        self.loop = np.zeros(1, k.LOOP_STATE)
+        self.loop[0]["subtask"] = -1
+        self.c = np.zeros(1, k.LOOP_CONSTANTS)
+        self.c[0] = (
+            DT, max_time, replan_after, gripper_opening(0.0), scale.linear, scale.angular,
+            k.KIND_DIRECT, False, False, 0.0,
+        )  # fmt: skip
+        self.joystick = np.zeros(1, JOYSTICK_STATE)  # translation mode, button up
+        self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
+        self._controller_arrays(1)
 
-    def _controller_arrays(self, kind: int, n: int) -> None:
-        """Arrays of a controller of ``kind`` over ``n`` goals; stand-ins for the others.
+    def _controller_arrays(self, n: int) -> None:
+        """Stand-in arrays of the controllers for ``n`` goals (the kind sets its own).
 
         Every kind passes arrays of the same types, so one compiled loop serves all.
         """
-        self.C = np.zeros(k.N_C)
-        self.CI = np.zeros(k.N_CI, dtype=np.int64)
-        self.CI[k.CI_KIND] = kind
         self.D = _stand_in(n)
         self.P, self.SC = _scratch(1, 1)
-        self.HB = (np.zeros(n), np.full(n, 1.0 / n), np.zeros((n, 6)), np.ones(6))
-        self.shown = np.zeros(n)
-        self.H = self._hindsight_arrays(
+        self.H = _hindsight_arrays(
             (np.zeros((n, 1, 3)), np.zeros((n, 1, 4)), np.ones((n, 1), dtype=np.bool_),
              np.ones((n, 1), dtype=np.bool_)),
             np.zeros(13),
         )  # fmt: skip
-
-    @staticmethod
-    def _hindsight_arrays(
-        model: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], params: np.ndarray
-    ) -> tuple[np.ndarray, ...]:
-        """``engine._kernels._hindsight``'s tuple: the model's arrays and scratch."""
-        n = model[0].shape[0]
-        target_p, target_q, valid, oriented = (np.ascontiguousarray(a) for a in model)
-        return (
-            target_p, target_q, valid, oriented, params, np.zeros(n), np.zeros(n),
-            np.zeros(n, dtype=np.int64), np.zeros(6), np.zeros(3), np.zeros(n),
-        )  # fmt: skip
+        self.HB = (np.zeros(n), np.full(n, 1.0 / n), np.zeros((n, 6)), np.ones(6))
+        # axes, the user's command, top assistive, executed, twist; belief shown; pose
+        self.X = (*(np.zeros(m) for m in (3, 6, 6, 6, 6)), np.zeros(n), np.zeros(7))
 
     # --- events ------------------------------------------------------------------------------
 
     def observation(self) -> Observation:
         """The world now, as :class:`~lfdassist.sim.KinematicWorld` would show it."""
-        F, I, layout = self.F, self.I, self.layout
-        ee = _exact_pose(F[k.EE : k.EE + 7])
-        bottle = _exact_pose(F[k.BOTTLE : k.BOTTLE + 7])
-        objects = {"bottle": bottle, "cup": layout.cup.pose, "bowl": layout.bowl.pose}
-        subtask = SUBTASKS[int(I[k.SUBTASK])]
+        w, task, layout = self.world.state[0], self.world.episode, self.layout
+        ee = _exact_pose(w["ee"])
+        objects = {
+            "bottle": _exact_pose(w["bottle"]),
+            "cup": layout.cup.pose,
+            "bowl": layout.bowl.pose,
+        }
+        subtask = task.subtask
         velocity = (
-            pose_velocity(_exact_pose(F[k.LAST_EE : k.LAST_EE + 7]), ee, DT)
-            if I[k.HAS_LAST_EE]
+            pose_velocity(_exact_pose(self.loop[0]["last_ee"]), ee, DT)
+            if w["t"] > 0.0
             else np.zeros(6)
         )
-        stream = None
-        if I[k.STREAM] >= 0:
-            stream = StreamLanding(
-                F[k.MOUTH : k.MOUTH + 3].copy(),
-                F[k.POINT : k.POINT + 3].copy(),
-                _TARGETS[int(I[k.STREAM])],
-            )
         return Observation(
-            t=float(F[k.T]),
+            t=float(w["t"]),
             ee_pose=ee,
             ee_velocity=velocity,
             joints=None,
-            gripper=float(F[k.OPENING]),
-            grasped=bool(I[k.GRASPED]),
+            gripper=self.world.gripper.opening,
+            grasped=task.grasped,
             objects=objects,
             subtask=subtask,
             candidates=candidate_goals(subtask, objects, layout),
             intended=subtask.intended,
-            done=tuple(bool(d) for d in I[k.DONE : k.DONE + 3]),
-            liquid=LiquidState(*(float(v) for v in F[k.LIQUID : k.LIQUID + 5])),
-            stream=stream,
-            lost=bool(k.lost(F, I, self.W)),
+            done=tuple(task.done),
+            liquid=task.liquid,
+            stream=task.stream,
+            lost=task.lost,
         )
 
     def start_user(self, obs: Observation) -> None:
@@ -368,8 +297,8 @@ class _Loop:
         controller.reset(obs.candidates, obs.ee_pose)
         self.controller = controller
         self.candidates[obs.subtask.index] = tuple(g.name for g in obs.candidates)
-        n = len(obs.candidates)
-        self._controller_arrays(kind, n)
+        self._controller_arrays(len(obs.candidates))
+        self.c[0]["kind"] = kind
         if isinstance(controller, DMPController):
             self._take_dmp(controller)
         elif isinstance(controller, HindsightController):
@@ -388,31 +317,30 @@ class _Loop:
             raise InvalidInputError(
                 "compiled episode: the hindsight controller needs 3-D poses with orientation"
             )
-        *targets, params, log_belief, scale = predictor.kernel_arrays()
-        self.H = self._hindsight_arrays((targets[0], targets[1], targets[2], targets[3]), params)
-        n = self.shown.size
+        target_p, target_q, valid, oriented, params, log_belief, scale = predictor.kernel_arrays()
+        self.H = _hindsight_arrays((target_p, target_q, valid, oriented), params)
+        n = target_p.shape[0]
         self.HB = (log_belief, np.zeros(n), np.zeros((n, 6)), scale)
-        self.C[k.C_BLEND_MARGIN] = c.params.blend_margin
-        self.CI[k.CI_BLEND_POLICY] = c.policy == "blend"
-        self.CI[k.CI_FIX_MAGNITUDE] = c.params.fix_magnitude
+        constants = self.c[0]
+        constants["blend_policy"] = c.policy == "blend"
+        constants["fix_magnitude"] = c.params.fix_magnitude
+        constants["blend_margin"] = c.params.blend_margin
 
     def restart(self) -> None:
         """``DMPController.restart`` at the pose now, after a pause."""
         c = self.controller
         assert isinstance(c, DMPController)
-        c.restart(_exact_pose(self.F[k.EE : k.EE + 7]))
+        c.restart(_exact_pose(self.world.state[0]["ee"]))
         self._take_dmp(c)
 
     def run(self) -> None:
         """Run the loop to the end of the trial."""
-        z = np.zeros(6)
-        k.world_step(self.F, self.I, self.W, self.boxes, z, 0.0, self.S)
-        u, top_a, executed, twist, seen = self.scratch
+        if k.world_step(self.loop, self.WT, np.zeros(6), 0.0) != k.STEP_OK:
+            raise InvalidInputError("compiled episode: the world refused its first step")
         while True:
             event = k.advance(
-                self.F, self.I, self.W, self.boxes, self.UA, self.user.rng, self.CI, self.D,
-                self.P, self.SC, self.C, self.H, self.HB, self.J, self.axes, u, top_a,
-                executed, self.shown, twist, seen, self.S, self.LF, self.LI,
+                self.loop, self.c, self.WT, self.UA, self.user.rng, self.joystick, self.D,
+                self.P, self.SC, self.H, self.HB, self.X, self.LF, self.LI,
             )  # fmt: skip
             if event == k.EV_END:
                 return
@@ -423,15 +351,14 @@ class _Loop:
             elif event == k.EV_RESTART:
                 self.restart()
             else:
-                raise InvalidInputError(
-                    _ERRORS.get(int(self.I[k.ERROR]), "compiled episode failed")
-                )
+                error = int(self.loop[0]["error"])
+                raise InvalidInputError(_ERRORS.get(error, "compiled episode failed"))
 
     # --- results -----------------------------------------------------------------------------
 
     def log(self) -> pd.DataFrame:
         """The step log, the same frame as ``run_episode``'s."""
-        rows = int(self.I[k.ROWS])
+        rows = int(self.loop[0]["rows"])
         LF, LI = self.LF[:rows], self.LI[:rows]
         subtask = np.ascontiguousarray(LI[:, k.LI_SUBTASK])
         # The predicted goal's name: the candidates differ by subtask; one code per
@@ -478,7 +405,6 @@ class _Loop:
 _ERRORS = {
     k.ERR_TWIST: "twist: the executed command is not finite",
     k.ERR_SEEN: "compiled episode: the user's reaction delay holds too many poses",
-    k.ERR_POSE: "compiled episode: a pose became non-finite",
     k.ERR_ROWS: "compiled episode: more steps than max_time allows",
     k.ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
 }
