@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfdassist.assist._base import Controller, Goal
+from lfdassist.assist import Controller
 from lfdassist.assist._direct import DirectController, GoalPredictor
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal
 from lfdassist.predict._distance import DistancePredictor
 from lfdassist.predict._hindsight import HindsightPredictor
 from lfdassist.spatial import Pose

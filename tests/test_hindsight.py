@@ -8,9 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from lfdassist.assist._base import Controller, Goal
+from lfdassist.assist import Controller
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal
 from lfdassist.predict._hindsight import (
     HindsightModel,
     HindsightParams,

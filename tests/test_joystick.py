@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfdassist.assist._base import Goal
 from lfdassist.assist._direct import DirectController
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal
 from lfdassist.joystick._kinova import JoystickMode, KinovaJoystick
 from lfdassist.spatial import Pose
 

@@ -7,6 +7,9 @@ import numpy.typing as npt
 
 from lfdassist.errors import InvalidInputError
 
+FLOAT64 = np.dtype(np.float64)
+"""The float64 dtype; numpy keeps one instance, so fast paths test ``a.dtype is FLOAT64``."""
+
 
 def finite_array(
     value: npt.ArrayLike, name: str, shape: tuple[int | None, ...] | None = None

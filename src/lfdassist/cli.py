@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
 import typer
 
-from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
+from lfdassist.assist import CONTROLLERS, make_controller
 from lfdassist.command import CommandScale
 from lfdassist.dmp import MODES, Skill, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
@@ -41,13 +41,26 @@ def _parse_pose(text: str | None, option: str) -> Pose | None:
         raise InvalidInputError(f"{option}: {exc}") from exc
 
 
+def _parse_value(text: str) -> Any:
+    """Parse a parameter value: a number, ``true``/``false``, ``none``, or a word."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("none", "null"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text.strip()
+
+
 def _parse_params(items: list[str] | None) -> dict[str, object]:
     params: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise InvalidInputError(f"--param: expected NAME=VALUE, got {item!r}")
-        params[name.strip()] = parse_value(value)
+        params[name.strip()] = _parse_value(value)
     return params
 
 
@@ -314,7 +327,7 @@ def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
         method, dot, field = name.strip().partition(".")
         if not sep or not dot or not method or not field:
             raise InvalidInputError(f"--param: expected METHOD.NAME=VALUE, got {item!r}")
-        params.setdefault(method, {})[field] = parse_value(value)
+        params.setdefault(method, {})[field] = _parse_value(value)
     return params
 
 

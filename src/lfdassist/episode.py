@@ -19,12 +19,12 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from lfdassist._validation import FLOAT64
 from lfdassist.assist import Controller, notice_input
 from lfdassist.command import AXES, CommandScale
 from lfdassist.joystick import JoystickMode, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
 from lfdassist.spatial import Pose
-from lfdassist.spatial._quaternion import _F64
 from lfdassist.tasks import SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
@@ -233,7 +233,7 @@ LOG_COLUMNS = (
 
 def _values(a: npt.ArrayLike) -> list[object]:
     """The entries of a vector, as iterating it gives them (float64 arrays: as floats)."""
-    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is _F64:
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is FLOAT64:
         values: list[object] = a.tolist()
         return values
     return list(a)  # type: ignore[arg-type]
@@ -241,7 +241,7 @@ def _values(a: npt.ArrayLike) -> list[object]:
 
 def _norm(a: npt.ArrayLike) -> float:
     """``float(numpy.linalg.norm(a))``; for a float64 vector without its overhead."""
-    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is _F64:
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is FLOAT64:
         # What numpy.linalg.norm computes for a vector: the root of its dot product.
         return math.sqrt(a.dot(a))
     return float(np.linalg.norm(a))

@@ -1,7 +1,7 @@
 """Arbitration and the shared-control controllers, all behind one interface."""
 
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import Controller, ControlOutput, Goal, notice_input, validate_step
+from lfdassist.assist._base import Controller, ControlOutput, notice_input
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.assist._direct import DirectController, GoalPredictor
 from lfdassist.assist._dmp import (
@@ -13,6 +13,7 @@ from lfdassist.assist._dmp import (
 )
 from lfdassist.assist._factory import CONTROLLERS, make_controller
 from lfdassist.assist._hindsight import HindsightController
+from lfdassist.goals import Goal, validate_step
 
 __all__ = [
     "CONTROLLERS",

@@ -11,9 +11,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from lfdassist.assist._base import ControlOutput, Goal, check_pose_kind, validate_step
+from lfdassist.assist._base import ControlOutput
 from lfdassist.command import command_size
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal, check_pose_kind, validate_step
 from lfdassist.spatial import Pose
 
 __all__ = ["DirectController", "GoalPredictor"]

@@ -17,13 +17,13 @@ from typing import Literal
 import numpy as np
 
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration
-from lfdassist.assist._base import ControlOutput, Goal, validate_step
+from lfdassist.assist._base import ControlOutput
 from lfdassist.assist._blend import BlendMode, blend
 from lfdassist.command import CommandScale
-from lfdassist.dmp import BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
-from lfdassist.dmp._basis import LOGIT_FLOOR
+from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, PhaseEstimator, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
-from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
+from lfdassist.goals import Goal, validate_step
+from lfdassist.predict import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
 from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances, pose_velocity
 
 __all__ = ["BlendAxes", "CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]

@@ -11,31 +11,18 @@ from dataclasses import fields, replace
 from typing import Any
 
 from lfdassist.assist._arbitration import LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import Controller, Goal
+from lfdassist.assist._base import Controller
 from lfdassist.assist._direct import DirectController
 from lfdassist.assist._dmp import DMPAssistConfig, DMPController
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
-from lfdassist.predict._distance import DistancePredictor
-from lfdassist.predict._hindsight import HindsightParams, TargetsFn
+from lfdassist.goals import Goal
+from lfdassist.predict import DistancePredictor, HindsightParams, TargetsFn
 from lfdassist.spatial import Pose
 
-__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller", "parse_value"]
-
-
-def parse_value(text: str) -> Any:
-    """Parse a parameter value: a number, ``true``/``false``, ``none``, or a word."""
-    low = text.strip().lower()
-    if low in ("true", "false"):
-        return low == "true"
-    if low in ("none", "null"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return text.strip()
+__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller"]
 
 
 _DMP_ARBITRATION = ("p_min", "p_max", "sigmoid_center", "sigmoid_steepness", "arbitration")

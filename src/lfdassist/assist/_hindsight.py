@@ -26,10 +26,11 @@ from typing import Literal
 
 import numpy as np
 
-from lfdassist.assist._base import ControlOutput, Goal
+from lfdassist.assist._base import ControlOutput
 from lfdassist.command import CommandScale
 from lfdassist.errors import InvalidInputError
-from lfdassist.predict._hindsight import HindsightParams, HindsightPredictor, TargetsFn
+from lfdassist.goals import Goal
+from lfdassist.predict import HindsightParams, HindsightPredictor, TargetsFn
 from lfdassist.spatial import Pose
 
 __all__ = ["HindsightController", "HindsightPolicy"]

@@ -1,6 +1,6 @@
 """Dynamic Movement Primitives: position and quaternion DMPs, skills, phase estimation."""
 
-from lfdassist.dmp._basis import DEFAULT_ALPHA_X, BasisFunctions, canonical_phase
+from lfdassist.dmp._basis import DEFAULT_ALPHA_X, LOGIT_FLOOR, BasisFunctions, canonical_phase
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import MODES, Mode
 from lfdassist.dmp._orientation import QuaternionDMP
@@ -11,6 +11,7 @@ from lfdassist.dmp._skill import SKILL_FORMAT, SKILL_VERSION, Demonstration, Ski
 
 __all__ = [
     "DEFAULT_ALPHA_X",
+    "LOGIT_FLOOR",
     "MODES",
     "SKILL_FORMAT",
     "SKILL_VERSION",

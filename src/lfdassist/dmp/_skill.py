@@ -17,6 +17,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from lfdassist._atomic import write_text_atomic
 from lfdassist.dmp._basis import BasisFunctions
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import check_mode
@@ -24,7 +25,6 @@ from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._pose_dmp import PoseDMP
 from lfdassist.dmp._position import PositionDMP
 from lfdassist.errors import InvalidInputError, LfdassistError, SkillFileError
-from lfdassist.io._atomic import write_text_atomic
 from lfdassist.spatial import Pose, mean_quaternion
 
 __all__ = ["SKILL_FORMAT", "SKILL_VERSION", "Demonstration", "Skill", "fit_skill"]

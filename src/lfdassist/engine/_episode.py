@@ -28,18 +28,23 @@ from lfdassist.assist import (
     LinearArbitration,
 )
 from lfdassist.command import AXES, CommandScale
-from lfdassist.dmp._basis import LOGIT_FLOOR
+from lfdassist.dmp import LOGIT_FLOOR
 from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
-from lfdassist.sim import DT, KinematicWorld, Observation, gripper_opening
-from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH, toppling_angle
-from lfdassist.sim._mico import D1
+from lfdassist.sim import D1, DT, KinematicWorld, Observation, gripper_opening, toppling_angle
+from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH
 from lfdassist.spatial import Pose, pose_velocity
 from lfdassist.tasks import SUBTASKS, LiquidState, SceneLayout, StreamLanding, candidate_goals
 from lfdassist.tasks._liquid import GRAVITY
-from lfdassist.users import FINISH_MARGIN, STUCK_TIME, SimulatedUser, UserTask
-from lfdassist.users._lift import LIFT_FULL, LIFT_START
+from lfdassist.users import (
+    FINISH_MARGIN,
+    LIFT_FULL,
+    LIFT_START,
+    STUCK_TIME,
+    SimulatedUser,
+    UserTask,
+)
 from lfdassist.users._user import _LOOKAHEAD
 
 __all__ = ["compiled_kind", "run_compiled_episode", "warm_up"]

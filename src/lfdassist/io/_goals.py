@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from lfdassist.assist import Goal
+from lfdassist._atomic import write_text_atomic
 from lfdassist.errors import DataFileError, InvalidInputError
-from lfdassist.io._atomic import write_text_atomic
+from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
 __all__ = ["goals_from_dict", "goals_to_dict", "read_goals", "write_goals"]

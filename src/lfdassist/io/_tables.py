@@ -31,9 +31,9 @@ import numpy.typing as npt
 import pandas as pd
 import pyarrow as pa
 
+from lfdassist._atomic import atomic_write
 from lfdassist._validation import finite_array
 from lfdassist.errors import DataFileError, InvalidInputError
-from lfdassist.io._atomic import atomic_write
 from lfdassist.spatial import Pose, normalize_quaternion, smooth_sign_flips
 
 __all__ = [

@@ -3,7 +3,12 @@
 from lfdassist.predict._belief import LogBelief
 from lfdassist.predict._distance import DistancePredictor
 from lfdassist.predict._dmp_cosine import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor, angle_costs
-from lfdassist.predict._hindsight import HindsightModel, HindsightParams, HindsightPredictor
+from lfdassist.predict._hindsight import (
+    HindsightModel,
+    HindsightParams,
+    HindsightPredictor,
+    TargetsFn,
+)
 
 __all__ = [
     "DEFAULT_ZERO_ASSIST_COST",
@@ -13,5 +18,6 @@ __all__ = [
     "HindsightParams",
     "HindsightPredictor",
     "LogBelief",
+    "TargetsFn",
     "angle_costs",
 ]

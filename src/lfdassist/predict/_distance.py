@@ -16,9 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.special import softmax
 
-from lfdassist.assist._base import Goal, check_pose_kind, validate_step
 from lfdassist.command import command_size
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal, check_pose_kind, validate_step
 from lfdassist.predict._hindsight import TargetsFn, resolve_targets
 from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distance
 

@@ -30,9 +30,9 @@ import numpy as np
 import numpy.typing as npt
 
 from lfdassist._validation import finite_array
-from lfdassist.assist._base import Goal, check_pose_kind, validate_step
 from lfdassist.command import CommandScale, command_size
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal, check_pose_kind, validate_step
 from lfdassist.predict._belief import LogBelief
 from lfdassist.spatial import Pose, quat_conjugate, quat_exp, quat_log, quat_multiply
 

@@ -20,9 +20,9 @@ from lfdassist.sim._errors import RenderingUnavailableError
 from lfdassist.sim._gripper import Gripper, finger_angle, gripper_opening
 from lfdassist.sim._gym import MicoPourEnv
 from lfdassist.sim._ik import DifferentialIK
-from lfdassist.sim._kinematic import KinematicWorld, home_pose
+from lfdassist.sim._kinematic import KinematicWorld, home_pose, toppling_angle
 from lfdassist.sim._kinematics import dh_forward, dh_jacobian, dh_transforms
-from lfdassist.sim._mico import HOME_JOINTS, JOINT_LOWER, JOINT_SPEED_LIMITS, JOINT_UPPER
+from lfdassist.sim._mico import D1, HOME_JOINTS, JOINT_LOWER, JOINT_SPEED_LIMITS, JOINT_UPPER
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer, gl_backend
 from lfdassist.sim._scripted import ScriptedOperator
@@ -37,6 +37,7 @@ from lfdassist.sim._trial import (
 
 __all__ = [
     "BACKENDS",
+    "D1",
     "DT",
     "HOME_JOINTS",
     "JOINT_LOWER",
@@ -66,5 +67,6 @@ __all__ = [
     "render_scene",
     "render_trial",
     "run_scripted_trial",
+    "toppling_angle",
     "validate_command",
 ]

@@ -21,12 +21,12 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
+from lfdassist._validation import FLOAT64 as _F64
 from lfdassist._validation import finite_array
-from lfdassist.assist import Goal
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal
 from lfdassist.sim._gripper import Gripper
 from lfdassist.spatial import Pose, pose_velocity
-from lfdassist.spatial._quaternion import _F64
 from lfdassist.tasks import (
     GraspEvent,
     LiquidState,

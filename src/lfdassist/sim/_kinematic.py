@@ -19,7 +19,7 @@ from lfdassist.sim._base import DT, TaskWorld
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
 from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_multiply, quat_rotate
-from lfdassist.spatial._pose import _pose
+from lfdassist.spatial import pose_from_floats as _pose
 from lfdassist.tasks import Bottle, SceneLayout, TaskConfig, bottle_tilt
 
 __all__ = ["KinematicWorld", "home_pose", "toppling_angle"]

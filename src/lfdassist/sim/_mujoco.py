@@ -21,8 +21,7 @@ from lfdassist.sim._gripper import finger_angle
 from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
 from lfdassist.sim._scene import scene_xml
-from lfdassist.spatial import Pose
-from lfdassist.spatial._pose import _pose
+from lfdassist.spatial import Pose, pose_from_floats
 from lfdassist.tasks import SceneLayout, TaskConfig
 
 __all__ = ["MujocoWorld"]
@@ -176,13 +175,13 @@ class MujocoWorld(TaskWorld):
         mujoco.mju_mat2Quat(quat, d.site_xmat[self._site])
         w, x, y, z = quat.tolist()
         px, py, pz = d.site_xpos[self._site].tolist()
-        return _pose(px, py, pz, [x, y, z, w])
+        return pose_from_floats(px, py, pz, [x, y, z, w])
 
     def _bottle_pose(self) -> Pose:
         d = self._data
         w, x, y, z = d.xquat[self._bottle].tolist()
         px, py, pz = d.xpos[self._bottle].tolist()
-        return _pose(px, py, pz, [x, y, z, w])
+        return pose_from_floats(px, py, pz, [x, y, z, w])
 
     def _joints(self) -> np.ndarray | None:
         return np.array(self._data.qpos[self._qadr])

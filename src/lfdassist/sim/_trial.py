@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from lfdassist.assist import Goal
+from lfdassist._atomic import atomic_write
 from lfdassist.errors import InvalidInputError
-from lfdassist.io import atomic_write
+from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor
 from lfdassist.sim._base import DT, Observation, TaskWorld
 from lfdassist.sim._kinematic import KinematicWorld
@@ -25,8 +25,7 @@ from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer
 from lfdassist.sim._scripted import ScriptedOperator
 from lfdassist.spatial import Pose
-from lfdassist.tasks import SceneLayout, paper_layout
-from lfdassist.tasks._axes import frame_axis
+from lfdassist.tasks import SceneLayout, frame_axis, paper_layout
 
 __all__ = [
     "BACKENDS",

@@ -4,6 +4,7 @@ from lfdassist.skills._plot import plot_skills
 from lfdassist.skills._record import (
     SKILL_TARGETS,
     SKILLS,
+    moving_span,
     read_demonstrations,
     record_demonstrations,
     write_demonstrations,
@@ -17,6 +18,7 @@ __all__ = [
     "SKILL_TARGETS",
     "build_skills",
     "learn_skills",
+    "moving_span",
     "plot_skills",
     "read_demonstrations",
     "record_demonstrations",

@@ -60,7 +60,7 @@ def _move_to(world: World, target: Pose, seconds: float = 3.0) -> None:
         obs = world.step(twist, 0.0)
 
 
-def _moving_span(position: np.ndarray, quat: np.ndarray) -> slice:
+def moving_span(position: np.ndarray, quat: np.ndarray) -> slice:
     """Span of samples from the first to the last that moved.
 
     Drops the still ends of a subtask (the first mode switch, closing the fingers).
@@ -121,7 +121,7 @@ def record_demonstrations(
             part = log[log["subtask"] == SKILLS.index(skill)]
             pos = part[["x", "y", "z"]].to_numpy()
             quat = part[["qx", "qy", "qz", "qw"]].to_numpy()
-            keep = _moving_span(pos, quat)
+            keep = moving_span(pos, quat)
             t = part["t"].to_numpy()[keep]
             demos[skill].append(
                 Trajectory(

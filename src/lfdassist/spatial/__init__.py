@@ -1,7 +1,7 @@
 """Poses, unit quaternions (scalar-last ``(qx, qy, qz, qw)``) and pose distances."""
 
 from lfdassist.spatial._distance import DEFAULT_RHO, pose_distance, pose_distances
-from lfdassist.spatial._pose import Pose, integrate_twist, pose_velocity
+from lfdassist.spatial._pose import Pose, integrate_twist, pose_from_floats, pose_velocity
 from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
     mean_quaternion,
@@ -26,6 +26,7 @@ __all__ = [
     "normalize_quaternion",
     "pose_distance",
     "pose_distances",
+    "pose_from_floats",
     "pose_velocity",
     "quat_angle",
     "quat_conjugate",

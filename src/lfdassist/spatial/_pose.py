@@ -8,10 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from lfdassist._validation import finite_array
+from lfdassist._validation import FLOAT64, finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial._quaternion import (
-    _F64,
     IDENTITY_QUATERNION,
     _conj,
     _exp,
@@ -26,7 +25,7 @@ from lfdassist.spatial._quaternion import (
     quat_rotate,
 )
 
-__all__ = ["Pose", "integrate_twist", "pose_velocity"]
+__all__ = ["Pose", "integrate_twist", "pose_from_floats", "pose_velocity"]
 
 
 def _as_vector(value: npt.ArrayLike) -> np.ndarray | None:
@@ -72,7 +71,7 @@ class Pose:
                 raise InvalidInputError(
                     f"pose: an orientation needs a 3-D position, got {pos.size}-D"
                 )
-            if type(orientation) is np.ndarray and orientation.dtype is _F64:
+            if type(orientation) is np.ndarray and orientation.dtype is FLOAT64:
                 raw: np.ndarray | None = orientation
             else:
                 raw = _as_vector(orientation)
@@ -128,7 +127,7 @@ class Pose:
             q = self.orientation.tolist()
             px, py, pz = self.position.tolist()
             rx, ry, rz = _rotate(q, other.position.tolist())
-            return _pose(px + rx, py + ry, pz + rz, _mul(q, other.orientation.tolist()))
+            return pose_from_floats(px + rx, py + ry, pz + rz, _mul(q, other.orientation.tolist()))
         pos = self.position + quat_rotate(self.quaternion, other.position)
         if other.orientation is None:
             return Pose(pos)
@@ -146,7 +145,7 @@ class Pose:
             inv_q = _conj(frame.orientation.tolist())
             (px, py, pz), (fx, fy, fz) = self.position.tolist(), frame.position.tolist()
             x, y, z = _rotate(inv_q, [px - fx, py - fy, pz - fz])
-            return _pose(x, y, z, _mul(inv_q, self.orientation.tolist()))
+            return pose_from_floats(x, y, z, _mul(inv_q, self.orientation.tolist()))
         inv = quat_conjugate(frame.quaternion)
         pos = quat_rotate(inv, self.position - frame.position)
         if self.orientation is None:
@@ -195,11 +194,22 @@ class Pose:
         return f"Pose({pos}, {quat})"
 
 
-def _pose(x: float, y: float, z: float, q: list[float]) -> Pose:
-    """``Pose([x, y, z], q)`` for internal callers that pass floats.
+def pose_from_floats(x: float, y: float, z: float, q: list[float]) -> Pose:
+    """``Pose([x, y, z], q)`` from floats, for callers that build a pose every step.
 
     The result is the same, orientation normalised the same way; finite input skips the
     conversions and checks (anything else goes through :class:`Pose`, which refuses it).
+
+    Parameters
+    ----------
+    x, y, z : float
+        Position, m.
+    q : list of float, length 4
+        Orientation quaternion, scalar-last; normalised here.
+
+    Returns
+    -------
+    Pose
     """
     qx, qy, qz, qw = q
     norm = math.sqrt(((qx * qx + qy * qy) + qz * qz) + qw * qw)
@@ -237,7 +247,7 @@ def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
         pose.orientation is not None
         and type(twist) is np.ndarray
         and twist.shape == (6,)
-        and twist.dtype is _F64
+        and twist.dtype is FLOAT64
         and type(dt) is float
     ):
         vx, vy, vz, wx, wy, wz = twist.tolist()
@@ -246,7 +256,7 @@ def integrate_twist(pose: Pose, twist: npt.ArrayLike, dt: float) -> Pose:
         if turn is not None:
             px, py, pz = pose.position.tolist()
             quat = _mul(turn, pose.orientation.tolist())
-            return _pose(px + dt * vx, py + dt * vy, pz + dt * vz, quat)
+            return pose_from_floats(px + dt * vx, py + dt * vy, pz + dt * vz, quat)
     v = np.asarray(twist, dtype=float)
     position = pose.position + dt * v[: pose.dim]
     if pose.orientation is None:

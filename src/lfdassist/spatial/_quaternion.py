@@ -13,6 +13,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from lfdassist._validation import FLOAT64
 from lfdassist.errors import InvalidInputError
 
 __all__ = [
@@ -35,7 +36,6 @@ IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
 
 _SMALL = 1e-12
 _EPS = float(np.finfo(float).eps)
-_F64 = np.dtype(np.float64)
 
 # Fast paths. Most calls are on one quaternion or one 3-vector, where numpy's per-call
 # overhead dominates; for those, plain float arithmetic in the same order as the array
@@ -49,7 +49,7 @@ _F64 = np.dtype(np.float64)
 
 def _floats(a: object, n: int) -> list[float] | None:
     """The entries of a float64 vector of length ``n`` as floats, else None."""
-    if type(a) is np.ndarray and a.shape == (n,) and a.dtype is _F64:
+    if type(a) is np.ndarray and a.shape == (n,) and a.dtype is FLOAT64:
         values: list[float] = a.tolist()
         return values
     return None

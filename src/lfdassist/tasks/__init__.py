@@ -5,6 +5,7 @@ centre of its base on the table top, z up; the table top is ``z = 0`` of the rob
 frame) and ``docs/sim.md`` for the whole model.
 """
 
+from lfdassist.tasks._axes import frame_axis
 from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
 from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
 from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
@@ -41,6 +42,7 @@ __all__ = [
     "bottle_tilt",
     "candidate_goals",
     "carry_height",
+    "frame_axis",
     "goal_frame",
     "grasp_fits",
     "grasp_pose",

@@ -24,8 +24,8 @@ import numpy as np
 import numpy.typing as npt
 
 from lfdassist._validation import finite_array
-from lfdassist.assist import Goal
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
 __all__ = ["Bottle", "Container", "SceneLayout", "paper_layout", "random_layout"]

@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from lfdassist.assist import Goal
+from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 from lfdassist.tasks._layout import SceneLayout
 from lfdassist.tasks._poses import goal_frame

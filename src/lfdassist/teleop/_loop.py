@@ -35,7 +35,7 @@ from lfdassist.command import CommandScale
 from lfdassist.io import Trajectory, write_trajectory
 from lfdassist.joystick import JoystickMode, JoystickOutput, KinovaJoystick
 from lfdassist.sim import DT, Observation, World, gripper_opening
-from lfdassist.skills._record import _moving_span
+from lfdassist.skills import moving_span
 from lfdassist.spatial import Pose
 from lfdassist.teleop._input import DEAD_ZONE, InputDevice, InputState, apply_dead_zone
 
@@ -315,7 +315,7 @@ class TeleopLoop:
             part = log[(trials == trial) & (subtasks == subtask)]
             pos = part[["x", "y", "z"]].to_numpy(dtype=float)
             quat = part[["qx", "qy", "qz", "qw"]].to_numpy(dtype=float)
-            keep = _moving_span(pos, quat)
+            keep = moving_span(pos, quat)
             t = part["t"].to_numpy(dtype=float)[keep]
             if t.size < 2:
                 continue

@@ -1,7 +1,7 @@
 """Simulated joystick users, their populations, and the demonstrator."""
 
 from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
-from lfdassist.users._lift import transit_lift
+from lfdassist.users._lift import LIFT_FULL, LIFT_START, transit_lift
 from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
 from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
@@ -9,7 +9,9 @@ from lfdassist.users._user import FINISH_MARGIN, STUCK_TIME, SimulatedUser, User
 
 __all__ = [
     "FINISH_MARGIN",
+    "LIFT_FULL",
     "LIFT_HEIGHT",
+    "LIFT_START",
     "POPULATIONS",
     "STUCK_TIME",
     "Demonstrator",
