@@ -494,7 +494,7 @@ def test_live_viewer_shows_the_overlay_without_holding_up_the_loop(
 
 def test_teleop_command_rejects_bad_options() -> None:
     from lfdassist.errors import InvalidInputError
-    from lfdassist.teleop_command import teleop_command
+    from lfdassist.teleop.command import teleop_command
 
     with pytest.raises(InvalidInputError, match="--method"):
         teleop_command("nope", "keyboard", None, None, "kinematic", None)
@@ -511,7 +511,7 @@ def test_teleop_command_headless_with_the_virtual_gamepad(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     from lfdassist.sim import RenderingUnavailableError
-    from lfdassist.teleop_command import teleop_command
+    from lfdassist.teleop.command import teleop_command
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

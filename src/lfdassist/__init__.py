@@ -18,6 +18,7 @@ from lfdassist.assist import (
     SigmoidArbitration,
     make_controller,
     notice_input,
+    replay,
 )
 from lfdassist.command import CommandScale
 from lfdassist.dmp import DMPGains, PoseDMP, PositionDMP, QuaternionDMP, Skill, fit_skill
@@ -92,6 +93,7 @@ __all__ = [
     "pose_distance",
     "read_goals",
     "read_trajectory",
+    "replay",
     "run_compiled_episode",
     "run_study",
     "write_goals",

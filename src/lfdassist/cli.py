@@ -6,11 +6,9 @@ import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
-import pandas as pd
 import typer
 
-from lfdassist.assist import CONTROLLERS, make_controller
+from lfdassist.assist import CONTROLLERS, make_controller, replay
 from lfdassist.command import CommandScale
 from lfdassist.dmp import MODES, Skill, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
@@ -169,36 +167,13 @@ def predict(
     controller = make_controller(method, loaded, params, scale)
     candidates = read_goals(goals)
     data = read_trajectory(log)
-    if data.twist is None:
-        raise DataFileError(
-            f"{log}: missing user twist columns; expected vx, vy, vz (and wx, wy, wz with "
-            "quaternion columns)"
-        )
-    commands = scale.to_command(data.twist)
-    periods = np.diff(data.t, prepend=data.t[0] - (data.t[1] - data.t[0]))
     try:
-        controller.reset(candidates, data.pose(0))
+        table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
-        raise DataFileError(f"{log}: row 1: {exc}") from exc
-    beliefs = np.empty((len(data), len(candidates)))
-    alphas = np.empty(len(data))
-    top: list[str] = []
-    for i in range(len(data)):
-        try:
-            output = controller.step(data.pose(i), commands[i], float(periods[i]))
-        except InvalidInputError as exc:
-            raise DataFileError(f"{log}: row {i + 1}: {exc}") from exc
-        beliefs[i] = output.belief
-        alphas[i] = output.alpha
-        top.append(output.goal_name)
-    table = pd.DataFrame({"t": data.t})
-    for j, g in enumerate(candidates):
-        table[f"p_{g.name}"] = beliefs[:, j]
-    table["alpha"] = alphas
-    table["goal"] = top
+        raise DataFileError(f"{log}: {exc}") from exc
     write_table(table, out)
-    final = {g.name: round(float(beliefs[-1, j]), 4) for j, g in enumerate(candidates)}
-    typer.echo(f"predicted {len(data)} steps with {method}; final belief {final} -> {out}")
+    final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
+    typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")
 
 
 @app.command()
@@ -303,7 +278,7 @@ def render_trial_command(
 
 
 def _register_teleop() -> None:
-    from lfdassist.teleop_command import teleop_command
+    from lfdassist.teleop.command import teleop_command
 
     app.command("teleop", help="Drive the simulated arm with a gamepad or the keyboard.")(
         teleop_command
@@ -368,8 +343,9 @@ def study(
     engine: Annotated[
         str,
         typer.Option(
-            help="auto: kinematic trials of dmp, hindsight and direct in the compiled loop "
-            "(the same trials, faster); python: every trial in the Python loop."
+            # A debugging switch, not a choice: both loops give the same trials.
+            hidden=True,
+            help="auto: kinematic trials in the compiled loop; python: all in the Python loop.",
         ),
     ] = "auto",
 ) -> None:

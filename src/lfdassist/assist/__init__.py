@@ -13,6 +13,7 @@ from lfdassist.assist._dmp import (
 )
 from lfdassist.assist._factory import CONTROLLERS, make_controller
 from lfdassist.assist._hindsight import HindsightController
+from lfdassist.assist._replay import replay
 from lfdassist.goals import Goal, validate_step
 
 __all__ = [
@@ -35,5 +36,6 @@ __all__ = [
     "blend",
     "make_controller",
     "notice_input",
+    "replay",
     "validate_step",
 ]

@@ -5,37 +5,83 @@ A :class:`TeleopLoop` polls an :class:`InputDevice` (:class:`GamepadInput` throu
 shared-control controller of the current subtask to the world, stops the arm when the
 input is gone or stale, records every step and saves one demonstration table per subtask.
 See ``docs/teleop.md``.
+
+The names are loaded on first use: the ``lfdassist teleop`` command
+(:mod:`lfdassist.teleop.command`) is registered by the CLI at start-up, and importing the
+loop, the views and the input devices (MuJoCo, SDL) then would slow every command.
 """
 
-from lfdassist.teleop._input import (
-    DEAD_ZONE,
-    KEY_HOLD,
-    GamepadInput,
-    InputDevice,
-    InputDeviceError,
-    InputState,
-    KeyboardInput,
-    apply_dead_zone,
-)
-from lfdassist.teleop._loop import (
-    RECORD_COLUMNS,
-    STALE_AFTER,
-    LiveView,
-    TeleopLoop,
-    TeleopStep,
-    closure,
-)
-from lfdassist.teleop._view import (
-    FrameWriter,
-    MujocoViewer,
-    StatusLine,
-    add_belief_markers,
-    belief_of,
-    has_display,
-    overlay_text,
-    status_text,
-)
-from lfdassist.teleop._virtual import VirtualJoystick, sdl_library
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from lfdassist.teleop._input import (
+        DEAD_ZONE,
+        KEY_HOLD,
+        GamepadInput,
+        InputDevice,
+        InputDeviceError,
+        InputState,
+        KeyboardInput,
+        apply_dead_zone,
+    )
+    from lfdassist.teleop._loop import (
+        RECORD_COLUMNS,
+        STALE_AFTER,
+        LiveView,
+        TeleopLoop,
+        TeleopStep,
+        closure,
+    )
+    from lfdassist.teleop._view import (
+        FrameWriter,
+        MujocoViewer,
+        StatusLine,
+        add_belief_markers,
+        belief_of,
+        has_display,
+        overlay_text,
+        status_text,
+    )
+    from lfdassist.teleop._virtual import VirtualJoystick, sdl_library
+
+_WHERE = {
+    "DEAD_ZONE": "_input",
+    "FrameWriter": "_view",
+    "GamepadInput": "_input",
+    "InputDevice": "_input",
+    "InputDeviceError": "_input",
+    "InputState": "_input",
+    "KEY_HOLD": "_input",
+    "KeyboardInput": "_input",
+    "LiveView": "_loop",
+    "MujocoViewer": "_view",
+    "RECORD_COLUMNS": "_loop",
+    "STALE_AFTER": "_loop",
+    "StatusLine": "_view",
+    "TeleopLoop": "_loop",
+    "TeleopStep": "_loop",
+    "VirtualJoystick": "_virtual",
+    "add_belief_markers": "_view",
+    "apply_dead_zone": "_input",
+    "belief_of": "_view",
+    "closure": "_loop",
+    "has_display": "_view",
+    "overlay_text": "_view",
+    "sdl_library": "_virtual",
+    "status_text": "_view",
+}
+"""The module of each name served by :func:`__getattr__`."""
+
+
+def __getattr__(name: str) -> object:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'lfdassist.teleop' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"lfdassist.teleop.{module}"), name)
+
 
 __all__ = [
     "DEAD_ZONE",

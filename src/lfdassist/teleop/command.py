@@ -1,4 +1,8 @@
-"""The ``lfdassist teleop`` command (kept outside `lfdassist.teleop` so the CLI loads fast)."""
+"""The ``lfdassist teleop`` command.
+
+Only typer and the errors are imported here: the CLI registers the command at start-up,
+and the command loads the loop, the world and the devices when it runs.
+"""
 
 from __future__ import annotations
 
@@ -53,8 +57,7 @@ def teleop_command(
     The arm stops whenever the input device is gone or silent for 100 ms. Without a
     display, frames go to --frames and a status line to the terminal.
     """
-    from lfdassist.assist import make_controller
-    from lfdassist.assist._factory import CONTROLLERS
+    from lfdassist.assist import CONTROLLERS, make_controller
     from lfdassist.sim import BACKENDS, make_world
     from lfdassist.skills import shipped_skills
     from lfdassist.teleop._input import GamepadInput, InputDevice, KeyboardInput
