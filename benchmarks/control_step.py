@@ -3,7 +3,7 @@
 The skill is the built-in 6-DoF reach (``lfdassist.demo.learn_demo_skill``: position and
 quaternion DMP, 30 bases) and the scene has three candidate goals (bottle, cup, bowl). A
 scripted user pushes the joystick towards the bottle with 60 % deflection and direction
-noise, as in ``lfdassist.demo.run_demo``, and the pose is integrated from the executed
+noise (``lfdassist.demo.scripted_command``), and the pose is integrated from the executed
 command, so every timed step sees a fresh state: phase estimation, one pose-DMP step per
 goal, the belief update, arbitration and the blend. The pose integration and the user
 model are outside the timed region.
@@ -25,8 +25,8 @@ import numpy as np
 
 from lfdassist.assist import DMPController
 from lfdassist.command import CommandScale
-from lfdassist.demo import demo_scene, learn_demo_skill
-from lfdassist.spatial import Pose, integrate_twist
+from lfdassist.demo import demo_scene, learn_demo_skill, scripted_command
+from lfdassist.spatial import integrate_twist
 
 DT = 0.01
 """Control period, s (100 Hz)."""
@@ -45,16 +45,6 @@ def report(label: str, samples: np.ndarray) -> None:
     )
 
 
-def user_command(rng: np.random.Generator, pose: Pose, target: Pose) -> np.ndarray:
-    """Translation command towards ``target``: 60 % deflection, slowing near it, noisy."""
-    delta = target.position - pose.position
-    dist = float(np.linalg.norm(delta))
-    direction = delta / max(dist, 1e-9) + rng.normal(0.0, 0.15, 3)
-    command = np.zeros(6)
-    command[:3] = 0.6 * max(0.1, min(1.0, dist / 0.05)) * direction / np.linalg.norm(direction)
-    return command
-
-
 def time_controller(zero_input: bool) -> np.ndarray:
     """Per-step times (s) of ``DMPController.step`` over a scripted reach."""
     rng = np.random.default_rng(0)
@@ -67,7 +57,9 @@ def time_controller(zero_input: bool) -> np.ndarray:
     pose = start
     times = np.empty(WARMUP + STEPS)
     for k in range(WARMUP + STEPS):
-        command = np.zeros(6) if zero_input else user_command(rng, pose, target)
+        command = (
+            np.zeros(6) if zero_input else scripted_command(rng, pose.position, target.position)
+        )
         begin = time.perf_counter()
         out = controller.step(pose, command, DT)
         times[k] = time.perf_counter() - begin

@@ -10,8 +10,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lfdassist import bench
-from lfdassist.bench import BENCHMARKS, Benchmark, Settings, run
+from lfdassist.cli import _bench_suite, main
+
+# The suite lives in benchmarks/, outside the package; the CLI finds it in the checkout.
+bench = _bench_suite()
+BENCHMARKS, Benchmark, Settings, run = bench.BENCHMARKS, bench.Benchmark, bench.Settings, bench.run
 
 QUICK = Settings.quick()
 KEYS = {"name", "unit", "median", "p99", "samples", "target", "rate", "description"}
@@ -123,7 +126,10 @@ def test_further_benchmarks_are_entries_of_the_suite(monkeypatch: pytest.MonkeyP
     assert entries[1]["p99"] == pytest.approx(1020.0)  # the slow side of a rate
 
 
-def test_module_entry_point(tmp_path: Path) -> None:
+def test_script_and_command_entry_points(tmp_path: Path) -> None:
     out = tmp_path / "b.json"
     bench.main(["--quick", "--only", "dmp.rollout.plain", "--json", str(out)])
     assert json.loads(out.read_text())["figures"][0]["name"] == "dmp.rollout.plain_6d"
+    out.unlink()
+    assert main(["bench", "--quick", "--only", "dmp.fit.plain", "--json", str(out)]) == 0
+    assert [f["name"] for f in json.loads(out.read_text())["figures"]] == ["dmp.fit.plain_6d"]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Annotated, Any
 
 import typer
@@ -382,11 +384,26 @@ def bench(
     json_path: Annotated[
         Path | None, typer.Option("--json", help="Write the figures as JSON.")
     ] = None,
+    only: Annotated[
+        list[str] | None, typer.Option(help="Run the figures whose name starts so (repeatable).")
+    ] = None,
+    quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
-    """Time the real-time loop's parts (median and 99th percentile per call)."""
-    from lfdassist.bench import run as run_bench
+    """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    suite = _bench_suite()
+    suite.run(json_path, only=only, settings=suite.Settings.quick() if quick else None)
 
-    run_bench(json_path)
+
+def _bench_suite() -> ModuleType:
+    """The benchmark suite, ``benchmarks/suite.py`` of the source checkout this runs from."""
+    folder = Path(__file__).resolve().parents[2] / "benchmarks"
+    if not (folder / "suite.py").is_file():
+        raise LfdassistError(
+            f"lfdassist bench runs the suite of a source checkout; there is no {folder}/suite.py"
+        )
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
+    return importlib.import_module("suite")
 
 
 def main(argv: list[str] | None = None) -> int:

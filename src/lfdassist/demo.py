@@ -1,9 +1,10 @@
-"""A small built-in demonstration of the DMP controller (the main job until the study exists).
+"""A small built-in demonstration of the DMP controller, and its scripted user.
 
 It records synthetic "lift, move over, lower" reaching demonstrations towards a bottle,
 learns a skill from them with the goal stored in the bottle's frame, and lets a scripted
 user drive a kinematic end effector towards one of three objects (bottle, cup, bowl) with
-the DMP controller assisting. It reports the goal belief over time.
+the DMP controller assisting. It reports the goal belief over time. The benchmarks time
+the controllers against the same scripted user (:func:`scripted_command`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,15 @@ from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill, fit_skill
 from lfdassist.spatial import Pose, integrate_twist, pose_distance, quat_exp, slerp
 
-__all__ = ["DemoRun", "demo_scene", "learn_demo_skill", "print_demo", "run_demo", "synthetic_reach"]
+__all__ = [
+    "DemoRun",
+    "demo_scene",
+    "learn_demo_skill",
+    "print_demo",
+    "run_demo",
+    "scripted_command",
+    "synthetic_reach",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +102,38 @@ def learn_demo_skill(n_demos: int = 4, seed: int = 0) -> Skill:
     return fit_skill(demos, n_basis=30, name="reach")
 
 
+def scripted_command(
+    rng: np.random.Generator, position: np.ndarray, target: np.ndarray, deflection: float = 0.6
+) -> np.ndarray:
+    """The scripted user's joystick command: translation at ``target``, noisy, slowing near it.
+
+    The direction to ``target`` plus Gaussian noise (0.15 per axis, on the unit vector) is
+    pushed at ``deflection``, scaled down linearly within 5 cm of the target.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of the direction noise (3 normal draws per call).
+    position : numpy.ndarray, shape (3,)
+        The end effector's position, m.
+    target : numpy.ndarray, shape (3,)
+        Where the user heads, m.
+    deflection : float, optional
+        Deflection far from the target, in ``[0, 1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Command in command space: translation axes, rotation axes zero.
+    """
+    delta = target - position
+    dist = float(np.linalg.norm(delta))
+    direction = delta / max(dist, 1e-9) + rng.normal(0.0, 0.15, 3)
+    command = np.zeros(6)
+    command[:3] = deflection * min(1.0, dist / 0.05) * direction / np.linalg.norm(direction)
+    return command
+
+
 @dataclass(frozen=True, eq=False)
 class DemoRun:
     """Result of :func:`run_demo`: per-step times, beliefs, alphas and distances."""
@@ -111,9 +152,9 @@ def run_demo(
 ) -> DemoRun:
     """Drive towards ``intended`` with a scripted user and the DMP controller.
 
-    The user pushes the joystick (translation mode only) straight at the intended goal's
-    grasp position with 60% deflection and some direction noise, slowing down near it;
-    the robot integrates the executed twist. Rotation comes from the assistance alone.
+    The user (:func:`scripted_command`) pushes the joystick (translation mode only) at the
+    intended goal's grasp position; the robot integrates the executed twist. Rotation comes
+    from the assistance alone.
     """
     rng = np.random.default_rng(seed)
     skill = learn_demo_skill(seed=seed)
@@ -127,12 +168,7 @@ def run_demo(
     ts, beliefs, alphas, dists = [], [], [], []
     reached = False
     for k in range(int(max_time / dt)):
-        delta = target.position - pose.position
-        dist = float(np.linalg.norm(delta))
-        deflection = 0.6 * min(1.0, dist / 0.05)
-        direction = delta / max(dist, 1e-9) + rng.normal(0.0, 0.15, 3)
-        command = np.zeros(6)
-        command[:3] = deflection * direction / np.linalg.norm(direction)
+        command = scripted_command(rng, pose.position, target.position)
         out = controller.step(pose, command, dt)
         twist = scale.to_twist(out.executed)
         pose = integrate_twist(pose, twist, dt)

@@ -1,4 +1,4 @@
-"""Timing benchmarks of the real-time loop and of skill learning (issue 7).
+"""Timing benchmarks of the real-time loop, the worlds, the study and skill learning.
 
 The suite is the list :data:`BENCHMARKS`: each :class:`Benchmark` has a name, a unit, a
 description, an optional target (a median, in its unit) and a ``measure`` function that
@@ -7,7 +7,8 @@ a table and returns (and optionally writes as JSON) one entry per figure with it
 unit, median and 99th percentile. Later figures (one simulated step of each backend, the
 study's throughput) are further entries of :data:`BENCHMARKS`.
 
-What is timed is always the call alone: the scripted user, the pose integration and any
+What is timed is always the call alone: the scripted user
+(:func:`lfdassist.demo.scripted_command`), the pose integration and any
 setup stay outside the timed region; the first calls of each loop are warm-up and are not
 reported. Samples are wall-clock times of single calls (``time.perf_counter``) with the
 garbage collector left on, so the 99th percentile includes what a control loop would see
@@ -18,7 +19,8 @@ the same run, and each of its figures is also reported as a ratio to lfdassist's
 over ours: above 1 means lfdassist is faster); without the extra they are left out with
 a note.
 
-Run: ``lfdassist bench [--json FILE]`` or ``python -m lfdassist.bench [--json FILE]``.
+Run from a source checkout: ``lfdassist bench [--json FILE]`` or
+``python benchmarks/suite.py [--json FILE] [--only PREFIX ...] [--quick]``.
 """
 
 from __future__ import annotations
@@ -42,7 +44,13 @@ import numpy as np
 
 from lfdassist.assist import DMPController, Goal, HindsightController
 from lfdassist.command import CommandScale
-from lfdassist.demo import GRASP_IN_OBJECT, demo_scene, learn_demo_skill, synthetic_reach
+from lfdassist.demo import (
+    GRASP_IN_OBJECT,
+    demo_scene,
+    learn_demo_skill,
+    scripted_command,
+    synthetic_reach,
+)
 from lfdassist.dmp import PoseDMP, PositionDMP, Skill
 from lfdassist.spatial import Pose, integrate_twist, quat_exp, quat_log
 
@@ -152,16 +160,6 @@ def _table_goals(n: int) -> list[Goal]:
     return goals[:n]
 
 
-def _user_command(rng: np.random.Generator, position: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Translation command towards ``target``: 60 % deflection, slowing near it, noisy."""
-    delta = target - position
-    dist = float(np.linalg.norm(delta))
-    direction = delta / max(dist, 1e-9) + rng.normal(0.0, 0.15, 3)
-    command = np.zeros(6)
-    command[:3] = 0.6 * max(0.1, min(1.0, dist / 0.05)) * direction / np.linalg.norm(direction)
-    return command
-
-
 def _drive(
     controller: DMPController | HindsightController,
     goals: list[Goal],
@@ -184,7 +182,7 @@ def _drive(
         if k % episode == 0:
             pose = start
             controller.reset(goals, pose)
-        command = _user_command(rng, pose.position, target)
+        command = scripted_command(rng, pose.position, target)
         begin = time.perf_counter()
         out = controller.step(pose, command, DT)
         times[k] = time.perf_counter() - begin
@@ -381,13 +379,15 @@ def _mp_step(cartesian: bool) -> Callable[[Settings], np.ndarray]:
 # --- start-up: import time and the cost of the first calls -----------------------------------
 
 _FIRST_CALLS = """
-import json, time
+import json, sys, time
 t0 = time.perf_counter()
 import lfdassist
 t1 = time.perf_counter()
-from lfdassist.bench import _first_calls
+sys.path.insert(0, sys.argv[1])
+from suite import _first_calls
 print(json.dumps({"import": t1 - t0, "first_calls": _first_calls()}))
 """
+"""Start-up in a fresh interpreter: argv the folder of this file."""
 
 
 def _first_calls() -> float:
@@ -417,7 +417,7 @@ def _startup(settings: Settings, cold: bool) -> list[dict[str, float]]:
             if cold:
                 env["NUMBA_CACHE_DIR"] = tmp
             out = subprocess.run(
-                [sys.executable, "-c", _FIRST_CALLS],
+                [sys.executable, "-c", _FIRST_CALLS, str(Path(__file__).resolve().parent)],
                 env=env,
                 capture_output=True,
                 text=True,
@@ -469,8 +469,7 @@ def _world_step(backend: str) -> Callable[[Settings], np.ndarray]:
 
 _STUDY_TRIALS = """
 import json, sys, time
-from lfdassist.study._protocol import trial_plan
-from lfdassist.study._trial import StudyConfig, run_study_trial
+from lfdassist.study import StudyConfig, run_study_trial, trial_plan
 backend, engine, runs = sys.argv[1], sys.argv[2], int(sys.argv[3])
 config = StudyConfig(backend=backend, max_time=60.0)
 plan = trial_plan(6, 2, ("dmp",), population="demo-like")
@@ -873,10 +872,10 @@ def print_results(
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    """``python -m lfdassist.bench [--json FILE] [--only PREFIX ...] [--quick]``."""
+    """``python benchmarks/suite.py [--json FILE] [--only PREFIX ...] [--quick]``."""
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m lfdassist.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python benchmarks/suite.py", description=__doc__)
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
     parser.add_argument("--only", nargs="*", default=None, help="name prefixes to run")
     parser.add_argument("--quick", action="store_true", help="few samples (checks the suite)")
