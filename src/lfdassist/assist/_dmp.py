@@ -395,7 +395,7 @@ class _StepKernel:
     """
 
     def __init__(self, skill: Skill) -> None:
-        from lfdassist.dmp import _kernels
+        from lfdassist.dmp import kernels as _kernels
 
         self._kernel = _kernels.step_goals
         dmp = skill.dmp

@@ -31,8 +31,8 @@ LOGIT_FLOOR = -300.0
 
 At ``5e-131`` of the largest, an activation cannot change a double-precision sum or
 product that matters; left unclamped, most of them are subnormal or underflow in
-products, which the CPU handles about a hundred times slower than normal numbers (the
-Gram matrix of a 500-sample fit took 200 µs instead of 60 µs).
+products, which the CPU handles far slower than normal numbers (figures in
+``docs/benchmarks.md``).
 """
 
 
@@ -192,7 +192,7 @@ class BasisFunctions:
         x = np.asarray(x, dtype=float)
         shape = (self.size,) + (1,) * x.ndim
         # Bases along the first axis: every operation runs over long contiguous rows of
-        # phases, and each goes in place (about 2.5 times faster for a 1000-step rollout).
+        # phases, and each goes in place (see docs/benchmarks.md for the measurement).
         psi = np.subtract(x, self.centers.reshape(shape))
         np.square(psi, out=psi)
         np.multiply(psi, -self.widths.reshape(shape), out=psi)

@@ -32,11 +32,25 @@ from lfdassist.dmp import LOGIT_FLOOR
 from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
-from lfdassist.sim import D1, DT, KinematicWorld, Observation, gripper_opening, toppling_angle
-from lfdassist.sim._kinematic import PAD_CLEARANCE, REACH
+from lfdassist.sim import (
+    D1,
+    DT,
+    PAD_CLEARANCE,
+    REACH,
+    KinematicWorld,
+    Observation,
+    gripper_opening,
+    toppling_angle,
+)
 from lfdassist.spatial import Pose, pose_velocity
-from lfdassist.tasks import SUBTASKS, LiquidState, SceneLayout, StreamLanding, candidate_goals
-from lfdassist.tasks._liquid import GRAVITY
+from lfdassist.tasks import (
+    GRAVITY,
+    SUBTASKS,
+    LiquidState,
+    SceneLayout,
+    StreamLanding,
+    candidate_goals,
+)
 from lfdassist.users import (
     FINISH_MARGIN,
     LIFT_FULL,

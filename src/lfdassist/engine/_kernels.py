@@ -43,8 +43,8 @@ from numba.extending import intrinsic
 from lfdassist._compile import kernel
 from lfdassist.assist import _blend as _blend_module
 from lfdassist.assist import _hindsight as _hindsight_module
-from lfdassist.dmp._kernels import step_goals_into
-from lfdassist.predict._kernels import cosine_update, hindsight_update_into
+from lfdassist.dmp.kernels import step_goals_into
+from lfdassist.predict.kernels import cosine_update, hindsight_update_into
 from lfdassist.spatial.kernels import qexp as _qexp
 from lfdassist.spatial.kernels import qmul as _mul
 from lfdassist.spatial.kernels import quat_angle as _quat_angle

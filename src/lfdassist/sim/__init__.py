@@ -8,6 +8,12 @@ and rad/s, base frame (z up, table top at ``z = 0``); quaternions are scalar-las
 them: a scripted operator, offscreen rendering (PNG, GIF) and a gymnasium environment.
 """
 
+from lfdassist.sim._animation import (
+    distance_beliefs,
+    render_scene,
+    render_trial,
+    run_scripted_trial,
+)
 from lfdassist.sim._base import (
     DT,
     Observation,
@@ -20,20 +26,19 @@ from lfdassist.sim._errors import RenderingUnavailableError
 from lfdassist.sim._gripper import Gripper, finger_angle, gripper_opening
 from lfdassist.sim._gym import MicoPourEnv
 from lfdassist.sim._ik import DifferentialIK
-from lfdassist.sim._kinematic import KinematicWorld, home_pose, toppling_angle
+from lfdassist.sim._kinematic import (
+    PAD_CLEARANCE,
+    REACH,
+    KinematicWorld,
+    home_pose,
+    toppling_angle,
+)
 from lfdassist.sim._kinematics import dh_forward, dh_jacobian, dh_transforms
 from lfdassist.sim._mico import D1, HOME_JOINTS, JOINT_LOWER, JOINT_SPEED_LIMITS, JOINT_UPPER
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer, gl_backend
 from lfdassist.sim._scripted import ScriptedOperator
-from lfdassist.sim._trial import (
-    BACKENDS,
-    distance_beliefs,
-    make_world,
-    render_scene,
-    render_trial,
-    run_scripted_trial,
-)
+from lfdassist.sim._worlds import BACKENDS, make_world
 
 __all__ = [
     "BACKENDS",
@@ -43,6 +48,8 @@ __all__ = [
     "JOINT_LOWER",
     "JOINT_SPEED_LIMITS",
     "JOINT_UPPER",
+    "PAD_CLEARANCE",
+    "REACH",
     "DifferentialIK",
     "Gripper",
     "KinematicWorld",

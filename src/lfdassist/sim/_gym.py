@@ -33,7 +33,7 @@ from gymnasium import spaces
 from lfdassist.command import CommandScale
 from lfdassist.sim._base import Observation, TaskWorld
 from lfdassist.sim._render import SceneRenderer
-from lfdassist.sim._trial import make_world
+from lfdassist.sim._worlds import make_world
 from lfdassist.tasks import SceneLayout
 
 __all__ = ["MicoPourEnv"]

@@ -215,10 +215,10 @@ def run_study(
     progress : bool, optional
         Show a progress bar over the trials.
     engine : {"auto", "python"}, optional
-        Where the trials run (:data:`lfdassist.study.ENGINES`): ``auto`` runs the
-        kinematic trials of the ``dmp``, ``hindsight`` and ``direct`` methods in the
-        compiled loop of :mod:`lfdassist.engine`, the same trials bit for bit, some 30
-        times faster.
+        Where the trials run (:data:`lfdassist.study.ENGINES`), for debugging: ``auto``
+        runs the kinematic trials of the ``dmp``, ``hindsight`` and ``direct`` methods in
+        the compiled loop of :mod:`lfdassist.engine`, ``python`` every trial in
+        :func:`lfdassist.episode.run_episode`; both give the same trials.
 
     Returns
     -------

@@ -9,7 +9,7 @@ from lfdassist.tasks._axes import frame_axis
 from lfdassist.tasks._conditions import TaskTolerances, grasp_fits, placed_on
 from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
 from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
-from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
+from lfdassist.tasks._liquid import GRAVITY, PourModel, StreamLanding, bottle_tilt
 from lfdassist.tasks._poses import (
     POUR_TILT,
     carry_height,
@@ -26,6 +26,7 @@ from lfdassist.tasks._poses import (
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask, candidate_goals
 
 __all__ = [
+    "GRAVITY",
     "POUR_TILT",
     "SUBTASKS",
     "Bottle",

@@ -1,4 +1,4 @@
-"""Whole trials: run the scripted operator, image the scene, animate a trial.
+"""A scripted run of the task, and images of it: a still of the scene, an animated trial.
 
 These are the functions behind ``lfdassist render``: :func:`render_scene` writes a PNG of
 a layout with the arm at home, :func:`render_trial` an animated GIF of a recorded trial
@@ -19,34 +19,15 @@ from lfdassist._atomic import atomic_write
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor
-from lfdassist.sim._base import DT, Observation, TaskWorld
-from lfdassist.sim._kinematic import KinematicWorld
+from lfdassist.sim._base import DT, Observation
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer
 from lfdassist.sim._scripted import ScriptedOperator
+from lfdassist.sim._worlds import make_world
 from lfdassist.spatial import Pose
 from lfdassist.tasks import SceneLayout, frame_axis, paper_layout
 
-__all__ = [
-    "BACKENDS",
-    "distance_beliefs",
-    "make_world",
-    "render_scene",
-    "render_trial",
-    "run_scripted_trial",
-]
-
-BACKENDS = ("mujoco", "kinematic")
-"""Names of the simulation backends."""
-
-
-def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> TaskWorld:
-    """A world of the named backend (``"mujoco"`` or ``"kinematic"``)."""
-    if backend == "mujoco":
-        return MujocoWorld(layout)
-    if backend == "kinematic":
-        return KinematicWorld(layout)
-    raise InvalidInputError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+__all__ = ["distance_beliefs", "render_scene", "render_trial", "run_scripted_trial"]
 
 
 def run_scripted_trial(

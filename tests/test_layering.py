@@ -1,0 +1,247 @@
+"""The package graph: imports go down the layering, never in a cycle, never into privates.
+
+Every module's imports (those inside functions too) are read with ``ast``. A module's
+layer is the first name after ``lfdassist`` (``lfdassist.sim._base`` is in ``sim``; a
+top-level module such as ``lfdassist.errors`` is its own layer). Each import must be one
+that :data:`ALLOWED` permits, the permitted graph must have no cycle, and no module may
+import a private module (a name with a leading underscore) of a package it is not in.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGE = SRC / "lfdassist"
+
+ALLOWED: dict[str, set[str]] = {
+    # Bottom: errors, the shared checks, the compile decorators, atomic writes.
+    "errors": set(),
+    "_compile": set(),
+    "_atomic": set(),
+    "_validation": {"errors"},
+    "command": {"errors"},
+    "spatial": {"errors", "_validation", "_compile"},
+    # Value types shared by predictors, controllers, the task and the files.
+    "goals": {"errors", "_validation", "spatial"},
+    "io": {"errors", "_validation", "_atomic", "spatial", "goals"},
+    "dmp": {"errors", "_validation", "_compile", "_atomic", "spatial"},
+    "joystick": {"errors", "_validation"},
+    "predict": {"errors", "_validation", "_compile", "command", "spatial", "goals"},
+    "assist": {
+        *("errors", "_validation", "_compile", "command", "spatial", "goals", "io"),
+        *("dmp", "predict"),
+    },
+    "tasks": {"errors", "_validation", "spatial", "goals"},
+    "sim": {"errors", "_validation", "_atomic", "command", "spatial", "goals", "predict", "tasks"},
+    "users": {"errors", "_validation", "command", "spatial", "joystick", "tasks"},
+    # The closed loop and what runs it.
+    "episode": {
+        *("errors", "_validation", "command", "spatial", "joystick", "assist"),
+        *("tasks", "sim", "users"),
+    },
+    "skills": {
+        *("errors", "spatial", "io", "dmp", "assist", "tasks", "sim", "users"),
+        "episode",
+    },
+    "engine": {
+        *("errors", "_compile", "command", "spatial", "dmp", "predict", "assist"),
+        *("tasks", "sim", "users", "episode"),
+    },
+    "study": {
+        *("errors", "command", "io", "dmp", "assist", "tasks", "sim", "users"),
+        *("episode", "skills", "engine"),
+    },
+    "teleop": {
+        *("errors", "command", "spatial", "io", "joystick", "assist", "sim"),
+        "skills",
+    },
+    "demo": {"command", "spatial", "goals", "dmp", "assist"},
+    "cli": {
+        *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
+        *("study", "teleop", "demo"),
+    },
+    "__main__": {"cli"},
+}
+"""The packages (and top-level modules) each layer may import."""
+
+LAZY_ROOT = {"study", "engine"}
+"""Served by ``lfdassist/__init__.py`` on first use; everything else it may import."""
+
+PRIVATE_ALLOWED: dict[tuple[str, str], str] = {
+    # The compiled loop's restatement of the user, to be removed with it (issue 13).
+    ("lfdassist.engine._episode", "lfdassist.users._user"): "the user's _LOOKAHEAD",
+    # The compiled loop calls the dispatchers of the blend and the hindsight action.
+    ("lfdassist.engine._kernels", "lfdassist.assist._blend"): "_blend._compiled()",
+    ("lfdassist.engine._kernels", "lfdassist.assist._hindsight"): "_hindsight._compiled()",
+}
+"""Imports of another package's private module that stay for now, each with its reason."""
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(SRC).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _is_module(name: str) -> bool:
+    path = SRC.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
+
+
+def _imports(path: Path) -> Iterator[tuple[str, int]]:
+    """``(imported module, line)`` of every import of ``lfdassist`` in the file."""
+    name = _module_name(path)
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                target = ".".join([*base, node.module] if node.module else base)
+            else:
+                target = node.module or ""
+            # ``from lfdassist.x import _y`` imports the module lfdassist.x._y where it is one.
+            submodules = [f"{target}.{a.name}" for a in node.names]
+            found = [m for m in submodules if _is_module(m)]
+            yield from ((m, node.lineno) for m in found)
+            if len(found) < len(submodules):
+                yield target, node.lineno
+
+
+def _edges() -> list[tuple[str, str, int]]:
+    """``(importer, imported, line)`` over the package, internal imports only."""
+    edges = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        importer = _module_name(path)
+        for target, line in _imports(path):
+            if target == "lfdassist" or target.startswith("lfdassist."):
+                edges.append((importer, target, line))
+    return edges
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "lfdassist"
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as a path that starts and ends at the same node, or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return [*stack[stack.index(nxt) :], nxt]
+            if nxt not in state and (found := visit(nxt)) is not None:
+                return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state and (found := visit(node)) is not None:
+            return found
+    return None
+
+
+def _layers_on_disk() -> set[str]:
+    return {_layer(_module_name(p)) for p in PACKAGE.rglob("*.py")} - {"lfdassist"}
+
+
+def test_every_layer_is_in_the_map_and_the_map_has_no_cycle() -> None:
+    assert _layers_on_disk() == set(ALLOWED)
+    assert _cycle(ALLOWED) is None
+    for layer, allowed in ALLOWED.items():
+        assert allowed <= set(ALLOWED), layer
+
+
+def test_every_import_is_allowed_by_the_map() -> None:
+    wrong = []
+    for importer, target, line in _edges():
+        source, dest = _layer(importer), _layer(target)
+        if source == dest:
+            continue
+        if source == "lfdassist":
+            ok = dest in LAZY_ROOT or dest in ALLOWED
+        else:
+            ok = dest in ALLOWED[source]
+        if not ok:
+            wrong.append(f"{importer}:{line} imports {target} ({source} -> {dest})")
+    assert wrong == []
+
+
+def test_the_packages_import_each_other_without_a_cycle() -> None:
+    graph: dict[str, set[str]] = {}
+    for importer, target, _ in _edges():
+        source, dest = _layer(importer), _layer(target)
+        if source != dest and source != "lfdassist":
+            graph.setdefault(source, set()).add(dest)
+    assert _cycle(graph) is None
+
+
+def test_no_module_imports_a_private_module_of_another_package() -> None:
+    wrong, used = [], set()
+    for importer, target, line in _edges():
+        parts = target.split(".")
+        for i in range(1, len(parts)):
+            if not parts[i].startswith("_"):
+                continue
+            owner = ".".join(parts[:i])
+            if importer != owner and not importer.startswith(owner + "."):
+                key = (importer, ".".join(parts[: i + 1]))
+                if key in PRIVATE_ALLOWED:
+                    used.add(key)
+                else:
+                    wrong.append(f"{importer}:{line} imports {target}")
+            break
+    assert wrong == []
+    assert used == set(PRIVATE_ALLOWED), "an allow-list entry is no longer needed"
+
+
+def test_the_checks_see_what_they_should() -> None:
+    """The scanner on the imports it must catch: in functions, relative, of a submodule."""
+    edges = {(a, b) for a, b, _ in _edges()}
+    assert ("lfdassist.cli", "lfdassist.study") in edges  # inside a function
+    assert ("lfdassist.engine._kernels", "lfdassist.assist._blend") in edges  # from x import _y
+    assert ("lfdassist.assist", "lfdassist.assist._dmp") in edges
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+
+
+_ALONE = """
+import importlib, sys, types
+root = types.ModuleType("lfdassist")
+root.__path__ = [sys.argv[1]]
+sys.modules["lfdassist"] = root
+module = importlib.import_module(sys.argv[2])
+for name in getattr(module, "__all__", ()):
+    getattr(module, name)
+"""
+"""Import one subpackage with ``lfdassist/__init__.py`` bypassed, then each of its names."""
+
+
+@pytest.mark.parametrize("layer", sorted(set(ALLOWED) - {"__main__"}))
+def test_each_layer_imports_alone_in_a_fresh_interpreter(layer: str) -> None:
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", _ALONE, str(PACKAGE), f"lfdassist.{layer}"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr.strip().splitlines()[-1:]
