@@ -56,6 +56,7 @@ def test_the_suite_is_well_formed() -> None:
     assert required <= set(names)
 
 
+@pytest.mark.slow
 def test_run_returns_and_writes_one_entry_per_figure(tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
     only = ["dmp_controller.step.3", "hindsight", "dmp.fit", "dmp.rollout", "dmp.step"]
@@ -105,6 +106,7 @@ def test_reference_figures_come_with_ratios() -> None:
             assert ratio["median"] == pytest.approx(theirs["median"] / (ours["median"] * scale))
 
 
+@pytest.mark.slow
 def test_startup_figures_run_in_fresh_interpreters() -> None:
     entries = run(only=["startup.import", "startup.first_calls.cached"], settings=QUICK, show=False)
     _check_entries(entries)

@@ -10,7 +10,6 @@ import a private module (a name with a leading underscore) of a package it is no
 from __future__ import annotations
 
 import ast
-import os
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -234,14 +233,13 @@ for name in getattr(module, "__all__", ()):
 """Import one subpackage with ``lfdassist/__init__.py`` bypassed, then each of its names."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("layer", sorted(set(ALLOWED) - {"__main__"}))
 def test_each_layer_imports_alone_in_a_fresh_interpreter(layer: str) -> None:
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     done = subprocess.run(
         [sys.executable, "-c", _ALONE, str(PACKAGE), f"lfdassist.{layer}"],
         capture_output=True,
         text=True,
-        env=env,
         check=False,
     )
     assert done.returncode == 0, done.stderr.strip().splitlines()[-1:]

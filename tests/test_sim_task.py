@@ -16,7 +16,9 @@ from lfdassist.spatial import quat_rotate
 from lfdassist.tasks import SUBTASKS, bottle_tilt, paper_layout, random_layout
 
 
-@pytest.fixture(scope="module", params=["mujoco", "kinematic"])
+@pytest.fixture(
+    scope="module", params=[pytest.param("mujoco", marks=pytest.mark.slow), "kinematic"]
+)
 def trial(request) -> tuple[str, list[Observation]]:  # type: ignore[no-untyped-def]
     return request.param, run_scripted_trial(request.param)
 

@@ -14,13 +14,14 @@ from lfdassist.dmp import Skill
 from lfdassist.episode import run_episode
 from lfdassist.io import read_trajectory
 from lfdassist.sim import make_world
-from lfdassist.skills import SKILLS, read_demonstrations, shipped_skills
-from lfdassist.skills._shipped import DATA
+from lfdassist.skills import DATA, SKILLS, read_demonstrations, shipped_skills
 from lfdassist.tasks import SUBTASKS, candidate_goals, paper_layout
 from lfdassist.users import Demonstrator, SimulatedUser, population
 
+BACKENDS = ["kinematic", pytest.param("mujoco", marks=pytest.mark.slow)]
 
-@pytest.mark.parametrize("backend", ["kinematic", "mujoco"])
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("style", ["demo-like", "direct"])
 def test_users_do_the_whole_task_under_direct_control(backend: str, style: str) -> None:
     layout = paper_layout()
@@ -47,7 +48,7 @@ def test_users_do_the_whole_task_under_direct_control(backend: str, style: str) 
     assert 0.05 < float(np.mean(log["state"] == "switching")) < 0.5
 
 
-@pytest.mark.parametrize("backend", ["kinematic", "mujoco"])
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_the_demonstrator_does_the_task_in_both_backends(backend: str) -> None:
     layout = paper_layout()
     world = make_world(backend, layout)  # type: ignore[arg-type]
