@@ -14,7 +14,7 @@ from lfdassist.dmp import Skill
 from lfdassist.episode import run_episode
 from lfdassist.io import read_trajectory
 from lfdassist.sim import make_world
-from lfdassist.skills import DATA, SKILLS, read_demonstrations, shipped_skills
+from lfdassist.skills import DATA, SKILLS, moving_span, read_demonstrations, shipped_skills
 from lfdassist.tasks import SUBTASKS, candidate_goals, paper_layout
 from lfdassist.users import Demonstrator, SimulatedUser, population
 
@@ -118,3 +118,16 @@ def test_pouring_into_the_wrong_container_ends_the_run_as_lost() -> None:
     # It ends as soon as the bowl can no longer get 80 %, long before the time limit.
     assert final.liquid.in_bowl + final.liquid.in_bottle < 0.8 * layout.bottle.liquid
     assert final.t < 100.0
+
+
+def test_moving_span_drops_the_still_ends_of_a_recording() -> None:
+    position = np.zeros((10, 3))
+    position[4:7, 0] = [0.001, 0.002, 0.003]
+    position[7:, 0] = 0.003
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
+    # Samples 3 (the last at rest) to 6 (the first at the end pose).
+    assert moving_span(position, quat) == slice(3, 7)
+    assert moving_span(np.zeros((10, 3)), quat) == slice(0, 10)
+    turned = quat.copy()
+    turned[8:] = [0.0, 0.0, np.sin(1e-3), np.cos(1e-3)]  # a 2 mrad turn between 7 and 8
+    assert moving_span(np.zeros((10, 3)), turned) == slice(7, 9)

@@ -63,7 +63,21 @@ def _move_to(world: World, target: Pose, seconds: float = 3.0) -> None:
 def moving_span(position: np.ndarray, quat: np.ndarray) -> slice:
     """Span of samples from the first to the last that moved.
 
-    Drops the still ends of a subtask (the first mode switch, closing the fingers).
+    Drops the still ends of a recorded subtask (the first mode switch, closing the
+    fingers), so that a demonstration starts and ends with the movement.
+
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (n, 3)
+        End-effector positions, m.
+    quat : numpy.ndarray, shape (n, 4)
+        End-effector orientations, unit quaternions ``(qx, qy, qz, qw)``.
+
+    Returns
+    -------
+    slice
+        Of the samples from the first that moved by more than 0.01 mm or 1e-4 rad to
+        the one after the last; all of them if none moved.
     """
     step = np.linalg.norm(np.diff(position, axis=0), axis=1)
     turn = quat_angle(quat[1:], quat[:-1])
