@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
-from typing import Annotated
+from types import ModuleType
+from typing import Annotated, Any
 
-import numpy as np
-import pandas as pd
 import typer
 
-from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
+from lfdassist.assist import CONTROLLERS, make_controller, replay
 from lfdassist.command import CommandScale
 from lfdassist.dmp import MODES, Skill, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
@@ -41,13 +41,26 @@ def _parse_pose(text: str | None, option: str) -> Pose | None:
         raise InvalidInputError(f"{option}: {exc}") from exc
 
 
+def _parse_value(text: str) -> Any:
+    """Parse a parameter value: a number, ``true``/``false``, ``none``, or a word."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("none", "null"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text.strip()
+
+
 def _parse_params(items: list[str] | None) -> dict[str, object]:
     params: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise InvalidInputError(f"--param: expected NAME=VALUE, got {item!r}")
-        params[name.strip()] = parse_value(value)
+        params[name.strip()] = _parse_value(value)
     return params
 
 
@@ -156,36 +169,13 @@ def predict(
     controller = make_controller(method, loaded, params, scale)
     candidates = read_goals(goals)
     data = read_trajectory(log)
-    if data.twist is None:
-        raise DataFileError(
-            f"{log}: missing user twist columns; expected vx, vy, vz (and wx, wy, wz with "
-            "quaternion columns)"
-        )
-    commands = scale.to_command(data.twist)
-    periods = np.diff(data.t, prepend=data.t[0] - (data.t[1] - data.t[0]))
     try:
-        controller.reset(candidates, data.pose(0))
+        table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
-        raise DataFileError(f"{log}: row 1: {exc}") from exc
-    beliefs = np.empty((len(data), len(candidates)))
-    alphas = np.empty(len(data))
-    top: list[str] = []
-    for i in range(len(data)):
-        try:
-            output = controller.step(data.pose(i), commands[i], float(periods[i]))
-        except InvalidInputError as exc:
-            raise DataFileError(f"{log}: row {i + 1}: {exc}") from exc
-        beliefs[i] = output.belief
-        alphas[i] = output.alpha
-        top.append(output.goal_name)
-    table = pd.DataFrame({"t": data.t})
-    for j, g in enumerate(candidates):
-        table[f"p_{g.name}"] = beliefs[:, j]
-    table["alpha"] = alphas
-    table["goal"] = top
+        raise DataFileError(f"{log}: {exc}") from exc
     write_table(table, out)
-    final = {g.name: round(float(beliefs[-1, j]), 4) for j, g in enumerate(candidates)}
-    typer.echo(f"predicted {len(data)} steps with {method}; final belief {final} -> {out}")
+    final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
+    typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")
 
 
 @app.command()
@@ -290,7 +280,7 @@ def render_trial_command(
 
 
 def _register_teleop() -> None:
-    from lfdassist.teleop_command import teleop_command
+    from lfdassist.teleop.command import teleop_command
 
     app.command("teleop", help="Drive the simulated arm with a gamepad or the keyboard.")(
         teleop_command
@@ -314,7 +304,7 @@ def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
         method, dot, field = name.strip().partition(".")
         if not sep or not dot or not method or not field:
             raise InvalidInputError(f"--param: expected METHOD.NAME=VALUE, got {item!r}")
-        params.setdefault(method, {})[field] = parse_value(value)
+        params.setdefault(method, {})[field] = _parse_value(value)
     return params
 
 
@@ -355,8 +345,9 @@ def study(
     engine: Annotated[
         str,
         typer.Option(
-            help="auto: kinematic trials of dmp, hindsight and direct in the compiled loop "
-            "(the same trials, faster); python: every trial in the Python loop."
+            # A debugging switch, not a choice: both loops give the same trials.
+            hidden=True,
+            help="auto: kinematic trials in the compiled loop; python: all in the Python loop.",
         ),
     ] = "auto",
 ) -> None:
@@ -393,11 +384,26 @@ def bench(
     json_path: Annotated[
         Path | None, typer.Option("--json", help="Write the figures as JSON.")
     ] = None,
+    only: Annotated[
+        list[str] | None, typer.Option(help="Run the figures whose name starts so (repeatable).")
+    ] = None,
+    quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
-    """Time the real-time loop's parts (median and 99th percentile per call)."""
-    from lfdassist.bench import run as run_bench
+    """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    suite = _bench_suite()
+    suite.run(json_path, only=only, settings=suite.Settings.quick() if quick else None)
 
-    run_bench(json_path)
+
+def _bench_suite() -> ModuleType:
+    """The benchmark suite, ``benchmarks/suite.py`` of the source checkout this runs from."""
+    folder = Path(__file__).resolve().parents[2] / "benchmarks"
+    if not (folder / "suite.py").is_file():
+        raise LfdassistError(
+            f"lfdassist bench runs the suite of a source checkout; there is no {folder}/suite.py"
+        )
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
+    return importlib.import_module("suite")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,11 +23,12 @@ from typing import Literal
 import numpy as np
 
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import ControlOutput, Goal, validate_step
+from lfdassist.assist._base import ControlOutput
 from lfdassist.assist._blend import BlendMode
 from lfdassist.command import CommandScale
 from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
+from lfdassist.goals import Goal, validate_step
 from lfdassist.predict import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
 from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
 

@@ -369,8 +369,8 @@ def orientation_steps(
 # --- the DMP controller's step: phase, forcing and one step of every goal's DMP --------------
 
 
-@compiled
-def step_goals(
+@kernel
+def step_goals_into(
     position: np.ndarray,
     orientation: np.ndarray,
     velocity: np.ndarray,
@@ -400,10 +400,14 @@ def step_goals(
     phases: np.ndarray,
     assistive: np.ndarray,
     distances: np.ndarray,
+    phi: np.ndarray,
+    phi_q: np.ndarray,
+    raw: np.ndarray,
+    f: np.ndarray,
 ) -> None:
     """Estimate every goal's phase and step its DMP one period from the robot's pose.
 
-    The batch behind ``DMPController._assist``: per goal ``g``, the pose distance to its
+    The batch behind the DMP controller's step: per goal ``g``, the pose distance to its
     goal gives the phase (``_phase.estimate_phase``), the phase gives the forcing, and one
     step of the position DMP (RK4, constant forcing) and of the quaternion DMP from the
     robot's pose with the goal's carried twist gives its new twist (``PoseDMP.step``).
@@ -447,58 +451,10 @@ def step_goals(
     distances : numpy.ndarray, shape (n,)
         Filled with the pose distance ``d(y_s, g)`` to each goal, m (rotation weighted
         by ``rho``).
-    """
-    d = goal_p.shape[1]
-    step_goals_into(
-        position, orientation, velocity, elapsed, duration, alpha_x, rho, dt,
-        start_distance, goal_p, goal_q, matrix_p, offset_p, matrix_q, offset_q,
-        centers_p, widths_p, weights_p, gains_p, centers_q, widths_q, weights_q, gains_q,
-        shared_basis, floor, scale, phases, assistive, distances,
-        np.empty(centers_p.size), np.empty(centers_q.size), np.empty(max(d, 3)),
-        np.empty(max(d, 3)),
-    )  # fmt: skip
-
-
-@kernel
-def step_goals_into(
-    position: np.ndarray,
-    orientation: np.ndarray,
-    velocity: np.ndarray,
-    elapsed: float,
-    duration: float,
-    alpha_x: float,
-    rho: float,
-    dt: float,
-    start_distance: np.ndarray,
-    goal_p: np.ndarray,
-    goal_q: np.ndarray,
-    matrix_p: np.ndarray,
-    offset_p: np.ndarray,
-    matrix_q: np.ndarray,
-    offset_q: np.ndarray,
-    centers_p: np.ndarray,
-    widths_p: np.ndarray,
-    weights_p: np.ndarray,
-    gains_p: np.ndarray,
-    centers_q: np.ndarray,
-    widths_q: np.ndarray,
-    weights_q: np.ndarray,
-    gains_q: np.ndarray,
-    shared_basis: bool,
-    floor: float,
-    scale: np.ndarray,
-    phases: np.ndarray,
-    assistive: np.ndarray,
-    distances: np.ndarray,
-    phi: np.ndarray,
-    phi_q: np.ndarray,
-    raw: np.ndarray,
-    f: np.ndarray,
-) -> None:
-    """:func:`step_goals` with its scratch arrays given (for a caller that steps often).
-
-    ``phi`` and ``phi_q`` hold one value per basis function of each DMP; ``raw`` and
-    ``f`` at least ``max(d, 3)`` values.
+    phi, phi_q : numpy.ndarray
+        Scratch: one value per basis function of each DMP.
+    raw, f : numpy.ndarray
+        Scratch: at least ``max(d, 3)`` values.
     """
     n, d = goal_p.shape
     oriented = orientation.size == 4

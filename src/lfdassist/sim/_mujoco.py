@@ -23,7 +23,7 @@ from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
 from lfdassist.sim._scene import scene_xml
 from lfdassist.spatial import Pose
-from lfdassist.spatial._pose import _pose
+from lfdassist.spatial import pose_from_floats as _pose
 from lfdassist.tasks import GraspEvent, SceneLayout, TaskConfig
 
 __all__ = ["MujocoWorld"]

@@ -1,4 +1,4 @@
-"""Whole trials: run the scripted operator, image the scene, animate a trial.
+"""A scripted run of the task, and images of it: a still of the scene, an animated trial.
 
 These are the functions behind ``lfdassist render``: :func:`render_scene` writes a PNG of
 a layout with the arm at home, :func:`render_trial` an animated GIF of a recorded trial
@@ -15,40 +15,22 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from lfdassist.assist import Goal
+from lfdassist._atomic import atomic_write
 from lfdassist.errors import InvalidInputError
-from lfdassist.io import atomic_write
+from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor
-from lfdassist.sim._base import DT, Observation, TaskWorld
-from lfdassist.sim._kinematic import KinematicWorld
+from lfdassist.sim._base import DT, Observation
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer
 from lfdassist.sim._scripted import ScriptedOperator
+from lfdassist.sim._worlds import make_world
 from lfdassist.spatial import Pose, quat_rotate
 from lfdassist.tasks import SceneLayout, paper_layout
 
-__all__ = [
-    "BACKENDS",
-    "distance_beliefs",
-    "make_world",
-    "render_scene",
-    "render_trial",
-    "run_scripted_trial",
-]
+__all__ = ["distance_beliefs", "render_scene", "render_trial", "run_scripted_trial"]
 
-BACKENDS = ("mujoco", "kinematic")
-"""Names of the simulation backends."""
 _UP = np.array([0.0, 0.0, 1.0])
 """The z axis of a frame: the bottle's axis in its own frame."""
-
-
-def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> TaskWorld:
-    """A world of the named backend (``"mujoco"`` or ``"kinematic"``)."""
-    if backend == "mujoco":
-        return MujocoWorld(layout)
-    if backend == "kinematic":
-        return KinematicWorld(layout)
-    raise InvalidInputError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
 
 
 def run_scripted_trial(
