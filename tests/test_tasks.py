@@ -13,7 +13,7 @@ from lfdassist.tasks import (
     Container,
     PourModel,
     SceneLayout,
-    TaskEpisode,
+    TaskState,
     TaskTolerances,
     bottle_tilt,
     candidate_goals,
@@ -117,7 +117,7 @@ def test_candidates_and_episode_progress() -> None:
     layout = paper_layout()
     objects = {"bottle": layout.bottle.pose, "cup": layout.cup.pose, "bowl": layout.bowl.pose}
     assert [g.name for g in candidate_goals(SUBTASKS[1], objects, layout)] == ["cup", "bowl"]
-    episode = TaskEpisode(layout)
+    episode = TaskState(layout)
     assert episode.subtask.name == "reach"
     side = Pose([*layout.bottle.xy, 0.1], [0.5, 0.5, 0.5, 0.5])
     assert episode.grasp_stop(side, layout.bottle.pose) == pytest.approx(2 * layout.bottle.radius)

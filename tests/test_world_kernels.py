@@ -41,8 +41,8 @@ def _records(layout=None):  # type: ignore[no-untyped-def]
         world.params,
         world.gripper.state,
         world.gripper.params,
-        world.episode.state,
-        world.episode.params,
+        world.task.state,
+        world.task.params,
     )
 
 
@@ -301,11 +301,11 @@ from lfdassist.sim import kernels as sk
 commands = np.load(sys.argv[1])
 world = KinematicWorld()
 records = (world.state, world.params, world.gripper.state, world.gripper.params,
-           world.episode.state, world.episode.params)
+           world.task.state, world.task.params)
 rows = []
 for command in commands:
     assert sk.kinematic_step(*records, command[:6].copy(), float(command[6])) == sk.STEP_OK
-    s, g, t = world.state[0], world.gripper.state[0], world.episode.state[0]
+    s, g, t = world.state[0], world.gripper.state[0], world.task.state[0]
     rows.append(np.concatenate([[s["t"]], s["ee"], s["bottle"], s["held"], [s["holding"]],
         [g["opening"], t["grasped"], t["subtask"]], t["done"], t["liquid"], [t["stream"]]]))
 np.save(sys.argv[2], np.array(rows))

@@ -195,7 +195,7 @@ class _Loop:
             raise InvalidInputError(
                 f"compiled episode: expected a KinematicWorld, got {type(world).__name__}"
             )
-        if world.state[0]["t"] != 0.0 or world.episode.subtask.index != 0:
+        if world.state[0]["t"] != 0.0 or world.task.subtask.index != 0:
             raise InvalidInputError("compiled episode: the world must be freshly reset")
         if type(user) is not SimulatedUser or user.task is not None:
             raise InvalidInputError("compiled episode: expected a SimulatedUser not yet started")
@@ -210,7 +210,7 @@ class _Loop:
         self.starts: list[float] = []
         self.WT = (
             world.state, world.params, world.gripper.state, world.gripper.params,
-            world.episode.state, world.episode.params,
+            world.task.state, world.task.params,
         )  # fmt: skip
         self.UA = user.kernel_arrays(DT)
         self.loop = np.zeros(1, k.LOOP_STATE)
@@ -244,7 +244,7 @@ class _Loop:
 
     def observation(self) -> Observation:
         """The world now, as :class:`~lfdassist.sim.KinematicWorld` would show it."""
-        w, task, layout = self.world.state[0], self.world.episode, self.layout
+        w, task, layout = self.world.state[0], self.world.task, self.layout
         ee = _exact_pose(w["ee"])
         objects = {
             "bottle": _exact_pose(w["bottle"]),

@@ -6,7 +6,7 @@ end-effector origin) and one finger command, and returns what the controllers an
 study see. ``step(None)`` is a command that did not arrive: the arm stops (zero twist,
 fingers hold).
 
-The task (grasp, liquid, subtasks) lives in :class:`lfdassist.tasks.TaskEpisode` and the
+The task (grasp, liquid, subtasks) lives in :class:`lfdassist.tasks.TaskState` and the
 fingers in :class:`~lfdassist.sim.Gripper`; both backends run the same kernels of theirs
 (:mod:`lfdassist.tasks.kernels`, :mod:`lfdassist.sim.kernels`) in the same order, and
 differ only in how the arm and the bottle move. :class:`TaskWorld` holds what they share:
@@ -35,7 +35,7 @@ from lfdassist.tasks import (
     StreamLanding,
     Subtask,
     TaskConfig,
-    TaskEpisode,
+    TaskState,
     candidate_goals,
     paper_layout,
     random_layout,
@@ -82,7 +82,7 @@ class Observation:
         The stream of this step (mouth, landing point, target), None when not pouring.
     lost : bool
         Whether the task can no longer be completed: too little liquid is left for the
-        bowl to reach the pour target (:attr:`lfdassist.tasks.TaskEpisode.lost`).
+        bowl to reach the pour target (:attr:`lfdassist.tasks.TaskState.lost`).
     """
 
     t: float
@@ -201,7 +201,7 @@ class TaskWorld(abc.ABC):
         self._layout = layout or paper_layout()
         self._config = config or TaskConfig()
         self._gripper = Gripper()
-        self._episode = TaskEpisode(self._layout, self._config)
+        self._task = TaskState(self._layout, self._config)
         self._t = 0.0
         self._last_ee: Pose | None = None
         self._candidates_cache: (
@@ -215,9 +215,9 @@ class TaskWorld(abc.ABC):
         return self._layout
 
     @property
-    def episode(self) -> TaskEpisode:
-        """The task state of the current trial."""
-        return self._episode
+    def task(self) -> TaskState:
+        """The task state of the current trial (grasp, liquid, subtasks)."""
+        return self._task
 
     @property
     def gripper(self) -> Gripper:
@@ -233,7 +233,7 @@ class TaskWorld(abc.ABC):
                 raise InvalidInputError(f"layout: expected a SceneLayout, got {layout!r}")
             self._layout = layout
         self._gripper = Gripper()
-        self._episode = TaskEpisode(self._layout, self._config)
+        self._task = TaskState(self._layout, self._config)
         self._t = 0.0
         self._reset_backend()
         self._last_ee = None
@@ -249,23 +249,23 @@ class TaskWorld(abc.ABC):
         velocity = np.zeros(6) if self._last_ee is None else pose_velocity(self._last_ee, ee, DT)
         self._last_ee = ee
         objects = self._object_poses(bottle)
-        episode = self._episode
-        subtask = episode.subtask
+        task = self._task
+        subtask = task.subtask
         return Observation(
             t=self._t,
             ee_pose=ee,
             ee_velocity=velocity,
             joints=self._joints(),
             gripper=self._gripper.opening,
-            grasped=episode.grasped,
+            grasped=task.grasped,
             objects=objects,
             subtask=subtask,
             candidates=self._candidates(subtask, objects),
             intended=subtask.intended,
-            done=tuple(episode.done),
-            liquid=episode.liquid,
-            stream=episode.stream,
-            lost=episode.lost,
+            done=tuple(task.done),
+            liquid=task.liquid,
+            stream=task.stream,
+            lost=task.lost,
         )
 
     def _candidates(self, subtask: Subtask, objects: dict[str, Pose]) -> tuple[Goal, ...]:

@@ -143,8 +143,8 @@ class KinematicWorld(TaskWorld):
             self.params,
             self._gripper.state,
             self._gripper.params,
-            self._episode.state,
-            self._episode.params,
+            self._task.state,
+            self._task.params,
             v,
             g,
         )

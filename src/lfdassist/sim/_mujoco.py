@@ -137,10 +137,10 @@ class MujocoWorld(TaskWorld):
         grasp or release, the motion, the time, the task.
         """
         v, g = validate_command(twist, gripper)
-        episode = self._episode
-        stop = episode.grasp_stop(self._ee_pose(), self._bottle_pose())
+        task = self._task
+        stop = task.grasp_stop(self._ee_pose(), self._bottle_pose())
         blocked = self._gripper.step(g, DT, stop)
-        event = episode.update_grasp(blocked, self._gripper.opening)
+        event = task.update_grasp(blocked, self._gripper.opening)
         if event == GraspEvent.GRASP:
             self._attach()
         elif event == GraspEvent.RELEASE:
@@ -148,7 +148,7 @@ class MujocoWorld(TaskWorld):
         self._move(v)
         self._t += DT
         bottle = self._bottle_pose()
-        episode.advance(bottle, DT)
+        task.advance(bottle, DT)
         return self._observe(bottle)
 
     def _move(self, twist: np.ndarray) -> None:

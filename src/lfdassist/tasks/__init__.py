@@ -6,7 +6,6 @@ frame) and ``docs/sim.md`` for the whole model.
 """
 
 from lfdassist.tasks._conditions import TaskTolerances, grasp_fits
-from lfdassist.tasks._episode import GraspEvent, LiquidState, TaskConfig, TaskEpisode
 from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
 from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
 from lfdassist.tasks._poses import (
@@ -22,6 +21,7 @@ from lfdassist.tasks._poses import (
     pregrasp_pose,
     tilted_orientation,
 )
+from lfdassist.tasks._state import GraspEvent, LiquidState, TaskConfig, TaskState
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask, candidate_goals
 
 __all__ = [
@@ -36,7 +36,7 @@ __all__ = [
     "StreamLanding",
     "Subtask",
     "TaskConfig",
-    "TaskEpisode",
+    "TaskState",
     "TaskTolerances",
     "bottle_tilt",
     "candidate_goals",

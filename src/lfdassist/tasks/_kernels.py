@@ -7,7 +7,7 @@ whole (``state``, ``params``, shape (1,)) and reads and writes their fields by n
 Poses are arrays, shape (7,): position, m, base frame, then the unit quaternion
 ``(qx, qy, qz, qw)``.
 
-:class:`lfdassist.tasks.TaskEpisode` holds the two records and calls these kernels, for
+:class:`lfdassist.tasks.TaskState` holds the two records and calls these kernels, for
 either simulation backend; the kinematic world's compiled step
 (:func:`lfdassist.sim.kernels.kinematic_step`) calls them directly. The model they
 compute is described in ``docs/sim.md``:
@@ -36,8 +36,8 @@ from lfdassist._compile import kernel
 
 if TYPE_CHECKING:
     from lfdassist.tasks._conditions import TaskTolerances
-    from lfdassist.tasks._episode import TaskConfig
     from lfdassist.tasks._layout import Bottle, Container, SceneLayout
+    from lfdassist.tasks._state import TaskConfig
 
 __all__ = [
     "EVENT_GRASP",

@@ -1,6 +1,6 @@
 """The task's compiled kernels and state records, for the compiled loops of other packages.
 
-Not part of the user API: :class:`lfdassist.tasks.TaskEpisode` is. Importing this module
+Not part of the user API: :class:`lfdassist.tasks.TaskState` is. Importing this module
 imports numba.
 """
 

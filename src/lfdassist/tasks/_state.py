@@ -1,10 +1,10 @@
 """The state of one trial of the task: grasp, liquid, and which subtask is on.
 
 A world (either simulation backend) owns the motion; each control step it asks the
-episode where closing fingers would stop (:meth:`TaskEpisode.grasp_stop`), reports how
-the gripper moved (:meth:`TaskEpisode.update_grasp`, which decides grasp and release),
-and, once the bottle has moved, lets the episode pour and advance
-(:meth:`TaskEpisode.advance`). A subtask is done when its condition holds:
+task state where closing fingers would stop (:meth:`TaskState.grasp_stop`), reports how
+the gripper moved (:meth:`TaskState.update_grasp`, which decides grasp and release),
+and, once the bottle has moved, lets the task pour and advance
+(:meth:`TaskState.advance`). A subtask is done when its condition holds:
 
 - reach: the fingers have closed on the bottle;
 - pour: at least ``pour_target`` of the initial liquid is in the bowl;
@@ -25,7 +25,7 @@ from lfdassist.tasks._layout import SceneLayout
 from lfdassist.tasks._liquid import PourModel, StreamLanding, pose_array
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask
 
-__all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskEpisode"]
+__all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskState"]
 
 
 @cache
@@ -78,14 +78,14 @@ class LiquidState:
 
 
 class GraspEvent:
-    """What :meth:`TaskEpisode.update_grasp` decided: nothing, a grasp or a release."""
+    """What :meth:`TaskState.update_grasp` decided: nothing, a grasp or a release."""
 
     NONE = "none"
     GRASP = "grasp"
     RELEASE = "release"
 
 
-class TaskEpisode:
+class TaskState:
     """Grasp, liquid and subtask progress of one trial.
 
     The state is a one-row :data:`lfdassist.tasks.kernels.TASK_STATE` record
