@@ -1,7 +1,10 @@
-"""The compiled loop (lfdassist.engine) against the Python loop it stands for.
+"""The compiled loop (lfdassist.engine) against the Python loop, ``run_episode``.
 
-Every comparison is exact: the compiled loop must give the same log, bit for bit, the same
-final world and draw the same random numbers as ``run_episode``.
+Both loops call the same component kernels; what each adds is the order of the calls,
+the subtask and replan bookkeeping and the log. The comparisons are exact, because a
+closed loop amplifies any difference: a last-bit change of one pose grows to a different
+trial within a few thousand steps, so a tolerance would either fail on harmless changes
+late in a trial or hide a real one early.
 """
 
 from __future__ import annotations
@@ -253,6 +256,7 @@ print("ok")
 """
 
 
+@pytest.mark.slow
 def test_the_loop_compiles_on_a_machine_with_an_empty_cache(tmp_path: Path) -> None:
     """A fresh machine compiles the loop first (``make study`` calls ``warm_up``)."""
     import os
@@ -265,3 +269,52 @@ def test_the_loop_compiles_on_a_machine_with_an_empty_cache(tmp_path: Path) -> N
     )
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().endswith("ok")
+
+
+_PYTHON = """
+import sys
+import numpy as np
+from lfdassist.assist import make_controller
+from lfdassist.command import CommandScale
+from lfdassist.engine import run_compiled_episode
+from lfdassist.sim import make_world
+from lfdassist.study._trial import load_skills
+from lfdassist.tasks import paper_layout
+from lfdassist.users import SimulatedUser, population
+skills = load_skills(None)
+layout = paper_layout()
+world = make_world("kinematic", layout)
+world.reset(layout)
+user = SimulatedUser(population("demo-like", 2, seed=0)[1], seed=7)
+episode = run_compiled_episode(
+    world, layout, user, lambda s: make_controller(sys.argv[1], skills[s]), 4.0, CommandScale()
+)
+numbers = episode.log.select_dtypes("number").to_numpy(dtype=float)
+np.save(sys.argv[2], numbers)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["dmp", "hindsight"])
+def test_the_loop_runs_as_python_with_the_jit_disabled(method: str, tmp_path: Path) -> None:
+    """``NUMBA_DISABLE_JIT=1`` runs the compiled loop and every kernel it calls as Python."""
+    import os
+    import subprocess
+    import sys
+
+    runs = []
+    for disabled in ("0", "1"):
+        out = tmp_path / f"{disabled}.npy"
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disabled)
+        done = subprocess.run(
+            [sys.executable, "-c", _PYTHON, method, str(out)],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert done.returncode == 0, done.stderr[-3000:]
+        runs.append(np.load(out))
+    compiled, python = runs
+    assert compiled.shape == python.shape and compiled.shape[0] >= 399
+    np.testing.assert_allclose(python, compiled, rtol=1e-12, atol=1e-12, equal_nan=True)
