@@ -175,8 +175,8 @@ def test_only_what_the_loop_runs_is_accepted() -> None:
     world = make_world("kinematic", layout)
     with pytest.raises(InvalidInputError, match="DirectController is not supported"):
         run_compiled_episode(world, layout, user, distance, 5.0)
-    with pytest.raises(InvalidInputError, match="KinematicWorld"):
-        run_compiled_episode(make_world("mujoco", layout), layout, user, distance, 5.0)
+    with pytest.raises(InvalidInputError, match="KinematicWorld or a MujocoWorld"):
+        run_compiled_episode(object(), layout, user, distance, 5.0)  # type: ignore[arg-type]
     moved = make_world("kinematic", layout)
     moved.step(np.zeros(6), 0.0)
     with pytest.raises(InvalidInputError, match="freshly reset"):
@@ -210,7 +210,7 @@ def test_study_trials_run_compiled_where_they_can_and_agree() -> None:
     assert compiled_methods(config) == {"dmp", "direct", "hindsight"}
     assert compiled_methods(StudyConfig(methods=("distance", "dmp"))) == {"dmp"}
     assert compiled_methods(config, "python") == set()
-    assert compiled_methods(StudyConfig(backend="mujoco")) == set()
+    assert compiled_methods(StudyConfig(backend="mujoco")) == {"dmp", "direct", "hindsight"}
     with pytest.raises(InvalidInputError, match="--engine"):
         compiled_methods(config, "fast")
     for spec in trial_plan(2, 1, ("dmp", "direct", "hindsight"), population="axis")[:3]:
@@ -318,3 +318,16 @@ def test_the_loop_runs_as_python_with_the_jit_disabled(method: str, tmp_path: Pa
     compiled, python = runs
     assert compiled.shape == python.shape and compiled.shape[0] >= 399
     np.testing.assert_allclose(python, compiled, rtol=1e-12, atol=1e-12, equal_nan=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["dmp", "direct", "hindsight"])
+def test_mujoco_trials_run_compiled_the_same(method: str) -> None:
+    """Around MuJoCo's step (done in Python between two calls of the loop): the same trial."""
+    config = StudyConfig(backend="mujoco", max_time=12.0)
+    spec = next(s for s in trial_plan(2, 1, (method,), population="direct") if s.user == 1)
+    fast = run_study_trial(spec, config, "auto")
+    python = run_study_trial(spec, config, "python")
+    pd.testing.assert_frame_equal(fast.log, python.log, check_exact=True)
+    assert len(fast.log) >= 1199
+    assert fast.metrics.keys() == python.metrics.keys()

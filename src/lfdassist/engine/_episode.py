@@ -2,10 +2,12 @@
 
 :func:`run_compiled_episode` takes what :func:`lfdassist.episode.run_episode` takes, for
 the combination the compiled loop (``engine._kernels``) implements: a freshly reset
-:class:`~lfdassist.sim.KinematicWorld`, a fresh :class:`~lfdassist.users.SimulatedUser`,
-and controllers that :func:`compiled_kind` accepts (the DMP controller with a position
-and quaternion skill and a linear or sigmoid arbitration, the hindsight controller,
-direct control without a predictor). What happens a few times per trial stays here, in the Python
+:class:`~lfdassist.sim.KinematicWorld` (stepped by its kernel inside the loop) or
+:class:`~lfdassist.sim.MujocoWorld` (stepped here, by ``MujocoWorld.advance``, between
+two calls of the loop), a fresh :class:`~lfdassist.users.SimulatedUser`, and controllers
+that :func:`compiled_kind` accepts (the DMP controller with a position and quaternion
+skill and a linear or sigmoid arbitration, the hindsight controller, direct control
+without a predictor). What happens a few times per trial stays here, in the Python
 objects it belongs to: the plan of each subtask, the controller's reset, the restart of
 the DMP controller's movements after a pause.
 """
@@ -31,9 +33,10 @@ from lfdassist.engine import _kernels as k
 from lfdassist.episode import GOAL_NAMES, LOG_COLUMNS, Episode, plan_subtask
 from lfdassist.errors import InvalidInputError
 from lfdassist.joystick.kernels import JOYSTICK_STATE
-from lfdassist.sim import DT, KinematicWorld, Observation, gripper_opening
-from lfdassist.spatial import Pose, pose_velocity
-from lfdassist.tasks import SUBTASKS, SceneLayout, candidate_goals
+from lfdassist.sim import DT, KinematicWorld, MujocoWorld, Observation, gripper_opening
+from lfdassist.sim.kernels import kinematic_params
+from lfdassist.spatial import Pose, pose_from_record
+from lfdassist.tasks import SUBTASKS, SceneLayout
 from lfdassist.users import SimulatedUser
 from lfdassist.users.kernels import ACTION_NAMES
 
@@ -108,22 +111,6 @@ def _stand_in(n: int) -> tuple[object, ...]:
     )  # fmt: skip
 
 
-def _exact_pose(values: np.ndarray) -> Pose:
-    """A :class:`Pose` holding exactly ``values`` (position, unit quaternion), unrenormalised.
-
-    The loop's poses are normalised as :class:`Pose` does it; normalising again could move
-    the last bit.
-    """
-    position = np.array(values[:3])
-    position.flags.writeable = False
-    quaternion = np.array(values[3:7])
-    quaternion.flags.writeable = False
-    pose = object.__new__(Pose)
-    pose.__dict__["position"] = position
-    pose.__dict__["orientation"] = quaternion
-    return pose
-
-
 _POOL = threading.local()
 """Per thread, the log buffers of the last finished trial (``_POOL.free``)."""
 
@@ -183,7 +170,7 @@ class _Loop:
 
     def __init__(
         self,
-        world: KinematicWorld,
+        world: KinematicWorld | MujocoWorld,
         user: SimulatedUser,
         controller_for: Callable[[str], Controller],
         max_time: float,
@@ -191,10 +178,6 @@ class _Loop:
         replan_after: float,
         goal_names: Mapping[str, str] | None,
     ) -> None:
-        if type(world) is not KinematicWorld:
-            raise InvalidInputError(
-                f"compiled episode: expected a KinematicWorld, got {type(world).__name__}"
-            )
         if world.state[0]["t"] != 0.0 or world.task.subtask.index != 0:
             raise InvalidInputError("compiled episode: the world must be freshly reset")
         if type(user) is not SimulatedUser or user.task is not None:
@@ -208,8 +191,13 @@ class _Loop:
         self.controller: Controller | None = None
         self.candidates: dict[int, tuple[str, ...]] = {}
         self.starts: list[float] = []
+        external = isinstance(world, MujocoWorld)
+        # The MuJoCo world steps in Python (EV_WORLD); kinematic constants stand in.
+        params = (
+            world.params if isinstance(world, KinematicWorld) else kinematic_params(world.layout)
+        )
         self.WT = (
-            world.state, world.params, world.gripper.state, world.gripper.params,
+            world.state, params, world.gripper.state, world.gripper.params,
             world.task.state, world.task.params,
         )  # fmt: skip
         self.UA = user.kernel_arrays(DT)
@@ -218,7 +206,7 @@ class _Loop:
         self.c = np.zeros(1, k.LOOP_CONSTANTS)
         self.c[0] = (
             DT, max_time, replan_after, gripper_opening(0.0), scale.linear, scale.angular,
-            k.KIND_DIRECT, False, False, 0.0,
+            k.KIND_DIRECT, False, False, 0.0, external,
         )  # fmt: skip
         self.joystick = np.zeros(1, JOYSTICK_STATE)  # translation mode, button up
         self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
@@ -243,36 +231,10 @@ class _Loop:
     # --- events ------------------------------------------------------------------------------
 
     def observation(self) -> Observation:
-        """The world now, as :class:`~lfdassist.sim.KinematicWorld` would show it."""
-        w, task, layout = self.world.state[0], self.world.task, self.layout
-        ee = _exact_pose(w["ee"])
-        objects = {
-            "bottle": _exact_pose(w["bottle"]),
-            "cup": layout.cup.pose,
-            "bowl": layout.bowl.pose,
-        }
-        subtask = task.subtask
-        velocity = (
-            pose_velocity(_exact_pose(self.loop[0]["last_ee"]), ee, DT)
-            if w["t"] > 0.0
-            else np.zeros(6)
-        )
-        return Observation(
-            t=float(w["t"]),
-            ee_pose=ee,
-            ee_velocity=velocity,
-            joints=None,
-            gripper=self.world.gripper.opening,
-            grasped=task.grasped,
-            objects=objects,
-            subtask=subtask,
-            candidates=candidate_goals(subtask, objects, layout),
-            intended=subtask.intended,
-            done=tuple(task.done),
-            liquid=task.liquid,
-            stream=task.stream,
-            lost=task.lost,
-        )
+        """The world now, as its ``step`` would have shown it."""
+        loop = self.loop[0]
+        previous = pose_from_record(loop["last_ee"]) if self.world.state[0]["t"] > 0 else None
+        return self.world.observe(previous)
 
     def start_user(self, obs: Observation) -> None:
         """``SimulatedUser.start`` with the plan of the subtask of ``obs``."""
@@ -330,21 +292,22 @@ class _Loop:
         """``DMPController.restart`` at the pose now, after a pause."""
         c = self.controller
         assert isinstance(c, DMPController)
-        c.restart(_exact_pose(self.world.state[0]["ee"]))
+        c.restart(pose_from_record(self.world.state[0]["ee"]))
         self._take_dmp(c)
 
     def run(self) -> None:
         """Run the loop to the end of the trial."""
-        if k.world_step(self.loop, self.WT, np.zeros(6), 0.0) != k.STEP_OK:
-            raise InvalidInputError("compiled episode: the world refused its first step")
+        self._world_step(np.zeros(6), 0.0)
         while True:
             event = k.advance(
                 self.loop, self.c, self.WT, self.UA, self.user.rng, self.joystick, self.D,
                 self.P, self.SC, self.H, self.HB, self.X, self.LF, self.LI,
             )  # fmt: skip
-            if event == k.EV_END:
+            if event == k.EV_WORLD:
+                self._world_step(self.X[4], float(self.loop[0]["command"]))
+            elif event == k.EV_END:
                 return
-            if event == k.EV_SUBTASK:
+            elif event == k.EV_SUBTASK:
                 self.start_subtask()
             elif event == k.EV_REPLAN:
                 self.start_user(self.observation())
@@ -353,6 +316,15 @@ class _Loop:
             else:
                 error = int(self.loop[0]["error"])
                 raise InvalidInputError(_ERRORS.get(error, "compiled episode failed"))
+
+    def _world_step(self, twist: np.ndarray, command: float) -> None:
+        """One step of the world: the kinematic world's kernel, or the MuJoCo world's own."""
+        world = self.world
+        if isinstance(world, MujocoWorld):
+            self.loop[0]["last_ee"] = world.state[0]["ee"]
+            world.advance(twist, command)
+        elif k.world_step(self.loop, self.WT, twist, command) != k.STEP_OK:
+            raise InvalidInputError(_ERRORS[k.ERR_TWIST])
 
     # --- results -----------------------------------------------------------------------------
 
@@ -411,7 +383,7 @@ _ERRORS = {
 
 
 def run_compiled_episode(
-    world: KinematicWorld,
+    world: KinematicWorld | MujocoWorld,
     layout: SceneLayout,
     operator: SimulatedUser,
     controller_for: Callable[[str], Controller],
@@ -424,7 +396,7 @@ def run_compiled_episode(
 
     Parameters
     ----------
-    world : KinematicWorld
+    world : KinematicWorld or MujocoWorld
         A world just reset (with ``layout``).
     layout : SceneLayout
         Its layout.
@@ -452,6 +424,11 @@ def run_compiled_episode(
         If the world, the user or a controller is not one the compiled loop runs, or the
         run goes wrong where ``run_episode`` would raise (a non-finite command).
     """
+    if type(world) not in (KinematicWorld, MujocoWorld):
+        raise InvalidInputError(
+            "compiled episode: expected a KinematicWorld or a MujocoWorld, got "
+            f"{type(world).__name__}"
+        )
     if layout is not world.layout:
         raise InvalidInputError("compiled episode: the layout must be the world's")
     loop = _Loop(

@@ -46,13 +46,14 @@ LOOP_STATE = np.dtype(
         ("closure", np.float64),
         ("error", np.int64),
         ("last_ee", np.float64, (7,)),
+        ("command", np.float64),
     ]
 )
 """The loop's own state: where :func:`advance` goes on (``stage``), log rows written, the
 subtask the controller was reset for, since when the user has been done (``idle``,
 ``idle_since``, s), the predicted goal, the user's action code, the finger closure the
-user saw, an error code, and the end effector before the last step (for the observed
-velocity)."""
+user saw, an error code, the end effector before the last step (for the observed
+velocity), and the finger command of a world step that Python does (``EV_WORLD``)."""
 
 LOOP_CONSTANTS = np.dtype(
     [
@@ -66,11 +67,13 @@ LOOP_CONSTANTS = np.dtype(
         ("blend_policy", np.bool_),
         ("fix_magnitude", np.bool_),
         ("blend_margin", np.float64),
+        ("external", np.bool_),
     ]
 )
 """The control period, the time limit and the replan delay (s); the opening of the open
 hand (m); the command scale (m/s, rad/s at full deflection); the controller's kind and
-the hindsight controller's options."""
+the hindsight controller's options; whether Python steps the world (``EV_WORLD``: the
+MuJoCo world) instead of the kinematic world's kernel."""
 
 KIND_DIRECT = 0
 KIND_DMP = 1
@@ -81,6 +84,7 @@ EV_SUBTASK = 1
 EV_REPLAN = 2
 EV_RESTART = 3
 EV_ERROR = 4
+EV_WORLD = 5
 ERR_TWIST = 1
 ERR_SEEN = 2
 ERR_ROWS = 4
@@ -258,8 +262,9 @@ def advance(
         ``EV_END`` (the trial is over), ``EV_SUBTASK`` (a subtask starts: plan it, give
         the user its plan and reset the controller), ``EV_REPLAN`` (the user has been
         done for ``replan_after``: plan again), ``EV_RESTART`` (a pause ended the
-        controller's movements: restart them from the pose now) or ``EV_ERROR``
-        (``loop["error"]`` says what). Call again to go on.
+        controller's movements: restart them from the pose now), ``EV_WORLD`` (step the
+        world with the twist ``X[4]`` and the finger command ``loop["command"]``) or
+        ``EV_ERROR`` (``loop["error"]`` says what). Call again to go on.
     """
     s, k = loop[0], c[0]
     world, gripper, task, task_params = WT[0], WT[2], WT[4], WT[5]
@@ -328,8 +333,17 @@ def advance(
             return EV_ERROR
         if s["error"]:
             return EV_ERROR
+        square = 0.0
         for j in range(6):  # CommandScale.to_twist of the executed command
             twist[j] = executed[j] * (k["linear"] if j < 3 else k["angular"])
+            square += twist[j] * twist[j]
+        if not math.isfinite(square):
+            s["error"] = ERR_TWIST
+            return EV_ERROR
+        if k["external"]:
+            s["command"] = command
+            s["stage"] = 0
+            return EV_WORLD
         if world_step(loop, WT, twist, command) != STEP_OK:
             s["error"] = ERR_TWIST
             return EV_ERROR

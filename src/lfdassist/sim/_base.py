@@ -27,7 +27,7 @@ from lfdassist._validation import FLOAT64 as _F64
 from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
-from lfdassist.sim._gripper import Gripper
+from lfdassist.sim._gripper import Gripper, _kernels
 from lfdassist.spatial import Pose, pose_velocity
 from lfdassist.tasks import (
     LiquidState,
@@ -202,7 +202,10 @@ class TaskWorld(abc.ABC):
         self._config = config or TaskConfig()
         self._gripper = Gripper()
         self._task = TaskState(self._layout, self._config)
-        self._t = 0.0
+        # The time and the poses of the end effector and the bottle (and a held bottle in
+        # the hand frame): the kinematic world's kernels step it, the MuJoCo world mirrors
+        # its physics in it; the compiled study loop reads both from here.
+        self.state = np.zeros(1, _kernels().KINEMATIC_STATE)
         self._last_ee: Pose | None = None
         self._candidates_cache: (
             tuple[SceneLayout, Subtask, tuple[Goal, ...], tuple[tuple[str, bytes, bytes], ...]]
@@ -234,7 +237,7 @@ class TaskWorld(abc.ABC):
             self._layout = layout
         self._gripper = Gripper()
         self._task = TaskState(self._layout, self._config)
-        self._t = 0.0
+        self.state[0]["t"] = 0.0
         self._reset_backend()
         self._last_ee = None
         return self._observe()
@@ -243,16 +246,35 @@ class TaskWorld(abc.ABC):
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Advance one control period (see :meth:`World.step`)."""
 
+    def observe(self, previous: Pose | None = None) -> Observation:
+        """The world now, without stepping it.
+
+        Parameters
+        ----------
+        previous : Pose, optional
+            The end effector's pose one control period ago: ``ee_velocity`` is the
+            velocity from it (zeros without it).
+        """
+        return self._observation(previous)
+
     def _observe(self, bottle: Pose | None = None) -> Observation:
-        """The observation now; ``bottle`` is the bottle's pose when already known."""
+        """The observation after a step; ``bottle`` is the bottle's pose when already known.
+
+        The velocity is from the pose at the last observation (a period ago when every
+        step is observed).
+        """
+        obs = self._observation(self._last_ee, bottle)
+        self._last_ee = obs.ee_pose
+        return obs
+
+    def _observation(self, previous: Pose | None, bottle: Pose | None = None) -> Observation:
         ee = self._ee_pose()
-        velocity = np.zeros(6) if self._last_ee is None else pose_velocity(self._last_ee, ee, DT)
-        self._last_ee = ee
+        velocity = np.zeros(6) if previous is None else pose_velocity(previous, ee, DT)
         objects = self._object_poses(bottle)
         task = self._task
         subtask = task.subtask
         return Observation(
-            t=self._t,
+            t=float(self.state[0]["t"]),
             ee_pose=ee,
             ee_velocity=velocity,
             joints=self._joints(),

@@ -2,11 +2,11 @@
 
 The Kinova driver's Cartesian velocity mode does the same job on the real arm: every
 control period it turns the commanded end-effector twist into joint velocities. Here the
-solve is a damped least-squares pseudo-inverse whose damping only switches on near a
-singularity (so that away from singularities the twist is tracked exactly), joints that
-would cross a position limit within the period are frozen and the rest re-solved, and the
-result is scaled down uniformly (direction kept) until every joint respects its speed
-limit.
+solve (the kernel of ``sim/_arm_kernels.py``) is a damped least-squares pseudo-inverse
+whose damping only switches on near a singularity (so that away from singularities the
+twist is tracked exactly), joints that would cross a position limit within the period are
+frozen and the rest re-solved, and the result is scaled down uniformly (direction kept)
+until every joint respects its speed limit.
 """
 
 from __future__ import annotations
@@ -48,6 +48,9 @@ class DifferentialIK:
     singular_threshold: float = 0.02
     max_damping: float = 0.05
     limit_margin: float = 0.02
+    _lower: np.ndarray = field(init=False, repr=False)
+    _upper: np.ndarray = field(init=False, repr=False)
+    _speed: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         n = np.asarray(self.speed_limits).shape
@@ -57,13 +60,20 @@ class DifferentialIK:
             raise InvalidInputError("inverse kinematics: speed limits must be > 0 rad/s")
         if not (self.singular_threshold > 0 and self.max_damping >= 0):
             raise InvalidInputError("inverse kinematics: expected threshold > 0, damping >= 0")
+        # The limits as the kernel takes them (float arrays), once.
+        object.__setattr__(self, "_lower", np.ascontiguousarray(self.lower, dtype=float))
+        object.__setattr__(self, "_upper", np.ascontiguousarray(self.upper, dtype=float))
+        object.__setattr__(self, "_speed", np.ascontiguousarray(self.speed_limits, dtype=float))
 
-    def _solve(self, jac: np.ndarray, twist: np.ndarray) -> np.ndarray:
-        u, s, vt = np.linalg.svd(jac, full_matrices=False)
-        ratio = min(float(s[-1]) / self.singular_threshold, 1.0)
-        damping2 = (1.0 - ratio * ratio) * self.max_damping**2
-        gain = s / (s * s + damping2 + 1e-12)
-        return np.asarray(vt.T @ (gain * (u.T @ twist)))
+    @property
+    def limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Lower and upper position limits (rad) and speed limits (rad/s), as float arrays."""
+        return self._lower, self._upper, self._speed
+
+    @property
+    def gains(self) -> tuple[float, float, float]:
+        """The singular-value threshold, the damping at a singularity and the limit margin."""
+        return float(self.singular_threshold), float(self.max_damping), float(self.limit_margin)
 
     def joint_velocities(
         self, jacobian: np.ndarray, twist: np.ndarray, joints: np.ndarray, dt: float
@@ -86,31 +96,9 @@ class DifferentialIK:
         numpy.ndarray, shape (n,)
             Joint velocities, rad/s, each within its speed limit.
         """
-        n = jacobian.shape[1]
-        qd = np.zeros(n)
-        # The limit checks on floats (the same comparisons as the array formulas).
-        hi = (self.upper - self.limit_margin).tolist()
-        lo = (self.lower + self.limit_margin).tolist()
-        angles = np.asarray(joints).tolist()
-        free = [True] * n
-        for _ in range(n):
-            if all(free):
-                # Every joint free (the usual case): the whole Jacobian, no masking.
-                qd = self._solve(jacobian, twist)
-            else:
-                qd = np.zeros(n)
-                if not any(free):
-                    break
-                mask = np.array(free)
-                qd[mask] = self._solve(jacobian[:, mask], twist)
-            blocked = [
-                f and ((a + v * dt > h and v > 0) or (a + v * dt < low and v < 0))
-                for f, a, v, h, low in zip(free, angles, qd.tolist(), hi, lo, strict=True)
-            ]
-            if not any(blocked):
-                break
-            free = [f and not b for f, b in zip(free, blocked, strict=True)]
-        else:
-            qd[~np.array(free, dtype=bool)] = 0.0
-        peak = float(np.max(np.abs(qd) / self.speed_limits))
-        return qd / peak if peak > 1.0 else qd
+        from lfdassist.sim._arm_kernels import joint_velocities
+
+        return joint_velocities(
+            np.asarray(jacobian, dtype=float), np.asarray(twist, dtype=float),
+            np.asarray(joints, dtype=float), float(dt), *self.limits, *self.gains,
+        )  # fmt: skip

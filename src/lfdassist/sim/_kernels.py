@@ -56,10 +56,13 @@ __all__ = [
     "KINEMATIC_STATE",
     "STEP_OK",
     "attach",
+    "fingers",
     "gripper_step",
     "kinematic_step",
     "move",
     "release",
+    "settle",
+    "store_pose",
 ]
 
 STEP_OK = 0
@@ -227,6 +230,70 @@ def release(world: np.ndarray, params: np.ndarray) -> None:
 
 
 @kernel
+def fingers(
+    world: np.ndarray,
+    gripper: np.ndarray,
+    gripper_params: np.ndarray,
+    task: np.ndarray,
+    task_params: np.ndarray,
+    command: float,
+    dt: float,
+) -> int:
+    """The fingers' part of a step, before the motion; the task's grasp event code.
+
+    Where closing fingers would meet the bottle (:func:`lfdassist.tasks.kernels.grasp_stop`
+    at the poses in ``world``), the fingers (:func:`gripper_step`), then grasp or release
+    (:func:`lfdassist.tasks.kernels.update_grasp`). Both worlds' steps begin with it.
+    """
+    s = world[0]
+    stop = grasp_stop(task, task_params, s["ee"], s["bottle"])
+    blocked = gripper_step(gripper, gripper_params, command, dt, stop)
+    return update_grasp(task, task_params, blocked, gripper[0]["opening"])
+
+
+@kernel
+def store_pose(field: np.ndarray, position: np.ndarray, wxyz: np.ndarray) -> None:
+    """Write a position and a ``(w, x, y, z)`` quaternion (MuJoCo's order) into a pose field.
+
+    ``field`` shape (7,) gets the position and ``(x, y, z, w)``, normalised as
+    :func:`lfdassist.spatial.pose_from_floats` normalises.
+    """
+    w, x, y, z = wxyz[0], wxyz[1], wxyz[2], wxyz[3]
+    norm = math.sqrt(((x * x + y * y) + z * z) + w * w)
+    for j in range(3):
+        field[j] = position[j]
+    field[3] = x / norm
+    field[4] = y / norm
+    field[5] = z / norm
+    field[6] = w / norm
+
+
+@kernel
+def settle(
+    world: np.ndarray,
+    task: np.ndarray,
+    task_params: np.ndarray,
+    ee_position: np.ndarray,
+    ee_wxyz: np.ndarray,
+    bottle_position: np.ndarray,
+    bottle_wxyz: np.ndarray,
+    t: float,
+    dt: float,
+) -> None:
+    """The end of a step of a world that moved the arm itself (MuJoCo): poses, time, task.
+
+    Stores the end effector's and the bottle's poses (MuJoCo's ``(w, x, y, z)``
+    quaternions) and the time ``t`` (s) in ``world``, then advances the task by ``dt``
+    (:func:`lfdassist.tasks.kernels.advance_task`), as :func:`kinematic_step` ends.
+    """
+    s = world[0]
+    store_pose(s["ee"], ee_position, ee_wxyz)
+    store_pose(s["bottle"], bottle_position, bottle_wxyz)
+    s["t"] = t
+    advance_task(task, task_params, s["bottle"], dt)
+
+
+@kernel
 def kinematic_step(
     world: np.ndarray,
     world_params: np.ndarray,
@@ -255,9 +322,7 @@ def kinematic_step(
     command = min(max(command, -1.0), 1.0)
     s = world[0]
     dt = world_params[0]["dt"]
-    stop = grasp_stop(task, task_params, s["ee"], s["bottle"])
-    blocked = gripper_step(gripper, gripper_params, command, dt, stop)
-    event = update_grasp(task, task_params, blocked, gripper[0]["opening"])
+    event = fingers(world, gripper, gripper_params, task, task_params, command, dt)
     if event == EVENT_GRASP:
         attach(world)
     elif event == EVENT_RELEASE:

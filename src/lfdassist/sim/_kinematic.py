@@ -24,7 +24,7 @@ from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
 from lfdassist.sim._gripper import _kernels
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
-from lfdassist.spatial import Pose
+from lfdassist.spatial import Pose, pose_from_record
 from lfdassist.tasks import Bottle, SceneLayout, TaskConfig
 
 __all__ = ["KinematicWorld", "home_pose", "kinematic_params", "toppling_angle"]
@@ -80,22 +80,6 @@ def kinematic_params(layout: SceneLayout) -> np.ndarray:
     return params
 
 
-def _record_pose(values: np.ndarray) -> Pose:
-    """The pose stored in a record's (7,) field, exactly as stored.
-
-    The kernels store normalised quaternions; normalising again (as :class:`Pose` does)
-    could move the last bit, and the observation would differ from the state.
-    """
-    position = np.array(values[:3])
-    position.flags.writeable = False
-    quaternion = np.array(values[3:7])
-    quaternion.flags.writeable = False
-    pose = object.__new__(Pose)
-    pose.__dict__["position"] = position
-    pose.__dict__["orientation"] = quaternion
-    return pose
-
-
 _ERRORS = {
     1: "twist: expected 6 finite numbers whose squares have a finite sum",
     2: "gripper command: expected a number in [-1, 1]",
@@ -122,7 +106,6 @@ class KinematicWorld(TaskWorld):
     def __init__(self, layout: SceneLayout | None = None, config: TaskConfig | None = None):
         super().__init__(layout, config)
         self._home = home_pose().as_array()
-        self.state = np.zeros(1, _kernels().KINEMATIC_STATE)
         self.params = kinematic_params(self._layout)
         self.reset()
 
@@ -150,14 +133,13 @@ class KinematicWorld(TaskWorld):
         )
         if code != _kernels().STEP_OK:
             raise InvalidInputError(_ERRORS[code])
-        self._t = float(self.state[0]["t"])
         return self._observe()
 
     def _ee_pose(self) -> Pose:
-        return _record_pose(self.state[0]["ee"])
+        return pose_from_record(self.state[0]["ee"])
 
     def _bottle_pose(self) -> Pose:
-        return _record_pose(self.state[0]["bottle"])
+        return pose_from_record(self.state[0]["bottle"])
 
     def _joints(self) -> np.ndarray | None:
         return None

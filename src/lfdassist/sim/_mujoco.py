@@ -13,6 +13,9 @@ command) ramps all joint velocity commands to zero, so the arm stops and holds.
 
 from __future__ import annotations
 
+from functools import cache
+from types import ModuleType
+
 import mujoco
 import numpy as np
 import numpy.typing as npt
@@ -22,9 +25,8 @@ from lfdassist.sim._gripper import finger_angle
 from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
 from lfdassist.sim._scene import scene_xml
-from lfdassist.spatial import Pose
-from lfdassist.spatial import pose_from_floats as _pose
-from lfdassist.tasks import GraspEvent, SceneLayout, TaskConfig
+from lfdassist.spatial import Pose, pose_from_record
+from lfdassist.tasks import SceneLayout, TaskConfig
 
 __all__ = ["MujocoWorld"]
 
@@ -38,6 +40,30 @@ MAX_LAG = 0.05
 """Largest distance, rad, between a joint's position reference and its angle; the servo's
 reference is pulled back to it when the arm is blocked (by a contact), so that it does
 not wind up."""
+
+
+@cache
+def _task_kernels() -> ModuleType:
+    """The task's kernels and codes, imported on first use (numba loads with them)."""
+    from lfdassist.tasks import kernels
+
+    return kernels
+
+
+@cache
+def _sim_kernels() -> ModuleType:
+    """The world's kernels and records, imported on first use."""
+    from lfdassist.sim import _kernels
+
+    return _kernels
+
+
+@cache
+def _arm_kernels() -> ModuleType:
+    """The arm's control kernels, imported on first use (numba loads with them)."""
+    from lfdassist.sim import _arm_kernels as module
+
+    return module
 
 
 def _wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
@@ -67,6 +93,7 @@ class MujocoWorld(TaskWorld):
         ik: DifferentialIK | None = None,
     ) -> None:
         super().__init__(layout, config)
+        self._quat = np.zeros(4)
         self._ik = ik or DifferentialIK()
         self._built_for: SceneLayout | None = None
         self._qd = np.zeros(len(JOINT_NAMES))
@@ -112,6 +139,14 @@ class MujocoWorld(TaskWorld):
         self._dof_span = slice(first, first + len(self._dadr)) if contiguous else None
         self._finger_for = (float("nan"), 0.0)
         self._built_for = self._layout
+        # MjData's arrays as views into its memory, made once (each attribute access of
+        # MjData makes a new view).
+        d = self._data
+        self._views = {
+            "qpos": d.qpos, "act": d.act, "ctrl": d.ctrl, "site_xpos": d.site_xpos[self._site],
+            "site_xmat": d.site_xmat[self._site], "xpos": d.xpos[self._bottle],
+            "xquat": d.xquat[self._bottle],
+        }  # fmt: skip
 
     def _reset_backend(self) -> None:
         if self._built_for is not self._layout:
@@ -128,33 +163,55 @@ class MujocoWorld(TaskWorld):
         d.eq_active[self._weld] = 0
         self._qd = np.zeros(len(JOINT_NAMES))
         mujoco.mj_forward(m, d)
+        self._mirror()
 
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
-        """Advance one control period (see :meth:`lfdassist.sim.World.step`).
+        """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""
+        v, g = validate_command(twist, gripper)
+        self.advance(v, g)
+        return self._observe(pose_from_record(self.state[0]["bottle"]))
+
+    def advance(self, twist: np.ndarray, gripper: float) -> None:
+        """One control period on a checked command, without an observation.
 
         The order of :func:`lfdassist.sim.kernels.kinematic_step`, with MuJoCo moving the
         arm and the bottle: where closing fingers would meet the bottle, the fingers,
-        grasp or release, the motion, the time, the task.
+        grasp or release, the motion, the time, the task. :attr:`state` mirrors the time
+        and the poses after it (the compiled study loop reads them there).
+
+        Parameters
+        ----------
+        twist : numpy.ndarray, shape (6,)
+            Finite, m/s and rad/s, base frame.
+        gripper : float
+            Finger command in ``[-1, 1]``, positive closes.
         """
-        v, g = validate_command(twist, gripper)
-        task = self._task
-        stop = task.grasp_stop(self._ee_pose(), self._bottle_pose())
-        blocked = self._gripper.step(g, DT, stop)
-        event = task.update_grasp(blocked, self._gripper.opening)
-        if event == GraspEvent.GRASP:
+        kernels, tasks, task, hand = _sim_kernels(), _task_kernels(), self._task, self._gripper
+        event = kernels.fingers(
+            self.state, hand.state, hand.params, task.state, task.params, gripper, DT
+        )
+        if event == tasks.EVENT_GRASP:
             self._attach()
-        elif event == GraspEvent.RELEASE:
+        elif event == tasks.EVENT_RELEASE:
             self._release()
-        self._move(v)
-        self._t += DT
-        bottle = self._bottle_pose()
-        task.advance(bottle, DT)
-        return self._observe(bottle)
+        self._move(twist)
+        views = self._views
+        mujoco.mju_mat2Quat(self._quat, views["site_xmat"])
+        kernels.settle(
+            self.state, task.state, task.params, views["site_xpos"], self._quat,
+            views["xpos"], views["xquat"], float(self.state[0]["t"]) + DT, DT,
+        )  # fmt: skip
+
+    def _mirror(self) -> None:
+        """The poses of the end effector and the bottle in :attr:`state`."""
+        views, s, kernels = self._views, self.state[0], _sim_kernels()
+        mujoco.mju_mat2Quat(self._quat, views["site_xmat"])
+        kernels.store_pose(s["ee"], views["site_xpos"], self._quat)
+        kernels.store_pose(s["bottle"], views["xpos"], views["xquat"])
 
     def _move(self, twist: np.ndarray) -> None:
         """Move the arm for one period under ``twist``: IK, servos, fingers, physics."""
-        m, d = self._model, self._data
-        q = d.qpos[self._qadr]
+        m, d, views = self._model, self._data, self._views
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._site)
         dofs = self._dof_span
         if dofs is None:
@@ -162,20 +219,16 @@ class MujocoWorld(TaskWorld):
         else:
             # The arm's columns of both Jacobians side by side in one buffer: a view.
             jac = self._jac[:, dofs]
-        qd = self._ik.joint_velocities(jac, twist, q, DT)
-        change = qd - self._qd
-        peak = float(np.max(np.abs(change))) / (MAX_ACCELERATION * DT)
-        qd = self._qd + (change / peak if peak > 1.0 else change)
-        self._qd = qd
-        d.ctrl[self._arm_ctrl] = qd
-        d.ctrl[self._arm_vel] = qd
-        lag = d.act[self._arm_act] - q
-        # numpy.clip without its overhead (the same minimum of the maximum).
-        d.act[self._arm_act] = q + np.minimum(np.maximum(lag, -MAX_LAG), MAX_LAG)
+        ik = self._ik
+        _arm_kernels().arm_command(
+            jac, twist, views["qpos"], self._qadr, views["act"], self._arm_act, views["ctrl"],
+            self._arm_ctrl, self._arm_vel, self._qd, ik.limits, ik.gains, DT,
+            MAX_ACCELERATION * DT, MAX_LAG,
+        )  # fmt: skip
         opening = self._gripper.opening
         if opening != self._finger_for[0]:
             self._finger_for = (opening, finger_angle(opening))
-        d.ctrl[self._finger_ctrl] = self._finger_for[1]
+        views["ctrl"][self._finger_ctrl] = self._finger_for[1]
         mujoco.mj_step(m, d, SUBSTEPS)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
@@ -197,18 +250,10 @@ class MujocoWorld(TaskWorld):
         self._data.eq_active[self._weld] = 0
 
     def _ee_pose(self) -> Pose:
-        d = self._data
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, d.site_xmat[self._site])
-        w, x, y, z = quat.tolist()
-        px, py, pz = d.site_xpos[self._site].tolist()
-        return _pose(px, py, pz, [x, y, z, w])
+        return pose_from_record(self.state[0]["ee"])
 
     def _bottle_pose(self) -> Pose:
-        d = self._data
-        w, x, y, z = d.xquat[self._bottle].tolist()
-        px, py, pz = d.xpos[self._bottle].tolist()
-        return _pose(px, py, pz, [x, y, z, w])
+        return pose_from_record(self.state[0]["bottle"])
 
     def _joints(self) -> np.ndarray | None:
         return np.array(self._data.qpos[self._qadr])

@@ -1,7 +1,13 @@
 """Poses, unit quaternions (scalar-last ``(qx, qy, qz, qw)``) and pose distances."""
 
 from lfdassist.spatial._distance import DEFAULT_RHO, pose_distance, pose_distances
-from lfdassist.spatial._pose import Pose, integrate_twist, pose_from_floats, pose_velocity
+from lfdassist.spatial._pose import (
+    Pose,
+    integrate_twist,
+    pose_from_floats,
+    pose_from_record,
+    pose_velocity,
+)
 from lfdassist.spatial._quaternion import (
     IDENTITY_QUATERNION,
     mean_quaternion,
@@ -27,6 +33,7 @@ __all__ = [
     "pose_distance",
     "pose_distances",
     "pose_from_floats",
+    "pose_from_record",
     "pose_velocity",
     "quat_angle",
     "quat_conjugate",

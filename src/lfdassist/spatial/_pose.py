@@ -194,6 +194,28 @@ class Pose:
         return f"Pose({pos}, {quat})"
 
 
+def pose_from_record(values: np.ndarray) -> Pose:
+    """The pose stored in a kernel's record field, shape (7,), exactly as stored.
+
+    Position (m) then the unit quaternion ``(qx, qy, qz, qw)``. The kernels keep their
+    quaternions normalised; normalising again (as :class:`Pose` does) could move the last
+    bit, and a pose read back would differ from the state it was read from. Non-finite
+    values or a quaternion far from unit length go through :class:`Pose`, which refuses
+    them.
+    """
+    position = np.array(values[:3], dtype=float)
+    quaternion = np.array(values[3:7], dtype=float)
+    norm = math.sqrt(float(quaternion @ quaternion))
+    if not (abs(norm - 1.0) < 1e-9 and math.isfinite(float(position.sum()))):
+        return Pose(position, quaternion)
+    position.flags.writeable = False
+    quaternion.flags.writeable = False
+    pose = object.__new__(Pose)
+    pose.__dict__["position"] = position
+    pose.__dict__["orientation"] = quaternion
+    return pose
+
+
 def pose_from_floats(x: float, y: float, z: float, q: list[float]) -> Pose:
     """``Pose([x, y, z], q)`` from floats, for callers that build a pose every step.
 

@@ -91,7 +91,7 @@ def compiled_methods(config: StudyConfig, engine: str = "auto") -> set[str]:
 
     if engine not in ENGINES:
         raise InvalidInputError(f"--engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "python" or config.backend != "kinematic":
+    if engine == "python":
         return set()
     skills = load_skills(config.skills)
     return {
