@@ -1,4 +1,4 @@
-"""The joystick's normalised command space and its map to twists (DESIGN §2).
+"""The joystick's normalised command space and its map to twists.
 
 A command has one entry per controlled axis, each in ``[-1, 1]``; full deflection is the
 velocity limit of the axis, so ``twist = scale * command``. For a 6-DoF end effector the

@@ -1,7 +1,7 @@
 """Blending of the user's command with the assistive command (paper eq. 9).
 
 The blend runs once per control step on two short vectors, where NumPy's per-call cost
-(about 7 µs for the dozen small operations) is most of the work; it is therefore compiled
+for its dozen small operations is most of the work; it is therefore compiled
 with numba on first use (and cached on disk). ``_blend_into`` is plain Python that numba
 compiles as it is.
 """

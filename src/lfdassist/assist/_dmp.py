@@ -1,4 +1,4 @@
-"""The paper's DMP-based assistive controller (Algorithm 1, DESIGN §4-5).
+"""The paper's DMP-based assistive controller (its Algorithm 1).
 
 Per candidate goal, a DMP is stepped from the robot's current pose with its own carried
 velocity and the phase estimated from the robot's progress; its velocity, in command
@@ -101,7 +101,7 @@ class DMPAssistConfig:
         up to the user's speed, so the robot moves in whatever direction the residual
         points. Default True.
     velocity_state : {"dmp", "robot"}, optional
-        The velocity each goal's DMP steps from. ``dmp`` (default, DESIGN §5): its own
+        The velocity each goal's DMP steps from. ``dmp`` (default, the paper's reading): its own
         carried velocity, as if the DMP ran alongside the robot. ``robot``: the robot's
         measured twist (the pose difference over the last control period), so that the
         DMP's acceleration steers the motion the robot actually has.

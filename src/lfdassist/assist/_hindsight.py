@@ -5,7 +5,7 @@ form the net assistance ``u_a = sum_g b(g) a_g`` (policy ``"hindsight"``) or the
 ``a_g`` when its belief leads the second by more than ``params.blend_margin`` (policy
 ``"blend"``, else the user's command alone), execute ``u_h + u_a`` and, with
 ``params.fix_magnitude``, rescale it to ``|u_h|``. Sums and norms are taken in command
-space (DESIGN §2). Zero user input gives a zero executed command.
+space, where metres and radians are commensurate. Zero user input gives a zero executed command.
 
 The reported ``alpha`` is the weight of the assistance in the executed direction:
 ``alpha = |u_a| / (|u_h| + |u_a|)`` (command-space norms), because
@@ -13,8 +13,8 @@ The reported ``alpha`` is the weight of the assistance in the executed direction
 direction-weighted blend of the DMP method; it is 0 when no assistance is executed.
 
 After the predictor's compiled update, the net assistance and the executed command are
-one compiled call too (``_act``, plain Python that numba compiles on first use): in
-NumPy they took about 7 µs of a step that now takes under 20 µs.
+one compiled call too (``_act``, plain Python that numba compiles on first use), because
+in NumPy the per-call cost of their few small operations is most of their work.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""How a learned forcing term adapts to a new start and goal (DESIGN §3).
+"""How a learned forcing term adapts to a new start and goal.
 
 Three modes:
 

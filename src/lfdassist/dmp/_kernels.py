@@ -6,12 +6,12 @@ The formulas are those of ``docs/dmp.md`` as the NumPy building blocks state the
 them per scalar, in the same order, except that the position rollout applies RK4's
 linear map (see :func:`position_rollout`). ``tests/test_fast_paths.py`` holds every
 kernel to the NumPy form to 1e-9. What NumPy does well stays in NumPy: the basis features
-of a whole rollout are one vectorised expression (NumPy's SIMD exponential is about seven
-times faster than a scalar one); what it does badly, a recurrence over 1000 steps or a
-few 3-vectors per goal and control step, is here.
+of a whole rollout are one vectorised expression (NumPy's SIMD exponential beats a scalar
+one); what it does badly, a recurrence over 1000 steps or a few 3-vectors per goal and
+control step, is here.
 
-The module is imported on first use, not with the package (numba takes about 0.15 s to
-import), and the kernels are cached on disk after their first compilation
+The module is imported on first use, not with the package, so that ``import lfdassist``
+does not import numba; the kernels are cached on disk after their first compilation
 (:mod:`lfdassist._compile`). Quaternion helpers are :mod:`lfdassist.spatial.kernels`.
 """
 
@@ -88,8 +88,8 @@ def position_rollout(
     The system is linear and its forcing is known at the three stage times, so one RK4
     step is a fixed linear map of ``(y, z, f0, f_mid, f1, g)``; its coefficients are
     :func:`_rk4` applied to unit inputs. The rollout runs that map: 12 multiply-adds per
-    step instead of four stages with eight divisions (about 7 times faster over 1000
-    steps), with the values of RK4 to rounding (1e-13 relative over 1000 steps).
+    step instead of four stages with eight divisions, with the values of RK4 to rounding
+    (1e-13 relative over 1000 steps).
 
     Parameters
     ----------

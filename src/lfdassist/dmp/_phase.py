@@ -1,7 +1,7 @@
 """Real-time phase estimation from the robot's progress (paper eqs. 3-4, Algorithm 1).
 
 The paper's eq. 4 and Algorithm 1 disagree and, read literally, run the phase backwards.
-lfdassist implements the self-consistent reading of DESIGN §4, per candidate goal ``g``:
+lfdassist implements their self-consistent reading, per candidate goal ``g``:
 
 - ``r_g = d(y_s, g) / d(y_0, g)`` clipped to ``[0, 1]`` (fraction of distance to go),
 - ``t_togo = r_g T`` (eq. 3),

@@ -333,7 +333,7 @@ class PositionDMP:
         """Advance the system one period from an arbitrary state at a given phase.
 
         The phase is held constant over the step: online, it is estimated from the
-        robot's progress (DESIGN §4), not integrated. All arguments broadcast, so a
+        robot's progress (:class:`~lfdassist.dmp.PhaseEstimator`), not integrated. All arguments broadcast, so a
         batch of ``n`` movements (one per candidate goal) steps in one call.
 
         Parameters

@@ -288,7 +288,7 @@ def fit_skill(
     n_basis : int, optional
         Basis functions per dimension.
     mode : {"ijspeert", "hoffmann", "similarity", "planar"}, optional
-        Generalisation mode (DESIGN §3); ``planar`` is the default, chosen by measurement
+        Generalisation mode; ``planar`` is the default, chosen by measurement
         (see ``docs/dmp.md``).
     gains : DMPGains, optional
     name : str, optional

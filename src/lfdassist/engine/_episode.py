@@ -469,7 +469,7 @@ def run_compiled_episode(
 
 
 def warm_up() -> None:
-    """Load the compiled loop (compiling it the first time, some 30 s, then cached on disk).
+    """Load the compiled loop (compiling it the first time, then cached on disk).
 
     A tenth of a second of a trial with direct control; a study calls it before it forks
     its workers, so that they find the loop ready.

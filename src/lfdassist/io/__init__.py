@@ -1,4 +1,4 @@
-"""Files: trajectory tables (CSV/Parquet), goal lists (JSON) and atomic writes (DESIGN §11).
+"""Files: trajectory tables (CSV/Parquet), goal lists (JSON) and atomic writes.
 
 Every problem with a file raises :class:`~lfdassist.errors.DataFileError` with one line
 that names the file, the row or key, and what was expected.

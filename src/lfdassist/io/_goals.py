@@ -1,4 +1,4 @@
-"""Candidate goals in JSON (DESIGN §11).
+"""Candidate goals in JSON.
 
 The file holds one object::
 

@@ -1,6 +1,6 @@
 """Trajectory tables (demonstrations, logs) in CSV or Parquet, chosen by file extension.
 
-Columns (DESIGN §11), one row per sample:
+Columns, one row per sample:
 
 - ``t``: time, s, strictly increasing;
 - ``x, y`` and optionally ``z``: position, m, base frame (2-D tables have no ``z``);

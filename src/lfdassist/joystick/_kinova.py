@@ -1,4 +1,4 @@
-"""The Kinova 3-axis joystick with mode switching (DESIGN §7, paper §II.C).
+"""The Kinova 3-axis joystick with mode switching (paper §II.C).
 
 The handle has three axes, each in ``[-1, 1]``: left-right (positive = right), front-back
 (positive = pushed forward) and twist (positive = counter-clockwise seen from above). A

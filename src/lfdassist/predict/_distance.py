@@ -3,7 +3,7 @@
 A simple reference predictor with no memory and no use of the user's command:
 
 ``b(g) = softmax_g(-d_g / temperature)``, with ``d_g`` the smallest pose distance
-``sqrt(|dp|^2 + (rho * angle)^2)`` (DESIGN §2) from the robot's pose to the goal's target
+``sqrt(|dp|^2 + (rho * angle)^2)`` (``rho`` in m/rad) from the robot's pose to the goal's target
 poses; the rotation term counts when both poses have an orientation. The closest goal
 always has the top belief; two goals ``temperature * ln(k)`` m apart in distance have
 beliefs in the ratio ``k``.

@@ -5,10 +5,11 @@ belief), ``HindsightModel.evaluate``, ``clip_top_belief`` and ``LogBelief`` (the
 belief). Each kernel does the same arithmetic, per scalar and in the same order where
 NumPy's order is defined, and ``tests/test_fast_paths.py`` holds them together to 1e-9 on
 random inputs. A control step with a handful of goals is a few hundred floating-point
-operations; in NumPy it is some fifty calls of about a microsecond each, here one call.
+operations; in NumPy it is some fifty small calls, each costing more than its arithmetic,
+here one call.
 
-The module is imported on first use, not with the package (numba takes about 0.15 s to
-import), and the kernels are cached on disk after their first compilation
+The module is imported on first use, not with the package, so that ``import lfdassist``
+does not import numba; the kernels are cached on disk after their first compilation
 (:mod:`lfdassist._compile`). Quaternion helpers are :mod:`lfdassist.spatial.kernels`.
 """
 

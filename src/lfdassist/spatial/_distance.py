@@ -1,4 +1,4 @@
-"""The pose distance that mixes position and rotation (DESIGN §2)."""
+"""The pose distance that mixes position and rotation, ``sqrt(|dp|^2 + (rho * angle)^2)``."""
 
 from __future__ import annotations
 

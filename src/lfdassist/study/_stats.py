@@ -1,6 +1,6 @@
 """The paper's statistics: Friedman test across methods, Conover post-hoc comparisons.
 
-Blocks are users by default (DESIGN §10: each user's mean over their trials of a method).
+Blocks are users by default, as in the paper (each user's mean over their trials of a method).
 With 6 users and 3 methods the smallest p-value a Friedman test can reach is about
 0.0025, so the paper's "p < 0.001" must have come from more blocks; ``blocks="trial"``
 pairs each user's k-th trial of every method into a block (6 users x 5 trials = 30

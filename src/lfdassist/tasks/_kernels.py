@@ -20,8 +20,8 @@ compute is described in ``docs/sim.md``:
   (:func:`placed_on` for the return); :func:`lost`.
 
 The kernels allocate nothing (``lfdassist._compile.kernel``); with ``NUMBA_DISABLE_JIT=1``
-they run as plain Python. The module is imported on first use, not with the package
-(numba takes some 0.15 s to import).
+they run as plain Python. The module is imported on first use, not with the package,
+so that ``import lfdassist`` does not import numba.
 """
 
 from __future__ import annotations

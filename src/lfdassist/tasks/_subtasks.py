@@ -1,4 +1,4 @@
-"""The three subtasks in sequence and their candidate goals (DESIGN §8).
+"""The three subtasks in sequence and their candidate goals.
 
 1. ``reach``: reach and grasp the bottle. Candidates: ``bottle``, ``cup``, ``bowl``.
 2. ``pour``: pour into the bowl. Candidates: ``cup``, ``bowl``.

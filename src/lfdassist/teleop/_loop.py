@@ -14,7 +14,7 @@ zero. A reading is as fresh as the poll that returned it, unless the device has 
 devices fed from elsewhere, e.g. a thread or a network link), which is used instead.
 
 Recording: every step is appended to :attr:`TeleopLoop.log`; :meth:`TeleopLoop.save`
-writes one demonstration table (DESIGN §11) per subtask, with the ``target_*`` columns of
+writes one demonstration table (the columns of :mod:`lfdassist.io`) per subtask, with the ``target_*`` columns of
 that subtask's intended object's goal frame, so ``lfdassist learn`` accepts each.
 """
 

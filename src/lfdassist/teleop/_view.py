@@ -234,7 +234,7 @@ class MujocoViewer:
     Every sync it shows :func:`overlay_text` in the top-left corner and the belief
     spheres of :func:`add_belief_markers` in the scene. The text is handed to the viewer
     by a helper thread: :meth:`mujoco.viewer.Handle.set_texts` waits for the viewer to
-    draw a frame, which would hold up the 100 Hz loop (by ~0.1 s per call with software
+    draw a frame, which would hold up the 100 Hz loop (by a whole frame with software
     OpenGL).
 
     Parameters
