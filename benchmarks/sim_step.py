@@ -28,6 +28,7 @@ import numpy as np
 from lfdassist.sim import (
     DT,
     JOINT_LOWER,
+    JOINT_NAMES,
     JOINT_UPPER,
     KinematicWorld,
     MujocoWorld,
@@ -36,7 +37,6 @@ from lfdassist.sim import (
     dh_forward,
     pose_velocity,
 )
-from lfdassist.sim._mico import JOINT_NAMES
 
 REPEATS = 3
 

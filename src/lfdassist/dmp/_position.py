@@ -333,8 +333,9 @@ class PositionDMP:
         """Advance the system one period from an arbitrary state at a given phase.
 
         The phase is held constant over the step: online, it is estimated from the
-        robot's progress (:class:`~lfdassist.dmp.PhaseEstimator`), not integrated. All arguments broadcast, so a
-        batch of ``n`` movements (one per candidate goal) steps in one call.
+        robot's progress (:class:`~lfdassist.dmp.PhaseEstimator`), not integrated. All
+        arguments broadcast, so a batch of ``n`` movements (one per candidate goal) steps
+        in one call.
 
         Parameters
         ----------

@@ -34,7 +34,14 @@ from lfdassist.sim._kinematic import (
     toppling_angle,
 )
 from lfdassist.sim._kinematics import dh_forward, dh_jacobian, dh_transforms
-from lfdassist.sim._mico import D1, HOME_JOINTS, JOINT_LOWER, JOINT_SPEED_LIMITS, JOINT_UPPER
+from lfdassist.sim._mico import (
+    D1,
+    HOME_JOINTS,
+    JOINT_LOWER,
+    JOINT_NAMES,
+    JOINT_SPEED_LIMITS,
+    JOINT_UPPER,
+)
 from lfdassist.sim._mujoco import MujocoWorld
 from lfdassist.sim._render import SceneRenderer, gl_backend
 from lfdassist.sim._scripted import ScriptedOperator
@@ -46,6 +53,7 @@ __all__ = [
     "DT",
     "HOME_JOINTS",
     "JOINT_LOWER",
+    "JOINT_NAMES",
     "JOINT_SPEED_LIMITS",
     "JOINT_UPPER",
     "PAD_CLEARANCE",

@@ -2,9 +2,9 @@
 
 The demonstrator teleoperates the whole task with direct control (as the paper's
 researcher did) on the default layout and on randomised ones, from varied start poses.
-Each subtask becomes one demonstration table (the columns of :mod:`lfdassist.io`) carrying the pose of the object
-it went to (``target_*`` columns), so that ``lfdassist learn`` stores its goal relative to
-that object.
+Each subtask becomes one demonstration table (the columns of :mod:`lfdassist.io`)
+carrying the pose of the object it went to (``target_*`` columns), so that
+``lfdassist learn`` stores its goal relative to that object.
 """
 
 from __future__ import annotations

@@ -1,6 +1,7 @@
 """Per-trial measures of the study, computed from a trial's step log.
 
-A step log has one row per 100 Hz control step with the columns of a trajectory table (:mod:`lfdassist.io`) and more:
+A step log has one row per 100 Hz control step with the columns of a trajectory table
+(:mod:`lfdassist.io`) and more:
 
 - ``t`` (s), ``x, y, z`` (m), ``qx, qy, qz, qw``: the end-effector pose;
 - ``vx, vy, vz, wx, wy, wz``: the user's twist (m/s, rad/s) = command scale x command;

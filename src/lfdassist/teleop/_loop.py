@@ -14,8 +14,9 @@ zero. A reading is as fresh as the poll that returned it, unless the device has 
 devices fed from elsewhere, e.g. a thread or a network link), which is used instead.
 
 Recording: every step is appended to :attr:`TeleopLoop.log`; :meth:`TeleopLoop.save`
-writes one demonstration table (the columns of :mod:`lfdassist.io`) per subtask, with the ``target_*`` columns of
-that subtask's intended object's goal frame, so ``lfdassist learn`` accepts each.
+writes one demonstration table (the columns of :mod:`lfdassist.io`) per subtask, with
+the ``target_*`` columns of that subtask's intended object's goal frame, so
+``lfdassist learn`` accepts each.
 """
 
 from __future__ import annotations
