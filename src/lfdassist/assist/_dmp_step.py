@@ -1,9 +1,10 @@
 """The DMP controller's control step as compiled kernels: the one implementation.
 
 :class:`lfdassist.assist.DMPController` holds the arrays below and calls these kernels;
-the compiled study loop calls the same kernels on its own copies of them. Python keeps
-what happens a few times per movement: the reset and the restart after a pause (the
-forcing maps of each goal's DMP, ``PoseDMP.forcing_maps``).
+the compiled study loop calls the same kernels on the controller's own arrays
+(:meth:`~lfdassist.assist.DMPController.kernel_arrays`). Python keeps what happens a few
+times per movement: the reset and the restart after a pause (the forcing maps of each
+goal's DMP, ``PoseDMP.forcing_maps``).
 
 Per control step, with the user's command ``u`` (command space, shape (m,)):
 

@@ -110,7 +110,7 @@ class KinematicWorld(TaskWorld):
     (:attr:`state`), its constants a :data:`~lfdassist.sim.kernels.KINEMATIC_PARAMS`
     record (:attr:`params`); :meth:`step` runs
     :func:`lfdassist.sim.kernels.kinematic_step` on them with the gripper's and the
-    task's records (:attr:`gripper`, :attr:`episode`).
+    task's records (:attr:`gripper`, :attr:`task`).
 
     Parameters
     ----------
