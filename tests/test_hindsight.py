@@ -1,4 +1,4 @@
-"""Hindsight-optimization predictor and controller (Javdani et al.), DESIGN §6."""
+"""Hindsight-optimization predictor and controller (Javdani et al.)."""
 
 from __future__ import annotations
 

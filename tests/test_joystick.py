@@ -1,4 +1,4 @@
-"""The Kinova joystick: mode cycling and axis mapping (DESIGN §7)."""
+"""The Kinova joystick: mode cycling and axis mapping."""
 
 from __future__ import annotations
 

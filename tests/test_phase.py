@@ -1,4 +1,4 @@
-"""Real-time phase estimation (DESIGN §4)."""
+"""Real-time phase estimation (the self-consistent reading of the paper's eq. 4)."""
 
 from __future__ import annotations
 
