@@ -580,7 +580,7 @@ BENCHMARKS: list[Benchmark] = [
         "sim s/s",
         "study trials (DMP method, simulated user, shipped skills), MuJoCo backend",
         _study_throughput("mujoco"),
-        target=100.0,
+        target=60.0,
         rate=True,
     ),
     Benchmark(

@@ -135,10 +135,18 @@ def test_validate_command_fast_path_copies_and_still_checks() -> None:
         validate_command(twist, 1.5)
 
 
+def _dls(ik: DifferentialIK, jac: np.ndarray, twist: np.ndarray) -> np.ndarray:
+    """Damped least squares ``V diag(s / (s^2 + lambda^2)) U^T twist`` with NumPy's SVD."""
+    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    ratio = min(float(s[-1]) / ik.singular_threshold, 1.0)
+    damping2 = (1.0 - ratio * ratio) * ik.max_damping**2
+    return vt.T @ (s / (s * s + damping2 + 1e-12) * (u.T @ twist))
+
+
 def _reference_ik(
     ik: DifferentialIK, jac: np.ndarray, twist: np.ndarray, q: np.ndarray
 ) -> np.ndarray:
-    """The masked loop of DifferentialIK.joint_velocities, written with arrays."""
+    """DifferentialIK.joint_velocities as array formulas (the masked loop)."""
     n = jac.shape[1]
     free = np.ones(n, dtype=bool)
     qd = np.zeros(n)
@@ -147,7 +155,7 @@ def _reference_ik(
         qd = np.zeros(n)
         if not free.any():
             break
-        qd[free] = ik._solve(jac[:, free], twist)
+        qd[free] = _dls(ik, jac[:, free], twist)
         ahead = q + qd * 0.01
         blocked = free & (((ahead > hi) & (qd > 0)) | ((ahead < lo) & (qd < 0)))
         if not blocked.any():
@@ -159,16 +167,23 @@ def _reference_ik(
     return qd / peak if peak > 1.0 else qd
 
 
-def test_inverse_kinematics_matches_the_masked_loop() -> None:
+def test_inverse_kinematics_kernel_matches_the_array_formulas() -> None:
+    """The compiled IK against the masked loop in NumPy, to rounding (the SVDs differ)."""
     rng = np.random.default_rng(4)
     ik = DifferentialIK()
+    frozen = 0
     for i in range(300):
         jac = rng.normal(size=(6, 6)) * (0.01 if i % 3 == 0 else 1.0)
         if i % 5 == 0:
             jac[:, 2] = jac[:, 1]  # singular
         twist = rng.normal(size=6) * rng.choice([0.01, 0.3, 3.0])
         q = rng.uniform(-1.0, 6.5, size=6)  # often beyond the limits of joints 2 and 3
-        _same(ik.joint_velocities(jac, twist, q, 0.01), _reference_ik(ik, jac, twist, q))
+        got, want = ik.joint_velocities(jac, twist, q, 0.01), _reference_ik(ik, jac, twist, q)
+        scale = max(1.0, float(np.max(np.abs(want))))
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * scale)
+        frozen += int(np.sum((want == 0.0) & (np.abs(twist).sum() > 0)))
+        assert np.all(np.abs(got) <= ik.speed_limits * (1 + 1e-12))
+    assert frozen > 0  # the limits froze joints in some cases
 
 
 @pytest.mark.parametrize("backend", [KinematicWorld, MujocoWorld])

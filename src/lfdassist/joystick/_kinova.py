@@ -16,6 +16,7 @@ ADA teleoperation code.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 from functools import cache
 from types import ModuleType
@@ -119,13 +120,31 @@ class KinovaJoystick:
         InvalidInputError
             If the axes are not three finite numbers in ``[-1, 1]``.
         """
-        a = finite_array(axes, "joystick axes", (3,))
-        if np.any(np.abs(a) > _MAX_AXIS):
-            raise InvalidInputError(f"joystick axes: each must lie in [-1, 1], got {a.tolist()}")
+        a = _checked_axes(axes)
         command = np.zeros(6)
-        _kernels().read_joystick(self._state, np.ascontiguousarray(a), bool(button), command)
+        _kernels().read_joystick(self._state, a, bool(button), command)
         s = self._state[0]
         return JoystickOutput(command, float(s["gripper"]), self.mode, bool(s["switched"]))
+
+
+def _checked_axes(axes: npt.ArrayLike) -> np.ndarray:
+    """``axes`` as a contiguous float array, shape (3,), each finite and in ``[-1, 1]``.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming what is wrong.
+    """
+    if type(axes) is np.ndarray and axes.shape == (3,) and axes.dtype == np.float64:
+        # The common case without NumPy calls: a NaN can hide from max(), not from the
+        # sum of three numbers each at most 1 in magnitude.
+        values = axes.tolist()
+        if max(map(abs, values)) <= _MAX_AXIS and math.isfinite(sum(values)):
+            return np.ascontiguousarray(axes)
+    a = finite_array(axes, "joystick axes", (3,))
+    if np.any(np.abs(a) > _MAX_AXIS):
+        raise InvalidInputError(f"joystick axes: each must lie in [-1, 1], got {a.tolist()}")
+    return np.ascontiguousarray(a)
 
 
 _MODES = tuple(JoystickMode)
