@@ -283,7 +283,7 @@ from lfdassist.tasks import paper_layout
 from lfdassist.users import SimulatedUser, population
 skills = load_skills(None)
 layout = paper_layout()
-world = make_world("kinematic", layout)
+world = make_world(sys.argv[3], layout)
 world.reset(layout)
 user = SimulatedUser(population("demo-like", 2, seed=0)[1], seed=7)
 episode = run_compiled_episode(
@@ -295,8 +295,12 @@ np.save(sys.argv[2], numbers)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["dmp", "hindsight"])
-def test_the_loop_runs_as_python_with_the_jit_disabled(method: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("method", "backend"), [("dmp", "kinematic"), ("hindsight", "kinematic"), ("dmp", "mujoco")]
+)
+def test_the_loop_runs_as_python_with_the_jit_disabled(
+    method: str, backend: str, tmp_path: Path
+) -> None:
     """``NUMBA_DISABLE_JIT=1`` runs the compiled loop and every kernel it calls as Python."""
     import os
     import subprocess
@@ -307,7 +311,7 @@ def test_the_loop_runs_as_python_with_the_jit_disabled(method: str, tmp_path: Pa
         out = tmp_path / f"{disabled}.npy"
         env = dict(os.environ, NUMBA_DISABLE_JIT=disabled)
         done = subprocess.run(
-            [sys.executable, "-c", _PYTHON, method, str(out)],
+            [sys.executable, "-c", _PYTHON, method, str(out), backend],
             env=env,
             capture_output=True,
             text=True,
@@ -331,3 +335,29 @@ def test_mujoco_trials_run_compiled_the_same(method: str) -> None:
     pd.testing.assert_frame_equal(fast.log, python.log, check_exact=True)
     assert len(fast.log) >= 1199
     assert fast.metrics.keys() == python.metrics.keys()
+
+
+def test_a_failing_mujoco_step_stops_the_trial_with_its_error(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The loop calls the MuJoCo step back; an exception there ends the run with it."""
+    from lfdassist.sim import MujocoWorld
+
+    steps = []
+
+    def advance(self: MujocoWorld, twist: np.ndarray, gripper: float) -> None:
+        steps.append(twist.copy())
+        if len(steps) == 50:
+            raise RuntimeError("the arm is unplugged")
+
+    monkeypatch.setattr(MujocoWorld, "advance", advance)
+    layout = paper_layout()
+    world = make_world("mujoco", layout)
+    world.reset(layout)
+    user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0)
+    skills = load_skills(None)
+    with pytest.raises(RuntimeError, match="unplugged"):
+        run_compiled_episode(
+            world, layout, user, lambda s: make_controller("dmp", skills[s]), 5.0, SCALE
+        )
+    assert len(steps) == 50

@@ -239,12 +239,13 @@ def _values(a: npt.ArrayLike) -> list[object]:
     return list(a)  # type: ignore[arg-type]
 
 
-def _norm(a: npt.ArrayLike) -> float:
-    """``float(numpy.linalg.norm(a))``; for a float64 vector without its overhead."""
-    if type(a) is np.ndarray and a.ndim == 1 and a.dtype is FLOAT64:
-        # What numpy.linalg.norm computes for a vector: the root of its dot product.
-        return math.sqrt(a.dot(a))
-    return float(np.linalg.norm(a))
+def _deflection(axes: npt.ArrayLike) -> float:
+    """The joystick's deflection in ``[0, 1]``: the norm of its three axes, at most 1.
+
+    The sum of squares in axis order, as the compiled loop's log computes it.
+    """
+    x, y, z = np.asarray(axes, dtype=float).tolist()
+    return min(1.0, math.sqrt(x * x + y * y + z * z))
 
 
 def _record(obs, finger, action, command, gripper_cmd, mode, switched, out, scale) -> list[object]:  # type: ignore[no-untyped-def]
@@ -258,7 +259,7 @@ def _record(obs, finger, action, command, gripper_cmd, mode, switched, out, scal
     else:
         twist = _values(scale.to_twist(command))
     values: list[object] = [obs.t, *_values(pose.position), *_values(pose.quaternion), *twist]
-    values += [finger, gripper_cmd, min(1.0, _norm(action.axes))]
+    values += [finger, gripper_cmd, _deflection(action.axes)]
     values += [*command_values, *_values(out.assistive), *_values(out.executed)]
     values += [out.alpha, out.goal_name]
     belief = dict.fromkeys(GOAL_NAMES, np.nan)

@@ -3,8 +3,8 @@
 :func:`run_compiled_episode` takes what :func:`lfdassist.episode.run_episode` takes, for
 the combination the compiled loop (``engine._kernels``) implements: a freshly reset
 :class:`~lfdassist.sim.KinematicWorld` (stepped by its kernel inside the loop) or
-:class:`~lfdassist.sim.MujocoWorld` (stepped here, by ``MujocoWorld.advance``, between
-two calls of the loop), a fresh :class:`~lfdassist.users.SimulatedUser`, and controllers
+:class:`~lfdassist.sim.MujocoWorld` (stepped by ``MujocoWorld.advance``, which the loop
+calls back through a ctypes function pointer), a fresh :class:`~lfdassist.users.SimulatedUser`, and controllers
 that :func:`compiled_kind` accepts (the DMP controller with a position and quaternion
 skill and a linear or sigmoid arbitration, the hindsight controller, direct control
 without a predictor). What happens a few times per trial stays here, in the Python
@@ -14,6 +14,7 @@ the DMP controller's movements after a pause.
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import threading
 from collections.abc import Callable, Mapping, Sequence
@@ -192,7 +193,7 @@ class _Loop:
         self.candidates: dict[int, tuple[str, ...]] = {}
         self.starts: list[float] = []
         external = isinstance(world, MujocoWorld)
-        # The MuJoCo world steps in Python (EV_WORLD); kinematic constants stand in.
+        # The MuJoCo world steps in Python (a callback); kinematic constants stand in.
         params = (
             world.params if isinstance(world, KinematicWorld) else kinematic_params(world.layout)
         )
@@ -206,8 +207,14 @@ class _Loop:
         self.c = np.zeros(1, k.LOOP_CONSTANTS)
         self.c[0] = (
             DT, max_time, replan_after, gripper_opening(0.0), scale.linear, scale.angular,
-            k.KIND_DIRECT, False, False, 0.0, external,
+            k.KIND_DIRECT, False, False, 0.0, external, 0,
         )  # fmt: skip
+        self._failure: BaseException | None = None
+        if external:
+            # The loop calls the MuJoCo step back through this C function.
+            self._callback = ctypes.CFUNCTYPE(None)(self._world_callback)
+            address = ctypes.cast(self._callback, ctypes.c_void_p).value
+            self.c[0]["world_step"] = address
         self.joystick = np.zeros(1, JOYSTICK_STATE)  # translation mode, button up
         self.LF, self.LI = _log_buffers(int(max_time / DT) + 16)
         self._controller_arrays(1)
@@ -303,9 +310,7 @@ class _Loop:
                 self.loop, self.c, self.WT, self.UA, self.user.rng, self.joystick, self.D,
                 self.P, self.SC, self.H, self.HB, self.X, self.LF, self.LI,
             )  # fmt: skip
-            if event == k.EV_WORLD:
-                self._world_step(self.X[4], float(self.loop[0]["command"]))
-            elif event == k.EV_END:
+            if event == k.EV_END:
                 return
             elif event == k.EV_SUBTASK:
                 self.start_subtask()
@@ -315,7 +320,17 @@ class _Loop:
                 self.restart()
             else:
                 error = int(self.loop[0]["error"])
+                if error == k.ERR_WORLD and self._failure is not None:
+                    raise self._failure
                 raise InvalidInputError(_ERRORS.get(error, "compiled episode failed"))
+
+    def _world_callback(self) -> None:
+        """The MuJoCo step the loop calls back; a failure is kept and raised by :meth:`run`."""
+        try:
+            self._world_step(self.X[4], float(self.loop[0]["command"]))
+        except BaseException as exc:  # raised again in run(), outside the compiled loop
+            self._failure = exc
+            self.loop[0]["error"] = k.ERR_WORLD
 
     def _world_step(self, twist: np.ndarray, command: float) -> None:
         """One step of the world: the kinematic world's kernel, or the MuJoCo world's own."""

@@ -19,11 +19,16 @@ to go on from where it stopped (``loop["stage"]``).
 
 from __future__ import annotations
 
+import ctypes
 import math
+from collections.abc import Callable
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
-from lfdassist._compile import kernel
+from lfdassist._compile import jit_disabled, kernel
 from lfdassist.assist.kernels import dmp_advance_phase, dmp_step, hindsight_act
 from lfdassist.joystick.kernels import read_joystick
 from lfdassist.predict.kernels import hindsight_update_into
@@ -53,7 +58,7 @@ LOOP_STATE = np.dtype(
 subtask the controller was reset for, since when the user has been done (``idle``,
 ``idle_since``, s), the predicted goal, the user's action code, the finger closure the
 user saw, an error code, the end effector before the last step (for the observed
-velocity), and the finger command of a world step that Python does (``EV_WORLD``)."""
+velocity), and the finger command of a world step that Python does."""
 
 LOOP_CONSTANTS = np.dtype(
     [
@@ -68,12 +73,39 @@ LOOP_CONSTANTS = np.dtype(
         ("fix_magnitude", np.bool_),
         ("blend_margin", np.float64),
         ("external", np.bool_),
+        ("world_step", np.int64),
     ]
 )
 """The control period, the time limit and the replan delay (s); the opening of the open
 hand (m); the command scale (m/s, rad/s at full deflection); the controller's kind and
-the hindsight controller's options; whether Python steps the world (``EV_WORLD``: the
-MuJoCo world) instead of the kinematic world's kernel."""
+the hindsight controller's options; whether Python steps the world (the MuJoCo world)
+instead of the kinematic world's kernel, and then the C address of the function that
+does it (a ctypes callback; it reads the twist ``X[4]`` and ``loop["command"]``, and sets
+``loop["error"]`` if the step fails)."""
+
+
+@intrinsic
+def _call_intrinsic(typingctx, address):  # type: ignore[no-untyped-def]
+    """Call the C function ``void f(void)`` at ``address`` (an int64)."""
+    del typingctx, address
+    sig = types.void(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        function = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), []).as_pointer())
+        builder.call(function, [])
+
+    return sig, codegen
+
+
+def _call_python(address: int) -> None:
+    """:func:`_call_intrinsic` without the compiler: the same call through ctypes."""
+    ctypes.CFUNCTYPE(None)(int(address))()
+
+
+# The world step of a MuJoCo trial is a Python function that the loop calls through its
+# C address (a ctypes callback): the address is an argument, so the loop stays cacheable,
+# and the loop goes on without returning to Python (and numba typing its arguments again).
+_call: Callable[[int], None] = _call_python if jit_disabled() else _call_intrinsic  # type: ignore[assignment]
 
 KIND_DIRECT = 0
 KIND_DMP = 1
@@ -84,11 +116,11 @@ EV_SUBTASK = 1
 EV_REPLAN = 2
 EV_RESTART = 3
 EV_ERROR = 4
-EV_WORLD = 5
 ERR_TWIST = 1
 ERR_SEEN = 2
 ERR_ROWS = 4
 ERR_BELIEF = 5
+ERR_WORLD = 6
 
 POUR = 1
 """The pour subtask's index (the operator does not start it again when done early)."""
@@ -262,9 +294,8 @@ def advance(
         ``EV_END`` (the trial is over), ``EV_SUBTASK`` (a subtask starts: plan it, give
         the user its plan and reset the controller), ``EV_REPLAN`` (the user has been
         done for ``replan_after``: plan again), ``EV_RESTART`` (a pause ended the
-        controller's movements: restart them from the pose now), ``EV_WORLD`` (step the
-        world with the twist ``X[4]`` and the finger command ``loop["command"]``) or
-        ``EV_ERROR`` (``loop["error"]`` says what). Call again to go on.
+        controller's movements: restart them from the pose now) or ``EV_ERROR``
+        (``loop["error"]`` says what). Call again to go on.
     """
     s, k = loop[0], c[0]
     world, gripper, task, task_params = WT[0], WT[2], WT[4], WT[5]
@@ -342,8 +373,11 @@ def advance(
             return EV_ERROR
         if k["external"]:
             s["command"] = command
+            _call(k["world_step"])
+            if s["error"]:
+                return EV_ERROR
             s["stage"] = 0
-            return EV_WORLD
+            continue
         if world_step(loop, WT, twist, command) != STEP_OK:
             s["error"] = ERR_TWIST
             return EV_ERROR
