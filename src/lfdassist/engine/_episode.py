@@ -4,12 +4,13 @@
 the combination the compiled loop (``engine._kernels``) implements: a freshly reset
 :class:`~lfdassist.sim.KinematicWorld` (stepped by its kernel inside the loop) or
 :class:`~lfdassist.sim.MujocoWorld` (stepped by ``MujocoWorld.advance``, which the loop
-calls back through a ctypes function pointer), a fresh :class:`~lfdassist.users.SimulatedUser`, and controllers
-that :func:`compiled_kind` accepts (the DMP controller with a position and quaternion
-skill and a linear or sigmoid arbitration, the hindsight controller, direct control
-without a predictor). What happens a few times per trial stays here, in the Python
-objects it belongs to: the plan of each subtask, the controller's reset, the restart of
-the DMP controller's movements after a pause.
+calls back through a ctypes function pointer), a fresh
+:class:`~lfdassist.users.SimulatedUser`, and controllers that :func:`compiled_kind`
+accepts (the DMP controller with a position and quaternion skill and a linear or
+sigmoid arbitration, the hindsight controller, direct control without a predictor).
+What happens a few times per trial stays here, in the Python objects it belongs to: the
+plan of each subtask, the controller's reset, the restart of the DMP controller's
+movements after a pause.
 """
 
 from __future__ import annotations
