@@ -14,6 +14,13 @@ def _tree(root: Path) -> None:
     (root / "plain.py").write_text("def h():\n    return 1\n")
 
 
+def test_a_kernel_compiled_by_a_call_counts_too(tmp_path: Path) -> None:
+    _tree(tmp_path)
+    before = source_digest(tmp_path)
+    (tmp_path / "lazy.py").write_text("def f():\n    return kernel(g)\n")
+    assert source_digest(tmp_path) != before
+
+
 def test_a_change_to_a_called_kernel_changes_the_cache_key(tmp_path: Path) -> None:
     _tree(tmp_path)
     before = source_digest(tmp_path)
@@ -25,7 +32,8 @@ def test_a_change_to_a_called_kernel_changes_the_cache_key(tmp_path: Path) -> No
 def test_modules_without_kernels_do_not_change_the_cache_key(tmp_path: Path) -> None:
     _tree(tmp_path)
     before = source_digest(tmp_path)
-    (tmp_path / "plain.py").write_text("def h():\n    return 2\n")
+    # Names that merely contain the words (a caller of the compiled loop) are not kernels.
+    (tmp_path / "plain.py").write_text("def h():\n    return run_compiled_episode(_kernel())\n")
     (tmp_path / "notes.txt").write_text("anything")
     assert source_digest(tmp_path) == before
 

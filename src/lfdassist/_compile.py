@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
@@ -25,7 +26,8 @@ __all__ = ["cache_directory", "compiled", "jit_disabled", "kernel", "source_dige
 _F = TypeVar("_F", bound=Callable[..., Any])
 
 _PACKAGE = Path(__file__).resolve().parent
-_MARKERS = (b"@kernel", b"kernel(", b"@compiled", b"compiled(")
+_DEFINES_KERNELS = re.compile(rb"^\s*@(kernel|compiled|intrinsic)\b|\b(kernel|compiled)\(", re.M)
+"""A module that defines a kernel: a decorator, or ``kernel(function)`` called."""
 
 
 @cache
@@ -47,7 +49,7 @@ def source_digest(package: Path) -> str:
     digest = hashlib.sha256()
     for path in sorted(package.rglob("*.py")):
         text = path.read_bytes()
-        if any(marker in text for marker in _MARKERS):
+        if _DEFINES_KERNELS.search(text):
             digest.update(path.relative_to(package).as_posix().encode())
             digest.update(text)
     return digest.hexdigest()[:16]
