@@ -111,8 +111,7 @@ class KinematicWorld(TaskWorld):
 
     def _reset_backend(self) -> None:
         self.params = kinematic_params(self._layout)
-        s = self.state[0]
-        s["t"] = 0.0
+        s = self.state[0]  # the time is reset by TaskWorld.reset
         s["ee"] = self._home
         s["bottle"] = self._layout.bottle.pose.as_array()
         s["held"] = 0.0
