@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
+import signal
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -21,7 +24,12 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.io import write_table
 from lfdassist.study._protocol import TrialSpec
 
-__all__ = ["TrialResult", "completed_keys", "run_trials"]
+__all__ = [
+    "TrialResult",
+    "completed_keys",
+    "remove_partial_writes",
+    "run_trials",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,9 +55,46 @@ def _paths(out: Path, spec: TrialSpec) -> tuple[Path, Path]:
 
 
 def completed_keys(out: Path) -> set[str]:
-    """Keys of the trials whose result file exists in ``out`` (finished trials)."""
+    """Keys of the trials whose result file exists in ``out`` (finished trials).
+
+    A hidden file (the temporary file of an atomic write, ``.<name>.<token>.tmp.parquet``)
+    is never a finished trial.
+    """
     folder = out / "trials"
-    return {p.stem for p in folder.glob("*.parquet")} if folder.is_dir() else set()
+    if not folder.is_dir():
+        return set()
+    return {p.stem for p in folder.glob("*.parquet") if not p.name.startswith(".")}
+
+
+def remove_partial_writes(out: Path) -> list[Path]:
+    """Delete the temporary files of writes that a killed run left in ``out``; them.
+
+    Only the hidden temporary files of atomic writes in ``trials/`` and ``logs/``
+    (``.<name>.<token>.tmp.parquet``); a finished trial's files are never touched.
+    """
+    removed = []
+    for sub in ("trials", "logs"):
+        for path in sorted((out / sub).glob(".*.tmp.parquet")):
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed
+
+
+def _die_with_parent() -> None:
+    """A worker's first act: ask the kernel to kill it when the study's process ends.
+
+    Without it a SIGKILL of the study leaves its workers running and writing trials
+    (Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)``; elsewhere nothing).
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() == 1:  # the parent ended before the call
+        os._exit(1)
+
+
+_PR_SET_PDEATHSIG = 1
 
 
 def _save(out: Path, result: TrialResult) -> None:
@@ -128,7 +173,7 @@ def run_trials(
                 ran.append(spec.key)
                 bar.advance(task)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            with ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent) as pool:
                 # Each worker writes its own trials: only the keys come back, not the
                 # logs (a trial's log is megabytes; this process would write them all).
                 futures = [pool.submit(_run_and_save, run_one, folder, spec) for spec in todo]

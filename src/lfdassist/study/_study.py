@@ -28,9 +28,10 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.io import read_table, write_table, write_text_atomic
 from lfdassist.sim import BACKENDS
 from lfdassist.study._figures import belief_plot
+from lfdassist.study._lock import study_lock
 from lfdassist.study._protocol import TrialSpec, trial_plan
 from lfdassist.study._report import summary_table, write_report
-from lfdassist.study._runner import completed_keys, run_trials
+from lfdassist.study._runner import completed_keys, remove_partial_writes, run_trials
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
 from lfdassist.users import POPULATIONS
@@ -123,9 +124,12 @@ def _settings(config: StudyConfig) -> dict[str, object]:
 
 
 def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> None:
-    """Check ``out`` against the settings; clear an earlier study when asked to."""
-    if resume and overwrite:
-        raise InvalidInputError("--resume and --overwrite: choose one")
+    """Check ``out`` against the settings; clear an earlier study when asked to.
+
+    Called while this process holds the folder (:func:`study_lock`): the temporary files
+    of a write that a killed run left are removed here.
+    """
+    remove_partial_writes(out)
     settings = _settings(config)
     saved_path = out / "study.json"
     if overwrite:
@@ -146,7 +150,12 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
             f"{out}: holds {len(finished)} finished trials of an earlier study; "
             "use --resume to continue it, --overwrite to replace it, or another --out"
         )
-    elif saved_path.exists() and finished:
+    elif not saved_path.exists() and finished:
+        raise InvalidInputError(
+            f"{out}: --resume refused, the folder holds {len(finished)} finished trials but "
+            "no study.json, so their settings are unknown; choose another --out"
+        )
+    elif finished:
         saved = json.loads(saved_path.read_text(encoding="utf-8"))
         if saved != json.loads(json.dumps(settings)):
             changed = sorted(k for k in settings if saved.get(k) != settings[k])
@@ -228,7 +237,28 @@ def run_study(
     if workers < 1:
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
     compiled = compiled_methods(config, engine)
+    if resume and overwrite:
+        raise InvalidInputError("--resume and --overwrite: choose one")
     folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise InvalidInputError(f"{folder}: --out is a file; expected a study folder")
+    with study_lock(folder):
+        return _run_locked(
+            config, folder, workers, resume, overwrite, progress, engine, bool(compiled)
+        )
+
+
+def _run_locked(
+    config: StudyConfig,
+    folder: Path,
+    workers: int,
+    resume: bool,
+    overwrite: bool,
+    progress: bool,
+    engine: str,
+    compiled: bool,
+) -> StudyOutcome:
+    """:func:`run_study` while this process holds the folder."""
     _prepare(folder, config, resume, overwrite)
     plan = study_plan(config)
     if compiled:

@@ -1,0 +1,147 @@
+"""Study faults: one study per folder, killed writes, unknown settings, orphaned workers."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.study import StudyConfig, run_study
+from lfdassist.study._lock import study_lock
+from lfdassist.study._runner import completed_keys
+
+CONFIG = StudyConfig(users=1, trials=1, methods=("direct",), populations=("demo-like",))
+
+
+def _study(out: Path, **kwargs: object) -> pd.DataFrame:
+    outcome = run_study(CONFIG, out, progress=False, **kwargs)  # type: ignore[arg-type]
+    return outcome.summary
+
+
+def test_temporary_files_of_a_killed_write_are_not_trials_and_go_on_resume(
+    tmp_path: Path,
+) -> None:
+    clean = _study(tmp_path / "clean")
+    out = tmp_path / "damaged"
+    _study(out)
+    keys = completed_keys(out)
+    assert len(keys) == 1
+    key = next(iter(keys))
+    strays = []
+    for sub in ("trials", "logs"):
+        stray = out / sub / f".{key}.parquet.1a2b3c.tmp.parquet"
+        shutil.copy(out / sub / f"{key}.parquet", stray)
+        strays.append(stray)
+    (out / "trials" / f"{key}.parquet").unlink()  # the kill came before the trial row
+    assert completed_keys(out) == set()  # a temporary file is never a finished trial
+    outcome = run_study(CONFIG, out, resume=True, progress=False)
+    assert outcome.ran == [key]  # exactly the damaged trial ran again
+    assert not any(p.exists() for p in strays)
+    pd.testing.assert_frame_equal(outcome.summary, clean)
+
+
+def test_resume_without_the_settings_is_refused(tmp_path: Path) -> None:
+    _study(tmp_path)
+    (tmp_path / "study.json").unlink()
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    with pytest.raises(InvalidInputError, match=r"no study\.json"):
+        run_study(CONFIG, tmp_path, resume=True, progress=False)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_out_that_is_a_file_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    out.write_text("keep me")
+    with pytest.raises(InvalidInputError, match="is a file"):
+        run_study(CONFIG, out, progress=False)
+    assert out.read_text() == "keep me"
+
+
+def test_a_second_study_in_the_same_folder_is_refused_naming_the_holder(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "busy"
+    with study_lock(out), pytest.raises(InvalidInputError, match=f"process {os.getpid()}"):
+        run_study(CONFIG, out, progress=False)
+    assert not (out / "study.json").exists()  # the refused run wrote nothing
+    holder = subprocess.Popen(
+        [sys.executable, "-c", _HOLD, str(out)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        with pytest.raises(InvalidInputError, match=f"process {holder.pid}"):
+            run_study(CONFIG, out, progress=False)
+    finally:
+        holder.kill()
+        holder.wait()
+    _study(out)  # the lock went with the process that held it
+    assert completed_keys(out)
+
+
+_HOLD = """
+import sys, time
+from pathlib import Path
+from lfdassist.study._lock import study_lock
+with study_lock(Path(sys.argv[1])):
+    print("held", flush=True)
+    time.sleep(600)
+"""
+
+_LONG = """
+import sys
+from lfdassist.study import StudyConfig, run_study
+config = StudyConfig(users=2, trials=3, methods=("direct", "dmp"), populations=("demo-like",))
+run_study(config, sys.argv[1], workers=2, progress=False)
+"""
+
+
+def _children(pid: int) -> set[int]:
+    """PIDs whose parent is ``pid``, from ``/proc``."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                found.add(int(entry.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
+def test_workers_die_with_the_study_process(tmp_path: Path) -> None:
+    study = subprocess.Popen([sys.executable, "-c", _LONG, str(tmp_path / "s")])
+    try:
+        workers: set[int] = set()
+        for _ in range(600):  # until both workers run (the first trials take a while)
+            workers = _children(study.pid)
+            if len(workers) >= 2 and any((tmp_path / "s" / "logs").glob("*")):
+                break
+            time.sleep(0.1)
+        assert len(workers) >= 2
+    finally:
+        os.kill(study.pid, signal.SIGKILL)
+        study.wait()
+    for _ in range(200):  # the kernel kills them at once; allow for a slow machine
+        if not any(_alive(w) for w in workers):
+            break
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers)
