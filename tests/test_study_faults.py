@@ -145,3 +145,32 @@ def test_workers_die_with_the_study_process(tmp_path: Path) -> None:
             break
         time.sleep(0.1)
     assert not any(_alive(w) for w in workers)
+
+
+def test_damaged_finished_trials_are_set_aside_and_run_again(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = StudyConfig(users=1, trials=4, methods=("direct",), populations=("demo-like",))
+    clean = run_study(config, tmp_path / "clean", progress=False).summary
+    out = tmp_path / "damaged"
+    run_study(config, out, progress=False)
+    keys = sorted(completed_keys(out))
+    assert len(keys) == 4
+    junk, other, no_log, wrong_key = keys
+    (out / "trials" / f"{junk}.parquet").write_bytes(b"not parquet")
+    pd.DataFrame({"x": [1.0]}).to_parquet(out / "trials" / f"{other}.parquet")
+    (out / "logs" / f"{no_log}.parquet").unlink()
+    renamed = pd.read_parquet(out / "trials" / f"{wrong_key}.parquet")
+    renamed["key"] = junk
+    renamed.to_parquet(out / "trials" / f"{wrong_key}.parquet")
+    outcome = run_study(config, out, resume=True, progress=False)
+    assert sorted(outcome.ran) == keys  # exactly the four damaged trials ran again
+    said = capsys.readouterr().err
+    for key in keys:
+        assert f"trial {key}:" in said
+    assert "other columns" in said and "step log is missing" in said
+    # each damaged trial's files are kept aside (the one without a log: its row)
+    assert sorted(p.name for p in (out / "damaged" / "trials").iterdir()) == [
+        f"{k}.parquet" for k in keys
+    ]
+    pd.testing.assert_frame_equal(outcome.summary, clean)

@@ -66,6 +66,50 @@ def completed_keys(out: Path) -> set[str]:
     return {p.stem for p in folder.glob("*.parquet") if not p.name.startswith(".")}
 
 
+SPEC_COLUMNS = ("key", "population", "user", "method", "label", "trial", "order", "seed")
+"""The columns of a trial row that name the trial (its measures follow)."""
+
+
+def set_aside_damaged(out: Path, columns: set[str]) -> list[tuple[str, str]]:
+    """Move finished trials whose files are damaged to ``out/damaged``; ``(key, why)`` each.
+
+    A trial row must be one readable row with exactly ``columns`` and its own key, and its
+    step log a readable Parquet file. A trial moved aside counts as not finished, so
+    ``--resume`` runs it again.
+    """
+    import pyarrow.parquet as pq
+
+    damaged: list[tuple[str, str]] = []
+    for key in sorted(completed_keys(out)):
+        trial, log = out / "trials" / f"{key}.parquet", out / "logs" / f"{key}.parquet"
+        why = None
+        try:
+            row = pq.read_table(trial)
+        except Exception:  # any defect of the file: pyarrow raises several kinds
+            why = "its trial row is not a readable Parquet file"
+        else:
+            if set(row.column_names) != columns:
+                why = "its trial row has other columns than this study's"
+            elif row.num_rows != 1 or row.column("key").to_pylist() != [key]:
+                why = "its trial row is not one row of its own key"
+        if why is None:
+            if not log.is_file():
+                why = "its step log is missing"
+            else:
+                try:
+                    pq.read_schema(log)
+                except Exception:
+                    why = "its step log is not a readable Parquet file"
+        if why is not None:
+            aside = out / "damaged"
+            for sub, path in (("trials", trial), ("logs", log)):
+                if path.exists():
+                    (aside / sub).mkdir(parents=True, exist_ok=True)
+                    path.replace(aside / sub / path.name)
+            damaged.append((key, why))
+    return damaged
+
+
 def remove_partial_writes(out: Path) -> list[Path]:
     """Delete the temporary files of writes that a killed run left in ``out``; them.
 
@@ -102,17 +146,7 @@ def _save(out: Path, result: TrialResult) -> None:
     trial_path, log_path = _paths(out, result.spec)
     write_table(result.log, log_path)
     spec = result.spec
-    row = {
-        "key": spec.key,
-        "population": spec.population,
-        "user": spec.user,
-        "method": spec.method,
-        "label": spec.label,
-        "trial": spec.trial,
-        "order": spec.order,
-        "seed": spec.seed,
-        **result.metrics,
-    }
+    row = {name: getattr(spec, name) for name in SPEC_COLUMNS} | result.metrics
     write_table(pd.DataFrame([row]), trial_path)
 
 

@@ -16,7 +16,8 @@ import functools
 import json
 import os
 import shutil
-from dataclasses import asdict, dataclass
+import sys
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -29,16 +30,26 @@ from lfdassist.io import read_table, write_table, write_text_atomic
 from lfdassist.sim import BACKENDS
 from lfdassist.study._figures import belief_plot
 from lfdassist.study._lock import study_lock
+from lfdassist.study._metrics import TrialMetrics
 from lfdassist.study._protocol import TrialSpec, trial_plan
 from lfdassist.study._report import summary_table, write_report
-from lfdassist.study._runner import completed_keys, remove_partial_writes, run_trials
+from lfdassist.study._runner import (
+    SPEC_COLUMNS,
+    completed_keys,
+    remove_partial_writes,
+    run_trials,
+    set_aside_damaged,
+)
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
 from lfdassist.users import POPULATIONS
 
 __all__ = ["StudyOutcome", "check_config", "run_study", "study_plan"]
 
-_OUTPUTS = ("trials", "logs", "figures", "trials.parquet", "summary.csv", "stats.json")
+_OUTPUTS = (
+    *("trials", "logs", "figures", "damaged"),
+    *("trials.parquet", "summary.csv", "stats.json"),
+)
 _OUTPUTS_TEXT = ("report.md", "study.json")
 
 
@@ -130,6 +141,13 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
     of a write that a killed run left are removed here.
     """
     remove_partial_writes(out)
+    if resume:
+        expected = set(SPEC_COLUMNS) | {f.name for f in fields(TrialMetrics)}
+        for key, why in set_aside_damaged(out, expected):
+            print(
+                f"lfdassist: trial {key}: {why}; moved to {out / 'damaged'}, it runs again",
+                file=sys.stderr,
+            )
     settings = _settings(config)
     saved_path = out / "study.json"
     if overwrite:
