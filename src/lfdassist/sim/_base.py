@@ -255,22 +255,9 @@ class TaskWorld(abc.ABC):
             The end effector's pose one control period ago: ``ee_velocity`` is the
             velocity from it (zeros without it).
         """
-        return self._observation(previous)
-
-    def _observe(self, bottle: Pose | None = None) -> Observation:
-        """The observation after a step; ``bottle`` is the bottle's pose when already known.
-
-        The velocity is from the pose at the last observation (a period ago when every
-        step is observed).
-        """
-        obs = self._observation(self._last_ee, bottle)
-        self._last_ee = obs.ee_pose
-        return obs
-
-    def _observation(self, previous: Pose | None, bottle: Pose | None = None) -> Observation:
         ee = self._ee_pose()
         velocity = np.zeros(6) if previous is None else pose_velocity(previous, ee, DT)
-        objects = self._object_poses(bottle)
+        objects = self._object_poses()
         task = self._task
         subtask = task.subtask
         return Observation(
@@ -289,6 +276,12 @@ class TaskWorld(abc.ABC):
             stream=task.stream,
             lost=task.lost,
         )
+
+    def _observe(self) -> Observation:
+        """The observation after a step: the velocity from the pose at the last one."""
+        obs = self.observe(self._last_ee)
+        self._last_ee = obs.ee_pose
+        return obs
 
     def _candidates(self, subtask: Subtask, objects: dict[str, Pose]) -> tuple[Goal, ...]:
         """:func:`~lfdassist.tasks.candidate_goals`, reused while its inputs stay the same.
@@ -314,9 +307,9 @@ class TaskWorld(abc.ABC):
         self._candidates_cache = (self._layout, subtask, goals, used)
         return goals
 
-    def _object_poses(self, bottle: Pose | None = None) -> dict[str, Pose]:
+    def _object_poses(self) -> dict[str, Pose]:
         return {
-            "bottle": self._bottle_pose() if bottle is None else bottle,
+            "bottle": self._bottle_pose(),
             "cup": self._layout.cup.pose,
             "bowl": self._layout.bowl.pose,
         }

@@ -169,7 +169,7 @@ class MujocoWorld(TaskWorld):
         """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""
         v, g = validate_command(twist, gripper)
         self.advance(v, g)
-        return self._observe(pose_from_record(self.state[0]["bottle"]))
+        return self._observe()
 
     def advance(self, twist: np.ndarray, gripper: float) -> None:
         """One control period on a checked command, without an observation.
