@@ -368,10 +368,11 @@ def advance(
         for j in range(6):  # CommandScale.to_twist of the executed command
             twist[j] = executed[j] * (k["linear"] if j < 3 else k["angular"])
             square += twist[j] * twist[j]
-        if not math.isfinite(square):
-            s["error"] = ERR_TWIST
-            return EV_ERROR
         if k["external"]:
+            # MujocoWorld.advance takes a checked twist; kinematic_step checks its own.
+            if not math.isfinite(square):
+                s["error"] = ERR_TWIST
+                return EV_ERROR
             s["command"] = command
             _call(k["world_step"])
             if s["error"]:
