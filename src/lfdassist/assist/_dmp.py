@@ -32,12 +32,36 @@ from lfdassist.goals import Goal, validate_step
 from lfdassist.predict import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
 from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
 
-__all__ = ["BlendAxes", "CompareMode", "DMPAssistConfig", "DMPController", "VelocityState"]
+__all__ = [
+    "BlendAxes",
+    "CompareMode",
+    "DMPAssistConfig",
+    "DMPController",
+    "Evidence",
+    "PathAlignment",
+    "PredictorName",
+    "VelocityState",
+]
 
 CompareMode = Literal["active", "full"]
+PredictorName = Literal["cosine", "trajectory", "cost-to-go", "promp"]
+Evidence = Literal["step", "second", "deflection"]
+PathAlignment = Literal["phase", "nearest"]
 VelocityState = Literal["dmp", "robot"]
 BlendAxes = Literal["all", "active"]
 
+
+DEFAULT_RATIONALITY: dict[str, float] = {
+    "cosine": 100.0,
+    "trajectory": 1.0,
+    "cost-to-go": 20.0,
+    "promp": 1.0,
+}
+"""Each predictor's default ``rationality`` (see :class:`DMPAssistConfig`)."""
+
+REFERENCE_SAMPLES = 51
+"""Samples of each goal's rollout that the trajectory predictor compares with, over the
+progress 0..1."""
 
 _NO_ORIENTATION_DMP = QuaternionDMP(
     np.zeros((2, 3)), BasisFunctions.make(2), 1.0, np.zeros(4), np.zeros(4)
@@ -105,6 +129,43 @@ class DMPAssistConfig:
         carried velocity, as if the DMP ran alongside the robot. ``robot``: the robot's
         measured twist (the pose difference over the last control period), so that the
         DMP's acceleration steers the motion the robot actually has.
+    predictor : {"cosine", "trajectory", "cost-to-go"}, optional
+        The goal predictor (see docs/prediction.md). ``cosine`` (default): the paper's
+        eqs. 5-8, ``log b(g) -= w C_g^2`` with ``C_g`` the angle between the user's
+        command and goal ``g``'s DMP command. ``trajectory``: ``log b(g) -= w e_g^2 /
+        path_scale^2`` with ``e_g`` the pose distance from the robot to goal ``g``'s
+        DMP rollout from the movement's start, at the goal's estimated progress.
+        ``cost-to-go``: the maximum-entropy posterior with a distance cost, ``log b(g) =
+        prior(g) - rationality (d_g - d0_g)`` (Dragan and Srinivasa), the prior being the
+        belief at the movement's start.
+    evidence : {"second", "step"}, optional
+        Weight ``w`` of a step's evidence for ``cosine`` and ``trajectory``. ``second``
+        (default): ``w = rationality * dt``, so the belief after a motion does not depend
+        on the control rate. ``step``: ``w = rationality`` per control step, the paper's
+        form (with ``rationality = 1``), which sharpens 2.5 times faster at 100 Hz than
+        at 40 Hz. ``cost-to-go`` has no per-step evidence.
+    rationality : float or None, optional
+        The predictor's rationality coefficient (>= 0): 1/s for ``cosine`` and
+        ``trajectory`` with ``evidence="second"`` (per step with ``"step"``), 1/m for
+        ``cost-to-go``. Default (None) :data:`DEFAULT_RATIONALITY`: 100/s for ``cosine``,
+        which is the paper's per-step weight of 1 at the study's 100 Hz.
+    path_scale : float, optional
+        ``trajectory``: the deviation from the rollout (m) that costs ``rationality``
+        nats per second (default 0.05 m).
+    path_alignment : {"phase", "nearest"}, optional
+        ``trajectory``: the point of each goal's rollout the robot is compared with: at
+        the goal's estimated progress (``phase``, default) or the nearest point of the
+        rollout's path (``nearest``: a user slower or faster than the demonstrations is
+        not penalised for it).
+    path_resolution : float, optional
+        ``trajectory``: goals whose squared deviations differ by less than this squared
+        (m, default 1 mm) get the same evidence, so that goals whose rollouts coincide
+        over the path so far (a shared lift) keep exactly equal beliefs instead of
+        trading the top place on sub-millimetre differences.
+    via_interval : float, optional
+        ``promp``: active time between two via points (s, default 0.1): each via point
+        adds ``rationality`` times its log-likelihood under each goal's ProMP, then
+        conditions that ProMP on it.
     scale : CommandScale, optional
         Command-space scale of twists.
     """
@@ -122,9 +183,55 @@ class DMPAssistConfig:
     rho: float = DEFAULT_RHO
     handover_at_goal: bool = True
     velocity_state: VelocityState = "dmp"
+    predictor: PredictorName = "cosine"
+    evidence: Evidence = "second"
+    rationality: float | None = None
+    path_scale: float = 0.05
+    path_alignment: PathAlignment = "phase"
+    path_resolution: float = 0.001
+    via_interval: float = 0.1
     scale: CommandScale = field(default_factory=CommandScale)
 
     def __post_init__(self) -> None:
+        if self.predictor not in DEFAULT_RATIONALITY:
+            valid = ", ".join(repr(p) for p in DEFAULT_RATIONALITY)
+            raise InvalidInputError(f"predictor: expected one of {valid}, got {self.predictor!r}")
+        if self.evidence not in ("second", "step", "deflection"):
+            raise InvalidInputError(
+                f"evidence: expected 'second', 'deflection' or 'step', got {self.evidence!r}"
+            )
+        if self.rationality is not None and not (
+            isinstance(self.rationality, int | float)
+            and np.isfinite(self.rationality)
+            and self.rationality >= 0
+        ):
+            raise InvalidInputError(
+                f"rationality: expected a number >= 0, got {self.rationality!r}"
+            )
+        if not (
+            isinstance(self.path_scale, int | float)
+            and np.isfinite(self.path_scale)
+            and self.path_scale > 0
+        ):
+            raise InvalidInputError(f"path_scale: expected > 0 m, got {self.path_scale!r}")
+        if not (
+            isinstance(self.path_resolution, int | float)
+            and np.isfinite(self.path_resolution)
+            and self.path_resolution >= 0
+        ):
+            raise InvalidInputError(
+                f"path_resolution: expected >= 0 m, got {self.path_resolution!r}"
+            )
+        if self.path_alignment not in ("phase", "nearest"):
+            raise InvalidInputError(
+                f"path_alignment: expected 'phase' or 'nearest', got {self.path_alignment!r}"
+            )
+        if not (
+            isinstance(self.via_interval, int | float)
+            and np.isfinite(self.via_interval)
+            and self.via_interval > 0
+        ):
+            raise InvalidInputError(f"via_interval: expected > 0 s, got {self.via_interval!r}")
         if self.velocity_state not in ("dmp", "robot"):
             raise InvalidInputError(
                 f"velocity_state: expected 'dmp' or 'robot', got {self.velocity_state!r}"
@@ -141,6 +248,13 @@ class DMPAssistConfig:
             raise InvalidInputError(f"goal_tolerance: expected > 0 m, got {self.goal_tolerance}")
         if not (np.isfinite(self.rho) and self.rho >= 0):
             raise InvalidInputError(f"rho: expected >= 0 m/rad, got {self.rho}")
+
+    @property
+    def beta(self) -> float:
+        """The rationality in use: :attr:`rationality`, or the predictor's default."""
+        if self.rationality is not None:
+            return float(self.rationality)
+        return DEFAULT_RATIONALITY[self.predictor] if self.evidence != "step" else 1.0
 
 
 class DMPController:
@@ -162,6 +276,15 @@ class DMPController:
             raise InvalidInputError(f"pause limit: must be > 0 s, got {config.pause_limit}")
         k = _kernels()
         dmp = skill.dmp
+        if config.predictor == "promp" and skill.promp is None:
+            raise InvalidInputError(
+                f"predictor 'promp': the skill {skill.name!r} has no ProMP; learn the skill "
+                "again from its demonstrations (lfdassist learn) to fit one"
+            )
+        if skill.promp is not None and skill.promp.dim != dmp.dim:
+            raise InvalidInputError(
+                f"skill {skill.name!r}: its ProMP is {skill.promp.dim}-D, its DMP {dmp.dim}-D"
+            )
         self._size = dmp.velocity_size
         self._dim = dmp.dim
         self._needs_orientation = dmp.orientation is not None
@@ -186,7 +309,11 @@ class DMPController:
             self._predictor.belief.floor_value, LOGIT_FLOOR, config.restart_on_pause,
             config.handover_at_goal, config.velocity_state == "robot",
             config.blend_axes == "active", config.compare == "active",
-            config.blend == "direction", shared,
+            config.blend == "direction", shared, _predictor_code(config.predictor),
+            config.beta, _kernels().EVIDENCE[config.evidence], config.path_scale,
+            config.path_alignment == "nearest", config.path_resolution, config.via_interval,
+            skill.promp.width if skill.promp else 1.0,
+            skill.promp.noise if skill.promp else 1.0,
         )  # fmt: skip
         q = 4 if self._needs_orientation else 0
         self._pose = (np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
@@ -209,6 +336,28 @@ class DMPController:
         self._distances = np.zeros(n)
         self._belief = np.full(n, 1.0 / max(n, 1))
         self._costs = np.zeros(n)
+        self._prior = np.zeros(n)
+        samples = REFERENCE_SAMPLES if self.config.predictor == "trajectory" else 2
+        q = 4 if self._needs_orientation else 0
+        self._reference_p = np.zeros((n, samples, self._dim))
+        self._reference_q = np.zeros((n, samples, q))
+        promp = self.skill.promp if self.config.predictor == "promp" else None
+        d = self._dim
+        if promp is None:
+            model: tuple[np.ndarray, ...] = (
+                np.zeros((n, 1)), np.zeros((n, 1, 1)), np.zeros((n, d, d)), np.zeros(2),
+                np.zeros((d, 1)), np.zeros((1, d)), np.zeros(2), np.zeros((5, 3)),
+                np.zeros((2, 3, 3)),
+            )  # fmt: skip
+        else:
+            from lfdassist.dmp.kernels import promp_scratch
+
+            size = promp.mean.size
+            model = (
+                np.zeros((n, size)), np.zeros((n, size, size)), np.zeros((n, d, d)),
+                np.ascontiguousarray(promp.centers), *promp_scratch(promp.n_basis, d),
+            )  # fmt: skip
+        self._arrays = (self._prior, self._reference_p, self._reference_q, *model)
 
     @property
     def goals(self) -> list[Goal]:
@@ -244,7 +393,7 @@ class DMPController:
         """
         goals = (
             self._velocity, self._assistive, self._phases, self._distances,
-            self._predictor.belief.array, self._belief, self._costs,
+            self._predictor.belief.array, self._belief, self._costs, self._arrays,
         )  # fmt: skip
         return (
             self._state, self._constants, self._skill_arrays, self._movement, goals,
@@ -287,6 +436,7 @@ class DMPController:
         self._restart(pose)
         if not self.config.keep_belief_on_pause:
             self._reset_belief()
+            self._start_prior(pose)
 
     def _restart(self, pose: Pose) -> None:
         n = len(self._goals)
@@ -305,10 +455,54 @@ class DMPController:
             *(np.ascontiguousarray(m, dtype=float) for m in maps),
         )
         self._velocity[:] = 0.0
+        self._start_prior(pose)
+        if self.config.predictor == "trajectory":
+            self._roll_out(pose)
+        if self.config.predictor == "promp":
+            self._condition_on_start(pose)
         state = self._state[0]
+        state["next_via"] = self.config.via_interval
         state["elapsed"] = 0.0
         state["paused"] = 0.0
         state["has_previous"] = False
+
+    def _roll_out(self, pose: Pose) -> None:
+        """Each goal's rollout from ``pose``, sampled at even progress (trajectory predictor)."""
+        dmp = self.skill.dmp
+        samples = self._reference_p.shape[1]
+        progress = np.linspace(0.0, 1.0, samples)
+        for g, target in enumerate(self._targets):
+            roll = dmp.rollout(pose, target, dt=_ROLLOUT_DT)
+            s = roll.t / roll.t[-1]
+            for j in range(self._dim):
+                self._reference_p[g, :, j] = np.interp(progress, s, roll.position[:, j])
+            if roll.orientation is not None and self._reference_q.shape[2] == 4:
+                nearest = np.clip(np.searchsorted(s, progress), 0, s.size - 1)
+                self._reference_q[g] = roll.orientation[nearest]
+        if not np.all(np.isfinite(self._reference_p)):
+            raise InvalidInputError(
+                f"skill {self.skill.name!r}: its rollout from the current pose is not finite"
+            )
+
+    def _start_prior(self, pose: Pose) -> None:
+        """The cost-to-go predictor's prior for a movement from ``pose`` (the kernel's)."""
+        position, orientation = self._pose[0], self._pose[1]
+        position[:] = pose.position
+        if orientation.size:
+            orientation[:] = pose.quaternion
+        _kernels().start_prior(
+            self._constants, self._movement, self._pose, self._predictor.belief.array,
+            self._prior,
+        )  # fmt: skip
+
+    def _condition_on_start(self, pose: Pose) -> None:
+        """Each goal's ProMP for the movement from ``pose``, conditioned on that start."""
+        promp = self.skill.promp
+        assert promp is not None
+        mean, cov, transform = self._arrays[3], self._arrays[4], self._arrays[5]
+        for g, target in enumerate(self._targets):
+            mean[g], cov[g] = promp.conditioned(pose.position, target.position)
+            transform[g] = promp.transform(pose.position, target.position)
 
     def _reset_belief(self) -> None:
         """Uniform belief over the current goals."""
@@ -382,6 +576,16 @@ class DMPController:
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )
         return bool(d < self.config.goal_tolerance)
+
+
+_ROLLOUT_DT = 0.02
+"""Time step of the trajectory predictor's rollouts, s."""
+
+
+def _predictor_code(name: str) -> int:
+    """The step kernel's code of predictor ``name``."""
+    code: int = _kernels().PREDICTORS[name]
+    return code
 
 
 def _transfer_code(arbitration: Arbitration) -> tuple[int, float, float] | None:

@@ -15,7 +15,9 @@ Per control step, with the user's command ``u`` (command space, shape (m,)):
    robot's measured twist; on a step with input, every goal's DMP is stepped from the
    robot's pose (``dmp.kernels.step_goals_into``: the phase from the progress, one DMP
    step, ``u_a(g)`` in command space), the predicted goal's hand-over is decided, and,
-   unless handed over, the belief takes the observation (``predict.kernels.cosine_update``).
+   unless handed over, the belief takes the observation of the configured predictor
+   (``predict.kernels``: ``cosine_update``, the paper's; ``trajectory_update``,
+   ``cost_to_go_update``; or a ProMP via point, ``dmp.kernels.promp_observe``).
 3. :func:`execute`: ``alpha`` from the top belief (:func:`transfer`) and the blend of ``u``
    with the top goal's ``u_a`` (``assist._blend``), or ``u`` itself on hand-over.
 
@@ -24,16 +26,26 @@ Per control step, with the user's command ``u`` (command space, shape (m,)):
 Records (one-row structured arrays):
 
 - :data:`DMP_STATE`: ``elapsed`` and ``paused`` (s, the phase clock), ``top`` (the
-  predicted goal), ``handover``, ``has_previous`` (a pose measured at the last step);
+  predicted goal), ``handover``, ``has_previous`` (a pose measured at the last step),
+  ``next_via`` (s of active time: the ProMP predictor's next via point);
 - :data:`DMP_CONSTANTS`: the skill's ``duration`` and ``alpha_x``, ``rho``,
   ``pause_limit``, ``goal_tolerance``, the arbitration (``transfer`` code and its two
-  parameters), ``zero_cost``, the belief ``floor`` (``inf``: none), ``logit_floor``, and
-  the options as flags.
+  parameters), ``zero_cost``, the belief ``floor`` (``inf``: none), ``logit_floor``, the
+  options as flags, and the predictor: its code (:data:`PREDICTORS`), ``rationality``,
+  the ``evidence`` weight (:data:`EVIDENCE`), ``path_scale``, ``nearest`` and
+  ``path_resolution`` (trajectory),
+  ``via_interval``, ``promp_width`` and ``promp_noise`` (ProMP);
 
 Arrays: ``skill`` = ``(centers_p, widths_p, weights_p, gains_p, centers_q, widths_q,
 weights_q, gains_q)``; ``movement`` = ``(start_distance, goal_p, goal_q, matrix_p,
 offset_p, matrix_q, offset_q)`` (shapes as ``step_goals_into``); ``goals`` =
-``(velocity, assistive, phases, distances, log_belief, belief, costs)`` (n goals);
+``(velocity, assistive, phases, distances, log_belief, belief, costs, predictor)`` (n
+goals), ``predictor`` being the predictors' arrays ``(prior, reference_p, reference_q,
+promp_mean, promp_cov, promp_transform, promp_centers, *promp_scratch)`` (the cost-to-go
+prior, shape (n,); each goal's rollout samples, (n, K, d) and (n, K, 4 or 0); each goal's
+ProMP weight mean and covariance, (n, D) and (n, D, D), its transform (n, d, d), the
+basis centres and ``dmp.kernels.promp_scratch``; stand-ins of size 1 or 2 for the
+predictors not in use);
 ``pose`` = ``(position, orientation, previous_position, previous_orientation)``
 (orientation arrays empty for a position-only skill); ``scratch`` = ``(phi, phi_q, raw,
 f, within)``.
@@ -47,17 +59,30 @@ import numpy as np
 
 from lfdassist._compile import kernel
 from lfdassist.assist._blend import _compiled
-from lfdassist.dmp.kernels import phase_clock, step_goals_into
-from lfdassist.predict.kernels import cosine_update
+from lfdassist.dmp.kernels import phase_clock, promp_observe, step_goals_into
+from lfdassist.predict.kernels import (
+    cosine_update,
+    cost_to_go,
+    cost_to_go_update,
+    normalise_into,
+    trajectory_update,
+)
 from lfdassist.spatial.kernels import qconj, qlog, qmul
 
 __all__ = [
+    "COSINE",
+    "COST_TO_GO",
     "DMP_CONSTANTS",
     "DMP_STATE",
+    "EVIDENCE",
     "LINEAR",
+    "PREDICTORS",
+    "PROMP",
     "SIGMOID",
+    "TRAJECTORY",
     "advance_phase",
     "execute",
+    "start_prior",
     "step",
     "transfer",
     "update",
@@ -66,6 +91,24 @@ __all__ = [
 LINEAR = 0
 SIGMOID = 1
 
+COSINE = 0
+TRAJECTORY = 1
+COST_TO_GO = 2
+PROMP = 3
+PREDICTORS = {
+    "cosine": COSINE,
+    "trajectory": TRAJECTORY,
+    "cost-to-go": COST_TO_GO,
+    "promp": PROMP,
+}
+"""The goal predictors the step kernel runs, by name (``DMPAssistConfig.predictor``)."""
+
+PER_STEP = 0
+PER_SECOND = 1
+PER_DEFLECTION = 2
+EVIDENCE = {"step": PER_STEP, "second": PER_SECOND, "deflection": PER_DEFLECTION}
+"""The weights of a step's evidence, by name (``DMPAssistConfig.evidence``)."""
+
 DMP_STATE = np.dtype(
     [
         ("elapsed", np.float64),
@@ -73,6 +116,7 @@ DMP_STATE = np.dtype(
         ("top", np.int64),
         ("handover", np.bool_),
         ("has_previous", np.bool_),
+        ("next_via", np.float64),
     ]
 )
 
@@ -96,10 +140,39 @@ DMP_CONSTANTS = np.dtype(
         ("by_mode", np.bool_),
         ("direction", np.bool_),
         ("shared_basis", np.bool_),
+        ("predictor", np.int64),
+        ("rationality", np.float64),
+        ("evidence", np.int64),
+        ("path_scale", np.float64),
+        ("nearest", np.bool_),
+        ("path_resolution", np.float64),
+        ("via_interval", np.float64),
+        ("promp_width", np.float64),
+        ("promp_noise", np.float64),
     ]
 )
 
 _blend = _compiled()
+
+
+@kernel
+def start_prior(
+    constants: np.ndarray,
+    movement: tuple[np.ndarray, ...],
+    pose: tuple[np.ndarray, ...],
+    log_belief: np.ndarray,
+    prior: np.ndarray,
+) -> None:
+    """The cost-to-go predictor's ``prior`` at a movement's start from ``pose``.
+
+    ``prior(g) = log b(g) + rationality * V_g(start)`` (``predict.kernels.cost_to_go``).
+    """
+    c = constants[0]
+    goal_p, goal_q = movement[1], movement[2]
+    for g in range(goal_p.shape[0]):
+        prior[g] = log_belief[g] + c["rationality"] * cost_to_go(
+            pose[0], pose[1], goal_p, goal_q, g, c["rho"]
+        )
 
 
 @kernel
@@ -145,7 +218,7 @@ def update(
 ) -> None:
     """Step 2: measured velocity, every goal's DMP step, hand-over and belief."""
     s, c = state[0], constants[0]
-    velocity, assistive, phases, distances, log_belief, belief, costs = goals
+    velocity, assistive, phases, distances, log_belief, belief, costs, arrays = goals
     position, orientation, previous_p, previous_q = pose
     c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q = skill
     start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q = movement
@@ -187,10 +260,49 @@ def update(
         assistive, distances, phi, phi_q, raw, f,
     )  # fmt: skip
     s["handover"] = c["handover_at_goal"] and distances[s["top"]] < c["goal_tolerance"]
-    if not s["handover"]:
+    if s["handover"]:
+        return
+    prior, reference_p, reference_q = arrays[0], arrays[1], arrays[2]
+    rate = c["rationality"]
+    if c["evidence"] >= PER_SECOND:
+        rate = rate * dt
+    if c["evidence"] == PER_DEFLECTION:
+        deflection = 0.0
+        for j in range(u.size):
+            deflection += u[j] * u[j]
+        rate = rate * math.sqrt(deflection)
+    if c["predictor"] == TRAJECTORY:
+        s["top"] = trajectory_update(
+            position, orientation, reference_p, reference_q, phases, c["alpha_x"], c["rho"],
+            rate / (c["path_scale"] * c["path_scale"]), c["nearest"], c["path_resolution"],
+            log_belief, c["floor"], costs, belief,
+        )  # fmt: skip
+    elif c["predictor"] == PROMP:
+        if s["elapsed"] + 1e-9 < s["next_via"]:
+            return
+        s["next_via"] = s["elapsed"] + c["via_interval"]
+        mean, cov, transform, centers, a, gain, phi_v, vectors, mats = arrays[3:]
+        offset = raw[:d]
+        for g in range(goal_p.shape[0]):
+            x = phases[g]
+            progress = min(max(-math.log(x) / c["alpha_x"], 0.0), 1.0) if x > 0.0 else 1.0
+            for j in range(d):
+                offset[j] = position[j] - goal_p[g, j]
+            costs[g] = -promp_observe(
+                offset, progress, centers, c["promp_width"], transform[g], mean[g], cov[g],
+                c["promp_noise"], a, gain, phi_v, vectors, mats,
+            )  # fmt: skip
+            log_belief[g] = log_belief[g] - c["rationality"] * costs[g]
+        s["top"] = normalise_into(log_belief, c["floor"], belief)
+    elif c["predictor"] == COST_TO_GO:
+        s["top"] = cost_to_go_update(
+            position, orientation, goal_p, goal_q, c["rho"], prior, c["rationality"],
+            log_belief, c["floor"], costs, belief,
+        )  # fmt: skip
+    else:
         s["top"] = cosine_update(
             u, assistive, all_axes, c["by_mode"], c["zero_cost"], log_belief, c["floor"],
-            costs, belief,
+            costs, belief, rate,
         )  # fmt: skip
 
 

@@ -7,10 +7,12 @@ from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._phase import PhaseEstimator, estimate_phase
 from lfdassist.dmp._pose_dmp import PoseDMP, PoseRollout
 from lfdassist.dmp._position import PositionDMP
+from lfdassist.dmp._promp import DEFAULT_PROMP_BASIS, ProMP
 from lfdassist.dmp._skill import SKILL_FORMAT, SKILL_VERSION, Demonstration, Skill, fit_skill
 
 __all__ = [
     "DEFAULT_ALPHA_X",
+    "DEFAULT_PROMP_BASIS",
     "LOGIT_FLOOR",
     "MODES",
     "SKILL_FORMAT",
@@ -23,6 +25,7 @@ __all__ = [
     "PoseDMP",
     "PoseRollout",
     "PositionDMP",
+    "ProMP",
     "QuaternionDMP",
     "Skill",
     "canonical_phase",

@@ -529,3 +529,154 @@ def phase_clock(state: np.ndarray, pause_limit: float, active: bool, dt: float) 
         s["paused"] = 0.0
         return True
     return False
+
+
+# --- ProMP via points (``_promp.ProMP``) -------------------------------------------------------
+
+
+@kernel
+def promp_features(s: float, centers: np.ndarray, width: float, out: np.ndarray) -> None:
+    """Normalised Gaussian features of progress ``s`` into ``out``, shape (K,)."""
+    total = 0.0
+    for k in range(centers.size):
+        z = (s - centers[k]) / width
+        out[k] = math.exp(-0.5 * z * z)
+        total += out[k]
+    for k in range(centers.size):
+        out[k] = out[k] / total
+
+
+@kernel
+def promp_observe(
+    offset: np.ndarray,
+    s: float,
+    centers: np.ndarray,
+    width: float,
+    transform: np.ndarray,
+    mean: np.ndarray,
+    cov: np.ndarray,
+    noise: float,
+    a: np.ndarray,
+    gain: np.ndarray,
+    phi: np.ndarray,
+    vectors: np.ndarray,
+    mats: np.ndarray,
+) -> float:
+    """Condition a movement's ProMP on a via point; returns the via point's log-likelihood.
+
+    The via point ``y`` at progress ``s`` is ``offset = y - g`` from the movement's goal;
+    its model is ``offset = A w + e`` with ``A = T (phi(s)^T kron I_d)`` and
+    ``e ~ N(0, noise^2 I)``. Its predictive density is ``N(A mu, A Sigma A^T + noise^2 I)``;
+    then ``mu += K r``, ``Sigma -= K A Sigma`` with ``K = Sigma A^T S^-1`` (the Kalman
+    update of the weights).
+
+    Parameters
+    ----------
+    offset : numpy.ndarray, shape (d,)
+        ``y - g``, m (d <= 3).
+    s : float
+        Progress of the via point, in [0, 1].
+    centers : numpy.ndarray, shape (K,); width : float
+        The ProMP's basis.
+    transform : numpy.ndarray, shape (d, d)
+        ``T``: reference frame to this movement (``ProMP.transform``).
+    mean : numpy.ndarray, shape (K * d,); cov : numpy.ndarray, shape (K * d, K * d)
+        The weights' distribution; updated in place.
+    noise : float
+        Observation noise, m.
+    a : numpy.ndarray, shape (d, K * d); gain : numpy.ndarray, shape (K * d, d)
+    phi : numpy.ndarray, shape (K,); vectors : numpy.ndarray, shape (5, 3)
+    mats : numpy.ndarray, shape (2, 3, 3)
+        Scratch.
+
+    Returns
+    -------
+    float
+        ``log N(offset; A mu, S)``; ``-inf`` is never returned for finite input (``S`` is
+        at least ``noise^2 I``).
+    """
+    d = offset.size
+    n_basis = centers.size
+    size = mean.size
+    promp_features(s, centers, width, phi)
+    for i in range(d):
+        for k in range(n_basis):
+            for j in range(d):
+                a[i, k * d + j] = phi[k] * transform[i, j]
+    # gain = Sigma A^T (size x d); S = A gain + noise^2 I (d x d)
+    for r in range(size):
+        for i in range(d):
+            acc = 0.0
+            for c in range(size):
+                acc += cov[r, c] * a[i, c]
+            gain[r, i] = acc
+    innovation, white, solved, column, whitened = (
+        vectors[0], vectors[1], vectors[2], vectors[3], vectors[4],
+    )  # fmt: skip
+    predictive, chol = mats[0], mats[1]
+    for i in range(d):
+        acc = 0.0
+        for c in range(size):
+            acc += a[i, c] * mean[c]
+        innovation[i] = offset[i] - acc
+        for j in range(d):
+            acc = 0.0
+            for c in range(size):
+                acc += a[i, c] * gain[c, j]
+            predictive[i, j] = acc
+        predictive[i, i] += noise * noise
+    # Cholesky of the (symmetrised) d x d predictive covariance.
+    for i in range(3):
+        for j in range(3):
+            chol[i, j] = 0.0
+    for i in range(d):
+        for j in range(i + 1):
+            acc = 0.5 * (predictive[i, j] + predictive[j, i])
+            for k in range(j):
+                acc -= chol[i, k] * chol[j, k]
+            if i == j:
+                chol[i, i] = math.sqrt(max(acc, noise * noise * 1e-6))
+            else:
+                chol[i, j] = acc / chol[j, j]
+    # Solve S x = r (for the likelihood and the mean update) and S X = gain^T.
+    for i in range(d):
+        acc = innovation[i]
+        for k in range(i):
+            acc -= chol[i, k] * white[k]
+        white[i] = acc / chol[i, i]
+    quad = 0.0
+    log_det = 0.0
+    for i in range(d):
+        quad += white[i] * white[i]
+        log_det += 2.0 * math.log(chol[i, i])
+    for i in range(d - 1, -1, -1):
+        acc = white[i]
+        for k in range(i + 1, d):
+            acc -= chol[k, i] * solved[k]
+        solved[i] = acc / chol[i, i]
+    # mean += gain S^-1 r
+    for r in range(size):
+        acc = 0.0
+        for i in range(d):
+            acc += gain[r, i] * solved[i]
+        mean[r] += acc
+    # cov -= gain S^-1 gain^T, column by column of S^-1 gain^T
+    for c in range(size):
+        for i in range(d):
+            acc = gain[c, i]
+            for k in range(i):
+                acc -= chol[i, k] * whitened[k]
+            whitened[i] = acc / chol[i, i]
+        for i in range(d - 1, -1, -1):
+            acc = whitened[i]
+            for k in range(i + 1, d):
+                acc -= chol[k, i] * column[k]
+            column[i] = acc / chol[i, i]
+        for r in range(c, size):
+            acc = 0.0
+            for i in range(d):
+                acc += gain[r, i] * column[i]
+            cov[r, c] -= acc
+            if r != c:
+                cov[c, r] = cov[r, c]
+    return -0.5 * (quad + log_det + d * math.log(2.0 * math.pi))

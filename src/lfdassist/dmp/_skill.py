@@ -24,6 +24,7 @@ from lfdassist.dmp._generalisation import check_mode
 from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._pose_dmp import PoseDMP
 from lfdassist.dmp._position import PositionDMP
+from lfdassist.dmp._promp import DEFAULT_PROMP_BASIS, ProMP
 from lfdassist.errors import InvalidInputError, LfdassistError, SkillFileError
 from lfdassist.spatial import Pose, mean_quaternion
 
@@ -71,6 +72,9 @@ class Skill:
     demo_start, demo_goal : Pose
         Mean start and goal of the demonstrations (base frame).
     name : str, optional
+    promp : ProMP or None, optional
+        The distribution of the demonstrations' positions (:class:`ProMP`), learned from
+        the same demonstrations; the goal predictor ``promp`` needs it.
     """
 
     dmp: PoseDMP
@@ -78,6 +82,7 @@ class Skill:
     demo_start: Pose
     demo_goal: Pose
     name: str = "skill"
+    promp: ProMP | None = None
 
     @property
     def duration(self) -> float:
@@ -136,7 +141,7 @@ class Skill:
             else _pose_dict(self.goal_in_object),
             "demo_start": _pose_dict(self.demo_start),
             "demo_goal": _pose_dict(self.demo_goal),
-        }
+        } | ({} if self.promp is None else {"promp": self.promp.to_dict()})
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the skill as JSON, atomically (a crash leaves any old file intact)."""
@@ -194,6 +199,7 @@ class Skill:
                 reader.pose(reader.get("demo_start", dict), "demo_start"),
                 reader.pose(reader.get("demo_goal", dict), "demo_goal"),
                 str(data.get("name", "skill")),
+                None if data.get("promp") is None else ProMP.from_dict(data["promp"], source),
             )
         except SkillFileError:
             raise
@@ -275,6 +281,7 @@ def fit_skill(
     mode: str = "planar",
     gains: DMPGains | None = None,
     name: str = "skill",
+    promp_basis: int = DEFAULT_PROMP_BASIS,
 ) -> Skill:
     """Learn a skill from demonstrations.
 
@@ -292,6 +299,8 @@ def fit_skill(
         (see ``docs/dmp.md``).
     gains : DMPGains, optional
     name : str, optional
+    promp_basis : int, optional
+        Basis functions per dimension of the skill's :class:`ProMP` (0: none).
 
     Returns
     -------
@@ -312,7 +321,13 @@ def fit_skill(
         goal_in_object = _mean_pose(
             [f.relative_to(t) for f, t in zip(finals, tgts, strict=True) if t]
         )
-    return Skill(dmp, goal_in_object, _mean_pose(starts), _mean_pose(finals), name)
+    promp = None
+    if promp_basis:
+        pos = dmp.position
+        promp = ProMP.fit(
+            [(d.t, d.position) for d in demos], pos.ref_start, pos.ref_goal, promp_basis
+        )
+    return Skill(dmp, goal_in_object, _mean_pose(starts), _mean_pose(finals), name, promp)
 
 
 def _pose_at(demo: Demonstration, index: int) -> Pose:

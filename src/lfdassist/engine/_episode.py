@@ -106,7 +106,12 @@ def _stand_in(n: int) -> tuple[object, ...]:
         np.zeros(n), np.zeros((n, 3)), np.zeros((n, 4)), np.zeros((n, 3, 3)),
         np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3)),
     )  # fmt: skip
-    goals = (np.zeros((n, 6)), np.zeros((n, 6)), *(np.zeros(n) for _ in range(5)))
+    arrays = (
+        np.zeros(n), np.zeros((n, 2, 3)), np.zeros((n, 2, 4)), np.zeros((n, 1)),
+        np.zeros((n, 1, 1)), np.zeros((n, 3, 3)), np.zeros(2), np.zeros((3, 1)),
+        np.zeros((1, 3)), np.zeros(2), np.zeros((5, 3)), np.zeros((2, 3, 3)),
+    )  # fmt: skip
+    goals = (np.zeros((n, 6)), np.zeros((n, 6)), *(np.zeros(n) for _ in range(5)), arrays)
     return (
         np.zeros(1, DMP_STATE), np.zeros(1, DMP_CONSTANTS), skill, movement, goals,
         np.ones(6), np.ones(6, dtype=np.bool_),

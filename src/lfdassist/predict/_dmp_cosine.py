@@ -155,7 +155,7 @@ class DMPCosinePredictor:
         return int(
             _cosine_update()(
                 u, a, mask, by_mode, self._zero_cost, belief_state._log,
-                belief_state._floor_value, costs, belief,
+                belief_state._floor_value, costs, belief, 1.0,
             )
         )  # fmt: skip
 

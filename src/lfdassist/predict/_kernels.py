@@ -22,6 +22,7 @@ import numpy as np
 from lfdassist._compile import compiled, kernel
 from lfdassist.spatial.kernels import qexp as _qexp
 from lfdassist.spatial.kernels import qmul as _qmul
+from lfdassist.spatial.kernels import quat_angle as _quat_angle
 from lfdassist.spatial.kernels import rotation_error as _rotation_error
 
 _COSINE_EPS = 1e-9
@@ -67,6 +68,16 @@ def _probabilities(log_belief: np.ndarray, out: np.ndarray) -> int:
     return top
 
 
+@kernel
+def normalise_into(log_belief: np.ndarray, floor: float, belief: np.ndarray) -> int:
+    """Normalise log-beliefs in place (with the floor) and fill ``belief``; the top index.
+
+    For predictors whose likelihoods are computed elsewhere (the ProMP via points).
+    """
+    _normalise(log_belief, floor)
+    return _probabilities(log_belief, belief)
+
+
 # --- the DMP-cosine belief (paper eqs. 5-8) --------------------------------------------------
 
 
@@ -81,8 +92,12 @@ def cosine_update(
     floor: float,
     costs: np.ndarray,
     belief: np.ndarray,
+    weight: float,
 ) -> int:
     """One observation of the DMP-cosine predictor (``DMPCosinePredictor._update``).
+
+    ``log b(g) -= weight * C_g^2``: ``weight`` is 1 in the paper's per-step form, and
+    ``rationality * dt`` in the per-second form (evidence independent of the rate).
 
     Parameters
     ----------
@@ -105,6 +120,8 @@ def cosine_update(
         Filled with ``C_g`` (``angle_costs``).
     belief : numpy.ndarray, shape (n,)
         Filled with the beliefs after the update.
+    weight : float
+        Weight of this step's evidence (>= 0).
 
     Returns
     -------
@@ -135,9 +152,212 @@ def cosine_update(
             costs[g] = math.acos(min(max(cos, -1.0), 1.0))
         else:
             costs[g] = zero_cost
-        log_belief[g] = log_belief[g] - costs[g] * costs[g]
+        log_belief[g] = log_belief[g] - weight * (costs[g] * costs[g])
     _normalise(log_belief, floor)
     return _probabilities(log_belief, belief)
+
+
+# --- the DMP trajectory predictor -------------------------------------------------------------
+
+
+@kernel
+def trajectory_update(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    reference_p: np.ndarray,
+    reference_q: np.ndarray,
+    phases: np.ndarray,
+    alpha_x: float,
+    rho: float,
+    weight: float,
+    nearest: bool,
+    resolution: float,
+    log_belief: np.ndarray,
+    floor: float,
+    costs: np.ndarray,
+    belief: np.ndarray,
+) -> int:
+    """One observation of the DMP trajectory predictor.
+
+    ``log b(g) -= weight * (e_g^2 - min_h e_h^2)`` with ``e_g`` the pose distance (m,
+    rotation weighted by ``rho``) from the robot to goal ``g``'s rollout at the goal's
+    estimated progress ``s_g = -ln(x_g) / alpha_x`` or, with ``nearest``, at the point of
+    the rollout's path nearest to the robot's position; a difference of at most
+    ``resolution^2`` counts as none. (Subtracting the smallest cost leaves the normalised
+    belief as it is.)
+
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (d,)
+        The robot's position, m.
+    orientation : numpy.ndarray, shape (4,) or (0,)
+        Its orientation; empty for a position-only skill.
+    reference_p : numpy.ndarray, shape (n, K, d)
+        Each goal's rollout positions at progress ``k / (K - 1)``, m (K >= 2).
+    reference_q : numpy.ndarray, shape (n, K, 4) or (n, K, 0)
+        Their orientations (empty without orientation).
+    phases : numpy.ndarray, shape (n,)
+        Each goal's estimated phase ``x_g`` this step.
+    alpha_x : float
+        The phase decay (``x = exp(-alpha_x * s)``).
+    rho : float
+        Rotation weight, m/rad.
+    weight : float
+        Weight of this step's evidence, 1/m^2 (``rationality * dt / path_scale^2``).
+    nearest : bool
+        Compare with the nearest point of the path instead of the point at the phase.
+    resolution : float
+        Deviation resolution, m.
+    log_belief : numpy.ndarray, shape (n,)
+        Normalised log-beliefs; updated in place.
+    floor : float
+        Log-belief floor, nats (``inf``: none).
+    costs : numpy.ndarray, shape (n,)
+        Filled with ``e_g``, m.
+    belief : numpy.ndarray, shape (n,)
+        Filled with the beliefs after the update.
+
+    Returns
+    -------
+    int
+        Index of the top belief.
+    """
+    n, samples, d = reference_p.shape
+    oriented = orientation.size == 4 and reference_q.shape[2] == 4
+    for g in range(n):
+        if nearest:
+            k, w = _nearest_on_path(position, reference_p, g)
+        else:
+            x = phases[g]
+            s = -math.log(x) / alpha_x if x > 0.0 else 1.0
+            s = min(max(s, 0.0), 1.0) * (samples - 1)
+            k = min(int(s), samples - 2)
+            w = s - k
+        e2 = 0.0
+        for j in range(d):
+            r = (1.0 - w) * reference_p[g, k, j] + w * reference_p[g, k + 1, j]
+            diff = position[j] - r
+            e2 += diff * diff
+        if oriented:
+            near = k if w < 0.5 else k + 1
+            q = reference_q[g, near]
+            angle = rho * _quat_angle(orientation, (q[0], q[1], q[2], q[3]))
+            e2 += angle * angle
+        costs[g] = e2
+    # Differences of squared deviation below resolution^2 are no evidence: goals whose
+    # paths coincide so far (within the resolution) keep exactly equal beliefs.
+    least = costs[0]
+    for g in range(1, n):
+        least = min(least, costs[g])
+    for g in range(n):
+        excess = costs[g] - least
+        if excess > resolution * resolution:
+            log_belief[g] = log_belief[g] - weight * excess
+        costs[g] = math.sqrt(costs[g])
+    _normalise(log_belief, floor)
+    return _probabilities(log_belief, belief)
+
+
+@kernel
+def _nearest_on_path(position: np.ndarray, path: np.ndarray, g: int) -> tuple[int, float]:
+    """The segment ``k`` and fraction ``w`` of goal ``g``'s polyline nearest to ``position``."""
+    samples, d = path.shape[1], path.shape[2]
+    best, best_k, best_w = math.inf, 0, 0.0
+    for k in range(samples - 1):
+        along = 0.0
+        length2 = 0.0
+        for j in range(d):
+            seg = path[g, k + 1, j] - path[g, k, j]
+            along += (position[j] - path[g, k, j]) * seg
+            length2 += seg * seg
+        w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
+        e2 = 0.0
+        for j in range(d):
+            diff = position[j] - (path[g, k, j] + w * (path[g, k + 1, j] - path[g, k, j]))
+            e2 += diff * diff
+        if e2 < best:
+            best, best_k, best_w = e2, k, w
+    return best_k, best_w
+
+
+# --- the maximum-entropy cost-to-go predictor (Dragan and Srinivasa) ---------------------------
+
+
+@kernel
+def cost_to_go_update(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    goal_p: np.ndarray,
+    goal_q: np.ndarray,
+    rho: float,
+    prior: np.ndarray,
+    rationality: float,
+    log_belief: np.ndarray,
+    floor: float,
+    costs: np.ndarray,
+    belief: np.ndarray,
+) -> int:
+    """The maximum-entropy goal posterior with a path-length cost, from the movement's start.
+
+    ``log b(g) = prior(g) - rationality * V_g(now)`` with the cost-to-go ``V_g`` the
+    distance to the goal plus ``rho`` times the angle to its orientation (the cost of the
+    shortest path, translation and rotation added). With the cost of the path driven so
+    far the same for every goal, it cancels (Dragan and Srinivasa 2013); ``prior`` holds
+    the belief at the movement's start plus ``rationality * V_g(start)``
+    (:func:`cost_to_go`).
+
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (d,); orientation : numpy.ndarray, shape (4,) or (0,)
+        The robot's pose.
+    goal_p : numpy.ndarray, shape (n, d); goal_q : numpy.ndarray, shape (n, 4) or (n, 0)
+        The goals' poses.
+    rho : float
+        Rotation weight, m/rad.
+    prior : numpy.ndarray, shape (n,)
+        As above.
+    rationality : float
+        ``beta``, 1/m.
+    log_belief : numpy.ndarray, shape (n,)
+        Replaced by the normalised posterior.
+    floor : float
+        Log-belief floor, nats (``inf``: none).
+    costs : numpy.ndarray, shape (n,)
+        Filled with ``V_g``, m.
+    belief : numpy.ndarray, shape (n,)
+        Filled with the beliefs.
+
+    Returns
+    -------
+    int
+        Index of the top belief.
+    """
+    for g in range(goal_p.shape[0]):
+        costs[g] = cost_to_go(position, orientation, goal_p, goal_q, g, rho)
+        log_belief[g] = prior[g] - rationality * costs[g]
+    _normalise(log_belief, floor)
+    return _probabilities(log_belief, belief)
+
+
+@kernel
+def cost_to_go(
+    position: np.ndarray,
+    orientation: np.ndarray,
+    goal_p: np.ndarray,
+    goal_q: np.ndarray,
+    g: int,
+    rho: float,
+) -> float:
+    """``V_g``: distance to goal ``g`` plus ``rho`` times the angle to its orientation, m."""
+    d2 = 0.0
+    for j in range(position.size):
+        diff = position[j] - goal_p[g, j]
+        d2 += diff * diff
+    value = math.sqrt(d2)
+    if orientation.size == 4 and goal_q.shape[1] == 4:
+        q = (goal_q[g, 0], goal_q[g, 1], goal_q[g, 2], goal_q[g, 3])
+        value += rho * _quat_angle(orientation, q)
+    return value
 
 
 # --- the hindsight-optimization model and belief ---------------------------------------------

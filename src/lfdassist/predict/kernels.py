@@ -3,6 +3,20 @@
 Not user API: the predictors of :mod:`lfdassist.predict` are.
 """
 
-from lfdassist.predict._kernels import cosine_update, hindsight_update_into
+from lfdassist.predict._kernels import (
+    cosine_update,
+    cost_to_go,
+    cost_to_go_update,
+    hindsight_update_into,
+    normalise_into,
+    trajectory_update,
+)
 
-__all__ = ["cosine_update", "hindsight_update_into"]
+__all__ = [
+    "cosine_update",
+    "cost_to_go",
+    "cost_to_go_update",
+    "hindsight_update_into",
+    "normalise_into",
+    "trajectory_update",
+]
