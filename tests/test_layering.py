@@ -66,9 +66,14 @@ ALLOWED: dict[str, set[str]] = {
         "skills",
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
+    # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
+    "evaluate": {
+        *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
+        *("assist", "tasks", "sim", "users", "episode", "skills", "engine"),
+    },
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
-        *("study", "teleop", "demo"),
+        *("study", "teleop", "demo", "evaluate"),
     },
     "__main__": {"cli"},
 }

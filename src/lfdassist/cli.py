@@ -406,6 +406,132 @@ def _bench_suite() -> ModuleType:
     return importlib.import_module("suite")
 
 
+evaluate_app = typer.Typer(
+    no_args_is_help=True, help="Offline evaluation of goal predictors on labelled movements."
+)
+app.add_typer(evaluate_app, name="evaluate")
+
+
+@evaluate_app.command("run")
+def evaluate_run(
+    sets: Annotated[
+        list[Path] | None,
+        typer.Option("--set", help="Set folder (set.json), or a folder of them (repeatable)."),
+    ] = None,
+    log: Annotated[
+        list[Path] | None, typer.Option(help="Labelled log table, used with --goals (repeatable).")
+    ] = None,
+    goals: Annotated[
+        Path | None, typer.Option(help="Candidate goals (JSON) of the --log files.")
+    ] = None,
+    skill: Annotated[Path | None, typer.Option(help="Skill file of the --log files.")] = None,
+    intended: Annotated[
+        str | None,
+        typer.Option(help="True goal of every --log (default: their intended/goal column)."),
+    ] = None,
+    name: Annotated[str, typer.Option(help="Name of the set the --log files make.")] = "logs",
+    predictor: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="[LABEL=]METHOD[:NAME=VALUE,...], e.g. traj=dmp:predictor=trajectory "
+            "(repeatable; default dmp, hindsight, distance)."
+        ),
+    ] = None,
+    out: Annotated[Path, typer.Option("--out", help="Folder for the report.")] = Path("evaluation"),
+    floor: Annotated[float, typer.Option(help="Probability floor of the NLL.")] = 1e-6,
+    bins: Annotated[int, typer.Option(help="Calibration bins.")] = 10,
+    points: Annotated[int, typer.Option(help="Points of the curves over the movement.")] = 101,
+    linear_scale: Annotated[float, typer.Option(help="m/s at full deflection (--log).")] = 0.2,
+    angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection (--log).")] = 0.4,
+) -> None:
+    """Score goal predictors on labelled movements: table, JSON, curves and calibration."""
+    import shlex
+
+    from rich.console import Console
+
+    from lfdassist.evaluate import (
+        DEFAULT_PREDICTORS,
+        EvalSet,
+        evaluate,
+        movements_from_log,
+        parse_predictor,
+        read_sets,
+        summary_rich,
+        write_evaluation,
+    )
+
+    if not sets and not log:
+        raise InvalidInputError("evaluate run: expected --set or --log")
+    if log and goals is None:
+        raise InvalidInputError("--log needs --goals")
+    if not log and (goals, skill, intended) != (None, None, None):
+        raise InvalidInputError("--goals, --skill and --intended apply to --log only")
+    specs = tuple(parse_predictor(p) for p in predictor) if predictor else DEFAULT_PREDICTORS
+    loaded = read_sets(sets or [])
+    if log:
+        assert goals is not None
+        found = [m for path in log for m in movements_from_log(path, goals, skill, intended)]
+        scale = CommandScale(linear_scale, angular_scale)
+        loaded.append(EvalSet(name, tuple(found), scale, f"{len(log)} log file(s)"))
+    words = ["lfdassist", "evaluate", "run"]
+    words += [w for s in sets or [] for w in ("--set", str(s))]
+    words += [w for p in log or [] for w in ("--log", str(p))]
+    for option, value in (("--goals", goals), ("--skill", skill), ("--intended", intended)):
+        words += [option, str(value)] if value is not None else []
+    words += [w for p in specs for w in ("--predictor", p.text)] + ["--out", str(out)]
+    command = shlex.join(words)
+    total = sum(len(s.movements) for s in loaded) * len(specs)
+    count = 0
+
+    def progress(set_name: str, label: str, done: int, of: int) -> None:
+        nonlocal count
+        count += 1
+        if done == of:
+            typer.echo(f"  {set_name} / {label}: {of} movements ({count}/{total})", err=True)
+
+    evaluation = evaluate(loaded, specs, floor, bins, points, progress)
+    paths = write_evaluation(evaluation, out, specs, loaded, command)
+    Console(width=160).print(summary_rich(evaluation))
+    typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")
+
+
+@evaluate_app.command("sets")
+def evaluate_sets(
+    out: Annotated[Path, typer.Option("--out", help="Folder for the set folders.")],
+    kinds: Annotated[str, typer.Option(help="Sets to make: sim, demos, lasa.")] = "sim,demos,lasa",
+    users: Annotated[int, typer.Option(help="Simulated users per population.")] = 3,
+    trials: Annotated[int, typer.Option(help="Trials per simulated user.")] = 1,
+    population: Annotated[
+        str | None, typer.Option(help="Populations, comma-separated (default: all).")
+    ] = None,
+    lasa: Annotated[
+        str | None, typer.Option(help="LASA shapes, comma-separated (default: all 26).")
+    ] = None,
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Seed of users, trials and goal order.")] = 0,
+    overwrite: Annotated[bool, typer.Option(help="Replace sets already in --out.")] = False,
+) -> None:
+    """Make the labelled sets: simulated users, the demonstrations, LASA handwriting."""
+    from lfdassist.evaluate import build_sets
+
+    _check_backend(backend)
+    made = build_sets(
+        out,
+        _split(kinds, "--kinds"),
+        users,
+        trials,
+        seed,
+        backend,
+        None if population is None else _split(population, "--population"),
+        None if lasa is None else _split(lasa, "--lasa"),
+        overwrite,
+    )
+    for s in made:
+        rows = sum(len(m.log) for m in s.movements)
+        typer.echo(f"{s.name}: {len(s.movements)} movements, {rows} rows")
+    typer.echo(f"wrote {len(made)} sets -> {out}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the tool; lfdassist errors become one line on stderr and exit code 2.
 

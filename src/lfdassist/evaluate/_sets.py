@@ -1,0 +1,102 @@
+"""Building the project's labelled sets and finding set folders on disk."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Sequence
+from pathlib import Path
+
+from lfdassist.errors import DataFileError, InvalidInputError
+from lfdassist.evaluate._data import SET_FILE, EvalSet, read_set, write_set
+from lfdassist.evaluate._demo_set import demonstration_set
+from lfdassist.evaluate._lasa_set import lasa_set, lasa_shapes
+from lfdassist.evaluate._sim_sets import simulated_sets
+from lfdassist.users import POPULATIONS
+
+__all__ = ["SET_KINDS", "build_sets", "find_sets", "read_sets"]
+
+SET_KINDS = ("sim", "demos", "lasa")
+"""The families of sets :func:`build_sets` makes."""
+
+
+def build_sets(
+    out: str | os.PathLike[str],
+    kinds: Sequence[str] = SET_KINDS,
+    users: int = 3,
+    trials: int = 1,
+    seed: int = 0,
+    backend: str = "kinematic",
+    populations: Sequence[str] | None = None,
+    lasa: Sequence[str] | None = None,
+    overwrite: bool = False,
+) -> list[EvalSet]:
+    """Make the labelled sets and write each to ``out/<name>/``.
+
+    Parameters
+    ----------
+    out : path-like
+    kinds : sequence of {"sim", "demos", "lasa"}, optional
+    users, trials, seed, backend, populations : optional
+        Of the simulated sets (:func:`~lfdassist.evaluate.simulated_sets`); populations
+        default to all of :data:`lfdassist.users.POPULATIONS`.
+    lasa : sequence of str, optional
+        LASA shapes (default: every single-shape file).
+    overwrite : bool, optional
+        Replace set folders that exist already (only folders holding a ``set.json``).
+
+    Returns
+    -------
+    list of EvalSet
+    """
+    unknown = [k for k in kinds if k not in SET_KINDS]
+    if unknown:
+        raise InvalidInputError(f"set kind {unknown[0]!r}: expected one of {', '.join(SET_KINDS)}")
+    populations = POPULATIONS if populations is None else tuple(populations)
+    names = [f"sim-{p}-{v}" for p in populations for v in ("pose", "position")] * ("sim" in kinds)
+    names += ["demos-pose"] * ("demos" in kinds) + ["lasa"] * ("lasa" in kinds)
+    for name in names:
+        folder = Path(out) / name
+        if folder.exists():
+            if not (folder / SET_FILE).is_file():
+                raise DataFileError(f"{folder}: exists and is not an evaluation set; not replaced")
+            if not overwrite:
+                raise DataFileError(f"{folder}: the set exists; pass --overwrite to replace it")
+    sets: list[EvalSet] = []
+    if "sim" in kinds:
+        sets += simulated_sets(users, trials, seed, backend, populations)
+    if "demos" in kinds:
+        sets.append(demonstration_set())
+    if "lasa" in kinds:
+        sets.append(lasa_set(lasa_shapes() if lasa is None else lasa))
+    for s in sets:
+        folder = Path(out) / s.name
+        if (folder / SET_FILE).is_file():
+            shutil.rmtree(folder)
+        write_set(s, folder)
+    return sets
+
+
+def find_sets(path: str | os.PathLike[str]) -> list[Path]:
+    """Set folders at ``path``: itself when it holds ``set.json``, else its subfolders that do.
+
+    Raises
+    ------
+    DataFileError
+        If there is none.
+    """
+    base = Path(path)
+    if (base / SET_FILE).is_file():
+        return [base]
+    found = sorted(p.parent for p in base.glob(f"*/{SET_FILE}")) if base.is_dir() else []
+    if not found:
+        raise DataFileError(
+            f"{base}: no {SET_FILE} in it or its subfolders; expected an evaluation set folder "
+            "(lfdassist evaluate sets --out DIR makes them)"
+        )
+    return found
+
+
+def read_sets(paths: Sequence[str | os.PathLike[str]]) -> list[EvalSet]:
+    """Read every set folder found at ``paths`` (:func:`find_sets`)."""
+    return [read_set(folder) for p in paths for folder in find_sets(p)]
