@@ -142,6 +142,33 @@ def test_evaluate_a_real_predictor_on_a_straight_approach() -> None:
     assert ev.movements["nll"].iloc[0] == pytest.approx(ev.movements["nll"].iloc[1], abs=1e-12)
 
 
+def test_sets_are_also_scored_per_tag_from_the_same_predictions() -> None:
+    goals = (Goal("a", Pose([0.3, 0.0])), Goal("b", Pose([0.0, 0.3])))
+    to_a, to_b = _approach(np.array([0.3, 0.0])), _approach(np.array([0.0, 0.3]))
+    movements = (
+        Movement("m1", to_a, goals, "a", tags={"side": "x"}),
+        Movement("m2", to_b, goals, "b", tags={"side": "y"}),
+        Movement("m3", to_b, goals, "a", tags={"side": "x"}),
+    )
+    specs = [PredictorSpec("near", "distance"), PredictorSpec("hs", "hindsight")]
+    ev = evaluate([EvalSet("s", movements)], specs, by="side")
+    assert ev.summary[["set", "predictor"]].values.tolist() == [
+        ["s", "near"],
+        ["s", "hs"],
+        ["s/x", "near"],
+        ["s/x", "hs"],
+        ["s/y", "near"],
+        ["s/y", "hs"],
+    ]
+    near = ev.summary[ev.summary["predictor"] == "near"].set_index("set")
+    per = ev.movements[ev.movements["predictor"] == "near"].set_index("movement")["top1"]
+    assert near.loc["s/x", "top1"] == pytest.approx((per["m1"] + per["m3"]) / 2)
+    assert near.loc["s/y", "movements"] == 1 and near.loc["s/x", "ends_wrong"] == 1
+    assert near.loc["s", "top1"] == pytest.approx(per.mean())
+    with pytest.raises(InvalidInputError, match="movement 'm1' has no tag 'user'"):
+        evaluate([EvalSet("s", movements)], specs, by="user")
+
+
 def _labelled_log(tmp_path: Path, labels: list[str], twist: bool = True) -> Path:
     log = _approach(np.array([0.3, 0.0]), n=len(labels))
     frame = pd.DataFrame({"t": log.t, "x": log.position[:, 0], "y": log.position[:, 1]})

@@ -430,6 +430,10 @@ def evaluate_run(
         typer.Option(help="True goal of every --log (default: their intended/goal column)."),
     ] = None,
     name: Annotated[str, typer.Option(help="Name of the set the --log files make.")] = "logs",
+    by: Annotated[
+        str | None,
+        typer.Option(help="Also score each set per value of this movement tag (e.g. subtask)."),
+    ] = None,
     predictor: Annotated[
         list[str] | None,
         typer.Option(
@@ -478,6 +482,7 @@ def evaluate_run(
     words += [w for p in log or [] for w in ("--log", str(p))]
     for option, value in (("--goals", goals), ("--skill", skill), ("--intended", intended)):
         words += [option, str(value)] if value is not None else []
+    words += ["--by", by] if by is not None else []
     words += [w for p in specs for w in ("--predictor", p.text)] + ["--out", str(out)]
     command = shlex.join(words)
     total = sum(len(s.movements) for s in loaded) * len(specs)
@@ -489,7 +494,7 @@ def evaluate_run(
         if done == of:
             typer.echo(f"  {set_name} / {label}: {of} movements ({count}/{total})", err=True)
 
-    evaluation = evaluate(loaded, specs, floor, bins, points, progress)
+    evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
     paths = write_evaluation(evaluation, out, specs, loaded, command)
     Console(width=160).print(summary_rich(evaluation))
     typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")

@@ -23,6 +23,7 @@ from lfdassist.evaluate._data import EvalSet, Movement
 from lfdassist.evaluate._metrics import (
     CURVE_METRICS,
     FLOOR,
+    MovementScores,
     calibration_table,
     expected_calibration_error,
     fractions,
@@ -126,6 +127,66 @@ def predict_movement(movement: Movement, spec: PredictorSpec, scale: CommandScal
     return belief
 
 
+def _groups(evalset: EvalSet, by: str | None) -> list[tuple[str, list[int]]]:
+    """The set's movements, whole and (with ``by``) per value of the tag ``by``."""
+    groups = [(evalset.name, list(range(len(evalset.movements))))]
+    if by is None:
+        return groups
+    parts: dict[str, list[int]] = {}
+    for i, m in enumerate(evalset.movements):
+        if by not in m.tags:
+            have = ", ".join(sorted(m.tags)) or "none"
+            raise InvalidInputError(
+                f"set {evalset.name!r}: movement {m.name!r} has no tag {by!r} (its tags: {have})"
+            )
+        parts.setdefault(str(m.tags[by]), []).append(i)
+    return groups + [(f"{evalset.name}/{value}", idx) for value, idx in parts.items()]
+
+
+_Result = tuple[MovementScores, dict[str, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _aggregate(
+    results: list[_Result], observed: np.ndarray, bins: int
+) -> tuple[dict[str, float | int], pd.DataFrame, pd.DataFrame]:
+    """Summary row, mean curves and calibration table of some movements' results."""
+    scores = [s for s, _, _ in results]
+    curve_rows = [c for _, c, _ in results]
+    pooled = [p for _, _, p in results]
+    table = calibration_table(
+        np.concatenate([c for c, _, _ in pooled]),
+        np.concatenate([c for _, c, _ in pooled]),
+        np.concatenate([w for _, _, w in pooled]),
+        bins,
+    )
+    curve: dict[str, np.ndarray] = {"observed": observed}
+    for metric in CURVE_METRICS:
+        curve[metric] = np.mean([c[metric] for c in curve_rows], axis=0)
+    confidence = np.array([c["confidence"] for c in curve_rows])
+    credit = np.array([c["credit"] for c in curve_rows])
+    curve["ece"] = np.array(
+        [
+            expected_calibration_error(
+                calibration_table(confidence[:, i], credit[:, i], None, bins)
+            )
+            for i in range(observed.size)
+        ]
+    )
+    row: dict[str, float | int] = {
+        "movements": len(scores),
+        "top1": float(np.mean([s.top1 for s in scores])),
+        "t_stay_s": float(np.mean([s.t_stay for s in scores])),
+        "stay_fraction": float(np.mean([s.stay_fraction for s in scores])),
+        "ends_wrong": int(sum(s.ends_wrong for s in scores)),
+        "changes": float(np.mean([s.changes for s in scores])),
+        "nll": float(np.mean([s.nll for s in scores])),
+        "brier": float(np.mean([s.brier for s in scores])),
+        "ece": expected_calibration_error(table),
+        "final_top1": float(curve["top1"][-1]),
+    }
+    return row, pd.DataFrame(curve), table
+
+
 def evaluate(
     sets: Sequence[EvalSet],
     predictors: Sequence[PredictorSpec],
@@ -133,6 +194,7 @@ def evaluate(
     bins: int = 10,
     points: int = 101,
     progress: Callable[[str, str, int, int], None] | None = None,
+    by: str | None = None,
 ) -> Evaluation:
     """Score every predictor on every movement of every set.
 
@@ -151,6 +213,10 @@ def evaluate(
         Points of the curves over the fraction observed.
     progress : callable, optional
         Called as ``progress(set, predictor, done, total)`` after each movement.
+    by : str, optional
+        A movement tag (``subtask``, ``population``, ``shape``, ...): each set is also
+        scored per value of the tag, as the set ``<set>/<value>`` (from the same
+        predictions; every movement must have the tag).
 
     Returns
     -------
@@ -171,14 +237,14 @@ def evaluate(
         raise InvalidInputError(f"probability floor: expected a number in (0, 1), got {floor}")
     observed = fractions(points)
     summary, per_movement, curves, calibration = [], [], [], []
-    for evalset in sets:
-        for spec in predictors:
-            scores, curve_rows, pooled = [], [], []
+    for s_index, evalset in enumerate(sets):
+        groups = _groups(evalset, by)
+        for p_index, spec in enumerate(predictors):
+            results = []
             for k, movement in enumerate(evalset.movements):
                 belief = predict_movement(movement, spec, evalset.scale)
                 t, j = movement.log.t, movement.true_index
                 s = score_movement(t, belief, j, floor)
-                scores.append(s)
                 per_movement.append(
                     {
                         "set": evalset.name,
@@ -186,55 +252,28 @@ def evaluate(
                         "movement": movement.name,
                         "intended": movement.intended,
                         **s.as_dict(),
-                        **{f"tag_{k_}": v for k_, v in movement.tags.items()},
+                        **{f"tag_{key}": v for key, v in movement.tags.items()},
                     }
                 )
-                curve_rows.append(movement_curves(t, belief, j, observed, floor))
-                pooled.append((belief.max(axis=1), top_credit(belief, j), row_weights(t)))
+                curve = movement_curves(t, belief, j, observed, floor)
+                pooled = (belief.max(axis=1), top_credit(belief, j), row_weights(t))
+                results.append((s, curve, pooled))
                 if progress is not None:
                     progress(evalset.name, spec.label, k + 1, len(evalset.movements))
-            table = calibration_table(
-                np.concatenate([c for c, _, _ in pooled]),
-                np.concatenate([c for _, c, _ in pooled]),
-                np.concatenate([w for _, _, w in pooled]),
-                bins,
-            )
-            calibration.append(table.assign(set=evalset.name, predictor=spec.label))
-            curve = {"observed": observed}
-            for metric in CURVE_METRICS:
-                curve[metric] = np.mean([c[metric] for c in curve_rows], axis=0)
-            confidence = np.array([c["confidence"] for c in curve_rows])
-            credit = np.array([c["credit"] for c in curve_rows])
-            curve["ece"] = np.array(
-                [
-                    expected_calibration_error(
-                        calibration_table(confidence[:, i], credit[:, i], None, bins)
-                    )
-                    for i in range(observed.size)
-                ]
-            )
-            curves.append(pd.DataFrame(curve).assign(set=evalset.name, predictor=spec.label))
-            summary.append(
-                {
-                    "set": evalset.name,
-                    "predictor": spec.label,
-                    "movements": len(scores),
-                    "top1": float(np.mean([s.top1 for s in scores])),
-                    "t_stay_s": float(np.mean([s.t_stay for s in scores])),
-                    "stay_fraction": float(np.mean([s.stay_fraction for s in scores])),
-                    "ends_wrong": int(sum(s.ends_wrong for s in scores)),
-                    "changes": float(np.mean([s.changes for s in scores])),
-                    "nll": float(np.mean([s.nll for s in scores])),
-                    "brier": float(np.mean([s.brier for s in scores])),
-                    "ece": expected_calibration_error(table),
-                    "final_top1": float(curve["top1"][-1]),
-                }
-            )
+            for g_index, (group, members) in enumerate(groups):
+                chosen = [results[i] for i in members]
+                row, curve_frame, table = _aggregate(chosen, observed, bins)
+                order = (s_index, g_index, p_index)
+                summary.append({"order": order, "set": group, "predictor": spec.label, **row})
+                curves.append(curve_frame.assign(set=group, predictor=spec.label))
+                calibration.append(table.assign(set=group, predictor=spec.label))
     first = ["set", "predictor", "observed"]
     curves_frame = pd.concat(curves, ignore_index=True)
     calibration_frame = pd.concat(calibration, ignore_index=True)
     return Evaluation(
-        summary=pd.DataFrame(summary, columns=list(SUMMARY_COLUMNS)),
+        summary=pd.DataFrame(
+            sorted(summary, key=lambda r: r["order"]), columns=list(SUMMARY_COLUMNS)
+        ),
         movements=pd.DataFrame(per_movement),
         curves=curves_frame[first + [c for c in curves_frame.columns if c not in first]],
         calibration=calibration_frame[
