@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -236,7 +237,10 @@ def evaluate(
     if not 0.0 < floor < 1.0:
         raise InvalidInputError(f"probability floor: expected a number in (0, 1), got {floor}")
     observed = fractions(points)
-    summary, per_movement, curves, calibration = [], [], [], []
+    summary: list[dict[str, Any]] = []
+    per_movement: list[dict[str, Any]] = []
+    curves: list[pd.DataFrame] = []
+    calibration: list[pd.DataFrame] = []
     for s_index, evalset in enumerate(sets):
         groups = _groups(evalset, by)
         for p_index, spec in enumerate(predictors):
