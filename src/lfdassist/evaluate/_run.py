@@ -271,13 +271,12 @@ def evaluate(
                 summary.append({"order": order, "set": group, "predictor": spec.label, **row})
                 curves.append(curve_frame.assign(set=group, predictor=spec.label))
                 calibration.append(table.assign(set=group, predictor=spec.label))
+    summary.sort(key=lambda r: tuple(r["order"]))
     first = ["set", "predictor", "observed"]
     curves_frame = pd.concat(curves, ignore_index=True)
     calibration_frame = pd.concat(calibration, ignore_index=True)
     return Evaluation(
-        summary=pd.DataFrame(
-            sorted(summary, key=lambda r: r["order"]), columns=list(SUMMARY_COLUMNS)
-        ),
+        summary=pd.DataFrame(summary, columns=list(SUMMARY_COLUMNS)),
         movements=pd.DataFrame(per_movement),
         curves=curves_frame[first + [c for c in curves_frame.columns if c not in first]],
         calibration=calibration_frame[
