@@ -165,8 +165,10 @@ def test_sets_are_also_scored_per_tag_from_the_same_predictions() -> None:
     assert near.loc["s/x", "top1"] == pytest.approx((per["m1"] + per["m3"]) / 2)
     assert near.loc["s/y", "movements"] == 1 and near.loc["s/x", "ends_wrong"] == 1
     assert near.loc["s", "top1"] == pytest.approx(per.mean())
-    with pytest.raises(InvalidInputError, match="movement 'm1' has no tag 'user'"):
-        evaluate([EvalSet("s", movements)], specs, by="user")
+    untagged = EvalSet("s", (*movements, Movement("m4", to_a, goals, "a")))
+    with pytest.raises(InvalidInputError, match="movement 'm4' has no tag 'side'"):
+        evaluate([untagged], specs, by="side")
+    assert evaluate([EvalSet("s", movements)], specs, by="user").summary["set"].unique() == ["s"]
 
 
 def _labelled_log(tmp_path: Path, labels: list[str], twist: bool = True) -> Path:

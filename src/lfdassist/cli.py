@@ -512,6 +512,9 @@ def evaluate_sets(
     lasa: Annotated[
         str | None, typer.Option(help="LASA shapes, comma-separated (default: all 26).")
     ] = None,
+    lasa_rate: Annotated[
+        float, typer.Option("--lasa-rate", help="Rate LASA is resampled to, Hz.")
+    ] = 100.0,
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Seed of users, trials and goal order.")] = 0,
     overwrite: Annotated[bool, typer.Option(help="Replace sets already in --out.")] = False,
@@ -530,6 +533,7 @@ def evaluate_sets(
         None if population is None else _split(population, "--population"),
         None if lasa is None else _split(lasa, "--lasa"),
         overwrite,
+        lasa_rate,
     )
     for s in made:
         rows = sum(len(m.log) for m in s.movements)

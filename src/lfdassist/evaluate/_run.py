@@ -131,7 +131,7 @@ def predict_movement(movement: Movement, spec: PredictorSpec, scale: CommandScal
 def _groups(evalset: EvalSet, by: str | None) -> list[tuple[str, list[int]]]:
     """The set's movements, whole and (with ``by``) per value of the tag ``by``."""
     groups = [(evalset.name, list(range(len(evalset.movements))))]
-    if by is None:
+    if by is None or not any(by in m.tags for m in evalset.movements):
         return groups
     parts: dict[str, list[int]] = {}
     for i, m in enumerate(evalset.movements):
@@ -215,9 +215,10 @@ def evaluate(
     progress : callable, optional
         Called as ``progress(set, predictor, done, total)`` after each movement.
     by : str, optional
-        A movement tag (``subtask``, ``population``, ``shape``, ...): each set is also
-        scored per value of the tag, as the set ``<set>/<value>`` (from the same
-        predictions; every movement must have the tag).
+        A movement tag (``subtask``, ``population``, ``shape``, ...): each set whose
+        movements have it is also scored per value of the tag, as the set
+        ``<set>/<value>`` (from the same predictions). A set where only some movements
+        have it is refused.
 
     Returns
     -------

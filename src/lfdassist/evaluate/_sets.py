@@ -30,6 +30,7 @@ def build_sets(
     populations: Sequence[str] | None = None,
     lasa: Sequence[str] | None = None,
     overwrite: bool = False,
+    lasa_rate: float = 100.0,
 ) -> list[EvalSet]:
     """Make the labelled sets and write each to ``out/<name>/``.
 
@@ -42,6 +43,8 @@ def build_sets(
         default to all of :data:`lfdassist.users.POPULATIONS`.
     lasa : sequence of str, optional
         LASA shapes (default: every single-shape file).
+    lasa_rate : float, optional
+        Rate the LASA demonstrations are resampled to, Hz.
     overwrite : bool, optional
         Replace set folders that exist already (only folders holding a ``set.json``).
 
@@ -68,7 +71,7 @@ def build_sets(
     if "demos" in kinds:
         sets.append(demonstration_set())
     if "lasa" in kinds:
-        sets.append(lasa_set(lasa_shapes() if lasa is None else lasa))
+        sets.append(lasa_set(lasa_shapes() if lasa is None else lasa, rate=lasa_rate))
     for s in sets:
         folder = Path(out) / s.name
         if (folder / SET_FILE).is_file():

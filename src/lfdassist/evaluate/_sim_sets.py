@@ -24,9 +24,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from lfdassist.assist import make_controller
+from lfdassist.assist import Controller, make_controller
 from lfdassist.dmp import Skill, fit_skill
-from lfdassist.episode import Episode, run_episode
+from lfdassist.episode import Episode
 from lfdassist.errors import InvalidInputError
 from lfdassist.evaluate._data import EvalSet, Movement, Tag
 from lfdassist.goals import Goal
@@ -138,19 +138,18 @@ def _position_only(log: Trajectory) -> Trajectory:
 def _run(
     backend: str, params: UserParams, seed: int, max_time: float
 ) -> tuple[Episode, SceneLayout]:
+    """One direct-control trial on the paper's layout, in the compiled loop."""
+    from lfdassist.engine import run_compiled_episode
+
     layout = paper_layout()
     world = make_world(backend, layout)
     world.reset(layout)
     user = SimulatedUser(params, seed=seed)
 
-    def direct(_: str):  # type: ignore[no-untyped-def]
+    def direct(_: str) -> Controller:
         return make_controller("direct")
 
-    if backend == "kinematic":
-        from lfdassist.engine import run_compiled_episode
-
-        return run_compiled_episode(world, layout, user, direct, max_time), layout  # type: ignore[arg-type]
-    return run_episode(world, layout, user, direct, max_time), layout
+    return run_compiled_episode(world, layout, user, direct, max_time), layout  # type: ignore[arg-type]
 
 
 def simulated_sets(
@@ -172,6 +171,8 @@ def simulated_sets(
         drawn from ``numpy.random.default_rng([seed, p, u, k])``.
     seed : int, optional
     backend : {"kinematic", "mujoco"}, optional
+        The world; either runs in the compiled loop (the study's; the same trials as
+        :func:`lfdassist.episode.run_episode`).
     populations : sequence of str, optional
     max_time : float, optional
         A trial stops after this long, s; its unfinished subtask is left out.
