@@ -162,6 +162,11 @@ class DMPAssistConfig:
         (m, default 1 mm) get the same evidence, so that goals whose rollouts coincide
         over the path so far (a shared lift) keep exactly equal beliefs instead of
         trading the top place on sub-millimetre differences.
+    path_lookahead : float, optional
+        ``trajectory``: compare the point the user's command leads to in this time (s)
+        instead of the robot's position (default 0: the position). With assistance the
+        robot's motion is partly the assistance's own; the look-ahead keeps the user's
+        input in the evidence.
     via_interval : float, optional
         ``promp``: active time between two via points (s, default 0.1): each via point
         adds ``rationality`` times its log-likelihood under each goal's ProMP, then
@@ -189,6 +194,7 @@ class DMPAssistConfig:
     path_scale: float = 0.05
     path_alignment: PathAlignment = "phase"
     path_resolution: float = 0.001
+    path_lookahead: float = 0.0
     via_interval: float = 0.1
     scale: CommandScale = field(default_factory=CommandScale)
 
@@ -222,6 +228,12 @@ class DMPAssistConfig:
             raise InvalidInputError(
                 f"path_resolution: expected >= 0 m, got {self.path_resolution!r}"
             )
+        if not (
+            isinstance(self.path_lookahead, int | float)
+            and np.isfinite(self.path_lookahead)
+            and self.path_lookahead >= 0
+        ):
+            raise InvalidInputError(f"path_lookahead: expected >= 0 s, got {self.path_lookahead!r}")
         if self.path_alignment not in ("phase", "nearest"):
             raise InvalidInputError(
                 f"path_alignment: expected 'phase' or 'nearest', got {self.path_alignment!r}"
@@ -311,7 +323,8 @@ class DMPController:
             config.blend_axes == "active", config.compare == "active",
             config.blend == "direction", shared, _predictor_code(config.predictor),
             config.beta, _kernels().EVIDENCE[config.evidence], config.path_scale,
-            config.path_alignment == "nearest", config.path_resolution, config.via_interval,
+            config.path_alignment == "nearest", config.path_resolution, config.path_lookahead,
+            config.via_interval,
             skill.promp.width if skill.promp else 1.0,
             skill.promp.noise if skill.promp else 1.0,
         )  # fmt: skip

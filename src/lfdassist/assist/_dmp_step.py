@@ -146,6 +146,7 @@ DMP_CONSTANTS = np.dtype(
         ("path_scale", np.float64),
         ("nearest", np.bool_),
         ("path_resolution", np.float64),
+        ("path_lookahead", np.float64),
         ("via_interval", np.float64),
         ("promp_width", np.float64),
         ("promp_noise", np.float64),
@@ -272,8 +273,14 @@ def update(
             deflection += u[j] * u[j]
         rate = rate * math.sqrt(deflection)
     if c["predictor"] == TRAJECTORY:
+        # Where the user's command leads within the look-ahead (the robot's position
+        # with 0): the evidence then follows the user's input, not only the motion that
+        # the assistance itself produces.
+        ahead = raw[:d]
+        for j in range(d):
+            ahead[j] = position[j] + c["path_lookahead"] * u[j] * scale[j]
         s["top"] = trajectory_update(
-            position, orientation, reference_p, reference_q, phases, c["alpha_x"], c["rho"],
+            ahead, orientation, reference_p, reference_q, phases, c["alpha_x"], c["rho"],
             rate / (c["path_scale"] * c["path_scale"]), c["nearest"], c["path_resolution"],
             log_belief, c["floor"], costs, belief,
         )  # fmt: skip
