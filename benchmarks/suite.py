@@ -757,7 +757,8 @@ def run(
     Parameters
     ----------
     json_path : path-like, optional
-        Also write ``{"machine": ..., "figures": [...]}`` to this file.
+        Also write ``{"machine": ..., "figures": [...]}`` to this file (atomically); that
+        it can be written is checked before the first benchmark runs.
     only : sequence of str, optional
         Run only the benchmarks whose name starts with one of these prefixes.
     settings : Settings, optional
@@ -775,6 +776,10 @@ def run(
         ``description``. Figures whose optional module is missing are left out (and
         named in the printed notes).
     """
+    if json_path is not None:
+        from lfdassist.io import check_writable
+
+        check_writable(json_path)
     settings = Settings() if settings is None else settings
     selected = [b for b in BENCHMARKS if only is None or any(b.name.startswith(p) for p in only)]
     from rich.console import Console
@@ -788,7 +793,9 @@ def run(
             _measure(bench, settings, console, notes, results, by_name)
     if json_path is not None:
         payload = {"machine": machine_info(), "figures": results}
-        Path(json_path).write_text(json.dumps(payload, indent=1) + "\n", encoding="utf-8")
+        from lfdassist.io import write_text_atomic
+
+        write_text_atomic(json_path, json.dumps(payload, indent=1) + "\n")
     if show:
         print_results(results, notes)
     return results

@@ -485,7 +485,7 @@ def test_atomic_write_trajectory_writer_fails(tmp_path: Path, monkeypatch) -> No
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(pd.DataFrame, "to_parquet", broken)
-    with pytest.raises(DataFileError, match=r"demo\.parquet: cannot write \(No space left"):
+    with pytest.raises(DataFileError, match=r"demo\.parquet: cannot write: No space left"):
         write_trajectory(_traj_6dof(np.random.default_rng(2)), path)
     assert path.read_bytes() == before
     assert os.listdir(tmp_path) == ["demo.parquet"]

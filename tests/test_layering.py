@@ -24,7 +24,7 @@ ALLOWED: dict[str, set[str]] = {
     # Bottom: errors, the shared checks, the compile decorators, atomic writes.
     "errors": set(),
     "_compile": set(),
-    "_atomic": set(),
+    "_atomic": {"errors"},
     "_validation": {"errors"},
     "command": {"errors"},
     "spatial": {"errors", "_validation", "_compile"},

@@ -8,13 +8,22 @@ from pathlib import Path
 from types import ModuleType
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 
 from lfdassist.assist import CONTROLLERS, make_controller, replay
 from lfdassist.command import CommandScale
-from lfdassist.dmp import MODES, Skill, fit_skill
+from lfdassist.dmp import MAX_BASIS, MODES, Skill, check_rollout, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
-from lfdassist.io import Trajectory, read_goals, read_trajectory, write_table, write_trajectory
+from lfdassist.io import (
+    TABLE_EXTENSIONS,
+    Trajectory,
+    check_writable,
+    read_goals,
+    read_trajectory,
+    write_table,
+    write_trajectory,
+)
 from lfdassist.spatial import Pose
 
 __all__ = ["app", "main", "run"]
@@ -64,6 +73,25 @@ def _parse_params(items: list[str] | None) -> dict[str, object]:
     return params
 
 
+def _check_out(out: Path, inputs: list[Path | None], suffixes: tuple[str, ...], what: str) -> None:
+    """Refuse an ``--out`` that is one of the inputs or whose extension is not ``what``'s."""
+    for path in inputs:
+        if path is not None and _same_file(out, path):
+            raise InvalidInputError(f"--out {out}: is the input {path}; choose another file")
+    if out.suffix.lower() not in suffixes:
+        shown = repr(out.suffix) if out.suffix else "none"
+        raise InvalidInputError(
+            f"--out {out}: {what} is written as {' or '.join(suffixes)}, the extension is {shown}"
+        )
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
 @app.command()
 def learn(
     demos: Annotated[list[Path], typer.Argument(help="Demonstration tables (CSV or Parquet).")],
@@ -81,6 +109,9 @@ def learn(
     """
     if (goals is None) != (target is None):
         raise InvalidInputError("--goals and --target must be given together")
+    if not 2 <= n_basis <= MAX_BASIS:
+        raise InvalidInputError(f"--n-basis: expected 2 to {MAX_BASIS}, got {n_basis}")
+    _check_out(out, [*demos, goals], (".json",), "a skill")
     trajectories = [read_trajectory(p) for p in demos]
     targets: list[Pose | None] | None = None
     if goals is not None and target is not None:
@@ -113,9 +144,13 @@ def rollout(
     dt: Annotated[float, typer.Option(help="Sample period, s.")] = 0.01,
 ) -> None:
     """Write the open-loop trajectory of a skill (defaults: the demonstrations' own)."""
+    _check_out(out, [skill_path], TABLE_EXTENSIONS, "a trajectory table")
     skill = Skill.load(skill_path)
     if goal is not None and target is not None:
         raise InvalidInputError("--goal and --target are exclusive")
+    check_rollout(
+        duration, skill.duration, dt, skill.dmp.position.basis.size, ("--duration", "--dt")
+    )
     start_pose = _parse_pose(start, "--start") or skill.demo_start
     target_pose = _parse_pose(target, "--target")
     goal_pose = _parse_pose(goal, "--goal") or (
@@ -124,7 +159,11 @@ def rollout(
     if skill.has_orientation:
         start_pose = _with_orientation(start_pose, skill.demo_start, "--start")
         goal_pose = _with_orientation(goal_pose, skill.demo_goal, "--goal")
-    result = skill.dmp.rollout(start_pose, goal_pose, duration, dt)
+    try:
+        result = skill.dmp.rollout(start_pose, goal_pose, duration, dt)
+    except InvalidInputError as exc:
+        given = [o for o, v in (("--start", start), ("--goal", goal), ("--target", target)) if v]
+        raise InvalidInputError(f"{', '.join(given) or str(skill_path)}: {exc}") from exc
     write_trajectory(
         Trajectory(result.t, result.position, result.orientation, twist=result.velocity), out
     )
@@ -159,6 +198,9 @@ def predict(
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    _check_out(out, [log, goals, skill], TABLE_EXTENSIONS, "a prediction table")
+    if method == "dmp" and skill is None:
+        raise InvalidInputError("--skill: --method dmp needs a skill file")
     params = _parse_params(param)
     if preset is not None:
         if method != "hindsight":
@@ -169,6 +211,14 @@ def predict(
     controller = make_controller(method, loaded, params, scale)
     candidates = read_goals(goals)
     data = read_trajectory(log)
+    for g in candidates:
+        if g.pose.dim != data.position.shape[1]:
+            raise DataFileError(
+                f"{goals}: goal {g.name!r} is {g.pose.dim}-D, the poses of {log} are "
+                f"{data.position.shape[1]}-D"
+            )
+    if data.twist is not None:
+        _check_speed(data.twist, scale, log)
     try:
         table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
@@ -176,6 +226,25 @@ def predict(
     write_table(table, out)
     final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
     typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")
+
+
+def _check_speed(twist: np.ndarray, scale: CommandScale, log: Path) -> None:
+    """Refuse a log whose twist exceeds full deflection, naming the scale option to raise."""
+    n = twist.shape[1]
+    parts = [("--linear-scale", "m/s", twist[:, : min(n, 3)], scale.linear)]
+    if n == 6:
+        parts.append(("--angular-scale", "rad/s", twist[:, 3:], scale.angular))
+    for option, unit, part, limit in parts:
+        speed = np.max(np.abs(part), axis=1)
+        rows = np.flatnonzero(speed / limit > 1.0)
+        if rows.size:
+            peak = float(speed.max())
+            enough = float(f"{peak:.3g}")
+            enough = enough if enough >= peak else float(f"{peak * 1.001:.3g}")
+            raise DataFileError(
+                f"{log}: row {rows[0] + 1}: the user's speed reaches {peak:.4g} {unit}, beyond "
+                f"full deflection ({limit:g} {unit}); pass {option} {enough:g} or more"
+            )
 
 
 @app.command()
@@ -261,8 +330,12 @@ def render_scene_command(
     height: Annotated[int, typer.Option(help="Pixels.")] = 600,
 ) -> None:
     """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
-    from lfdassist.sim import render_scene
+    from lfdassist.sim import MAX_IMAGE_SIZE, render_scene
 
+    for option, value in (("--width", width), ("--height", height)):
+        if not 1 <= value <= MAX_IMAGE_SIZE:
+            raise InvalidInputError(f"{option}: expected 1 to {MAX_IMAGE_SIZE} pixels, got {value}")
+    _check_out(out, [], (".png",), "a scene image")
     typer.echo(f"wrote {render_scene(out, width=width, height=height)}")
 
 
@@ -275,6 +348,7 @@ def render_trial_command(
     from lfdassist.sim import render_trial, run_scripted_trial
 
     _check_backend(backend)
+    _check_out(out, [], (".gif",), "a trial animation")
     trace = run_scripted_trial(backend)
     typer.echo(f"wrote {render_trial(out, trace)}")
 
@@ -390,6 +464,8 @@ def bench(
     quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
     """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    if json_path is not None:
+        check_writable(json_path)
     suite = _bench_suite()
     suite.run(json_path, only=only, settings=suite.Settings.quick() if quick else None)
 

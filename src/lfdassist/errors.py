@@ -6,7 +6,13 @@ command-line tool can print one clear line for it and exit non-zero.
 
 from __future__ import annotations
 
-__all__ = ["DataFileError", "InvalidInputError", "LfdassistError", "SkillFileError"]
+__all__ = [
+    "DataFileError",
+    "InvalidInputError",
+    "LfdassistError",
+    "OutputFileError",
+    "SkillFileError",
+]
 
 
 class LfdassistError(Exception):
@@ -26,3 +32,11 @@ class DataFileError(LfdassistError):
 
 class SkillFileError(LfdassistError):
     """A skill file is missing, malformed, or of an unsupported format version."""
+
+
+class OutputFileError(DataFileError, OSError):
+    """An output file or folder cannot be written (unwritable, a folder, under a file).
+
+    The message names the path and the reason. It is also an :class:`OSError`, so code
+    that handles operating-system errors of a write keeps handling it.
+    """

@@ -54,19 +54,32 @@ def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DM
     try:
         if kind == "linear":
             arbitration: Any = LinearArbitration(
-                float(params.get("p_min", 0.2)), float(params.get("p_max", 0.9))
+                _number("dmp", params, "p_min", 0.2), _number("dmp", params, "p_max", 0.9)
             )
         elif kind == "sigmoid":
             arbitration = SigmoidArbitration(
-                float(params.get("sigmoid_center", 0.55)),
-                float(params.get("sigmoid_steepness", 10.0)),
+                _number("dmp", params, "sigmoid_center", 0.55),
+                _number("dmp", params, "sigmoid_steepness", 10.0),
             )
         else:
             raise InvalidInputError(f"arbitration: expected 'linear' or 'sigmoid', got {kind!r}")
         rest = {k: v for k, v in params.items() if k in names}
         return replace(DMPAssistConfig(arbitration=arbitration, scale=scale), **rest)
+    except InvalidInputError:
+        raise
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"dmp parameters: {exc}") from exc
+
+
+def _number(method: str, params: Mapping[str, Any], name: str, default: float) -> float:
+    """Parameter ``name`` as a float; a value that is not a number is refused by name."""
+    value = params.get(name, default)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"{method} parameter {name!r}: expected a number, got {value!r}"
+        ) from None
 
 
 def _make_dmp(skill: Skill | None, params: Mapping[str, Any], scale: CommandScale) -> Controller:
@@ -106,7 +119,7 @@ def _make_distance(
             f"distance parameter {sorted(unknown)[0]!r} is unknown; valid names: rho, temperature"
         )
     predictor = DistancePredictor(
-        **{k: float(v) for k, v in params.items()}, targets=_skill_targets(skill)
+        **{k: _number("distance", params, k, 0.0) for k in params}, targets=_skill_targets(skill)
     )
     return DirectController(predictor)
 

@@ -1,6 +1,14 @@
 """Dynamic Movement Primitives: position and quaternion DMPs, skills, phase estimation."""
 
-from lfdassist.dmp._basis import DEFAULT_ALPHA_X, LOGIT_FLOOR, BasisFunctions, canonical_phase
+from lfdassist.dmp._basis import (
+    DEFAULT_ALPHA_X,
+    LOGIT_FLOOR,
+    MAX_BASIS,
+    MAX_ROLLOUT_SAMPLES,
+    BasisFunctions,
+    canonical_phase,
+    check_rollout,
+)
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import MODES, Mode
 from lfdassist.dmp._orientation import QuaternionDMP
@@ -12,6 +20,8 @@ from lfdassist.dmp._skill import SKILL_FORMAT, SKILL_VERSION, Demonstration, Ski
 __all__ = [
     "DEFAULT_ALPHA_X",
     "LOGIT_FLOOR",
+    "MAX_BASIS",
+    "MAX_ROLLOUT_SAMPLES",
     "MODES",
     "SKILL_FORMAT",
     "SKILL_VERSION",
@@ -26,6 +36,7 @@ __all__ = [
     "QuaternionDMP",
     "Skill",
     "canonical_phase",
+    "check_rollout",
     "estimate_phase",
     "fit_skill",
 ]

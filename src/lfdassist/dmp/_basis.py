@@ -6,6 +6,7 @@ duration ``T``, the default ``alpha_x = ln(100)`` gives ``x(T) = 0.01``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,12 +17,26 @@ from lfdassist.errors import InvalidInputError
 __all__ = [
     "DEFAULT_ALPHA_X",
     "LOGIT_FLOOR",
+    "MAX_BASIS",
+    "MAX_ROLLOUT_SAMPLES",
     "BasisFunctions",
     "canonical_phase",
+    "check_rollout",
     "demo_phase",
     "rollout_phases",
     "rollout_times",
 ]
+
+MAX_BASIS = 1000
+"""Most basis functions per dimension; the fit's normal matrix is ``n_basis**2`` doubles
+(8 MB at 1000; a skill uses tens)."""
+
+MAX_ROLLOUT_SAMPLES = 1_000_000
+"""Most samples of one open-loop rollout (10,000 s at 100 Hz)."""
+
+_MAX_FEATURE_VALUES = 25_000_000
+"""Most ``samples * n_basis`` of a rollout: its feature matrix has twice that many doubles
+(400 MB)."""
 
 DEFAULT_ALPHA_X = float(np.log(100.0))
 """Phase decay constant such that ``x(T) = 0.01`` when ``tau = T``."""
@@ -56,7 +71,9 @@ def canonical_phase(t: npt.ArrayLike, tau: float, alpha_x: float = DEFAULT_ALPHA
     return np.exp(-alpha_x * np.asarray(t, dtype=float) / tau)
 
 
-def rollout_times(duration: float | None, default: float, dt: float) -> tuple[float, np.ndarray]:
+def rollout_times(
+    duration: float | None, default: float, dt: float, n_basis: int = 1
+) -> tuple[float, np.ndarray]:
     """Checked duration (which is also ``tau``) and sample times of an open-loop rollout.
 
     Parameters
@@ -67,6 +84,8 @@ def rollout_times(duration: float | None, default: float, dt: float) -> tuple[fl
         The learned duration, s.
     dt : float
         Sample period, s.
+    n_basis : int, optional
+        Basis functions of the DMP (see :func:`check_rollout`).
 
     Returns
     -------
@@ -74,12 +93,64 @@ def rollout_times(duration: float | None, default: float, dt: float) -> tuple[fl
     t : numpy.ndarray, shape (K,)
         ``0, dt, ..., tau`` (rounded to whole periods).
     """
+    tau, samples = check_rollout(duration, default, dt, n_basis)
+    return tau, np.arange(samples) * dt
+
+
+def check_rollout(
+    duration: float | None,
+    default: float,
+    dt: float,
+    n_basis: int = 1,
+    names: tuple[str, str] = ("duration", "dt"),
+) -> tuple[float, int]:
+    """Check a rollout's duration and period and bound its size, before allocating.
+
+    Parameters
+    ----------
+    duration : float or None
+        Requested duration, s; ``None`` means ``default``.
+    default : float
+        The learned duration, s.
+    dt : float
+        Sample period, s.
+    n_basis : int, optional
+        Basis functions of the DMP (the feature matrix grows with it).
+    names : (str, str), optional
+        How messages name the duration and the period (a caller passes its options).
+
+    Returns
+    -------
+    tau : float
+        The duration, s.
+    samples : int
+        Number of samples, ``round(tau / dt) + 1``, at least 2.
+
+    Raises
+    ------
+    InvalidInputError
+        If the duration or period is not a positive finite number, the period is longer
+        than the duration, or the rollout would exceed :data:`MAX_ROLLOUT_SAMPLES` samples
+        (fewer with many bases).
+    """
+    what_t, what_dt = names
     tau = default if duration is None else float(duration)
-    if not (np.isfinite(tau) and tau > 0):
-        raise InvalidInputError(f"duration: expected a positive number of s, got {duration}")
-    if not (np.isfinite(dt) and dt > 0):
-        raise InvalidInputError(f"dt: expected a positive number of s, got {dt}")
-    return tau, np.arange(round(tau / dt) + 1) * dt
+    if not (math.isfinite(tau) and tau > 0):
+        raise InvalidInputError(f"{what_t}: expected a positive number of s, got {tau:g}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise InvalidInputError(f"{what_dt}: expected a positive number of s, got {dt:g}")
+    if dt > tau:
+        raise InvalidInputError(
+            f"{what_dt}: expected at most the duration ({tau:g} s), got {dt:g} s"
+        )
+    steps = tau / dt
+    limit = min(MAX_ROLLOUT_SAMPLES, _MAX_FEATURE_VALUES // max(int(n_basis), 1))
+    if not steps < limit:
+        raise InvalidInputError(
+            f"{what_dt}: a rollout of {tau:g} s at {dt:g} s has {steps + 1:.4g} samples; "
+            f"at most {limit} (choose a longer {what_dt} or a shorter {what_t})"
+        )
+    return tau, max(round(steps), 1) + 1
 
 
 def rollout_phases(
@@ -161,8 +232,10 @@ class BasisFunctions:
         alpha_x : float, optional
             Phase decay constant.
         """
-        if n_basis < 2:
-            raise InvalidInputError(f"n_basis: expected at least 2 basis functions, got {n_basis}")
+        if not 2 <= n_basis <= MAX_BASIS:
+            raise InvalidInputError(
+                f"n_basis: expected 2 to {MAX_BASIS} basis functions, got {n_basis}"
+            )
         if not (np.isfinite(alpha_x) and alpha_x > 0):
             raise InvalidInputError(f"alpha_x: expected a positive number, got {alpha_x}")
         centers = np.exp(-alpha_x * np.linspace(0.0, 1.0, n_basis))

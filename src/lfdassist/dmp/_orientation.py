@@ -248,7 +248,7 @@ class QuaternionDMP:
         angular_velocity : numpy.ndarray, shape (K, 3)
             rad/s.
         """
-        tau, t = rollout_times(duration, self.tau, dt)
+        tau, t = rollout_times(duration, self.tau, dt, self.basis.size)
         start = normalize_quaternion(finite_array(start, "start orientation", (4,)))
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
         x = canonical_phase(t, tau, self.gains.alpha_x)

@@ -205,9 +205,42 @@ class PoseDMP:
         Returns
         -------
         PoseRollout
+
+        Raises
+        ------
+        InvalidInputError
+            If a pose does not fit the DMP, the duration or period is out of range (see
+            :func:`lfdassist.dmp.check_rollout`), or the trajectory overflows (a start or
+            goal of 1e300 m) or is otherwise not finite.
         """
         self._check(start, "start")
         self._check(goal, "goal")
+        try:
+            with np.errstate(over="raise", divide="raise", invalid="raise"):
+                result = self._rollout(start, goal, duration, dt, start_velocity)
+        except (FloatingPointError, OverflowError) as exc:
+            raise InvalidInputError(
+                f"rollout: the trajectory overflows ({exc}); expected start and goal "
+                "positions in m within reach"
+            ) from exc
+        parts = [result.position, result.velocity]
+        if result.orientation is not None:
+            parts.append(result.orientation)
+        if not all(np.isfinite(a).all() for a in parts):
+            raise InvalidInputError(
+                "rollout: the trajectory is not finite; expected start and goal positions "
+                "in m within reach"
+            )
+        return result
+
+    def _rollout(
+        self,
+        start: Pose,
+        goal: Pose,
+        duration: float | None,
+        dt: float,
+        start_velocity: np.ndarray | None,
+    ) -> PoseRollout:
         n = self.dim
         v0 = None if start_velocity is None else np.asarray(start_velocity, dtype=float)
         pos, ori = self.position, self.orientation
@@ -222,7 +255,7 @@ class PoseDMP:
             )
             return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
         # One phase drives both parts: their features at the sample times are the same.
-        tau, t = rollout_times(duration, pos.tau, dt)
+        tau, t = rollout_times(duration, pos.tau, dt, pos.basis.size)
         x_knots, x_mid = rollout_phases(t, tau, dt, pos.gains.alpha_x)
         features = pos.basis.features(np.concatenate([x_knots, x_mid]))
         v0 = np.zeros(6) if v0 is None else v0

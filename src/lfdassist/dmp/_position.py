@@ -400,7 +400,7 @@ class PositionDMP:
         position : numpy.ndarray, shape (K, d)
         velocity : numpy.ndarray, shape (K, d)
         """
-        tau, t = rollout_times(duration, self.tau, dt)
+        tau, t = rollout_times(duration, self.tau, dt, self.basis.size)
         start = finite_array(start, "start", (self.dim,))
         goal = finite_array(goal, "goal", (self.dim,))
         v0 = np.zeros(self.dim) if start_velocity is None else np.asarray(start_velocity)

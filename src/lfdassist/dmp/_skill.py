@@ -9,6 +9,7 @@ and at the bowl. Skills are saved as versioned JSON files.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,13 +19,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from lfdassist._atomic import write_text_atomic
-from lfdassist.dmp._basis import BasisFunctions
+from lfdassist.dmp._basis import MAX_BASIS, BasisFunctions
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import check_mode
 from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._pose_dmp import PoseDMP
 from lfdassist.dmp._position import PositionDMP
-from lfdassist.errors import InvalidInputError, LfdassistError, SkillFileError
+from lfdassist.errors import InvalidInputError, SkillFileError
 from lfdassist.spatial import Pose, mean_quaternion
 
 __all__ = ["SKILL_FORMAT", "SKILL_VERSION", "Demonstration", "Skill", "fit_skill"]
@@ -144,7 +145,19 @@ class Skill:
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "<skill>") -> Skill:
-        """Rebuild a skill from :meth:`to_dict` output; errors name ``source`` and the key."""
+        """Rebuild a skill from :meth:`to_dict` output; errors name ``source`` and the key.
+
+        Every array's shape and every scalar's range is checked: the gains and the
+        ``duration`` are positive, the basis has 2 to :data:`~lfdassist.dmp.MAX_BASIS`
+        centres in ``(0, 1]`` with positive widths, the weights have one row per basis
+        function, and every start, goal and pose has the skill's dimension (3 and a
+        non-zero quaternion for skills with orientation).
+
+        Raises
+        ------
+        SkillFileError
+            One line naming ``source`` and the key that is wrong.
+        """
         reader = _Reader(data, source)
         fmt = reader.get("format", str)
         if fmt != SKILL_FORMAT:
@@ -155,50 +168,78 @@ class Skill:
                 f"{source}: key 'version': this lfdassist reads version {SKILL_VERSION}, "
                 f"got {version}"
             )
+        mode_text = reader.get("mode", str)
         try:
-            mode = check_mode(reader.get("mode", str))
-            g = reader.get("gains", dict)
-            gains = DMPGains(float(g["alpha_z"]), float(g["beta_z"]), float(g["alpha_x"]))
-            b = reader.get("basis", dict)
-            basis = BasisFunctions(
-                reader.array(b, "basis.centers", "centers"),
-                reader.array(b, "basis.widths", "widths"),
+            mode = check_mode(mode_text)
+        except InvalidInputError as exc:
+            raise SkillFileError(f"{source}: key 'mode': {exc}") from exc
+        name = reader.get("name", str) if "name" in data else "skill"
+        g = reader.get("gains", dict)
+        alpha_z, beta_z, alpha_x = (
+            reader.positive(g, f"gains.{k}", k) for k in ("alpha_z", "beta_z", "alpha_x")
+        )
+        gains = DMPGains(alpha_z, beta_z, alpha_x)
+        tau = reader.positive(data, "duration", "duration")
+        b = reader.get("basis", dict)
+        centers = reader.array(b, "basis.centers", "centers", (None,))
+        if not 2 <= centers.size <= MAX_BASIS:
+            raise SkillFileError(
+                f"{source}: key 'basis.centers': expected 2 to {MAX_BASIS} centres, "
+                f"got {centers.size}"
             )
-            tau = float(reader.get("duration", float))
-            p = reader.get("position", dict)
-            position = PositionDMP(
-                reader.array(p, "position.weights", "weights", ndim=2, rows=basis.size),
+        if not np.all((centers > 0) & (centers <= 1)):
+            raise SkillFileError(
+                f"{source}: key 'basis.centers': expected phases in (0, 1], got values from "
+                f"{centers.min():g} to {centers.max():g}"
+            )
+        widths = reader.array(b, "basis.widths", "widths", (centers.size,))
+        if not np.all(widths > 0):
+            raise SkillFileError(f"{source}: key 'basis.widths': expected positive widths")
+        basis = BasisFunctions(centers, widths)
+        p = reader.get("position", dict)
+        weights = reader.array(p, "position.weights", "weights", (basis.size, None))
+        dim = weights.shape[1]
+        if dim < 1:
+            raise SkillFileError(f"{source}: key 'position.weights': expected at least 1 column")
+        position = PositionDMP(
+            weights,
+            basis,
+            tau,
+            reader.array(p, "position.ref_start", "ref_start", (dim,)),
+            reader.array(p, "position.ref_goal", "ref_goal", (dim,)),
+            mode,
+            gains,
+        )
+        o = data.get("orientation")
+        orientation = None
+        if o is not None:
+            if dim != 3:
+                raise SkillFileError(
+                    f"{source}: key 'orientation': an orientation needs a 3-D position, the "
+                    f"position weights have {dim} columns"
+                )
+            if not isinstance(o, dict):
+                raise SkillFileError(f"{source}: key 'orientation': expected an object or null")
+            orientation = QuaternionDMP(
+                reader.array(o, "orientation.weights", "weights", (basis.size, 3)),
                 basis,
                 tau,
-                reader.array(p, "position.ref_start", "ref_start"),
-                reader.array(p, "position.ref_goal", "ref_goal"),
+                reader.quaternion(o, "orientation.ref_start", "ref_start"),
+                reader.quaternion(o, "orientation.ref_goal", "ref_goal"),
                 mode,
                 gains,
             )
-            o = data.get("orientation")
-            orientation = None
-            if o is not None:
-                orientation = QuaternionDMP(
-                    reader.array(o, "orientation.weights", "weights", ndim=2, rows=basis.size),
-                    basis,
-                    tau,
-                    reader.array(o, "orientation.ref_start", "ref_start"),
-                    reader.array(o, "orientation.ref_goal", "ref_goal"),
-                    mode,
-                    gains,
-                )
-            goal_obj = data.get("goal_in_object")
-            return cls(
-                PoseDMP(position, orientation),
-                None if goal_obj is None else reader.pose(goal_obj, "goal_in_object"),
-                reader.pose(reader.get("demo_start", dict), "demo_start"),
-                reader.pose(reader.get("demo_goal", dict), "demo_goal"),
-                str(data.get("name", "skill")),
-            )
-        except SkillFileError:
-            raise
-        except (LfdassistError, KeyError, TypeError, ValueError) as exc:
-            raise SkillFileError(f"{source}: malformed skill: {exc}") from exc
+        has_q = orientation is not None
+        goal_obj = data.get("goal_in_object")
+        return cls(
+            PoseDMP(position, orientation),
+            None
+            if goal_obj is None
+            else reader.pose(goal_obj, "goal_in_object", dim, needs_orientation=False),
+            reader.pose(reader.get("demo_start", dict), "demo_start", dim, has_q),
+            reader.pose(reader.get("demo_goal", dict), "demo_goal", dim, has_q),
+            name,
+        )
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Skill:
@@ -246,26 +287,65 @@ class _Reader:
             )
         return value
 
-    def array(
-        self, obj: Any, where: str, key: str, ndim: int = 1, rows: int | None = None
-    ) -> np.ndarray:
+    def positive(self, obj: Any, where: str, key: str) -> float:
+        """A finite number > 0 at ``obj[key]``."""
+        value = obj.get(key) if isinstance(obj, dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SkillFileError(
+                f"{self.source}: key {where!r}: expected a number, got {value!r:.60}"
+            )
+        if not (math.isfinite(value) and value > 0):
+            raise SkillFileError(
+                f"{self.source}: key {where!r}: expected a positive number, got {value!r}"
+            )
+        return float(value)
+
+    def array(self, obj: Any, where: str, key: str, shape: tuple[int | None, ...]) -> np.ndarray:
+        """A finite float array of ``shape`` (``None`` matches any size) at ``obj[key]``."""
+        if not isinstance(obj, dict) or key not in obj:
+            raise SkillFileError(f"{self.source}: missing key {where!r}")
         try:
             arr = np.array(obj[key], dtype=float)
-        except (KeyError, TypeError, ValueError) as exc:
+        except (TypeError, ValueError) as exc:
             raise SkillFileError(f"{self.source}: key {where!r}: expected numbers") from exc
-        if arr.ndim != ndim or (rows is not None and arr.shape[0] != rows):
-            raise SkillFileError(f"{self.source}: key {where!r}: wrong shape {arr.shape}")
+        ok = arr.ndim == len(shape) and all(
+            s is None or s == a for s, a in zip(shape, arr.shape, strict=True)
+        )
+        if not ok:
+            want = "(" + ", ".join("N" if s is None else str(s) for s in shape)
+            want += ",)" if len(shape) == 1 else ")"
+            raise SkillFileError(
+                f"{self.source}: key {where!r}: expected shape {want}, got {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise SkillFileError(f"{self.source}: key {where!r}: contains NaN or Inf")
         return arr
 
-    def pose(self, obj: Any, where: str) -> Pose:
+    def quaternion(self, obj: Any, where: str, key: str) -> np.ndarray:
+        """A finite non-zero quaternion, shape (4,), at ``obj[key]``."""
+        q = self.array(obj, where, key, (4,))
+        if not np.max(np.abs(q)) > 1e-9:
+            raise SkillFileError(f"{self.source}: key {where!r}: zero quaternion")
+        return q
+
+    def pose(self, obj: Any, where: str, dim: int, needs_orientation: bool) -> Pose:
+        """A pose of position dimension ``dim`` (with an orientation if needed)."""
         if not isinstance(obj, dict):
             raise SkillFileError(f"{self.source}: key {where!r}: expected an object")
-        position = self.array(obj, f"{where}.position", "position")
+        position = self.array(obj, f"{where}.position", "position", (dim,))
         if obj.get("orientation") is None:
+            if needs_orientation:
+                raise SkillFileError(
+                    f"{self.source}: key {where + '.orientation'!r}: this skill has an "
+                    "orientation, so its poses need one"
+                )
             return Pose(position)
-        return Pose(position, self.array(obj, f"{where}.orientation", "orientation"))
+        if dim != 3:
+            raise SkillFileError(
+                f"{self.source}: key {where + '.orientation'!r}: an orientation needs a 3-D "
+                f"position, got {dim}-D"
+            )
+        return Pose(position, self.quaternion(obj, f"{where}.orientation", "orientation"))
 
 
 def fit_skill(
@@ -302,9 +382,16 @@ def fit_skill(
     tgts = [d.target for d in demos] if targets is None else list(targets)
     if len(tgts) != len(demos):
         raise InvalidInputError(f"fit_skill: {len(demos)} demonstrations but {len(tgts)} targets")
+    names = [_demo_name(d, k) for k, d in enumerate(demos)]
     if len({t is None for t in tgts}) > 1:
-        raise InvalidInputError("fit_skill: either every demonstration has a target or none has")
-    dmp = PoseDMP.fit([(d.t, d.position, d.orientation) for d in demos], n_basis, mode, gains)
+        with_t = [n for n, t in zip(names, tgts, strict=True) if t is not None]
+        without = [n for n, t in zip(names, tgts, strict=True) if t is None]
+        raise InvalidInputError(
+            f"fit_skill: either every demonstration has a target or none has; "
+            f"{_listed(with_t)} {'has' if len(with_t) == 1 else 'have'} one, "
+            f"{_listed(without)} {'has' if len(without) == 1 else 'have'} none"
+        )
+    dmp = _fit_finite(demos, names, n_basis, mode, gains)
     finals = [_pose_at(d, -1) for d in demos]
     starts = [_pose_at(d, 0) for d in demos]
     goal_in_object = None
@@ -313,6 +400,52 @@ def fit_skill(
             [f.relative_to(t) for f, t in zip(finals, tgts, strict=True) if t]
         )
     return Skill(dmp, goal_in_object, _mean_pose(starts), _mean_pose(finals), name)
+
+
+def _demo_name(demo: Demonstration, k: int) -> str:
+    """How messages name demonstration ``k``: its ``source`` (a file) or its number."""
+    source = getattr(demo, "source", None)
+    return str(source) if source and source != "<memory>" else f"demonstration {k + 1}"
+
+
+def _listed(names: Sequence[str]) -> str:
+    shown = ", ".join(names[:3])
+    return shown + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+
+
+def _fit_finite(
+    demos: Sequence[Demonstration],
+    names: Sequence[str],
+    n_basis: int,
+    mode: str,
+    gains: DMPGains | None,
+) -> PoseDMP:
+    """:meth:`PoseDMP.fit`, refusing any fit that overflows or whose result is not finite.
+
+    Times or positions scaled far out of range (``t`` in 1e300 s or 1e-300 s, positions in
+    1e300 m) overflow or divide by zero in the derivatives and the regression; such a fit
+    is refused with one error naming the demonstrations instead of a warning and a skill
+    of NaN or Inf weights.
+    """
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            dmp = PoseDMP.fit(
+                [(d.t, d.position, d.orientation) for d in demos], n_basis, mode, gains
+            )
+    except (FloatingPointError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+        raise InvalidInputError(
+            f"{_listed(names)}: the fit overflows ({exc}); expected times in s and positions "
+            "in m of a real movement"
+        ) from exc
+    parts = [dmp.position.weights, dmp.position.ref_start, dmp.position.ref_goal]
+    if dmp.orientation is not None:
+        parts += [dmp.orientation.weights]
+    if not (math.isfinite(dmp.tau) and dmp.tau > 0 and all(np.isfinite(a).all() for a in parts)):
+        raise InvalidInputError(
+            f"{_listed(names)}: the fit is not finite (duration {dmp.tau:g} s); expected times "
+            "in s and positions in m of a real movement"
+        )
+    return dmp
 
 
 def _pose_at(demo: Demonstration, index: int) -> Pose:

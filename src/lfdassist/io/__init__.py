@@ -4,7 +4,7 @@ Every problem with a file raises :class:`~lfdassist.errors.DataFileError` with o
 that names the file, the row or key, and what was expected.
 """
 
-from lfdassist._atomic import atomic_write, write_text_atomic
+from lfdassist._atomic import atomic_write, check_writable, output_error, write_text_atomic
 from lfdassist.io._goals import goals_from_dict, goals_to_dict, read_goals, write_goals
 from lfdassist.io._tables import (
     TABLE_EXTENSIONS,
@@ -21,8 +21,10 @@ __all__ = [
     "TABLE_EXTENSIONS",
     "Trajectory",
     "atomic_write",
+    "check_writable",
     "goals_from_dict",
     "goals_to_dict",
+    "output_error",
     "read_goals",
     "read_table",
     "read_trajectory",

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from lfdassist._atomic import write_text_atomic
-from lfdassist.errors import DataFileError, InvalidInputError
+from lfdassist.errors import DataFileError, InvalidInputError, OutputFileError
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
@@ -262,5 +262,7 @@ def write_goals(goals: Sequence[Goal], path: str | os.PathLike[str]) -> None:
     text = json.dumps(goals_to_dict(goals), indent=2) + "\n"
     try:
         write_text_atomic(path, text)
+    except OutputFileError:
+        raise
     except OSError as exc:
         raise DataFileError(f"{path}: cannot write ({exc.strerror or exc})") from exc

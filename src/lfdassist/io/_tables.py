@@ -33,7 +33,7 @@ import pyarrow as pa
 
 from lfdassist._atomic import atomic_write
 from lfdassist._validation import finite_array
-from lfdassist.errors import DataFileError, InvalidInputError
+from lfdassist.errors import DataFileError, InvalidInputError, OutputFileError
 from lfdassist.spatial import Pose, normalize_quaternion, smooth_sign_flips
 
 __all__ = [
@@ -617,6 +617,8 @@ def write_table(frame: pd.DataFrame, path: str | os.PathLike[str]) -> None:
                 frame.to_csv(tmp, index=False, float_format="%.17g", lineterminator="\n")
             else:
                 frame.to_parquet(tmp, index=False)
+    except OutputFileError:
+        raise
     except OSError as exc:
         raise DataFileError(f"{path}: cannot write ({exc.strerror or exc})") from exc
 

@@ -43,7 +43,7 @@ from lfdassist.sim._mico import (
     JOINT_UPPER,
 )
 from lfdassist.sim._mujoco import MujocoWorld
-from lfdassist.sim._render import SceneRenderer, gl_backend
+from lfdassist.sim._render import MAX_IMAGE_SIZE, SceneRenderer, gl_backend
 from lfdassist.sim._scripted import ScriptedOperator
 from lfdassist.sim._worlds import BACKENDS, make_world
 
@@ -56,6 +56,7 @@ __all__ = [
     "JOINT_NAMES",
     "JOINT_SPEED_LIMITS",
     "JOINT_UPPER",
+    "MAX_IMAGE_SIZE",
     "PAD_CLEARANCE",
     "REACH",
     "DifferentialIK",

@@ -122,14 +122,18 @@ def render_scene(
 
     Raises
     ------
+    InvalidInputError
+        If the output is not a ``.png`` or the size is out of range.
     RenderingUnavailableError
         If no offscreen OpenGL backend starts.
     """
+    target = Path(path)
+    if target.suffix.lower() != ".png":
+        raise InvalidInputError(f"scene image {target}: expected a .png file name")
     layout = layout or paper_layout()
     obs = MujocoWorld(layout).reset()
     with SceneRenderer(layout, width, height, camera) as renderer:
         image = renderer.render(obs, text=False)
-    target = Path(path)
     _write_png(target, image)
     return target
 

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw
 
+from lfdassist.errors import InvalidInputError
 from lfdassist.sim._base import Observation
 from lfdassist.sim._errors import RenderingUnavailableError
 from lfdassist.sim._gripper import finger_angle
@@ -28,7 +29,10 @@ from lfdassist.sim._scene import scene_xml
 from lfdassist.spatial import Pose, quat_conjugate, quat_log, quat_multiply, quat_rotate
 from lfdassist.tasks import SceneLayout
 
-__all__ = ["SceneRenderer", "gl_backend"]
+__all__ = ["MAX_IMAGE_SIZE", "SceneRenderer", "gl_backend"]
+
+MAX_IMAGE_SIZE = 8192
+"""Largest image width or height, pixels (a common OpenGL framebuffer limit)."""
 
 WATER = np.array([0.45, 0.72, 1.0, 0.6], dtype=np.float32)
 POOL = np.array([0.25, 0.55, 0.95, 0.9], dtype=np.float32)
@@ -100,12 +104,14 @@ class SceneRenderer:
     ----------
     layout : SceneLayout
     width, height : int, optional
-        Image size, pixels (default 640 x 480).
+        Image size, pixels (default 640 x 480), each 1 to :data:`MAX_IMAGE_SIZE`.
     camera : str, optional
         ``"overview"`` (default) or ``"side"``.
 
     Raises
     ------
+    InvalidInputError
+        If the width or height is out of range.
     RenderingUnavailableError
         If no offscreen OpenGL backend starts.
     """
@@ -116,6 +122,11 @@ class SceneRenderer:
         self.layout = layout
         self.width = int(width)
         self.height = int(height)
+        if not (1 <= self.width <= MAX_IMAGE_SIZE and 1 <= self.height <= MAX_IMAGE_SIZE):
+            raise InvalidInputError(
+                f"image size: expected width and height of 1 to {MAX_IMAGE_SIZE} pixels, got "
+                f"{width} x {height}"
+            )
         self._context, self.backend = _gl_context(self.width, self.height)
         m = mujoco.MjModel.from_xml_string(scene_xml(layout))
         m.vis.global_.offwidth = max(self.width, 16)

@@ -111,6 +111,10 @@ def _log(q: list[float]) -> list[float]:
     return [x, y, z]
 
 
+_HUGE = 1e150
+"""Above this magnitude a component's square may overflow in a norm."""
+
+
 def normalize_quaternion(q: npt.ArrayLike, name: str = "quaternion") -> np.ndarray:
     """Scale quaternions to unit norm.
 
@@ -136,6 +140,13 @@ def normalize_quaternion(q: npt.ArrayLike, name: str = "quaternion") -> np.ndarr
         raise InvalidInputError(f"{name}: expected shape (..., 4), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"{name}: contains NaN or Inf; expected finite numbers")
+    # A finite quaternion whose squared norm overflows (components near 1e155 and above)
+    # is scaled down by its largest component first; others are divided as they are, so a
+    # result is the same bit for bit as before.
+    peak = np.max(np.abs(arr), axis=-1, keepdims=True)
+    huge = peak > _HUGE
+    if np.any(huge):
+        arr = np.where(huge, arr / np.where(huge, peak, 1.0), arr)
     norm = np.linalg.norm(arr, axis=-1, keepdims=True)
     if np.any(norm < 1e-9):
         raise InvalidInputError(f"{name}: has zero norm; expected a unit quaternion")

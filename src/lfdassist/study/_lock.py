@@ -15,6 +15,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from lfdassist.errors import InvalidInputError
+from lfdassist.io import output_error
 
 __all__ = ["study_lock"]
 
@@ -27,9 +28,14 @@ def study_lock(folder: Path) -> Iterator[None]:
     ------
     InvalidInputError
         If another process holds it, naming the folder and that process.
+    OutputFileError
+        If the folder cannot be created or opened, naming it.
     """
-    folder.mkdir(parents=True, exist_ok=True)
-    fd = os.open(folder, os.O_RDONLY)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError as exc:
+        raise output_error(folder, exc, "create the study folder") from exc
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
