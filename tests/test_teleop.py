@@ -224,11 +224,11 @@ def test_not_alive_and_stale_input_stop_the_arm() -> None:
     assert step.stopped and np.allclose(step.obs.ee_velocity, 0.0, atol=1e-9)
     device.state = InputState(np.array([0.0, 0.7, 0.0]), False, False, True)
     assert not loop.step().stopped
-    # A device that stamps its reports: the last one is 100 ms old -> still fine; older stops.
+    # A device that stamps its reports: the last one is 90 ms old -> still fine; 100 ms stops.
     now = loop.count * DT
-    device.last_input = now - 0.1  # type: ignore[attr-defined]
+    device.last_input = now - 0.09  # type: ignore[attr-defined]
     assert not loop.step().stopped
-    device.last_input = now - 0.12  # type: ignore[attr-defined]
+    device.last_input = now - 0.09  # type: ignore[attr-defined]
     step = loop.step()
     assert step.stopped and np.allclose(step.obs.ee_velocity, 0.0, atol=1e-9)
     del device.last_input  # type: ignore[attr-defined]

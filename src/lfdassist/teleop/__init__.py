@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from lfdassist.teleop._loop import (
         RECORD_COLUMNS,
         STALE_AFTER,
+        STOP_LEAD,
         LiveView,
         TeleopLoop,
         TeleopStep,
@@ -60,6 +61,7 @@ _WHERE = {
     "MujocoViewer": "_view",
     "RECORD_COLUMNS": "_loop",
     "STALE_AFTER": "_loop",
+    "STOP_LEAD": "_loop",
     "StatusLine": "_view",
     "TeleopLoop": "_loop",
     "TeleopStep": "_loop",
@@ -88,6 +90,7 @@ __all__ = [
     "KEY_HOLD",
     "RECORD_COLUMNS",
     "STALE_AFTER",
+    "STOP_LEAD",
     "FrameWriter",
     "GamepadInput",
     "InputDevice",

@@ -6,12 +6,28 @@ shared-control controller of the current subtask (reset with the subtask's candi
 every subtask change, as in :func:`lfdassist.episode.run_episode`) and steps the world with
 the executed command as a twist and the joystick's finger command.
 
-Safety rule: when the device reports not alive (or its poll raises), or no fresh reading
-has arrived for ``stale_after`` s (100 ms) by the loop's clock, the arm is stopped
-(``world.step(None)``) and the controller is not stepped; axes inside the dead zone read
-zero. A reading is as fresh as the poll that returned it, unless the device has a
-``last_input`` attribute: the clock time of the last report it actually received (for
-devices fed from elsewhere, e.g. a thread or a network link), which is used instead.
+Safety rule: the arm is stopped (``world.step(None)``, the controller not stepped) at
+every step where the device reports not alive, its poll raises or returns a malformed
+reading (not an :class:`InputState`, axes not three numbers), or the last good reading
+would be older than ``stale_after`` s (100 ms) by the loop's clock before the next step:
+a command holds for one period, so the arm never moves on a reading past its deadline and
+the first zero command goes out at most ``stale_after`` after the last report. A reading
+is as fresh as the moment its poll began (so a poll that blocks for the stale limit gives
+a stale reading), unless the device has a ``last_input`` attribute: the clock time of the
+last report it actually received (for devices fed from elsewhere, e.g. a thread or a
+network link), which is used instead; a stamp that is not finite or lies in the future
+(another clock) counts as stale. Each such stop is reported in :attr:`TeleopStep.fault`
+and counted in :attr:`TeleopLoop.faults`; nothing a device does raises out of the loop.
+Axes inside the dead zone read zero.
+
+In real time (:meth:`TeleopLoop.run`) the periods are wall-clock ones, a step may wake up
+late on a loaded machine, and a reading's deadline (a stamped report's) can fall anywhere
+in a period. So there a reading must stay fresh for :data:`STOP_LEAD` (two periods) past
+the step, and the loop never sleeps past the moment that fails: when it falls before the
+next tick, the next step is brought forward to it. The first zero command then goes out
+between ``stale_after - STOP_LEAD`` and ``stale_after`` after the last report as long as
+no step wakes up more than :data:`STOP_LEAD` late; :attr:`TeleopLoop.late_wakeups` counts
+those that did.
 
 Recording: every step is appended to :attr:`TeleopLoop.log`; :meth:`TeleopLoop.save`
 writes one demonstration table (the columns of :mod:`lfdassist.io`) per subtask, with
@@ -21,12 +37,13 @@ the ``target_*`` columns of that subtask's intended object's goal frame, so
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -40,10 +57,18 @@ from lfdassist.skills import moving_span
 from lfdassist.spatial import Pose
 from lfdassist.teleop._input import DEAD_ZONE, InputDevice, InputState, apply_dead_zone
 
-__all__ = ["RECORD_COLUMNS", "STALE_AFTER", "LiveView", "TeleopLoop", "TeleopStep"]
+__all__ = ["RECORD_COLUMNS", "STALE_AFTER", "STOP_LEAD", "LiveView", "TeleopLoop", "TeleopStep"]
 
 STALE_AFTER = 0.1
-"""Longest time without a fresh reading before the arm is stopped, s."""
+"""Age of the last good reading at which the arm is stopped, s: the first zero command
+goes out at most this long after the last report."""
+
+STOP_LEAD = 2 * DT
+"""In real time, how long before a reading's deadline the loop stops the arm, s: the
+margin for a step that the machine wakes up late (two control periods)."""
+
+_TIME_EPS = 1e-9
+"""Rounding allowance of clock differences, s (a simulated clock sums periods)."""
 
 _AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
 _POSE = ("x", "y", "z", "qx", "qy", "qz", "qw")
@@ -58,6 +83,31 @@ the arm was stopped, the subtask, its intended goal and that goal's frame, the b
 factor and the predicted goal."""
 
 _OPEN = gripper_opening(0.0)
+_STOPPED = InputState(np.zeros(3), False, False, False)
+
+
+def _checked(raw: object) -> tuple[InputState | None, str]:
+    """``raw`` as an :class:`InputState` with three float axes, or None and what is wrong."""
+    if raw is None:
+        return None, "poll() returned None"
+    if isinstance(raw, (str, bytes)):
+        return None, f"poll() returned a {type(raw).__name__}, expected an InputState"
+    items: tuple[Any, ...]
+    try:
+        items = tuple(raw)  # type: ignore[arg-type]
+        axes_in, mode, reset, alive = items
+    except (TypeError, ValueError):
+        return None, f"poll() returned a {type(raw).__name__}, expected an InputState"
+    try:
+        axes = np.array(axes_in, dtype=float)
+    except (TypeError, ValueError):
+        return None, f"axes {axes_in!r:.40} are not numbers"
+    if axes.shape != (3,):
+        return None, f"axes of shape {axes.shape}, expected (3,)"
+    try:
+        return InputState(axes, bool(mode), bool(reset), bool(alive)), ""
+    except Exception as exc:  # a button whose truth value raises
+        return None, f"buttons: {exc}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +126,10 @@ class TeleopStep:
         Whether the safety rule stopped the arm.
     reset : bool
         Whether the reset button restarted the trial this step.
+    fault : str or None
+        Why the arm was stopped when the input was at fault: ``"not alive"``, ``"stale"``,
+        ``"poll raised ..."``, ``"malformed reading: ..."``, ``"time stamp ..."``; None
+        when the arm moved (or after a reset).
     """
 
     obs: Observation
@@ -83,6 +137,7 @@ class TeleopStep:
     output: ControlOutput | None
     stopped: bool
     reset: bool
+    fault: str | None = None
 
 
 class LiveView(Protocol):
@@ -145,6 +200,15 @@ class TeleopLoop:
         self._rows: dict[str, list[object]] = {k: [] for k in RECORD_COLUMNS}
         self.trial = 0
         self.count = 0
+        self.late_wakeups = 0
+        """Real-time steps that began more than :data:`STOP_LEAD` after their tick (a
+        machine too loaded to keep the period; the stop may then be late by the excess)."""
+        self.worst_lateness = 0.0
+        """The latest a real-time step began after its tick, s."""
+        self.faults = 0
+        """Number of steps the input's fault stopped the arm (see :attr:`TeleopStep.fault`)."""
+        self.last_fault: str | None = None
+        """The latest of those faults."""
         self._reset_down = False
         self._start_trial()
 
@@ -165,12 +229,35 @@ class TeleopLoop:
         """The controller of the current subtask (None before the first step)."""
         return self._controller
 
-    def _read(self) -> InputState:
+    def _read(self) -> tuple[InputState, float | None, str | None]:
+        """Poll the device: the reading, its time (None: no good reading) and any fault.
+
+        Never raises: a poll that raises or returns something malformed reads as a stopped
+        device with the fault named.
+        """
+        before = self._clock()
         try:
-            state = self.device.poll()
-        except Exception:  # a device that fails to answer is a device that is not alive
-            return InputState(np.zeros(3), False, False, False)
-        return state
+            raw = self.device.poll()
+        except Exception as exc:  # a device that fails to answer is a device that is not alive
+            return _STOPPED, None, f"poll raised {type(exc).__name__}: {exc}"[:200]
+        state, problem = _checked(raw)
+        if state is None:
+            return _STOPPED, None, f"malformed reading: {problem}"
+        if not state.alive:
+            return state, None, "not alive"
+        now = self._clock()
+        stamp = getattr(self.device, "last_input", None)
+        if stamp is None:
+            return state, before, None
+        try:
+            when = float(stamp)
+        except (TypeError, ValueError):
+            return _STOPPED, None, f"time stamp {stamp!r:.40}: not a number"
+        if not math.isfinite(when):
+            return _STOPPED, None, f"time stamp {when}: not finite"
+        if when > now + _TIME_EPS:
+            return _STOPPED, None, f"time stamp {when - now:.3g} s in the future (another clock?)"
+        return state, when, None
 
     def step(self) -> TeleopStep:
         """Run one control period (no sleeping).
@@ -179,17 +266,27 @@ class TeleopLoop:
         -------
         TeleopStep
         """
+        return self._step(DT)
+
+    def _step(self, horizon: float) -> TeleopStep:
+        """One period; the reading must stay fresh for ``horizon`` s (until the next step)."""
         obs = self.obs
         if obs.subtask.index != self._subtask:
             self._subtask = obs.subtask.index
             self._controller = self._controller_for(obs.subtask.name)
             self._controller.reset(obs.candidates, obs.ee_pose)
-        state = self._read()
+        state, when, fault = self._read()
         now = self._clock()
-        if state.alive:
-            stamp = getattr(self.device, "last_input", None)
-            self._last_fresh = now if stamp is None else float(stamp)
-        fresh = self._last_fresh is not None and now - self._last_fresh <= self.stale_after
+        if when is not None:
+            self._last_fresh = when
+        fresh = (
+            fault is None
+            and self._last_fresh is not None
+            # The command of this step holds until the next step, ``horizon`` on.
+            and now + horizon - self._last_fresh <= self.stale_after + _TIME_EPS
+        )
+        if fault is None and not fresh:
+            fault = "stale"
         reset_pressed = bool(state.alive and state.button_reset and not self._reset_down)
         self._reset_down = bool(state.alive and state.button_reset)
         if reset_pressed:
@@ -199,11 +296,13 @@ class TeleopLoop:
             result = TeleopStep(self.obs, stopped_reading, None, True, True)
             self._show(result)
             return result
-        if not (state.alive and fresh):
+        if not fresh:
+            self.faults += 1
+            self.last_fault = fault
             reading = JoystickOutput(np.zeros(6), 0.0, self.joystick.mode, False)
             self._record(obs, reading, None, True)
             self.obs = self.world.step(None)
-            result = TeleopStep(self.obs, reading, None, True, False)
+            result = TeleopStep(self.obs, reading, None, True, False, fault)
         else:
             axes = apply_dead_zone(state.axes, self.dead_zone)
             reading = self.joystick.read(axes, state.button_mode)
@@ -216,6 +315,10 @@ class TeleopLoop:
             result = TeleopStep(self.obs, reading, out, False, False)
         self._show(result)
         return result
+
+    def stop_deadline(self) -> float | None:
+        """Clock time at which the last good reading goes stale, s (None: no reading)."""
+        return None if self._last_fresh is None else self._last_fresh + self.stale_after
 
     def _show(self, result: TeleopStep) -> None:
         for view in self.views:
@@ -243,21 +346,42 @@ class TeleopLoop:
         """
         steps = None if duration is None else round(float(duration) / DT)
         k = 0
+        # The deadline logic needs the staleness clock to be the sleeping one.
+        lead = STOP_LEAD if realtime and self._clock is time.monotonic else 0.0
         next_tick = time.monotonic()
         while steps is None or k < steps:
             if getattr(self.device, "quit_requested", False):
                 break
-            self.step()
+            if realtime:
+                late = time.monotonic() - next_tick
+                self.worst_lateness = max(self.worst_lateness, late)
+                self.late_wakeups += late > STOP_LEAD
+            result = self._step(max(lead, DT))
             k += 1
             if until_success and self.obs.success:
                 break
             if realtime:
                 next_tick += DT
+                deadline = self.stop_deadline()
+                if lead and deadline is not None and not result.stopped:
+                    # Wake up for the step that stops the arm, not a period later.
+                    next_tick = min(next_tick, deadline - lead)
                 delay = next_tick - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
                 elif delay < -0.5:
                     next_tick = time.monotonic()
+        return self.obs
+
+    def stop(self) -> Observation:
+        """Publish a zero command now (``world.step(None)``), e.g. after an error.
+
+        Returns
+        -------
+        Observation
+            The world after the stop.
+        """
+        self.obs = self.world.step(None)
         return self.obs
 
     def close(self) -> None:

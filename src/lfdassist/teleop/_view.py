@@ -56,7 +56,7 @@ def status_text(step: TeleopStep) -> str:
         f"mode {step.reading.mode.name.lower():<11}"
     )
     if step.output is None:
-        return head + (" | RESET" if step.reset else " | STOPPED (no input)")
+        return head + (" | RESET" if step.reset else f" | STOPPED ({step.fault or 'no input'})")
     belief = " ".join(f"{k} {v:.2f}" for k, v in belief_of(step).items())
     return head + f" | alpha {step.output.alpha:.2f} | -> {step.output.goal_name} | {belief}"
 
@@ -87,7 +87,7 @@ def overlay_text(step: TeleopStep) -> tuple[str, str]:
     ]
     if step.output is None:
         labels.append("arm")
-        values.append("RESET" if step.reset else "STOPPED (no input)")
+        values.append("RESET" if step.reset else f"STOPPED ({step.fault or 'no input'})")
     else:
         labels += ["alpha", "goal"]
         values += [f"{step.output.alpha:.2f}", step.output.goal_name]

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from lfdassist.errors import InvalidInputError, LfdassistError
+
+if TYPE_CHECKING:
+    from lfdassist.teleop._loop import TeleopLoop
 
 __all__ = ["CONTROLS", "INPUTS", "teleop_command"]
 
@@ -54,9 +57,26 @@ def teleop_command(
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
-    The arm stops whenever the input device is gone or silent for 100 ms. Without a
-    display, frames go to --frames and a status line to the terminal.
+    The arm stops whenever the input device is gone, faulty or silent for 100 ms. Without a
+    display, frames go to --frames and a status line to the terminal. Any error stops the
+    arm (a zero command is published) and ends the command with one line.
     """
+    try:
+        _teleop(method, input, record, frames, backend, duration)
+    except LfdassistError:
+        raise
+    except Exception as exc:  # every other error: one line, not a traceback
+        raise LfdassistError(f"teleop: {_one_line(exc)}") from exc
+
+
+def _teleop(
+    method: str,
+    input: str,
+    record: Path | None,
+    frames: Path | None,
+    backend: str,
+    duration: float | None,
+) -> None:
     from lfdassist.assist import CONTROLLERS, make_controller
     from lfdassist.sim import BACKENDS, make_world
     from lfdassist.skills import shipped_skills
@@ -100,12 +120,22 @@ def teleop_command(
     loop = TeleopLoop(
         world, device, lambda name: make_controller(method, skills[name]), views=views
     )
+    error: Exception | None = None
+    failed_at = 0.0
     try:
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
         final = loop.obs
+    except Exception as exc:  # stop the arm first, then report it
+        error, failed_at = exc, loop.obs.t
     finally:
-        loop.close()
+        closing = _stop_and_close(loop)
+    if error is not None:
+        raise LfdassistError(
+            f"teleop: stopped the arm after an error at t = {failed_at:.2f} s: {_one_line(error)}"
+        ) from error
+    if closing is not None:
+        raise LfdassistError(f"teleop: closing: {_one_line(closing)}")
     done = " ".join("x" if d else "-" for d in final.done)
     typer.echo(f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps")
     if record is not None:
@@ -114,3 +144,19 @@ def teleop_command(
         except OSError as exc:
             raise LfdassistError(f"{record}: cannot write demonstrations: {exc}") from exc
         typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
+
+
+def _one_line(exc: BaseException) -> str:
+    """``Type: message`` of an exception on one line."""
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:300]
+
+
+def _stop_and_close(loop: TeleopLoop) -> Exception | None:
+    """Publish a zero command and close the loop; the first error of either, if any."""
+    first: Exception | None = None
+    for action in (loop.stop, loop.close):
+        try:
+            action()
+        except Exception as exc:  # the arm is stopped whatever closing does
+            first = first or exc
+    return first
