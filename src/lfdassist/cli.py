@@ -109,6 +109,8 @@ def learn(
     """
     if (goals is None) != (target is None):
         raise InvalidInputError("--goals and --target must be given together")
+    if mode not in MODES:
+        raise InvalidInputError(f"--mode: expected one of {', '.join(MODES)}, got {mode!r}")
     if not 2 <= n_basis <= MAX_BASIS:
         raise InvalidInputError(f"--n-basis: expected 2 to {MAX_BASIS}, got {n_basis}")
     _check_out(out, [*demos, goals], (".json",), "a skill")
@@ -336,6 +338,7 @@ def render_scene_command(
         if not 1 <= value <= MAX_IMAGE_SIZE:
             raise InvalidInputError(f"{option}: expected 1 to {MAX_IMAGE_SIZE} pixels, got {value}")
     _check_out(out, [], (".png",), "a scene image")
+    check_writable(out)
     typer.echo(f"wrote {render_scene(out, width=width, height=height)}")
 
 
@@ -349,6 +352,7 @@ def render_trial_command(
 
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")
+    check_writable(out)
     trace = run_scripted_trial(backend)
     typer.echo(f"wrote {render_trial(out, trace)}")
 
@@ -493,16 +497,50 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code (usage errors: 2, as click reports them).
+        The exit code: 0, or 2 for bad input (an lfdassist error or a usage error: an
+        unknown option, a missing argument, a value of the wrong type), each one line
+        ``lfdassist: error: ...`` on stderr.
     """
     try:
-        app(args=argv, prog_name="lfdassist")
+        app(args=argv, prog_name="lfdassist", standalone_mode=False)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except LfdassistError as exc:
-        typer.echo(f"lfdassist: error: {exc}", err=True)
+        typer.echo(f"lfdassist: error: {' '.join(str(exc).splitlines())}", err=True)
         return 2
+    except Exception as exc:
+        code = _click_exit(exc)
+        if code is None:
+            raise
+        return code
     return 0
+
+
+def _click_exit(exc: Exception) -> int | None:
+    """Report an exception of the command-line parser (click, as typer ships it) in one line.
+
+    Returns
+    -------
+    int or None
+        The exit code, or None when ``exc`` is not the parser's.
+    """
+    if not type(exc).__module__.endswith("click.exceptions"):
+        return None
+    name = type(exc).__name__
+    if name == "NoArgsIsHelpError":  # the help was printed
+        return 2
+    if name == "Abort":
+        typer.echo("lfdassist: aborted", err=True)
+        return 1
+    if name == "Exit":
+        return int(getattr(exc, "exit_code", 0))
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else "lfdassist"
+    format_message = getattr(exc, "format_message", None)
+    message = format_message() if callable(format_message) else str(exc)
+    message = " ".join(str(message).split())
+    typer.echo(f"lfdassist: error: {where}: {message} (see {where} --help)", err=True)
+    return 2
 
 
 def run() -> None:

@@ -21,7 +21,7 @@ import numpy as np
 from lfdassist._atomic import write_text_atomic
 from lfdassist.dmp._basis import MAX_BASIS, BasisFunctions
 from lfdassist.dmp._gains import DMPGains
-from lfdassist.dmp._generalisation import check_mode
+from lfdassist.dmp._generalisation import MODES, check_mode
 from lfdassist.dmp._orientation import QuaternionDMP
 from lfdassist.dmp._pose_dmp import PoseDMP
 from lfdassist.dmp._position import PositionDMP
@@ -169,10 +169,11 @@ class Skill:
                 f"got {version}"
             )
         mode_text = reader.get("mode", str)
-        try:
-            mode = check_mode(mode_text)
-        except InvalidInputError as exc:
-            raise SkillFileError(f"{source}: key 'mode': {exc}") from exc
+        if mode_text not in MODES:
+            raise SkillFileError(
+                f"{source}: key 'mode': expected one of {', '.join(MODES)}, got {mode_text!r}"
+            )
+        mode = check_mode(mode_text)
         name = reader.get("name", str) if "name" in data else "skill"
         g = reader.get("gains", dict)
         alpha_z, beta_z, alpha_x = (
@@ -289,7 +290,9 @@ class _Reader:
 
     def positive(self, obj: Any, where: str, key: str) -> float:
         """A finite number > 0 at ``obj[key]``."""
-        value = obj.get(key) if isinstance(obj, dict) else None
+        if not isinstance(obj, dict) or key not in obj:
+            raise SkillFileError(f"{self.source}: missing key {where!r}")
+        value = obj[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SkillFileError(
                 f"{self.source}: key {where!r}: expected a number, got {value!r:.60}"
