@@ -86,6 +86,28 @@ def test_a_second_study_in_the_same_folder_is_refused_naming_the_holder(
     assert completed_keys(out)
 
 
+@pytest.mark.slow
+def test_two_studies_started_together_in_one_folder_one_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "both"
+    command = [sys.executable, "-m", "lfdassist", "study", "--out", str(out), "--users", "1"]
+    command += ["--trials", "2", "--methods", "direct", "--population", "demo-like"]
+    command += ["--workers", "1", "--no-progress"]
+    runs = [
+        subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    outputs = [p.communicate() for p in runs]
+    codes = {p.pid: p.returncode for p in runs}
+    assert sorted(codes.values()) == [0, 2], outputs
+    winner = next(pid for pid, code in codes.items() if code == 0)
+    err = next(e for (_, e), p in zip(outputs, runs, strict=True) if p.returncode == 2)
+    assert err.count("\n") == 1 and err.startswith(f"lfdassist: error: {out}: a study is")
+    assert f"process {winner}" in err
+    # The study that ran did each trial once; the refused one wrote nothing.
+    assert len(completed_keys(out)) == 2
+    assert len(list((out / "trials").glob("*.parquet"))) == 2
+
+
 _HOLD = """
 import sys, time
 from pathlib import Path
@@ -125,6 +147,17 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (children, their children, ...)."""
+    found: set[int] = set()
+    todo = [pid]
+    while todo:
+        new = _children(todo.pop()) - found
+        found |= new
+        todo.extend(new)
+    return found
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
 def test_workers_die_with_the_study_process(tmp_path: Path) -> None:
@@ -137,14 +170,22 @@ def test_workers_die_with_the_study_process(tmp_path: Path) -> None:
                 break
             time.sleep(0.1)
         assert len(workers) >= 2
+        below = _descendants(study.pid)
     finally:
-        os.kill(study.pid, signal.SIGKILL)
+        os.kill(study.pid, signal.SIGKILL)  # the main PID only
         study.wait()
-    for _ in range(200):  # the kernel kills them at once; allow for a slow machine
-        if not any(_alive(w) for w in workers):
-            break
-        time.sleep(0.1)
-    assert not any(_alive(w) for w in workers)
+    # Every process of the study is gone within 2 s (waiting up to a deadline: the kernel
+    # delivers the parent-death signal at once; this is not a timing of it).
+    deadline = time.monotonic() + 2.0
+    while any(_alive(p) for p in below) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert not [p for p in below if _alive(p)]
+    # ... so no trial is written after the kill, and a resume would not repeat one.
+    trials = tmp_path / "s" / "trials"
+    finished = sorted(p.name for p in trials.glob("*.parquet")) if trials.exists() else []
+    time.sleep(0.5)
+    after = sorted(p.name for p in trials.glob("*.parquet")) if trials.exists() else []
+    assert after == finished
 
 
 def test_damaged_finished_trials_are_set_aside_and_run_again(
