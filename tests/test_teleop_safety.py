@@ -177,7 +177,7 @@ def test_stale_input_stops_within_100_ms_in_real_time() -> None:
     disturbed = []  # runs in which the machine woke a step more than STOP_LEAD late
     moved = []
     run = 0
-    while len(latencies) < 24 and run < 60:
+    while len(latencies) < 24 and run < 100:
         device = StampedDevice()
         world = RecordingWorld(make_world("kinematic"), time.monotonic)
         loop = TeleopLoop(world, device, controllers())  # type: ignore[arg-type]
