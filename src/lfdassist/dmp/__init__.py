@@ -1,6 +1,14 @@
 """Dynamic Movement Primitives: position and quaternion DMPs, skills, phase estimation."""
 
-from lfdassist.dmp._basis import DEFAULT_ALPHA_X, LOGIT_FLOOR, BasisFunctions, canonical_phase
+from lfdassist.dmp._basis import (
+    DEFAULT_ALPHA_X,
+    LOGIT_FLOOR,
+    MAX_BASIS,
+    MAX_ROLLOUT_SAMPLES,
+    BasisFunctions,
+    canonical_phase,
+    check_rollout,
+)
 from lfdassist.dmp._gains import DMPGains
 from lfdassist.dmp._generalisation import MODES, Mode
 from lfdassist.dmp._orientation import QuaternionDMP
@@ -14,6 +22,8 @@ __all__ = [
     "DEFAULT_ALPHA_X",
     "DEFAULT_PROMP_BASIS",
     "LOGIT_FLOOR",
+    "MAX_BASIS",
+    "MAX_ROLLOUT_SAMPLES",
     "MODES",
     "SKILL_FORMAT",
     "SKILL_VERSION",
@@ -29,6 +39,7 @@ __all__ = [
     "QuaternionDMP",
     "Skill",
     "canonical_phase",
+    "check_rollout",
     "estimate_phase",
     "fit_skill",
 ]
