@@ -158,22 +158,28 @@ def _stable_from(outputs: list, goal: int) -> float:  # type: ignore[type-arg]
     return next(k for k in range(top.size) if np.all(top[k:] == goal)) * DT
 
 
+@pytest.mark.parametrize("predictor", ["cosine", "trajectory"])
 @pytest.mark.parametrize("intended", [0, 1, 2])
 def test_belief_converges_for_a_user_going_straight_at_the_goal(
     reach_skill: Skill,
     scene,  # type: ignore[no-untyped-def]
     intended: int,
+    predictor: str,
 ) -> None:
-    """Slower (the path does not resemble the lifting demonstrations), but it gets there."""
+    """The path does not resemble the lifting demonstrations, but the belief gets there."""
     start, goals = scene
-    controller = DMPController(reach_skill)
+    controller = DMPController(reach_skill, DMPAssistConfig(predictor=predictor))  # type: ignore[arg-type]
     controller.reset(goals, start)
     _, outputs = _drive(controller, start, controller.goal_poses[intended], 4.0)
     assert outputs[-1].goal == intended
     assert outputs[-1].belief[intended] > 0.99
     straight = _stable_from(outputs, intended)
     assert straight < 3.0
-    # The paper's premise: a user whose path resembles the demonstrations is read sooner.
+    if predictor != "cosine":
+        return
+    # The paper's premise: a user whose path resembles the demonstrations is read sooner
+    # (by the cosine; the trajectory predictor reads a straight path early too, as soon
+    # as it leaves the lifting rollouts).
     controller.reset(goals, start)
     _, followed = _follow(controller, reach_skill, start, controller.goal_poses[intended], 4.0)
     assert _stable_from(followed, intended) <= straight
@@ -371,7 +377,8 @@ def test_blend_axes_active_keeps_a_rotation_command_a_rotation(reach_skill: Skil
     rotate = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.4])
     executed = {}
     for axes in ("all", "active"):
-        controller = DMPController(reach_skill, DMPAssistConfig(blend_axes=axes))
+        config = DMPAssistConfig(predictor="cosine", blend_axes=axes)
+        controller = DMPController(reach_skill, config)
         controller.reset(goals, start)
         pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
         assert controller.step(pose, rotate, DT).alpha == 1.0

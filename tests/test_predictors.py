@@ -15,7 +15,7 @@ PREDICTORS = ("cosine", "trajectory", "cost-to-go", "promp")
 """The DMP controller's predictors."""
 
 METHODS = [("dmp", {"predictor": p}) for p in PREDICTORS] + [
-    ("dmp", {"evidence": "step"}),
+    ("dmp", {"predictor": "cosine", "evidence": "step"}),
     ("hindsight", {}),
     ("distance", {}),
 ]
@@ -109,7 +109,7 @@ def test_the_cosine_evidence_per_step_or_per_second_depends_on_the_rate(
     for dt in (0.025, 0.01):
         poses, commands = _approach(reach_skill, start, target, dt)
         stop = round(0.3 / dt)
-        controller = make_controller("dmp", reach_skill, {"evidence": evidence})
+        controller = make_controller("dmp", reach_skill, {"predictor": "cosine", "evidence": evidence})
         beliefs[dt] = _run(controller, goals, poses[:stop], commands[:stop], dt)[-1]
     assert np.max(np.abs(beliefs[0.025] - beliefs[0.01])) > 5e-2
 
@@ -118,14 +118,19 @@ def test_per_second_cosine_at_100_hz_is_the_papers_form(
     reach_skill: Skill,
     scene,  # type: ignore[no-untyped-def]
 ) -> None:
-    """The default rationality (100/s) weighs a 100 Hz step as the paper does (1)."""
+    """The cosine's default rationality (100/s) weighs a 100 Hz step as the paper does."""
     start, goals = scene
     target = reach_skill.goal_for(goals[1].pose)
     poses, commands = _approach(reach_skill, start, target, 0.01)
     paper = _run(
-        make_controller("dmp", reach_skill, {"evidence": "step"}), goals, poses, commands, 0.01
+        make_controller("dmp", reach_skill, {"predictor": "cosine", "evidence": "step"}),
+        goals,
+        poses,
+        commands,
+        0.01,
     )
-    default = _run(DMPController(reach_skill), goals, poses, commands, 0.01)
+    per_second = DMPController(reach_skill, DMPAssistConfig(predictor="cosine"))
+    default = _run(per_second, goals, poses, commands, 0.01)
     np.testing.assert_array_equal(paper, default)
 
 

@@ -129,21 +129,25 @@ class DMPAssistConfig:
         carried velocity, as if the DMP ran alongside the robot. ``robot``: the robot's
         measured twist (the pose difference over the last control period), so that the
         DMP's acceleration steers the motion the robot actually has.
-    predictor : {"cosine", "trajectory", "cost-to-go"}, optional
-        The goal predictor (see docs/prediction.md). ``cosine`` (default): the paper's
-        eqs. 5-8, ``log b(g) -= w C_g^2`` with ``C_g`` the angle between the user's
-        command and goal ``g``'s DMP command. ``trajectory``: ``log b(g) -= w e_g^2 /
-        path_scale^2`` with ``e_g`` the pose distance from the robot to goal ``g``'s
-        DMP rollout from the movement's start, at the goal's estimated progress.
-        ``cost-to-go``: the maximum-entropy posterior with a distance cost, ``log b(g) =
-        prior(g) - rationality (d_g - d0_g)`` (Dragan and Srinivasa), the prior being the
-        belief at the movement's start.
-    evidence : {"second", "step"}, optional
+    predictor : {"trajectory", "cosine", "promp", "cost-to-go"}, optional
+        The goal predictor (docs/prediction.md has the equations and the measurements
+        that chose the default). ``trajectory`` (default): ``log b(g) -= w e_g^2 /
+        path_scale^2`` with ``e_g`` the pose distance from where the user's command
+        leads (``path_lookahead``) to goal ``g``'s DMP rollout from the movement's start
+        (``path_alignment``). ``cosine``: the paper's eqs. 5-8, ``log b(g) -= w C_g^2``
+        with ``C_g`` the angle between the user's command and goal ``g``'s DMP command;
+        with ``evidence="step"`` it is the paper's form. ``promp``: the likelihood of the
+        via points under each goal's ProMP (the skill's ``promp``). ``cost-to-go``: the
+        maximum-entropy posterior with a path-length cost, ``log b(g) = prior(g) -
+        rationality V_g`` (Dragan and Srinivasa), the prior holding the belief and the
+        cost-to-go at the movement's start.
+    evidence : {"second", "deflection", "step"}, optional
         Weight ``w`` of a step's evidence for ``cosine`` and ``trajectory``. ``second``
-        (default): ``w = rationality * dt``, so the belief after a motion does not depend
-        on the control rate. ``step``: ``w = rationality`` per control step, the paper's
-        form (with ``rationality = 1``), which sharpens 2.5 times faster at 100 Hz than
-        at 40 Hz. ``cost-to-go`` has no per-step evidence.
+        (default): ``w = rationality * dt``, evidence per second. ``deflection``:
+        ``w = rationality * dt * |u|``, per second at full deflection, which makes the
+        cosine's belief after a motion independent of the control rate. ``step``:
+        ``w = rationality`` per control step, the paper's form (with ``rationality =
+        1``), which sharpens 2.5 times faster at 100 Hz than at 40 Hz.
     rationality : float or None, optional
         The predictor's rationality coefficient (>= 0): 1/s for ``cosine`` and
         ``trajectory`` with ``evidence="second"`` (per step with ``"step"``), 1/m for
@@ -153,10 +157,10 @@ class DMPAssistConfig:
         ``trajectory``: the deviation from the rollout (m) that costs ``rationality``
         nats per second (default 0.05 m).
     path_alignment : {"phase", "nearest"}, optional
-        ``trajectory``: the point of each goal's rollout the robot is compared with: at
-        the goal's estimated progress (``phase``, default) or the nearest point of the
-        rollout's path (``nearest``: a user slower or faster than the demonstrations is
-        not penalised for it).
+        ``trajectory``: the point of each goal's rollout compared with: the nearest point
+        of the rollout's path (``nearest``, default: a user slower or faster than the
+        demonstrations is not penalised for it) or the point at the goal's estimated
+        progress (``phase``).
     path_resolution : float, optional
         ``trajectory``: goals whose squared deviations differ by less than this squared
         (m, default 1 mm) get the same evidence, so that goals whose rollouts coincide
@@ -164,9 +168,10 @@ class DMPAssistConfig:
         trading the top place on sub-millimetre differences.
     path_lookahead : float, optional
         ``trajectory``: compare the point the user's command leads to in this time (s)
-        instead of the robot's position (default 0: the position). With assistance the
-        robot's motion is partly the assistance's own; the look-ahead keeps the user's
-        input in the evidence.
+        instead of the robot's position (default 1 s; 0: the position). With assistance
+        the robot's motion is partly the assistance's own; the look-ahead keeps the
+        user's input in the evidence (without it, a robot assisted to a wrong goal's
+        path stays predicted there whatever the user commands).
     via_interval : float, optional
         ``promp``: active time between two via points (s, default 0.1): each via point
         adds ``rationality`` times its log-likelihood under each goal's ProMP, then
@@ -188,13 +193,13 @@ class DMPAssistConfig:
     rho: float = DEFAULT_RHO
     handover_at_goal: bool = True
     velocity_state: VelocityState = "dmp"
-    predictor: PredictorName = "cosine"
+    predictor: PredictorName = "trajectory"
     evidence: Evidence = "second"
     rationality: float | None = None
     path_scale: float = 0.05
-    path_alignment: PathAlignment = "phase"
+    path_alignment: PathAlignment = "nearest"
     path_resolution: float = 0.001
-    path_lookahead: float = 0.0
+    path_lookahead: float = 1.0
     via_interval: float = 0.1
     scale: CommandScale = field(default_factory=CommandScale)
 
