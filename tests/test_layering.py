@@ -66,9 +66,11 @@ ALLOWED: dict[str, set[str]] = {
         "skills",
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
+    "sweep": {"errors", "io", "assist", "study"},
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo"),
+        "sweep",
     },
     "__main__": {"cli"},
 }

@@ -406,6 +406,54 @@ def _bench_suite() -> ModuleType:
     return importlib.import_module("suite")
 
 
+@app.command()
+def sweep(
+    grid: Annotated[Path, typer.Argument(help="Grid file (YAML or TOML): base study + overrides.")],
+    out: Annotated[Path, typer.Option("--out", help="Sweep folder.")],
+    executor: Annotated[
+        str, typer.Option(help="Where the trials run: local (this machine's cores) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(help="Ray cluster address (ray start --head prints it; default: a new one)."),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Trials at once (default: all cores / the cluster's CPUs).")
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="Continue a stopped sweep in --out.")] = False,
+    store: Annotated[
+        str,
+        typer.Option(
+            help="Ray: shared (workers write into --out, every node must see it) or head "
+            "(trials come back and this process writes them)."
+        ),
+    ] = "shared",
+    retries: Annotated[
+        int, typer.Option(help="Ray: times a trial whose worker died runs again.")
+    ] = 3,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
+    from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
+    from lfdassist.sweep import read_grid, run_sweep
+
+    cells = read_grid(grid)
+    chosen: Executor
+    if executor == "local":
+        if address is not None:
+            raise InvalidInputError("--address: only with --executor ray")
+        chosen = LocalExecutor(default_workers() if workers is None else workers)
+    elif executor == "ray":
+        chosen = RayExecutor(address, workers, store, retries)
+    else:
+        raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
+    outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
+    total = sum(len(s.trials) for s in outcome.studies.values())
+    typer.echo(
+        f"{len(cells.cells)} cells, ran {outcome.ran} of {total} trials -> {out / 'sweep.md'}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the tool; lfdassist errors become one line on stderr and exit code 2.
 

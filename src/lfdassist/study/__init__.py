@@ -1,12 +1,27 @@
 """The simulated pilot study: protocol, runner, measures, statistics, figures and report."""
 
+from lfdassist.study._executor import Executor, LocalExecutor, TrialFailedError
 from lfdassist.study._figures import belief_plot, box_plot
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
 from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
-from lfdassist.study._report import PAPER_TABLE_I, hypotheses, summary_table, write_report
-from lfdassist.study._runner import TrialResult, completed_keys, run_trials
+from lfdassist.study._ray import STORES, RayExecutor
+from lfdassist.study._report import (
+    PAPER_TABLE_I,
+    hypotheses,
+    markdown_table,
+    summary_table,
+    write_report,
+)
+from lfdassist.study._runner import TrialJob, TrialResult, completed_keys, run_jobs, run_trials
 from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
-from lfdassist.study._study import StudyOutcome, check_config, run_study, study_plan
+from lfdassist.study._study import (
+    OpenStudy,
+    StudyOutcome,
+    check_config,
+    open_study,
+    run_study,
+    study_plan,
+)
 from lfdassist.study._trial import (
     ENGINES,
     StudyConfig,
@@ -18,10 +33,17 @@ from lfdassist.study._trial import (
 __all__ = [
     "ENGINES",
     "PAPER_TABLE_I",
+    "STORES",
     "BlockMode",
+    "Executor",
     "FriedmanResult",
+    "LocalExecutor",
+    "OpenStudy",
+    "RayExecutor",
     "StudyConfig",
     "StudyOutcome",
+    "TrialFailedError",
+    "TrialJob",
     "TrialMetrics",
     "TrialResult",
     "TrialSpec",
@@ -35,7 +57,10 @@ __all__ = [
     "default_workers",
     "friedman_conover",
     "hypotheses",
+    "markdown_table",
     "method_orders",
+    "open_study",
+    "run_jobs",
     "run_study",
     "run_study_trial",
     "run_trials",

@@ -15,7 +15,14 @@ from lfdassist.io import write_table, write_text_atomic
 from lfdassist.study._figures import box_plot
 from lfdassist.study._stats import FriedmanResult, block_matrix, friedman_conover
 
-__all__ = ["PAPER_TABLE_I", "hypotheses", "study_statistics", "summary_table", "write_report"]
+__all__ = [
+    "PAPER_TABLE_I",
+    "hypotheses",
+    "markdown_table",
+    "study_statistics",
+    "summary_table",
+    "write_report",
+]
 
 PAPER_TABLE_I = {
     "dmp": {"time": 39.0, "inputs": 1101.0, "angle": 1.39},
@@ -257,10 +264,10 @@ def _markdown(
             " less than the pour target left for the bowl (poured into the cup or spilled);"
             " the trial ends there.",
             "",
-            _table(outcomes),
+            markdown_table(outcomes),
             "",
         ]
-    lines += ["## More measures", "", _table(summary), ""]
+    lines += ["## More measures", "", markdown_table(summary), ""]
     lines += ["## Figures", ""]
     for group, metric, figure in figures:
         lines.append(f"![{metric} {group}]({figure})")
@@ -286,7 +293,7 @@ def _num(value: float, digits: int = 2) -> str:
     return "n/a" if not math.isfinite(value) else f"{value:.{digits}f}"
 
 
-def _table(frame: pd.DataFrame) -> str:
+def markdown_table(frame: pd.DataFrame) -> str:
     """A data frame as a Markdown table (numbers to 3 significant digits)."""
 
     def cell(value: object) -> str:

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-import ctypes
 import os
-import signal
-import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,12 +18,15 @@ from rich.progress import (
 
 from lfdassist.errors import InvalidInputError
 from lfdassist.io import write_table
+from lfdassist.study._executor import Executor, LocalExecutor
 from lfdassist.study._protocol import TrialSpec
 
 __all__ = [
+    "TrialJob",
     "TrialResult",
     "completed_keys",
     "remove_partial_writes",
+    "run_jobs",
     "run_trials",
 ]
 
@@ -124,23 +123,6 @@ def remove_partial_writes(out: Path) -> list[Path]:
     return removed
 
 
-def _die_with_parent() -> None:
-    """A worker's first act: ask the kernel to kill it when the study's process ends.
-
-    Without it a SIGKILL of the study leaves its workers running and writing trials
-    (Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)``; elsewhere nothing).
-    """
-    if not sys.platform.startswith("linux"):
-        return
-    libc = ctypes.CDLL(None, use_errno=True)
-    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() == 1:  # the parent ended before the call
-        os._exit(1)
-
-
-_PR_SET_PDEATHSIG = 1
-
-
 def _save(out: Path, result: TrialResult) -> None:
     """Write the log first, then the trial row: a trial row means a finished trial."""
     trial_path, log_path = _paths(out, result.spec)
@@ -150,12 +132,74 @@ def _save(out: Path, result: TrialResult) -> None:
     write_table(pd.DataFrame([row]), trial_path)
 
 
-def _run_and_save(
-    run_one: Callable[[TrialSpec], TrialResult], folder: Path, spec: TrialSpec
-) -> str:
-    """Run one trial and write it (in a worker process); its key."""
-    _save(folder, run_one(spec))
-    return spec.key
+@dataclass(frozen=True, eq=False)
+class TrialJob:
+    """One trial to run and write into its study folder; picklable, it travels to workers.
+
+    Attributes
+    ----------
+    run_one : callable
+        ``TrialSpec -> TrialResult`` (a module-level function or a
+        :func:`functools.partial` of one).
+    folder : pathlib.Path
+        The study folder.
+    spec : TrialSpec
+    """
+
+    run_one: Callable[[TrialSpec], TrialResult]
+    folder: Path
+    spec: TrialSpec
+
+    def __call__(self) -> str:
+        """Run the trial and write it where the job runs; the trial's key.
+
+        A trial whose row is there already is not run again: a job that runs twice (a
+        retry after a worker died between the write and the reply) writes once.
+        """
+        if not self.finished():
+            self.save(self.run())
+        return self.spec.key
+
+    def run(self) -> TrialResult:
+        """Run the trial without writing it."""
+        return self.run_one(self.spec)
+
+    def save(self, result: TrialResult) -> None:
+        """Write ``result`` into the study folder (log first, then the row)."""
+        _save(self.folder, result)
+
+    def finished(self) -> bool:
+        """Whether the trial's row is in the study folder."""
+        return _paths(self.folder, self.spec)[0].is_file()
+
+
+def run_jobs(
+    jobs: Sequence[TrialJob],
+    executor: Executor,
+    progress: bool = True,
+    total: int | None = None,
+) -> list[TrialJob]:
+    """Run ``jobs`` on ``executor`` with one progress bar; the jobs in the order they ended.
+
+    Parameters
+    ----------
+    jobs : sequence of TrialJob
+        The trials to run now (of one study, or of every study of a sweep).
+    executor : Executor
+    progress : bool, optional
+        Show a progress bar.
+    total : int, optional
+        All trials the bar counts, finished ones included (default: ``len(jobs)``).
+    """
+    total = len(jobs) if total is None else total
+    columns = [TimeElapsedColumn(), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()]
+    ended: list[TrialJob] = []
+    with Progress(*columns, disable=not progress, transient=False) as bar:
+        task = bar.add_task("trials", total=total, completed=total - len(jobs))
+        for job in executor.run(jobs):
+            ended.append(job)
+            bar.advance(task)
+    return ended
 
 
 def run_trials(
@@ -165,6 +209,7 @@ def run_trials(
     workers: int = 1,
     resume: bool = False,
     progress: bool = True,
+    executor: Executor | None = None,
 ) -> list[str]:
     """Run the trials of ``plan`` that are not finished yet, writing each as it ends.
 
@@ -173,16 +218,18 @@ def run_trials(
     plan : sequence of TrialSpec
     run_one : callable
         ``TrialSpec -> TrialResult``; must be picklable (a module-level function or a
-        :func:`functools.partial` of one) when ``workers > 1``.
+        :func:`functools.partial` of one) unless it runs in this process.
     out : path-like
         Study folder; ``trials/`` and ``logs/`` are written inside.
     workers : int, optional
-        Parallel processes (1 runs in this process).
+        Parallel processes (1 runs in this process) of the default executor.
     resume : bool, optional
         Keep finished trials of an earlier run and run only the others. Without it,
         finished trials of an earlier run are an error (nothing is overwritten).
     progress : bool, optional
         Show a progress bar.
+    executor : Executor, optional
+        Where the trials run (default: ``LocalExecutor(workers)``).
 
     Returns
     -------
@@ -196,22 +243,6 @@ def run_trials(
             f"{folder}: holds {len(done)} finished trials of an earlier study; "
             "use --resume to continue it or choose another --out"
         )
-    todo = [s for s in plan if s.key not in done]
-    columns = [TimeElapsedColumn(), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()]
-    ran: list[str] = []
-    with Progress(*columns, disable=not progress, transient=False) as bar:
-        task = bar.add_task("trials", total=len(plan), completed=len(plan) - len(todo))
-        if workers <= 1:
-            for spec in todo:
-                _save(folder, run_one(spec))
-                ran.append(spec.key)
-                bar.advance(task)
-        else:
-            with ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent) as pool:
-                # Each worker writes its own trials: only the keys come back, not the
-                # logs (a trial's log is megabytes; this process would write them all).
-                futures = [pool.submit(_run_and_save, run_one, folder, spec) for spec in todo]
-                for future in as_completed(futures):
-                    ran.append(future.result())
-                    bar.advance(task)
-    return ran
+    todo = [TrialJob(run_one, folder, s) for s in plan if s.key not in done]
+    ended = run_jobs(todo, executor or LocalExecutor(workers), progress, total=len(plan))
+    return [job.spec.key for job in ended]

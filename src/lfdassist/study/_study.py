@@ -17,6 +17,8 @@ import json
 import os
 import shutil
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -28,6 +30,7 @@ from lfdassist.engine import warm_up
 from lfdassist.errors import InvalidInputError
 from lfdassist.io import read_table, write_table, write_text_atomic
 from lfdassist.sim import BACKENDS
+from lfdassist.study._executor import Executor, LocalExecutor
 from lfdassist.study._figures import belief_plot
 from lfdassist.study._lock import study_lock
 from lfdassist.study._metrics import TrialMetrics
@@ -35,16 +38,17 @@ from lfdassist.study._protocol import TrialSpec, trial_plan
 from lfdassist.study._report import summary_table, write_report
 from lfdassist.study._runner import (
     SPEC_COLUMNS,
+    TrialJob,
     completed_keys,
     remove_partial_writes,
-    run_trials,
+    run_jobs,
     set_aside_damaged,
 )
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
 from lfdassist.users import POPULATIONS
 
-__all__ = ["StudyOutcome", "check_config", "run_study", "study_plan"]
+__all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
 
 _OUTPUTS = (
     *("trials", "logs", "figures", "damaged"),
@@ -216,6 +220,87 @@ def _belief_figures(
     return figures
 
 
+@dataclass(frozen=True, eq=False)
+class OpenStudy:
+    """A study whose folder this process holds and has checked: ready to run its trials.
+
+    Attributes
+    ----------
+    config : StudyConfig
+    folder : pathlib.Path
+    plan : list of TrialSpec
+        Every trial of the study, finished or not.
+    engine : str
+    """
+
+    config: StudyConfig
+    folder: Path
+    plan: list[TrialSpec]
+    engine: str = "auto"
+
+    def jobs(self) -> list[TrialJob]:
+        """The trials not finished yet, as jobs for an executor."""
+        done = completed_keys(self.folder)
+        run_one = functools.partial(run_study_trial, config=self.config, engine=self.engine)
+        return [TrialJob(run_one, self.folder, s) for s in self.plan if s.key not in done]
+
+    def finish(self, ran: list[str]) -> StudyOutcome:
+        """Write the trials table and the report once every trial is finished."""
+        config, folder, plan = self.config, self.folder, self.plan
+        trials = _trials_table(folder, plan)
+        write_table(trials, folder / "trials.parquet")
+        settings: dict[str, object] = {
+            "users per population": config.users,
+            "trials per method": config.trials,
+            "methods": ", ".join(config.methods),
+            "populations": ", ".join(config.populations),
+            "backend": config.backend,
+            "seed": config.seed,
+            "max time (s)": config.max_time,
+            "skills": config.skills or "shipped",
+        }
+        if config.params:
+            settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
+        figures = _belief_figures(folder, plan, config.methods)
+        stats = write_report(trials, config.methods, folder, settings, figures)
+        summary = summary_table(trials, config.methods)
+        return StudyOutcome(folder, trials, summary, stats, ran)
+
+
+@contextmanager
+def open_study(
+    config: StudyConfig,
+    out: str | os.PathLike[str],
+    resume: bool = False,
+    overwrite: bool = False,
+    engine: str = "auto",
+) -> Iterator[OpenStudy]:
+    """Check the settings, hold the study folder and check it, for as long as the block runs.
+
+    What :func:`run_study` does before and after running the trials, for a caller that
+    runs the trials of several studies on one executor (:mod:`lfdassist.sweep`).
+    Parameters as :func:`run_study`'s.
+
+    Yields
+    ------
+    OpenStudy
+    """
+    check_config(config)
+    compiled = compiled_methods(config, engine)
+    if resume and overwrite:
+        raise InvalidInputError("--resume and --overwrite: choose one")
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise InvalidInputError(f"{folder}: --out is a file; expected a study folder")
+    with study_lock(folder):
+        _prepare(folder, config, resume, overwrite)
+        if compiled:
+            # Load (or, the first time, compile) the loop here, once: the workers are
+            # forked from this process and find it ready.
+            warm_up()
+        yield OpenStudy(config, folder, study_plan(config), engine)
+
+
 def run_study(
     config: StudyConfig,
     out: str | os.PathLike[str],
@@ -224,6 +309,7 @@ def run_study(
     overwrite: bool = False,
     progress: bool = True,
     engine: str = "auto",
+    executor: Executor | None = None,
 ) -> StudyOutcome:
     """Run the study of ``config`` into ``out`` and write its report.
 
@@ -246,6 +332,10 @@ def run_study(
         runs the kinematic trials of the ``dmp``, ``hindsight`` and ``direct`` methods in
         the compiled loop of :mod:`lfdassist.engine`, ``python`` every trial in
         :func:`lfdassist.episode.run_episode`; both give the same trials.
+    executor : Executor, optional
+        Where the trials run (default: ``LocalExecutor(workers)``; see
+        :class:`lfdassist.study.RayExecutor`). The same settings give the same trials on
+        any executor.
 
     Returns
     -------
@@ -254,52 +344,8 @@ def run_study(
     check_config(config)
     if workers < 1:
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
-    compiled = compiled_methods(config, engine)
-    if resume and overwrite:
-        raise InvalidInputError("--resume and --overwrite: choose one")
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise InvalidInputError(f"{folder}: --out is a file; expected a study folder")
-    with study_lock(folder):
-        return _run_locked(
-            config, folder, workers, resume, overwrite, progress, engine, bool(compiled)
+    with open_study(config, out, resume, overwrite, engine) as study:
+        ended = run_jobs(
+            study.jobs(), executor or LocalExecutor(workers), progress, len(study.plan)
         )
-
-
-def _run_locked(
-    config: StudyConfig,
-    folder: Path,
-    workers: int,
-    resume: bool,
-    overwrite: bool,
-    progress: bool,
-    engine: str,
-    compiled: bool,
-) -> StudyOutcome:
-    """:func:`run_study` while this process holds the folder."""
-    _prepare(folder, config, resume, overwrite)
-    plan = study_plan(config)
-    if compiled:
-        # Load (or, the first time, compile) the loop here, once: the workers are forked
-        # from this process and find it ready.
-        warm_up()
-    run_one = functools.partial(run_study_trial, config=config, engine=engine)
-    ran = run_trials(plan, run_one, folder, workers, resume, progress)
-    trials = _trials_table(folder, plan)
-    write_table(trials, folder / "trials.parquet")
-    settings: dict[str, object] = {
-        "users per population": config.users,
-        "trials per method": config.trials,
-        "methods": ", ".join(config.methods),
-        "populations": ", ".join(config.populations),
-        "backend": config.backend,
-        "seed": config.seed,
-        "max time (s)": config.max_time,
-        "skills": config.skills or "shipped",
-    }
-    if config.params:
-        settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
-    figures = _belief_figures(folder, plan, config.methods)
-    stats = write_report(trials, config.methods, folder, settings, figures)
-    summary = summary_table(trials, config.methods)
-    return StudyOutcome(folder, trials, summary, stats, ran)
+        return study.finish([job.spec.key for job in ended])

@@ -1,0 +1,21 @@
+"""Sweeps: a grid of studies over settings and method parameters, on one executor."""
+
+from lfdassist.sweep._figures import MEASURES, parameter_plot
+from lfdassist.sweep._grid import SETTINGS, SweepCell, SweepGrid, grid_from_dict, read_grid
+from lfdassist.sweep._sweep import SweepOutcome, run_sweep
+from lfdassist.sweep._table import SETTING_COLUMNS, parameter_column, sweep_table
+
+__all__ = [
+    "MEASURES",
+    "SETTINGS",
+    "SETTING_COLUMNS",
+    "SweepCell",
+    "SweepGrid",
+    "SweepOutcome",
+    "grid_from_dict",
+    "parameter_column",
+    "parameter_plot",
+    "read_grid",
+    "run_sweep",
+    "sweep_table",
+]

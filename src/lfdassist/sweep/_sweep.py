@@ -1,0 +1,201 @@
+"""A sweep: every cell of a grid as a study, all their trials on one executor.
+
+:func:`run_sweep` is what ``lfdassist sweep`` runs. The sweep folder holds
+
+- ``sweep.json``: the cells and their settings (a resumed sweep must have the same ones),
+- ``cells/<name>/``: one ordinary study folder per cell (:func:`lfdassist.study.run_study`'s
+  outputs, resumable the same way),
+- ``sweep.parquet``: one row per cell, population and method (:func:`sweep_table`),
+- ``figures/<measure>_vs_<parameter>.png`` and ``sweep.md``.
+
+Every cell is checked before anything runs; then every cell's folder is held and checked
+(:func:`lfdassist.study.open_study`), and the unfinished trials of all cells go to the
+executor together, so the cores stay busy across the cells, under one progress bar.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from contextlib import ExitStack
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.io import write_table, write_text_atomic
+from lfdassist.study import (
+    Executor,
+    LocalExecutor,
+    StudyOutcome,
+    TrialJob,
+    default_workers,
+    markdown_table,
+    open_study,
+    run_jobs,
+)
+from lfdassist.sweep._figures import MEASURES, parameter_plot
+from lfdassist.sweep._grid import SweepCell, SweepGrid
+from lfdassist.sweep._table import parameter_column, sweep_table
+
+__all__ = ["SweepOutcome", "run_sweep"]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepOutcome:
+    """What a finished sweep produced.
+
+    Attributes
+    ----------
+    out : pathlib.Path
+        The sweep folder.
+    table : pandas.DataFrame
+        The ``sweep.parquet`` table.
+    studies : dict of str to StudyOutcome
+        Each cell's study, by cell name.
+    ran : int
+        Trials run by this call (the others were finished before).
+    """
+
+    out: Path
+    table: pd.DataFrame
+    studies: dict[str, StudyOutcome]
+    ran: int
+
+
+def _cells_json(grid: SweepGrid) -> dict[str, object]:
+    cells = []
+    for cell in grid.cells:
+        settings = asdict(cell.config)
+        settings["params"] = {m: dict(v) for m, v in cell.config.params.items()}
+        cells.append({"name": cell.name, "overrides": dict(cell.overrides), "settings": settings})
+    return json.loads(json.dumps({"parameters": list(grid.parameters), "cells": cells}))
+
+
+def _check_folder(out: Path, grid: SweepGrid, resume: bool) -> None:
+    """Refuse a folder that holds another sweep, or a resume of a changed grid."""
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"{out}: --out is a file; expected a sweep folder")
+    saved_path = out / "sweep.json"
+    if not saved_path.exists():
+        if resume and (out / "cells").is_dir() and any((out / "cells").iterdir()):
+            raise InvalidInputError(
+                f"{out}: --resume refused, the folder holds cells but no sweep.json; "
+                "choose another --out"
+            )
+        return
+    if not resume:
+        raise InvalidInputError(
+            f"{out}: holds a sweep (sweep.json); use --resume to continue it or another --out"
+        )
+    saved = json.loads(saved_path.read_text(encoding="utf-8"))
+    if saved != _cells_json(grid):
+        before = {c["name"]: c for c in saved.get("cells", [])}
+        now = {c["name"]: c for c in _cells_json(grid)["cells"]}  # type: ignore[attr-defined]
+        changed = sorted(set(before) ^ set(now)) or sorted(
+            n for n in now if before.get(n) != now[n]
+        )
+        raise InvalidInputError(
+            f"{out}: --resume with another grid than the sweep there (cells "
+            f"{', '.join(changed[:3]) or 'parameters'} differ); use the same grid or another --out"
+        )
+
+
+def run_sweep(
+    grid: SweepGrid,
+    out: str | os.PathLike[str],
+    executor: Executor | None = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> SweepOutcome:
+    """Run every cell of ``grid`` into ``out`` and write the sweep's table and figures.
+
+    Parameters
+    ----------
+    grid : SweepGrid
+        The cells (:func:`lfdassist.sweep.read_grid`), each already checked.
+    out : path-like
+        Sweep folder.
+    executor : Executor, optional
+        Where the trials run (default: :class:`lfdassist.study.LocalExecutor` with
+        every core). The same grid gives the same numbers on any executor.
+    resume : bool, optional
+        Continue a sweep in ``out`` that was stopped: every finished trial is kept and
+        only the others run (the grid must be the same).
+    progress : bool, optional
+        Show one progress bar over the trials of every cell.
+
+    Returns
+    -------
+    SweepOutcome
+    """
+    folder = Path(out).absolute()
+    _check_folder(folder, grid, resume)
+    executor = executor or LocalExecutor(default_workers())
+    with ExitStack() as stack:
+        studies = [
+            stack.enter_context(open_study(c.config, folder / "cells" / c.name, resume=resume))
+            for c in grid.cells
+        ]
+        write_text_atomic(folder / "sweep.json", json.dumps(_cells_json(grid), indent=1) + "\n")
+        jobs: list[TrialJob] = [job for study in studies for job in study.jobs()]
+        total = sum(len(study.plan) for study in studies)
+        ended = run_jobs(jobs, executor, progress, total)
+        ran: dict[Path, list[str]] = {}
+        for job in ended:
+            ran.setdefault(job.folder, []).append(job.spec.key)
+        outcomes = {
+            cell.name: study.finish(ran.get(study.folder, []))
+            for cell, study in zip(grid.cells, studies, strict=True)
+        }
+    table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
+    write_table(table, folder / "sweep.parquet")
+    figures = _figures(table, grid, folder)
+    write_text_atomic(folder / "sweep.md", _markdown(table, grid, figures))
+    return SweepOutcome(folder, table, outcomes, len(ended))
+
+
+def _figures(table: pd.DataFrame, grid: SweepGrid, folder: Path) -> list[str]:
+    """Each measure against each swept parameter that takes more than one value."""
+    methods = list(dict.fromkeys(m for c in grid.cells for m in c.config.methods))
+    names = []
+    for parameter in grid.parameters:
+        if table[parameter_column(parameter)].nunique(dropna=False) < 2:
+            continue
+        for measure in MEASURES:
+            name = f"figures/{measure}_vs_{_safe(parameter)}.png"
+            parameter_plot(table, parameter, measure, methods, folder / name)
+            names.append(name)
+    return names
+
+
+def _safe(text: str) -> str:
+    return "".join(c if c.isalnum() or c in "._-" else "-" for c in text)
+
+
+def _markdown(table: pd.DataFrame, grid: SweepGrid, figures: list[str]) -> str:
+    swept = [parameter_column(p) for p in grid.parameters]
+    shown = list(dict.fromkeys(["cell", *swept, "population", "method", *MEASURES, "n_trials"]))
+    lines = ["# Sweep", ""]
+    lines += [
+        f"{len(grid.cells)} cells, each a study folder under `cells/` with its own "
+        "`report.md`; swept: " + (", ".join(f"`{p}`" for p in grid.parameters) or "nothing"),
+        "",
+        "One row per cell, population and method (all measures: `sweep.parquet`).",
+        "",
+        markdown_table(table[shown]),
+        "",
+    ]
+    if figures:
+        lines += ["## Figures", ""]
+        lines += [f"![{Path(f).stem}]({f})" for f in figures]
+        lines.append("")
+    lines += ["## Cells", ""]
+    lines += [f"- [{c.name}](cells/{c.name}/report.md): {_overrides(c)}" for c in grid.cells]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _overrides(cell: SweepCell) -> str:
+    return ", ".join(f"{k} = {v}" for k, v in cell.overrides.items()) or "the base settings"
