@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from lfdassist.assist import CONTROLLERS
-from lfdassist.errors import DataFileError, InvalidInputError
+from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
 from lfdassist.study import StudyConfig, check_config
 
 __all__ = ["SETTINGS", "SweepCell", "SweepGrid", "grid_from_dict", "read_grid"]
@@ -238,13 +238,13 @@ def _check(
     """Refuse a cell that cannot run, naming the override that makes it so."""
     try:
         check_config(config)
-    except InvalidInputError as exc:
+    except LfdassistError as exc:  # a bad setting, or a skills folder that does not load
         culprit = None
         for key in overrides:  # the one override without which the cell would run
             others = {k: v for k, v in overrides.items() if k != key}
             try:
                 check_config(_config(base, others, where, base_folder))
-            except InvalidInputError:
+            except LfdassistError:
                 continue
             culprit = key
             break
