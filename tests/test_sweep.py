@@ -12,7 +12,7 @@ import pytest
 from lfdassist.cli import main
 from lfdassist.errors import DataFileError, InvalidInputError
 from lfdassist.study import LocalExecutor, StudyConfig, run_study, summary_table
-from lfdassist.sweep import grid_from_dict, read_grid, run_sweep
+from lfdassist.sweep import grid_from_dict, parameter_plot, read_grid, run_sweep
 
 SHIPPED = Path(__file__).resolve().parents[1] / "src" / "lfdassist" / "skills" / "data"
 
@@ -220,3 +220,34 @@ def _grid_dict() -> dict[str, object]:
     data = yaml.safe_load(GRID_YAML)
     assert isinstance(data, dict)
     return data
+
+
+def test_figures_take_equal_values_whose_mean_differs_in_the_last_bit(tmp_path: Path) -> None:
+    assert sum([0.1, 0.1, 0.1]) / 3 > 0.1  # the mean lies above each value
+    table = pd.DataFrame(
+        {
+            "cell": ["a", "b", "c", "d"],
+            "seed": [0, 1, 2, 0],
+            "dmp.p_max": [0.9, 0.9, 0.9, 0.8],
+            "population": ["axis"] * 4,
+            "method": ["dmp"] * 4,
+            "time_s": [0.1, 0.1, 0.1, 0.2],
+        }
+    )
+    path = tmp_path / "time.png"
+    parameter_plot(table, "dmp.p_max", "time_s", ["dmp", "direct"], path)
+    assert path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_cli_refuses_an_unknown_executor_and_an_address_without_ray(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid = str(_write(tmp_path, "g.yaml", GRID_YAML))
+    out = str(tmp_path / "out")
+    assert main(["sweep", grid, "--out", out, "--executor", "dask"]) == 2
+    assert "--executor: expected local or ray, got 'dask'" in capsys.readouterr().err
+    assert main(["sweep", grid, "--out", out, "--address", "auto"]) == 2
+    assert "--address: only with --executor ray" in capsys.readouterr().err
+    assert main(["sweep", grid, "--out", out, "--executor", "ray", "--retries", "-1"]) == 2
+    assert "--retries: expected >= 0" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

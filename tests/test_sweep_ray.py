@@ -49,6 +49,15 @@ def cluster() -> Iterator[str]:
     ray.shutdown()
 
 
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, SweepGrid, pd.DataFrame]:
+    """The 32-trial grid of the fault tests and its sweep table on the local executor."""
+    folder = tmp_path_factory.mktemp("clean")
+    path, grid = _grid(folder, users=2, trials=2)
+    assert sum(len(study_plan(c.config)) for c in grid.cells) == 32
+    return path, grid, run_sweep(grid, folder / "out", LocalExecutor(2), progress=False).table
+
+
 def _grid(folder: Path, users: int, trials: int) -> tuple[Path, SweepGrid]:
     path = folder / "grid.yaml"
     path.write_text(GRID.format(users=users, trials=trials), encoding="utf-8")
@@ -148,12 +157,10 @@ def _check_every_trial_once(out: Path, grid: SweepGrid) -> None:
 
 @pytest.mark.slow
 def test_a_killed_worker_loses_and_repeats_nothing_after_resume(
-    cluster: str, tmp_path: Path
+    cluster: str, clean: tuple[Path, SweepGrid, pd.DataFrame], tmp_path: Path
 ) -> None:
-    path, grid = _grid(tmp_path, users=2, trials=2)
-    total = sum(len(study_plan(c.config)) for c in grid.cells)
-    assert total == 32
-    clean = run_sweep(grid, tmp_path / "clean", LocalExecutor(1), progress=False)
+    path, grid, table = clean
+    total = 32
     out = tmp_path / "out"
     command = [sys.executable, "-m", "lfdassist", "sweep", str(path), "--out", str(out)]
     command += ["--executor", "ray", "--address", cluster, "--retries", "0", "--no-progress"]
@@ -174,13 +181,14 @@ def test_a_killed_worker_loses_and_repeats_nothing_after_resume(
     after = _finished(out, grid)
     assert {k: after[k] for k in before} == before  # the finished trials' files are untouched
     _check_every_trial_once(out, grid)  # nothing is lost
-    pd.testing.assert_frame_equal(outcome.table, clean.table, check_exact=True)
+    pd.testing.assert_frame_equal(outcome.table, table, check_exact=True)
 
 
 @pytest.mark.slow
-def test_with_retries_a_killed_worker_costs_only_its_trial(cluster: str, tmp_path: Path) -> None:
-    path, grid = _grid(tmp_path, users=2, trials=2)
-    clean = run_sweep(grid, tmp_path / "clean", LocalExecutor(1), progress=False)
+def test_with_retries_a_killed_worker_costs_only_its_trial(
+    cluster: str, clean: tuple[Path, SweepGrid, pd.DataFrame], tmp_path: Path
+) -> None:
+    path, grid, clean_table = clean
     out = tmp_path / "out"
     command = [sys.executable, "-m", "lfdassist", "sweep", str(path), "--out", str(out)]
     command += ["--executor", "ray", "--address", cluster, "--no-progress"]
@@ -201,4 +209,4 @@ def test_with_retries_a_killed_worker_costs_only_its_trial(cluster: str, tmp_pat
     assert {k: after[k] for k in snapshot} == snapshot
     _check_every_trial_once(out, grid)
     table = pd.read_parquet(out / "sweep.parquet")
-    pd.testing.assert_frame_equal(table, clean.table, check_exact=True)
+    pd.testing.assert_frame_equal(table, clean_table, check_exact=True)

@@ -62,8 +62,9 @@ def parameter_plot(
             mean = grouped.mean().reindex(values).to_numpy(float)
             if not np.isfinite(mean).any():
                 continue
-            low = mean - grouped.min().reindex(values).to_numpy(float)
-            high = grouped.max().reindex(values).to_numpy(float) - mean
+            # Clipped: the mean of equal values may differ from them in the last bit.
+            low = np.maximum(mean - grouped.min().reindex(values).to_numpy(float), 0.0)
+            high = np.maximum(grouped.max().reindex(values).to_numpy(float) - mean, 0.0)
             ax.errorbar(x, mean, yerr=[low, high], marker="o", capsize=3, label=method)
         if not numeric:
             ax.set_xticks(x, [str(v) for v in values])

@@ -16,7 +16,9 @@ executor together, so the cores stay busy across the cells, under one progress b
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -28,6 +30,7 @@ from lfdassist.io import write_table, write_text_atomic
 from lfdassist.study import (
     Executor,
     LocalExecutor,
+    OpenStudy,
     StudyOutcome,
     TrialJob,
     default_workers,
@@ -145,15 +148,30 @@ def run_sweep(
         ran: dict[Path, list[str]] = {}
         for job in ended:
             ran.setdefault(job.folder, []).append(job.spec.key)
-        outcomes = {
-            cell.name: study.finish(ran.get(study.folder, []))
-            for cell, study in zip(grid.cells, studies, strict=True)
-        }
+        finished = _finish(studies, ran)
+        outcomes = {cell.name: o for cell, o in zip(grid.cells, finished, strict=True)}
     table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
     write_table(table, folder / "sweep.parquet")
     figures = _figures(table, grid, folder)
     write_text_atomic(folder / "sweep.md", _markdown(table, grid, figures))
     return SweepOutcome(folder, table, outcomes, len(ended))
+
+
+def _finish(studies: list[OpenStudy], ran: dict[Path, list[str]]) -> list[StudyOutcome]:
+    """Write every cell's tables and report, in parallel on this machine's cores.
+
+    The reports (a dozen figures per cell) take longer than the trials of a small cell;
+    they are written here, where the sweep runs, whatever ran the trials.
+    """
+    processes = min(len(studies), default_workers())
+    if processes <= 1:
+        return [s.finish(ran.get(s.folder, [])) for s in studies]
+    # Forked: the workers share this process's loaded modules; each writes into one held
+    # cell folder that this process keeps locked.
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=processes, mp_context=context) as pool:
+        futures = [pool.submit(s.finish, ran.get(s.folder, [])) for s in studies]
+        return [f.result() for f in futures]
 
 
 def _figures(table: pd.DataFrame, grid: SweepGrid, folder: Path) -> list[str]:
