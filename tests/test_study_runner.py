@@ -101,3 +101,18 @@ def test_report_has_every_output(tmp_path: Path) -> None:
         figure = tmp_path / "figures" / f"{name}_direct.png"
         assert figure.read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}_direct.png" in report
+
+
+def test_a_pool_worker_that_dies_stops_the_run_naming_the_trial(tmp_path: Path) -> None:
+    from lfdassist.study import LocalExecutor, TrialFailedError
+
+    calls = tmp_path / "calls.txt"
+    plan = trial_plan(2, 2, METHODS)
+    dying = functools.partial(fake_trial, calls=str(calls), kill_at=3)
+    with pytest.raises(TrialFailedError, match=r"trial .*: a worker process died.*--resume"):
+        run_trials(plan, dying, tmp_path / "s", executor=LocalExecutor(2), progress=False)
+    finished = completed_keys(tmp_path / "s")
+    assert len(finished) < len(plan)
+    ran = run_trials(plan, fake_trial, tmp_path / "s", resume=True, progress=False)
+    assert set(ran) == {s.key for s in plan} - finished
+    assert completed_keys(tmp_path / "s") == {s.key for s in plan}
