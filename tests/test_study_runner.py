@@ -116,3 +116,15 @@ def test_a_pool_worker_that_dies_stops_the_run_naming_the_trial(tmp_path: Path) 
     ran = run_trials(plan, fake_trial, tmp_path / "s", resume=True, progress=False)
     assert set(ran) == {s.key for s in plan} - finished
     assert completed_keys(tmp_path / "s") == {s.key for s in plan}
+
+
+def test_a_job_that_runs_twice_writes_its_trial_once(tmp_path: Path) -> None:
+    from lfdassist.study import TrialJob
+
+    calls = tmp_path / "calls.txt"
+    spec = trial_plan(1, 1, METHODS)[0]
+    job = TrialJob(functools.partial(fake_trial, calls=str(calls)), tmp_path / "s", spec)
+    assert not job.finished()
+    assert job() == job() == spec.key  # as a retried task after its write would
+    assert calls.read_text().split() == [spec.key]
+    assert job.finished() and completed_keys(tmp_path / "s") == {spec.key}

@@ -1,4 +1,4 @@
-"""Running the trials of a study: in parallel processes, resumable, atomic per trial."""
+"""Running the trials of a study on an executor: resumable, each trial written atomically."""
 
 from __future__ import annotations
 
