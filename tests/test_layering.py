@@ -67,9 +67,14 @@ ALLOWED: dict[str, set[str]] = {
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
     "sweep": {"errors", "io", "assist", "study"},
+    # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
+    "evaluate": {
+        *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
+        *("assist", "tasks", "sim", "users", "episode", "skills", "engine"),
+    },
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
-        *("study", "teleop", "demo"),
+        *("study", "teleop", "demo", "evaluate"),
         "sweep",
     },
     "__main__": {"cli"},
