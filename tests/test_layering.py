@@ -66,6 +66,7 @@ ALLOWED: dict[str, set[str]] = {
         "skills",
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
+    "sweep": {"errors", "io", "assist", "study"},
     # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
     "evaluate": {
         *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
@@ -74,6 +75,7 @@ ALLOWED: dict[str, set[str]] = {
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo", "evaluate"),
+        "sweep",
     },
     "__main__": {"cli"},
 }
