@@ -185,16 +185,28 @@ def test_belief_converges_for_a_user_going_straight_at_the_goal(
     assert _stable_from(followed, intended) <= straight
 
 
-def test_belief_switches_when_the_user_changes_goal(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize(("predictor", "within"), [("cosine", 2.0), ("trajectory", 5.0)])
+def test_belief_switches_when_the_user_changes_goal(
+    reach_skill: Skill,
+    scene,  # type: ignore[no-untyped-def]
+    predictor: str,
+    within: float,
+) -> None:
+    """A change of goal in mid-movement, without a pause, under full assistance.
+
+    The cosine reads it at once (it compares directions from the current pose); the
+    trajectory predictor, which weighs the whole path since the movement's start, takes
+    seconds (docs/prediction.md): the price of its stability.
+    """
     start, goals = scene
-    controller = DMPController(reach_skill)
+    controller = DMPController(reach_skill, DMPAssistConfig(predictor=predictor))  # type: ignore[arg-type]
     controller.reset(goals, start)
     pose, first = _follow(controller, reach_skill, start, controller.goal_poses[1], 1.5)
     assert first[-1].goal == 1
-    _, second = _follow(controller, reach_skill, pose, controller.goal_poses[2], 4.0)
+    _, second = _follow(controller, reach_skill, pose, controller.goal_poses[2], 6.0)
     switched = [k for k, o in enumerate(second) if o.goal == 2]
     assert switched, "belief never moved to the new goal"
-    assert switched[0] * DT < 2.0
+    assert switched[0] * DT < within
     assert second[-1].goal == 2
     assert second[-1].belief[2] > 0.99
 

@@ -447,10 +447,20 @@ def _drive_both(
 @pytest.mark.parametrize(
     "config",
     [
-        DMPAssistConfig(predictor="cosine"),
-        DMPAssistConfig(predictor="cosine", compare="full", blend="literal", belief_floor=None),
-        DMPAssistConfig(predictor="cosine", keep_belief_on_pause=False, pause_limit=0.5, rho=0.3),
-        DMPAssistConfig(predictor="cosine", restart_on_pause=False, zero_assist_cost=1.0),
+        DMPAssistConfig(predictor="cosine", evidence="step"),
+        DMPAssistConfig(
+            predictor="cosine", evidence="step", compare="full", blend="literal", belief_floor=None
+        ),
+        DMPAssistConfig(
+            predictor="cosine",
+            evidence="step",
+            keep_belief_on_pause=False,
+            pause_limit=0.5,
+            rho=0.3,
+        ),
+        DMPAssistConfig(
+            predictor="cosine", evidence="step", restart_on_pause=False, zero_assist_cost=1.0
+        ),
     ],
     ids=["default", "full-literal-nofloor", "reset-on-pause", "no-restart"],
 )
@@ -471,7 +481,7 @@ def test_dmp_controller_matches_for_every_mode_and_position_only(mode: str) -> N
     demos = _pose_demos(rng, 2)
     start, goals = demo_scene()
     skill = Skill(PoseDMP.fit(demos, n_basis=25, mode=mode), None, start, goals[0].pose)
-    config = DMPAssistConfig(predictor="cosine")
+    config = DMPAssistConfig(predictor="cosine", evidence="step")
     _drive_both(
         DMPController(skill, config), ReferenceDMPController(skill, config), goals, start, rng, 200
     )
@@ -501,7 +511,7 @@ def test_dmp_controller_matches_with_parts_of_different_bases_and_gains() -> Non
         ori.weights, ori.basis, 1.3 * ori.tau, ori.ref_start, ori.ref_goal, ori.mode, gains
     )
     skill = Skill(PoseDMP(pos, ori), None, start, goals[0].pose)
-    config = DMPAssistConfig(predictor="cosine")
+    config = DMPAssistConfig(predictor="cosine", evidence="step")
     _drive_both(
         DMPController(skill, config), ReferenceDMPController(skill, config), goals, start, rng, 200
     )

@@ -109,7 +109,9 @@ def test_the_cosine_evidence_per_step_or_per_second_depends_on_the_rate(
     for dt in (0.025, 0.01):
         poses, commands = _approach(reach_skill, start, target, dt)
         stop = round(0.3 / dt)
-        controller = make_controller("dmp", reach_skill, {"predictor": "cosine", "evidence": evidence})
+        controller = make_controller(
+            "dmp", reach_skill, {"predictor": "cosine", "evidence": evidence}
+        )
         beliefs[dt] = _run(controller, goals, poses[:stop], commands[:stop], dt)[-1]
     assert np.max(np.abs(beliefs[0.025] - beliefs[0.01])) > 5e-2
 
