@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study test lint bench clean
+.PHONY: study test lint bench clean skills images examples
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,18 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/users_direct.py
 	$(BIN)/python benchmarks/study_variants.py
 	$(BIN)/lfdassist bench
+
+# Maintainers: regenerate the files shipped in src/ and docs/ (nothing else writes there).
+skills: $(STAMP)
+	$(BIN)/lfdassist skills build --shipped
+
+images: $(STAMP)
+	$(BIN)/lfdassist render scene --out docs/images/scene.png
+	$(BIN)/lfdassist render trial --out docs/images/trial.gif
+	$(BIN)/lfdassist skills plot --out docs/images/skills.png
+
+examples: $(STAMP)
+	$(BIN)/python -m lfdassist.examples._build
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

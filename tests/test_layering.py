@@ -57,6 +57,10 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "_compile", "command", "spatial", "dmp", "predict", "assist"),
         *("joystick", "tasks", "sim", "users", "episode"),
     },
+    "examples": {
+        *("errors", "_atomic", "command", "assist", "tasks", "sim", "users", "episode"),
+        "skills",
+    },
     "study": {
         *("errors", "command", "io", "dmp", "assist", "tasks", "sim", "users"),
         *("episode", "skills", "engine"),
@@ -76,6 +80,7 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo", "evaluate"),
         "sweep",
+        "examples",
     },
     "__main__": {"cli"},
 }

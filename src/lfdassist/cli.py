@@ -296,18 +296,30 @@ def demos_record(
 @skills_app.command("build")
 def skills_build(
     out: Annotated[
-        Path | None, typer.Option(help="Folder for demos/ and <skill>.json (default: shipped).")
+        Path | None, typer.Option(help="Folder for demos/ and <skill>.json (required).")
     ] = None,
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
+    shipped: Annotated[
+        bool,
+        typer.Option(
+            help="Instead of --out: rewrite the shipped skills (maintainers; make skills)."
+        ),
+    ] = False,
 ) -> None:
     """Record demonstrations and learn the reach, pour and return skills from them."""
     from lfdassist.skills import DATA, build_skills
 
+    if (out is None) == (not shipped):
+        raise InvalidInputError(
+            "skills build: give --out FOLDER (or --shipped to rewrite the shipped skills)"
+            if out is None
+            else "--out and --shipped are exclusive"
+        )
     _check_backend(backend)
-    skills = build_skills(out, n, backend, seed)
-    where = out or DATA
+    where = DATA if out is None else out
+    skills = build_skills(where, n, backend, seed)
     summary = ", ".join(f"{k} (T = {v.duration:.1f} s)" for k, v in skills.items())
     typer.echo(f"learned {summary} from {n} demonstrations each -> {where}")
 
@@ -355,6 +367,22 @@ def render_trial_command(
     check_writable(out)
     trace = run_scripted_trial(backend)
     typer.echo(f"wrote {render_trial(out, trace)}")
+
+
+examples_app = typer.Typer(no_args_is_help=True, help="The example data set.")
+app.add_typer(examples_app, name="examples")
+
+
+@examples_app.command("copy")
+def examples_copy(
+    folder: Annotated[Path, typer.Argument(help="Folder to copy the examples into.")],
+    overwrite: Annotated[bool, typer.Option(help="Replace example files already there.")] = False,
+) -> None:
+    """Copy the example goals, demonstrations, log and skill into FOLDER (to try the docs)."""
+    from lfdassist.examples import copy_examples
+
+    paths = copy_examples(folder, overwrite=overwrite)
+    typer.echo(f"copied {', '.join(p.name for p in paths)} -> {folder}")
 
 
 def _register_teleop() -> None:

@@ -1,0 +1,19 @@
+"""A small example data set to try every command and the README's code on.
+
+``data/`` holds, for the default scene (:func:`lfdassist.tasks.paper_layout`):
+
+- ``goals.json``: the candidate goals ``bottle``, ``cup`` and ``bowl`` (their goal frames);
+- ``reach1.csv``, ``reach2.csv``: two demonstrations of the reach skill by the
+  demonstrator, each carrying its target's pose (``target_*`` columns);
+- ``log.csv``: a simulated user of the ``direct`` population reaching for the bottle under
+  direct control: poses and the user's twist ``vx..wz`` (m/s, rad/s), 100 Hz.
+
+:func:`copy_examples` (``lfdassist examples copy DIR``) copies them into a folder, with the
+shipped reach skill as ``skill.json``. ``make examples`` records them again.
+"""
+
+from __future__ import annotations
+
+from lfdassist.examples._copy import EXAMPLES, copy_examples
+
+__all__ = ["EXAMPLES", "copy_examples"]
