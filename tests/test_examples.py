@@ -56,3 +56,10 @@ def test_skills_build_needs_out_or_shipped(capsys: pytest.CaptureFixture[str]) -
     assert main(["skills", "build", "--out", "x", "--shipped"]) == 2
     assert "--out and --shipped are exclusive" in capsys.readouterr().err
     assert {p: p.stat().st_mtime_ns for p in DATA.rglob("*") if p.is_file()} == before
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    from lfdassist import __version__
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out == f"lfdassist {__version__}\n"

@@ -524,5 +524,7 @@ def test_teleop_command_headless_with_the_virtual_gamepad(
     captured = capsys.readouterr()
     assert "no display" in captured.err and "mode translation" in captured.err
     assert "stopped at t = 0.20 s" in captured.out
-    assert "recorded 0 demonstration(s)" in captured.out  # the reach is unfinished
+    # the reach is unfinished: no demonstration, and why
+    assert "recorded no demonstration" in captured.out
+    assert "none was (subtasks [- - -]" in captured.out
     assert len(list(frames.glob("frame_*.png"))) == 2

@@ -35,6 +35,26 @@ app = typer.Typer(
 )
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from lfdassist import __version__
+
+        typer.echo(f"lfdassist {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="Print the version."
+        ),
+    ] = False,
+) -> None:
+    """Shared autonomy for assistive arms: DMP skills, goal prediction, blended assistance."""
+
+
 def _parse_pose(text: str | None, option: str) -> Pose | None:
     if text is None:
         return None

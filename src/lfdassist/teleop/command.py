@@ -7,6 +7,7 @@ and the command loads the loop, the world and the devices when it runs.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -122,6 +123,7 @@ def _teleop(
     )
     error: Exception | None = None
     failed_at = 0.0
+    started = time.perf_counter()
     try:
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
@@ -138,12 +140,27 @@ def _teleop(
         raise LfdassistError(f"teleop: closing: {_one_line(closing)}")
     done = " ".join("x" if d else "-" for d in final.done)
     typer.echo(f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps")
+    wall = time.perf_counter() - started
+    if final.t > 0 and wall > 1.05 * final.t:
+        typer.echo(
+            f"ran {wall / final.t:.1f}x slower than real time ({final.t:.2f} simulated s in "
+            f"{wall:.2f} s): a 10 ms step (simulation{', frames' if frames else ''}, "
+            "controller) took longer than 10 ms here",
+            err=True,
+        )
     if record is not None:
         try:
             paths = loop.save(record)
         except OSError as exc:
             raise LfdassistError(f"{record}: cannot write demonstrations: {exc}") from exc
-        typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
+        if paths:
+            typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
+        else:
+            typer.echo(
+                f"recorded no demonstration -> {record}: a subtask is recorded when it is "
+                f"finished, and none was (subtasks [{done}]; the reach ends with the bottle "
+                "grasped)"
+            )
 
 
 def _one_line(exc: BaseException) -> str:
