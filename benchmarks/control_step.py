@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lfdassist.assist import DMPController
 from lfdassist.command import CommandScale
@@ -107,4 +108,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

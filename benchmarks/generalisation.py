@@ -53,6 +53,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lfdassist.demo import GRASP_IN_OBJECT, demo_scene, synthetic_reach
 from lfdassist.dmp import MODES, PositionDMP
@@ -317,4 +318,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

@@ -22,6 +22,7 @@ import io
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lfdassist.dmp import MODES, PositionDMP
 
@@ -88,4 +89,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

@@ -24,6 +24,7 @@ import time
 
 import mujoco
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lfdassist.sim import (
     DT,
@@ -127,4 +128,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

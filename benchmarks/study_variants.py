@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from lfdassist.study import StudyConfig, default_workers, run_study
 
@@ -85,4 +86,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

@@ -16,6 +16,7 @@ import sys
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from lfdassist.assist import make_controller
 from lfdassist.episode import run_episode
@@ -64,4 +65,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
+        main()

@@ -18,6 +18,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Protocol
 
+from threadpoolctl import threadpool_limits
+
 from lfdassist.errors import InvalidInputError, LfdassistError
 
 if TYPE_CHECKING:
@@ -63,11 +65,12 @@ class LocalExecutor:
     def run(self, jobs: Sequence[TrialJob]) -> Iterator[TrialJob]:
         """Run the jobs here or in the pool, yielding each as it finishes."""
         if self.workers <= 1:
-            for job in jobs:
-                job()
-                yield job
+            with threadpool_limits(limits=1):  # one core per process, as in the workers
+                for job in jobs:
+                    job()
+                    yield job
             return
-        with ProcessPoolExecutor(max_workers=self.workers, initializer=_die_with_parent) as pool:
+        with ProcessPoolExecutor(max_workers=self.workers, initializer=_init_worker) as pool:
             # Each worker writes its own trials: only the keys come back, not the logs (a
             # trial's log is megabytes; this process would write them all).
             futures = {pool.submit(job): job for job in jobs}
@@ -81,6 +84,20 @@ class LocalExecutor:
                         "finished trials are kept, run again with --resume to continue"
                     ) from exc
                 yield job
+
+
+def _init_worker() -> None:
+    """A worker's set-up: die with the study, and hold BLAS to one thread.
+
+    The workers already fill the cores; a BLAS thread per core in each of them
+    oversubscribes them and slows the trials down (the results are the same).
+    """
+    _die_with_parent()
+    _BLAS_LIMIT.append(threadpool_limits(limits=1))
+
+
+_BLAS_LIMIT: list[object] = []
+"""The worker's BLAS limit, kept for the worker's life."""
 
 
 def _die_with_parent() -> None:
