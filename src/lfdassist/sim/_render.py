@@ -11,6 +11,7 @@ Pillow.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -38,6 +39,30 @@ WATER = np.array([0.45, 0.72, 1.0, 0.6], dtype=np.float32)
 POOL = np.array([0.25, 0.55, 0.95, 0.9], dtype=np.float32)
 
 
+_APT = {"egl": "libegl1 libgl1-mesa-dri", "osmesa": "libosmesa6"}
+"""The Debian/Ubuntu package of each offscreen backend's library."""
+
+
+def _quiet(context_class: type) -> type:
+    """``context_class`` whose deletion frees only a context that exists.
+
+    MuJoCo's contexts free themselves in ``__del__`` whatever their state: one whose start
+    failed (its library missing) or one already freed, deleted at exit after the library
+    is unloaded, then prints a traceback (``GLContext.__del__``). :class:`SceneRenderer`
+    frees its context explicitly (:meth:`SceneRenderer.close`), in order.
+    """
+
+    def free_if_started(self: Any) -> None:
+        if getattr(self, "_context", None):
+            # At interpreter exit the library may be gone: nothing is left to free then.
+            with contextlib.suppress(Exception):
+                self.free()
+
+    return type(
+        context_class.__name__, (context_class,), {"_context": None, "__del__": free_if_started}
+    )
+
+
 def _gl_context(width: int, height: int) -> tuple[Any, str]:
     """Start an offscreen OpenGL context: ``MUJOCO_GL`` if set, else EGL, then OSMesa."""
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
@@ -49,13 +74,17 @@ def _gl_context(width: int, height: int) -> tuple[Any, str]:
                 from mujoco.egl import GLContext
             else:
                 from mujoco.osmesa import GLContext
-            context = GLContext(width, height)
+            context = _quiet(GLContext)(width, height)
             context.make_current()
             return context, name
         except Exception as exc:  # any failure to load or start a backend means "try the next"
             problems.append(f"{name}: {type(exc).__name__}: {exc}")
+    forced = f"MUJOCO_GL={chosen}: " if len(order) == 1 else ""
+    packages = " ".join(_APT[name] for name in order)
     raise RenderingUnavailableError(
-        "no offscreen OpenGL backend could be started (" + "; ".join(problems) + ")"
+        f"{forced}no offscreen OpenGL backend could be started ({'; '.join(problems)}); "
+        f"offscreen rendering needs Mesa's libraries: apt-get install {packages}"
+        + ("" if len(order) == 2 else ", or unset MUJOCO_GL to try both")
     )
 
 
