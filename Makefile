@@ -7,14 +7,20 @@ STAMP := $(VENV)/.installed
 
 .PHONY: study test lint bench clean skills images examples
 
+# Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
-	touch $(STAMP)
+	@echo "== creating the environment in $(VENV)"; t=$$(date +%s); \
+	$(PYTHON) -m venv $(VENV) && $(BIN)/python -m pip install --quiet --upgrade pip && \
+	echo "   done ($$(( $$(date +%s) - t )) s)"
+	@echo "== installing lfdassist and its dependencies (a few minutes on a fresh machine)"; \
+	t=$$(date +%s); $(BIN)/python -m pip install --progress-bar on -e '.[dev]' && \
+	echo "   done ($$(( $$(date +%s) - t )) s)"
+	@touch $(STAMP)
 
 study: $(STAMP)
-	$(BIN)/lfdassist study --out study-results --overwrite
+	@echo "== the study: lfdassist study --out study-results --overwrite"; t=$$(date +%s); \
+	$(BIN)/lfdassist study --out study-results --overwrite && \
+	echo "   done ($$(( $$(date +%s) - t )) s): study-results/report.md"
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -17,6 +17,7 @@ import json
 import os
 import shutil
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
@@ -274,6 +275,7 @@ def open_study(
     resume: bool = False,
     overwrite: bool = False,
     engine: str = "auto",
+    verbose: bool = False,
 ) -> Iterator[OpenStudy]:
     """Check the settings, hold the study folder and check it, for as long as the block runs.
 
@@ -284,6 +286,9 @@ def open_study(
     Yields
     ------
     OpenStudy
+
+    With ``verbose``, the loading (the first time: the compiling) of the compiled loop is
+    announced on stderr with its duration.
     """
     check_config(config)
     compiled = compiled_methods(config, engine)
@@ -297,7 +302,12 @@ def open_study(
         if compiled:
             # Load (or, the first time, compile) the loop here, once: the workers are
             # forked from this process and find it ready.
+            _say(verbose, COMPILE_NOTE)
+            started = time.perf_counter()
             warm_up()
+            _say(
+                verbose, f"  the simulation's loop is ready ({time.perf_counter() - started:.1f} s)"
+            )
         yield OpenStudy(config, folder, study_plan(config), engine)
 
 
@@ -344,8 +354,26 @@ def run_study(
     check_config(config)
     if workers < 1:
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
-    with open_study(config, out, resume, overwrite, engine) as study:
-        ended = run_jobs(
-            study.jobs(), executor or LocalExecutor(workers), progress, len(study.plan)
-        )
-        return study.finish([job.spec.key for job in ended])
+    with open_study(config, out, resume, overwrite, engine, verbose=progress) as study:
+        jobs = study.jobs()
+        _say(progress, f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es)")
+        started = time.perf_counter()
+        ended = run_jobs(jobs, executor or LocalExecutor(workers), progress, len(study.plan))
+        _say(progress, f"  trials done ({time.perf_counter() - started:.1f} s); writing the report")
+        started = time.perf_counter()
+        outcome = study.finish([job.spec.key for job in ended])
+        _say(progress, f"  report written ({time.perf_counter() - started:.1f} s)")
+        return outcome
+
+
+COMPILE_NOTE = (
+    "loading the simulation's compiled loop (the first time on a machine: compiling it, "
+    "about 40 s of one core here; cached on disk afterwards)"
+)
+"""What a study says before it loads its compiled loop."""
+
+
+def _say(verbose: bool, text: str) -> None:
+    """Print a stage of the study on stderr when ``verbose``."""
+    if verbose:
+        print(text, file=sys.stderr, flush=True)
