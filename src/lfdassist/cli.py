@@ -468,6 +468,10 @@ def study(
         bool, typer.Option(help="Delete an earlier study's outputs in --out first.")
     ] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    logs: Annotated[
+        str,
+        typer.Option(help="Step logs kept: full (default), compact (float32) or none."),
+    ] = "full",
     engine: Annotated[
         str,
         typer.Option(
@@ -499,6 +503,7 @@ def study(
         overwrite=overwrite,
         progress=progress,
         engine=engine,
+        logs=logs,
     )
     shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
     typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))

@@ -12,7 +12,14 @@ from lfdassist.study._report import (
     summary_table,
     write_report,
 )
-from lfdassist.study._runner import TrialJob, TrialResult, completed_keys, run_jobs, run_trials
+from lfdassist.study._runner import (
+    LOGS,
+    TrialJob,
+    TrialResult,
+    completed_keys,
+    run_jobs,
+    run_trials,
+)
 from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
 from lfdassist.study._study import (
     OpenStudy,
@@ -32,6 +39,7 @@ from lfdassist.study._trial import (
 
 __all__ = [
     "ENGINES",
+    "LOGS",
     "PAPER_TABLE_I",
     "STORES",
     "BlockMode",

@@ -22,8 +22,10 @@ from lfdassist.study._executor import Executor, LocalExecutor
 from lfdassist.study._protocol import TrialSpec
 
 __all__ = [
+    "LOGS",
     "TrialJob",
     "TrialResult",
+    "compact_log",
     "completed_keys",
     "remove_partial_writes",
     "run_jobs",
@@ -123,10 +125,28 @@ def remove_partial_writes(out: Path) -> list[Path]:
     return removed
 
 
-def _save(out: Path, result: TrialResult) -> None:
+LOGS = ("full", "compact", "none")
+"""What a study keeps of each trial's step log (``--logs``): every column as computed
+(default); floats stored as float32 (about half the size, 7 significant digits); none (an
+empty table with the columns: the belief figures are left out)."""
+
+
+def compact_log(log: pd.DataFrame, mode: str) -> pd.DataFrame:
+    """The step log as ``mode`` (one of :data:`LOGS`) keeps it."""
+    if mode == "full":
+        return log
+    if mode == "none":
+        return log.iloc[:0]
+    if mode == "compact":
+        floats = log.select_dtypes("float64").columns
+        return log.astype(dict.fromkeys(floats, "float32"))
+    raise InvalidInputError(f"--logs: expected one of {', '.join(LOGS)}, got {mode!r}")
+
+
+def _save(out: Path, result: TrialResult, logs: str = "full") -> None:
     """Write the log first, then the trial row: a trial row means a finished trial."""
     trial_path, log_path = _paths(out, result.spec)
-    write_table(result.log, log_path)
+    write_table(compact_log(result.log, logs), log_path)
     spec = result.spec
     row = {name: getattr(spec, name) for name in SPEC_COLUMNS} | result.metrics
     write_table(pd.DataFrame([row]), trial_path)
@@ -144,11 +164,14 @@ class TrialJob:
     folder : pathlib.Path
         The study folder.
     spec : TrialSpec
+    logs : str
+        What to keep of the step log (:data:`LOGS`).
     """
 
     run_one: Callable[[TrialSpec], TrialResult]
     folder: Path
     spec: TrialSpec
+    logs: str = "full"
 
     def __call__(self) -> str:
         """Run the trial and write it where the job runs; the trial's key.
@@ -166,7 +189,7 @@ class TrialJob:
 
     def save(self, result: TrialResult) -> None:
         """Write ``result`` into the study folder (log first, then the row)."""
-        _save(self.folder, result)
+        _save(self.folder, result, self.logs)
 
     def finished(self) -> bool:
         """Whether the trial's row is in the study folder."""

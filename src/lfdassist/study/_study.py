@@ -38,6 +38,7 @@ from lfdassist.study._metrics import TrialMetrics
 from lfdassist.study._protocol import TrialSpec, trial_plan
 from lfdassist.study._report import summary_table, write_report
 from lfdassist.study._runner import (
+    LOGS,
     SPEC_COLUMNS,
     TrialJob,
     completed_keys,
@@ -238,12 +239,15 @@ class OpenStudy:
     folder: Path
     plan: list[TrialSpec]
     engine: str = "auto"
+    logs: str = "full"
 
     def jobs(self) -> list[TrialJob]:
         """The trials not finished yet, as jobs for an executor."""
         done = completed_keys(self.folder)
         run_one = functools.partial(run_study_trial, config=self.config, engine=self.engine)
-        return [TrialJob(run_one, self.folder, s) for s in self.plan if s.key not in done]
+        return [
+            TrialJob(run_one, self.folder, s, self.logs) for s in self.plan if s.key not in done
+        ]
 
     def finish(self, ran: list[str]) -> StudyOutcome:
         """Write the trials table and the report once every trial is finished."""
@@ -276,6 +280,7 @@ def open_study(
     overwrite: bool = False,
     engine: str = "auto",
     verbose: bool = False,
+    logs: str = "full",
 ) -> Iterator[OpenStudy]:
     """Check the settings, hold the study folder and check it, for as long as the block runs.
 
@@ -292,6 +297,8 @@ def open_study(
     """
     check_config(config)
     compiled = compiled_methods(config, engine)
+    if logs not in LOGS:
+        raise InvalidInputError(f"--logs: expected one of {', '.join(LOGS)}, got {logs!r}")
     if resume and overwrite:
         raise InvalidInputError("--resume and --overwrite: choose one")
     folder = Path(out)
@@ -308,7 +315,7 @@ def open_study(
             _say(
                 verbose, f"  the simulation's loop is ready ({time.perf_counter() - started:.1f} s)"
             )
-        yield OpenStudy(config, folder, study_plan(config), engine)
+        yield OpenStudy(config, folder, study_plan(config), engine, logs)
 
 
 def run_study(
@@ -320,6 +327,7 @@ def run_study(
     progress: bool = True,
     engine: str = "auto",
     executor: Executor | None = None,
+    logs: str = "full",
 ) -> StudyOutcome:
     """Run the study of ``config`` into ``out`` and write its report.
 
@@ -346,6 +354,9 @@ def run_study(
         Where the trials run (default: ``LocalExecutor(workers)``; see
         :class:`lfdassist.study.RayExecutor`). The same settings give the same trials on
         any executor.
+    logs : {"full", "compact", "none"}, optional
+        What to keep of each trial's step log (:data:`lfdassist.study.LOGS`); the trial
+        rows, the measures and the report's tables are the same with each.
 
     Returns
     -------
@@ -354,7 +365,7 @@ def run_study(
     check_config(config)
     if workers < 1:
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
-    with open_study(config, out, resume, overwrite, engine, verbose=progress) as study:
+    with open_study(config, out, resume, overwrite, engine, progress, logs) as study:
         jobs = study.jobs()
         _say(progress, f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es)")
         started = time.perf_counter()
