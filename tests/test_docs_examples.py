@@ -98,3 +98,9 @@ def test_runnable_blocks_run(path: Path, tmp_path: Path) -> None:
         assert done.returncode == 0, f"{where} failed:\n{done.stdout}\n{done.stderr}"
         ran += 1
     assert ran >= 1
+
+
+def test_docs_stand_alone() -> None:
+    """The docs state their decisions themselves: no file outside the repository is cited."""
+    citing = [p.name for p in DOCS if "DESIGN.md" in p.read_text(encoding="utf-8")]
+    assert citing == []
