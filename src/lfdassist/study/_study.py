@@ -379,7 +379,7 @@ def run_study(
 
 COMPILE_NOTE = (
     "loading the simulation's compiled loop (the first time on a machine: compiling it, "
-    "about 40 s of one core here; cached on disk afterwards)"
+    "about 80 s on a shared 2-core machine; cached on disk afterwards)"
 )
 """What a study says before it loads its compiled loop."""
 
