@@ -37,9 +37,9 @@ app = typer.Typer(
 
 def _print_version(value: bool) -> None:
     if value:
-        from lfdassist import __version__
+        from importlib.metadata import version
 
-        typer.echo(f"lfdassist {__version__}")
+        typer.echo(f"lfdassist {version('lfdassist')}")
         raise typer.Exit()
 
 
