@@ -174,7 +174,8 @@ def test_no_predictor_returns_nan_on_degenerate_input(
         ("predictor", "promp-ish", "predictor: expected one of"),
         ("evidence", "minute", "evidence: expected"),
         ("rationality", -1.0, "rationality: expected a number >= 0"),
-        ("path_scale", 0.0, "path_scale: expected > 0 m"),
+        ("path_scale", 0.0, "path_scale: expected a number > 0 m"),
+        ("path_lookahead", float("nan"), "path_lookahead: expected a number >= 0 s"),
     ],
 )
 def test_bad_predictor_options_are_refused(name: str, value: object, message: str) -> None:

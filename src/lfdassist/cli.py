@@ -6,12 +6,12 @@ import importlib
 import sys
 from pathlib import Path
 from types import ModuleType
-from typing import Annotated, Any
+from typing import Annotated
 
 import numpy as np
 import typer
 
-from lfdassist.assist import CONTROLLERS, make_controller, replay
+from lfdassist.assist import CONTROLLERS, make_controller, parse_value, replay
 from lfdassist.command import CommandScale
 from lfdassist.dmp import MAX_BASIS, MODES, Skill, check_rollout, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
@@ -50,26 +50,13 @@ def _parse_pose(text: str | None, option: str) -> Pose | None:
         raise InvalidInputError(f"{option}: {exc}") from exc
 
 
-def _parse_value(text: str) -> Any:
-    """Parse a parameter value: a number, ``true``/``false``, ``none``, or a word."""
-    low = text.strip().lower()
-    if low in ("true", "false"):
-        return low == "true"
-    if low in ("none", "null"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return text.strip()
-
-
 def _parse_params(items: list[str] | None) -> dict[str, object]:
     params: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             raise InvalidInputError(f"--param: expected NAME=VALUE, got {item!r}")
-        params[name.strip()] = _parse_value(value)
+        params[name.strip()] = parse_value(value)
     return params
 
 
@@ -382,7 +369,7 @@ def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
         method, dot, field = name.strip().partition(".")
         if not sep or not dot or not method or not field:
             raise InvalidInputError(f"--param: expected METHOD.NAME=VALUE, got {item!r}")
-        params.setdefault(method, {})[field] = _parse_value(value)
+        params.setdefault(method, {})[field] = parse_value(value)
     return params
 
 

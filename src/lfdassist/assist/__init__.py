@@ -11,7 +11,7 @@ from lfdassist.assist._dmp import (
     DMPController,
     VelocityState,
 )
-from lfdassist.assist._factory import CONTROLLERS, make_controller
+from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._replay import replay
 from lfdassist.goals import Goal, validate_step
@@ -36,6 +36,7 @@ __all__ = [
     "blend",
     "make_controller",
     "notice_input",
+    "parse_value",
     "replay",
     "validate_step",
 ]

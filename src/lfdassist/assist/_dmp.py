@@ -14,6 +14,7 @@ restart of the movements after a pause.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -211,44 +212,16 @@ class DMPAssistConfig:
             raise InvalidInputError(
                 f"evidence: expected 'second', 'deflection' or 'step', got {self.evidence!r}"
             )
-        if self.rationality is not None and not (
-            isinstance(self.rationality, int | float)
-            and np.isfinite(self.rationality)
-            and self.rationality >= 0
-        ):
-            raise InvalidInputError(
-                f"rationality: expected a number >= 0, got {self.rationality!r}"
-            )
-        if not (
-            isinstance(self.path_scale, int | float)
-            and np.isfinite(self.path_scale)
-            and self.path_scale > 0
-        ):
-            raise InvalidInputError(f"path_scale: expected > 0 m, got {self.path_scale!r}")
-        if not (
-            isinstance(self.path_resolution, int | float)
-            and np.isfinite(self.path_resolution)
-            and self.path_resolution >= 0
-        ):
-            raise InvalidInputError(
-                f"path_resolution: expected >= 0 m, got {self.path_resolution!r}"
-            )
-        if not (
-            isinstance(self.path_lookahead, int | float)
-            and np.isfinite(self.path_lookahead)
-            and self.path_lookahead >= 0
-        ):
-            raise InvalidInputError(f"path_lookahead: expected >= 0 s, got {self.path_lookahead!r}")
+        if self.rationality is not None:
+            _check_number("rationality", self.rationality, "", strict=False)
+        _check_number("path_scale", self.path_scale, " m", strict=True)
+        _check_number("path_resolution", self.path_resolution, " m", strict=False)
+        _check_number("path_lookahead", self.path_lookahead, " s", strict=False)
+        _check_number("via_interval", self.via_interval, " s", strict=True)
         if self.path_alignment not in ("phase", "nearest"):
             raise InvalidInputError(
                 f"path_alignment: expected 'phase' or 'nearest', got {self.path_alignment!r}"
             )
-        if not (
-            isinstance(self.via_interval, int | float)
-            and np.isfinite(self.via_interval)
-            and self.via_interval > 0
-        ):
-            raise InvalidInputError(f"via_interval: expected > 0 s, got {self.via_interval!r}")
         if self.velocity_state not in ("dmp", "robot"):
             raise InvalidInputError(
                 f"velocity_state: expected 'dmp' or 'robot', got {self.velocity_state!r}"
@@ -594,6 +567,15 @@ class DMPController:
             pose.position, target.position, pose.orientation, target.orientation, self.config.rho
         )
         return bool(d < self.config.goal_tolerance)
+
+
+def _check_number(name: str, value: object, unit: str, strict: bool) -> None:
+    """Refuse a parameter that is not a finite number > 0 (``strict``) or >= 0."""
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    ok = ok and math.isfinite(value) and (value > 0 if strict else value >= 0)  # type: ignore[arg-type, operator]
+    if not ok:
+        bound = "> 0" if strict else ">= 0"
+        raise InvalidInputError(f"{name}: expected a number {bound}{unit}, got {value!r}")
 
 
 _ROLLOUT_DT = 0.02

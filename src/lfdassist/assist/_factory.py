@@ -22,7 +22,30 @@ from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor, HindsightParams, TargetsFn
 from lfdassist.spatial import Pose
 
-__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller"]
+__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller", "parse_value"]
+
+
+def parse_value(text: str) -> Any:
+    """Parse a parameter's value given as text (``NAME=VALUE`` on a command line).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    float, bool, None or str
+        A number; ``true``/``false``; ``none``/``null``; otherwise the stripped word.
+    """
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low in ("none", "null"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text.strip()
 
 
 _DMP_ARBITRATION = ("p_min", "p_max", "sigmoid_center", "sigmoid_steepness", "arbitration")

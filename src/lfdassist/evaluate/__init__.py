@@ -51,7 +51,6 @@ from lfdassist.evaluate._spec import (
     DEFAULT_PREDICTORS,
     PredictorSpec,
     parse_predictor,
-    parse_value,
 )
 
 __all__ = [
@@ -84,7 +83,6 @@ __all__ = [
     "movement_curves",
     "movements_from_log",
     "parse_predictor",
-    "parse_value",
     "position_skills",
     "predict_movement",
     "read_set",

@@ -20,9 +20,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from lfdassist.assist import parse_value
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["DEFAULT_PREDICTORS", "PredictorSpec", "parse_predictor", "parse_value"]
+__all__ = ["DEFAULT_PREDICTORS", "PredictorSpec", "parse_predictor"]
 
 _LABEL = re.compile(r"^[A-Za-z0-9_.+-]+$")
 _SYNTAX = "expected [LABEL=]METHOD[:NAME=VALUE[,NAME=VALUE...]]"
@@ -60,28 +61,6 @@ class PredictorSpec:
         """The spec as :func:`parse_predictor` reads it back."""
         params = ",".join(f"{k}={v}" for k, v in self.params.items())
         return f"{self.label}={self.method}" + (f":{params}" if params else "")
-
-
-def parse_value(text: str) -> Any:
-    """Parse a parameter value: a number, ``true``/``false``, ``none``, or a word.
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    float, bool, None or str
-    """
-    low = text.strip().lower()
-    if low in ("true", "false"):
-        return low == "true"
-    if low in ("none", "null"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        return text.strip()
 
 
 def parse_predictor(text: str) -> PredictorSpec:
