@@ -290,6 +290,15 @@ def _register_teleop() -> None:
 _register_teleop()
 
 
+def _register_robot() -> None:
+    from lfdassist.robot.command import robot_app
+
+    app.add_typer(robot_app, name="robot")
+
+
+_register_robot()
+
+
 def _split(text: str, option: str) -> tuple[str, ...]:
     items = tuple(v.strip() for v in text.split(",") if v.strip())
     if not items:

@@ -1,0 +1,122 @@
+"""What a robot world needs from a ROS bridge: publish a twist and the fingers, read state.
+
+A backend owns the ROS side (node, publishers, subscriptions, action clients). Its
+callbacks store the newest state with the time it arrived (:func:`time.monotonic`, s),
+and the robot world reads it once per control step.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from typing import NamedTuple, Protocol, TextIO
+
+import numpy as np
+
+from lfdassist.spatial import Pose
+
+__all__ = ["DryRun", "RobotBackend", "RobotState"]
+
+
+class RobotState(NamedTuple):
+    """The newest state a backend received.
+
+    Attributes
+    ----------
+    pose : Pose or None
+        End-effector pose in the base frame (None before the first message).
+    pose_time : float or None
+        When it arrived, s (:func:`time.monotonic`).
+    opening : float or None
+        Distance between the finger pads, m (None when the robot reports no fingers).
+    """
+
+    pose: Pose | None
+    pose_time: float | None
+    opening: float | None
+
+
+class RobotBackend(Protocol):
+    """A ROS bridge to one arm (see :class:`lfdassist.robot.RobotWorld`)."""
+
+    name: str
+    """Short name for messages, e.g. ``ros1:m1n6s200``."""
+    command_topic: str
+    """Where twists go."""
+
+    def state(self) -> RobotState:
+        """The newest state (never blocks)."""
+        ...
+
+    def publish(self, twist: np.ndarray) -> None:
+        """Publish one twist ``(vx, vy, vz, wx, wy, wz)``, m/s and rad/s, base frame.
+
+        The caller guarantees six finite numbers within the limits.
+        """
+        ...
+
+    def set_fingers(self, opening: float) -> None:
+        """Move the fingers towards ``opening`` (m between the pads); never blocks."""
+        ...
+
+    def home(self, timeout: float) -> None:
+        """Send the arm to its home position and wait up to ``timeout`` s."""
+        ...
+
+    def object_poses(self, names: Sequence[str]) -> dict[str, Pose]:
+        """The poses of the named objects' frames in the base frame (tf), as found now."""
+        ...
+
+    def close(self) -> None:
+        """Release the node's publishers and subscriptions."""
+        ...
+
+
+class DryRun:
+    """A backend that reads the real robot but prints what it would publish.
+
+    Parameters
+    ----------
+    backend : RobotBackend
+        The real bridge (its state and tf are used; its publishers never are).
+    out : text stream, optional
+        Where the lines go (default standard output).
+    every : int, optional
+        Print every ``every``-th twist (default 10: 10 lines a second at 100 Hz); a change
+        between zero and non-zero is always printed.
+    """
+
+    def __init__(self, backend: RobotBackend, out: TextIO | None = None, every: int = 10):
+        self._backend = backend
+        self.name = f"{backend.name} (dry run)"
+        self.command_topic = backend.command_topic
+        self._out = out
+        self._every = max(int(every), 1)
+        self._count = 0
+        self._was_zero = True
+        self.state: Callable[[], RobotState] = backend.state
+        self.object_poses: Callable[[Sequence[str]], dict[str, Pose]] = backend.object_poses
+
+    def _print(self, text: str) -> None:
+        print(text, file=self._out or sys.stdout, flush=True)
+
+    def publish(self, twist: np.ndarray) -> None:
+        """Print the twist that would be published on the command topic."""
+        zero = not np.any(twist)
+        if self._count % self._every == 0 or zero != self._was_zero:
+            values = " ".join(f"{v:+.4f}" for v in twist)
+            self._print(f"dry run: {self.command_topic} <- twist [{values}]")
+        self._was_zero = zero
+        self._count += 1
+
+    def set_fingers(self, opening: float) -> None:
+        """Print the finger goal that would be sent."""
+        self._print(f"dry run: fingers -> opening {opening:.4f} m")
+
+    def home(self, timeout: float) -> None:
+        """Print the homing request that would be sent."""
+        self._print("dry run: home the arm")
+
+    def close(self) -> None:
+        """Close the real bridge."""
+        self._backend.close()
