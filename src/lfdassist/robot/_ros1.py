@@ -265,7 +265,8 @@ class Ros1FakeDriver:
     At 100 Hz it integrates the newest ``PoseVelocity`` into the tool pose (a command older
     than ``hold`` s counts as zero: the arm stops when the messages stop), moves the fingers
     towards the action's goal at full speed ``finger_speed`` turns/s, and publishes
-    ``out/tool_pose`` and ``out/finger_position``. ``in/home_arm`` puts the pose back home.
+    ``out/tool_pose`` and ``out/finger_position``. ``in/home_arm`` puts the pose back home
+and opens the fingers, as kinova-ros's does.
 
     Parameters
     ----------
@@ -357,8 +358,10 @@ class Ros1FakeDriver:
         self._write("twist", v)
 
     def _on_home(self, request: Any) -> Any:
-        with self._lock:
+        with self._lock:  # kinova-ros homes the arm and initialises (opens) the fingers
             self.pose = self.home_pose
+            self.finger_goal = np.zeros(3)
+        time.sleep(0.5)
         return self._k.HomeArmResponse(homearm_result="fake driver: the arm is home")
 
     def _on_fingers_goal(self, goal: Any) -> None:

@@ -162,17 +162,20 @@ class RobotWorld(TaskWorld):
         """The last twist published, m/s and rad/s."""
         self._sent_opening: float | None = None
         self._sent_at = -math.inf
+        self._last_target = math.nan
         self._subtask = 0
         self._closed = False
 
     # -- the world interface ------------------------------------------------------------------
 
     def _reset_backend(self) -> None:
+        since = -math.inf
         if self.home_at_reset:
             self.backend.home(timeout=30.0)
+            since = time.monotonic()
         if self.tf_objects:
             self._read_objects(moving=True)
-        state = self._wait_for_state()
+        state = self._wait_for_state(since)
         assert state.pose is not None
         s = self.state[0]
         s["ee"] = state.pose.as_array()
@@ -184,11 +187,12 @@ class RobotWorld(TaskWorld):
         self._subtask = 0
         self._sent_opening = None
 
-    def _wait_for_state(self) -> RobotState:
+    def _wait_for_state(self, since: float = -math.inf) -> RobotState:
+        """The first state with a pose that arrived after ``since`` (monotonic s)."""
         deadline = time.monotonic() + self.wait
         while True:
             state = self.backend.state()
-            if state.pose is not None:
+            if state.pose is not None and state.pose_time is not None and state.pose_time > since:
                 return state
             if time.monotonic() > deadline:
                 raise RobotError(
@@ -278,11 +282,13 @@ class RobotWorld(TaskWorld):
         elif event == EVENT_RELEASE:
             release(self.state, kinematic_params(self._layout))
         target = float(self._gripper.state[0]["opening"])
+        settled = target == self._last_target  # the model's fingers stopped: send where
+        self._last_target = target
         sent = self._sent_opening
         if (sent is None and command != 0.0) or (
             sent is not None
             and abs(target - sent) >= _FINGER_STEP
-            and now - self._sent_at >= _FINGER_PERIOD
+            and (settled or now - self._sent_at >= _FINGER_PERIOD)
         ):
             self.backend.set_fingers(target)
             self._sent_opening = target

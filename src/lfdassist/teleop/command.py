@@ -16,7 +16,7 @@ from lfdassist.errors import InvalidInputError, LfdassistError
 
 __all__ = ["CONTROLS", "INPUTS", "teleop_command"]
 
-INPUTS = ("gamepad", "keyboard")
+INPUTS = ("gamepad", "keyboard", "joy")
 """Input devices by name."""
 
 CONTROLS = {
@@ -27,6 +27,10 @@ CONTROLS = {
     "gamepad": (
         "gamepad: left stick = x-y, axis 2 (twist / right stick) = z, button 0 = mode "
         "(translation -> rotation -> gripper), button 1 = reset; ctrl-c quits"
+    ),
+    "joy": (
+        "ROS /joy (sensor_msgs/Joy): --joy-axes (default -0,1,2) = x-y and twist axis, "
+        "--joy-buttons (default 0,1) = mode, reset; ctrl-c quits"
     ),
 }
 """One-line help per input device."""
@@ -51,11 +55,34 @@ def teleop_command(
     duration: Annotated[
         float | None, typer.Option(help="Stop after this long, s (default: success or quit).")
     ] = None,
+    robot: Annotated[
+        str | None,
+        typer.Option(help="A real arm: ros1:<prefix> (kinova-ros), ros2:kortex or ros2:servo."),
+    ] = None,
+    goals: Annotated[
+        Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
+    ] = None,
+    tf_goals: Annotated[
+        bool, typer.Option(help="Robot: objects from tf frames bottle, cup, bowl.")
+    ] = False,
+    bag: Annotated[
+        Path | None, typer.Option(help="Robot: write the session's topics to this MCAP bag.")
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option(help="Robot: print the commands instead of publishing them.")
+    ] = False,
+    home: Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")] = False,
+    joy_axes: Annotated[str, typer.Option(help="Joy axes x,y,twist (- inverts).")] = "-0,1,2",
+    joy_buttons: Annotated[str, typer.Option(help="Joy buttons mode,reset.")] = "0,1",
+    pose_topic: Annotated[
+        str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
+    ] = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
     The arm stops whenever the input device is gone or silent for 100 ms. Without a
-    display, frames go to --frames and a status line to the terminal.
+    display, frames go to --frames and a status line to the terminal. With --robot the
+    same loop drives a real arm over ROS (docs/robot.md).
     """
     from lfdassist.assist import CONTROLLERS, make_controller
     from lfdassist.sim import BACKENDS, make_world
@@ -76,6 +103,19 @@ def teleop_command(
         )
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    if robot is not None:
+        from lfdassist.teleop._robot import run_robot_session
+
+        skills = shipped_skills()
+        typer.echo(CONTROLS[input], err=True)
+        run_robot_session(
+            *(robot, lambda name: make_controller(method, skills[name]), input, goals),
+            *(tf_goals, record, bag, dry_run, home, duration, joy_axes, joy_buttons),
+            pose_topic,
+        )
+        return
+    if input == "joy":
+        raise InvalidInputError("--input joy: needs --robot (the joystick comes over ROS)")
     skills = shipped_skills()
     world = make_world(backend)
     world.reset()

@@ -1,0 +1,109 @@
+"""What the ROS tests share: free ports, a private roscore, driver records, pacing."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def child_env(**extra: str) -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env.update(extra)
+    return env
+
+
+def lfdassist(*args: str, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
+    """``python -m lfdassist ARGS`` in the background, output to ``log``."""
+    out = open(log, "wb")  # noqa: SIM115
+    return subprocess.Popen(
+        [sys.executable, "-m", "lfdassist", *args], env=env, stdout=out, stderr=subprocess.STDOUT
+    )
+
+
+def stop(proc: subprocess.Popen[bytes], timeout: float = 10.0) -> int:
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return int(proc.returncode)
+
+
+@contextlib.contextmanager
+def roscore(port: int, log: Path) -> Iterator[str]:
+    """A private ROS master on ``port``; yields its URI."""
+    uri = f"http://127.0.0.1:{port}"
+    env = child_env(ROS_MASTER_URI=uri)
+    out = open(log, "wb")  # noqa: SIM115
+    proc = subprocess.Popen(
+        ["roscore", "-p", str(port)], env=env, stdout=out, stderr=subprocess.STDOUT
+    )
+    try:
+        deadline = time.monotonic() + 30.0
+        while True:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"roscore did not start: {log.read_text()}")
+            time.sleep(0.1)
+        time.sleep(1.0)  # the master answers before /rosout is up
+        yield uri
+    finally:
+        stop(proc)
+
+
+def read_record(path: Path, kind: str = "twist") -> tuple[np.ndarray, np.ndarray]:
+    """``(t, values)`` of a fake driver's record lines of ``kind``."""
+    times, values = [], []
+    if path.exists():
+        for line in path.read_text().splitlines():
+            parts = line.split(",")
+            if parts[0] == kind and len(parts) > 2:
+                times.append(float(parts[1]))
+                values.append([float(v) for v in parts[2:]])
+    width = 6 if kind == "twist" else 3
+    return np.array(times), np.array(values).reshape(-1, width)
+
+
+def wait_for(condition: object, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():  # type: ignore[operator]
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
+class Pacer:
+    """Holds a loop to 100 Hz of wall-clock time, as TeleopLoop.run does."""
+
+    def __init__(self, dt: float = 0.01) -> None:
+        self.dt = dt
+        self.next = time.monotonic()
+
+    def tick(self) -> None:
+        self.next += self.dt
+        delay = self.next - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        elif delay < -0.5:
+            self.next = time.monotonic()

@@ -1,0 +1,358 @@
+"""The robot world against a real ROS 1 graph: a private roscore, the fake kinova-ros driver.
+
+The driver is ``lfdassist robot fake-driver ros1`` in its own process (a real node with
+kinova-ros's topics, action and service); this process is the lfdassist node. Skips only
+where ROS 1 cannot be imported (Debian's python3-rospy & co., see .ci/run) or roscore is
+missing.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import signal
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from robot_helpers import (
+    Pacer,
+    child_env,
+    free_port,
+    lfdassist,
+    read_record,
+    roscore,
+    stop,
+    wait_for,
+)
+
+from lfdassist.robot import RosUnavailableError
+
+try:
+    from lfdassist.robot import kinova_msgs, ros1
+
+    R = ros1()
+except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is missing
+    pytest.skip(f"ROS 1 is not installed: {exc}", allow_module_level=True)
+if shutil.which("roscore") is None:  # pragma: no cover
+    pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
+
+from test_teleop import FakeDevice, controllers, reach_and_grasp  # noqa: E402
+
+from lfdassist.robot import (  # noqa: E402
+    Ros1KinovaBackend,
+    RobotError,
+    RobotWorld,
+    SafetyLimits,
+    opening_of_turns,
+    turns_of_opening,
+)
+from lfdassist.sim import DT, home_pose  # noqa: E402
+from lfdassist.teleop import InputState, TeleopLoop  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+
+def test_kinova_msgs_are_generated_with_kinova_ros_md5_sums() -> None:
+    k = kinova_msgs()
+    assert k.PoseVelocity._md5sum == "37cb696ff239fbcc6aa4a04f7318d9da"
+    assert k.PoseVelocity._type == "kinova_msgs/PoseVelocity"
+    assert [s for s in k.PoseVelocity.__slots__] == [
+        "twist_linear_x",
+        "twist_linear_y",
+        "twist_linear_z",
+        "twist_angular_x",
+        "twist_angular_y",
+        "twist_angular_z",
+    ]
+    for part in ("Goal", "Result", "Feedback", "ActionGoal", "ActionResult", "ActionFeedback"):
+        cls = getattr(k, f"SetFingersPosition{part}")
+        assert cls._type == f"kinova_msgs/SetFingersPosition{part}"
+    assert k.SetFingersPositionActionGoal.__slots__ == ["header", "goal_id", "goal"]
+    assert k.HomeArmResponse.__slots__ == ["homearm_result"]
+    # A message round-trips through its wire format.
+    import io
+
+    buf = io.BytesIO()
+    k.PoseVelocity(0.1, -0.2, 0.3, 0.0, 0.5, -0.6).serialize(buf)
+    back = k.PoseVelocity().deserialize(buf.getvalue())
+    assert back.twist_linear_y == pytest.approx(-0.2) and back.twist_angular_z == pytest.approx(-0.6)
+
+
+def test_finger_turns_and_openings_invert() -> None:
+    for turns in (0.0, 1700.0, 3400.0, 6000.0):
+        assert turns_of_opening(opening_of_turns(turns)) == pytest.approx(turns, abs=2.0)
+    assert opening_of_turns(0.0) > opening_of_turns(6800.0)
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
+    """roscore on a free port and the fake m1n6s200 driver (recording what it receives)."""
+    folder = tmp_path_factory.mktemp("ros1")
+    port = free_port()
+    with roscore(port, folder / "roscore.log") as uri:
+        os.environ["ROS_MASTER_URI"] = uri
+        env = child_env(ROS_MASTER_URI=uri)
+        record = folder / "driver.csv"
+        goals = folder / "objects.json"
+        goals.write_text(
+            json.dumps(
+                {
+                    "goals": [
+                        {"name": "bottle", "position": [0.50, 0.15, 0.0]},
+                        {"name": "cup", "position": [0.56, -0.08, 0.0]},
+                        {"name": "bowl", "position": [0.44, -0.28, 0.0]},
+                    ]
+                }
+            )
+        )
+        driver = lfdassist(
+            *("robot", "fake-driver", "ros1", "--record", str(record), "--objects", str(goals)),
+            env=env,
+            log=folder / "driver.log",
+        )
+        try:
+            yield {"uri": uri, "env": env, "record": record, "folder": folder, "port": port}
+        finally:
+            stop(driver)
+
+
+@pytest.fixture(scope="module")
+def backend(graph: dict[str, Any]) -> Iterator[Ros1KinovaBackend]:
+    b = Ros1KinovaBackend("m1n6s200")
+    wait_for(lambda: b.state().pose is not None, 20.0, "the fake driver's tool_pose")
+    yield b
+
+
+def _world(backend: Ros1KinovaBackend, **kwargs: Any) -> RobotWorld:
+    """A world on the module's backend (never closed: the backend is shared)."""
+    return RobotWorld(backend, home=True, **kwargs)
+
+
+@pytest.mark.parametrize("method", ["direct", "dmp", "hindsight"])
+def test_reach_and_grasp_over_the_fake_driver(
+    graph: dict[str, Any], backend: Ros1KinovaBackend, method: str
+) -> None:
+    world = _world(backend)
+    device = FakeDevice()
+    loop = TeleopLoop(world, device, controllers(method))  # type: ignore[arg-type]
+    assert np.allclose(loop.obs.ee_pose.position, home_pose().position, atol=1e-3)
+    _, before = read_record(graph["record"], "fingers")
+    pacer = Pacer()
+    for axes, button in reach_and_grasp(loop, rotate=method == "direct", limit=3000):
+        device.state = InputState(axes, button, False, True)
+        step = loop.step()
+        assert not step.stopped, "the fake driver's state went stale"
+        pacer.tick()
+        if loop.obs.done[0]:
+            break
+    world.stop()
+    assert loop.obs.done[0], f"{method}: bottle not grasped by t = {loop.obs.t:.2f} s"
+    assert loop.obs.grasped
+    # The driver moved the arm where the world says it is, and got finger goals to close.
+    device.state = InputState(np.zeros(3), False, False, True)
+    for _ in range(10):  # the fingers' last goal goes out once the model's fingers settle
+        loop.step()
+        pacer.tick()
+    assert loop.obs.subtask.name == "pour"
+    world.stop()
+    _, fingers = read_record(graph["record"], "fingers")
+    assert len(fingers) > len(before)
+    assert fingers[-1][0] == pytest.approx(turns_of_opening(world.gripper.opening), abs=1.0)
+    assert fingers[-1][0] > 3000.0
+    wait_for(lambda: abs(backend.state().opening - world.gripper.opening) < 2e-3, 10.0, "fingers")
+
+
+def test_pose_velocity_arrives_at_100_hz(graph: dict[str, Any], backend: Ros1KinovaBackend) -> None:
+    world = _world(backend)
+    device = FakeDevice()
+    device.state = InputState(np.array([0.0, 0.0, 0.3]), False, False, True)
+    loop = TeleopLoop(world, device, controllers("direct"))  # type: ignore[arg-type]
+    t0 = time.monotonic()
+    loop.run(10.0, realtime=True, until_success=False)
+    t1 = time.monotonic()
+    world.stop(1)
+    time.sleep(0.2)
+    times, twists = read_record(graph["record"])
+    inside = (times >= t0) & (times <= t1 + 0.05)
+    rate = inside.sum() / (t1 - t0)
+    assert rate == pytest.approx(100.0, rel=0.05), f"{inside.sum()} messages in {t1 - t0:.2f} s"
+    # z up at 0.3 of full deflection (0.2 m/s) while it lasted, then the final zero.
+    assert np.median(twists[inside][:, 2]) == pytest.approx(0.06, abs=1e-6)
+    assert not np.any(twists[-1])
+
+
+def test_nan_twist_publishes_zero_and_logs(
+    graph: dict[str, Any], backend: Ros1KinovaBackend, caplog: pytest.LogCaptureFixture
+) -> None:
+    world = _world(backend)
+    world.reset()
+    world.step(np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    with caplog.at_level(logging.ERROR, logger="lfdassist.robot"):
+        world.step(np.array([np.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        t_nan = time.monotonic()
+        world.step(np.array([np.inf, 0.0, 0.0, 0.0, 0.0, 0.0]), gripper=float("nan"))
+    assert world.nonfinite == 3
+    assert "not finite" in caplog.text
+    assert not np.any(world.last_twist)
+    time.sleep(0.2)
+    times, twists = read_record(graph["record"])
+    after = twists[times >= t_nan - 0.005]
+    assert len(after) >= 2 and np.all(np.isfinite(twists))
+    assert not np.any(after[-2:])
+
+
+def test_limits_clip_speed_and_stop_at_the_workspace_box(
+    graph: dict[str, Any], backend: Ros1KinovaBackend
+) -> None:
+    home = home_pose().position
+    limits = SafetyLimits(linear=0.1, lower=(-0.75, -0.75, 0.02), upper=(0.75, 0.75, home[2] + 0.02))
+    world = _world(backend, limits=limits)
+    world.reset()
+    pacer = Pacer()
+    for _ in range(150):  # 1.5 s straight up at 0.2 m/s requested
+        world.step(np.array([0.0, 0.0, 0.2, 0.0, 0.0, 0.0]))
+        pacer.tick()
+    world.stop(1)
+    time.sleep(0.2)
+    z = backend.state().pose.position[2]
+    # Clipped to 0.1 m/s, and stopped at the box's top face (it would be 0.3 m higher).
+    assert z == pytest.approx(home[2] + 0.02, abs=0.005)
+    _, twists = read_record(graph["record"])
+    assert twists[-150:, 2].max() == pytest.approx(0.1, abs=1e-6)
+
+
+def test_robot_state_stale_stops_the_arm(graph: dict[str, Any], tmp_path: Path) -> None:
+    record = tmp_path / "j2.csv"
+    driver = lfdassist(
+        *("robot", "fake-driver", "ros1", "--prefix", "j2n6s300", "--record", str(record)),
+        env=graph["env"],
+        log=tmp_path / "driver.log",
+    )
+    try:
+        b = Ros1KinovaBackend("j2n6s300")
+        wait_for(lambda: b.state().pose is not None, 20.0, "j2n6s300 tool_pose")
+        world = RobotWorld(b)
+        world.reset()
+        world.step(np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        assert not world.stale and world.last_twist[0] == pytest.approx(0.05)
+    finally:
+        stop(driver)
+    time.sleep(0.3)  # more than the 200 ms limit without a tool_pose
+    obs = world.step(np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    assert world.stale and not np.any(world.last_twist)
+    assert np.all(np.isfinite(obs.ee_pose.position))
+    world.close()
+
+
+def test_no_driver_is_a_clear_error(graph: dict[str, Any]) -> None:
+    b = Ros1KinovaBackend("m1n4s200", server_wait=0.1)
+    world = RobotWorld(b, wait=0.5)
+    with pytest.raises(RobotError, match=r"ros1:m1n4s200: no end-effector pose within 0.5 s"):
+        world.reset()
+    world.close()
+
+
+def test_goals_from_tf_frames(graph: dict[str, Any], backend: Ros1KinovaBackend) -> None:
+    world = _world(backend, tf_objects=True)
+    obs = world.reset()
+    np.testing.assert_allclose(world.layout.bottle.xy, [0.50, 0.15], atol=1e-9)
+    np.testing.assert_allclose(obs.objects["bottle"].position[:2], [0.50, 0.15], atol=1e-9)
+    bottle = next(g for g in obs.candidates if g.name == "bottle")
+    np.testing.assert_allclose(bottle.pose.position[:2], [0.50, 0.15], atol=1e-9)
+
+
+def _joy_publisher() -> Any:
+    return R.rospy.Publisher("/joy", R.sensor_msgs.Joy, queue_size=10, tcp_nodelay=True)
+
+
+def _joy(pub: Any, axes: list[float], buttons: list[int] | None = None) -> float:
+    msg = R.sensor_msgs.Joy()
+    msg.header.stamp = R.rospy.Time.now()
+    msg.axes = axes
+    msg.buttons = buttons or [0, 0]
+    t = time.monotonic()
+    pub.publish(msg)
+    return t
+
+
+def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_path: Path) -> None:
+    """``lfdassist teleop --robot ros1:m1n6s200 --input joy --bag``, killed with SIGTERM."""
+    pub = _joy_publisher()
+    bag = tmp_path / "session"
+    proc = lfdassist(
+        *("teleop", "--robot", "ros1:m1n6s200", "--input", "joy", "--method", "direct"),
+        *("--bag", str(bag)),
+        env=graph["env"],
+        log=tmp_path / "teleop.log",
+    )
+    record: Path = graph["record"]
+    try:
+        wait_for(lambda: pub.get_num_connections() > 0, 30.0, "the teleop node's /joy")
+        start = time.monotonic()
+        wait_for(
+            lambda: (read_record(record)[0] > start).any(), 30.0, "twists from the teleop node"
+        )
+        # Push the stick right (joy reads left as +) for 1 s at 50 Hz, then go silent.
+        pacer = Pacer(0.02)
+        for _ in range(50):
+            last = _joy(pub, [-0.5, 0.0, 0.0])
+            pacer.tick()
+        time.sleep(0.5)
+        times, twists = read_record(record)
+        live = (times > last - 0.5) & (times <= last)
+        assert np.all(twists[live][:, 0] == pytest.approx(0.1, abs=1e-6)), "0.5 x 0.2 m/s"
+        later = times > last
+        first_zero = times[later][np.flatnonzero(~np.any(twists[later], axis=1))[0]]
+        # Stale after 100 ms without a message; the zero is the next step's command.
+        assert first_zero - last <= 0.1 + 3 * DT
+        assert first_zero - last >= 0.1 - DT
+        # Input again, then SIGTERM while the arm moves.
+        for _ in range(25):
+            _joy(pub, [-0.5, 0.0, 0.0])
+            pacer.tick()
+        killed = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        for _ in range(10):
+            _joy(pub, [-0.5, 0.0, 0.0])
+            pacer.tick()
+        assert proc.wait(30) == 0, (tmp_path / "teleop.log").read_text()
+        exited = time.monotonic()
+        time.sleep(0.5)
+    finally:
+        stop(proc)
+        pub.unregister()
+    times, twists = read_record(record)
+    moving = (times > killed - 0.2) & (times < killed)
+    assert np.all(twists[moving][:, 0] > 0.09)
+    assert not np.any(twists[-1]), "the last command the driver got is a zero twist"
+    assert times[-1] <= exited, "no command after the process ended"
+    # The bag reads back with rosbags and with mcap: the same topics, types and counts.
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+
+    log = (tmp_path / "teleop.log").read_text()
+    steps = int(log.split(" steps,")[0].rsplit(" ", 1)[1])
+    with Reader(bag) as reader:
+        found = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
+    assert found["/m1n6s200_driver/in/cartesian_velocity"] == (
+        "kinova_msgs/msg/PoseVelocity",
+        steps,
+    )
+    assert found["/m1n6s200_driver/out/tool_pose"] == ("geometry_msgs/msg/PoseStamped", steps)
+    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 50
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        reader2 = make_reader(f)
+        counts: dict[str, int] = {}
+        schemas = {}
+        for schema, channel, _ in reader2.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            schemas[channel.topic] = schema.name
+    assert counts == {t: n for t, (_, n) in found.items()}
+    assert schemas["/m1n6s200_driver/in/cartesian_velocity"] == "kinova_msgs/msg/PoseVelocity"
