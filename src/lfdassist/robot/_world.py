@@ -285,10 +285,14 @@ class RobotWorld(TaskWorld):
         settled = target == self._last_target  # the model's fingers stopped: send where
         self._last_target = target
         sent = self._sent_opening
-        if (sent is None and command != 0.0) or (
-            sent is not None
-            and abs(target - sent) >= _FINGER_STEP
-            and (settled or now - self._sent_at >= _FINGER_PERIOD)
+        if (
+            (sent is None and command != 0.0)
+            or (sent is not None and settled and abs(target - sent) > 1e-6)
+            or (
+                sent is not None
+                and abs(target - sent) >= _FINGER_STEP
+                and now - self._sent_at >= _FINGER_PERIOD
+            )
         ):
             self.backend.set_fingers(target)
             self._sent_opening = target
