@@ -173,6 +173,7 @@ def test_pose_velocity_arrives_at_100_hz(graph: dict[str, Any], backend: Ros1Kin
     device = FakeDevice()
     device.state = InputState(np.array([0.0, 0.0, 0.3]), False, False, True)
     loop = TeleopLoop(world, device, controllers("direct"))  # type: ignore[arg-type]
+    loop.run(1.0, realtime=True, until_success=False)  # compiles the kernels first
     t0 = time.monotonic()
     loop.run(10.0, realtime=True, until_success=False)
     t1 = time.monotonic()
@@ -313,11 +314,13 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
         assert first_zero - last <= 0.1 + 3 * DT
         assert first_zero - last >= 0.1 - DT
         # Input again, then SIGTERM while the arm moves.
+        pacer = Pacer(0.02)
         for _ in range(25):
             _joy(pub, [-0.5, 0.0, 0.0])
             pacer.tick()
         killed = time.monotonic()
         proc.send_signal(signal.SIGTERM)
+        pacer = Pacer(0.02)
         for _ in range(10):
             _joy(pub, [-0.5, 0.0, 0.0])
             pacer.tick()

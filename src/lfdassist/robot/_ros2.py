@@ -17,6 +17,7 @@ only, which have no tf2_ros). The fingers: a ``control_msgs/GripperCommand`` act
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import logging
 import math
@@ -149,10 +150,24 @@ def ros2() -> SimpleNamespace:
             "ROS 2 is not available: geometry_msgs here is ROS 1's (one process speaks one)"
         )
     if not rclpy.ok():
-        rclpy.init()
+        # lfdassist handles SIGINT and SIGTERM itself: a zero twist goes out before exit,
+        # which needs the context that rclpy's own handlers would shut down first.
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     executor = rclpy.executors.MultiThreadedExecutor(num_threads=2)
     thread = threading.Thread(target=executor.spin, name="rclpy", daemon=True)
     thread.start()
+
+    def shutdown() -> None:
+        """Stop spinning and close the context before the interpreter goes."""
+        with contextlib.suppress(Exception):
+            executor.shutdown(timeout_sec=1.0)
+        with contextlib.suppress(Exception):
+            rclpy.try_shutdown()
+        thread.join(timeout=1.0)
+
+    atexit.register(shutdown)
     try:
         import tf2_ros
     except ImportError:
