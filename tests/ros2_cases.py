@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from robot_helpers import Pacer, child_env, lfdassist, read_record, stop, wait_for
 
 POSE_TOPIC = "/lfdassist_fake/ee_pose"
@@ -40,11 +41,10 @@ def _backend(target: str) -> Any:
 
 
 def reach(folder: Path) -> dict[str, Any]:
-    from test_teleop import FakeDevice, controllers, reach_and_grasp
-
     from lfdassist.robot import RobotWorld
     from lfdassist.sim import home_pose
     from lfdassist.teleop import InputState, TeleopLoop
+    from test_teleop import FakeDevice, controllers, reach_and_grasp
 
     out: dict[str, Any] = {}
     for method in ("direct", "dmp", "hindsight"):
@@ -82,10 +82,9 @@ def reach(folder: Path) -> dict[str, Any]:
 
 
 def rate(folder: Path) -> dict[str, Any]:
-    from test_teleop import FakeDevice, controllers
-
     from lfdassist.robot import RobotWorld
     from lfdassist.teleop import InputState, TeleopLoop
+    from test_teleop import FakeDevice, controllers
 
     proc, record = _driver(folder, "kortex", "rate")
     try:

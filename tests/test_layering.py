@@ -64,11 +64,18 @@ ALLOWED: dict[str, set[str]] = {
     "teleop": {
         *("errors", "command", "spatial", "io", "joystick", "assist", "sim"),
         "skills",
+        "robot",
+    },
+    # Real arms over ROS: below teleop (which runs its loop on them), above sim and tasks.
+    "robot": {
+        *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io"),
+        *("tasks", "sim"),
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo"),
+        "robot",
     },
     "__main__": {"cli"},
 }

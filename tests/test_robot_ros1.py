@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+
+from lfdassist.robot import RosUnavailableError
 from robot_helpers import (
     Pacer,
     child_env,
@@ -31,8 +33,6 @@ from robot_helpers import (
     wait_for,
 )
 
-from lfdassist.robot import RosUnavailableError
-
 try:
     from lfdassist.robot import kinova_msgs, ros1
 
@@ -42,18 +42,17 @@ except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is mis
 if shutil.which("roscore") is None:  # pragma: no cover
     pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
 
-from test_teleop import FakeDevice, controllers, reach_and_grasp  # noqa: E402
-
-from lfdassist.robot import (  # noqa: E402
-    Ros1KinovaBackend,
+from lfdassist.robot import (
     RobotError,
     RobotWorld,
+    Ros1KinovaBackend,
     SafetyLimits,
     opening_of_turns,
     turns_of_opening,
 )
-from lfdassist.sim import DT, home_pose  # noqa: E402
-from lfdassist.teleop import InputState, TeleopLoop  # noqa: E402
+from lfdassist.sim import DT, home_pose
+from lfdassist.teleop import InputState, TeleopLoop
+from test_teleop import FakeDevice, controllers, reach_and_grasp
 
 pytestmark = pytest.mark.slow
 
@@ -81,7 +80,9 @@ def test_kinova_msgs_are_generated_with_kinova_ros_md5_sums() -> None:
     buf = io.BytesIO()
     k.PoseVelocity(0.1, -0.2, 0.3, 0.0, 0.5, -0.6).serialize(buf)
     back = k.PoseVelocity().deserialize(buf.getvalue())
-    assert back.twist_linear_y == pytest.approx(-0.2) and back.twist_angular_z == pytest.approx(-0.6)
+    assert back.twist_linear_y == pytest.approx(-0.2) and back.twist_angular_z == pytest.approx(
+        -0.6
+    )
 
 
 def test_finger_turns_and_openings_invert() -> None:
@@ -212,7 +213,9 @@ def test_limits_clip_speed_and_stop_at_the_workspace_box(
     graph: dict[str, Any], backend: Ros1KinovaBackend
 ) -> None:
     home = home_pose().position
-    limits = SafetyLimits(linear=0.1, lower=(-0.75, -0.75, 0.02), upper=(0.75, 0.75, home[2] + 0.02))
+    limits = SafetyLimits(
+        linear=0.1, lower=(-0.75, -0.75, 0.02), upper=(0.75, 0.75, home[2] + 0.02)
+    )
     world = _world(backend, limits=limits)
     world.reset()
     pacer = Pacer()

@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from robot_helpers import child_env
 
 from lfdassist.sim import DT
+from robot_helpers import child_env
 
 HERE = Path(__file__).resolve().parent
 

@@ -86,4 +86,36 @@ def __getattr__(name: str) -> object:
     return getattr(importlib.import_module(f"lfdassist.robot.{module}"), name)
 
 
-__all__ = sorted(_WHERE)
+__all__ = [
+    "FINGER_TURNS",
+    "MSG_DIR",
+    "OBJECTS",
+    "ROBOTS",
+    "TARGETS",
+    "BagRecorder",
+    "DryRun",
+    "RobotBackend",
+    "RobotError",
+    "RobotState",
+    "RobotWorld",
+    "Ros1FakeDriver",
+    "Ros1JoySource",
+    "Ros1KinovaBackend",
+    "Ros2Backend",
+    "Ros2FakeDriver",
+    "Ros2JoySource",
+    "Ros2Target",
+    "RosUnavailableError",
+    "SafetyLimits",
+    "kinova_msgs",
+    "layout_from_goals",
+    "open_joy",
+    "open_robot",
+    "opening_of_turns",
+    "parse_robot",
+    "ros1",
+    "ros2",
+    "safe_twist",
+    "target_of",
+    "turns_of_opening",
+]

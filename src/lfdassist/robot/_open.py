@@ -63,7 +63,7 @@ def open_robot(spec: str, dry_run: bool = False, pose_topic: str | None = None) 
         from lfdassist.robot._ros2 import Ros2Backend, target_of
 
         backend = Ros2Backend(target_of(name), pose_topic=pose_topic)
-    return DryRun(backend) if dry_run else backend  # type: ignore[no-any-return]
+    return DryRun(backend) if dry_run else backend
 
 
 def open_joy(spec: str, topic: str = "/joy") -> Any:

@@ -136,9 +136,7 @@ class Ros1KinovaBackend:
                 self.finger_topic, k.FingerPosition, self._on_fingers, tcp_nodelay=True
             ),
         ]
-        self._client = r.actionlib.SimpleActionClient(
-            self.action_name, k.SetFingersPositionAction
-        )
+        self._client = r.actionlib.SimpleActionClient(self.action_name, k.SetFingersPositionAction)
         self._server_wait = float(server_wait)
         self._server_ok: bool | None = None
         self._tf: tuple[Any, Any] | None = None
@@ -266,7 +264,7 @@ class Ros1FakeDriver:
     than ``hold`` s counts as zero: the arm stops when the messages stop), moves the fingers
     towards the action's goal at full speed ``finger_speed`` turns/s, and publishes
     ``out/tool_pose`` and ``out/finger_position``. ``in/home_arm`` puts the pose back home
-and opens the fingers, as kinova-ros's does.
+    and opens the fingers, as kinova-ros's does.
 
     Parameters
     ----------
@@ -335,7 +333,7 @@ and opens the fingers, as kinova-ros's does.
         self._thread = threading.Thread(target=self._run, name="fake-driver", daemon=True)
         self._thread.start()
 
-    def _write(self, kind: str, values: Sequence[float]) -> None:
+    def _write(self, kind: str, values: Sequence[float] | np.ndarray) -> None:
         if self._record is not None:
             line = ",".join([kind, repr(time.monotonic()), *(repr(float(v)) for v in values)])
             self._record.write(line + "\n")
@@ -399,11 +397,16 @@ and opens the fingers, as kinova-ros's does.
             tf.header.stamp = r.rospy.Time.now()
             tf.header.frame_id = self._frame
             tf.child_frame_id = name
-            (tf.transform.translation.x, tf.transform.translation.y,
-             tf.transform.translation.z) = (float(v) for v in pose.position)
+            (tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z) = (
+                float(v) for v in pose.position
+            )
             q = pose.quaternion
-            (tf.transform.rotation.x, tf.transform.rotation.y, tf.transform.rotation.z,
-             tf.transform.rotation.w) = (float(v) for v in q)
+            (
+                tf.transform.rotation.x,
+                tf.transform.rotation.y,
+                tf.transform.rotation.z,
+                tf.transform.rotation.w,
+            ) = (float(v) for v in q)
             out.append(tf)
         self._static.sendTransform(out)
 
@@ -424,8 +427,12 @@ and opens the fingers, as kinova-ros's does.
             msg.header.stamp = r.rospy.Time.now()
             p, q = pose.position, pose.quaternion
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(x) for x in p)
-            (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
-             msg.pose.orientation.w) = (float(x) for x in q)
+            (
+                msg.pose.orientation.x,
+                msg.pose.orientation.y,
+                msg.pose.orientation.z,
+                msg.pose.orientation.w,
+            ) = (float(x) for x in q)
             self._pose_pub.publish(msg)
             fingers.finger1, fingers.finger2, fingers.finger3 = (float(x) for x in f)
             self._finger_pub.publish(fingers)

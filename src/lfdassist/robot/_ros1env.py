@@ -56,7 +56,7 @@ def ros1() -> SimpleNamespace:
         If rospy cannot be imported, naming the folder that was tried.
     """
     try:
-        import rospy  # noqa: F401
+        import rospy
     except ImportError:
         extra = os.environ.get("LFDASSIST_ROS1_PATH", _DEFAULT_PATH)
         if Path(extra).is_dir():
@@ -162,9 +162,7 @@ def _action_texts(name: str, text: str) -> dict[str, str]:
         f"{pkg}Goal": parts[0],
         f"{pkg}Result": parts[1],
         f"{pkg}Feedback": parts[2],
-        f"{pkg}ActionGoal": (
-            f"Header header\nactionlib_msgs/GoalID goal_id\n{pkg}Goal goal\n"
-        ),
+        f"{pkg}ActionGoal": (f"Header header\nactionlib_msgs/GoalID goal_id\n{pkg}Goal goal\n"),
         f"{pkg}ActionResult": (
             f"Header header\nactionlib_msgs/GoalStatus status\n{pkg}Result result\n"
         ),
@@ -195,7 +193,12 @@ def _service_class(r: SimpleNamespace, full_name: str, text: str) -> type:
     return type(
         full_name.split("/")[1],
         (),
-        {"_type": full_name, "_md5sum": md5, "_request_class": request, "_response_class": response},
+        {
+            "_type": full_name,
+            "_md5sum": md5,
+            "_request_class": request,
+            "_response_class": response,
+        },
     )
 
 

@@ -111,15 +111,13 @@ TARGETS = {
 def target_of(name: str) -> Ros2Target:
     """The target named ``name`` (``kortex`` or ``servo``)."""
     if name not in TARGETS:
-        raise InvalidInputError(
-            f"ROS 2 target: expected one of {', '.join(TARGETS)}, got {name!r}"
-        )
+        raise InvalidInputError(f"ROS 2 target: expected one of {', '.join(TARGETS)}, got {name!r}")
     return TARGETS[name]
 
 
 @cache
 def ros2() -> SimpleNamespace:
-    """rclpy and the message packages, imported once; the context started.
+    """Rclpy and the message packages, imported once; the context started.
 
     Discovery stays on this machine unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says
     otherwise.
@@ -263,8 +261,9 @@ class Ros2Backend:
         if r.control_msgs is not None:
             from rclpy.action import ActionClient
 
-            self._gripper = ActionClient(self._node, r.control_msgs.GripperCommand,
-                                         target.gripper_action)
+            self._gripper = ActionClient(
+                self._node, r.control_msgs.GripperCommand, target.gripper_action
+            )
         self._gripper_warned = False
         deadline = time.monotonic() + float(discovery)
         while self._pub.get_subscription_count() == 0 and time.monotonic() < deadline:
@@ -448,8 +447,14 @@ class Ros2FakeDriver:
     def _on_twist(self, msg: Any) -> None:
         body = msg.twist if self.target.stamped else msg
         v = np.array(
-            [body.linear.x, body.linear.y, body.linear.z,
-             body.angular.x, body.angular.y, body.angular.z]
+            [
+                body.linear.x,
+                body.linear.y,
+                body.linear.z,
+                body.angular.x,
+                body.angular.y,
+                body.angular.z,
+            ]
         )
         now = time.monotonic()
         with self._lock:
@@ -477,8 +482,12 @@ class Ros2FakeDriver:
             msg.header.stamp = stamp
             p, q = pose.position, pose.quaternion
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(x) for x in p)
-            (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
-             msg.pose.orientation.w) = (float(x) for x in q)
+            (
+                msg.pose.orientation.x,
+                msg.pose.orientation.y,
+                msg.pose.orientation.z,
+                msg.pose.orientation.w,
+            ) = (float(x) for x in q)
             self._pose_pub.publish(msg)
             joints.header.stamp = stamp
             self._joint_pub.publish(joints)

@@ -242,11 +242,15 @@ class RobotWorld(TaskWorld):
                 self.nonfinite += 1
                 LOG.error("%s: a twist that is not finite (%r) -> zero", self.backend.name, twist)
             self._publish(v)
-            g = _finger_command(gripper)
-            if g is None:
+            checked = _finger_command(gripper)
+            g = 0.0 if checked is None else checked
+            if checked is None:
                 self.nonfinite += 1
-                LOG.error("%s: a finger command that is not finite in [-1, 1] (%r) -> 0",
-                          self.backend.name, gripper)
+                LOG.error(
+                    "%s: a finger command that is not finite in [-1, 1] (%r) -> 0",
+                    self.backend.name,
+                    gripper,
+                )
                 g = 0.0
         self._step_fingers(g, now)
         self._carry()
@@ -364,4 +368,3 @@ def _finger_command(gripper: float) -> float | None:
     if not math.isfinite(g) or abs(g) > 1.0 + 1e-9:
         return None
     return min(max(g, -1.0), 1.0)
-

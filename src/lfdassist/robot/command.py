@@ -12,11 +12,15 @@ import threading
 import time
 from pathlib import Path
 from types import FrameType
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from lfdassist.errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from lfdassist.robot._ros1 import Ros1FakeDriver
+    from lfdassist.robot._ros2 import Ros2FakeDriver
 
 __all__ = ["fake_driver_command", "robot_app"]
 
@@ -65,7 +69,7 @@ def fake_driver_command(
         frames = {g.name: g.pose for g in read_goals(objects)}
     stop = threading.Event()
     _stop_on_signals(stop)
-    driver: object
+    driver: Ros1FakeDriver | Ros2FakeDriver
     if ros == "ros1":
         from lfdassist.robot._ros1 import Ros1FakeDriver
 
@@ -80,4 +84,4 @@ def fake_driver_command(
         while not stop.is_set() and time.monotonic() < end:
             stop.wait(0.05)
     finally:
-        driver.close()  # type: ignore[attr-defined]
+        driver.close()

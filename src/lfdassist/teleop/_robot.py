@@ -18,6 +18,7 @@ from typing import Any
 import typer
 
 from lfdassist.errors import LfdassistError
+from lfdassist.sim import Observation
 from lfdassist.teleop._input import InputDevice
 from lfdassist.teleop._loop import TeleopStep
 
@@ -91,6 +92,7 @@ def run_robot_session(
     device: InputDevice | None = None
     joy = None
     loop = None
+    final: Observation | None = None
     try:
         if input == "joy":
             joy = open_joy(robot)

@@ -109,9 +109,19 @@ def teleop_command(
         skills = shipped_skills()
         typer.echo(CONTROLS[input], err=True)
         run_robot_session(
-            *(robot, lambda name: make_controller(method, skills[name]), input, goals),
-            *(tf_goals, record, bag, dry_run, home, duration, joy_axes, joy_buttons),
-            pose_topic,
+            robot,
+            lambda name: make_controller(method, skills[name]),
+            input=input,
+            goals=goals,
+            tf_goals=tf_goals,
+            record=record,
+            bag=bag,
+            dry_run=dry_run,
+            home=home,
+            duration=duration,
+            joy_axes=joy_axes,
+            joy_buttons=joy_buttons,
+            pose_topic=pose_topic,
         )
         return
     if input == "joy":
