@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from robot_helpers import (  # noqa: E402
+from robot_helpers import (
     Pacer,
     child_env,
     free_port,

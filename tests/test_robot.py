@@ -196,5 +196,9 @@ def test_teleop_robot_options_are_checked(
     assert "goals: missing cup, bowl" in capsys.readouterr().err
     assert main(["teleop", "--robot", "ros2:kortex", "--joy-axes", "0,1"]) == 2
     assert "--joy-axes" in capsys.readouterr().err
+    assert main(["teleop", "--robot", "ros1:m1n6s200", "--tf-frames", "a,b"]) == 2
+    assert "only for ros2 robots" in capsys.readouterr().err
+    assert main(["teleop", "--robot", "ros2:kortex", "--tf-frames", "base_link"]) == 2
+    assert "--tf-frames: expected BASE,EE" in capsys.readouterr().err
     assert main(["robot", "fake-driver", "ros3"]) == 2
     assert "fake-driver: expected ros1 or ros2" in capsys.readouterr().err

@@ -32,7 +32,12 @@ def parse_robot(spec: str) -> tuple[str, str]:
     raise InvalidInputError(f"--robot: expected one of {', '.join(ROBOTS)}, got {spec!r}")
 
 
-def open_robot(spec: str, dry_run: bool = False, pose_topic: str | None = None) -> RobotBackend:
+def open_robot(
+    spec: str,
+    dry_run: bool = False,
+    pose_topic: str | None = None,
+    frames: str | None = None,
+) -> RobotBackend:
     """Connect to the named robot (a node of this process).
 
     Parameters
@@ -43,6 +48,8 @@ def open_robot(spec: str, dry_run: bool = False, pose_topic: str | None = None) 
         Read the robot, print what would be published (:class:`DryRun`).
     pose_topic : str, optional
         ROS 2 only: read the pose from this ``geometry_msgs/PoseStamped`` topic, not tf2.
+    frames : str, optional
+        ROS 2 only: ``"BASE,EE"``, the tf frames of the base and the end effector.
 
     Raises
     ------
@@ -52,17 +59,27 @@ def open_robot(spec: str, dry_run: bool = False, pose_topic: str | None = None) 
         If the ROS client library of the family cannot be imported.
     """
     family, name = parse_robot(spec)
+    pair: tuple[str, str] | None = None
+    if frames is not None:
+        parts = [p.strip() for p in frames.split(",")]
+        if len(parts) != 2 or not all(parts):
+            raise InvalidInputError(
+                f"--tf-frames: expected BASE,EE (two tf frames), got {frames!r}"
+            )
+        pair = (parts[0], parts[1])
     backend: Any
     if family == "ros1":
-        if pose_topic is not None:
-            raise InvalidInputError("--pose-topic: only for ros2 robots (ros1 reads tool_pose)")
+        if pose_topic is not None or frames is not None:
+            raise InvalidInputError(
+                "--pose-topic and --tf-frames: only for ros2 robots (ros1 reads tool_pose)"
+            )
         from lfdassist.robot._ros1 import Ros1KinovaBackend
 
         backend = Ros1KinovaBackend(name)
     else:
         from lfdassist.robot._ros2 import Ros2Backend, target_of
 
-        backend = Ros2Backend(target_of(name), pose_topic=pose_topic)
+        backend = Ros2Backend(target_of(name), pose_topic=pose_topic, frames=pair)
     return DryRun(backend) if dry_run else backend
 
 

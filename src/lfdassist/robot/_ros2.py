@@ -25,7 +25,7 @@ import os
 import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 from types import SimpleNamespace
@@ -215,12 +215,20 @@ class Ros2Backend:
         Read the pose from this ``geometry_msgs/PoseStamped`` topic instead of tf2.
     discovery : float, optional
         How long to wait for the command topic's subscriber (discovery), s.
+    frames : tuple of 2 str, optional
+        The base and end-effector tf frames, instead of the target's.
     """
 
     def __init__(
-        self, target: Ros2Target, pose_topic: str | None = None, discovery: float = 3.0
+        self,
+        target: Ros2Target,
+        pose_topic: str | None = None,
+        discovery: float = 3.0,
+        frames: tuple[str, str] | None = None,
     ) -> None:
         r = ros2()
+        if frames is not None:
+            target = replace(target, base_frame=frames[0], ee_frame=frames[1])
         self._r = r
         self.target = target
         self.name = f"ros2:{target.name}"

@@ -68,6 +68,7 @@ def run_robot_session(
     joy_axes: str,
     joy_buttons: str,
     pose_topic: str | None,
+    frames: str | None = None,
 ) -> None:
     """Run the teleop loop on the named robot until success, ``duration`` or quit.
 
@@ -86,7 +87,7 @@ def run_robot_session(
     if bag is not None and bag.exists():
         raise LfdassistError(f"--bag: {bag} exists; a bag goes into a new folder")
     signal.signal(signal.SIGTERM, _terminate)
-    backend = open_robot(robot, dry_run=dry_run, pose_topic=pose_topic)
+    backend = open_robot(robot, dry_run=dry_run, pose_topic=pose_topic, frames=frames)
     world = RobotWorld(backend, layout=layout, tf_objects=tf_goals, home=home)
     views: list[LiveView] = []
     device: InputDevice | None = None

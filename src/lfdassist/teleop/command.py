@@ -77,6 +77,9 @@ def teleop_command(
     pose_topic: Annotated[
         str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
     ] = None,
+    tf_frames: Annotated[
+        str | None, typer.Option(help="Robot (ROS 2): tf frames BASE,EE of the pose.")
+    ] = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
@@ -122,6 +125,7 @@ def teleop_command(
             joy_axes=joy_axes,
             joy_buttons=joy_buttons,
             pose_topic=pose_topic,
+            frames=tf_frames,
         )
         return
     if input == "joy":
