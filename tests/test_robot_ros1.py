@@ -362,3 +362,34 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
             schemas[channel.topic] = schema.name
     assert counts == {t: n for t, (_, n) in found.items()}
     assert schemas["/m1n6s200_driver/in/cartesian_velocity"] == "kinova_msgs/msg/PoseVelocity"
+
+
+def test_dry_run_reads_the_robot_and_publishes_nothing(
+    graph: dict[str, Any], tmp_path: Path
+) -> None:
+    pub = _joy_publisher()
+    log = tmp_path / "dry.log"
+    proc = lfdassist(
+        *("teleop", "--robot", "ros1:m1n6s200", "--input", "joy", "--method", "direct"),
+        *("--dry-run", "--duration", "3"),
+        env=graph["env"],
+        log=log,
+    )
+    record: Path = graph["record"]
+    try:
+        wait_for(lambda: pub.get_num_connections() > 0, 30.0, "the dry run's /joy")
+        start = time.monotonic()
+        pacer = Pacer(0.02)
+        for _ in range(100):
+            _joy(pub, [-0.5, 0.0, 0.0])
+            pacer.tick()
+        assert proc.wait(60) == 0, log.read_text()
+    finally:
+        stop(proc)
+        pub.unregister()
+    times, _ = read_record(record)
+    assert not (times > start).any(), "a dry run sent the driver a command"
+    text = log.read_text()
+    moving = "dry run: /m1n6s200_driver/in/cartesian_velocity <- twist [+0.1000 +0.0000"
+    assert moving in text
+    assert "0 not finite" in text

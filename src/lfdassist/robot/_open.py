@@ -75,11 +75,11 @@ def open_robot(
             )
         from lfdassist.robot._ros1 import Ros1KinovaBackend
 
-        backend = Ros1KinovaBackend(name)
+        backend = Ros1KinovaBackend(name, dry_run=dry_run)
     else:
         from lfdassist.robot._ros2 import Ros2Backend, target_of
 
-        backend = Ros2Backend(target_of(name), pose_topic=pose_topic, frames=pair)
+        backend = Ros2Backend(target_of(name), pose_topic=pose_topic, frames=pair, dry_run=dry_run)
     return DryRun(backend) if dry_run else backend
 
 

@@ -96,6 +96,9 @@ class Ros1KinovaBackend:
         Finger position when closed, turns (:data:`FINGER_TURNS`).
     server_wait : float, optional
         How long to wait for the fingers action server, s.
+    dry_run : bool, optional
+        Read the robot only: no command publisher is created (see
+        :class:`lfdassist.robot.DryRun`).
     """
 
     def __init__(
@@ -104,6 +107,7 @@ class Ros1KinovaBackend:
         fingers: int | None = None,
         finger_turns: float = FINGER_TURNS,
         server_wait: float = 3.0,
+        dry_run: bool = False,
     ) -> None:
         r = ros1()
         k = kinova_msgs()
@@ -125,15 +129,26 @@ class Ros1KinovaBackend:
         self._pose_time: float | None = None
         self._opening: float | None = None
         self._msg = k.PoseVelocity()
-        self._pub = rospy.Publisher(
-            self.command_topic, k.PoseVelocity, queue_size=1, tcp_nodelay=True
+        # A dry run never advertises the command topic: nothing can reach the driver.
+        self._pub: Any = (
+            None
+            if dry_run
+            else rospy.Publisher(self.command_topic, k.PoseVelocity, queue_size=1, tcp_nodelay=True)
         )
         self._subs = [
             rospy.Subscriber(
-                self.pose_topic, r.geometry_msgs.PoseStamped, self._on_pose, tcp_nodelay=True
+                self.pose_topic,
+                r.geometry_msgs.PoseStamped,
+                self._on_pose,
+                queue_size=1,
+                tcp_nodelay=True,
             ),
             rospy.Subscriber(
-                self.finger_topic, k.FingerPosition, self._on_fingers, tcp_nodelay=True
+                self.finger_topic,
+                k.FingerPosition,
+                self._on_fingers,
+                queue_size=1,
+                tcp_nodelay=True,
             ),
         ]
         self._client = r.actionlib.SimpleActionClient(self.action_name, k.SetFingersPositionAction)
@@ -142,7 +157,11 @@ class Ros1KinovaBackend:
         self._tf: tuple[Any, Any] | None = None
         # The first twists would be lost while the driver's subscription connects.
         deadline = time.monotonic() + self._server_wait
-        while self._pub.get_num_connections() == 0 and time.monotonic() < deadline:
+        while (
+            self._pub is not None
+            and self._pub.get_num_connections() == 0
+            and time.monotonic() < deadline
+        ):
             time.sleep(0.01)
 
     def _on_pose(self, msg: Any) -> None:
@@ -171,7 +190,8 @@ class Ros1KinovaBackend:
             m.twist_angular_y,
             m.twist_angular_z,
         ) = (float(v) for v in twist)
-        self._pub.publish(m)
+        if self._pub is not None:
+            self._pub.publish(m)
 
     def set_fingers(self, opening: float) -> None:
         """Send a finger goal (turns for ``opening``); the previous goal is preempted."""
@@ -223,7 +243,8 @@ class Ros1KinovaBackend:
         """Unregister the publisher and the subscriptions (the node stays)."""
         for sub in self._subs:
             sub.unregister()
-        self._pub.unregister()
+        if self._pub is not None:
+            self._pub.unregister()
 
 
 class Ros1JoySource:

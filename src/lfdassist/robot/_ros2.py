@@ -217,6 +217,8 @@ class Ros2Backend:
         How long to wait for the command topic's subscriber (discovery), s.
     frames : tuple of 2 str, optional
         The base and end-effector tf frames, instead of the target's.
+    dry_run : bool, optional
+        Read the robot only: no command publisher is created.
     """
 
     def __init__(
@@ -225,6 +227,7 @@ class Ros2Backend:
         pose_topic: str | None = None,
         discovery: float = 3.0,
         frames: tuple[str, str] | None = None,
+        dry_run: bool = False,
     ) -> None:
         r = ros2()
         if frames is not None:
@@ -242,8 +245,13 @@ class Ros2Backend:
         gm = r.geometry_msgs
         self._stamped = target.stamped
         self._msg = gm.TwistStamped() if target.stamped else gm.Twist()
-        self._pub = self._node.create_publisher(
-            gm.TwistStamped if target.stamped else gm.Twist, target.topic, 1
+        # A dry run never creates the command publisher: nothing can reach the robot.
+        self._pub: Any = (
+            None
+            if dry_run
+            else self._node.create_publisher(
+                gm.TwistStamped if target.stamped else gm.Twist, target.topic, 1
+            )
         )
         self._subs = [
             self._node.create_subscription(
@@ -274,7 +282,11 @@ class Ros2Backend:
             )
         self._gripper_warned = False
         deadline = time.monotonic() + float(discovery)
-        while self._pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        while (
+            self._pub is not None
+            and self._pub.get_subscription_count() == 0
+            and time.monotonic() < deadline
+        ):
             time.sleep(0.02)
 
     def _on_pose(self, msg: Any) -> None:
@@ -335,7 +347,8 @@ class Ros2Backend:
         v = [float(x) for x in twist]
         body.linear.x, body.linear.y, body.linear.z = v[0], v[1], v[2]
         body.angular.x, body.angular.y, body.angular.z = v[3], v[4], v[5]
-        self._pub.publish(m)
+        if self._pub is not None:
+            self._pub.publish(m)
 
     def set_fingers(self, opening: float) -> None:
         """Send a ``GripperCommand`` goal for ``opening`` (where the robot has the action)."""
