@@ -42,6 +42,7 @@ except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is mis
 if shutil.which("roscore") is None:  # pragma: no cover
     pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
 
+from lfdassist.io import read_trajectory
 from lfdassist.robot import (
     RobotError,
     RobotWorld,
@@ -137,7 +138,7 @@ def _world(backend: Ros1KinovaBackend, **kwargs: Any) -> RobotWorld:
 
 @pytest.mark.parametrize("method", ["direct", "dmp", "hindsight"])
 def test_reach_and_grasp_over_the_fake_driver(
-    graph: dict[str, Any], backend: Ros1KinovaBackend, method: str
+    graph: dict[str, Any], backend: Ros1KinovaBackend, method: str, tmp_path: Path
 ) -> None:
     world = _world(backend)
     device = FakeDevice()
@@ -162,11 +163,23 @@ def test_reach_and_grasp_over_the_fake_driver(
         pacer.tick()
     assert loop.obs.subtask.name == "pour"
     world.stop()
-    _, fingers = read_record(graph["record"], "fingers")
-    assert len(fingers) > len(before)
-    assert fingers[-1][0] == pytest.approx(turns_of_opening(world.gripper.opening), abs=1.0)
-    assert fingers[-1][0] > 3000.0
-    wait_for(lambda: abs(backend.state().opening - world.gripper.opening) < 2e-3, 10.0, "fingers")
+    # The driver's fingers close on the bottle: its last goal is the model's opening (a
+    # goal starts once the one before has seen its preemption).
+    want = turns_of_opening(world.gripper.opening)
+    assert want > 3000.0
+
+    def last_goal() -> float:
+        _, goals = read_record(graph["record"], "fingers")
+        return float(goals[-1][0]) if len(goals) > len(before) else -1.0
+
+    wait_for(lambda: abs(last_goal() - want) < 1.0, 10.0, "the last finger goal")
+    wait_for(lambda: abs(backend.state().opening - world.gripper.opening) < 1e-4, 10.0, "fingers")
+    # Recording works as in simulation: a reach table that `learn` reads.
+    (path,) = loop.save(tmp_path)
+    demo = read_trajectory(path)
+    assert path.name == "reach_01.parquet" and len(demo.t) > 50
+    assert demo.target is not None
+    np.testing.assert_allclose(demo.target.position[:2], world.layout.bottle.xy, atol=1e-9)
 
 
 def test_pose_velocity_arrives_at_100_hz(graph: dict[str, Any], backend: Ros1KinovaBackend) -> None:
