@@ -48,6 +48,7 @@ from lfdassist.robot import (
     RobotWorld,
     Ros1KinovaBackend,
     SafetyLimits,
+    init_ros1_node,
     opening_of_turns,
     turns_of_opening,
 )
@@ -285,6 +286,7 @@ def test_goals_from_tf_frames(graph: dict[str, Any], backend: Ros1KinovaBackend)
 
 
 def _joy_publisher() -> Any:
+    init_ros1_node("lfdassist_test")
     return R.rospy.Publisher("/joy", R.sensor_msgs.Joy, queue_size=10, tcp_nodelay=True)
 
 
@@ -364,7 +366,7 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
         steps,
     )
     assert found["/m1n6s200_driver/out/tool_pose"] == ("geometry_msgs/msg/PoseStamped", steps)
-    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 50
+    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 75
     (mcap_file,) = bag.glob("*.mcap")
     with open(mcap_file, "rb") as f:
         reader2 = make_reader(f)

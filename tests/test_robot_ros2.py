@@ -88,7 +88,7 @@ def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     assert found["/servo_node/delta_twist_cmds"] == ("geometry_msgs/msg/TwistStamped", steps)
     assert found["/lfdassist_fake/ee_pose"] == ("geometry_msgs/msg/PoseStamped", steps)
     assert found["/lfdassist/gripper_opening"] == ("std_msgs/msg/Float64", steps)
-    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 50
+    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 75
     (mcap_file,) = bag.glob("*.mcap")
     counts: dict[str, int] = {}
     with open(mcap_file, "rb") as f:

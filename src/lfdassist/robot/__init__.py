@@ -27,6 +27,7 @@ if TYPE_CHECKING:
         Ros1FakeDriver,
         Ros1JoySource,
         Ros1KinovaBackend,
+        init_ros1_node,
         opening_of_turns,
         turns_of_opening,
     )
@@ -64,6 +65,7 @@ _WHERE = {
     "RosUnavailableError": "_ros1env",
     "SafetyLimits": "_safety",
     "TARGETS": "_ros2",
+    "init_ros1_node": "_ros1",
     "kinova_msgs": "_ros1env",
     "layout_from_goals": "_world",
     "open_joy": "_open",
@@ -107,6 +109,7 @@ __all__ = [
     "Ros2Target",
     "RosUnavailableError",
     "SafetyLimits",
+    "init_ros1_node",
     "kinova_msgs",
     "layout_from_goals",
     "open_joy",

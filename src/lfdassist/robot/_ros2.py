@@ -397,6 +397,7 @@ class Ros2JoySource:
         self.topic = topic
         self._lock = threading.Lock()
         self._last: tuple[tuple[float, ...], tuple[int, ...], float] | None = None
+        self._new: list[tuple[tuple[float, ...], tuple[int, ...], float]] = []
         self._node = _node("lfdassist_joy")
         self._sub = self._node.create_subscription(r.sensor_msgs.Joy, topic, self._on_joy, 10)
 
@@ -404,6 +405,14 @@ class Ros2JoySource:
         now = time.monotonic()
         with self._lock:
             self._last = (tuple(msg.axes), tuple(msg.buttons), now)
+            self._new.append(self._last)
+            del self._new[:-1000]  # nobody drains: keep the newest only
+
+    def drain(self) -> list[tuple[tuple[float, ...], tuple[int, ...], float]]:
+        """Every message since the last call, oldest first (for bags)."""
+        with self._lock:
+            out, self._new = self._new, []
+        return out
 
     def latest(self) -> tuple[tuple[float, ...], tuple[int, ...], float] | None:
         """``(axes, buttons, arrival time s)`` of the newest message, or None."""

@@ -32,7 +32,6 @@ class BagView:
         self.bag = bag
         self.world = world
         self.joy = joy
-        self._joy_stamp: float | None = None
 
     def update(self, step: TeleopStep, count: int) -> None:
         """Write the twist the world published and the state it used."""
@@ -40,10 +39,10 @@ class BagView:
         self.bag.write_command(self.world.last_twist, now)
         self.bag.write_state(step.obs.ee_pose, step.obs.gripper, now)
         if self.joy is not None:
-            latest = self.joy.latest()
-            if latest is not None and latest[2] != self._joy_stamp:
-                self._joy_stamp = latest[2]
-                self.bag.write_joy(latest[0], latest[1], now)
+            # Every message that arrived, stamped with its arrival (epoch ns).
+            offset = now - time.monotonic_ns()
+            for axes, buttons, arrived in self.joy.drain():
+                self.bag.write_joy(axes, buttons, offset + round(arrived * 1e9))
 
     def close(self) -> None:
         """Finish the bag."""
