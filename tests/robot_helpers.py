@@ -107,3 +107,10 @@ class Pacer:
             time.sleep(delay)
         elif delay < -0.5:
             self.next = time.monotonic()
+
+
+def bag_counts(log: str) -> dict[str, int]:
+    """The per-topic counts of the ``bag: TOPIC N, ... -> DIR`` line a session prints."""
+    (line,) = [ln for ln in log.splitlines() if ln.startswith("bag: ")]
+    counts = line[len("bag: ") :].rsplit(" -> ", 1)[0]
+    return {t: int(n) for t, n in (item.rsplit(" ", 1) for item in counts.split(", "))}

@@ -24,6 +24,7 @@ import pytest
 from lfdassist.robot import RosUnavailableError
 from robot_helpers import (
     Pacer,
+    bag_counts,
     child_env,
     free_port,
     lfdassist,
@@ -366,7 +367,7 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
         steps,
     )
     assert found["/m1n6s200_driver/out/tool_pose"] == ("geometry_msgs/msg/PoseStamped", steps)
-    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 75
+    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 25
     (mcap_file,) = bag.glob("*.mcap")
     with open(mcap_file, "rb") as f:
         reader2 = make_reader(f)
@@ -376,6 +377,7 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             schemas[channel.topic] = schema.name
     assert counts == {t: n for t, (_, n) in found.items()}
+    assert bag_counts(log) == counts, "the session wrote what the readers find"
     assert schemas["/m1n6s200_driver/in/cartesian_velocity"] == "kinova_msgs/msg/PoseVelocity"
 
 

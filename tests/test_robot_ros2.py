@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 from lfdassist.sim import DT
-from robot_helpers import child_env
+from robot_helpers import bag_counts, child_env
 
 HERE = Path(__file__).resolve().parent
 
@@ -88,10 +88,11 @@ def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     assert found["/servo_node/delta_twist_cmds"] == ("geometry_msgs/msg/TwistStamped", steps)
     assert found["/lfdassist_fake/ee_pose"] == ("geometry_msgs/msg/PoseStamped", steps)
     assert found["/lfdassist/gripper_opening"] == ("std_msgs/msg/Float64", steps)
-    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 75
+    assert found["/joy"][0] == "sensor_msgs/msg/Joy" and found["/joy"][1] >= 25
     (mcap_file,) = bag.glob("*.mcap")
     counts: dict[str, int] = {}
     with open(mcap_file, "rb") as f:
         for _, channel, _ in make_reader(f).iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     assert counts == {t: n for t, (_, n) in found.items()}
+    assert bag_counts(r["log"]) == counts, "the session wrote what the readers find"

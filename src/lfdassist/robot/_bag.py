@@ -6,7 +6,7 @@ robot takes (``kinova_msgs/msg/PoseVelocity``, ``geometry_msgs/msg/Twist`` or
 ``geometry_msgs/msg/TwistStamped``), the end-effector pose the world used
 (``geometry_msgs/msg/PoseStamped`` on the robot's pose topic, or ``/lfdassist/ee_pose``
 for tf), the finger opening (``std_msgs/msg/Float64`` on ``/lfdassist/gripper_opening``,
-m) and, with a ROS joystick, ``sensor_msgs/msg/Joy`` on ``/joy``.
+m) and, with a ROS joystick, every ``sensor_msgs/msg/Joy`` received on ``/joy``.
 """
 
 from __future__ import annotations

@@ -153,7 +153,7 @@ def ros2() -> SimpleNamespace:
         from rclpy.signals import SignalHandlerOptions
 
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    executor = rclpy.executors.MultiThreadedExecutor(num_threads=2)
+    executor = rclpy.executors.SingleThreadedExecutor()
     thread = threading.Thread(target=executor.spin, name="rclpy", daemon=True)
     thread.start()
 

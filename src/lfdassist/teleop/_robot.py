@@ -92,6 +92,7 @@ def run_robot_session(
     device: InputDevice | None = None
     joy = None
     loop = None
+    recorder = None
     final: Observation | None = None
     try:
         if input == "joy":
@@ -140,6 +141,9 @@ def run_robot_session(
             f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps, "
             f"{world.published} twists published, {world.nonfinite} not finite (zeroed)"
         )
+    if recorder is not None:
+        counts = ", ".join(f"{topic} {n}" for topic, n in sorted(recorder.counts.items()))
+        typer.echo(f"bag: {counts} -> {bag}")
     if record is not None and loop is not None:
         try:
             paths = loop.save(record)
