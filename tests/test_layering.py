@@ -24,7 +24,7 @@ ALLOWED: dict[str, set[str]] = {
     # Bottom: errors, the shared checks, the compile decorators, atomic writes.
     "errors": set(),
     "_compile": set(),
-    "_atomic": set(),
+    "_atomic": {"errors"},
     "_validation": {"errors"},
     "command": {"errors"},
     "spatial": {"errors", "_validation", "_compile"},
@@ -72,9 +72,16 @@ ALLOWED: dict[str, set[str]] = {
         *("tasks", "sim"),
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
+    "sweep": {"errors", "io", "assist", "study"},
+    # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
+    "evaluate": {
+        *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
+        *("assist", "tasks", "sim", "users", "episode", "skills", "engine"),
+    },
     "cli": {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
-        *("study", "teleop", "demo"),
+        *("study", "teleop", "demo", "evaluate"),
+        "sweep",
         "robot",
     },
     "__main__": {"cli"},

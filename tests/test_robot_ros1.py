@@ -54,7 +54,7 @@ from lfdassist.robot import (
     turns_of_opening,
 )
 from lfdassist.sim import DT, home_pose
-from lfdassist.teleop import InputState, TeleopLoop
+from lfdassist.teleop import STALE_AFTER, STOP_LEAD, InputState, TeleopLoop
 from test_teleop import FakeDevice, controllers, reach_and_grasp
 
 pytestmark = pytest.mark.slow
@@ -329,9 +329,10 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
         assert np.all(twists[live][:, 0] == pytest.approx(0.1, abs=1e-6)), "0.5 x 0.2 m/s"
         later = times > last
         first_zero = times[later][np.flatnonzero(~np.any(twists[later], axis=1))[0]]
-        # Stale after 100 ms without a message; the zero is the next step's command.
-        assert first_zero - last <= 0.1 + 3 * DT
-        assert first_zero - last >= 0.1 - DT
+        # The loop's first zero goes out at most 100 ms after the last report (from
+        # STOP_LEAD before that in real time); one period allowed for the transport.
+        assert first_zero - last <= STALE_AFTER + DT
+        assert first_zero - last >= STALE_AFTER - STOP_LEAD - DT
         # Input again, then SIGTERM while the arm moves.
         pacer = Pacer(0.02)
         for _ in range(25):

@@ -17,6 +17,7 @@ from typing import Any
 import pytest
 
 from lfdassist.sim import DT
+from lfdassist.teleop import STALE_AFTER, STOP_LEAD
 from robot_helpers import bag_counts, child_env
 
 HERE = Path(__file__).resolve().parent
@@ -75,7 +76,9 @@ def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     r = run_case("joy", tmp_path)
     assert r["code"] == 0, r["log"]
     assert r["live_vx"] and all(abs(v - 0.1) < 1e-6 for v in r["live_vx"])
-    assert 0.1 - DT <= r["dead_after"] <= 0.1 + 3 * DT
+    # At most 100 ms after the last report (from STOP_LEAD before it); one period of
+    # transport allowed.
+    assert STALE_AFTER - STOP_LEAD - DT <= r["dead_after"] <= STALE_AFTER + DT
     assert r["moving_vx_min"] > 0.09
     assert r["last_zero"] and r["last_before_exit"]
     from mcap.reader import make_reader

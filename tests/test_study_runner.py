@@ -101,3 +101,30 @@ def test_report_has_every_output(tmp_path: Path) -> None:
         figure = tmp_path / "figures" / f"{name}_direct.png"
         assert figure.read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}_direct.png" in report
+
+
+def test_a_pool_worker_that_dies_stops_the_run_naming_the_trial(tmp_path: Path) -> None:
+    from lfdassist.study import LocalExecutor, TrialFailedError
+
+    calls = tmp_path / "calls.txt"
+    plan = trial_plan(2, 2, METHODS)
+    dying = functools.partial(fake_trial, calls=str(calls), kill_at=3)
+    with pytest.raises(TrialFailedError, match=r"trial .*: a worker process died.*--resume"):
+        run_trials(plan, dying, tmp_path / "s", executor=LocalExecutor(2), progress=False)
+    finished = completed_keys(tmp_path / "s")
+    assert len(finished) < len(plan)
+    ran = run_trials(plan, fake_trial, tmp_path / "s", resume=True, progress=False)
+    assert set(ran) == {s.key for s in plan} - finished
+    assert completed_keys(tmp_path / "s") == {s.key for s in plan}
+
+
+def test_a_job_that_runs_twice_writes_its_trial_once(tmp_path: Path) -> None:
+    from lfdassist.study import TrialJob
+
+    calls = tmp_path / "calls.txt"
+    spec = trial_plan(1, 1, METHODS)[0]
+    job = TrialJob(functools.partial(fake_trial, calls=str(calls)), tmp_path / "s", spec)
+    assert not job.finished()
+    assert job() == job() == spec.key  # as a retried task after its write would
+    assert calls.read_text().split() == [spec.key]
+    assert job.finished() and completed_keys(tmp_path / "s") == {spec.key}

@@ -8,13 +8,22 @@ from pathlib import Path
 from types import ModuleType
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 
 from lfdassist.assist import CONTROLLERS, make_controller, replay
 from lfdassist.command import CommandScale
-from lfdassist.dmp import MODES, Skill, fit_skill
+from lfdassist.dmp import MAX_BASIS, MODES, Skill, check_rollout, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
-from lfdassist.io import Trajectory, read_goals, read_trajectory, write_table, write_trajectory
+from lfdassist.io import (
+    TABLE_EXTENSIONS,
+    Trajectory,
+    check_writable,
+    read_goals,
+    read_trajectory,
+    write_table,
+    write_trajectory,
+)
 from lfdassist.spatial import Pose
 
 __all__ = ["app", "main", "run"]
@@ -64,6 +73,25 @@ def _parse_params(items: list[str] | None) -> dict[str, object]:
     return params
 
 
+def _check_out(out: Path, inputs: list[Path | None], suffixes: tuple[str, ...], what: str) -> None:
+    """Refuse an ``--out`` that is one of the inputs or whose extension is not ``what``'s."""
+    for path in inputs:
+        if path is not None and _same_file(out, path):
+            raise InvalidInputError(f"--out {out}: is the input {path}; choose another file")
+    if out.suffix.lower() not in suffixes:
+        shown = repr(out.suffix) if out.suffix else "none"
+        raise InvalidInputError(
+            f"--out {out}: {what} is written as {' or '.join(suffixes)}, the extension is {shown}"
+        )
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
 @app.command()
 def learn(
     demos: Annotated[list[Path], typer.Argument(help="Demonstration tables (CSV or Parquet).")],
@@ -81,6 +109,11 @@ def learn(
     """
     if (goals is None) != (target is None):
         raise InvalidInputError("--goals and --target must be given together")
+    if mode not in MODES:
+        raise InvalidInputError(f"--mode: expected one of {', '.join(MODES)}, got {mode!r}")
+    if not 2 <= n_basis <= MAX_BASIS:
+        raise InvalidInputError(f"--n-basis: expected 2 to {MAX_BASIS}, got {n_basis}")
+    _check_out(out, [*demos, goals], (".json",), "a skill")
     trajectories = [read_trajectory(p) for p in demos]
     targets: list[Pose | None] | None = None
     if goals is not None and target is not None:
@@ -113,9 +146,13 @@ def rollout(
     dt: Annotated[float, typer.Option(help="Sample period, s.")] = 0.01,
 ) -> None:
     """Write the open-loop trajectory of a skill (defaults: the demonstrations' own)."""
+    _check_out(out, [skill_path], TABLE_EXTENSIONS, "a trajectory table")
     skill = Skill.load(skill_path)
     if goal is not None and target is not None:
         raise InvalidInputError("--goal and --target are exclusive")
+    check_rollout(
+        duration, skill.duration, dt, skill.dmp.position.basis.size, ("--duration", "--dt")
+    )
     start_pose = _parse_pose(start, "--start") or skill.demo_start
     target_pose = _parse_pose(target, "--target")
     goal_pose = _parse_pose(goal, "--goal") or (
@@ -124,7 +161,11 @@ def rollout(
     if skill.has_orientation:
         start_pose = _with_orientation(start_pose, skill.demo_start, "--start")
         goal_pose = _with_orientation(goal_pose, skill.demo_goal, "--goal")
-    result = skill.dmp.rollout(start_pose, goal_pose, duration, dt)
+    try:
+        result = skill.dmp.rollout(start_pose, goal_pose, duration, dt)
+    except InvalidInputError as exc:
+        given = [o for o, v in (("--start", start), ("--goal", goal), ("--target", target)) if v]
+        raise InvalidInputError(f"{', '.join(given) or str(skill_path)}: {exc}") from exc
     write_trajectory(
         Trajectory(result.t, result.position, result.orientation, twist=result.velocity), out
     )
@@ -159,6 +200,9 @@ def predict(
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    _check_out(out, [log, goals, skill], TABLE_EXTENSIONS, "a prediction table")
+    if method == "dmp" and skill is None:
+        raise InvalidInputError("--skill: --method dmp needs a skill file")
     params = _parse_params(param)
     if preset is not None:
         if method != "hindsight":
@@ -169,6 +213,14 @@ def predict(
     controller = make_controller(method, loaded, params, scale)
     candidates = read_goals(goals)
     data = read_trajectory(log)
+    for g in candidates:
+        if g.pose.dim != data.position.shape[1]:
+            raise DataFileError(
+                f"{goals}: goal {g.name!r} is {g.pose.dim}-D, the poses of {log} are "
+                f"{data.position.shape[1]}-D"
+            )
+    if data.twist is not None:
+        _check_speed(data.twist, scale, log)
     try:
         table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
@@ -176,6 +228,25 @@ def predict(
     write_table(table, out)
     final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
     typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")
+
+
+def _check_speed(twist: np.ndarray, scale: CommandScale, log: Path) -> None:
+    """Refuse a log whose twist exceeds full deflection, naming the scale option to raise."""
+    n = twist.shape[1]
+    parts = [("--linear-scale", "m/s", twist[:, : min(n, 3)], scale.linear)]
+    if n == 6:
+        parts.append(("--angular-scale", "rad/s", twist[:, 3:], scale.angular))
+    for option, unit, part, limit in parts:
+        speed = np.max(np.abs(part), axis=1)
+        rows = np.flatnonzero(speed / limit > 1.0)
+        if rows.size:
+            peak = float(speed.max())
+            enough = float(f"{peak:.3g}")
+            enough = enough if enough >= peak else float(f"{peak * 1.001:.3g}")
+            raise DataFileError(
+                f"{log}: row {rows[0] + 1}: the user's speed reaches {peak:.4g} {unit}, beyond "
+                f"full deflection ({limit:g} {unit}); pass {option} {enough:g} or more"
+            )
 
 
 @app.command()
@@ -261,8 +332,13 @@ def render_scene_command(
     height: Annotated[int, typer.Option(help="Pixels.")] = 600,
 ) -> None:
     """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
-    from lfdassist.sim import render_scene
+    from lfdassist.sim import MAX_IMAGE_SIZE, render_scene
 
+    for option, value in (("--width", width), ("--height", height)):
+        if not 1 <= value <= MAX_IMAGE_SIZE:
+            raise InvalidInputError(f"{option}: expected 1 to {MAX_IMAGE_SIZE} pixels, got {value}")
+    _check_out(out, [], (".png",), "a scene image")
+    check_writable(out)
     typer.echo(f"wrote {render_scene(out, width=width, height=height)}")
 
 
@@ -275,6 +351,8 @@ def render_trial_command(
     from lfdassist.sim import render_trial, run_scripted_trial
 
     _check_backend(backend)
+    _check_out(out, [], (".gif",), "a trial animation")
+    check_writable(out)
     trace = run_scripted_trial(backend)
     typer.echo(f"wrote {render_trial(out, trace)}")
 
@@ -399,6 +477,8 @@ def bench(
     quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
     """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    if json_path is not None:
+        check_writable(json_path)
     suite = _bench_suite()
     suite.run(json_path, only=only, settings=suite.Settings.quick() if quick else None)
 
@@ -415,6 +495,189 @@ def _bench_suite() -> ModuleType:
     return importlib.import_module("suite")
 
 
+evaluate_app = typer.Typer(
+    no_args_is_help=True, help="Offline evaluation of goal predictors on labelled movements."
+)
+app.add_typer(evaluate_app, name="evaluate")
+
+
+@evaluate_app.command("run")
+def evaluate_run(
+    sets: Annotated[
+        list[Path] | None,
+        typer.Option("--set", help="Set folder (set.json), or a folder of them (repeatable)."),
+    ] = None,
+    log: Annotated[
+        list[Path] | None, typer.Option(help="Labelled log table, used with --goals (repeatable).")
+    ] = None,
+    goals: Annotated[
+        Path | None, typer.Option(help="Candidate goals (JSON) of the --log files.")
+    ] = None,
+    skill: Annotated[Path | None, typer.Option(help="Skill file of the --log files.")] = None,
+    intended: Annotated[
+        str | None,
+        typer.Option(help="True goal of every --log (default: their intended/goal column)."),
+    ] = None,
+    name: Annotated[str, typer.Option(help="Name of the set the --log files make.")] = "logs",
+    by: Annotated[
+        str | None,
+        typer.Option(help="Also score each set per value of this movement tag (e.g. subtask)."),
+    ] = None,
+    predictor: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="[LABEL=]METHOD[:NAME=VALUE,...], e.g. traj=dmp:predictor=trajectory "
+            "(repeatable; default dmp, hindsight, distance)."
+        ),
+    ] = None,
+    out: Annotated[Path, typer.Option("--out", help="Folder for the report.")] = Path("evaluation"),
+    floor: Annotated[float, typer.Option(help="Probability floor of the NLL.")] = 1e-6,
+    bins: Annotated[int, typer.Option(help="Calibration bins.")] = 10,
+    points: Annotated[int, typer.Option(help="Points of the curves over the movement.")] = 101,
+    linear_scale: Annotated[float, typer.Option(help="m/s at full deflection (--log).")] = 0.2,
+    angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection (--log).")] = 0.4,
+) -> None:
+    """Score goal predictors on labelled movements: table, JSON, curves and calibration."""
+    import shlex
+
+    from rich.console import Console
+
+    from lfdassist.evaluate import (
+        DEFAULT_PREDICTORS,
+        EvalSet,
+        evaluate,
+        movements_from_log,
+        parse_predictor,
+        read_sets,
+        summary_rich,
+        write_evaluation,
+    )
+
+    if not sets and not log:
+        raise InvalidInputError("evaluate run: expected --set or --log")
+    if log and goals is None:
+        raise InvalidInputError("--log needs --goals")
+    if not log and (goals, skill, intended) != (None, None, None):
+        raise InvalidInputError("--goals, --skill and --intended apply to --log only")
+    specs = tuple(parse_predictor(p) for p in predictor) if predictor else DEFAULT_PREDICTORS
+    loaded = read_sets(sets or [])
+    if log:
+        assert goals is not None
+        found = [m for path in log for m in movements_from_log(path, goals, skill, intended)]
+        scale = CommandScale(linear_scale, angular_scale)
+        loaded.append(EvalSet(name, tuple(found), scale, f"{len(log)} log file(s)"))
+    words = ["lfdassist", "evaluate", "run"]
+    words += [w for s in sets or [] for w in ("--set", str(s))]
+    words += [w for p in log or [] for w in ("--log", str(p))]
+    for option, value in (("--goals", goals), ("--skill", skill), ("--intended", intended)):
+        words += [option, str(value)] if value is not None else []
+    words += ["--by", by] if by is not None else []
+    words += [w for p in specs for w in ("--predictor", p.text)] + ["--out", str(out)]
+    command = shlex.join(words)
+    total = sum(len(s.movements) for s in loaded) * len(specs)
+    count = 0
+
+    def progress(set_name: str, label: str, done: int, of: int) -> None:
+        nonlocal count
+        count += 1
+        if done == of:
+            typer.echo(f"  {set_name} / {label}: {of} movements ({count}/{total})", err=True)
+
+    evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
+    paths = write_evaluation(evaluation, out, specs, loaded, command)
+    Console(width=160).print(summary_rich(evaluation))
+    typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")
+
+
+@evaluate_app.command("sets")
+def evaluate_sets(
+    out: Annotated[Path, typer.Option("--out", help="Folder for the set folders.")],
+    kinds: Annotated[str, typer.Option(help="Sets to make: sim, demos, lasa.")] = "sim,demos,lasa",
+    users: Annotated[int, typer.Option(help="Simulated users per population.")] = 3,
+    trials: Annotated[int, typer.Option(help="Trials per simulated user.")] = 1,
+    population: Annotated[
+        str | None, typer.Option(help="Populations, comma-separated (default: all).")
+    ] = None,
+    lasa: Annotated[
+        str | None, typer.Option(help="LASA shapes, comma-separated (default: all 26).")
+    ] = None,
+    lasa_rate: Annotated[
+        float, typer.Option("--lasa-rate", help="Rate LASA is resampled to, Hz.")
+    ] = 100.0,
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Seed of users, trials and goal order.")] = 0,
+    overwrite: Annotated[bool, typer.Option(help="Replace sets already in --out.")] = False,
+) -> None:
+    """Make the labelled sets: simulated users, the demonstrations, LASA handwriting."""
+    from lfdassist.evaluate import build_sets
+
+    _check_backend(backend)
+    made = build_sets(
+        out,
+        _split(kinds, "--kinds"),
+        users,
+        trials,
+        seed,
+        backend,
+        None if population is None else _split(population, "--population"),
+        None if lasa is None else _split(lasa, "--lasa"),
+        overwrite,
+        lasa_rate,
+    )
+    for s in made:
+        rows = sum(len(m.log) for m in s.movements)
+        typer.echo(f"{s.name}: {len(s.movements)} movements, {rows} rows")
+    typer.echo(f"wrote {len(made)} sets -> {out}")
+
+
+@app.command()
+def sweep(
+    grid: Annotated[Path, typer.Argument(help="Grid file (YAML or TOML): base study + overrides.")],
+    out: Annotated[Path, typer.Option("--out", help="Sweep folder.")],
+    executor: Annotated[
+        str, typer.Option(help="Where the trials run: local (this machine's cores) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option(help="Ray cluster address (ray start --head prints it; default: a new one)."),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Trials at once (default: all cores / the cluster's CPUs).")
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="Continue a stopped sweep in --out.")] = False,
+    store: Annotated[
+        str,
+        typer.Option(
+            help="Ray: shared (workers write into --out, every node must see it) or head "
+            "(trials come back and this process writes them)."
+        ),
+    ] = "shared",
+    retries: Annotated[
+        int, typer.Option(help="Ray: times a trial whose worker died runs again.")
+    ] = 3,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
+    from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
+    from lfdassist.sweep import read_grid, run_sweep
+
+    cells = read_grid(grid)
+    chosen: Executor
+    if executor == "local":
+        if address is not None:
+            raise InvalidInputError("--address: only with --executor ray")
+        chosen = LocalExecutor(default_workers() if workers is None else workers)
+    elif executor == "ray":
+        chosen = RayExecutor(address, workers, store, retries)
+    else:
+        raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
+    outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
+    total = sum(len(s.trials) for s in outcome.studies.values())
+    typer.echo(
+        f"{len(cells.cells)} cells, ran {outcome.ran} of {total} trials -> {out / 'sweep.md'}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the tool; lfdassist errors become one line on stderr and exit code 2.
 
@@ -426,16 +689,50 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code (usage errors: 2, as click reports them).
+        The exit code: 0, or 2 for bad input (an lfdassist error or a usage error: an
+        unknown option, a missing argument, a value of the wrong type), each one line
+        ``lfdassist: error: ...`` on stderr.
     """
     try:
-        app(args=argv, prog_name="lfdassist")
+        app(args=argv, prog_name="lfdassist", standalone_mode=False)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except LfdassistError as exc:
-        typer.echo(f"lfdassist: error: {exc}", err=True)
+        typer.echo(f"lfdassist: error: {' '.join(str(exc).splitlines())}", err=True)
         return 2
+    except Exception as exc:
+        code = _click_exit(exc)
+        if code is None:
+            raise
+        return code
     return 0
+
+
+def _click_exit(exc: Exception) -> int | None:
+    """Report an exception of the command-line parser (click, as typer ships it) in one line.
+
+    Returns
+    -------
+    int or None
+        The exit code, or None when ``exc`` is not the parser's.
+    """
+    if not type(exc).__module__.endswith("click.exceptions"):
+        return None
+    name = type(exc).__name__
+    if name == "NoArgsIsHelpError":  # the help was printed
+        return 2
+    if name == "Abort":
+        typer.echo("lfdassist: aborted", err=True)
+        return 1
+    if name == "Exit":
+        return int(getattr(exc, "exit_code", 0))
+    ctx = getattr(exc, "ctx", None)
+    where = ctx.command_path if ctx is not None else "lfdassist"
+    format_message = getattr(exc, "format_message", None)
+    message = format_message() if callable(format_message) else str(exc)
+    message = " ".join(str(message).split())
+    typer.echo(f"lfdassist: error: {where}: {message} (see {where} --help)", err=True)
+    return 2
 
 
 def run() -> None:

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from lfdassist.errors import InvalidInputError, LfdassistError
+
+if TYPE_CHECKING:
+    from lfdassist.teleop._loop import TeleopLoop
 
 __all__ = ["CONTROLS", "INPUTS", "teleop_command"]
 
@@ -83,10 +86,45 @@ def teleop_command(
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
-    The arm stops whenever the input device is gone or silent for 100 ms. Without a
-    display, frames go to --frames and a status line to the terminal. With --robot the
+    The arm stops whenever the input device is gone, faulty or silent for 100 ms. Without a
+    display, frames go to --frames and a status line to the terminal. Any error stops the
+    arm (a zero command is published) and ends the command with one line. With --robot the
     same loop drives a real arm over ROS (docs/robot.md).
     """
+    try:
+        if robot is not None:
+            _robot_teleop(
+                robot,
+                method,
+                input,
+                record,
+                duration,
+                goals=goals,
+                tf_goals=tf_goals,
+                bag=bag,
+                dry_run=dry_run,
+                home=home,
+                joy_axes=joy_axes,
+                joy_buttons=joy_buttons,
+                pose_topic=pose_topic,
+                tf_frames=tf_frames,
+            )
+        else:
+            _teleop(method, input, record, frames, backend, duration)
+    except LfdassistError:
+        raise
+    except Exception as exc:  # every other error: one line, not a traceback
+        raise LfdassistError(f"teleop: {_one_line(exc)}") from exc
+
+
+def _teleop(
+    method: str,
+    input: str,
+    record: Path | None,
+    frames: Path | None,
+    backend: str,
+    duration: float | None,
+) -> None:
     from lfdassist.assist import CONTROLLERS, make_controller
     from lfdassist.sim import BACKENDS, make_world
     from lfdassist.skills import shipped_skills
@@ -106,28 +144,6 @@ def teleop_command(
         )
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
-    if robot is not None:
-        from lfdassist.teleop._robot import run_robot_session
-
-        skills = shipped_skills()
-        typer.echo(CONTROLS[input], err=True)
-        run_robot_session(
-            robot,
-            lambda name: make_controller(method, skills[name]),
-            input=input,
-            goals=goals,
-            tf_goals=tf_goals,
-            record=record,
-            bag=bag,
-            dry_run=dry_run,
-            home=home,
-            duration=duration,
-            joy_axes=joy_axes,
-            joy_buttons=joy_buttons,
-            pose_topic=pose_topic,
-            frames=tf_frames,
-        )
-        return
     if input == "joy":
         raise InvalidInputError("--input joy: needs --robot (the joystick comes over ROS)")
     skills = shipped_skills()
@@ -154,12 +170,22 @@ def teleop_command(
     loop = TeleopLoop(
         world, device, lambda name: make_controller(method, skills[name]), views=views
     )
+    error: Exception | None = None
+    failed_at = 0.0
     try:
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
         final = loop.obs
+    except Exception as exc:  # stop the arm first, then report it
+        error, failed_at = exc, loop.obs.t
     finally:
-        loop.close()
+        closing = _stop_and_close(loop)
+    if error is not None:
+        raise LfdassistError(
+            f"teleop: stopped the arm after an error at t = {failed_at:.2f} s: {_one_line(error)}"
+        ) from error
+    if closing is not None:
+        raise LfdassistError(f"teleop: closing: {_one_line(closing)}")
     done = " ".join("x" if d else "-" for d in final.done)
     typer.echo(f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps")
     if record is not None:
@@ -168,3 +194,53 @@ def teleop_command(
         except OSError as exc:
             raise LfdassistError(f"{record}: cannot write demonstrations: {exc}") from exc
         typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
+
+
+def _robot_teleop(
+    robot: str,
+    method: str,
+    input: str,
+    record: Path | None,
+    duration: float | None,
+    **options: Any,
+) -> None:
+    """``--robot``: the same checks, then the loop on the real arm (``teleop._robot``)."""
+    from lfdassist.assist import CONTROLLERS, make_controller
+    from lfdassist.skills import shipped_skills
+    from lfdassist.teleop._robot import run_robot_session
+
+    if method not in CONTROLLERS:
+        raise InvalidInputError(
+            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
+        )
+    if input not in INPUTS:
+        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    skills = shipped_skills()
+    typer.echo(CONTROLS[input], err=True)
+    run_robot_session(
+        robot,
+        lambda name: make_controller(method, skills[name]),
+        input=input,
+        record=record,
+        duration=duration,
+        frames=options.pop("tf_frames"),
+        **options,
+    )
+
+
+def _one_line(exc: BaseException) -> str:
+    """``Type: message`` of an exception on one line."""
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:300]
+
+
+def _stop_and_close(loop: TeleopLoop) -> Exception | None:
+    """Publish a zero command and close the loop; the first error of either, if any."""
+    first: Exception | None = None
+    for action in (loop.stop, loop.close):
+        try:
+            action()
+        except Exception as exc:  # the arm is stopped whatever closing does
+            first = first or exc
+    return first
