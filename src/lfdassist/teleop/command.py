@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CONTROLS", "INPUTS", "teleop_command"]
 
-INPUTS = ("gamepad", "keyboard")
+INPUTS = ("gamepad", "keyboard", "joy")
 """Input devices by name."""
 
 CONTROLS = {
@@ -30,6 +30,10 @@ CONTROLS = {
     "gamepad": (
         "gamepad: left stick = x-y, axis 2 (twist / right stick) = z, button 0 = mode "
         "(translation -> rotation -> gripper), button 1 = reset; ctrl-c quits"
+    ),
+    "joy": (
+        "ROS /joy (sensor_msgs/Joy): --joy-axes (default -0,1,2) = x-y and twist axis, "
+        "--joy-buttons (default 0,1) = mode, reset; ctrl-c quits"
     ),
 }
 """One-line help per input device."""
@@ -54,15 +58,59 @@ def teleop_command(
     duration: Annotated[
         float | None, typer.Option(help="Stop after this long, s (default: success or quit).")
     ] = None,
+    robot: Annotated[
+        str | None,
+        typer.Option(help="A real arm: ros1:<prefix> (kinova-ros), ros2:kortex or ros2:servo."),
+    ] = None,
+    goals: Annotated[
+        Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
+    ] = None,
+    tf_goals: Annotated[
+        bool, typer.Option(help="Robot: objects from tf frames bottle, cup, bowl.")
+    ] = False,
+    bag: Annotated[
+        Path | None, typer.Option(help="Robot: write the session's topics to this MCAP bag.")
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option(help="Robot: print the commands instead of publishing them.")
+    ] = False,
+    home: Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")] = False,
+    joy_axes: Annotated[str, typer.Option(help="Joy axes x,y,twist (- inverts).")] = "-0,1,2",
+    joy_buttons: Annotated[str, typer.Option(help="Joy buttons mode,reset.")] = "0,1",
+    pose_topic: Annotated[
+        str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
+    ] = None,
+    tf_frames: Annotated[
+        str | None, typer.Option(help="Robot (ROS 2): tf frames BASE,EE of the pose.")
+    ] = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
     The arm stops whenever the input device is gone, faulty or silent for 100 ms. Without a
     display, frames go to --frames and a status line to the terminal. Any error stops the
-    arm (a zero command is published) and ends the command with one line.
+    arm (a zero command is published) and ends the command with one line. With --robot the
+    same loop drives a real arm over ROS (docs/robot.md).
     """
     try:
-        _teleop(method, input, record, frames, backend, duration)
+        if robot is not None:
+            _robot_teleop(
+                robot,
+                method,
+                input,
+                record,
+                duration,
+                goals=goals,
+                tf_goals=tf_goals,
+                bag=bag,
+                dry_run=dry_run,
+                home=home,
+                joy_axes=joy_axes,
+                joy_buttons=joy_buttons,
+                pose_topic=pose_topic,
+                tf_frames=tf_frames,
+            )
+        else:
+            _teleop(method, input, record, frames, backend, duration)
     except LfdassistError:
         raise
     except Exception as exc:  # every other error: one line, not a traceback
@@ -96,6 +144,8 @@ def _teleop(
         )
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    if input == "joy":
+        raise InvalidInputError("--input joy: needs --robot (the joystick comes over ROS)")
     skills = shipped_skills()
     world = make_world(backend)
     world.reset()
@@ -144,6 +194,40 @@ def _teleop(
         except OSError as exc:
             raise LfdassistError(f"{record}: cannot write demonstrations: {exc}") from exc
         typer.echo(f"recorded {len(paths)} demonstration(s) -> {record}")
+
+
+def _robot_teleop(
+    robot: str,
+    method: str,
+    input: str,
+    record: Path | None,
+    duration: float | None,
+    **options: Any,
+) -> None:
+    """``--robot``: the same checks, then the loop on the real arm (``teleop._robot``)."""
+    from lfdassist.assist import CONTROLLERS, make_controller
+    from lfdassist.skills import shipped_skills
+    from lfdassist.teleop._robot import run_robot_session
+
+    if method not in CONTROLLERS:
+        raise InvalidInputError(
+            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
+        )
+    if input not in INPUTS:
+        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    skills = shipped_skills()
+    typer.echo(CONTROLS[input], err=True)
+    run_robot_session(
+        robot,
+        lambda name: make_controller(method, skills[name]),
+        input=input,
+        record=record,
+        duration=duration,
+        frames=options.pop("tf_frames"),
+        **options,
+    )
 
 
 def _one_line(exc: BaseException) -> str:
