@@ -112,6 +112,7 @@ def rate(folder: Path) -> dict[str, Any]:
     return {
         "count": int(inside.sum()),
         "seconds": t1 - t0,
+        "median_interval": float(np.median(np.diff(times[inside]))),
         "median_vz": float(np.median(twists[inside][:, 2])),
         "nonfinite": nonfinite,
         "nan_zero": bool(nan_zero),

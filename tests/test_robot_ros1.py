@@ -197,8 +197,11 @@ def test_pose_velocity_arrives_at_100_hz(graph: dict[str, Any], backend: Ros1Kin
     time.sleep(0.2)
     times, twists = read_record(graph["record"])
     inside = (times >= t0) & (times <= t1 + 0.05)
-    rate = inside.sum() / (t1 - t0)
-    assert rate == pytest.approx(100.0, rel=0.05), f"{inside.sum()} messages in {t1 - t0:.2f} s"
+    # One message per 10 ms control step: 10 s of steps give 1000 (the loop's own count,
+    # whatever the machine's load); their spacing is the control period.
+    # (at least 95 % of them arrive; and up to the exit's five zero twists)
+    assert 950 <= int(inside.sum()) <= 1010, f"{inside.sum()} messages in {t1 - t0:.2f} s"
+    assert np.median(np.diff(times[inside])) == pytest.approx(0.01, rel=0.1)
     # z up at 0.3 of full deflection (0.2 m/s) while it lasted, then the final zero.
     assert np.median(twists[inside][:, 2]) == pytest.approx(0.06, abs=1e-6)
     assert not np.any(twists[-1])

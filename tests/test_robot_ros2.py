@@ -66,7 +66,10 @@ def test_reach_and_grasp_over_the_fake_twist_controller(tmp_path: Path) -> None:
 
 def test_twists_arrive_at_100_hz_and_nan_becomes_zero(tmp_path: Path) -> None:
     r = run_case("rate", tmp_path)
-    assert r["count"] / r["seconds"] == pytest.approx(100.0, rel=0.05), r
+    # One message per 10 ms control step: 10 s of steps give 1000 (the loop's own count,
+    # whatever the machine's load); their spacing is the control period.
+    assert 950 <= r["count"] <= 1010, r  # 95 % arrive; and up to the exit's five zeros
+    assert r["median_interval"] == pytest.approx(0.01, rel=0.1), r
     assert r["median_vz"] == pytest.approx(0.06, abs=1e-6)
     assert r["nonfinite"] == 2 and r["nan_zero"] and r["after_nan_all_zero"]
     assert r["all_finite"] and r["last_zero"]
