@@ -68,6 +68,12 @@ ALLOWED: dict[str, set[str]] = {
     "teleop": {
         *("errors", "command", "spatial", "io", "joystick", "assist", "sim"),
         "skills",
+        "robot",
+    },
+    # Real arms over ROS: below teleop (which runs its loop on them), above sim and tasks.
+    "robot": {
+        *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io"),
+        *("tasks", "sim"),
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
     "sweep": {"errors", "io", "assist", "study"},
@@ -80,6 +86,7 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo", "evaluate"),
         "sweep",
+        "robot",
         "examples",
     },
     "__main__": {"cli"},
