@@ -367,7 +367,11 @@ def run_study(
         raise InvalidInputError(f"--workers: expected >= 1, got {workers}")
     with open_study(config, out, resume, overwrite, engine, progress, logs) as study:
         jobs = study.jobs()
-        _say(progress, f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es)")
+        _say(
+            progress,
+            f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es) (the "
+            "first time on a machine each also compiles the controllers: about 30 s more here)",
+        )
         started = time.perf_counter()
         ended = run_jobs(jobs, executor or LocalExecutor(workers), progress, len(study.plan))
         _say(progress, f"  trials done ({time.perf_counter() - started:.1f} s); writing the report")
