@@ -1,0 +1,66 @@
+"""Running the study with people: a local web app with blinded, counterbalanced methods.
+
+:func:`make_app` serves the experimenter's and the participant's pages over a
+:class:`SessionStore` (one SQLite file); every trial runs through the live teleoperation
+loop (:class:`DeviceRunner`) or a simulated participant (:class:`SimulatedRunner`);
+:func:`analyse_sessions` writes the study's report of the sessions with the
+questionnaire's measures (Table II, H3). See ``docs/session.md``.
+"""
+
+from lfdassist.session._analyse import (
+    POPULATION,
+    SessionAnalysis,
+    analyse_sessions,
+    h3_verdict,
+    table_ii,
+)
+from lfdassist.session._app import SessionApp, make_app
+from lfdassist.session._design import method_order, order_design, williams_design
+from lfdassist.session._questionnaire import (
+    PAPER_ITEMS,
+    SCALES,
+    Item,
+    check_answers,
+    default_items,
+    load_items,
+)
+from lfdassist.session._simulate import BASE_RATINGS, scripted_answers, simulate_session
+from lfdassist.session._store import SCHEMA_VERSION, SessionStore, Step, StudySettings
+from lfdassist.session._trials import (
+    DeviceRunner,
+    SimulatedRunner,
+    StepRecorder,
+    TrialOutcome,
+    TrialRunner,
+)
+
+__all__ = [
+    "BASE_RATINGS",
+    "PAPER_ITEMS",
+    "POPULATION",
+    "SCALES",
+    "SCHEMA_VERSION",
+    "DeviceRunner",
+    "Item",
+    "SessionAnalysis",
+    "SessionApp",
+    "SessionStore",
+    "SimulatedRunner",
+    "Step",
+    "StepRecorder",
+    "StudySettings",
+    "TrialOutcome",
+    "TrialRunner",
+    "analyse_sessions",
+    "check_answers",
+    "default_items",
+    "h3_verdict",
+    "load_items",
+    "make_app",
+    "method_order",
+    "order_design",
+    "scripted_answers",
+    "simulate_session",
+    "table_ii",
+    "williams_design",
+]

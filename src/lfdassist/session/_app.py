@@ -1,0 +1,462 @@
+"""The session web app (Starlette, server-rendered pages): experimenter and participant.
+
+- ``/``: the experimenter's page: create the study, enrol participants, see every trial,
+  mark a trial invalid with a reason (it is then run again).
+- ``/p/<code>``: the participant's page. It shows whatever comes next for that
+  participant (consent, "method N" practice, trial, questionnaire, done), derived from the
+  database alone, so a refresh or a restarted server resumes where it stood. The methods
+  are only ever named "method 1, 2, 3" there.
+
+A trial runs in a background thread (one at a time); its page reloads every second until
+the trial's row is committed.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import threading
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from starlette.applications import Starlette
+from starlette.requests import Request
+from starlette.responses import HTMLResponse, RedirectResponse, Response
+from starlette.routing import Route
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.io import write_table
+from lfdassist.session._questionnaire import SCALES, Item, check_answers, default_items, load_items
+from lfdassist.session._store import SessionStore, Step, StudySettings
+from lfdassist.session._trials import TrialRunner
+
+__all__ = ["SessionApp", "make_app"]
+
+_STYLE = """
+body{font-family:sans-serif;max-width:52em;margin:2em auto;padding:0 1em;line-height:1.4}
+.errors{background:#fde;border:1px solid #c66;padding:.5em 1em}
+table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}
+fieldset{margin:.6em 0}button{font-size:1.1em;padding:.3em 1em}
+"""
+
+
+def _page(title: str, body: str, refresh: float | None = None, status: int = 200) -> HTMLResponse:
+    meta = f'<meta http-equiv="refresh" content="{refresh}">' if refresh else ""
+    text = (
+        f'<!doctype html><html><head><meta charset="utf-8">{meta}<title>{html.escape(title)}'
+        f"</title><style>{_STYLE}</style></head><body><h1>{html.escape(title)}</h1>{body}"
+        "</body></html>"
+    )
+    return HTMLResponse(text, status_code=status)
+
+
+def _errors(problems: list[str]) -> str:
+    if not problems:
+        return ""
+    items = "".join(f"<li>{html.escape(p)}</li>" for p in problems)
+    return f'<div class="errors" id="errors"><p>Not saved:</p><ul>{items}</ul></div>'
+
+
+class SessionApp:
+    """The app's state: the store, the trial runner and the trial running now.
+
+    Parameters
+    ----------
+    store : SessionStore
+    runner : TrialRunner
+        Runs every trial (a real input device, or a simulated participant).
+    """
+
+    def __init__(self, store: SessionStore, runner: TrialRunner) -> None:
+        self.store = store
+        self.runner = runner
+        self._lock = threading.Lock()
+        self.running: dict[str, Step] = {}
+        self.failures: dict[str, str] = {}
+        self._threads: list[threading.Thread] = []
+
+    # Trials ----------------------------------------------------------------------------
+
+    def start(self, code: str, step: Step) -> bool:
+        """Start ``step`` of ``code`` in a thread unless a trial is running already."""
+        with self._lock:
+            if self.running:
+                return False
+            self.running[code] = step
+            self.failures.pop(code, None)
+        thread = threading.Thread(target=self._run, args=(code, step), daemon=True)
+        self._threads.append(thread)
+        thread.start()
+        return True
+
+    def _run(self, code: str, step: Step) -> None:
+        try:
+            settings = self.store.settings()
+            assert settings is not None
+            participant = self.store.participant(code)
+            method = self.store.method_of(code, step.label)
+            practice = step.what == "practice"
+            duration = settings.practice_time if practice else settings.max_time
+            outcome = self.runner.run(
+                method, participant["position"], step.index, duration, settings.backend, practice
+            )
+            name = f"m{step.label}_{step.what}{step.index:02d}_a{step.attempt}.parquet"
+            path = self.store.logs_folder / code / name
+            write_table(outcome.log, path)
+            relative = str(path.relative_to(self.store.path.parent))
+            self.store.add_trial(code, step, relative, outcome.metrics)
+        except Exception as exc:  # shown on the participant's and experimenter's pages
+            self.failures[code] = f"{type(exc).__name__}: {exc}"[:300]
+        finally:
+            with self._lock:
+                self.running.pop(code, None)
+
+    def wait(self) -> None:
+        """Wait for the running trial's thread (tests, shutdown)."""
+        for thread in list(self._threads):
+            thread.join()
+
+    # Pages -----------------------------------------------------------------------------
+
+    async def home(self, request: Request) -> Response:
+        settings = self.store.settings()
+        if settings is None:
+            return _page("New study", _create_form({}, []))
+        return _page(f"Study: {settings.name}", self._dashboard(settings))
+
+    async def create(self, request: Request) -> Response:
+        form = {k: str(v) for k, v in (await request.form()).items()}
+        try:
+            settings = _settings_from_form(form)
+            self.store.create_study(settings)
+        except InvalidInputError as exc:
+            return _page("New study", _create_form(form, [str(exc)]), status=400)
+        return RedirectResponse("/", status_code=303)
+
+    async def enrol(self, request: Request) -> Response:
+        form = await request.form()
+        code = str(form.get("code", ""))
+        try:
+            self.store.enrol(code)
+        except InvalidInputError as exc:
+            settings = self.store.settings()
+            assert settings is not None
+            return _page("Study", _errors([str(exc)]) + self._dashboard(settings), status=400)
+        return RedirectResponse("/", status_code=303)
+
+    async def invalid(self, request: Request) -> Response:
+        form = await request.form()
+        try:
+            self.store.mark_invalid(int(request.path_params["trial"]), str(form.get("reason", "")))
+        except (InvalidInputError, ValueError) as exc:
+            settings = self.store.settings()
+            assert settings is not None
+            return _page("Study", _errors([str(exc)]) + self._dashboard(settings), status=400)
+        return RedirectResponse("/", status_code=303)
+
+    def _dashboard(self, s: StudySettings) -> str:
+        parts = [
+            f"<p>{len(s.methods)} methods, {s.trials} trials per method, practice "
+            f"{s.practice_time:g} s, time limit {s.max_time:g} s, backend {s.backend}, "
+            f"{s.participants} planned participants ({s.design} counterbalancing), "
+            f"{len(s.items)} questionnaire items.</p>",
+            '<form method="post" action="/enrol"><label>Pseudonymous participant ID '
+            '<input name="code" id="code"></label> <button id="enrol">Enrol</button></form>',
+            "<h2>Participants</h2><table><tr><th>ID</th><th>next</th><th>page</th></tr>",
+        ]
+        for p in self.store.participants():
+            step = self.store.next_step(p["code"])
+            now = "running" if p["code"] in self.running else _step_text(step)
+            code = html.escape(p["code"])
+            parts.append(
+                f'<tr><td>{code}</td><td>{html.escape(now)}</td><td><a href="/p/{code}" '
+                f'id="open-{code}">participant page</a></td></tr>'
+            )
+        parts.append("</table><h2>Trials</h2><table><tr><th>ID</th><th>method</th><th>what</th>")
+        parts.append("<th>time (s)</th><th>success</th><th>valid</th><th></th></tr>")
+        for t in self.store.trials():
+            m = t["metrics"]
+            valid = "yes" if t["valid"] else f"no: {html.escape(str(t['invalid_reason']))}"
+            mark = ""
+            if t["valid"] and t["kind"] == "trial":
+                mark = (
+                    f'<form method="post" action="/trial/{t["id"]}/invalid">'
+                    f'<input name="reason" placeholder="reason" id="reason-{t["id"]}">'
+                    f'<button id="invalid-{t["id"]}">mark invalid</button></form>'
+                )
+            parts.append(
+                f"<tr><td>{html.escape(t['code'])}</td><td>method {t['label']}</td>"
+                f"<td>{t['kind']} {t['index'] + 1} (attempt {t['attempt'] + 1})</td>"
+                f"<td>{float(m.get('time', math.nan)):.1f}</td><td>{m.get('success')}</td>"
+                f"<td>{valid}</td><td>{mark}</td></tr>"
+            )
+        parts.append("</table>")
+        return "".join(parts)
+
+    async def participant(self, request: Request) -> Response:
+        code = request.path_params["code"]
+        try:
+            step = self.store.next_step(code)
+            settings = self.store.settings()
+        except InvalidInputError as exc:
+            return _page("Not found", _errors([str(exc)]), status=404)
+        assert settings is not None
+        return self._participant_page(code, step, settings)
+
+    def _participant_page(
+        self,
+        code: str,
+        step: Step,
+        settings: StudySettings,
+        problems: list[str] | None = None,
+        values: Mapping[str, str] | None = None,
+        status: int = 200,
+    ) -> Response:
+        if code in self.running:
+            running = self.running[code]
+            return _page(
+                f"Method {running.label}",
+                f'<p id="running">{html.escape(_step_text(running))} is running. Use your '
+                "controller; this page updates by itself.</p>",
+                refresh=1,
+            )
+        failure = _errors([self.failures[code]]) if code in self.failures else ""
+        action = f"/p/{html.escape(code)}"
+        if step.what == "consent":
+            body = (
+                "<p>You are taking part in a study of robot control methods. Your data are "
+                "stored under a pseudonym only. You can stop at any time.</p>"
+                f'<form method="post" action="{action}/consent"><label><input type="checkbox" '
+                'name="agree" value="yes" id="agree"> I agree to take part.</label> '
+                '<button id="consent">Continue</button></form>'
+            )
+            return _page("Consent", _errors(problems or []) + body, status=status)
+        if step.what in ("practice", "trial"):
+            if step.what == "practice":
+                title = f"Method {step.label}: practice"
+                text = f"Practise with method {step.label} for {settings.practice_time:g} s."
+            else:
+                title = f"Method {step.label}: trial {step.index + 1} of {settings.trials}"
+                text = "Pour into the bowl, then put the bottle back."
+            body = (
+                f'{failure}<p id="step">{html.escape(text)}</p><form method="post" '
+                f'action="{action}/run"><input type="hidden" name="what" value="{step.what}">'
+                f'<input type="hidden" name="label" value="{step.label}">'
+                f'<input type="hidden" name="index" value="{step.index}">'
+                f'<input type="hidden" name="attempt" value="{step.attempt}">'
+                '<button id="start">Start</button></form>'
+            )
+            return _page(title, body)
+        if step.what == "questionnaire":
+            token = self.store.new_token()
+            body = _questionnaire_form(
+                action, step.label, list(settings.items), token, values or {}
+            )
+            return _page(
+                f"Method {step.label}: questionnaire",
+                _errors(problems or []) + body,
+                status=status,
+            )
+        return _page("Thank you", '<p id="done">The session is complete. Thank you!</p>')
+
+    async def consent(self, request: Request) -> Response:
+        code = request.path_params["code"]
+        form = await request.form()
+        if form.get("agree") != "yes":
+            settings = self.store.settings()
+            assert settings is not None
+            return self._participant_page(
+                code, Step("consent"), settings, ["please tick the consent box"], status=400
+            )
+        self.store.consent(code)
+        return RedirectResponse(f"/p/{code}", status_code=303)
+
+    async def run(self, request: Request) -> Response:
+        code = request.path_params["code"]
+        form = await request.form()
+        step = self.store.next_step(code)
+        asked = (str(form.get("what")), str(form.get("label")), str(form.get("index")))
+        asked_attempt = str(form.get("attempt"))
+        # A stale form (a double click, another tab) starts nothing.
+        if asked == (step.what, str(step.label), str(step.index)) and asked_attempt == str(
+            step.attempt
+        ):
+            self.start(code, step)
+        return RedirectResponse(f"/p/{code}", status_code=303)
+
+    async def questionnaire(self, request: Request) -> Response:
+        code = request.path_params["code"]
+        label = int(request.path_params["label"])
+        settings = self.store.settings()
+        assert settings is not None
+        form = {k: str(v) for k, v in (await request.form()).items()}
+        if self.store.submitted(code, label):
+            return _page(
+                "Already submitted",
+                f'<p id="already">The questionnaire of method {label} was already submitted; '
+                f'nothing was changed.</p><p><a href="/p/{html.escape(code)}">Continue</a></p>',
+                status=409,
+            )
+        step = self.store.next_step(code)
+        if step != Step("questionnaire", label):
+            return RedirectResponse(f"/p/{code}", status_code=303)
+        answers, problems = check_answers(list(settings.items), form)
+        token = form.get("token", "")
+        if not token:
+            problems.append("the form has no token; reload the page")
+        if problems:
+            return self._participant_page(code, step, settings, problems, form, status=400)
+        if not self.store.submit(code, label, token, answers):
+            return _page(
+                "Already submitted",
+                f'<p id="already">The questionnaire of method {label} was already submitted; '
+                f'nothing was changed.</p><p><a href="/p/{html.escape(code)}">Continue</a></p>',
+                status=409,
+            )
+        return RedirectResponse(f"/p/{code}", status_code=303)
+
+
+def _step_text(step: Step) -> str:
+    if step.what == "practice":
+        return f"method {step.label}: practice"
+    if step.what == "trial":
+        return f"method {step.label}: trial {step.index + 1}"
+    if step.what == "questionnaire":
+        return f"method {step.label}: questionnaire"
+    return step.what
+
+
+def _field(name: str, label: str, value: str, default: str) -> str:
+    v = html.escape(value or default)
+    return f'<p><label>{label} <input name="{name}" id="{name}" value="{v}"></label></p>'
+
+
+def _create_form(form: Mapping[str, str], problems: list[str]) -> str:
+    g = form.get
+    return (
+        _errors(problems)
+        + '<form method="post" action="/study">'
+        + _field("name", "Study name", g("name", ""), "pilot")
+        + _field("methods", "Methods (comma-separated)", g("methods", ""), "dmp,hindsight,direct")
+        + _field("trials", "Trials per method", g("trials", ""), "5")
+        + _field("practice_time", "Practice per method (s)", g("practice_time", ""), "120")
+        + _field("max_time", "Time limit per trial (s)", g("max_time", ""), "180")
+        + _field("participants", "Planned participants", g("participants", ""), "6")
+        + _field("backend", "Simulation backend (kinematic, mujoco)", g("backend", ""), "mujoco")
+        + _field(
+            "questionnaire",
+            "Questionnaire file (JSON; empty: the paper's four statements)",
+            g("questionnaire", ""),
+            "",
+        )
+        + '<p><label><input type="checkbox" name="nasa_tlx" value="yes" id="nasa_tlx"> '
+        "raw NASA-TLX</label> <label><input type=\"checkbox\" name=\"sus\" value=\"yes\" "
+        'id="sus"> SUS</label></p><button id="create">Create study</button></form>'
+    )
+
+
+def _settings_from_form(form: Mapping[str, str]) -> StudySettings:
+    from lfdassist.assist import CONTROLLERS
+    from lfdassist.sim import BACKENDS
+
+    def number(key: str, kind: type) -> Any:
+        text = form.get(key, "").strip()
+        try:
+            value = kind(text)
+        except ValueError:
+            raise InvalidInputError(f"{key}: expected a number, got {text!r}") from None
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{key}: expected a positive number, got {text!r}")
+        return value
+
+    methods = tuple(m.strip() for m in form.get("methods", "").split(",") if m.strip())
+    for m in methods:
+        if m not in CONTROLLERS:
+            raise InvalidInputError(
+                f"methods: unknown method {m!r}; expected some of {', '.join(CONTROLLERS)}"
+            )
+    if len(methods) < 2 or len(set(methods)) != len(methods):
+        raise InvalidInputError(f"methods: expected two or more distinct names, got {methods}")
+    backend = form.get("backend", "").strip()
+    if backend not in BACKENDS:
+        raise InvalidInputError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    file = form.get("questionnaire", "").strip()
+    tlx, sus = form.get("nasa_tlx") == "yes", form.get("sus") == "yes"
+    if file:
+        items = load_items(Path(file))
+        items += [i for i in default_items(tlx, sus, False)[4:] if i.id not in {j.id for j in items}]
+    else:
+        items = default_items(tlx, sus)
+    return StudySettings(
+        name=form.get("name", "").strip() or "study",
+        methods=methods,
+        trials=number("trials", int),
+        practice_time=number("practice_time", float),
+        max_time=number("max_time", float),
+        participants=number("participants", int),
+        backend=backend,
+        items=tuple(items),
+    )
+
+
+def _questionnaire_form(
+    action: str, label: int, items: list[Item], token: str, values: Mapping[str, str]
+) -> str:
+    parts = [
+        f"<p>About method {label}. 1 = strongly disagree, 7 = strongly agree.</p>",
+        f'<form method="post" action="{action}/questionnaire/{label}" id="questionnaire">',
+        f'<input type="hidden" name="token" value="{token}">',
+    ]
+    for item in items:
+        text = html.escape(item.text)
+        old = values.get(item.id, "")
+        bounds = SCALES[item.scale]
+        if bounds is None:
+            parts.append(
+                f'<fieldset><legend>{text}</legend><textarea name="{item.id}" id="{item.id}" '
+                f'rows="3" cols="60">{html.escape(old)}</textarea></fieldset>'
+            )
+            continue
+        low, high, step = bounds
+        if item.scale == "tlx":
+            parts.append(
+                f'<fieldset><legend>{text} (0 = very low, 100 = very high)</legend>'
+                f'<input type="number" name="{item.id}" id="{item.id}" min="0" max="100" '
+                f'step="5" value="{html.escape(old)}"></fieldset>'
+            )
+            continue
+        choices = "".join(
+            f'<label><input type="radio" name="{item.id}" value="{v}" id="{item.id}-{v}"'
+            f'{" checked" if old == str(v) else ""}> {v}</label> '
+            for v in range(low, high + 1, step)
+        )
+        parts.append(f"<fieldset><legend>{text}</legend>{choices}</fieldset>")
+    parts.append('<button id="submit">Submit</button></form>')
+    return "".join(parts)
+
+
+def make_app(store: SessionStore, runner: TrialRunner) -> Starlette:
+    """The Starlette app over ``store``, running trials with ``runner``.
+
+    Returns
+    -------
+    starlette.applications.Starlette
+        With the :class:`SessionApp` at ``app.state.session``.
+    """
+    session = SessionApp(store, runner)
+    routes = [
+        Route("/", session.home),
+        Route("/study", session.create, methods=["POST"]),
+        Route("/enrol", session.enrol, methods=["POST"]),
+        Route("/trial/{trial:int}/invalid", session.invalid, methods=["POST"]),
+        Route("/p/{code}", session.participant),
+        Route("/p/{code}/consent", session.consent, methods=["POST"]),
+        Route("/p/{code}/run", session.run, methods=["POST"]),
+        Route("/p/{code}/questionnaire/{label:int}", session.questionnaire, methods=["POST"]),
+    ]
+    app = Starlette(routes=routes)
+    app.state.session = session
+    return app
+
+

@@ -1,0 +1,210 @@
+"""Running one trial or practice block of a session, and its measures.
+
+Two runners, one interface (:class:`TrialRunner`):
+
+- :class:`DeviceRunner`: the participant's own input device (a gamepad through SDL, or the
+  keyboard of the server's terminal) through :class:`lfdassist.teleop.TeleopLoop` in real
+  time. A recording view (:class:`StepRecorder`) keeps, per step, the study's step-log
+  columns that :func:`lfdassist.study.trial_metrics` needs.
+- :class:`SimulatedRunner`: a simulated participant of a population
+  (:mod:`lfdassist.users`) through the study's own trial runner
+  (:func:`lfdassist.study.run_study_trial`), for demonstrations and tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import pandas as pd
+
+from lfdassist.assist import make_controller
+from lfdassist.command import AXES
+from lfdassist.errors import InvalidInputError
+from lfdassist.sim import DT, make_world
+from lfdassist.skills import shipped_skills
+from lfdassist.study import StudyConfig, TrialSpec, run_study_trial, trial_metrics
+from lfdassist.teleop import TeleopStep
+
+__all__ = ["DeviceRunner", "SimulatedRunner", "StepRecorder", "TrialOutcome", "TrialRunner"]
+
+
+@dataclass(frozen=True, eq=False)
+class TrialOutcome:
+    """What a run produced: the step log and the trial's measures."""
+
+    log: pd.DataFrame
+    metrics: dict[str, object]
+
+
+class TrialRunner(Protocol):
+    """Runs one trial (or a practice block) of one method."""
+
+    def run(
+        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+    ) -> TrialOutcome:
+        """Run ``method`` for at most ``duration`` s (practice: for ``duration`` s)."""
+        ...
+
+
+class StepRecorder:
+    """A :class:`lfdassist.teleop.LiveView` that keeps the study's step-log columns.
+
+    Per step: ``t``, ``subtask``, ``intended``, ``goal``, ``alpha``, ``mode``,
+    ``switched``, ``deflection`` (norm of the joystick command, at most 1), ``state``
+    (``switching`` on a mode switch, ``moving`` with input, else ``idle``), ``stopped``
+    and ``cmd_*``, ``assist_*``, ``exec_*`` (command space; zero when stopped).
+    """
+
+    def __init__(self) -> None:
+        self.rows: list[dict[str, object]] = []
+
+    def update(self, step: TeleopStep, count: int) -> None:
+        """Record step number ``count``."""
+        obs, reading, out = step.obs, step.reading, step.output
+        cmd = np.asarray(reading.command, dtype=float)
+        zero = np.zeros(len(AXES))
+        assist = zero if out is None else np.asarray(out.assistive, dtype=float)
+        executed = zero if out is None else np.asarray(out.executed, dtype=float)
+        deflection = float(min(1.0, np.linalg.norm(cmd)))
+        row: dict[str, object] = {
+            "t": float(obs.t),
+            "subtask": int(obs.subtask.index),
+            "intended": str(obs.intended),
+            "goal": "" if out is None else str(out.goal_name),
+            "alpha": 0.0 if out is None else float(out.alpha),
+            "mode": reading.mode.name.lower(),
+            "switched": bool(reading.switched),
+            "deflection": deflection,
+            "state": "switching" if reading.switched else ("moving" if deflection else "idle"),
+            "stopped": bool(step.stopped),
+        }
+        for k, a in enumerate(AXES):
+            row[f"cmd_{a}"] = float(cmd[k])
+            row[f"assist_{a}"] = float(assist[k]) if assist.size == len(AXES) else 0.0
+            row[f"exec_{a}"] = float(executed[k]) if executed.size == len(AXES) else 0.0
+        self.rows.append(row)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    @property
+    def log(self) -> pd.DataFrame:
+        """The recorded steps."""
+        return pd.DataFrame(self.rows)
+
+
+class DeviceRunner:
+    """Trials with a real input device through the live teleoperation loop.
+
+    Parameters
+    ----------
+    input : {"gamepad", "keyboard"}
+    device_factory : callable, optional
+        Makes the device (default: :class:`lfdassist.teleop.GamepadInput` or
+        :class:`lfdassist.teleop.KeyboardInput`).
+    realtime : bool, optional
+        Hold 100 Hz of wall-clock time (default True: a person is in the loop).
+    """
+
+    def __init__(
+        self,
+        input: str = "gamepad",
+        device_factory: Callable[[], object] | None = None,
+        realtime: bool = True,
+    ) -> None:
+        if input not in ("gamepad", "keyboard"):
+            raise InvalidInputError(f"--input: expected gamepad or keyboard, got {input!r}")
+        self.input = input
+        self._factory = device_factory
+        self.realtime = realtime
+
+    def _device(self) -> object:
+        if self._factory is not None:
+            return self._factory()
+        from lfdassist.teleop import GamepadInput, KeyboardInput
+
+        return GamepadInput() if self.input == "gamepad" else KeyboardInput()
+
+    def run(
+        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+    ) -> TrialOutcome:
+        """Run one trial (until success or ``duration``) or practice (``duration``)."""
+        from lfdassist.teleop import TeleopLoop
+
+        skills = shipped_skills()
+        world = make_world(backend)
+        world.reset()
+        recorder = StepRecorder()
+        device = self._device()
+        loop = TeleopLoop(
+            world,
+            device,  # type: ignore[arg-type]
+            lambda name: make_controller(method, skills[name]),
+            views=[recorder],
+        )
+        try:
+            final = loop.run(duration, realtime=self.realtime, until_success=not practice)
+        finally:
+            loop.stop()
+            loop.close()
+        log = recorder.log
+        if log.empty:
+            raise InvalidInputError("the trial ended before its first step")
+        metrics = trial_metrics(
+            log,
+            DT,
+            success=bool(final.success),
+            spill=float(final.spilled),
+            poured=float(final.in_bowl),
+            assisted=method != "direct",
+            time_limit=duration,
+        )
+        return TrialOutcome(log, dict(metrics.as_dict()))
+
+
+class SimulatedRunner:
+    """Trials of a simulated participant, through the study's trial runner.
+
+    Parameters
+    ----------
+    population : str
+        A population of :mod:`lfdassist.users` (``demo-like``, ``direct``, ``axis``).
+    participants : int
+        Planned participants (the population's size); participant ``position`` is user
+        ``position mod participants``.
+    seed : int, optional
+    """
+
+    def __init__(self, population: str, participants: int, seed: int = 0) -> None:
+        from lfdassist.users import POPULATIONS
+
+        if population not in POPULATIONS:
+            raise InvalidInputError(
+                f"--simulated: unknown population {population!r}; expected one of "
+                f"{', '.join(POPULATIONS)}"
+            )
+        self.population = population
+        self.participants = max(1, int(participants))
+        self.seed = int(seed)
+
+    def run(
+        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+    ) -> TrialOutcome:
+        """Run one trial of the simulated participant (practice: a trial of ``duration``)."""
+        config = StudyConfig(
+            users=self.participants,
+            trials=1,
+            methods=(method,),
+            populations=(self.population,),
+            backend=backend,
+            seed=self.seed,
+            max_time=float(duration),
+        )
+        user = position % self.participants
+        seed = (self.seed * 1_000_003 + user * 10_007 + index * 101 + (7 if practice else 0)) % 2**32
+        spec = TrialSpec(user, method, 1, index, 0, seed, self.population)
+        result = run_study_trial(spec, config, engine="python")
+        return TrialOutcome(result.log, dict(result.metrics))
