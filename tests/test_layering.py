@@ -67,6 +67,11 @@ ALLOWED: dict[str, set[str]] = {
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
     "sweep": {"errors", "io", "assist", "study"},
+    # Running the study with people: the web app, its database and its analysis.
+    "session": {
+        *("errors", "command", "io", "assist", "sim", "skills", "users"),
+        *("study", "teleop"),
+    },
     # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
     "evaluate": {
         *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
@@ -76,6 +81,7 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
         *("study", "teleop", "demo", "evaluate"),
         "sweep",
+        "session",
     },
     "__main__": {"cli"},
 }

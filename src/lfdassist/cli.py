@@ -669,6 +669,12 @@ def sweep(
     )
 
 
+# Running the study with people (docs/session.md).
+from lfdassist.session.command import session_app  # noqa: E402
+
+app.add_typer(session_app, name="session")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the tool; lfdassist errors become one line on stderr and exit code 2.
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -224,7 +225,10 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
         write_table(table, folder / "table_ii.csv")
         for column, text in items:
             if len(block_matrix(ratings, column, methods)) >= 2:
-                results[column] = friedman_conover(ratings, column, methods)
+                # Every participant giving every method the same rating: no ranks, p NaN.
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    results[column] = friedman_conover(ratings, column, methods)
             name = f"figures/rating_{column}.png"
             box_plot(ratings, column, methods, folder / name, text[:60], "rating")
             figures.append((column, name))

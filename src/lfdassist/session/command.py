@@ -1,0 +1,111 @@
+"""The ``lfdassist session`` commands: serve, simulate, analyse.
+
+Only typer and the errors are imported at start-up; the web framework, the teleop loop
+and the study's analysis load when a command runs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from lfdassist.errors import InvalidInputError
+
+__all__ = ["session_app"]
+
+session_app = typer.Typer(
+    no_args_is_help=True, help="Run the study with people: sessions, questionnaires, analysis."
+)
+
+
+@session_app.command("serve")
+def serve(
+    db: Annotated[Path, typer.Option("--db", help="The study's SQLite database (created).")],
+    host: Annotated[str, typer.Option(help="Address to bind (default: this machine only).")] = (
+        "127.0.0.1"
+    ),
+    port: Annotated[int, typer.Option(help="TCP port.")] = 8000,
+    input: Annotated[
+        str, typer.Option("--input", help="The participant's device: gamepad or keyboard.")
+    ] = "gamepad",
+    simulated: Annotated[
+        str | None,
+        typer.Option(help="A simulated participant of this population runs the trials."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the simulated participants.")] = 0,
+) -> None:
+    """Serve the experimenter's page (/) and the participants' pages (/p/ID) locally."""
+    import uvicorn
+
+    from lfdassist.session._app import make_app
+    from lfdassist.session._store import SessionStore
+    from lfdassist.session._trials import DeviceRunner, SimulatedRunner, TrialRunner
+
+    if not 0 < port < 65536:
+        raise InvalidInputError(f"--port: expected 1-65535, got {port}")
+    store = SessionStore(db)
+    settings = store.settings()
+    runner: TrialRunner
+    if simulated is not None:
+        runner = SimulatedRunner(simulated, settings.participants if settings else 6, seed)
+    else:
+        runner = DeviceRunner(input)
+    app = make_app(store, runner)
+    typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
+    try:
+        uvicorn.run(app, host=host, port=port, log_level="warning")
+    finally:
+        store.close()
+
+
+@session_app.command("simulate")
+def simulate(
+    db: Annotated[Path, typer.Argument(help="The study's SQLite database (created).")],
+    population: Annotated[
+        str, typer.Option("--simulated", help="Population of the simulated participants.")
+    ] = "demo-like",
+    participants: Annotated[int, typer.Option(help="How many to run.")] = 6,
+    methods: Annotated[str, typer.Option(help="Methods, comma-separated.")] = (
+        "dmp,hindsight,direct"
+    ),
+    trials: Annotated[int, typer.Option(help="Trials per method.")] = 5,
+    practice_time: Annotated[float, typer.Option(help="Practice per method, s.")] = 120.0,
+    max_time: Annotated[float, typer.Option(help="Time limit per trial, s.")] = 180.0,
+    backend: Annotated[str, typer.Option(help="kinematic or mujoco.")] = "kinematic",
+    seed: Annotated[int, typer.Option(help="Seed.")] = 0,
+) -> None:
+    """Simulated participants run whole sessions (trials and scripted questionnaires)."""
+    from lfdassist.session._app import _settings_from_form
+    from lfdassist.session._simulate import simulate_session
+
+    if participants < 1:
+        raise InvalidInputError(f"--participants: expected >= 1, got {participants}")
+    settings = _settings_from_form(
+        {
+            "name": "simulated",
+            "methods": methods,
+            "trials": str(trials),
+            "practice_time": str(practice_time),
+            "max_time": str(max_time),
+            "participants": str(participants),
+            "backend": backend,
+        }
+    )
+    codes = simulate_session(db, population, participants, settings, seed)
+    typer.echo(f"ran {len(codes)} simulated sessions ({', '.join(codes)}) -> {db}")
+
+
+@session_app.command("analyse")
+def analyse(
+    db: Annotated[Path, typer.Argument(help="The study's SQLite database (read only).")],
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")],
+) -> None:
+    """The study's report of the sessions, with Table II, its statistics and H3."""
+    from lfdassist.session._analyse import analyse_sessions
+
+    result = analyse_sessions(db, out)
+    word = {True: "holds", False: "does not hold", None: "not tested"}[result.h3[0]]
+    typer.echo(f"{len(result.trials)} trials, {len(result.ratings)} questionnaires -> {out}")
+    typer.echo(f"H3 {word}: {result.h3[1]}")

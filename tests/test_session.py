@@ -1,0 +1,181 @@
+"""The session tool: design, database, questionnaire, runners, analysis (no browser)."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import sqlite3
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.session import (
+    PAPER_ITEMS,
+    SCHEMA_VERSION,
+    SessionStore,
+    Step,
+    StudySettings,
+    analyse_sessions,
+    check_answers,
+    default_items,
+    load_items,
+    order_design,
+    scripted_answers,
+    simulate_session,
+    williams_design,
+)
+
+METHODS = ("dmp", "hindsight", "direct")
+
+
+def settings(participants: int = 6, trials: int = 1) -> StudySettings:
+    return StudySettings(
+        "test", METHODS, trials, 0.3, 1.0, participants, "kinematic", tuple(default_items())
+    )
+
+
+@pytest.mark.parametrize("k", [2, 3, 4, 5])
+def test_williams_design_balances_positions_and_carry_over(k: int) -> None:
+    rows = williams_design(k)
+    assert len(rows) == (k if k % 2 == 0 else 2 * k)
+    for row in rows:
+        assert sorted(row) == list(range(k))
+    for position in range(k):
+        counts = Counter(row[position] for row in rows)
+        assert set(counts.values()) == {len(rows) // k}
+    follows = Counter((a, b) for row in rows for a, b in itertools.pairwise(row))
+    assert len(follows) == k * (k - 1)
+    assert set(follows.values()) == {len(rows) // k}
+
+
+def test_order_design_complete_when_the_count_fits() -> None:
+    kind, orders = order_design(METHODS, 12)
+    assert kind == "complete" and len(orders) == 6 and len(set(orders)) == 6
+    kind, orders = order_design(METHODS, 4)
+    assert kind == "williams" and len(orders) == 6
+    kind, orders = order_design(("a", "b", "c", "d"), 8)
+    assert kind == "williams" and len(orders) == 4
+
+
+def test_enrolment_saves_each_order_and_keeps_the_key_apart(tmp_path: Path) -> None:
+    store = SessionStore(tmp_path / "s.sqlite")
+    store.create_study(settings(participants=6))
+    for k in range(6):
+        assert store.enrol(f"P{k}") == k
+    orders = [tuple(store.method_of(f"P{k}", label) for label in (1, 2, 3)) for k in range(6)]
+    assert sorted(orders) == sorted(itertools.permutations(METHODS))
+    with pytest.raises(InvalidInputError, match="already enrolled"):
+        store.enrol("P0")
+    with pytest.raises(InvalidInputError, match="pseudonym"):
+        store.enrol("Jane Doe <x>")
+    columns = {r[1] for r in store._db.execute("PRAGMA table_info(participant)")}
+    assert not any("method" in c for c in columns)
+    assert store.next_step("P0") == Step("consent")
+    store.consent("P0")
+    assert store.next_step("P0") == Step("practice", 1)
+
+
+def test_a_newer_database_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "s.sqlite"
+    SessionStore(path).close()
+    with sqlite3.connect(path) as db:
+        db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (SCHEMA_VERSION + 1,))
+    with pytest.raises(InvalidInputError, match=r"schema version 2, newer than this lfdassist's 1"):
+        SessionStore(path)
+    other = tmp_path / "other.sqlite"
+    with sqlite3.connect(other) as db:
+        db.execute("CREATE TABLE x (a)")
+    with pytest.raises(InvalidInputError, match="not a session database"):
+        SessionStore(other)
+
+
+def test_check_answers_refuses_unanswered_and_out_of_range_items() -> None:
+    items = default_items(nasa_tlx=True)
+    good = {i.id: "4" for i in items if i.scale == "likert7"}
+    good.update({i.id: "55" for i in items if i.scale == "tlx"})
+    answers, problems = check_answers(items, good)
+    assert problems == [] and answers["control"] == "4" and "comments" not in answers
+    answers, problems = check_answers(items, {**good, "control": ""})
+    assert problems == ['"I felt in control." is not answered']
+    _, problems = check_answers(items, {**good, "quick": "8", "tlx_effort": "52"})
+    assert len(problems) == 2 and "8 is out of range (expected 1 to 7)" in problems[0]
+    assert "in steps of 5" in problems[1]
+
+
+def test_questionnaire_file(tmp_path: Path) -> None:
+    path = tmp_path / "q.json"
+    path.write_text(
+        '{"items": [{"id": "calm", "text": "I was calm."}], "sus": true, "comments": true}'
+    )
+    items = load_items(path)
+    assert [i.id for i in items][:2] == ["calm", "sus_1"] and items[-1].id == "comments"
+    assert len(items) == 12
+    path.write_text('{"items": [{"id": "calm", "text": "x", "scale": "likert9"}]}')
+    with pytest.raises(InvalidInputError, match="scale 'likert9' is not one of"):
+        load_items(path)
+    assert [i.text for i in PAPER_ITEMS][0] == "I felt in control."
+
+
+def test_a_questionnaire_is_stored_once(tmp_path: Path) -> None:
+    store = SessionStore(tmp_path / "s.sqlite")
+    store.create_study(settings())
+    store.enrol("P0")
+    assert store.submit("P0", 1, "t1", {"control": "5"})
+    assert not store.submit("P0", 1, "t2", {"control": "7"})
+    assert store.answers() == [("P0", 1, "control", "5")]
+
+
+def test_device_runner_runs_the_teleop_loop_with_the_virtual_gamepad() -> None:
+    from lfdassist.session import DeviceRunner
+    from lfdassist.teleop import GamepadInput, InputDeviceError, VirtualJoystick
+
+    try:
+        stick = VirtualJoystick()
+    except InputDeviceError as exc:  # pragma: no cover - an SDL without the virtual API
+        pytest.skip(str(exc))
+    try:
+        stick.set_axis(0, 0.8)  # right, translation mode
+        runner = DeviceRunner(device_factory=lambda: GamepadInput(index=stick.index), realtime=False)
+        outcome = runner.run("dmp", 0, 0, 0.5, "kinematic", practice=False)
+    finally:
+        stick.detach()
+    log = outcome.log
+    assert len(log) == 50
+    assert np.all(log["deflection"].to_numpy()[5:] > 0.7)
+    assert np.all(log["cmd_vx"].to_numpy()[5:] > 0.7)
+    assert outcome.metrics["time"] == pytest.approx(0.5)
+    assert outcome.metrics["inputs"] == pytest.approx(log["deflection"].sum())
+    assert np.isfinite(outcome.metrics["angle"])
+
+
+def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None:
+    db = tmp_path / "s.sqlite"
+    codes = simulate_session(db, "demo-like", 3, settings(participants=3))
+    assert codes == ["S001", "S002", "S003"]
+    digest = hashlib.sha256(db.read_bytes()).hexdigest()
+    result = analyse_sessions(db, tmp_path / "out")
+    assert hashlib.sha256(db.read_bytes()).hexdigest() == digest
+    out = tmp_path / "out"
+    for name in ("trials.parquet", "summary.csv", "stats.json", "report.md", "table_ii.csv"):
+        assert (out / name).is_file()
+    assert len(result.trials) == 9 and set(result.trials["method"]) == set(METHODS)
+    # Table II: the mean of the scripted answers, method by method.
+    items = list(settings().items)
+    for method in METHODS:
+        for item in PAPER_ITEMS:
+            expected = np.mean(
+                [int(scripted_answers(items, method, p)[item.id]) for p in range(3)]
+            )
+            row = result.table_ii[
+                (result.table_ii["method"] == method) & (result.table_ii["item"] == item.id)
+            ]
+            assert float(row["mean"].iloc[0]) == pytest.approx(expected)
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary["n_trials"]) == [3, 3, 3]
+    report = (out / "report.md").read_text()
+    assert "## Table I, side by side with the paper" in report and "### Table II" in report
+    assert (out / "figures" / "rating_control.png").stat().st_size > 1000
