@@ -216,7 +216,7 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
         "practice (s)": settings.practice_time,
         "counterbalancing": settings.design,
     }
-    write_report(trials, methods, folder, report_settings, title=f"Study with people: {settings.name}")
+    write_report(trials, methods, folder, report_settings, heading=f"Study with people: {settings.name}")
     table = table_ii(ratings, items, methods) if items else pd.DataFrame()
     results: dict[str, FriedmanResult] = {}
     figures = []

@@ -159,7 +159,7 @@ def write_report(
     out: str | os.PathLike[str],
     settings: dict[str, object],
     belief_figures: Sequence[tuple[str, str]] = (),
-    title: str = "Simulated pilot study",
+    heading: str = "Simulated pilot study",
 ) -> dict[str, dict[str, FriedmanResult]]:
     """Write ``summary.csv``, ``stats.json``, the box plots and ``report.md`` to ``out``.
 
@@ -173,8 +173,8 @@ def write_report(
         How the study was run (shown in the report).
     belief_figures : sequence of (title, relative path)
         Belief-over-time figures already written, to embed.
-    title : str, optional
-        The report's heading.
+    heading : str, optional
+        The report's title.
 
     Returns
     -------
@@ -204,7 +204,7 @@ def write_report(
             box_plot(part, metric, shown, folder / name, f"{title} ({population})", ylabel)
             figures.append((str(population), metric, name))
     outcomes = _outcomes(trials, methods)
-    text = _markdown(summary, verdicts, settings, methods, figures, belief_figures, outcomes, title)
+    text = _markdown(summary, verdicts, settings, methods, figures, belief_figures, outcomes, heading)
     write_text_atomic(folder / "report.md", text)
     return stats
 
@@ -217,9 +217,9 @@ def _markdown(
     figures: Sequence[tuple[object, str, str]],
     belief_figures: Sequence[tuple[str, str]],
     outcomes: pd.DataFrame | None = None,
-    title: str = "Simulated pilot study",
+    heading: str = "Simulated pilot study",
 ) -> str:
-    lines = [f"# {title}", ""]
+    lines = [f"# {heading}", ""]
     lines += ["Settings: " + ", ".join(f"{k} = {v}" for k, v in settings.items()), ""]
     lines += ["## Hypotheses", ""]
     for pop, verdict in verdicts.items():
