@@ -117,7 +117,7 @@ def test_questionnaire_file(tmp_path: Path) -> None:
     path.write_text('{"items": [{"id": "calm", "text": "x", "scale": "likert9"}]}')
     with pytest.raises(InvalidInputError, match="scale 'likert9' is not one of"):
         load_items(path)
-    assert [i.text for i in PAPER_ITEMS][0] == "I felt in control."
+    assert PAPER_ITEMS[0].text == "I felt in control."
 
 
 def test_a_questionnaire_is_stored_once(tmp_path: Path) -> None:
@@ -139,7 +139,9 @@ def test_device_runner_runs_the_teleop_loop_with_the_virtual_gamepad() -> None:
         pytest.skip(str(exc))
     try:
         stick.set_axis(0, 0.8)  # right, translation mode
-        runner = DeviceRunner(device_factory=lambda: GamepadInput(index=stick.index), realtime=False)
+        runner = DeviceRunner(
+            device_factory=lambda: GamepadInput(index=stick.index), realtime=False
+        )
         outcome = runner.run("dmp", 0, 0, 0.5, "kinematic", practice=False)
     finally:
         stick.detach()
@@ -167,9 +169,7 @@ def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None
     items = list(settings().items)
     for method in METHODS:
         for item in PAPER_ITEMS:
-            expected = np.mean(
-                [int(scripted_answers(items, method, p)[item.id]) for p in range(3)]
-            )
+            expected = np.mean([int(scripted_answers(items, method, p)[item.id]) for p in range(3)])
             row = result.table_ii[
                 (result.table_ii["method"] == method) & (result.table_ii["item"] == item.id)
             ]

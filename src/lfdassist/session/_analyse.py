@@ -32,8 +32,14 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.io import write_table, write_text_atomic
 from lfdassist.session._questionnaire import SCALES
 from lfdassist.session._store import SessionStore
-from lfdassist.study import FriedmanResult, block_matrix, box_plot, friedman_conover
-from lfdassist.study import markdown_table, write_report
+from lfdassist.study import (
+    FriedmanResult,
+    block_matrix,
+    box_plot,
+    friedman_conover,
+    markdown_table,
+    write_report,
+)
 
 __all__ = ["POPULATION", "SessionAnalysis", "analyse_sessions", "h3_verdict", "table_ii"]
 
@@ -98,7 +104,7 @@ def _ratings(store: SessionStore) -> pd.DataFrame:
     positions = {p["code"]: p["position"] for p in store.participants()}
     scales = {i.id: i.scale for i in settings.items}
     rows: dict[tuple[str, int], dict[str, object]] = {}
-    for code, label, item, value in store.answers():
+    for code, label, name, value in store.answers():
         row = rows.setdefault(
             (code, label),
             {
@@ -109,7 +115,7 @@ def _ratings(store: SessionStore) -> pd.DataFrame:
                 "trial": 0,
             },
         )
-        row[item] = value if SCALES.get(scales.get(item, "text")) is None else float(value)
+        row[name] = value if SCALES.get(scales.get(name, "text")) is None else float(value)
     frame = pd.DataFrame(list(rows.values()))
     for item in settings.items:
         if item.id not in frame and not frame.empty:
@@ -133,7 +139,9 @@ def _rated(store: SessionStore, ratings: pd.DataFrame) -> list[tuple[str, str]]:
     return out
 
 
-def table_ii(ratings: pd.DataFrame, items: list[tuple[str, str]], methods: list[str]) -> pd.DataFrame:
+def table_ii(
+    ratings: pd.DataFrame, items: list[tuple[str, str]], methods: list[str]
+) -> pd.DataFrame:
     """Table II layout: per statement and method, mean rating, SD, median and count."""
     rows = []
     for column, text in items:
@@ -216,7 +224,9 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
         "practice (s)": settings.practice_time,
         "counterbalancing": settings.design,
     }
-    write_report(trials, methods, folder, report_settings, heading=f"Study with people: {settings.name}")
+    write_report(
+        trials, methods, folder, report_settings, heading=f"Study with people: {settings.name}"
+    )
     table = table_ii(ratings, items, methods) if items else pd.DataFrame()
     results: dict[str, FriedmanResult] = {}
     figures = []
@@ -267,7 +277,7 @@ def _subjective_markdown(
         return "\n".join([*lines, "No questionnaire answered yet.", ""])
     head = ["statement", *[_LABELS.get(m, m) for m in methods]]
     lines += ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
-    for item, part in table.groupby("item", sort=False):
+    for _, part in table.groupby("item", sort=False):
         cells = [str(part["statement"].iloc[0])]
         for m in methods:
             r = part[part["method"] == m].iloc[0]
@@ -297,5 +307,3 @@ def _subjective_markdown(
     lines += [f"![{item}]({name})" for item, name in figures]
     lines.append("")
     return "\n".join(lines)
-
-

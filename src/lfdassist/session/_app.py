@@ -351,7 +351,7 @@ def _create_form(form: Mapping[str, str], problems: list[str]) -> str:
             "",
         )
         + '<p><label><input type="checkbox" name="nasa_tlx" value="yes" id="nasa_tlx"> '
-        "raw NASA-TLX</label> <label><input type=\"checkbox\" name=\"sus\" value=\"yes\" "
+        'raw NASA-TLX</label> <label><input type="checkbox" name="sus" value="yes" '
         'id="sus"> SUS</label></p><button id="create">Create study</button></form>'
     )
 
@@ -385,7 +385,9 @@ def _settings_from_form(form: Mapping[str, str]) -> StudySettings:
     tlx, sus = form.get("nasa_tlx") == "yes", form.get("sus") == "yes"
     if file:
         items = load_items(Path(file))
-        items += [i for i in default_items(tlx, sus, False)[4:] if i.id not in {j.id for j in items}]
+        items += [
+            i for i in default_items(tlx, sus, False)[4:] if i.id not in {j.id for j in items}
+        ]
     else:
         items = default_items(tlx, sus)
     return StudySettings(
@@ -421,14 +423,14 @@ def _questionnaire_form(
         low, high, step = bounds
         if item.scale == "tlx":
             parts.append(
-                f'<fieldset><legend>{text} (0 = very low, 100 = very high)</legend>'
+                f"<fieldset><legend>{text} (0 = very low, 100 = very high)</legend>"
                 f'<input type="number" name="{item.id}" id="{item.id}" min="0" max="100" '
                 f'step="5" value="{html.escape(old)}"></fieldset>'
             )
             continue
         choices = "".join(
             f'<label><input type="radio" name="{item.id}" value="{v}" id="{item.id}-{v}"'
-            f'{" checked" if old == str(v) else ""}> {v}</label> '
+            f"{' checked' if old == str(v) else ''}> {v}</label> "
             for v in range(low, high + 1, step)
         )
         parts.append(f"<fieldset><legend>{text}</legend>{choices}</fieldset>")
@@ -458,5 +460,3 @@ def make_app(store: SessionStore, runner: TrialRunner) -> Starlette:
     app = Starlette(routes=routes)
     app.state.session = session
     return app
-
-

@@ -24,7 +24,9 @@ BASE_RATINGS = {"dmp": 6, "hindsight": 4, "direct": 3, "distance": 4}
 """The rating a scripted participant gives each method's statements, before jitter."""
 
 
-def scripted_answers(item_list: list[Item], method: str, position: int, seed: int = 0) -> dict[str, str]:
+def scripted_answers(
+    item_list: list[Item], method: str, position: int, seed: int = 0
+) -> dict[str, str]:
     """Deterministic answers of participant ``position`` about ``method``.
 
     Likert items: :data:`BASE_RATINGS` of the method plus a jitter of -1, 0 or +1 drawn
@@ -38,7 +40,7 @@ def scripted_answers(item_list: list[Item], method: str, position: int, seed: in
         if bounds is None:
             out[item.id] = f"scripted participant {position}"
             continue
-        low, high, step = bounds
+        low, high, _ = bounds
         if item.scale == "likert7":
             value = BASE_RATINGS.get(method, 4) + int(rng.integers(-1, 2))
         elif item.scale == "tlx":

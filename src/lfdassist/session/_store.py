@@ -246,9 +246,7 @@ class SessionStore:
         else:
             with self._write() as db:
                 db.executescript(_SCHEMA)
-                db.execute(
-                    "INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
-                )
+                db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
 
     @property
     def logs_folder(self) -> Path:
@@ -385,8 +383,10 @@ class SessionStore:
         if code is not None:
             sql += " WHERE p.code = ?"
             args = (code,)
-        names = ("id", "code", "position", "label", "kind", "index", "attempt", "valid")
-        names += ("invalid_reason", "log_path", "metrics", "created")
+        names = (
+            *("id", "code", "position", "label", "kind", "index", "attempt", "valid"),
+            *("invalid_reason", "log_path", "metrics", "created"),
+        )
         out = []
         for r in self._db.execute(sql + " ORDER BY t.id", args).fetchall():
             row = dict(zip(names, r, strict=True))
@@ -396,9 +396,7 @@ class SessionStore:
         return out
 
     @_locked
-    def add_trial(
-        self, code: str, step: Step, log_path: str, metrics: dict[str, object]
-    ) -> bool:
+    def add_trial(self, code: str, step: Step, log_path: str, metrics: dict[str, object]) -> bool:
         """Store a finished trial or practice of ``step``; False if it was stored already."""
         p = self.participant(code)
         try:

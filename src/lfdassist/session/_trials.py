@@ -68,7 +68,7 @@ class StepRecorder:
         zero = np.zeros(len(AXES))
         assist = zero if out is None else np.asarray(out.assistive, dtype=float)
         executed = zero if out is None else np.asarray(out.executed, dtype=float)
-        deflection = float(min(1.0, np.linalg.norm(cmd)))
+        deflection = min(1.0, float(np.linalg.norm(cmd)))
         row: dict[str, object] = {
             "t": float(obs.t),
             "subtask": int(obs.subtask.index),
@@ -204,7 +204,9 @@ class SimulatedRunner:
             max_time=float(duration),
         )
         user = position % self.participants
-        seed = (self.seed * 1_000_003 + user * 10_007 + index * 101 + (7 if practice else 0)) % 2**32
+        seed = (
+            self.seed * 1_000_003 + user * 10_007 + index * 101 + (7 if practice else 0)
+        ) % 2**32
         spec = TrialSpec(user, method, 1, index, 0, seed, self.population)
         result = run_study_trial(spec, config, engine="python")
         return TrialOutcome(result.log, dict(result.metrics))

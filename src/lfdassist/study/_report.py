@@ -204,7 +204,9 @@ def write_report(
             box_plot(part, metric, shown, folder / name, f"{title} ({population})", ylabel)
             figures.append((str(population), metric, name))
     outcomes = _outcomes(trials, methods)
-    text = _markdown(summary, verdicts, settings, methods, figures, belief_figures, outcomes, heading)
+    text = _markdown(
+        summary, verdicts, settings, methods, figures, belief_figures, outcomes, heading
+    )
     write_text_atomic(folder / "report.md", text)
     return stats
 
