@@ -179,3 +179,18 @@ def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None
     report = (out / "report.md").read_text()
     assert "## Table I, side by side with the paper" in report and "### Table II" in report
     assert (out / "figures" / "rating_control.png").stat().st_size > 1000
+
+
+def test_the_cli_refuses_a_newer_database_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from lfdassist.cli import main
+
+    path = tmp_path / "s.sqlite"
+    SessionStore(path).close()
+    with sqlite3.connect(path) as db:
+        db.execute("UPDATE meta SET value = '7' WHERE key = 'schema_version'")
+    assert main(["session", "analyse", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("lfdassist: error: ") and "schema version 7, newer" in err
+    assert not (tmp_path / "out").exists()

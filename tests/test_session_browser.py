@@ -266,3 +266,56 @@ def test_a_whole_study_in_chromium(browser: object, tmp_path: Path) -> None:
     report = (out / "report.md").read_text()
     assert report.startswith("# Study with people: ") and "### Table II" in report
     assert "**H3: " in report
+
+
+def test_a_session_with_the_virtual_gamepad_in_chromium(browser: object, tmp_path: Path) -> None:
+    """The trials run through the live teleop loop, driven by an SDL virtual joystick."""
+    import threading
+
+    import uvicorn
+
+    from lfdassist.session import DeviceRunner, SessionStore, StudySettings, default_items, make_app
+    from lfdassist.teleop import GamepadInput, InputDeviceError, VirtualJoystick
+
+    try:
+        stick = VirtualJoystick()
+    except InputDeviceError as exc:  # pragma: no cover - an SDL without the virtual API
+        pytest.skip(str(exc))
+    db = tmp_path / "pad.sqlite"
+    store = SessionStore(db)
+    store.create_study(
+        StudySettings("pad", METHODS, 1, 0.3, 0.6, 6, "kinematic", tuple(default_items()))
+    )
+    store.enrol("G01")
+    runner = DeviceRunner(device_factory=lambda: GamepadInput(index=stick.index))
+    port = free_port()
+    server = uvicorn.Server(
+        uvicorn.Config(make_app(store, runner), host="127.0.0.1", port=port, log_level="warning")
+    )
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    try:
+        while not server.started:
+            time.sleep(0.05)
+        stick.set_axis(0, 0.8)  # the participant holds the stick to the right
+        page = browser.new_page()  # type: ignore[attr-defined]
+        page.set_default_timeout(300_000)
+        page.goto(f"http://127.0.0.1:{port}/p/G01")
+        page.check("#agree")
+        page.click("#consent")
+        assert drive(page, 0) == "done"
+    finally:
+        server.should_exit = True
+        thread.join()
+        stick.detach()
+    trials = store.trials("G01")
+    assert [(t["kind"], t["label"]) for t in trials] == [
+        (kind, label) for label in (1, 2, 3) for kind in ("practice", "trial")
+    ]
+    for t in trials:
+        log = pd.read_parquet(tmp_path / t["log_path"])
+        moving = log["cmd_vx"].to_numpy() > 0.7
+        assert moving.mean() > 0.8  # the stick's deflection reached the loop
+        assert t["metrics"]["inputs"] == pytest.approx(log["deflection"].sum())
+    assert len(store.answers()) == 15
+    store.close()
