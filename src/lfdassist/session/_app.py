@@ -99,7 +99,13 @@ class SessionApp:
             practice = step.what == "practice"
             duration = settings.practice_time if practice else settings.max_time
             outcome = self.runner.run(
-                method, participant["position"], step.index, duration, settings.backend, practice
+                method,
+                participant["position"],
+                step.index,
+                duration,
+                settings.backend,
+                practice,
+                settings.participants,
             )
             name = f"m{step.label}_{step.what}{step.index:02d}_a{step.attempt}.parquet"
             path = self.store.logs_folder / code / name

@@ -88,7 +88,7 @@ def simulate_session(
             store.create_study(settings)
         study = store.settings()
         assert study is not None
-        runner = SimulatedRunner(population, study.participants, seed)
+        runner = SimulatedRunner(population, seed)
         app = SessionApp(store, runner)
         start = len(store.participants())
         codes = []

@@ -43,9 +43,20 @@ class TrialRunner(Protocol):
     """Runs one trial (or a practice block) of one method."""
 
     def run(
-        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+        self,
+        method: str,
+        position: int,
+        index: int,
+        duration: float,
+        backend: str,
+        practice: bool,
+        participants: int = 1,
     ) -> TrialOutcome:
-        """Run ``method`` for at most ``duration`` s (practice: for ``duration`` s)."""
+        """Run ``method`` for at most ``duration`` s (practice: for ``duration`` s).
+
+        ``position`` is the participant's enrolment position (from 0), ``index`` the
+        trial's number within the method, ``participants`` the study's planned count.
+        """
         ...
 
 
@@ -129,7 +140,14 @@ class DeviceRunner:
         return GamepadInput() if self.input == "gamepad" else KeyboardInput()
 
     def run(
-        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+        self,
+        method: str,
+        position: int,
+        index: int,
+        duration: float,
+        backend: str,
+        practice: bool,
+        participants: int = 1,
     ) -> TrialOutcome:
         """Run one trial (until success or ``duration``) or practice (``duration``)."""
         from lfdassist.teleop import TeleopLoop
@@ -172,13 +190,13 @@ class SimulatedRunner:
     ----------
     population : str
         A population of :mod:`lfdassist.users` (``demo-like``, ``direct``, ``axis``).
-    participants : int
-        Planned participants (the population's size); participant ``position`` is user
-        ``position mod participants``.
     seed : int, optional
+
+    The population has the study's planned number of participants; participant
+    ``position`` is its user ``position mod participants``.
     """
 
-    def __init__(self, population: str, participants: int, seed: int = 0) -> None:
+    def __init__(self, population: str, seed: int = 0) -> None:
         from lfdassist.users import POPULATIONS
 
         if population not in POPULATIONS:
@@ -187,15 +205,22 @@ class SimulatedRunner:
                 f"{', '.join(POPULATIONS)}"
             )
         self.population = population
-        self.participants = max(1, int(participants))
         self.seed = int(seed)
 
     def run(
-        self, method: str, position: int, index: int, duration: float, backend: str, practice: bool
+        self,
+        method: str,
+        position: int,
+        index: int,
+        duration: float,
+        backend: str,
+        practice: bool,
+        participants: int = 1,
     ) -> TrialOutcome:
         """Run one trial of the simulated participant (practice: a trial of ``duration``)."""
+        participants = max(1, int(participants))
         config = StudyConfig(
-            users=self.participants,
+            users=participants,
             trials=1,
             methods=(method,),
             populations=(self.population,),
@@ -203,7 +228,7 @@ class SimulatedRunner:
             seed=self.seed,
             max_time=float(duration),
         )
-        user = position % self.participants
+        user = position % participants
         seed = (
             self.seed * 1_000_003 + user * 10_007 + index * 101 + (7 if practice else 0)
         ) % 2**32

@@ -46,12 +46,9 @@ def serve(
     if not 0 < port < 65536:
         raise InvalidInputError(f"--port: expected 1-65535, got {port}")
     store = SessionStore(db)
-    settings = store.settings()
-    runner: TrialRunner
-    if simulated is not None:
-        runner = SimulatedRunner(simulated, settings.participants if settings else 6, seed)
-    else:
-        runner = DeviceRunner(input)
+    runner: TrialRunner = (
+        SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
+    )
     app = make_app(store, runner)
     typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
     try:
