@@ -179,6 +179,15 @@ def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None
     report = (out / "report.md").read_text()
     assert "## Table I, side by side with the paper" in report and "### Table II" in report
     assert (out / "figures" / "rating_control.png").stat().st_size > 1000
+    # Export: every table as CSV, the database untouched.
+    from lfdassist.session import export_tables
+
+    export_tables(db, tmp_path / "export")
+    assert hashlib.sha256(db.read_bytes()).hexdigest() == digest
+    exported = pd.read_csv(tmp_path / "export" / "trials.csv")
+    assert list(exported["kind"]).count("practice") == 9 and len(exported) == 18
+    assert len(pd.read_csv(tmp_path / "export" / "answers.csv")) == 9 * 5
+    assert len(pd.read_csv(tmp_path / "export" / "blinding_key.csv")) == 9
 
 
 def test_the_cli_refuses_a_newer_database_in_one_line(

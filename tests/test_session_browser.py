@@ -212,8 +212,12 @@ def test_a_whole_study_in_chromium(browser: object, tmp_path: Path) -> None:
         what = next_thing(page)
         trials_now = counts(db)
         assert trials_now == stored  # nothing lost, nothing added by the restart
-        if stored[0] == 4:  # practice 1, trial 1, practice 2 stored: the trial was lost
+        assert stored[0] in (3, 4)
+        print(f"killed with {stored[0]} trial rows stored")
+        if stored[0] == 3:  # practice 1, trial 1, practice 2 stored: the trial was lost
             assert page.title() == "Method 2: trial 1 of 1" and what == "start"
+        else:  # it ended before the kill
+            assert page.title() == "Method 2: questionnaire" and what == "submit"
         assert drive(page, 0) == "done"
         assert counts(db) == (6, 15, 3)
 

@@ -21,6 +21,7 @@ if TYPE_CHECKING:
         POPULATION,
         SessionAnalysis,
         analyse_sessions,
+        export_tables,
         h3_verdict,
         table_ii,
     )
@@ -46,7 +47,10 @@ if TYPE_CHECKING:
 
 _WHERE = {
     **dict.fromkeys(
-        ("POPULATION", "SessionAnalysis", "analyse_sessions", "h3_verdict", "table_ii"),
+        (
+            *("POPULATION", "SessionAnalysis", "analyse_sessions", "export_tables"),
+            *("h3_verdict", "table_ii"),
+        ),
         "_analyse",
     ),
     **dict.fromkeys(("SessionApp", "make_app"), "_app"),
@@ -92,6 +96,7 @@ __all__ = [
     "analyse_sessions",
     "check_answers",
     "default_items",
+    "export_tables",
     "h3_verdict",
     "load_items",
     "make_app",

@@ -41,7 +41,14 @@ from lfdassist.study import (
     write_report,
 )
 
-__all__ = ["POPULATION", "SessionAnalysis", "analyse_sessions", "h3_verdict", "table_ii"]
+__all__ = [
+    "POPULATION",
+    "SessionAnalysis",
+    "analyse_sessions",
+    "export_tables",
+    "h3_verdict",
+    "table_ii",
+]
 
 POPULATION = "participants"
 """The population name of the real participants in the study's tables."""
@@ -307,3 +314,41 @@ def _subjective_markdown(
     lines += [f"![{item}]({name})" for item, name in figures]
     lines.append("")
     return "\n".join(lines)
+
+
+def export_tables(db: str | os.PathLike[str], out: str | os.PathLike[str]) -> list[Path]:
+    """Every table of the database as CSV in ``out``, the database opened read-only.
+
+    Writes ``participants.csv``, ``blinding_key.csv`` (keep it apart from the rest while
+    the study is blind), ``trials.csv`` (one row per practice block and trial, valid or
+    not, with its measures) and ``answers.csv``.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    store = SessionStore(db, readonly=True)
+    try:
+        participants = pd.DataFrame(store.participants())
+        key = pd.DataFrame(store.blinding_key(), columns=["participant", "label", "method"])
+        rows = []
+        for t in store.trials():
+            metrics = t.pop("metrics")
+            rows.append({**t, **metrics})
+        trials = pd.DataFrame(rows)
+        answers = pd.DataFrame(store.answers(), columns=["participant", "label", "item", "value"])
+    finally:
+        store.close()
+    folder = Path(out)
+    paths = []
+    for name, frame in (
+        ("participants", participants),
+        ("blinding_key", key),
+        ("trials", trials),
+        ("answers", answers),
+    ):
+        path = folder / f"{name}.csv"
+        write_table(frame, path)
+        paths.append(path)
+    return paths

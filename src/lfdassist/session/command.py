@@ -106,3 +106,15 @@ def analyse(
     word = {True: "holds", False: "does not hold", None: "not tested"}[result.h3[0]]
     typer.echo(f"{len(result.trials)} trials, {len(result.ratings)} questionnaires -> {out}")
     typer.echo(f"H3 {word}: {result.h3[1]}")
+
+
+@session_app.command("export")
+def export(
+    db: Annotated[Path, typer.Argument(help="The study's SQLite database (read only).")],
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")],
+) -> None:
+    """Every table of the database as CSV (participants, blinding key, trials, answers)."""
+    from lfdassist.session._analyse import export_tables
+
+    paths = export_tables(db, out)
+    typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")
