@@ -135,11 +135,11 @@ def drive(page: object, participant: int, until: str | None = None) -> str:
             return what
         if what == "done":
             return what
-        if what == "start":
-            page.click("#start")  # type: ignore[attr-defined]
-        else:
+        if what != "start":
             fill(page, participant, label_of(page))
-            page.click("#submit")  # type: ignore[attr-defined]
+        # Wait for the page the click leads to, so the next look is not at this one.
+        with page.expect_navigation():  # type: ignore[attr-defined]
+            page.click(f"#{what}")  # type: ignore[attr-defined]
 
 
 def test_a_whole_study_in_chromium(browser: object, tmp_path: Path) -> None:
