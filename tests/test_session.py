@@ -203,3 +203,22 @@ def test_the_cli_refuses_a_newer_database_in_one_line(
     err = capsys.readouterr().err
     assert err.startswith("lfdassist: error: ") and "schema version 7, newer" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_simulate_analyse_and_export_commands(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from lfdassist.cli import main
+
+    db = tmp_path / "demo.sqlite"
+    args = ["session", "simulate", str(db), "--simulated", "axis", "--participants", "2"]
+    args += ["--trials", "1", "--practice-time", "0.2", "--max-time", "0.5"]
+    assert main(args) == 0
+    assert "ran 2 simulated sessions (S001, S002)" in capsys.readouterr().out
+    assert main(["session", "analyse", str(db), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "6 trials, 6 questionnaires" in out and "H3 " in out
+    assert main(["session", "export", str(db), "--out", str(tmp_path / "csv")]) == 0
+    assert len(pd.read_csv(tmp_path / "csv" / "participants.csv")) == 2
+    assert main(["session", "analyse", str(tmp_path / "missing.sqlite"), "--out", "x"]) == 2
+    assert "no such session database" in capsys.readouterr().err
