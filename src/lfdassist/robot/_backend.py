@@ -8,14 +8,51 @@ and the robot world reads it once per control step.
 from __future__ import annotations
 
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
-from typing import NamedTuple, Protocol, TextIO
+from typing import Any, NamedTuple, Protocol, TextIO
 
 import numpy as np
 
 from lfdassist.spatial import Pose
 
-__all__ = ["DryRun", "RobotBackend", "RobotState"]
+__all__ = ["DryRun", "JoyBuffer", "JoyMessage", "RobotBackend", "RobotState"]
+
+JoyMessage = tuple[tuple[float, ...], tuple[int, ...], float]
+"""A ``sensor_msgs/Joy`` as ``(axes, buttons, arrival time s)`` (``time.monotonic``)."""
+
+
+class JoyBuffer:
+    """The ``sensor_msgs/Joy`` messages of a subscription: the newest and those not drained.
+
+    The ROS 1 and ROS 2 joy sources subscribe :meth:`on_joy`; it runs on the middleware's
+    thread, the teleop loop reads :meth:`latest` and a bag :meth:`drain`.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._last: JoyMessage | None = None
+        self._new: list[JoyMessage] = []
+
+    def on_joy(self, msg: Any) -> None:
+        """Keep a ``sensor_msgs/Joy`` with its arrival time."""
+        now = time.monotonic()
+        with self._lock:
+            self._last = (tuple(msg.axes), tuple(msg.buttons), now)
+            self._new.append(self._last)
+            del self._new[:-1000]  # nobody drains: keep the newest only
+
+    def drain(self) -> list[JoyMessage]:
+        """Every message since the last call, oldest first (for bags)."""
+        with self._lock:
+            out, self._new = self._new, []
+        return out
+
+    def latest(self) -> JoyMessage | None:
+        """``(axes, buttons, arrival time s)`` of the newest message, or None."""
+        with self._lock:
+            return self._last
 
 
 class RobotState(NamedTuple):

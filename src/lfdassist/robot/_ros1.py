@@ -29,7 +29,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from lfdassist.robot._backend import RobotState
+from lfdassist.robot._backend import JoyBuffer, RobotState
 from lfdassist.robot._ros1env import kinova_msgs, ros1
 from lfdassist.sim import DT, finger_angle, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -247,7 +247,7 @@ class Ros1KinovaBackend:
             self._pub.unregister()
 
 
-class Ros1JoySource:
+class Ros1JoySource(JoyBuffer):
     """The newest ``sensor_msgs/Joy`` on a topic (``/joy``), with when it arrived.
 
     Parameters
@@ -259,28 +259,8 @@ class Ros1JoySource:
         r = ros1()
         rospy = init_ros1_node("lfdassist")
         self.topic = topic
-        self._lock = threading.Lock()
-        self._last: tuple[tuple[float, ...], tuple[int, ...], float] | None = None
-        self._new: list[tuple[tuple[float, ...], tuple[int, ...], float]] = []
-        self._sub = rospy.Subscriber(topic, r.sensor_msgs.Joy, self._on_joy, tcp_nodelay=True)
-
-    def _on_joy(self, msg: Any) -> None:
-        now = time.monotonic()
-        with self._lock:
-            self._last = (tuple(msg.axes), tuple(msg.buttons), now)
-            self._new.append(self._last)
-            del self._new[:-1000]  # nobody drains: keep the newest only
-
-    def drain(self) -> list[tuple[tuple[float, ...], tuple[int, ...], float]]:
-        """Every message since the last call, oldest first (for bags)."""
-        with self._lock:
-            out, self._new = self._new, []
-        return out
-
-    def latest(self) -> tuple[tuple[float, ...], tuple[int, ...], float] | None:
-        """``(axes, buttons, arrival time s)`` of the newest message, or None."""
-        with self._lock:
-            return self._last
+        super().__init__()
+        self._sub = rospy.Subscriber(topic, r.sensor_msgs.Joy, self.on_joy, tcp_nodelay=True)
 
     def close(self) -> None:
         """Unsubscribe."""

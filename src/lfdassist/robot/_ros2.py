@@ -34,7 +34,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.robot._backend import RobotState
+from lfdassist.robot._backend import JoyBuffer, RobotState
 from lfdassist.robot._ros1env import RosUnavailableError
 from lfdassist.sim import DT, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -389,35 +389,15 @@ class Ros2Backend:
         _drop_node(self._node)
 
 
-class Ros2JoySource:
+class Ros2JoySource(JoyBuffer):
     """The newest ``sensor_msgs/Joy`` on a topic, with when it arrived."""
 
     def __init__(self, topic: str = "/joy") -> None:
         r = ros2()
         self.topic = topic
-        self._lock = threading.Lock()
-        self._last: tuple[tuple[float, ...], tuple[int, ...], float] | None = None
-        self._new: list[tuple[tuple[float, ...], tuple[int, ...], float]] = []
+        super().__init__()
         self._node = _node("lfdassist_joy")
-        self._sub = self._node.create_subscription(r.sensor_msgs.Joy, topic, self._on_joy, 10)
-
-    def _on_joy(self, msg: Any) -> None:
-        now = time.monotonic()
-        with self._lock:
-            self._last = (tuple(msg.axes), tuple(msg.buttons), now)
-            self._new.append(self._last)
-            del self._new[:-1000]  # nobody drains: keep the newest only
-
-    def drain(self) -> list[tuple[tuple[float, ...], tuple[int, ...], float]]:
-        """Every message since the last call, oldest first (for bags)."""
-        with self._lock:
-            out, self._new = self._new, []
-        return out
-
-    def latest(self) -> tuple[tuple[float, ...], tuple[int, ...], float] | None:
-        """``(axes, buttons, arrival time s)`` of the newest message, or None."""
-        with self._lock:
-            return self._last
+        self._sub = self._node.create_subscription(r.sensor_msgs.Joy, topic, self.on_joy, 10)
 
     def close(self) -> None:
         """Destroy the node."""
