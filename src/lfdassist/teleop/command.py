@@ -126,25 +126,18 @@ def _teleop(
     backend: str,
     duration: float | None,
 ) -> None:
-    from lfdassist.assist import CONTROLLERS, make_controller
+    from lfdassist.assist import make_controller
     from lfdassist.sim import BACKENDS, make_world
     from lfdassist.skills import shipped_skills
     from lfdassist.teleop._input import GamepadInput, InputDevice, KeyboardInput
     from lfdassist.teleop._loop import LiveView, TeleopLoop
     from lfdassist.teleop._view import FrameWriter, MujocoViewer, StatusLine, has_display
 
-    if method not in CONTROLLERS:
-        raise InvalidInputError(
-            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
-        )
-    if input not in INPUTS:
-        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
+    _check_options(method, input, duration)
     if backend not in BACKENDS:
         raise InvalidInputError(
             f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}"
         )
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
     if input == "joy":
         raise InvalidInputError("--input joy: needs --robot (the joystick comes over ROS)")
     skills = shipped_skills()
@@ -222,18 +215,11 @@ def _robot_teleop(
     **options: Any,
 ) -> None:
     """``--robot``: the same checks, then the loop on the real arm (``teleop._robot``)."""
-    from lfdassist.assist import CONTROLLERS, make_controller
+    from lfdassist.assist import make_controller
     from lfdassist.skills import shipped_skills
     from lfdassist.teleop._robot import run_robot_session
 
-    if method not in CONTROLLERS:
-        raise InvalidInputError(
-            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
-        )
-    if input not in INPUTS:
-        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+    _check_options(method, input, duration)
     skills = shipped_skills()
     typer.echo(CONTROLS[input], err=True)
     run_robot_session(
@@ -245,6 +231,20 @@ def _robot_teleop(
         frames=options.pop("tf_frames"),
         **options,
     )
+
+
+def _check_options(method: str, input: str, duration: float | None) -> None:
+    """The options both loops take: ``--method``, ``--input`` and ``--duration``."""
+    from lfdassist.assist import CONTROLLERS
+
+    if method not in CONTROLLERS:
+        raise InvalidInputError(
+            f"--method: expected one of {', '.join(sorted(CONTROLLERS))}, got {method!r}"
+        )
+    if input not in INPUTS:
+        raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
 
 
 def _one_line(exc: BaseException) -> str:
