@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import signal
@@ -87,25 +88,46 @@ def test_a_second_study_in_the_same_folder_is_refused_naming_the_holder(
 
 
 @pytest.mark.slow
+def _held(folder: Path) -> bool:
+    """Whether another process holds the study lock (``flock``) on ``folder``."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+    return False
+
+
 def test_two_studies_started_together_in_one_folder_one_is_refused(tmp_path: Path) -> None:
+    """Two real studies in one folder at the same time: the second is refused.
+
+    The second starts once the first holds the folder (two processes started at the same
+    instant need not overlap: a small study can end before the other has imported).
+    """
     out = tmp_path / "both"
-    command = [sys.executable, "-m", "lfdassist", "study", "--out", str(out), "--users", "1"]
-    command += ["--trials", "2", "--methods", "direct", "--population", "demo-like"]
+    command = [sys.executable, "-m", "lfdassist", "study", "--out", str(out), "--users", "3"]
+    command += ["--trials", "4", "--methods", "direct,dmp", "--population", "demo-like"]
     command += ["--workers", "1", "--no-progress"]
-    runs = [
-        subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        for _ in range(2)
-    ]
-    outputs = [p.communicate() for p in runs]
-    codes = {p.pid: p.returncode for p in runs}
-    assert sorted(codes.values()) == [0, 2], outputs
-    winner = next(pid for pid, code in codes.items() if code == 0)
-    err = next(e for (_, e), p in zip(outputs, runs, strict=True) if p.returncode == 2)
+    pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
+    first = subprocess.Popen(command, **pipes)  # type: ignore[call-overload]
+    deadline = time.monotonic() + 120.0
+    while not _held(out) and first.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _held(out), "the first study never held its folder"
+    second = subprocess.Popen(command, **pipes)  # type: ignore[call-overload]
+    outputs = [p.communicate() for p in (first, second)]
+    assert (first.returncode, second.returncode) == (0, 2), outputs
+    err = outputs[1][1]
     assert err.count("\n") == 1 and err.startswith(f"lfdassist: error: {out}: a study is")
-    assert f"process {winner}" in err
+    assert f"process {first.pid}" in err
     # The study that ran did each trial once; the refused one wrote nothing.
-    assert len(completed_keys(out)) == 2
-    assert len(list((out / "trials").glob("*.parquet"))) == 2
+    assert len(completed_keys(out)) == 24
+    assert len(list((out / "trials").glob("*.parquet"))) == 24
 
 
 _HOLD = """
