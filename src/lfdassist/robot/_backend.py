@@ -17,10 +17,23 @@ import numpy as np
 
 from lfdassist.spatial import Pose
 
-__all__ = ["DryRun", "JoyBuffer", "JoyMessage", "RobotBackend", "RobotState"]
+__all__ = ["DryRun", "JoyBuffer", "JoyMessage", "RobotBackend", "RobotState", "wait_tick"]
 
 JoyMessage = tuple[tuple[float, ...], tuple[int, ...], float]
 """A ``sensor_msgs/Joy`` as ``(axes, buttons, arrival time s)`` (``time.monotonic``)."""
+
+
+def wait_tick(next_tick: float, period: float) -> float:
+    """Sleep until ``next_tick + period`` (``time.monotonic``, s); the new tick.
+
+    A loop already late starts counting again from now instead of catching up.
+    """
+    next_tick += period
+    delay = next_tick - time.monotonic()
+    if delay > 0:
+        time.sleep(delay)
+        return next_tick
+    return time.monotonic()
 
 
 class JoyBuffer:

@@ -29,7 +29,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from lfdassist.robot._backend import JoyBuffer, RobotState
+from lfdassist.robot._backend import JoyBuffer, RobotState, wait_tick
 from lfdassist.robot._ros1env import kinova_msgs, ros1
 from lfdassist.sim import DT, finger_angle, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -446,12 +446,7 @@ class Ros1FakeDriver:
             self._pose_pub.publish(msg)
             fingers.finger1, fingers.finger2, fingers.finger3 = (float(x) for x in f)
             self._finger_pub.publish(fingers)
-            next_tick += DT
-            delay = next_tick - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            else:
-                next_tick = time.monotonic()
+            next_tick = wait_tick(next_tick, DT)
 
     def close(self) -> None:
         """Stop publishing and close the record."""

@@ -34,7 +34,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.robot._backend import JoyBuffer, RobotState
+from lfdassist.robot._backend import JoyBuffer, RobotState, wait_tick
 from lfdassist.robot._ros1env import RosUnavailableError
 from lfdassist.sim import DT, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -501,12 +501,7 @@ class Ros2FakeDriver:
             self._pose_pub.publish(msg)
             joints.header.stamp = stamp
             self._joint_pub.publish(joints)
-            next_tick += DT
-            delay = next_tick - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            else:
-                next_tick = time.monotonic()
+            next_tick = wait_tick(next_tick, DT)
 
     def close(self) -> None:
         """Stop and destroy the node."""
