@@ -265,3 +265,26 @@ def test_axis_users_deflect_one_translation_axis_at_a_time(reach) -> None:  # ty
     assert np.all(np.count_nonzero(translating, axis=1) == 1)
     assert len({int(np.argmax(np.abs(c))) for c in translating}) >= 2  # it changes axis
     assert population("axis", 2)[0].style == "axis"
+
+
+@pytest.mark.parametrize("dwell", [0.6, 1.4])
+def test_a_double_press_is_quick_not_a_second_dwell(dwell: float) -> None:
+    """Translation -> gripper takes two presses: 0.1-0.3 s apart, one dwell in all."""
+    pose = Pose([0.4, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0])
+    user = SimulatedUser(UserParams(switch_dwell=dwell, pause_rate=0.0), seed=1)
+    user.start(UserTask(pose, "close"), pose, 0.0)
+    joystick = KinovaJoystick()
+    presses, switching = [], 0
+    for k in range(int(3 * dwell / DT)):
+        action = user.act(k * DT, pose, 0.0, joystick.mode, DT)
+        reading = joystick.read(action.axes, action.button)
+        if reading.switched:
+            presses.append(k * DT)
+        switching += action.state == "switching"
+        if action.state == "gripping":
+            break
+    assert joystick.mode is JoystickMode.GRIPPER
+    assert len(presses) == 2
+    assert 0.1 <= presses[1] - presses[0] <= 0.3
+    # One release of the handle: the dwell plus the gap, not two dwells.
+    assert switching * DT == pytest.approx(dwell + 0.2, abs=2 * DT)

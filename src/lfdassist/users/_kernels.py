@@ -98,8 +98,8 @@ USER_STATE = np.dtype(
         ("task", np.int64),  # the current plan step, -1 before the first start
         ("n_steps", np.int64),
         ("switch_until", np.float64),  # s: the end of the current mode switch
-        ("press_at", np.float64),  # s: when its button press is due
-        ("press_pending", np.bool_),
+        ("press_at", np.float64),  # s: when its next button press is due
+        ("presses", np.int64),  # button presses of the switch still to make
         ("pause_until", np.float64),  # s
         ("has_wait", np.bool_),  # waiting for assisted rotation since wait_since (s)
         ("wait_since", np.float64),
@@ -138,6 +138,7 @@ USER_PARAMS = np.dtype(
         ("fine_angle", np.float64),  # rad
         ("reaction_delay", np.float64),  # s
         ("switch_dwell", np.float64),  # s
+        ("press_gap", np.float64),  # s
         ("pause_rate", np.float64),  # per minute
         ("log_pause_mean", np.float64),  # log of the median pause, log s
         ("patience", np.float64),  # s
@@ -194,6 +195,7 @@ def user_params(params: UserParams, dt: float) -> np.ndarray:
     r["speed"], r["min_speed"] = p.speed, p.min_speed
     r["fine_radius"], r["fine_angle"] = p.fine_radius, p.fine_angle
     r["reaction_delay"], r["switch_dwell"] = p.reaction_delay, p.switch_dwell
+    r["press_gap"] = p.press_gap
     r["pause_rate"], r["log_pause_mean"] = p.pause_rate, float(np.log(p.pause_mean))
     r["patience"], r["lift"], r["dt"] = p.patience, p.lift, dt
     r["direction_decay"], r["direction_spread"] = _noise_factors(
@@ -719,9 +721,10 @@ def user_act(
         c["magnitude_decay"] * s["noise_magnitude"] + c["magnitude_spread"] * rng.standard_normal()
     )
     if t < s["switch_until"]:
-        press = s["press_pending"] and t >= s["press_at"]
+        press = s["presses"] > 0 and t >= s["press_at"]
         if press:
-            s["press_pending"] = False
+            s["presses"] -= 1
+            s["press_at"] = s["press_at"] + max(c["press_gap"], 2.0 * dt)
         s["button"] = press
         s["action"] = SWITCHING
         return SWITCHING
@@ -758,9 +761,14 @@ def user_act(
                 return _set_axes(state, axes, MOVING)
         s["has_wait"] = False
     if wanted != mode:
-        s["switch_until"] = t + max(c["switch_dwell"], 2.0 * dt)
+        # The button cycles TRANSLATION -> ROTATION -> GRIPPER: one or two presses. A
+        # second press follows the first after press_gap, as people press twice, within
+        # the one release of the handle.
+        presses = (wanted - mode) % 3
+        gap = max(c["press_gap"], 2.0 * dt)
+        s["switch_until"] = t + max(c["switch_dwell"], 2.0 * dt) + (presses - 1) * gap
         s["press_at"] = t + 0.5 * c["switch_dwell"]
-        s["press_pending"] = True
+        s["presses"] = presses
         s["action"] = SWITCHING
         return SWITCHING
     if wanted != GRIPPER and rng.random() < c["pause_rate"] * dt / 60.0:

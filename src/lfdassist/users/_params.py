@@ -49,6 +49,10 @@ class UserParams:
         Age of the robot pose the user acts on, s.
     switch_dwell : float
         Time a mode switch costs (releasing the handle, pressing the button, re-gripping), s.
+    press_gap : float
+        Time between the two presses of a switch that needs two (the button cycles
+        translation -> rotation -> gripper), s: a double press adds this to
+        ``switch_dwell``, not a second dwell.
     pause_rate : float
         Spontaneous pauses per minute of operation.
     pause_mean : float
@@ -74,6 +78,7 @@ class UserParams:
     noise_time: float = 0.4
     reaction_delay: float = 0.2
     switch_dwell: float = 0.8
+    press_gap: float = 0.2
     pause_rate: float = 1.5
     pause_mean: float = 0.8
     position_tolerance: float = 0.012
