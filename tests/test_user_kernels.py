@@ -75,7 +75,7 @@ def test_deflection_turns_by_the_orthogonal_noise_and_stays_in_the_unit_box() ->
     def deflect(d: np.ndarray, magnitude: float, e: np.ndarray, gain: float) -> np.ndarray:
         state[0]["noise_direction"] = e
         state[0]["noise_magnitude"] = gain
-        return np.array(k._deflect(state, d[0], d[1], d[2], magnitude))
+        return np.array(k._deflect(state, d[0], d[1], d[2], magnitude, 1.0))
 
     clipped = 0
     for _ in range(500):

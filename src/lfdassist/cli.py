@@ -430,6 +430,27 @@ def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
     return params
 
 
+def _user_overrides(items: list[str] | None) -> dict[str, object]:
+    """``--user NAME=VALUE`` options as overrides: a number, or a factor ``xF``."""
+    from lfdassist.users import check_user_overrides
+
+    overrides: dict[str, object] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise InvalidInputError(f"--user: expected NAME=VALUE or NAME=xFACTOR, got {item!r}")
+        text = value.strip()
+        try:
+            overrides[name.strip()] = float(text)
+        except ValueError:
+            overrides[name.strip()] = text
+    try:
+        check_user_overrides(overrides)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"--user: {exc}") from None
+    return overrides
+
+
 @app.command()
 def study(
     out: Annotated[Path, typer.Option("--out", help="Study folder.")] = Path("study-results"),
@@ -458,6 +479,13 @@ def study(
     param: Annotated[
         list[str] | None,
         typer.Option(help="Method parameter METHOD.NAME=VALUE, e.g. dmp.p_max=0.95."),
+    ] = None,
+    user: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR "
+            "(e.g. speed=x0.8, plan_pause=2)."
+        ),
     ] = None,
     resume: Annotated[bool, typer.Option(help="Continue a stopped study in --out.")] = False,
     overwrite: Annotated[
@@ -490,6 +518,7 @@ def study(
         max_time=max_time,
         skills=None if skills is None else str(skills),
         params=_study_params(param),
+        user=_user_overrides(user),
     )
     outcome = run_study(
         config,
@@ -722,6 +751,35 @@ def sweep(
 from lfdassist.session.command import session_app  # noqa: E402
 
 app.add_typer(session_app, name="session")
+
+users_app = typer.Typer(no_args_is_help=True, help="The simulated users.")
+app.add_typer(users_app, name="users")
+
+
+@users_app.command("calibrate")
+def users_calibrate(
+    population: Annotated[
+        str, typer.Option(help="The population (default: the people-calibrated one).")
+    ] = "people",
+    users: Annotated[int, typer.Option(help="Users drawn.")] = 24,
+    trials: Annotated[int, typer.Option(help="Direct-control trials per user.")] = 1,
+    seed: Annotated[int, typer.Option(help="Seed (users and trials), as the study's.")] = 0,
+    backend: Annotated[str, _BACKEND] = "kinematic",
+    max_time: Annotated[
+        float, typer.Option("--max-time", help="A trial not done by then fails, s.")
+    ] = 180.0,
+    user: Annotated[
+        list[str] | None,
+        typer.Option(help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR."),
+    ] = None,
+) -> None:
+    """Run direct-control trials of a population and print its fit to people's measures."""
+    from lfdassist.study import calibrate_users, format_calibration
+
+    result = calibrate_users(
+        population, users, trials, seed, backend, max_time, _user_overrides(user)
+    )
+    typer.echo(format_calibration(result))
 
 
 def main(argv: list[str] | None = None) -> int:

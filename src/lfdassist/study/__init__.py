@@ -1,5 +1,13 @@
 """The simulated pilot study: protocol, runner, measures, statistics, figures and report."""
 
+from lfdassist.study._calibrate import (
+    CALIBRATION_TARGETS,
+    CalibrationRow,
+    CalibrationTarget,
+    UserCalibration,
+    calibrate_users,
+    format_calibration,
+)
 from lfdassist.study._executor import Executor, LocalExecutor, TrialFailedError
 from lfdassist.study._figures import belief_plot, box_plot
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
@@ -38,11 +46,14 @@ from lfdassist.study._trial import (
 )
 
 __all__ = [
+    "CALIBRATION_TARGETS",
     "ENGINES",
     "LOGS",
     "PAPER_TABLE_I",
     "STORES",
     "BlockMode",
+    "CalibrationRow",
+    "CalibrationTarget",
     "Executor",
     "FriedmanResult",
     "LocalExecutor",
@@ -55,14 +66,17 @@ __all__ = [
     "TrialMetrics",
     "TrialResult",
     "TrialSpec",
+    "UserCalibration",
     "angle_between",
     "belief_plot",
     "block_matrix",
     "box_plot",
+    "calibrate_users",
     "check_config",
     "compiled_methods",
     "completed_keys",
     "default_workers",
+    "format_calibration",
     "friedman_conover",
     "hypotheses",
     "markdown_table",

@@ -48,7 +48,8 @@ from lfdassist.study._runner import (
 )
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
-from lfdassist.users import POPULATIONS
+from lfdassist.users import POPULATIONS, with_overrides
+from lfdassist.users import population as draw_population
 
 __all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
 
@@ -113,6 +114,13 @@ def check_config(config: StudyConfig) -> None:
         )
     if not (np.isfinite(config.max_time) and config.max_time > 0):
         raise InvalidInputError(f"--max-time: expected > 0 s, got {config.max_time}")
+    if config.user:
+        for name in config.populations:  # every drawn user must stay valid
+            for drawn in draw_population(name, config.users, seed=config.seed):
+                try:
+                    with_overrides(drawn, config.user)
+                except InvalidInputError as exc:
+                    raise InvalidInputError(f"--user: {exc}") from None
     for method, params in config.params.items():
         if method not in config.methods:
             raise InvalidInputError(
@@ -137,6 +145,7 @@ def _settings(config: StudyConfig) -> dict[str, object]:
     settings["methods"] = list(config.methods)
     settings["populations"] = list(config.populations)
     settings["params"] = {m: dict(v) for m, v in config.params.items()}
+    settings["user"] = dict(config.user)
     return settings
 
 

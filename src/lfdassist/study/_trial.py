@@ -19,7 +19,7 @@ from lfdassist.study._metrics import trial_metrics
 from lfdassist.study._protocol import TrialSpec
 from lfdassist.study._runner import TrialResult
 from lfdassist.tasks import paper_layout
-from lfdassist.users import SimulatedUser, population
+from lfdassist.users import SimulatedUser, population, with_overrides
 
 __all__ = [
     "ENGINES",
@@ -61,6 +61,10 @@ class StudyConfig:
     params : mapping of str to mapping, optional
         Parameter overrides per method, as ``make_controller`` takes them
         (e.g. ``{"dmp": {"velocity_state": "robot"}}``).
+    user : mapping of str to number or str, optional
+        User-parameter overrides applied to every drawn user of every population
+        (:func:`lfdassist.users.with_overrides`: a number sets the parameter, ``xF``
+        scales each user's own value by ``F``), e.g. ``{"speed": "x0.8"}``.
     """
 
     users: int = 6
@@ -73,6 +77,7 @@ class StudyConfig:
     skills: str | None = None
     scale: CommandScale = field(default_factory=CommandScale)
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    user: Mapping[str, Any] = field(default_factory=dict)
 
 
 def load_skills(folder: str | None) -> dict[str, Skill]:
@@ -120,7 +125,8 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
     from lfdassist.episode import run_episode  # it imports the study's log columns
 
     skills = load_skills(config.skills)
-    params = population(spec.population, config.users, seed=config.seed)[spec.user]
+    drawn = population(spec.population, config.users, seed=config.seed)[spec.user]
+    params = with_overrides(drawn, config.user)
     user = SimulatedUser(params, seed=spec.seed)
     layout = paper_layout()
     world = make_world(config.backend, layout)

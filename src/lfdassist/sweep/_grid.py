@@ -15,8 +15,10 @@ A grid file (YAML or TOML) has up to three tables::
 With both ``grid`` and ``cells``, each listed cell is combined with each grid point.
 Settings are the options of ``lfdassist study``: ``users``, ``trials``, ``methods``,
 ``population`` (or ``populations``), ``backend``, ``seed``, ``max_time``, ``skills``
-(relative to the grid file) and ``METHOD.NAME`` for a method's parameter (a nested table
-``dmp: {p_max: 0.9}`` is the same as ``dmp.p_max: 0.9``; TOML writes it so).
+(relative to the grid file), ``METHOD.NAME`` for a method's parameter (a nested table
+``dmp: {p_max: 0.9}`` is the same as ``dmp.p_max: 0.9``; TOML writes it so) and
+``user.NAME`` for a user parameter applied to every drawn user (a number sets it, a
+text ``xF`` scales each user's own value; :func:`lfdassist.users.with_overrides`).
 """
 
 from __future__ import annotations
@@ -193,9 +195,15 @@ def _config(
     """The study settings of ``base`` with ``overrides``; a key that does not parse raises."""
     changes: dict[str, Any] = {}
     params: dict[str, dict[str, object]] = {}
+    user: dict[str, object] = {}
     for key, value in {**base, **overrides}.items():
         what = f"{where}: {key}"
-        if "." in key:
+        if key.startswith("user."):
+            name = key.partition(".")[2]
+            if isinstance(value, Mapping | list | bool) or not name:
+                raise InvalidInputError(f"{what}: expected one value, got {value!r}")
+            user[name] = value  # checked with the cell (check_config)
+        elif "." in key:
             method, _, name = key.partition(".")
             if method not in CONTROLLERS or not name:
                 raise InvalidInputError(
@@ -223,9 +231,10 @@ def _config(
             changes[key] = value
         else:
             raise InvalidInputError(
-                f"{what}: unknown setting; expected one of {', '.join(SETTINGS)} or METHOD.NAME"
+                f"{what}: unknown setting; expected one of {', '.join(SETTINGS)}, METHOD.NAME "
+                "or user.NAME"
             )
-    return replace(StudyConfig(), **changes, params=params)
+    return replace(StudyConfig(), **changes, params=params, user=user)
 
 
 def _check(

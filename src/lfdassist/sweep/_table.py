@@ -48,6 +48,7 @@ def sweep_table(cells: Sequence[tuple[str, StudyConfig, pd.DataFrame]]) -> pd.Da
         summary's columns.
     """
     params = sorted({f"{m}.{k}" for _, c, _ in cells for m, p in c.params.items() for k in p})
+    params += sorted({f"user.{k}" for _, c, _ in cells for k in c.user})
     frames = []
     for name, config, summary in cells:
         settings: dict[str, object] = {
@@ -61,7 +62,7 @@ def sweep_table(cells: Sequence[tuple[str, StudyConfig, pd.DataFrame]]) -> pd.Da
             "max_time": config.max_time,
             "skills": config.skills or "shipped",
         }
-        settings |= {key: _param(config.params, key) for key in params}
+        settings |= {key: _param({**config.params, "user": config.user}, key) for key in params}
         frame = summary.copy()
         for i, (column, value) in enumerate(settings.items()):
             frame.insert(i, column, [value] * len(frame))

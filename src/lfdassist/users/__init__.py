@@ -2,7 +2,17 @@
 
 from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
 from lfdassist.users._lift import LIFT_FULL, LIFT_START, transit_lift
-from lfdassist.users._params import POPULATIONS, PathStyle, Population, UserParams, population
+from lfdassist.users._params import (
+    PEOPLE,
+    PEOPLE_SOURCES,
+    POPULATIONS,
+    PathStyle,
+    Population,
+    UserParams,
+    check_user_overrides,
+    population,
+    with_overrides,
+)
 from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
 from lfdassist.users._user import FINISH_MARGIN, STUCK_TIME, SimulatedUser, UserAction
@@ -12,6 +22,8 @@ __all__ = [
     "LIFT_FULL",
     "LIFT_HEIGHT",
     "LIFT_START",
+    "PEOPLE",
+    "PEOPLE_SOURCES",
     "POPULATIONS",
     "STUCK_TIME",
     "Demonstrator",
@@ -23,7 +35,9 @@ __all__ = [
     "UserAction",
     "UserParams",
     "UserTask",
+    "check_user_overrides",
     "population",
     "subtask_plan",
     "transit_lift",
+    "with_overrides",
 ]

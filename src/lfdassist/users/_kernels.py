@@ -126,6 +126,8 @@ USER_STATE = np.dtype(
         ("button", np.bool_),
         ("action", np.int64),
         ("error", np.int64),
+        ("plan_due", np.bool_),  # a planning pause is due before the step's first move
+        ("moving_since", np.float64),  # s: the start of the current run of moving steps
     ]
 )
 """The simulated user's state, one row."""
@@ -152,6 +154,13 @@ USER_PARAMS = np.dtype(
         ("finish_margin", np.float64),
         ("stuck_time", np.float64),  # s
         ("style", np.int64),
+        ("log_plan_pause", np.float64),  # log of the median planning pause, log s
+        ("plan_pause", np.float64),  # s: the median planning pause, 0 none
+        ("rotation_speed", np.float64),  # factor on the deflection in rotation
+        ("rotation_noise", np.float64),  # factor on the direction noise in rotation
+        ("check_every", np.float64),  # s: moving time between checks, 0 none
+        ("check_time", np.float64),  # s
+        ("acceptance", np.float64),  # m
     ]
 )
 """The simulated user's constants, one row."""
@@ -206,6 +215,11 @@ def user_params(params: UserParams, dt: float) -> np.ndarray:
     )
     r["lookahead"], r["finish_margin"], r["stuck_time"] = _LOOKAHEAD, FINISH_MARGIN, STUCK_TIME
     r["style"] = _STYLES[p.style]
+    r["plan_pause"] = p.plan_pause
+    r["log_plan_pause"] = float(np.log(p.plan_pause)) if p.plan_pause > 0 else 0.0
+    r["rotation_speed"], r["rotation_noise"] = p.rotation_speed, p.rotation_noise
+    r["check_every"], r["check_time"] = p.check_every, p.check_time
+    r["acceptance"] = p.acceptance
     return out
 
 
@@ -227,7 +241,7 @@ def new_user_state(params: UserParams, rng: np.random.Generator) -> np.ndarray:
     s["task"] = -1
     s["noise_direction"] = rng.normal(0.0, params.direction_noise, 3)
     s["noise_magnitude"] = rng.normal(0.0, params.magnitude_noise, 1)[0]
-    for name in ("switch_until", "press_at", "pause_until", "avoid_until"):
+    for name in ("switch_until", "press_at", "pause_until", "avoid_until", "moving_since"):
         s[name] = -1.0
     s["avoided"] = GRIPPER
     s["axis"] = -1
@@ -309,6 +323,7 @@ def _begin(
     s["nearest"] = 0
     s["off_task"] = -1
     s["has_wait"] = False
+    s["plan_due"] = c["plan_pause"] > 0.0
 
 
 @kernel
@@ -462,17 +477,18 @@ def _wanted_mode(
 
 @kernel
 def _deflect(
-    state: np.ndarray, d0: float, d1: float, d2: float, magnitude: float
+    state: np.ndarray, d0: float, d1: float, d2: float, magnitude: float, gain_noise: float
 ) -> tuple[float, float, float]:
     """Noisy deflection of ``magnitude`` along the unit direction ``d``, each in [-1, 1].
 
-    The direction noise's component orthogonal to ``d`` turns it (the deflection's
-    direction is ``d + e - (e . d) d`` normalised); the magnitude is scaled by ``1 +``
-    the magnitude noise (at least 0); an axis beyond 1 scales all three down.
+    The direction noise ``e`` (times ``gain_noise``), its component orthogonal to ``d``,
+    turns it (the deflection's direction is ``d + e - (e . d) d`` normalised); the
+    magnitude is scaled by ``1 +`` the magnitude noise (at least 0); an axis beyond 1
+    scales all three down.
     """
     s = state[0]
     e = s["noise_direction"]
-    e0, e1, e2 = e[0], e[1], e[2]
+    e0, e1, e2 = gain_noise * e[0], gain_noise * e[1], gain_noise * e[2]
     along = e0 * d0 + e1 * d1 + e2 * d2
     n0, n1, n2 = (d0 + e0) - along * d0, (d1 + e1) - along * d1, (d2 + e2) - along * d2
     # Poses, targets and noise are finite (Pose and UserParams check them). A pose that
@@ -498,7 +514,10 @@ def _translate(
     Towards the aim point on the path (:func:`_aim`), straight at the target inside
     ``fine_radius``, or along the one axis of an axis-at-a-time user; ``speed`` slowed
     proportionally inside ``fine_radius`` down to ``min_speed`` (``min_speed`` when
-    ``fine``).
+    ``fine``). Acceptance: while the pose is within ``acceptance`` of its nearest path
+    point, the user deflects along the path (from that point to the aim point) instead
+    of back onto it, so an offset the robot made (assistance, or the user's own drift)
+    stands; beyond it the user steers back to the path.
     """
     s = state[0]
     c = params[0]
@@ -533,21 +552,33 @@ def _translate(
         index = _aim(state, path, pose, segments, blocks, c["lookahead"])
         row = min(index, path.shape[1] - 1)
         delta = (path[0, row] - pose[0], path[1, row] - pose[1], path[2, row] - pose[2])
+        if c["acceptance"] > 0.0 and row > s["nearest"]:
+            near = s["nearest"]
+            ox, oy = pose[0] - path[0, near], pose[1] - path[1, near]
+            oz = pose[2] - path[2, near]
+            if math.sqrt(ox * ox + oy * oy + oz * oz) <= c["acceptance"]:
+                delta = (
+                    path[0, row] - path[0, near],
+                    path[1, row] - path[1, near],
+                    path[2, row] - path[2, near],
+                )
     scale = max(math.sqrt(delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]), 1e-9)
     speed = c["speed"]
     magnitude = speed * min(max(distance / fine_radius, c["min_speed"] / speed), 1.0)
     if fine:
         magnitude = c["min_speed"]
-    return _deflect(state, delta[0] / scale, delta[1] / scale, delta[2] / scale, magnitude)
+    return _deflect(state, delta[0] / scale, delta[1] / scale, delta[2] / scale, magnitude, 1.0)
 
 
 @kernel
 def _rotate(
-    state: np.ndarray, params: np.ndarray, plan_f: np.ndarray, pose: np.ndarray
+    state: np.ndarray, params: np.ndarray, plan_f: np.ndarray, pose: np.ndarray, careful: bool
 ) -> tuple[float, float, float]:
     """The deflection in rotation about the axis of the remaining rotation to the target.
 
-    ``speed`` slowed proportionally inside ``fine_angle`` down to ``min_speed``.
+    ``speed`` slowed proportionally inside ``fine_angle`` down to ``min_speed``, both
+    times ``rotation_speed``; the direction noise times ``rotation_noise`` unless
+    ``careful`` (pouring: a person tilting a held bottle of liquid watches it).
     """
     c = params[0]
     task = state[0]["task"]
@@ -557,7 +588,9 @@ def _rotate(
     scale = max(angle, 1e-9)
     speed = c["speed"]
     magnitude = speed * min(max(angle / c["fine_angle"], c["min_speed"] / speed), 1.0)
-    return _deflect(state, ex / scale, ey / scale, ez / scale, magnitude)
+    magnitude *= c["rotation_speed"]
+    gain = 1.0 if careful else c["rotation_noise"]
+    return _deflect(state, ex / scale, ey / scale, ez / scale, magnitude, gain)
 
 
 @kernel
@@ -664,6 +697,23 @@ def _set_axes(state: np.ndarray, axes: tuple[float, float, float], action: int) 
 
 
 @kernel
+def _move(state: np.ndarray, params: np.ndarray, axes: tuple[float, float, float], t: float) -> int:
+    """Deflect ``axes``, or stop to check after ``check_every`` s of moving (move-and-check).
+
+    The check lasts ``check_time`` s with the handle released; ``check_every`` 0 never.
+    """
+    s = state[0]
+    c = params[0]
+    if s["action"] != MOVING:
+        s["moving_since"] = t
+    elif c["check_every"] > 0.0 and t - s["moving_since"] >= c["check_every"]:
+        s["pause_until"] = t + c["check_time"]
+        s["action"] = PAUSING
+        return PAUSING
+    return _set_axes(state, axes, MOVING)
+
+
+@kernel
 def user_start(
     state: np.ndarray, params: np.ndarray, plan_f: np.ndarray, n_steps: int,
     path: np.ndarray, segments: np.ndarray, blocks: np.ndarray, seen_t: np.ndarray,
@@ -740,6 +790,7 @@ def user_act(
         bz = plan_f[nxt, 2] - plan_f[via, 2]
         if math.sqrt(ax * ax + ay * ay + az * az) < math.sqrt(bx * bx + by * by + bz * bz):
             _begin(state, params, plan_f, nxt, seen, path, segments, blocks)
+            s["plan_due"] = False  # passing a via point on the way is no new plan
         else:
             break
     wanted = _wanted_mode(state, params, plan_f, plan_i, seen, gripper, mode)
@@ -749,6 +800,12 @@ def user_act(
     if wanted == NO_MODE:
         s["action"] = DONE
         return DONE
+    if s["plan_due"]:
+        # Planning the new step: look at its target before the first move.
+        s["plan_due"] = False
+        s["pause_until"] = t + rng.lognormal(c["log_plan_pause"], 0.5)
+        s["action"] = PAUSING
+        return PAUSING
     wanted = _unstick(state, params, plan_f, plan_i, seen, t, wanted)
     if wanted == ROTATION and mode == TRANSLATION:
         # Patience: while assistance turns the wrist, keep translating (fine) instead.
@@ -758,7 +815,7 @@ def user_act(
                 s["wait_since"] = t
             if t - s["wait_since"] < c["patience"]:
                 axes = _translate(state, params, plan_f, plan_i, seen, True, path, segments, blocks)
-                return _set_axes(state, axes, MOVING)
+                return _move(state, params, axes, t)
         s["has_wait"] = False
     if wanted != mode:
         # The button cycles TRANSLATION -> ROTATION -> GRIPPER: one or two presses. A
@@ -777,8 +834,10 @@ def user_act(
         return PAUSING
     if wanted == TRANSLATION:
         axes = _translate(state, params, plan_f, plan_i, seen, False, path, segments, blocks)
-        return _set_axes(state, axes, MOVING)
+        return _move(state, params, axes, t)
     if wanted == ROTATION:
-        return _set_axes(state, _rotate(state, params, plan_f, seen), MOVING)
+        # Pouring: the bottle is held (fingers closed) and no longer kept upright.
+        careful = gripper >= 0.5 and not plan_i[s["task"], 2]
+        return _move(state, params, _rotate(state, params, plan_f, seen, careful), t)
     sign = 1.0 if plan_i[s["task"], 1] == CLOSE else -1.0
     return _set_axes(state, (0.0, 0.0, sign), GRIPPING)

@@ -2,17 +2,28 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
 from typing import Literal, get_args
 
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["POPULATIONS", "PathStyle", "Population", "UserParams", "population"]
+__all__ = [
+    "PEOPLE",
+    "PEOPLE_SOURCES",
+    "POPULATIONS",
+    "PathStyle",
+    "Population",
+    "UserParams",
+    "check_user_overrides",
+    "population",
+    "with_overrides",
+]
 
 PathStyle = Literal["straight", "lift", "axis"]
-Population = Literal["demo-like", "direct", "axis", "novice", "expert", "mixed"]
+Population = Literal["demo-like", "direct", "axis", "novice", "expert", "mixed", "people"]
 POPULATIONS: tuple[str, ...] = get_args(Population)
 
 
@@ -65,6 +76,28 @@ class UserParams:
         Time the user keeps translating while the robot turns the wrist by itself before
         switching to rotation mode, s: the user's reaction to assistance that already
         does what they want.
+    plan_pause : float
+        Median planning pause before the first move towards each new subgoal (a plan
+        step reached, the next begun; and the first), s (log-normal, spread 0.5 in log);
+        0: none.
+    rotation_speed : float
+        Factor on the deflection in rotation (``speed`` and ``min_speed``), in ``(0, 1]``:
+        people turn the wrist more slowly than they translate.
+    rotation_noise : float
+        Factor on the direction noise in rotation: a larger one makes rotations wander
+        and need correcting; not while pouring (the fingers closed on a step without an
+        upright axis: a person tilting a bottle of liquid watches it).
+    check_every : float
+        Intermittent (move-and-check) control: after this long moving without a break,
+        the user releases the handle for ``check_time`` to look, s; 0: never.
+    check_time : float
+        Length of such a check, s.
+    acceptance : float
+        How far the robot may be off the user's own path (m) before the user steers back
+        to it: within it, the user deflects along its path from where the robot is (an
+        offset made by assistance or by the user's own drift stands); 0: the user always
+        steers back onto its path. With ``patience`` (the wrist), the user's acceptance
+        of assisted motion; both act on the pose the user sees, whatever the method.
     """
 
     style: PathStyle = "lift"
@@ -84,6 +117,12 @@ class UserParams:
     position_tolerance: float = 0.012
     angle_tolerance: float = 0.12
     patience: float = 1.0
+    plan_pause: float = 0.0
+    rotation_speed: float = 1.0
+    rotation_noise: float = 1.0
+    check_every: float = 0.0
+    check_time: float = 0.3
+    acceptance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.style not in get_args(PathStyle):
@@ -96,6 +135,10 @@ class UserParams:
             value = getattr(self, f.name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidInputError(f"user parameter {f.name}: expected >= 0, got {value}")
+        if not 0 < self.rotation_speed <= 1:
+            raise InvalidInputError(
+                f"user parameter rotation_speed: expected in (0, 1], got {self.rotation_speed}"
+            )
         if not (0 < self.min_speed <= self.speed <= 1):
             raise InvalidInputError(
                 f"user speeds: need 0 < min_speed <= speed <= 1, got {self.min_speed}, {self.speed}"
@@ -129,6 +172,72 @@ def _draw(rng: np.random.Generator, skill: str, style: PathStyle) -> UserParams:
         pause_mean=float(rng.uniform(0.5, 1.0) if expert else rng.uniform(0.8, 1.4)),
         patience=float(rng.uniform(0.8, 1.5) if expert else rng.uniform(0.3, 1.0)),
     )
+
+
+PEOPLE: dict[str, tuple[float, float]] = {
+    "speed": (0.45, 0.75),
+    "min_speed": (0.12, 0.2),
+    "fine_radius": (0.04, 0.08),
+    "direction_noise": (0.25, 0.4),
+    "magnitude_noise": (0.05, 0.15),
+    "noise_time": (0.3, 0.6),
+    "reaction_delay": (0.2, 0.35),
+    "switch_dwell": (1.7, 2.3),
+    "press_gap": (0.1, 0.3),
+    "pause_rate": (0.5, 1.5),
+    "pause_mean": (0.5, 1.0),
+    "patience": (0.5, 1.5),
+    "plan_pause": (4.0, 6.0),
+    "rotation_speed": (0.5, 0.8),
+    "rotation_noise": (4.0, 5.0),
+    "check_every": (1.5, 3.0),
+    "check_time": (0.2, 0.4),
+}
+"""The ``people`` population: each parameter uniform in its range (:data:`PEOPLE_SOURCES`
+says where each comes from: a published value, or fitted to direct control)."""
+
+PEOPLE_SOURCES: dict[str, str] = {
+    "plan_pause": "FITTED to the completion time (103 s); behaviour: people look at the "
+    "next goal before moving to it (Aronson et al., HRI 2018)",
+    "switch_dwell": "FITTED to the switching share (17.4 %, Herlant et al., HRI 2016)",
+    "rotation_noise": "set towards the inputs (2612; not reached, docs/users.md); "
+    "behaviour: corrective rotation, the axis misjudged and corrected (mental rotation, "
+    "Shepard and Metzler 1971); not while pouring",
+    "direction_noise": "set towards the inputs (2612; not reached), with rotation_noise",
+    "rotation_speed": "chosen 0.5-0.8, not fitted; behaviour: slower rotation (mental "
+    "rotation time grows with the angle, Shepard and Metzler 1971)",
+    "reaction_delay": "published: visual reaction and the perceptual-motor cycle, about "
+    "0.2-0.3 s (Card, Moran and Newell 1983)",
+    "press_gap": "published: a keystroke 0.1-0.3 s (keystroke-level model, Card, Moran "
+    "and Newell 1980)",
+    "check_every": "chosen 1.5-3 s, not fitted; behaviour: intermittent move-and-check "
+    "control (Craik 1947; Miall, Weir and Stein 1993; Ferrell 1965 move-and-wait)",
+    "check_time": "published: over the ~0.17 s refractory delay between corrections "
+    "(Miall, Weir and Stein 1993); 0.2-0.4 s",
+    "pause_rate": "no published rate for this task: the expert range, not fitted",
+    "pause_mean": "no published value: the expert range, not fitted",
+    "acceptance": "no published value: 0 (steers back at once, as the other "
+    "populations); a sensitivity parameter (--user acceptance=0.03)",
+    "patience": "no published value: 0.5-1.5 s; a sensitivity parameter",
+    "style": "half lift (like the demonstrations), half straight, as `mixed`",
+    "lift": "as the other populations (5-11 cm), not fitted",
+    "speed": "as the other populations (0.45-0.75), not fitted",
+    "min_speed": "as the other populations, not fitted",
+    "fine_radius": "as the other populations, not fitted",
+    "fine_angle": "the default (0.4 rad), not fitted",
+    "magnitude_noise": "as the other populations, not fitted",
+    "noise_time": "as the other populations, not fitted",
+    "position_tolerance": "the default (12 mm; the task's steps set their own)",
+    "angle_tolerance": "the default (0.12 rad; the task's steps set their own)",
+}
+"""Where each parameter of the ``people`` population comes from (docs/users.md)."""
+
+
+def _draw_people(rng: np.random.Generator, style: PathStyle) -> UserParams:
+    """One user of the people-calibrated population, of a path style."""
+    values = {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in PEOPLE.items()}
+    lift = float(rng.uniform(0.05, 0.11)) if style == "lift" else 0.0
+    return UserParams(style=style, lift=lift, **values)
 
 
 def population(name: str, n: int, seed: int = 0) -> list[UserParams]:
@@ -170,5 +279,73 @@ def population(name: str, n: int, seed: int = 0) -> list[UserParams]:
             style = "axis"
         else:
             style = "lift" if (i // 2) % 2 == 0 else "straight"
-        users.append(_draw(rng, skill, style))
+        users.append(_draw_people(rng, style) if name == "people" else _draw(rng, skill, style))
     return users
+
+
+def _override(params: UserParams, name: str, value: object) -> object:
+    """The value ``name`` takes under the override ``value`` (a number, or ``xF``)."""
+    names = [f.name for f in fields(UserParams)]
+    if name not in names:
+        raise InvalidInputError(
+            f"user parameter {name!r}: unknown; expected one of {', '.join(names)}"
+        )
+    current = getattr(params, name)
+    if name == "style":
+        if value not in get_args(PathStyle):
+            raise InvalidInputError(
+                f"user parameter style: expected 'lift', 'straight' or 'axis', got {value!r}"
+            )
+        return value
+    text = value.strip() if isinstance(value, str) else None
+    try:
+        if text is not None and text[:1] in ("x", "*"):
+            factor = float(text[1:])
+            if not np.isfinite(factor):
+                raise ValueError(text)
+            return float(current) * factor
+        if isinstance(value, bool):
+            raise ValueError(value)
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"user parameter {name}: expected a number or a factor xF (e.g. x0.8), got {value!r}"
+        ) from None
+    return number
+
+
+def with_overrides(params: UserParams, overrides: Mapping[str, object]) -> UserParams:
+    """``params`` with some parameters set or scaled, checked.
+
+    Parameters
+    ----------
+    params : UserParams
+    overrides : mapping of str to number or str
+        Per parameter name: a number sets it; a text ``xF`` (or ``*F``) multiplies the
+        user's own value by ``F`` (so a population keeps its spread); ``style`` takes a
+        path style's name.
+
+    Returns
+    -------
+    UserParams
+
+    Raises
+    ------
+    InvalidInputError
+        For an unknown name, a value that is not a number or ``xF``, or a result that
+        is not a valid user (e.g. ``speed`` over 1), naming the parameter.
+    """
+    if not overrides:
+        return params
+    changes = {name: _override(params, name, value) for name, value in overrides.items()}
+    try:
+        return replace(params, **changes)  # type: ignore[arg-type]
+    except InvalidInputError as exc:
+        shown = ", ".join(f"{k}={v}" for k, v in overrides.items())
+        raise InvalidInputError(f"user overrides {shown}: {exc}") from None
+
+
+def check_user_overrides(overrides: Mapping[str, object]) -> None:
+    """Refuse overrides with an unknown name or a value that is no number or ``xF``."""
+    for name, value in overrides.items():
+        _override(UserParams(), name, value)
