@@ -431,9 +431,10 @@ def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
 
 
 def _user_overrides(items: list[str] | None) -> dict[str, object]:
-    """``--user NAME=VALUE`` options as overrides: a number, or a factor ``xF``."""
-    from lfdassist.users import check_user_overrides
+    """``--user NAME=VALUE`` options as overrides: a number, or a factor ``xF``.
 
+    The names and values are checked with the study's settings (``check_config``).
+    """
     overrides: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -444,10 +445,6 @@ def _user_overrides(items: list[str] | None) -> dict[str, object]:
             overrides[name.strip()] = float(text)
         except ValueError:
             overrides[name.strip()] = text
-    try:
-        check_user_overrides(overrides)
-    except InvalidInputError as exc:
-        raise InvalidInputError(f"--user: {exc}") from None
     return overrides
 
 
