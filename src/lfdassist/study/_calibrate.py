@@ -216,7 +216,7 @@ def calibrate_users(
 def _shown(value: float, measure: str) -> str:
     if measure == "switching_share":
         return f"{100 * value:.1f} %"
-    return f"{value:.0f}" if abs(value) >= 100 else f"{value:.1f}"
+    return f"{value:.0f}" if measure == "inputs" else f"{value:.1f}"
 
 
 def format_calibration(result: UserCalibration) -> str:
