@@ -401,3 +401,21 @@ def test_blend_axes_active_keeps_a_rotation_command_a_rotation(reach_skill: Skil
     assert np.linalg.norm(executed["active"]) == pytest.approx(0.4)
     with pytest.raises(InvalidInputError, match="blend_axes"):
         DMPAssistConfig(blend_axes="some")  # type: ignore[arg-type]
+
+
+def test_without_restart_on_pause_a_long_pause_keeps_the_phase(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    config = DMPAssistConfig(restart_on_pause=False)
+    controller = DMPController(reach_skill, config)
+    controller.reset(goals, start)
+    pose, _ = _drive(controller, start, controller.goal_poses[0], 2.0)
+    elapsed, phases = controller.elapsed, controller.phases
+    assert elapsed == pytest.approx(2.0, abs=1e-6)
+    for _ in range(300):  # 3 s without input: well over the 1 s pause limit
+        controller.step(pose, np.zeros(6), DT)
+    assert controller.elapsed == pytest.approx(elapsed, abs=1e-9)  # the clock is kept
+    _drive(controller, pose, controller.goal_poses[0], DT)
+    assert controller.elapsed == pytest.approx(elapsed + DT, abs=1e-9)
+    # The movement goes on from where it was: the phase does not jump back to the start
+    # (1) nor on towards the goal as if no time had been active.
+    assert np.all(np.abs(controller.phases - phases) < 0.05)

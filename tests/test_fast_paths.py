@@ -176,7 +176,9 @@ class ReferenceDMPController:
     def __init__(self, skill: Skill, config: DMPAssistConfig) -> None:
         self.skill, self.config = skill, config
         dmp = skill.dmp
-        self.phase = PhaseEstimator(skill.duration, dmp.position.gains.alpha_x, config.pause_limit)
+        self.phase = PhaseEstimator(
+            skill.duration, dmp.position.gains.alpha_x, config.pause_limit, config.restart_on_pause
+        )
         self.scale = config.scale.vector(dmp.velocity_size)
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
@@ -203,7 +205,7 @@ class ReferenceDMPController:
     def step(self, pose: Pose, command: np.ndarray, dt: float) -> dict[str, object]:
         user = np.asarray(command, dtype=float)
         active = bool(np.any(user != 0.0))
-        if self.phase.advance(active, dt) and self.config.restart_on_pause:
+        if self.phase.advance(active, dt):
             self.restart(pose)
             if not self.config.keep_belief_on_pause:
                 self.belief = LogBelief(len(self.goals), self.config.belief_floor)

@@ -60,6 +60,18 @@ def test_pause_longer_than_one_second_restarts() -> None:
     assert estimator.elapsed == pytest.approx(0.01)
 
 
+def test_without_restart_a_pause_keeps_the_active_time() -> None:
+    estimator = PhaseEstimator(3.0, restart_on_pause=False)
+    for _ in range(100):
+        estimator.advance(True, 0.01)
+    for _ in range(500):  # 5 s of zero input
+        assert not estimator.advance(False, 0.01)
+    assert estimator.elapsed == pytest.approx(1.0)
+    assert estimator.paused == pytest.approx(5.0)
+    estimator.advance(True, 0.01)
+    assert estimator.elapsed == pytest.approx(1.01)
+
+
 def test_short_pauses_do_not_count_as_elapsed_time() -> None:
     estimator = PhaseEstimator(3.0)
     for k in range(300):

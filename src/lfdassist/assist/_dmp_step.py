@@ -193,14 +193,14 @@ def transfer(kind: int, confidence: float, a: float, b: float) -> float:
 def advance_phase(state: np.ndarray, constants: np.ndarray, u: np.ndarray, dt: float) -> bool:
     """Step 1: the phase clock on this step's command; True when the movement must restart.
 
-    Only with ``restart_on_pause``; without it the clock still runs (a long pause zeroes
-    the active time).
+    Only with ``restart_on_pause``; without it a pause keeps the active time and the
+    movement goes on from where it was.
     """
     active = False
     for j in range(u.size):
         active = active or u[j] != 0.0
-    ended = phase_clock(state, constants[0]["pause_limit"], active, dt)
-    return ended and constants[0]["restart_on_pause"]
+    c = constants[0]
+    return phase_clock(state, c["pause_limit"], active, dt, c["restart_on_pause"])
 
 
 @kernel

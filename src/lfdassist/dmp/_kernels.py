@@ -511,12 +511,16 @@ def step_goals_into(
 
 
 @kernel
-def phase_clock(state: np.ndarray, pause_limit: float, active: bool, dt: float) -> bool:
+def phase_clock(
+    state: np.ndarray, pause_limit: float, active: bool, dt: float, restart: bool
+) -> bool:
     """Algorithm 1's clock: True when a pause longer than ``pause_limit`` just ended.
 
     ``state[0]`` has ``elapsed`` (active time since the movement started, s) and
-    ``paused`` (time without input, s). A tolerance of 1e-9 s keeps the float sum of the
-    periods from deciding the exact boundary.
+    ``paused`` (time without input, s). With ``restart`` such a pause zeroes both (the
+    movement starts again); without it the clock keeps its active time through any pause
+    and never ends the movement. A tolerance of 1e-9 s keeps the float sum of the periods
+    from deciding the exact boundary.
     """
     s = state[0]
     if active:
@@ -524,7 +528,7 @@ def phase_clock(state: np.ndarray, pause_limit: float, active: bool, dt: float) 
         s["paused"] = 0.0
         return False
     s["paused"] = s["paused"] + dt
-    if s["paused"] > pause_limit + 1e-9:
+    if restart and s["paused"] > pause_limit + 1e-9:
         s["elapsed"] = 0.0
         s["paused"] = 0.0
         return True

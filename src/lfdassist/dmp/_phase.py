@@ -80,10 +80,17 @@ class PhaseEstimator:
         Phase decay constant.
     pause_limit : float, optional
         Zero input for longer than this (s) restarts the movement (default 1 s).
+    restart_on_pause : bool, optional
+        Whether such a pause restarts the movement (default True, Algorithm 1); without
+        it the active time is kept through any pause.
     """
 
     def __init__(
-        self, duration: float, alpha_x: float = DEFAULT_ALPHA_X, pause_limit: float = 1.0
+        self,
+        duration: float,
+        alpha_x: float = DEFAULT_ALPHA_X,
+        pause_limit: float = 1.0,
+        restart_on_pause: bool = True,
     ) -> None:
         if not (np.isfinite(duration) and duration > 0):
             raise InvalidInputError(
@@ -94,6 +101,7 @@ class PhaseEstimator:
         self.duration = float(duration)
         self.alpha_x = float(alpha_x)
         self.pause_limit = float(pause_limit)
+        self.restart_on_pause = bool(restart_on_pause)
         self._clock = np.zeros(1, PHASE_CLOCK)
 
     def reset(self) -> None:
@@ -113,12 +121,17 @@ class PhaseEstimator:
         Returns
         -------
         bool
-            True when a pause longer than the limit just ended the movement; the caller
+            True when a pause longer than the limit just ended the movement (never
+            without ``restart_on_pause``); the caller
             then makes the current pose the new start of every goal's DMP.
         """
         from lfdassist.dmp._kernels import phase_clock
 
-        return bool(phase_clock(self._clock, self.pause_limit, bool(active), float(dt)))
+        return bool(
+            phase_clock(
+                self._clock, self.pause_limit, bool(active), float(dt), self.restart_on_pause
+            )
+        )
 
     @property
     def elapsed(self) -> float:
