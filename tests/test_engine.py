@@ -9,6 +9,7 @@ late in a trial or hide a real one early.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -361,3 +362,34 @@ def test_a_failing_mujoco_step_stops_the_trial_with_its_error(
             world, layout, user, lambda s: make_controller("dmp", skills[s]), 5.0, SCALE
         )
     assert len(steps) == 50
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_grasp_is_input_not_a_pause(compiled: bool) -> None:
+    """Holding the finger command (gripper mode) keeps the DMP's movement going.
+
+    A user without spontaneous pauses and with quick mode switches never stops operating
+    the joystick for 1 s in the reach, so its movement is never restarted; before finger
+    commands counted as input, the grasp (with the switches to and from the gripper mode)
+    restarted it.
+    """
+    params = replace(population("demo-like", 6, seed=0)[0], pause_rate=0.0, switch_dwell=0.5)
+    skills = load_skills(None)
+    layout = paper_layout()
+    world = make_world("kinematic", layout)
+    world.reset(layout)
+    made: dict[str, DMPController] = {}
+
+    def controller_for(subtask: str):  # type: ignore[no-untyped-def]
+        controller = make_controller("dmp", skills[subtask], None, SCALE)
+        made.setdefault(subtask, controller)
+        return controller
+
+    run = run_compiled_episode if compiled else run_episode
+    episode = run(world, layout, SimulatedUser(params, seed=3), controller_for, 60.0, SCALE)  # type: ignore[arg-type]
+    gripping = episode.log["state"] == "gripping"
+    reach = episode.log["subtask"] == 0
+    # The grasp and the switches around it keep the translation and rotation axes at
+    # zero for over the 1 s pause limit.
+    assert (gripping & reach).sum() * 0.01 > 0.5
+    assert made["reach"].restarts == 0

@@ -134,3 +134,13 @@ def test_the_kernel_runs_as_python_with_the_jit_disabled() -> None:
         runs.append(np.array(eval(done.stdout)))
     np.testing.assert_array_equal(runs[0], runs[1])
     assert runs[0][:, 7].max() == 2.0  # every mode was visited
+
+
+def test_a_press_or_a_finger_command_is_operating_the_joystick() -> None:
+    joystick = KinovaJoystick()
+    assert not joystick.read([0.5, 0.0, 0.0]).operated  # a deflection is a command, not this
+    assert joystick.read([0.0, 0.0, 0.0], True).operated  # press: rotation
+    assert not joystick.read([0.0, 0.0, 0.0], False).operated
+    assert joystick.read([0.0, 0.0, 0.0], True).operated  # press: gripper
+    assert joystick.read([0.0, 0.0, 0.7], False).operated  # closing the fingers
+    assert not joystick.read([0.0, 0.0, 0.0], False).operated

@@ -196,7 +196,7 @@ def run_episode(
         else:
             idle_since = None
         reading = joystick.read(action.axes, action.button)
-        if reading.switched:
+        if reading.operated:
             notice_input(controller)
         out = controller.step(obs.ee_pose, reading.command, DT)
         records.append(

@@ -54,8 +54,9 @@ class Controller(Protocol):
     """A shared-control policy: user command in, robot command out.
 
     A controller may also have a ``notice_input()`` method, which the episode and teleop
-    loops call when the user presses the mode button (input that is not a deflection);
-    the DMP controller uses it so that a mode switch does not count as a pause.
+    loops call when the user operates the joystick without a translation or rotation
+    command (a press of the mode button, a finger command); the DMP controller uses it so
+    that a mode switch or a grasp does not count as a pause.
     """
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
@@ -83,7 +84,10 @@ class Controller(Protocol):
 
 
 def notice_input(controller: Controller) -> None:
-    """Tell ``controller`` that the user pressed the mode button, if it wants to know.
+    """Tell ``controller`` that the user operated the joystick, if it wants to know.
+
+    The loops call it on a reading whose ``operated`` is set (a button press, a finger
+    command).
 
     Calls its ``notice_input()`` method where it has one (see :class:`Controller`).
     """

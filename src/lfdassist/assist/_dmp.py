@@ -313,6 +313,7 @@ class DMPController:
         self._u = np.zeros(self._size)
         self._executed = np.zeros(self._size)
         self._set_goal_arrays(0)
+        self._restarts = 0
         self._movement: tuple[np.ndarray, ...] = (
             np.zeros(0), np.zeros((0, self._dim)), np.zeros((0, q)),
             np.zeros((0, self._dim, self._dim)), np.zeros((0, self._dim)),
@@ -366,6 +367,11 @@ class DMPController:
         return self._phases.copy()
 
     @property
+    def restarts(self) -> int:
+        """Movements restarted by a pause since the last :meth:`reset`."""
+        return self._restarts
+
+    @property
     def elapsed(self) -> float:
         """``t_e``: active input time since the movement (re)started, s."""
         return float(self._state[0]["elapsed"])
@@ -409,6 +415,7 @@ class DMPController:
         self._set_goal_arrays(len(self._goals))
         self._reset_belief()
         self._restart(pose)
+        self._restarts = 0
 
     def _check_pose(self, pose: Pose) -> None:
         if pose.position.size != self._dim or (
@@ -425,6 +432,7 @@ class DMPController:
         a pause ends the movement, a compiled loop on the kernels' signal.
         """
         self._restart(pose)
+        self._restarts += 1
         if not self.config.keep_belief_on_pause:
             self._reset_belief()
             self._start_prior(pose)
@@ -553,10 +561,10 @@ class DMPController:
         )  # fmt: skip
 
     def notice_input(self) -> None:
-        """The user operated the joystick without deflecting it (pressed the mode button).
+        """The user operated the joystick without a translation or rotation command.
 
-        A mode switch is not a pause: the pause of Algorithm 1 (``pause_limit`` without
-        input) counts from the last deflection or button press.
+        A mode switch or a finger command is not a pause: the pause of Algorithm 1
+        (``pause_limit`` without input) counts from the last input of any mode.
         """
         self._state[0]["paused"] = 0.0
 

@@ -348,7 +348,7 @@ def advance(
             read_joystick(joystick, axes, us[0]["button"], u)
             stage = 3
             if k["kind"] == KIND_DMP:
-                if joystick[0]["switched"]:
+                if joystick[0]["operated"]:
                     D[0][0]["paused"] = 0.0  # DMPController.notice_input
                 if dmp_advance_phase(D[0], D[1], u, dt):
                     s["stage"] = 3

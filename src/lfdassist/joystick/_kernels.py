@@ -8,8 +8,10 @@ State fields (one-row structured array, ``numpy.zeros(1, JOYSTICK_STATE)``):
 - ``mode``: the active mode, 0 translation, 1 rotation, 2 gripper;
 - ``button_down``: whether the button was held at the last reading;
 - ``switches``: mode switches since the reset;
-- ``switched``, ``gripper``: outputs of the last reading (whether it switched the mode;
-  the finger command in ``[-1, 1]``, positive closes).
+- ``switched``, ``gripper``, ``operated``: outputs of the last reading (whether it
+  switched the mode; the finger command in ``[-1, 1]``, positive closes; whether the user
+  operated the joystick without a translation or rotation command: a press of the mode
+  button or a finger command, which a controller's pause timer counts as input).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ JOYSTICK_STATE = np.dtype(
         ("switches", np.int64),
         ("switched", np.bool_),
         ("gripper", np.float64),
+        ("operated", np.bool_),
     ]
 )
 
@@ -44,7 +47,7 @@ def read_joystick(state: np.ndarray, axes: np.ndarray, button: bool, command: np
     ----------
     state : numpy.ndarray, shape (1,), dtype JOYSTICK_STATE
         Updated in place (``mode``, ``button_down``, ``switches``, ``switched``,
-        ``gripper``).
+        ``gripper``, ``operated``).
     axes : numpy.ndarray, shape (3,)
         ``(left_right, front_back, twist)``, each in ``[-1, 1]`` (checked by the caller).
     button : bool
@@ -60,6 +63,7 @@ def read_joystick(state: np.ndarray, axes: np.ndarray, button: bool, command: np
         command[j] = 0.0
     s["gripper"] = 0.0
     s["switched"] = pressed
+    s["operated"] = pressed
     if pressed:
         s["mode"] = (s["mode"] + 1) % N_MODES
         s["switches"] = s["switches"] + 1
@@ -73,3 +77,4 @@ def read_joystick(state: np.ndarray, axes: np.ndarray, button: bool, command: np
             command[3 + j] = axes[j]
     else:
         s["gripper"] = axes[2]
+        s["operated"] = axes[2] != 0.0

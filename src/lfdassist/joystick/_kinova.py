@@ -60,12 +60,17 @@ class JoystickOutput:
         The mode after this reading.
     switched : bool
         Whether this reading switched the mode.
+    operated : bool
+        Whether the user operated the joystick without a translation or rotation command
+        (a press of the mode button, or a finger command): input that a controller's
+        pause timer counts (:func:`lfdassist.assist.notice_input`).
     """
 
     command: np.ndarray
     gripper: float
     mode: JoystickMode
     switched: bool
+    operated: bool = False
 
 
 class KinovaJoystick:
@@ -98,7 +103,7 @@ class KinovaJoystick:
         """Set the mode, release the button and zero the switch count."""
         if not isinstance(mode, JoystickMode):
             raise InvalidInputError(f"joystick mode: expected a JoystickMode, got {mode!r}")
-        self._state[0] = (mode.value, False, 0, False, 0.0)
+        self._state[0] = (mode.value, False, 0, False, 0.0, False)
 
     def read(self, axes: npt.ArrayLike, button: bool = False) -> JoystickOutput:
         """Turn one reading of the handle into a command.
@@ -124,7 +129,9 @@ class KinovaJoystick:
         command = np.zeros(6)
         _kernels().read_joystick(self._state, a, bool(button), command)
         s = self._state[0]
-        return JoystickOutput(command, float(s["gripper"]), self.mode, bool(s["switched"]))
+        return JoystickOutput(
+            command, float(s["gripper"]), self.mode, bool(s["switched"]), bool(s["operated"])
+        )
 
 
 def _checked_axes(axes: npt.ArrayLike) -> np.ndarray:

@@ -307,7 +307,7 @@ class TeleopLoop:
             axes = apply_dead_zone(state.axes, self.dead_zone)
             reading = self.joystick.read(axes, state.button_mode)
             assert self._controller is not None
-            if reading.switched:
+            if reading.operated:
                 notice_input(self._controller)
             out = self._controller.step(obs.ee_pose, reading.command, DT)
             self._record(obs, reading, out, False)
