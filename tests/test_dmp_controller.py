@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lfdassist.assist import (
+    DMP_PRESETS,
     DMPAssistConfig,
     DMPController,
     Goal,
@@ -20,6 +21,9 @@ from lfdassist.predict import DMPCosinePredictor, LogBelief, angle_costs
 from lfdassist.spatial import Pose, integrate_twist
 
 DT = 0.01
+
+PAPER = DMP_PRESETS["paper"]
+"""Algorithm 1's arbitration: the tests of its mechanisms (full assistance) use it."""
 
 
 def test_angle_costs_known_cases() -> None:
@@ -140,7 +144,7 @@ def test_belief_converges_to_the_goal_a_demo_like_user_drives_to(
     intended: int,
 ) -> None:
     start, goals = scene
-    controller = DMPController(reach_skill)
+    controller = DMPController(reach_skill, DMPAssistConfig(**PAPER))
     controller.reset(goals, start)
     target = controller.goal_poses[intended]
     _, outputs = _follow(controller, reach_skill, start, target, 3.0)
@@ -168,7 +172,8 @@ def test_belief_converges_for_a_user_going_straight_at_the_goal(
 ) -> None:
     """The path does not resemble the lifting demonstrations, but the belief gets there."""
     start, goals = scene
-    controller = DMPController(reach_skill, DMPAssistConfig(predictor=predictor))  # type: ignore[arg-type]
+    config = DMPAssistConfig(predictor=predictor, **PAPER)  # type: ignore[arg-type]
+    controller = DMPController(reach_skill, config)
     controller.reset(goals, start)
     _, outputs = _drive(controller, start, controller.goal_poses[intended], 4.0)
     assert outputs[-1].goal == intended
@@ -199,7 +204,8 @@ def test_belief_switches_when_the_user_changes_goal(
     seconds (docs/prediction.md): the price of its stability.
     """
     start, goals = scene
-    controller = DMPController(reach_skill, DMPAssistConfig(predictor=predictor))  # type: ignore[arg-type]
+    config = DMPAssistConfig(predictor=predictor, **PAPER)  # type: ignore[arg-type]
+    controller = DMPController(reach_skill, config)
     controller.reset(goals, start)
     pose, first = _follow(controller, reach_skill, start, controller.goal_poses[1], 1.5)
     assert first[-1].goal == 1
@@ -225,7 +231,7 @@ def test_zero_input_gives_zero_output_and_keeps_belief(reach_skill: Skill, scene
 
 def test_executed_command_keeps_the_user_magnitude(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
     start, goals = scene
-    controller = DMPController(reach_skill)
+    controller = DMPController(reach_skill, DMPAssistConfig(**PAPER))
     controller.reset(goals, start)
     _, outputs = _drive(controller, start, controller.goal_poses[0], 2.0, deflection=0.4)
     norms = np.array([np.linalg.norm(o.executed) for o in outputs])
@@ -389,7 +395,7 @@ def test_blend_axes_active_keeps_a_rotation_command_a_rotation(reach_skill: Skil
     rotate = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.4])
     executed = {}
     for axes in ("all", "active"):
-        config = DMPAssistConfig(predictor="cosine", blend_axes=axes)
+        config = DMPAssistConfig(predictor="cosine", **{**PAPER, "blend_axes": axes})
         controller = DMPController(reach_skill, config)
         controller.reset(goals, start)
         pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
@@ -419,3 +425,55 @@ def test_without_restart_on_pause_a_long_pause_keeps_the_phase(reach_skill: Skil
     # The movement goes on from where it was: the phase does not jump back to the start
     # (1) nor on towards the goal as if no time had been active.
     assert np.all(np.abs(controller.phases - phases) < 0.05)
+
+
+def test_speed_weight_and_alpha_max_limit_how_much_the_dmp_steers(
+    reach_skill: Skill, scene
+) -> None:  # type: ignore[no-untyped-def]
+    start, goals = scene
+    push = np.array([1.0, -1.0, 0.0, 0.0, 0.0, 0.0])  # |u| = 1.41: faster than the DMP
+    outputs = {}
+    for name, options in {
+        "paper": {},
+        "capped": {"alpha_max": 0.7},
+        "weighted": {"speed_weight": True},
+    }.items():
+        config = DMPAssistConfig(predictor="cosine", **{**PAPER, **options})
+        controller = DMPController(reach_skill, config)
+        controller.reset(goals, start)
+        pose, _ = _drive(controller, start, controller.goal_poses[0], 1.0)
+        outputs[name] = controller.step(pose, push, DT)
+    paper, capped, weighted = outputs["paper"], outputs["capped"], outputs["weighted"]
+    assert paper.alpha == 1.0
+    assert capped.alpha == pytest.approx(0.7)
+    # The DMP's speed relative to the user's, over all six components (blend_axes "all").
+    ratio = np.linalg.norm(weighted.assistive) / np.linalg.norm(push)
+    assert weighted.alpha == pytest.approx(min(1.0, ratio))
+    assert weighted.alpha < 1.0
+
+    # Less steering keeps more of the user's direction.
+    def agreement(out) -> float:  # type: ignore[no-untyped-def]
+        return float(out.executed @ push / np.linalg.norm(out.executed) / np.linalg.norm(push))
+
+    assert agreement(weighted) > agreement(paper)
+    assert agreement(capped) > agreement(paper)
+    for bad in ({"alpha_max": 0.0}, {"alpha_max": 1.5}, {"speed_weight": "yes"}):
+        with pytest.raises(InvalidInputError, match=next(iter(bad))):
+            DMPAssistConfig(**bad)  # type: ignore[arg-type]
+
+
+def test_dmp_presets_set_the_arbitration_and_yield_to_explicit_values() -> None:
+    from lfdassist.assist import DMP_PRESETS
+    from lfdassist.assist._factory import dmp_config_from_params
+
+    scale = CommandScale()
+    paper = dmp_config_from_params({"preset": "paper"}, scale)
+    assert (paper.blend_axes, paper.speed_weight, paper.alpha_max, paper.pause_limit) == (
+        "all", False, 1.0, 1.0
+    )  # fmt: skip
+    sound = dmp_config_from_params({"preset": "sound", "pause_limit": 2.5}, scale)
+    assert sound.pause_limit == 2.5
+    assert sound.blend_axes == DMP_PRESETS["sound"]["blend_axes"]
+    assert sound.speed_weight == DMP_PRESETS["sound"]["speed_weight"]
+    with pytest.raises(InvalidInputError, match=r"preset.*paper, sound"):
+        dmp_config_from_params({"preset": "best"}, scale)

@@ -393,3 +393,31 @@ def test_a_grasp_is_input_not_a_pause(compiled: bool) -> None:
     # zero for over the 1 s pause limit.
     assert (gripping & reach).sum() * 0.01 > 0.5
     assert made["reach"].restarts == 0
+
+
+def test_the_default_dmp_arbitration_neither_steers_when_stalled_nor_turns_rotation_to_translation() -> (
+    None
+):
+    """The two defects of Algorithm 1's arbitration, measured on one trial's step log.
+
+    With the paper's form a DMP whose own speed is under a tenth of the user's still
+    steers (alpha > 0.5) on a large share of the steps with input, and a rotation command
+    is executed partly as translation; the default form does neither.
+    """
+    shares = {}
+    for name, params in (("paper", {"preset": "paper"}), ("default", None)):
+        episode, _ = _trial("dmp", "direct", 0, 31, compiled=True, max_time=90.0, params=params)
+        log = episode.log
+        axes = ("vx", "vy", "vz", "wx", "wy", "wz")
+        u = log[[f"cmd_{a}" for a in axes]].to_numpy()
+        a = log[[f"assist_{a}" for a in axes]].to_numpy()
+        e = log[[f"exec_{a}" for a in axes]].to_numpy()
+        norm_u = np.linalg.norm(u, axis=1)
+        active = norm_u > 0
+        stalled = active & (np.linalg.norm(a, axis=1) < 0.1 * norm_u) & (log["alpha"] > 0.5)
+        rotating = active & ~np.any(u[:, :3] != 0, axis=1)
+        moved = np.linalg.norm(e[rotating, :3], axis=1).sum()
+        total = moved + np.linalg.norm(e[rotating, 3:], axis=1).sum()
+        shares[name] = (stalled.sum() / active.sum(), moved / total)
+    assert shares["paper"][0] > 0.05 and shares["paper"][1] > 0.2
+    assert shares["default"] == (0.0, 0.0)

@@ -214,6 +214,12 @@ class ReferenceDMPController:
             q = pose.orientation if self.goal_q is not None else None
             distance = pose_distances(pose.position, self.goal_p, q, self.goal_q, self.config.rho)
             phases = self.phase.phases(distance, self.start_distance)
+            if self.config.phase != "progress":
+                alpha_x = dmp.position.gains.alpha_x
+                clock = min(self.phase.elapsed / self.skill.duration, 1.0)
+                progress = -np.log(phases) / alpha_x
+                progress = clock if self.config.phase == "clock" else np.maximum(progress, clock)
+                phases = np.exp(-alpha_x * np.broadcast_to(progress, phases.shape))
             _, v = reference_position_step(
                 dmp.position, pose.position, self.velocity[:, :d], phases, dt,
                 self.start_p, self.goal_p, self.transforms[0],
@@ -237,9 +243,17 @@ class ReferenceDMPController:
             self.belief.update(-(costs**2))
         belief = self.belief.probabilities
         top = int(np.argmax(belief))
-        alpha = self.config.arbitration(float(belief[top]))
+        alpha = min(self.config.arbitration(float(belief[top])), self.config.alpha_max)
         assistive = self.assistive[top].copy()
-        executed = reference_blend(user, assistive, alpha, self.config.blend)
+        within = assistive.copy()
+        if self.config.blend_axes == "active" and user.size == 6:
+            within[np.repeat([not np.any(user[:3] != 0.0), not np.any(user[3:] != 0.0)], 3)] = 0.0
+        elif self.config.blend_axes == "active":
+            within[:] = within if np.any(user != 0.0) else 0.0
+        norm_u = float(np.linalg.norm(user))
+        if self.config.speed_weight and norm_u > 0.0:
+            alpha *= min(1.0, float(np.linalg.norm(within)) / norm_u)
+        executed = reference_blend(user, within, alpha, self.config.blend)
         return {"executed": executed, "assistive": assistive, "belief": belief, "alpha": alpha}
 
 
@@ -433,9 +447,10 @@ def _drive_both(
                 command[3:] = rng.uniform(-0.3, 0.3, 3)
         out = fast.step(pose, command, 0.02)
         ref = slow.step(pose, command, 0.02)
-        for name in ("executed", "assistive", "belief"):
+        for name in ("assistive", "belief"):
             np.testing.assert_allclose(getattr(out, name), ref[name], rtol=0, atol=TOL)
         assert out.alpha == pytest.approx(ref["alpha"], abs=TOL)
+        np.testing.assert_allclose(out.executed, ref["executed"], rtol=0, atol=TOL)
         if command.any():
             np.testing.assert_allclose(fast.phases, slow.phases, rtol=0, atol=TOL)
         twist = scale.to_twist(out.executed)
@@ -449,7 +464,13 @@ def _drive_both(
 @pytest.mark.parametrize(
     "config",
     [
-        DMPAssistConfig(predictor="cosine", evidence="step"),
+        DMPAssistConfig(
+            predictor="cosine",
+            evidence="step",
+            blend_axes="all",
+            speed_weight=False,
+            phase="progress",
+        ),
         DMPAssistConfig(
             predictor="cosine", evidence="step", compare="full", blend="literal", belief_floor=None
         ),
@@ -463,8 +484,18 @@ def _drive_both(
         DMPAssistConfig(
             predictor="cosine", evidence="step", restart_on_pause=False, zero_assist_cost=1.0
         ),
+        DMPAssistConfig(
+            predictor="cosine",
+            evidence="step",
+            blend_axes="active",
+            speed_weight=True,
+            phase="leading",
+        ),
+        DMPAssistConfig(
+            predictor="cosine", evidence="step", phase="clock", alpha_max=0.6, speed_weight=True
+        ),
     ],
-    ids=["default", "full-literal-nofloor", "reset-on-pause", "no-restart"],
+    ids=["paper", "full-literal-nofloor", "reset-on-pause", "no-restart", "sound", "clock-capped"],
 )
 def test_dmp_controller_matches_the_numpy_composition(config: DMPAssistConfig) -> None:
     rng = np.random.default_rng(11)

@@ -11,13 +11,14 @@ from lfdassist.assist._dmp import (
     DMPController,
     VelocityState,
 )
-from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
+from lfdassist.assist._factory import CONTROLLERS, DMP_PRESETS, make_controller, parse_value
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._replay import replay
 from lfdassist.goals import Goal, validate_step
 
 __all__ = [
     "CONTROLLERS",
+    "DMP_PRESETS",
     "Arbitration",
     "BlendAxes",
     "BlendMode",

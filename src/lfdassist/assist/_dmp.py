@@ -49,6 +49,7 @@ PredictorName = Literal["cosine", "trajectory", "cost-to-go", "promp"]
 Evidence = Literal["step", "second", "deflection"]
 PathAlignment = Literal["phase", "nearest"]
 VelocityState = Literal["dmp", "robot"]
+PhaseMode = Literal["progress", "leading", "clock"]
 BlendAxes = Literal["all", "active"]
 
 
@@ -72,23 +73,42 @@ _NO_ORIENTATION_DMP = QuaternionDMP(
 
 @dataclass(frozen=True)
 class DMPAssistConfig:
-    """Options of the DMP controller; the defaults are the paper's method.
+    """Options of the DMP controller.
+
+    The defaults are the paper's method where the study found it sound, and the
+    measured improvements where it did not (docs/study.md, "The DMP method's
+    arbitration"): the blend limited to the active mode's axes, weighted by the DMP's
+    speed, and the leading phase estimate, besides the trajectory predictor
+    (docs/prediction.md). ``lfdassist.assist.DMP_PRESETS["paper"]`` (``--param
+    dmp.preset=paper``) gives back Algorithm 1's arbitration; the paper's cosine
+    predictor is ``predictor="cosine", evidence="step"``.
 
     Parameters
     ----------
     arbitration : Arbitration, optional
         Transfer from top belief to blending factor; default the paper's linear ramp
         (``p_min = 0.2``, ``p_max = 0.9``).
+    alpha_max : float, optional
+        Cap of the blending factor in ``(0, 1]`` (default 1, the paper's): with a cap
+        below 1 the user's command always keeps a share ``1 - alpha_max`` of the
+        executed direction.
+    speed_weight : bool, optional
+        Scale the blending factor by ``min(1, |u_a| / |u_h|)``, the DMP's speed relative to
+        the user's over the blended components (default True; False is the paper's). The paper's
+        direction blend executes the DMP's direction at the user's speed whatever the
+        DMP's own speed; where the DMP has (nearly) stopped, a short residual velocity
+        then steers the robot at full speed. With the weight, a DMP that goes half as
+        fast as the user asks steers half as much.
     blend : {"direction", "literal"}, optional
         ``direction`` scales ``u_a`` to ``|u_h|`` before blending (default); ``literal``
         is the paper's eq. 9 as written. Both rescale the result to ``|u_h|``.
-    blend_axes : {"all", "active"}, optional
-        Components of ``u_a`` blended into the command. ``all`` (default, the paper's
-        6-DoF blend): the assistance also moves the axes of the other joystick mode
+    blend_axes : {"active", "all"}, optional
+        Components of ``u_a`` blended into the command. ``all`` (the paper's 6-DoF
+        blend): the assistance also moves the axes of the other joystick mode
         (e.g. turns the wrist while the user translates), and at full assistance a
         rotation command is executed along the DMP's direction, which may be a pure
-        translation. ``active``: only the components of the mode the user is in, so a
-        rotation command always rotates.
+        translation. ``active`` (default): only the components of the mode the user is
+        in, so a rotation command always rotates.
     compare : {"active", "full"}, optional
         Components of ``u_a`` compared with ``u_h`` in the likelihood. ``active``
         (default) compares within the joystick mode the user is in (translation and/or
@@ -98,6 +118,16 @@ class DMPAssistConfig:
         other mode.
     pause_limit : float, optional
         Zero input longer than this (s) restarts the movement from the current pose (1 s).
+    phase : {"leading", "progress", "clock"}, optional
+        How each goal's phase is estimated. ``progress``: the paper's eqs. 3-4,
+        ``s = t_e / (t_e + r T)`` with ``r`` the fraction of the pose distance still to
+        go; it assumes that the distance falls steadily, and where a skill's
+        demonstrations do not (a lift that first takes the hand away from the goal, a
+        rotation that comes before any translation), a user who goes along can hold the
+        phase where the skill moves away, so that the movement never ends. ``clock``:
+        ``s = t_e / T``, the canonical system running while the user gives input.
+        ``leading`` (default): the later of the two, so that the phase keeps up with the
+        user and reaches its end after ``T`` of input at the latest.
     restart_on_pause : bool, optional
         Whether a long pause restarts the movement (Algorithm 1; default True).
     keep_belief_on_pause : bool, optional
@@ -182,10 +212,13 @@ class DMPAssistConfig:
     """
 
     arbitration: Arbitration = field(default_factory=LinearArbitration)
+    alpha_max: float = 1.0
+    speed_weight: bool = True
     blend: BlendMode = "direction"
-    blend_axes: BlendAxes = "all"
+    blend_axes: BlendAxes = "active"
     compare: CompareMode = "active"
     pause_limit: float = 1.0
+    phase: PhaseMode = "leading"
     restart_on_pause: bool = True
     keep_belief_on_pause: bool = True
     belief_floor: float | None = 20.0
@@ -215,9 +248,20 @@ class DMPAssistConfig:
         if self.rationality is not None:
             _check_number("rationality", self.rationality, "", strict=False)
         _check_number("path_scale", self.path_scale, " m", strict=True)
+        _check_number("alpha_max", self.alpha_max, "", strict=True)
+        if self.alpha_max > 1.0:
+            raise InvalidInputError(f"alpha_max: expected a number in (0, 1], got {self.alpha_max}")
+        if not isinstance(self.speed_weight, bool):
+            raise InvalidInputError(
+                f"speed_weight: expected true or false, got {self.speed_weight!r}"
+            )
         _check_number("path_resolution", self.path_resolution, " m", strict=False)
         _check_number("path_lookahead", self.path_lookahead, " s", strict=False)
         _check_number("via_interval", self.via_interval, " s", strict=True)
+        if self.phase not in ("progress", "leading", "clock"):
+            raise InvalidInputError(
+                f"phase: expected 'progress', 'leading' or 'clock', got {self.phase!r}"
+            )
         if self.path_alignment not in ("phase", "nearest"):
             raise InvalidInputError(
                 f"path_alignment: expected 'phase' or 'nearest', got {self.path_alignment!r}"
@@ -305,6 +349,7 @@ class DMPController:
             config.via_interval,
             skill.promp.width if skill.promp else 1.0,
             skill.promp.noise if skill.promp else 1.0,
+            config.alpha_max, config.speed_weight, _phase_code(config.phase),
         )  # fmt: skip
         q = 4 if self._needs_orientation else 0
         self._pose = (np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
@@ -588,6 +633,13 @@ def _check_number(name: str, value: object, unit: str, strict: bool) -> None:
 
 _ROLLOUT_DT = 0.02
 """Time step of the trajectory predictor's rollouts, s."""
+
+
+def _phase_code(name: str) -> int:
+    """The step kernel's code of phase estimate ``name``."""
+    from lfdassist.dmp.kernels import PHASE_MODES
+
+    return PHASE_MODES[name]
 
 
 def _predictor_code(name: str) -> int:

@@ -18,8 +18,10 @@ Per control step, with the user's command ``u`` (command space, shape (m,)):
    unless handed over, the belief takes the observation of the configured predictor
    (``predict.kernels``: ``cosine_update``, the paper's; ``trajectory_update``,
    ``cost_to_go_update``; or a ProMP via point, ``dmp.kernels.promp_observe``).
-3. :func:`execute`: ``alpha`` from the top belief (:func:`transfer`) and the blend of ``u``
-   with the top goal's ``u_a`` (``assist._blend``), or ``u`` itself on hand-over.
+3. :func:`execute`: ``alpha`` from the top belief (:func:`transfer`), capped at
+   ``alpha_max`` and, with ``speed_weight``, scaled by the DMP's speed relative to the
+   user's, and the blend of ``u`` with the top goal's ``u_a`` (``assist._blend``), or
+   ``u`` itself on hand-over.
 
 :func:`step` is 2 and 3 for the arbitrations :func:`transfer` knows (linear, sigmoid).
 
@@ -29,9 +31,10 @@ Records (one-row structured arrays):
   predicted goal), ``handover``, ``has_previous`` (a pose measured at the last step),
   ``next_via`` (s of active time: the ProMP predictor's next via point);
 - :data:`DMP_CONSTANTS`: the skill's ``duration`` and ``alpha_x``, ``rho``,
-  ``pause_limit``, ``goal_tolerance``, the arbitration (``transfer`` code and its two
-  parameters), ``zero_cost``, the belief ``floor`` (``inf``: none), ``logit_floor``, the
-  options as flags, and the predictor: its code (:data:`PREDICTORS`), ``rationality``,
+  ``pause_limit``, ``goal_tolerance``, ``phase_mode`` (``dmp.kernels.PHASE_MODES``), the
+  arbitration (``transfer`` code and its two parameters, ``alpha_max``,
+  ``speed_weight``), ``zero_cost``, the belief ``floor`` (``inf``: none), ``logit_floor``,
+  the options as flags, and the predictor: its code (:data:`PREDICTORS`), ``rationality``,
   the ``evidence`` weight (:data:`EVIDENCE`), ``path_scale``, ``nearest`` and
   ``path_resolution`` (trajectory),
   ``via_interval``, ``promp_width`` and ``promp_noise`` (ProMP);
@@ -150,6 +153,9 @@ DMP_CONSTANTS = np.dtype(
         ("via_interval", np.float64),
         ("promp_width", np.float64),
         ("promp_noise", np.float64),
+        ("alpha_max", np.float64),
+        ("speed_weight", np.bool_),
+        ("phase_mode", np.int64),
     ]
 )
 
@@ -256,9 +262,9 @@ def update(
         return
     step_goals_into(
         position, orientation, velocity, s["elapsed"], c["duration"], c["alpha_x"], c["rho"],
-        dt, start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q, c_p, w_p, weights_p, gains_p,
-        c_q, w_q, weights_q, gains_q, c["shared_basis"], c["logit_floor"], scale, phases,
-        assistive, distances, phi, phi_q, raw, f,
+        dt, c["phase_mode"], start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q, c_p, w_p,
+        weights_p, gains_p, c_q, w_q, weights_q, gains_q, c["shared_basis"], c["logit_floor"],
+        scale, phases, assistive, distances, phi, phi_q, raw, f,
     )  # fmt: skip
     s["handover"] = c["handover_at_goal"] and distances[s["top"]] < c["goal_tolerance"]
     if s["handover"]:
@@ -329,6 +335,10 @@ def execute(
     On hand-over the user's command itself (alpha 0). With ``active_axes`` only the
     components of the joystick mode in use (the first ``d`` = translation, the rest =
     rotation, whichever part of ``u`` is non-zero) of the top goal's ``u_a`` are blended.
+    The alpha applied is ``min(alpha, alpha_max)``, times ``min(1, |u_a| / |u|)`` (over
+    the blended components) with ``speed_weight``: a DMP that moves slower than the user
+    asks gets a share of the command in proportion, so that its direction is not executed
+    at the user's speed when its own speed is near zero.
     """
     s, c = state[0], constants[0]
     top = s["top"]
@@ -345,9 +355,16 @@ def execute(
                 translating = True
             else:
                 rotating = True
+    assist_square = 0.0
+    user_square = 0.0
     for j in range(m):
         keep = not c["active_axes"] or (translating if j < d else rotating)
         within[j] = assistive[top, j] if keep else 0.0
+        assist_square += within[j] * within[j]
+        user_square += u[j] * u[j]
+    alpha = min(alpha, c["alpha_max"])
+    if c["speed_weight"] and user_square > 0.0:
+        alpha = alpha * min(1.0, math.sqrt(assist_square / user_square))
     _blend(u, within, alpha, c["direction"], executed)
     return alpha
 

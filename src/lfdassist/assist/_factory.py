@@ -22,7 +22,13 @@ from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor, HindsightParams, TargetsFn
 from lfdassist.spatial import Pose
 
-__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller", "parse_value"]
+__all__ = [
+    "CONTROLLERS",
+    "DMP_PRESETS",
+    "dmp_config_from_params",
+    "make_controller",
+    "parse_value",
+]
 
 
 def parse_value(text: str) -> Any:
@@ -50,6 +56,29 @@ def parse_value(text: str) -> Any:
 
 _DMP_ARBITRATION = ("p_min", "p_max", "sigmoid_center", "sigmoid_steepness", "arbitration")
 
+DMP_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "blend_axes": "all",
+        "speed_weight": False,
+        "alpha_max": 1.0,
+        "pause_limit": 1.0,
+        "phase": "progress",
+    },
+    "sound": {
+        "blend_axes": "active",
+        "speed_weight": True,
+        "alpha_max": 1.0,
+        "pause_limit": 1.0,
+        "phase": "leading",
+    },
+}
+"""The DMP method's arbitration forms (``--param dmp.preset=NAME``); other parameters
+given with a preset override its values. ``paper``: Algorithm 1's literal arbitration (the
+6-DoF blend, no speed weight, no cap, a 1 s pause limit, the phase of eqs. 3-4).
+``sound``, the defaults of :class:`DMPAssistConfig`: the blend limited to the active
+mode's axes and weighted by the DMP's speed, and the leading phase (docs/study.md says
+why)."""
+
 
 def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DMPAssistConfig:
     """Build a :class:`DMPAssistConfig` from named overrides.
@@ -58,8 +87,9 @@ def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DM
     ----------
     params : mapping of str to value
         Any field of :class:`DMPAssistConfig` except ``arbitration`` and ``scale``, plus
-        ``arbitration`` (``linear`` or ``sigmoid``), ``p_min``, ``p_max`` (linear) and
-        ``sigmoid_center``, ``sigmoid_steepness`` (sigmoid).
+        ``arbitration`` (``linear`` or ``sigmoid``), ``p_min``, ``p_max`` (linear),
+        ``sigmoid_center``, ``sigmoid_steepness`` (sigmoid) and ``preset`` (a name of
+        :data:`DMP_PRESETS`, whose values the other parameters override).
     scale : CommandScale
 
     Returns
@@ -67,9 +97,16 @@ def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DM
     DMPAssistConfig
     """
     names = {f.name for f in fields(DMPAssistConfig)} - {"arbitration", "scale"}
+    if "preset" in params:
+        preset = params["preset"]
+        if preset not in DMP_PRESETS:
+            raise InvalidInputError(
+                f"dmp parameter 'preset': expected one of {', '.join(DMP_PRESETS)}, got {preset!r}"
+            )
+        params = {**DMP_PRESETS[preset], **{k: v for k, v in params.items() if k != "preset"}}
     unknown = set(params) - names - set(_DMP_ARBITRATION)
     if unknown:
-        valid = ", ".join(sorted(names | set(_DMP_ARBITRATION)))
+        valid = ", ".join(sorted(names | set(_DMP_ARBITRATION) | {"preset"}))
         raise InvalidInputError(
             f"dmp parameter {sorted(unknown)[0]!r} is unknown; valid names: {valid}"
         )

@@ -39,6 +39,13 @@ _PHASE_EPS = 1e-9
 # --- the transformation systems --------------------------------------------------------------
 
 
+PHASE_PROGRESS = 0
+PHASE_CLOCK = 1
+PHASE_LEADING = 2
+PHASE_MODES = {"progress": PHASE_PROGRESS, "clock": PHASE_CLOCK, "leading": PHASE_LEADING}
+"""How :func:`step_goals_into` estimates each goal's phase, by name."""
+
+
 @kernel
 def _rk4(
     y: float,
@@ -379,6 +386,7 @@ def step_goals_into(
     alpha_x: float,
     rho: float,
     dt: float,
+    phase_mode: int,
     start_distance: np.ndarray,
     goal_p: np.ndarray,
     goal_q: np.ndarray,
@@ -422,6 +430,11 @@ def step_goals_into(
         The robot's orientation; empty for a position-only skill.
     velocity : numpy.ndarray, shape (n, m)
         Carried twists (m/s, rad/s); replaced by the twists after the step.
+    phase_mode : int
+        How the phase is estimated: :data:`PHASE_PROGRESS` (the paper's eqs. 3-4, from
+        the distance still to go and ``t_e``), :data:`PHASE_CLOCK` (``t_e / T``: the
+        canonical system, running while the user gives input) or :data:`PHASE_LEADING`
+        (the later of the two).
     elapsed, duration, alpha_x, rho, dt : float
         ``t_e`` (s), ``T`` (s), the phase decay, the pose-distance weight (m/rad) and the
         period (s).
@@ -478,6 +491,9 @@ def step_goals_into(
             ratio = 1.0 if distance > _PHASE_EPS else 0.0
         total = elapsed + min(max(ratio, 0.0), 1.0) * duration
         progress = elapsed / max(total, _PHASE_EPS) if total > _PHASE_EPS else 1.0
+        if phase_mode != PHASE_PROGRESS:
+            clock = min(elapsed / duration, 1.0)
+            progress = clock if phase_mode == PHASE_CLOCK else max(progress, clock)
         x = math.exp(-alpha_x * progress)
         phases[g] = x
         _features(x, centers_p, widths_p, floor, phi)

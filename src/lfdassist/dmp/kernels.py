@@ -3,7 +3,20 @@
 Not user API: the DMP classes of :mod:`lfdassist.dmp` are.
 """
 
-from lfdassist.dmp._kernels import phase_clock, promp_features, promp_observe, step_goals_into
+from lfdassist.dmp._kernels import (
+    PHASE_MODES,
+    phase_clock,
+    promp_features,
+    promp_observe,
+    step_goals_into,
+)
 from lfdassist.dmp._promp import promp_scratch
 
-__all__ = ["phase_clock", "promp_features", "promp_observe", "promp_scratch", "step_goals_into"]
+__all__ = [
+    "PHASE_MODES",
+    "phase_clock",
+    "promp_features",
+    "promp_observe",
+    "promp_scratch",
+    "step_goals_into",
+]
