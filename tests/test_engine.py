@@ -395,9 +395,7 @@ def test_a_grasp_is_input_not_a_pause(compiled: bool) -> None:
     assert made["reach"].restarts == 0
 
 
-def test_the_default_dmp_arbitration_neither_steers_when_stalled_nor_turns_rotation_to_translation() -> (
-    None
-):
+def test_the_default_dmp_neither_steers_when_stalled_nor_turns_rotation_to_translation() -> None:
     """The two defects of Algorithm 1's arbitration, measured on one trial's step log.
 
     With the paper's form a DMP whose own speed is under a tenth of the user's still
