@@ -476,6 +476,12 @@ def study(
             help="auto: kinematic trials in the compiled loop; python: all in the Python loop.",
         ),
     ] = "auto",
+    layout: Annotated[
+        str,
+        typer.Option(
+            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it)."
+        ),
+    ] = "paper",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     from lfdassist.study import StudyConfig, default_workers, run_study
@@ -490,6 +496,7 @@ def study(
         max_time=max_time,
         skills=None if skills is None else str(skills),
         params=_study_params(param),
+        layout=layout,
     )
     outcome = run_study(
         config,

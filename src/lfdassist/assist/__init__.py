@@ -14,10 +14,12 @@ from lfdassist.assist._dmp import (
 from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._replay import replay
+from lfdassist.assist._targets import TARGET_FORMS, hindsight_targets
 from lfdassist.goals import Goal, validate_step
 
 __all__ = [
     "CONTROLLERS",
+    "TARGET_FORMS",
     "Arbitration",
     "BlendAxes",
     "BlendMode",
@@ -34,6 +36,7 @@ __all__ = [
     "SigmoidArbitration",
     "VelocityState",
     "blend",
+    "hindsight_targets",
     "make_controller",
     "notice_input",
     "parse_value",

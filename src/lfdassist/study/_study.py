@@ -47,7 +47,13 @@ from lfdassist.study._runner import (
     set_aside_damaged,
 )
 from lfdassist.study._stats import FriedmanResult
-from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
+from lfdassist.study._trial import (
+    LAYOUT_NAMES,
+    StudyConfig,
+    compiled_methods,
+    load_skills,
+    run_study_trial,
+)
 from lfdassist.users import POPULATIONS
 
 __all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
@@ -110,6 +116,10 @@ def check_config(config: StudyConfig) -> None:
     if config.backend not in BACKENDS:
         raise InvalidInputError(
             f"--backend: expected one of {', '.join(BACKENDS)}, got {config.backend!r}"
+        )
+    if config.layout not in LAYOUT_NAMES:
+        raise InvalidInputError(
+            f"--layout: expected one of {', '.join(LAYOUT_NAMES)}, got {config.layout!r}"
         )
     if not (np.isfinite(config.max_time) and config.max_time > 0):
         raise InvalidInputError(f"--max-time: expected > 0 s, got {config.max_time}")
@@ -263,6 +273,7 @@ class OpenStudy:
             "seed": config.seed,
             "max time (s)": config.max_time,
             "skills": config.skills or "shipped",
+            "layout": f"{config.layout} (the distractor {_DISTRACTOR[config.layout]})",
         }
         if config.params:
             settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
@@ -270,6 +281,9 @@ class OpenStudy:
         stats = write_report(trials, config.methods, folder, settings, figures)
         summary = summary_table(trials, config.methods)
         return StudyOutcome(folder, trials, summary, stats, ran)
+
+
+_DISTRACTOR = {"paper": "on the carry path", "clear": "off every path"}
 
 
 @contextmanager

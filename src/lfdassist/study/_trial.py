@@ -18,7 +18,7 @@ from lfdassist.skills import shipped_skills
 from lfdassist.study._metrics import trial_metrics
 from lfdassist.study._protocol import TrialSpec
 from lfdassist.study._runner import TrialResult
-from lfdassist.tasks import paper_layout
+from lfdassist.tasks import LAYOUTS, layout_named
 from lfdassist.users import SimulatedUser, population
 
 __all__ = [
@@ -29,6 +29,9 @@ __all__ = [
     "load_skills",
     "run_study_trial",
 ]
+
+LAYOUT_NAMES = tuple(LAYOUTS)
+"""The study's scenes by name (:data:`lfdassist.tasks.LAYOUTS`)."""
 
 ENGINES = ("auto", "python")
 """How trials run: ``auto``, in the compiled loop (:mod:`lfdassist.engine`) where it runs
@@ -61,6 +64,9 @@ class StudyConfig:
     params : mapping of str to mapping, optional
         Parameter overrides per method, as ``make_controller`` takes them
         (e.g. ``{"dmp": {"velocity_state": "robot"}}``).
+    layout : {"paper", "clear"}
+        The scene (:data:`lfdassist.tasks.LAYOUTS`): ``paper``, the distractor (the cup)
+        on the carry path as in the paper's Fig. 3; ``clear``, the cup moved off every path.
     """
 
     users: int = 6
@@ -73,6 +79,7 @@ class StudyConfig:
     skills: str | None = None
     scale: CommandScale = field(default_factory=CommandScale)
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    layout: str = "paper"
 
 
 def load_skills(folder: str | None) -> dict[str, Skill]:
@@ -122,7 +129,7 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
     skills = load_skills(config.skills)
     params = population(spec.population, config.users, seed=config.seed)[spec.user]
     user = SimulatedUser(params, seed=spec.seed)
-    layout = paper_layout()
+    layout = layout_named(config.layout)
     world = make_world(config.backend, layout)
     world.reset(layout)
 

@@ -15,8 +15,10 @@ A grid file (YAML or TOML) has up to three tables::
 With both ``grid`` and ``cells``, each listed cell is combined with each grid point.
 Settings are the options of ``lfdassist study``: ``users``, ``trials``, ``methods``,
 ``population`` (or ``populations``), ``backend``, ``seed``, ``max_time``, ``skills``
-(relative to the grid file) and ``METHOD.NAME`` for a method's parameter (a nested table
-``dmp: {p_max: 0.9}`` is the same as ``dmp.p_max: 0.9``; TOML writes it so).
+(relative to the grid file), ``layout`` (``paper`` or ``clear``: the distractor on or off
+the carry path; ``layout: [paper, clear]`` in ``grid`` runs and reports both) and
+``METHOD.NAME`` for a method's parameter (a nested table ``dmp: {p_max: 0.9}`` is the
+same as ``dmp.p_max: 0.9``; TOML writes it so).
 """
 
 from __future__ import annotations
@@ -38,7 +40,10 @@ from lfdassist.study import StudyConfig, check_config
 
 __all__ = ["SETTINGS", "SweepCell", "SweepGrid", "grid_from_dict", "read_grid"]
 
-SETTINGS = ("users", "trials", "methods", "population", "backend", "seed", "max_time", "skills")
+SETTINGS = (
+    *("users", "trials", "methods", "population", "backend", "seed", "max_time", "skills"),
+    "layout",
+)
 """The study settings a grid may set (besides ``METHOD.NAME`` parameters)."""
 
 _ALIASES = {"populations": "population", "max-time": "max_time"}
@@ -211,7 +216,7 @@ def _config(
             changes[key] = _number(value, what)
         elif key in ("methods", "population"):
             changes["methods" if key == "methods" else "populations"] = _names(value, what)
-        elif key == "backend":
+        elif key in ("backend", "layout"):
             if not isinstance(value, str):
                 raise InvalidInputError(f"{what}: expected a name, got {value!r}")
             changes[key] = value

@@ -6,7 +6,16 @@ frame) and ``docs/sim.md`` for the whole model.
 """
 
 from lfdassist.tasks._conditions import TaskTolerances, grasp_fits
-from lfdassist.tasks._layout import Bottle, Container, SceneLayout, paper_layout, random_layout
+from lfdassist.tasks._layout import (
+    LAYOUTS,
+    Bottle,
+    Container,
+    SceneLayout,
+    clear_layout,
+    layout_named,
+    paper_layout,
+    random_layout,
+)
 from lfdassist.tasks._liquid import PourModel, StreamLanding, bottle_tilt
 from lfdassist.tasks._poses import (
     POUR_TILT,
@@ -25,6 +34,7 @@ from lfdassist.tasks._state import GraspEvent, LiquidState, TaskConfig, TaskStat
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask, candidate_goals
 
 __all__ = [
+    "LAYOUTS",
     "POUR_TILT",
     "SUBTASKS",
     "Bottle",
@@ -41,10 +51,12 @@ __all__ = [
     "bottle_tilt",
     "candidate_goals",
     "carry_height",
+    "clear_layout",
     "goal_frame",
     "grasp_fits",
     "grasp_pose",
     "hand_orientation",
+    "layout_named",
     "mouth_in_hand",
     "over_container_pose",
     "paper_layout",

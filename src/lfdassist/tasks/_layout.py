@@ -13,6 +13,12 @@ no measurements; the distances were chosen so that every object can be grasped o
 into with the hand horizontal (radial distance 0.48-0.62 m from the base axis, the
 comfortable part of the Mico's workspace). :func:`random_layout` draws arrangements with
 the same structure for sweeps.
+
+:func:`clear_layout` is the paper layout with the distractor moved off every path: the cup
+stands beyond the bowl, on the side away from the bottle, so that no movement of the task
+(home to the bottle, the bottle to the bowl, the bowl back to the bottle's spot) passes
+it; it is still a candidate goal. :data:`LAYOUTS` names both (``paper``, the distractor on
+the carry path, and ``clear``), and the study's ``layout`` setting picks one.
 """
 
 from __future__ import annotations
@@ -28,7 +34,16 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
-__all__ = ["Bottle", "Container", "SceneLayout", "paper_layout", "random_layout"]
+__all__ = [
+    "LAYOUTS",
+    "Bottle",
+    "Container",
+    "SceneLayout",
+    "clear_layout",
+    "layout_named",
+    "paper_layout",
+    "random_layout",
+]
 
 
 def _xy(value: npt.ArrayLike, name: str) -> np.ndarray:
@@ -183,6 +198,35 @@ def paper_layout() -> SceneLayout:
         bowl=Container(np.array([0.44, -0.28]), radius=0.085, height=0.065),
         free_spots=(np.array([0.40, 0.32]), np.array([0.61, 0.02])),
     )
+
+
+CLEAR_CUP_XY = (0.275, -0.476)
+"""Where :func:`clear_layout` puts the cup, m: 0.55 m from the base axis at -60 deg, 0.26 m
+beyond the bowl's centre and 0.64 m from the bottle, away from every path of the task."""
+
+
+def clear_layout() -> SceneLayout:
+    """The paper layout with the distractor (the cup) off every path (module docstring)."""
+    paper = paper_layout()
+    return replace(paper, cup=replace(paper.cup, xy=np.array(CLEAR_CUP_XY)))
+
+
+LAYOUTS = {"paper": paper_layout, "clear": clear_layout}
+"""The study's scenes by name: ``paper`` (the distractor on the carry path) and ``clear``
+(the distractor off every path)."""
+
+
+def layout_named(name: str) -> SceneLayout:
+    """The scene of :data:`LAYOUTS` called ``name``.
+
+    Raises
+    ------
+    InvalidInputError
+        If there is no scene of that name (the message lists them).
+    """
+    if name not in LAYOUTS:
+        raise InvalidInputError(f"layout: expected one of {', '.join(LAYOUTS)}, got {name!r}")
+    return LAYOUTS[name]()
 
 
 def random_layout(seed: int | np.random.Generator | None = None) -> SceneLayout:
