@@ -131,7 +131,8 @@ def _make_hindsight(
     policy = str(rest.pop("policy", "hindsight"))
     form = str(rest.pop("targets", DEFAULT_TARGETS))
     n_targets = rest.pop("n_targets", N_TARGETS)
-    targets = hindsight_targets(skill, form, n_targets)
+    grasp_orientation = rest.pop("grasp_orientation", True)
+    targets = hindsight_targets(skill, form, n_targets, grasp_orientation)
     constants = HindsightParams.preset(preset).replace(**rest)  # type: ignore[arg-type]
     return HindsightController(constants, policy, scale, targets)  # type: ignore[arg-type]
 

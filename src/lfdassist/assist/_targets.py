@@ -12,18 +12,19 @@ eq. 13) is a distance cost. The forms here, by name (``hindsight.targets=...``):
   a distance cost on position).
 - ``set`` (the default): a target set per goal, a TSR with the yaw about the object's
   vertical axis free. The skill's object-relative goal is swept about the axis of the
-  goal frame at ``n_targets`` yaws ``2 pi k / n``. For reaching (skill ``reach``, and any
-  skill of another name) the targets keep their orientation: grasp poses on a circle
-  around the object's axis at grasp height, the gripper pointing at the axis (the
-  shipped grasp's end-effector origin is on the axis, so the circle's radius is the
-  skill's, about 0). For pouring (skill ``pour``) the targets are the positions of that
-  sweep, a circle around the container at the pouring height, with the orientation left
-  to the user; for returning (skill ``return``) the placement spot's position, likewise
-  (its sweep collapses to one point: positions closer than 1 mm to an earlier target are
-  dropped).
+  goal frame at ``n_targets`` yaws ``2 pi k / n``. For reaching (skill ``reach``) the
+  targets keep their orientation: grasp poses on a circle around the object's axis at
+  grasp height, the gripper pointing at the axis (the shipped grasp's end-effector
+  origin is on the axis, so the circle's radius is the skill's, about 0). For pouring
+  (skill ``pour``) the targets are the positions of that sweep, a circle around the
+  container at the pouring height, with the orientation left to the user; for returning
+  (skill ``return``) the placement spot's position, likewise (its sweep collapses to one
+  point: positions closer than 1 mm to an earlier target are dropped).
 
-The subtask is read from the skill's name, which is the subtask's for the study's skills
-(``reach``, ``pour``, ``return``).
+The sets are the task's: the subtask is read from the skill's name, which is the
+subtask's for the study's skills (``reach``, ``pour``, ``return``). A skill of any other
+name, or one not in 3-D, has no task-space region here, and ``set`` gives it the ``pose``
+target (so the goal-prediction evaluation's held-out skills keep theirs).
 """
 
 from __future__ import annotations
@@ -50,8 +51,8 @@ DEFAULT_TARGETS: TargetForm = "set"
 N_TARGETS = 30
 """Targets per goal of a TSR sweep (the published system: about 30 grasps per object)."""
 
-_FREE_ORIENTATION = ("pour", "return")
-"""Skills whose target sets leave the orientation to the user."""
+_TASK_SETS = {"reach": True, "pour": False, "return": False}
+"""The skills with a target set, and whether its targets keep their orientation."""
 
 _SAME_POSITION = 1e-3
 """Targets of a position-only sweep closer than this (m) to an earlier one are dropped."""
@@ -77,7 +78,10 @@ def _sweep(skill: Skill, goal: Goal, n: int, oriented: bool) -> list[Pose]:
 
 
 def hindsight_targets(
-    skill: Skill | None, form: str = DEFAULT_TARGETS, n_targets: int = N_TARGETS
+    skill: Skill | None,
+    form: str = DEFAULT_TARGETS,
+    n_targets: int = N_TARGETS,
+    grasp_orientation: bool = True,
 ) -> TargetsFn | None:
     """The targets of each goal for hindsight optimization with ``skill``.
 
@@ -89,6 +93,10 @@ def hindsight_targets(
         See the module docstring.
     n_targets : int, optional
         Yaws of a ``set`` sweep, ``>= 1`` (30).
+    grasp_orientation : bool, optional
+        Whether the grasp targets of a ``set`` (skill ``reach``) keep their orientation
+        (True, the published form); False leaves it to the user there too, so the grasp
+        set is its positions (on the axis: one point).
 
     Returns
     -------
@@ -115,10 +123,16 @@ def hindsight_targets(
             f"hindsight n_targets: expected a whole number >= 1, got {n_targets!r}"
         )
     n = int(n_targets)
+    if not isinstance(grasp_orientation, bool | np.bool_):
+        raise InvalidInputError(
+            f"hindsight grasp_orientation: expected true or false, got {grasp_orientation!r}"
+        )
     if skill is None:
         return None
     fitted = skill
 
+    if form == "set" and (fitted.name not in _TASK_SETS or fitted.dmp.dim != 3):
+        form = "pose"
     if form == "pose":
 
         def targets(goal: Goal) -> list[Pose]:
@@ -130,7 +144,7 @@ def hindsight_targets(
             return [Pose(fitted.goal_for(goal.pose).position)]
 
     else:
-        oriented = fitted.has_orientation and fitted.name not in _FREE_ORIENTATION
+        oriented = fitted.has_orientation and _TASK_SETS[fitted.name] and bool(grasp_orientation)
 
         def targets(goal: Goal) -> list[Pose]:
             return _sweep(fitted, goal, n, oriented)
