@@ -147,7 +147,13 @@ def test_every_dmp_option_runs_compiled_the_same(params: dict[str, object]) -> N
 
 @pytest.mark.parametrize(
     "params",
-    [{"rotation_weight": 0.0}, {"preset": "additive"}, {"policy": "blend"}],
+    [
+        {"rotation_weight": 0.0},
+        {"preset": "additive"},
+        {"policy": "blend"},
+        {"targets": "pose"},
+        {"targets": "set", "grasp_orientation": True},
+    ],
 )
 def test_every_hindsight_option_runs_compiled_the_same(params: dict[str, object]) -> None:
     python, _ = _trial("hindsight", "direct", 2, 22, compiled=False, max_time=60.0, params=params)

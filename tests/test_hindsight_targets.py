@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,32 +44,43 @@ def _controller(subtask: int, pose: Pose, **params: object) -> HindsightControll
     return c
 
 
-def _targets(subtask: int, goal: str, form: str = "set") -> list[Pose]:
+def _targets(subtask: int, goal: str, form: str = "set", oriented: bool = False) -> list[Pose]:
     st = SUBTASKS[subtask]
-    fn = hindsight_targets(SKILLS[st.name], form)
+    fn = hindsight_targets(SKILLS[st.name], form, grasp_orientation=oriented)
     assert fn is not None
     (g,) = [g for g in candidate_goals(st, _objects(), LAYOUT) if g.name == goal]
     return list(fn(g))
 
 
-def test_the_default_targets_of_a_reach_goal_are_a_set_of_thirty() -> None:
-    c = _controller(0, HOME)
-    model = c.predictor.model
+def test_the_published_grasp_set_has_thirty_oriented_targets_per_object() -> None:
+    model = _controller(0, HOME, grasp_orientation=True).predictor.model
     assert model is not None
     assert model.n_goals == 3
     # Every goal (bottle, cup, bowl) has 30 oriented targets; the pose form has one.
     assert model._valid.sum(axis=1).tolist() == [30, 30, 30]
     assert model._oriented.all()
     one = _controller(0, HOME, targets="pose").predictor.model
-    assert one is not None and one._valid.shape == (3, 1)
-    assert len(_targets(0, "bottle", "set")) == 30 and len(_targets(0, "bottle", "pose")) == 1
+    assert one is not None and one._valid.shape == (3, 1) and one._oriented.all()
+    assert len(_targets(0, "bottle", "set", oriented=True)) == 30
+    assert len(_targets(0, "bottle", "pose")) == 1
 
 
-def test_every_reach_target_grasps_the_bottle_from_around_it() -> None:
+def test_the_default_grasp_set_is_the_grasp_position_without_orientation() -> None:
+    model = _controller(0, HOME).predictor.model
+    assert model is not None
+    # The 30 grasps share their position (on each object's axis): one target, unoriented.
+    assert model._valid.sum(axis=1).tolist() == [1, 1, 1] and not model._oriented.any()
+    (t,) = _targets(0, "bottle")
+    assert not t.has_orientation
+    assert np.linalg.norm(t.position[:2] - LAYOUT.bottle.xy) < 1e-3
+    assert t.position[2] == pytest.approx(0.5 * LAYOUT.bottle.height, abs=2e-3)
+
+
+def test_every_grasp_of_the_set_grasps_the_bottle_from_around_it() -> None:
     bottle = LAYOUT.bottle
     axis_xy = bottle.xy
     approaches = []
-    for t in _targets(0, "bottle"):
+    for t in _targets(0, "bottle", oriented=True):
         # On the bottle's axis at its grasp height, the gripper horizontal ...
         assert np.linalg.norm(t.position[:2] - axis_xy) < 1e-3
         assert t.position[2] == pytest.approx(0.5 * bottle.height, abs=2e-3)
@@ -81,11 +93,11 @@ def test_every_reach_target_grasps_the_bottle_from_around_it() -> None:
     # The approach directions go once round the bottle, 12 deg apart.
     steps = np.diff(np.sort(approaches))
     assert np.allclose(steps, 2 * np.pi / 30, atol=1e-3)
-    # The grasp the users plan (from the side facing the robot) is one of them, within 6 deg.
+    # The grasp the users plan (from the side facing the robot) is one of them.
     planned = quat_rotate(grasp_pose(LAYOUT, axis_xy).quaternion, np.array([0.0, 0.0, 1.0]))
     aim = np.arctan2(planned[1], planned[0])
     gaps = np.abs(np.angle(np.exp(1j * (np.array(approaches) - aim))))
-    assert gaps.min() <= np.deg2rad(6.0) + 1e-9
+    assert gaps.min() < 0.01  # the learned grasp, within 0.6 deg
 
 
 def test_pour_and_return_targets_leave_the_orientation_to_the_user() -> None:
@@ -126,18 +138,26 @@ def test_a_translation_towards_the_bowl_stays_a_translation() -> None:
     assert np.linalg.norm(out.assistive[:3]) > 0.1
 
 
-def test_reach_with_a_set_assists_no_turn_of_a_hand_that_already_grasps() -> None:
-    # A horizontal hand at the bottle, turned 40 deg about the vertical from the planned
-    # grasp: with the pose target the assistance turns it back; with the TSR set (any
-    # approach direction grasps) it does not.
+def test_oriented_grasp_samples_turn_a_hand_back_against_the_user() -> None:
+    # The hand at the bottle, 6 deg short of the grasp the user plans (a sample of the
+    # set) and 6 deg past the next sample; the user turns it towards the planned grasp.
     g = grasp_pose(LAYOUT, LAYOUT.bottle.xy)
-    turned = quat_multiply(quat_exp(np.array([0.0, 0.0, 0.5 * np.deg2rad(40.0)])), g.quaternion)
-    pose = Pose(g.position + [-0.15, 0.0, 0.0], turned)
-    u = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    one = _controller(0, pose, targets="pose").step(pose, u, 0.01)
-    many = _controller(0, pose).step(pose, u, 0.01)
-    assert np.linalg.norm(one.assistive[3:]) > 1.0
-    assert np.linalg.norm(many.assistive[3:]) < 0.2 * np.linalg.norm(one.assistive[3:])
+    short = quat_multiply(quat_exp(np.array([0.0, 0.0, 0.5 * np.deg2rad(-6.0)])), g.quaternion)
+    pose = Pose(g.position, short)
+    u = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.2])
+
+    def turn(**params: object) -> float:
+        c = _controller(0, pose, **params)
+        for _ in range(20):
+            out = c.step(pose, u, 0.01)
+        return float(out.executed[5])
+
+    # With the published oriented samples, the fixed-magnitude rotation assistance of the
+    # nearer sample reverses the turn (the trap of the measured studies) ...
+    assert turn(grasp_orientation=True) < -0.15
+    # ... the pose target (the planned grasp itself) and the default set let it through.
+    assert turn(targets="pose") > 0.15
+    assert turn() == pytest.approx(0.2, abs=0.01)
 
 
 @pytest.mark.parametrize(
@@ -147,6 +167,7 @@ def test_reach_with_a_set_assists_no_turn_of_a_hand_that_already_grasps() -> Non
         ({"n_targets": 0.0}, "hindsight n_targets: expected a whole number >= 1"),
         ({"n_targets": 2.5}, "hindsight n_targets: expected a whole number >= 1"),
         ({"n_targets": "many"}, "hindsight n_targets: expected a whole number >= 1"),
+        ({"grasp_orientation": "yes"}, "hindsight grasp_orientation: expected true or false"),
     ],
 )
 def test_bad_target_settings_are_refused(params: dict[str, object], message: str) -> None:
@@ -156,10 +177,19 @@ def test_bad_target_settings_are_refused(params: dict[str, object], message: str
 
 def test_n_targets_sets_the_size_of_the_set_and_without_a_skill_the_goal_is_the_target() -> None:
     assert TARGET_FORMS == ("set", "pose", "position")
-    fn = hindsight_targets(SKILLS["reach"], "set", 12)
+    fn = hindsight_targets(SKILLS["reach"], "set", 12, grasp_orientation=True)
     assert fn is not None
     assert len(fn(Goal("bottle", LAYOUT.bottle.pose))) == 12
+    ring = hindsight_targets(SKILLS["pour"], "set", 12)
+    assert ring is not None and len(ring(Goal("bowl", LAYOUT.bowl.pose))) == 12
     assert hindsight_targets(None, "set") is None
+    # A skill that is not one of the task's has no target set: its pose is the target.
+    other = replace(SKILLS["reach"], name="wave")
+    fn = hindsight_targets(other, "set")
+    assert fn is not None
+    (only,) = fn(Goal("bottle", LAYOUT.bottle.pose))
+    assert only.has_orientation
+    assert np.allclose(only.position, other.goal_for(LAYOUT.bottle.pose).position)
 
 
 # --- the distractor on and off the carry path -------------------------------------------------
@@ -213,3 +243,16 @@ def test_the_study_runs_in_the_layout_it_records(tmp_path: Path) -> None:
     # Half a second into the reach, hindsight's belief sees the cup where the layout put
     # it: beside the way in the paper scene (0.29), far off in the clear one (0.13).
     assert p_cup["paper"] > 1.5 * p_cup["clear"]
+
+
+def test_a_sweep_grid_runs_the_distractor_on_and_off_the_path() -> None:
+    from lfdassist.sweep import grid_from_dict
+
+    grid = grid_from_dict(
+        {"study": {"methods": ["hindsight", "direct"]}, "grid": {"layout": ["paper", "clear"]}}
+    )
+    assert grid.parameters == ("layout",)
+    assert [c.config.layout for c in grid.cells] == ["paper", "clear"]
+    assert [c.name for c in grid.cells] == ["000_layout=paper", "001_layout=clear"]
+    with pytest.raises(InvalidInputError, match=r"layout=aside: --layout: expected one of"):
+        grid_from_dict({"grid": {"layout": ["aside"]}})

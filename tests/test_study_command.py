@@ -99,6 +99,7 @@ def test_a_stopped_study_resumes_to_the_same_numbers(small_study: Path, tmp_path
         ("--param", "p_max=0.9", "METHOD.NAME=VALUE"),
         ("--param", "direct.p_max=0.9", "takes no parameters"),
         ("--engine", "fast", "--engine: expected one of auto, python"),
+        ("--layout", "empty", "--layout: expected one of paper, clear"),
     ],
 )
 def test_bad_settings_are_refused_with_a_clear_error(

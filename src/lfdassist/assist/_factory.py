@@ -15,7 +15,12 @@ from lfdassist.assist._base import Controller
 from lfdassist.assist._direct import DirectController
 from lfdassist.assist._dmp import DMPAssistConfig, DMPController
 from lfdassist.assist._hindsight import HindsightController
-from lfdassist.assist._targets import DEFAULT_TARGETS, N_TARGETS, hindsight_targets
+from lfdassist.assist._targets import (
+    DEFAULT_GRASP_ORIENTATION,
+    DEFAULT_TARGETS,
+    N_TARGETS,
+    hindsight_targets,
+)
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
@@ -131,7 +136,7 @@ def _make_hindsight(
     policy = str(rest.pop("policy", "hindsight"))
     form = str(rest.pop("targets", DEFAULT_TARGETS))
     n_targets = rest.pop("n_targets", N_TARGETS)
-    grasp_orientation = rest.pop("grasp_orientation", True)
+    grasp_orientation = rest.pop("grasp_orientation", DEFAULT_GRASP_ORIENTATION)
     targets = hindsight_targets(skill, form, n_targets, grasp_orientation)
     constants = HindsightParams.preset(preset).replace(**rest)  # type: ignore[arg-type]
     return HindsightController(constants, policy, scale, targets)  # type: ignore[arg-type]
@@ -169,13 +174,14 @@ CONTROLLERS: dict[str, Callable[[Skill | None, Mapping[str, Any], CommandScale],
 
 ``dmp``: the paper's method (needs a skill). ``hindsight``: Javdani et al.'s hindsight
 optimization (``preset`` = ``fixed-magnitude`` or ``additive``, ``policy`` = ``hindsight`` or
-``blend``, ``targets`` = ``set``, ``pose`` or ``position`` and ``n_targets``, see
-:func:`~lfdassist.assist.hindsight_targets`, and any
+``blend``, ``targets`` = ``set``, ``pose`` or ``position``, ``n_targets`` and
+``grasp_orientation``, see :func:`~lfdassist.assist.hindsight_targets`, and any
 :class:`~lfdassist.predict.HindsightParams` field). ``distance``: direct control that
 reports the nearest-goal belief. ``direct``: direct control. With a skill, the distance
 method targets the skill's end-effector goal at each object; the hindsight method a target
-set per goal (``targets=set``, the default: grasp poses around each object when reaching,
-positions when pouring and returning) or that same end-effector goal (``targets=pose``).
+set per goal (``targets=set``, the default: the grasps around each object when reaching,
+positions on a circle around each container when pouring, the spots when returning) or
+that same end-effector goal (``targets=pose``).
 """
 
 

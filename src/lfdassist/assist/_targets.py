@@ -12,14 +12,18 @@ eq. 13) is a distance cost. The forms here, by name (``hindsight.targets=...``):
   a distance cost on position).
 - ``set`` (the default): a target set per goal, a TSR with the yaw about the object's
   vertical axis free. The skill's object-relative goal is swept about the axis of the
-  goal frame at ``n_targets`` yaws ``2 pi k / n``. For reaching (skill ``reach``) the
-  targets keep their orientation: grasp poses on a circle around the object's axis at
-  grasp height, the gripper pointing at the axis (the shipped grasp's end-effector
-  origin is on the axis, so the circle's radius is the skill's, about 0). For pouring
-  (skill ``pour``) the targets are the positions of that sweep, a circle around the
-  container at the pouring height, with the orientation left to the user; for returning
-  (skill ``return``) the placement spot's position, likewise (its sweep collapses to one
-  point: positions closer than 1 mm to an earlier target are dropped).
+  goal frame at ``n_targets`` yaws ``2 pi k / n``. For reaching (skill ``reach``) these
+  are grasp poses on a circle around the object's axis at grasp height, the gripper
+  pointing at the axis (the shipped grasp's end-effector origin is on the axis, so the
+  circle's radius is the skill's, about 0). With ``grasp_orientation=True`` (the
+  published form) the grasp targets keep their orientation; by default they do not, and
+  the grasp set is its positions (on the axis: one point), because the fixed-magnitude
+  rotation assistance holds the hand at the nearest grasp sample against a user who
+  turns it towards another grasp (measured in ``docs/baselines.md``). For pouring (skill
+  ``pour``) the targets are the positions of that sweep, a circle around the container
+  at the pouring height, with the orientation left to the user; for returning (skill
+  ``return``) the placement spot's position, likewise (positions closer than 1 mm to an
+  earlier target are dropped, so a sweep about the axis itself is one point).
 
 The sets are the task's: the subtask is read from the skill's name, which is the
 subtask's for the study's skills (``reach``, ``pour``, ``return``). A skill of any other
@@ -39,7 +43,14 @@ from lfdassist.goals import Goal
 from lfdassist.predict import TargetsFn
 from lfdassist.spatial import Pose, quat_exp, quat_multiply
 
-__all__ = ["DEFAULT_TARGETS", "N_TARGETS", "TARGET_FORMS", "TargetForm", "hindsight_targets"]
+__all__ = [
+    "DEFAULT_GRASP_ORIENTATION",
+    "DEFAULT_TARGETS",
+    "N_TARGETS",
+    "TARGET_FORMS",
+    "TargetForm",
+    "hindsight_targets",
+]
 
 TargetForm = Literal["set", "pose", "position"]
 TARGET_FORMS: tuple[str, ...] = get_args(TargetForm)
@@ -47,6 +58,9 @@ TARGET_FORMS: tuple[str, ...] = get_args(TargetForm)
 
 DEFAULT_TARGETS: TargetForm = "set"
 """The form the study uses unless ``hindsight.targets`` says otherwise."""
+
+DEFAULT_GRASP_ORIENTATION = False
+"""Whether a ``set``'s grasp targets keep their orientation unless told (see above)."""
 
 N_TARGETS = 30
 """Targets per goal of a TSR sweep (the published system: about 30 grasps per object)."""
@@ -81,7 +95,7 @@ def hindsight_targets(
     skill: Skill | None,
     form: str = DEFAULT_TARGETS,
     n_targets: int = N_TARGETS,
-    grasp_orientation: bool = True,
+    grasp_orientation: bool = DEFAULT_GRASP_ORIENTATION,
 ) -> TargetsFn | None:
     """The targets of each goal for hindsight optimization with ``skill``.
 
@@ -95,8 +109,8 @@ def hindsight_targets(
         Yaws of a ``set`` sweep, ``>= 1`` (30).
     grasp_orientation : bool, optional
         Whether the grasp targets of a ``set`` (skill ``reach``) keep their orientation
-        (True, the published form); False leaves it to the user there too, so the grasp
-        set is its positions (on the axis: one point).
+        (True, the published form); False (the default) leaves it to the user there too,
+        so the grasp set is its positions (on the axis: one point).
 
     Returns
     -------
