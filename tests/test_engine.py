@@ -9,6 +9,7 @@ late in a trial or hide a real one early.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -147,7 +148,13 @@ def test_every_dmp_option_runs_compiled_the_same(params: dict[str, object]) -> N
 
 @pytest.mark.parametrize(
     "params",
-    [{"rotation_weight": 0.0}, {"preset": "additive"}, {"policy": "blend"}],
+    [
+        {"rotation_weight": 0.0},
+        {"preset": "additive"},
+        {"policy": "blend"},
+        {"targets": "pose"},
+        {"targets": "set", "grasp_orientation": True},
+    ],
 )
 def test_every_hindsight_option_runs_compiled_the_same(params: dict[str, object]) -> None:
     python, _ = _trial("hindsight", "direct", 2, 22, compiled=False, max_time=60.0, params=params)
@@ -361,3 +368,60 @@ def test_a_failing_mujoco_step_stops_the_trial_with_its_error(
             world, layout, user, lambda s: make_controller("dmp", skills[s]), 5.0, SCALE
         )
     assert len(steps) == 50
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_a_grasp_is_input_not_a_pause(compiled: bool) -> None:
+    """Holding the finger command (gripper mode) keeps the DMP's movement going.
+
+    A user without spontaneous pauses and with quick mode switches never stops operating
+    the joystick for 1 s in the reach, so its movement is never restarted; before finger
+    commands counted as input, the grasp (with the switches to and from the gripper mode)
+    restarted it.
+    """
+    params = replace(population("demo-like", 6, seed=0)[0], pause_rate=0.0, switch_dwell=0.5)
+    skills = load_skills(None)
+    layout = paper_layout()
+    world = make_world("kinematic", layout)
+    world.reset(layout)
+    made: dict[str, DMPController] = {}
+
+    def controller_for(subtask: str):  # type: ignore[no-untyped-def]
+        controller = make_controller("dmp", skills[subtask], None, SCALE)
+        made.setdefault(subtask, controller)
+        return controller
+
+    run = run_compiled_episode if compiled else run_episode
+    episode = run(world, layout, SimulatedUser(params, seed=3), controller_for, 60.0, SCALE)  # type: ignore[arg-type]
+    gripping = episode.log["state"] == "gripping"
+    reach = episode.log["subtask"] == 0
+    # The grasp and the switches around it keep the translation and rotation axes at
+    # zero for over the 1 s pause limit.
+    assert (gripping & reach).sum() * 0.01 > 0.5
+    assert made["reach"].restarts == 0
+
+
+def test_the_default_dmp_neither_steers_when_stalled_nor_turns_rotation_to_translation() -> None:
+    """The two defects of Algorithm 1's arbitration, measured on one trial's step log.
+
+    With the paper's form a DMP whose own speed is under a tenth of the user's still
+    steers (alpha > 0.5) on a large share of the steps with input, and a rotation command
+    is executed partly as translation; the default form does neither.
+    """
+    shares = {}
+    for name, params in (("paper", {"preset": "paper"}), ("default", None)):
+        episode, _ = _trial("dmp", "direct", 0, 31, compiled=True, max_time=90.0, params=params)
+        log = episode.log
+        axes = ("vx", "vy", "vz", "wx", "wy", "wz")
+        u = log[[f"cmd_{a}" for a in axes]].to_numpy()
+        a = log[[f"assist_{a}" for a in axes]].to_numpy()
+        e = log[[f"exec_{a}" for a in axes]].to_numpy()
+        norm_u = np.linalg.norm(u, axis=1)
+        active = norm_u > 0
+        stalled = active & (np.linalg.norm(a, axis=1) < 0.1 * norm_u) & (log["alpha"] > 0.5)
+        rotating = active & ~np.any(u[:, :3] != 0, axis=1)
+        moved = np.linalg.norm(e[rotating, :3], axis=1).sum()
+        total = moved + np.linalg.norm(e[rotating, 3:], axis=1).sum()
+        shares[name] = (stalled.sum() / active.sum(), moved / total)
+    assert shares["paper"][0] > 0.05 and shares["paper"][1] > 0.2
+    assert shares["default"] == (0.0, 0.0)

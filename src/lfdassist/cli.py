@@ -501,6 +501,12 @@ def study(
             help="auto: kinematic trials in the compiled loop; python: all in the Python loop.",
         ),
     ] = "auto",
+    layout: Annotated[
+        str,
+        typer.Option(
+            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it)."
+        ),
+    ] = "paper",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     from lfdassist.study import StudyConfig, default_workers, run_study
@@ -515,6 +521,7 @@ def study(
         max_time=max_time,
         skills=None if skills is None else str(skills),
         params=_study_params(param),
+        layout=layout,
         user=_user_overrides(user),
     )
     outcome = run_study(

@@ -11,13 +11,16 @@ from lfdassist.assist._dmp import (
     DMPController,
     VelocityState,
 )
-from lfdassist.assist._factory import CONTROLLERS, make_controller, parse_value
+from lfdassist.assist._factory import CONTROLLERS, DMP_PRESETS, make_controller, parse_value
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._replay import replay
+from lfdassist.assist._targets import TARGET_FORMS, hindsight_targets
 from lfdassist.goals import Goal, validate_step
 
 __all__ = [
     "CONTROLLERS",
+    "DMP_PRESETS",
+    "TARGET_FORMS",
     "Arbitration",
     "BlendAxes",
     "BlendMode",
@@ -34,6 +37,7 @@ __all__ = [
     "SigmoidArbitration",
     "VelocityState",
     "blend",
+    "hindsight_targets",
     "make_controller",
     "notice_input",
     "parse_value",

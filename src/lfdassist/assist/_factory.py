@@ -15,6 +15,12 @@ from lfdassist.assist._base import Controller
 from lfdassist.assist._direct import DirectController
 from lfdassist.assist._dmp import DMPAssistConfig, DMPController
 from lfdassist.assist._hindsight import HindsightController
+from lfdassist.assist._targets import (
+    DEFAULT_GRASP_ORIENTATION,
+    DEFAULT_TARGETS,
+    N_TARGETS,
+    hindsight_targets,
+)
 from lfdassist.command import CommandScale
 from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
@@ -22,7 +28,13 @@ from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor, HindsightParams, TargetsFn
 from lfdassist.spatial import Pose
 
-__all__ = ["CONTROLLERS", "dmp_config_from_params", "make_controller", "parse_value"]
+__all__ = [
+    "CONTROLLERS",
+    "DMP_PRESETS",
+    "dmp_config_from_params",
+    "make_controller",
+    "parse_value",
+]
 
 
 def parse_value(text: str) -> Any:
@@ -50,6 +62,29 @@ def parse_value(text: str) -> Any:
 
 _DMP_ARBITRATION = ("p_min", "p_max", "sigmoid_center", "sigmoid_steepness", "arbitration")
 
+DMP_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "blend_axes": "all",
+        "speed_weight": False,
+        "alpha_max": 1.0,
+        "pause_limit": 1.0,
+        "phase": "progress",
+    },
+    "sound": {
+        "blend_axes": "active",
+        "speed_weight": True,
+        "alpha_max": 1.0,
+        "pause_limit": 1.0,
+        "phase": "leading",
+    },
+}
+"""The DMP method's arbitration forms (``--param dmp.preset=NAME``); other parameters
+given with a preset override its values. ``paper``: Algorithm 1's literal arbitration (the
+6-DoF blend, no speed weight, no cap, a 1 s pause limit, the phase of eqs. 3-4).
+``sound``, the defaults of :class:`DMPAssistConfig`: the blend limited to the active
+mode's axes and weighted by the DMP's speed, and the leading phase (docs/study.md says
+why)."""
+
 
 def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DMPAssistConfig:
     """Build a :class:`DMPAssistConfig` from named overrides.
@@ -58,8 +93,9 @@ def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DM
     ----------
     params : mapping of str to value
         Any field of :class:`DMPAssistConfig` except ``arbitration`` and ``scale``, plus
-        ``arbitration`` (``linear`` or ``sigmoid``), ``p_min``, ``p_max`` (linear) and
-        ``sigmoid_center``, ``sigmoid_steepness`` (sigmoid).
+        ``arbitration`` (``linear`` or ``sigmoid``), ``p_min``, ``p_max`` (linear),
+        ``sigmoid_center``, ``sigmoid_steepness`` (sigmoid) and ``preset`` (a name of
+        :data:`DMP_PRESETS`, whose values the other parameters override).
     scale : CommandScale
 
     Returns
@@ -67,9 +103,16 @@ def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DM
     DMPAssistConfig
     """
     names = {f.name for f in fields(DMPAssistConfig)} - {"arbitration", "scale"}
+    if "preset" in params:
+        preset = params["preset"]
+        if preset not in DMP_PRESETS:
+            raise InvalidInputError(
+                f"dmp parameter 'preset': expected one of {', '.join(DMP_PRESETS)}, got {preset!r}"
+            )
+        params = {**DMP_PRESETS[preset], **{k: v for k, v in params.items() if k != "preset"}}
     unknown = set(params) - names - set(_DMP_ARBITRATION)
     if unknown:
-        valid = ", ".join(sorted(names | set(_DMP_ARBITRATION)))
+        valid = ", ".join(sorted(names | set(_DMP_ARBITRATION) | {"preset"}))
         raise InvalidInputError(
             f"dmp parameter {sorted(unknown)[0]!r} is unknown; valid names: {valid}"
         )
@@ -128,8 +171,12 @@ def _make_hindsight(
     rest = dict(params)
     preset = str(rest.pop("preset", "fixed-magnitude"))
     policy = str(rest.pop("policy", "hindsight"))
+    form = str(rest.pop("targets", DEFAULT_TARGETS))
+    n_targets = rest.pop("n_targets", N_TARGETS)
+    grasp_orientation = rest.pop("grasp_orientation", DEFAULT_GRASP_ORIENTATION)
+    targets = hindsight_targets(skill, form, n_targets, grasp_orientation)
     constants = HindsightParams.preset(preset).replace(**rest)  # type: ignore[arg-type]
-    return HindsightController(constants, policy, scale, _skill_targets(skill))  # type: ignore[arg-type]
+    return HindsightController(constants, policy, scale, targets)  # type: ignore[arg-type]
 
 
 def _make_distance(
@@ -164,10 +211,14 @@ CONTROLLERS: dict[str, Callable[[Skill | None, Mapping[str, Any], CommandScale],
 
 ``dmp``: the paper's method (needs a skill). ``hindsight``: Javdani et al.'s hindsight
 optimization (``preset`` = ``fixed-magnitude`` or ``additive``, ``policy`` = ``hindsight`` or
-``blend``, and any :class:`~lfdassist.predict.HindsightParams` field). ``distance``: direct
-control that reports the nearest-goal belief. ``direct``: direct control. With a skill, the
-hindsight and distance methods target the skill's end-effector goal at each object, so all
-methods aim at the same poses.
+``blend``, ``targets`` = ``set``, ``pose`` or ``position``, ``n_targets`` and
+``grasp_orientation``, see :func:`~lfdassist.assist.hindsight_targets`, and any
+:class:`~lfdassist.predict.HindsightParams` field). ``distance``: direct control that
+reports the nearest-goal belief. ``direct``: direct control. With a skill, the distance
+method targets the skill's end-effector goal at each object; the hindsight method a target
+set per goal (``targets=set``, the default: the grasps around each object when reaching,
+positions on a circle around each container when pouring, the spots when returning) or
+that same end-effector goal (``targets=pose``).
 """
 
 
