@@ -190,9 +190,20 @@ def test_mode_choice(
     assert k._wanted_mode(state, c, plan_f, plan_i, pose, gripper, current) == want
 
 
-def _scripted_run() -> list[list[float]]:
+PEOPLE_LIKE = {
+    "plan_pause": 0.5,
+    "rotation_speed": 0.6,
+    "rotation_noise": 3.0,
+    "check_every": 0.8,
+    "acceptance": 0.02,
+    "press_gap": 0.15,
+}
+
+
+def _scripted_run(people: bool = False) -> list[list[float]]:
     """A short run of a noisy user whose joystick readings move an ideal robot."""
-    user = SimulatedUser(UserParams(pause_rate=30.0, style="lift"), seed=4)
+    extra = PEOPLE_LIKE if people else {}
+    user = SimulatedUser(UserParams(pause_rate=30.0, style="lift", **extra), seed=4)  # type: ignore[arg-type]
     position, angle = np.array([0.3, -0.2, 0.2]), 0.4
     plan = [
         UserTask(Pose([0.45, 0.1, 0.25], [0.0, 0.0, 0.0, 1.0]), position_tolerance=0.03),
@@ -217,14 +228,17 @@ def _scripted_run() -> list[list[float]]:
     return out
 
 
-def test_user_act_gives_the_same_actions_without_the_compiler(tmp_path: Path) -> None:
-    compiled = np.array(_scripted_run())
+@pytest.mark.parametrize("people", [False, True])
+def test_user_act_gives_the_same_actions_without_the_compiler(
+    tmp_path: Path, people: bool
+) -> None:
+    compiled = np.array(_scripted_run(people))
     script = tmp_path / "run.py"
     script.write_text(
         "import json, sys\n"
         f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
         "from test_user_kernels import _scripted_run\n"
-        "print(json.dumps(_scripted_run()))\n"
+        f"print(json.dumps(_scripted_run({people})))\n"
     )
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     result = subprocess.run(
