@@ -250,3 +250,18 @@ def test_the_people_population_fits_its_targets_at_the_default_size() -> None:
     assert 0.6 * 2612 < rows["inputs"].mean < 0.8 * 2612
     assert not rows["inputs"].holds and not result.holds
     assert result.success >= 0.95
+
+
+def test_a_moving_user_looks_before_leaving_the_mode() -> None:
+    """Move-and-check: the handle released for a reaction time before a mode switch."""
+    start = Pose([0.3, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0])
+    turned = Pose([0.4, 0.0, 0.3], [0.0, 0.0, np.sin(0.3), np.cos(0.3)])
+    task = UserTask(turned, angle_tolerance=0.05, position_tolerance=0.01)
+    for check_every, look in ((5.0, True), (0.0, False)):
+        params = UserParams(style="straight", check_every=check_every, reaction_delay=0.25, **QUIET)  # type: ignore[arg-type]
+        states = _drive(params, task, start, 4000)[0]
+        first_switch = int(np.flatnonzero(states == "switching")[0])
+        before = states[:first_switch]
+        assert before[-1] == ("pausing" if look else "moving")
+        if look:
+            assert _runs(before, "pausing")[-1][1] == 27  # the deciding step, then 0.25 s + one

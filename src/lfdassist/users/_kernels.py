@@ -817,6 +817,12 @@ def user_act(
                 axes = _translate(state, params, plan_f, plan_i, seen, True, path, segments, blocks)
                 return _move(state, params, axes, t)
         s["has_wait"] = False
+    if wanted != mode and c["check_every"] > 0.0 and s["action"] == MOVING:
+        # Move-and-check: a user who was moving looks (the handle released for a
+        # reaction time, so that the pose seen is the pose now) before leaving the mode.
+        s["pause_until"] = t + c["reaction_delay"] + dt
+        s["action"] = PAUSING
+        return PAUSING
     if wanted != mode:
         # The button cycles TRANSLATION -> ROTATION -> GRIPPER: one or two presses. A
         # second press follows the first after press_gap, as people press twice, within
