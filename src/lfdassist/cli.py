@@ -459,7 +459,8 @@ def study(
     population: Annotated[
         str,
         typer.Option(
-            help="User populations, comma-separated: demo-like, direct, axis, novice, expert, mixed"
+            help="User populations, comma-separated: demo-like, direct, axis, novice, expert, "
+            "mixed, people"
         ),
     ] = "demo-like,direct,axis",
     backend: Annotated[str, _BACKEND] = "kinematic",

@@ -245,12 +245,13 @@ def population(name: str, n: int, seed: int = 0) -> list[UserParams]:
 
     Parameters
     ----------
-    name : {"demo-like", "direct", "axis", "novice", "expert", "mixed"}
+    name : {"demo-like", "direct", "axis", "novice", "expert", "mixed", "people"}
         ``demo-like``: paths that lift like the demonstrations, half experts; ``direct``:
         straight at the goal, half experts; ``axis``: one joystick axis at a time, half
         experts; ``novice`` / ``expert``: one skill level, half lift and half straight;
         ``mixed``: as the paper's pilot, half with robotics experience, half lift and half
-        straight.
+        straight; ``people``: calibrated to people on direct control (:data:`PEOPLE`,
+        :data:`PEOPLE_SOURCES`), half lift and half straight.
     n : int
         Number of users.
     seed : int, optional
