@@ -265,3 +265,16 @@ def test_a_moving_user_looks_before_leaving_the_mode() -> None:
         assert before[-1] == ("pausing" if look else "moving")
         if look:
             assert _runs(before, "pausing")[-1][1] == 27  # the deciding step, then 0.25 s + one
+
+
+def test_the_sweep_table_has_a_column_per_user_parameter() -> None:
+    from lfdassist.sweep import sweep_table
+
+    summary = pd.DataFrame({"population": ["people"], "method": ["direct"], "time_s": [100.0]})
+    cells = [
+        ("000", StudyConfig(user={"speed": "x0.8", "plan_pause": 2.0}), summary),
+        ("001", StudyConfig(user={"speed": "x1.2"}), summary),
+    ]
+    table = sweep_table(cells)
+    assert list(table["user.speed"]) == ["x0.8", "x1.2"]
+    assert table["user.plan_pause"].iloc[0] == 2.0 and np.isnan(table["user.plan_pause"].iloc[1])
