@@ -1,14 +1,20 @@
 """The simulated pilot study: protocol, runner, measures, statistics, figures and report."""
 
 from lfdassist.study._executor import Executor, LocalExecutor, TrialFailedError
-from lfdassist.study._figures import belief_plot, box_plot
+from lfdassist.study._figures import belief_panels, belief_plot, box_data, box_plot
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
 from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
 from lfdassist.study._ray import STORES, RayExecutor
 from lfdassist.study._report import (
+    EFFORT,
     PAPER_TABLE_I,
+    USER_MEASURES,
+    caveats,
     hypotheses,
     markdown_table,
+    order_effect,
+    per_user_table,
+    study_statistics,
     summary_table,
     write_report,
 )
@@ -20,7 +26,16 @@ from lfdassist.study._runner import (
     run_jobs,
     run_trials,
 )
-from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
+from lfdassist.study._stats import (
+    BlockMode,
+    FriedmanResult,
+    block_matrix,
+    friedman_conover,
+    kendall_w,
+    mean_ci,
+    min_friedman_p,
+    rank_biserial,
+)
 from lfdassist.study._study import (
     OpenStudy,
     StudyOutcome,
@@ -36,12 +51,15 @@ from lfdassist.study._trial import (
     default_workers,
     run_study_trial,
 )
+from lfdassist.study._version import code_version, describe_code
 
 __all__ = [
+    "EFFORT",
     "ENGINES",
     "LOGS",
     "PAPER_TABLE_I",
     "STORES",
+    "USER_MEASURES",
     "BlockMode",
     "Executor",
     "FriedmanResult",
@@ -56,23 +74,35 @@ __all__ = [
     "TrialResult",
     "TrialSpec",
     "angle_between",
+    "belief_panels",
     "belief_plot",
     "block_matrix",
+    "box_data",
     "box_plot",
+    "caveats",
     "check_config",
+    "code_version",
     "compiled_methods",
     "completed_keys",
     "default_workers",
+    "describe_code",
     "friedman_conover",
     "hypotheses",
+    "kendall_w",
     "markdown_table",
+    "mean_ci",
     "method_orders",
+    "min_friedman_p",
     "open_study",
+    "order_effect",
+    "per_user_table",
+    "rank_biserial",
     "run_jobs",
     "run_study",
     "run_study_trial",
     "run_trials",
     "study_plan",
+    "study_statistics",
     "summary_table",
     "trial_metrics",
     "trial_plan",

@@ -2,23 +2,32 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
+from typing import Literal, cast
 
 import numpy as np
 import pandas as pd
 
+from lfdassist.errors import InvalidInputError
 from lfdassist.io import write_table, write_text_atomic
 from lfdassist.study._figures import box_plot
-from lfdassist.study._stats import FriedmanResult, block_matrix, friedman_conover
+from lfdassist.study._stats import FriedmanResult, block_matrix, friedman_conover, mean_ci
+from lfdassist.study._version import code_version, describe_code
 
 __all__ = [
+    "EFFORT",
     "PAPER_TABLE_I",
+    "USER_MEASURES",
+    "caveats",
     "hypotheses",
     "markdown_table",
+    "order_effect",
+    "per_user_table",
     "study_statistics",
     "summary_table",
     "write_report",
@@ -38,6 +47,31 @@ METRICS = {
 }
 LABELS = {"dmp": "DMP-based", "hindsight": "POMDP-based", "direct": "Direct control"}
 ALPHA = 0.05
+
+EFFORT = ("inputs", "input_seconds", "mode_switches")
+"""Effort measures that are totals over a trial: compared on successful trials only.
+
+A trial that fails ends early when the liquid is lost, so its totals cover part of the
+task; a timed-out trial's totals stop at the time limit. Averages over a trial's steps
+(the angle, shares, the blending factor) are not truncated that way and use every trial.
+"""
+
+USER_MEASURES: dict[str, tuple[str, bool]] = {
+    "time": ("time", False),
+    "success_rate": ("success", False),
+    "time_success": ("time", True),
+    "inputs_success": ("inputs", True),
+    "mode_switches_success": ("mode_switches", True),
+    "angle": ("angle", False),
+}
+"""Measures given with SD and 95 % CI over users: name -> (column, successful trials only).
+
+Each user's mean over their trials of a method (the statistics' block value) is one
+value; ``summary.csv`` gets ``<name>_user_mean``, ``<name>_user_sd``, ``<name>_users``
+(n), ``<name>_ci_low`` and ``<name>_ci_high`` (t-interval) per population and method.
+"""
+
+Effort = Literal["success", "all"]
 
 
 def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
@@ -72,26 +106,175 @@ def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
                     "mean_alpha": d["mean_alpha"].mean() if "mean_alpha" in d else np.nan,
                     "spill": d["spill"].mean(),
                     "n_trials": len(d),
+                    **_success_columns(d),
+                    **_user_columns(d),
                 }
             )
     return pd.DataFrame(rows)
 
 
+def _successful(d: pd.DataFrame) -> pd.DataFrame:
+    return d[d["success"].astype(bool)]
+
+
+def _success_columns(d: pd.DataFrame) -> dict[str, float]:
+    """Trial means of the effort measures over the successful trials, and their count."""
+    ok = _successful(d)
+    out: dict[str, float] = {"n_success": float(len(ok))}
+    for column in EFFORT:
+        out[f"{column}_success"] = float(ok[column].mean()) if column in ok else np.nan
+    return out
+
+
+def _user_means(d: pd.DataFrame, column: str, successful_only: bool) -> pd.Series:
+    """Each user's mean of ``column`` (over their successful trials only, when asked)."""
+    part = _successful(d) if successful_only else d
+    values = part[column].astype(float)
+    return values.groupby(part["user"]).mean().dropna()
+
+
+def _user_columns(d: pd.DataFrame) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for name, (column, successful_only) in USER_MEASURES.items():
+        if column not in d:
+            mean, sd, n, low, high = np.nan, np.nan, 0, np.nan, np.nan
+        else:
+            mean, sd, n, low, high = mean_ci(_user_means(d, column, successful_only).to_numpy())
+        out |= {
+            f"{name}_user_mean": mean,
+            f"{name}_user_sd": sd,
+            f"{name}_users": float(n),
+            f"{name}_ci_low": low,
+            f"{name}_ci_high": high,
+        }
+    return out
+
+
+def per_user_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
+    """Each user's results per method: the rows behind the statistics' blocks.
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        The per-trial table (``population, user, method, success, time, inputs`` and,
+        for the position, ``order``).
+    methods : sequence of str
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per population, user and method: ``position`` (1-based place of the method in
+        the user's session, NaN without an ``order`` column), ``trials``,
+        ``successes``, ``success_rate``, ``time_s`` (all trials, failed ones at the time
+        limit), ``time_success_s`` and ``inputs_success`` (successful trials only).
+    """
+    positions = _positions(trials)
+    order = {m: i for i, m in enumerate(methods)}
+    rows = []
+    for (population, user, method), d in trials.groupby(["population", "user", "method"]):
+        if method not in order:
+            continue
+        ok = _successful(d)
+        rows.append(
+            {
+                "population": population,
+                "user": user,
+                "method": method,
+                "position": positions.get((population, user, method), np.nan),
+                "trials": len(d),
+                "successes": len(ok),
+                "success_rate": float(d["success"].astype(bool).mean()),
+                "time_s": float(d["time"].mean()),
+                "time_success_s": float(ok["time"].mean()) if len(ok) else np.nan,
+                "inputs_success": float(ok["inputs"].mean()) if len(ok) else np.nan,
+            }
+        )
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    table["_m"] = table["method"].map(order)
+    return table.sort_values(["population", "user", "_m"]).drop(columns="_m").reset_index(drop=True)
+
+
+def _positions(trials: pd.DataFrame) -> dict[tuple[object, object, object], float]:
+    """Place (1, 2, ...) of each method in each user's session, from the trials' order."""
+    if "order" not in trials:
+        return {}
+    first = trials.groupby(["population", "user", "method"])["order"].min()
+    ranks = first.groupby(level=["population", "user"]).rank(method="dense")
+    return {cast(tuple[object, object, object], key): float(v) for key, v in ranks.items()}
+
+
+def order_effect(
+    trials: pd.DataFrame, methods: Sequence[str], metric: str = "time"
+) -> dict[str, FriedmanResult]:
+    """The metric by position in the counterbalanced method order, per population.
+
+    Each user's mean of the metric over the trials of the method they used first,
+    second, ...: Friedman test across positions (users as blocks; the "methods" of the
+    result are the positions ``"1"``, ``"2"``, ...). A population is left out where
+    fewer than two users have every position, or without an ``order`` column.
+    """
+    positions = _positions(trials)
+    if not positions or len(methods) < 2:
+        return {}
+    out: dict[str, FriedmanResult] = {}
+    data = trials[trials["method"].isin(methods)].copy()
+    keys = zip(data["population"], data["user"], data["method"], strict=True)
+    data["position"] = [positions.get(k, np.nan) for k in keys]
+    data = data.dropna(subset=["position"])
+    names = [str(i) for i in range(1, len(methods) + 1)]
+    for population, part in data.groupby("population", sort=True):
+        frame = pd.DataFrame(
+            {
+                "user": part["user"].to_numpy(),
+                "method": part["position"].astype(int).astype(str).to_numpy(),
+                "trial": part["trial"].to_numpy() if "trial" in part else 0,
+                metric: part[metric].to_numpy(dtype=float),
+            }
+        )
+        if len(block_matrix(frame, metric, names)) >= 2:
+            out[str(population)] = friedman_conover(frame, metric, names)
+    return out
+
+
 def study_statistics(
-    trials: pd.DataFrame, methods: Sequence[str]
+    trials: pd.DataFrame, methods: Sequence[str], effort: Effort = "success"
 ) -> dict[str, dict[str, FriedmanResult]]:
     """Friedman + Conover per population and metric (angle: assisted methods only).
 
-    A metric is left out where fewer than two users have it for every method compared
-    (no test is possible with one block).
+    Metrics: ``time`` (every trial, failed ones at the time limit), ``inputs``, ``angle``
+    and ``time_success`` (the time of the successful trials only, to set beside
+    ``time`` where the methods' success differs). A metric is left out where fewer than
+    two users have it for every method compared (no test is possible with one block).
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+    methods : sequence of str
+    effort : {"success", "all"}, optional
+        Which trials the effort measures (:data:`EFFORT`: ``inputs``) are compared on:
+        the successful ones (default; a user without a successful trial of some method
+        drops out of that test) or every trial, failed ones with the totals they had
+        when they ended (the form that compares a trial ended early as if complete).
     """
+    if effort not in ("success", "all"):
+        raise InvalidInputError(f"effort: expected 'success' or 'all', got {effort!r}")
     out: dict[str, dict[str, FriedmanResult]] = {}
     for population, part in trials.groupby("population", sort=True):
         res: dict[str, FriedmanResult] = {}
         assisted = [m for m in methods if m != "direct"]
-        for metric, compared in (("time", methods), ("inputs", methods), ("angle", assisted)):
-            if len(compared) >= 2 and len(block_matrix(part, metric, compared)) >= 2:
-                res[metric] = friedman_conover(part, metric, compared)
+        ok = _successful(part)
+        tests = (
+            ("time", "time", methods, part),
+            ("inputs", "inputs", methods, ok if effort == "success" else part),
+            ("angle", "angle", assisted, part),
+            ("time_success", "time", methods, ok),
+        )
+        for name, column, compared, data in tests:
+            if len(compared) >= 2 and len(block_matrix(data, column, compared)) >= 2:
+                r = friedman_conover(data, column, compared)
+                res[name] = r if name == column else dataclasses.replace(r, metric=name)
         out[str(population)] = res
     return out
 
@@ -153,6 +336,117 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
     return verdict
 
 
+def caveats(
+    trials: pd.DataFrame,
+    methods: Sequence[str],
+    stats: Mapping[str, Mapping[str, FriedmanResult]],
+    order: Mapping[str, FriedmanResult] | None = None,
+    code_earlier: Sequence[Mapping[str, object]] = (),
+) -> list[str]:
+    """What limits the study's conclusions, in words, from the run's own numbers.
+
+    Per population: the methods' failures and how many trials their effort measures rest
+    on; pairs of methods whose success differs by 20 percentage points or more (their
+    time comparison mixes speed and failure); tests with Kendall's W under 0.3 (the
+    users agree little on the ranking); the smallest Friedman p the number of users can
+    give; effort tests that lost users; an order effect with p < 0.05; an incomplete
+    counterbalancing; one trial per method. Then trials run by other code versions.
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+    methods : sequence of str
+    stats : mapping
+        :func:`study_statistics`'s result.
+    order : mapping, optional
+        :func:`order_effect`'s result.
+    code_earlier : sequence of mapping, optional
+        Code versions (:func:`lfdassist.study.code_version`) that ran earlier parts of a
+        resumed study.
+
+    Returns
+    -------
+    list of str
+        One sentence per caveat, without the final full stop.
+    """
+    notes: list[str] = []
+    order = order or {}
+    for population, part in trials.groupby("population", sort=True):
+        pop = str(population)
+        res = stats.get(pop, {})
+        rates: dict[str, float] = {}
+        for m in methods:
+            d = part[part["method"] == m]
+            if d.empty:
+                continue
+            ok = d["success"].astype(bool)
+            rates[m] = float(ok.mean())
+            failed = int((~ok).sum())
+            if failed:
+                how = d.loc[~ok, "outcome"].value_counts() if "outcome" in d else pd.Series()
+                why = ", ".join(f"{k} {v}" for k, v in how.items())
+                notes.append(
+                    f"{pop}: {m} failed {failed} of {len(d)} trials "
+                    f"({100 * failed / len(d):.0f} %{': ' + why if why else ''}); they count "
+                    f"at the time limit in its time, and its inputs and mode switches rest on "
+                    f"its {_trials_word(len(d) - failed, 'successful trial')}"
+                )
+        for i, a in enumerate(methods):
+            for b in methods[i + 1 :]:
+                if a in rates and b in rates and abs(rates[a] - rates[b]) >= 0.2 - 1e-12:
+                    notes.append(
+                        f"{pop}: success differs between {a} ({100 * rates[a]:.0f} %) and "
+                        f"{b} ({100 * rates[b]:.0f} %): their time comparison mixes speed and "
+                        "failure (see the time of successful trials only)"
+                    )
+        for metric, r in res.items():
+            if math.isfinite(r.kendall_w) and r.kendall_w < 0.3:
+                notes.append(
+                    f"{pop}, {metric}: Kendall's W = {r.kendall_w:.2f} (< 0.3): the users "
+                    "agree little on how the methods rank"
+                )
+        time = res.get("time")
+        if time is not None:
+            k = len(time.methods)
+            text = (
+                f"{pop}: with n = {time.n_blocks} users and {k} methods the smallest Friedman "
+                f"p reachable is {time.min_pvalue:.2g} (all users ranking the methods alike)"
+            )
+            if time.min_pvalue >= ALPHA:
+                text += "; no test can reach p < 0.05"
+            notes.append(text)
+            inputs = res.get("inputs")
+            if inputs is None:
+                notes.append(
+                    f"{pop}: inputs not tested: fewer than 2 users succeeded with every method"
+                )
+            elif inputs.n_blocks < time.n_blocks:
+                notes.append(
+                    f"{pop}: the inputs test rests on {inputs.n_blocks} of {time.n_blocks} users "
+                    "(the others have no successful trial with some method)"
+                )
+        effect = order.get(pop)
+        if effect is not None and math.isfinite(effect.pvalue) and effect.pvalue < ALPHA:
+            means = ", ".join(f"{effect.means[n]:.1f}" for n in effect.methods)
+            notes.append(
+                f"{pop}: time depends on the position in the session (means by position "
+                f"{means} s; Friedman p {_p(effect.pvalue)}): methods compare fairly only "
+                "where every order is used equally often"
+            )
+        users = part["user"].nunique()
+        orders = math.factorial(len(methods))
+        if len(methods) >= 2 and users % orders:
+            notes.append(
+                f"{pop}: {users} users do not use each of the {orders} method orders equally "
+                "often: the counterbalancing is incomplete"
+            )
+        if "trial" in part and part.groupby(["user", "method"]).size().max() == 1:
+            notes.append(f"{pop}: one trial per method and user: each user's value is one trial")
+    for code in code_earlier:
+        notes.append(f"some trials of this study were run by other code: {describe_code(code)}")
+    return notes
+
+
 def write_report(
     trials: pd.DataFrame,
     methods: Sequence[str],
@@ -160,8 +454,10 @@ def write_report(
     settings: dict[str, object],
     belief_figures: Sequence[tuple[str, str]] = (),
     heading: str = "Simulated pilot study",
+    code: Mapping[str, object] | None = None,
+    code_earlier: Sequence[Mapping[str, object]] = (),
 ) -> dict[str, dict[str, FriedmanResult]]:
-    """Write ``summary.csv``, ``stats.json``, the box plots and ``report.md`` to ``out``.
+    """Write ``summary.csv``, ``users.csv``, ``stats.json``, the box plots and ``report.md``.
 
     Parameters
     ----------
@@ -175,6 +471,11 @@ def write_report(
         Belief-over-time figures already written, to embed.
     heading : str, optional
         The report's title.
+    code : mapping, optional
+        The code version that ran the trials (:func:`lfdassist.study.code_version`);
+        default: the running one.
+    code_earlier : sequence of mapping, optional
+        Other code versions that ran part of the trials (a resumed study).
 
     Returns
     -------
@@ -184,12 +485,16 @@ def write_report(
     folder = Path(out)
     summary = summary_table(trials, methods)
     write_table(summary, folder / "summary.csv")
+    users = per_user_table(trials, methods)
+    write_table(users, folder / "users.csv")
     stats = study_statistics(trials, methods)
+    order = order_effect(trials, methods)
     verdicts = {pop: hypotheses(res) for pop, res in stats.items()}
     payload = {
         pop: {
             "statistics": {metric: r.to_dict() for metric, r in res.items()},
             "hypotheses": {h: {"holds": v[0], "evidence": v[1]} for h, v in verdicts[pop].items()},
+            **({"order_effect": order[pop].to_dict()} if pop in order else {}),
         }
         for pop, res in stats.items()
     }
@@ -201,28 +506,70 @@ def write_report(
             if not shown:
                 continue
             name = f"figures/{metric}_{population}.png"
-            box_plot(part, metric, shown, folder / name, f"{title} ({population})", ylabel)
+            # Time and inputs: the box over successful trials, failed ones marked apart.
+            split = "success" if metric in ("time", "inputs") else None
+            note = (
+                "failed trial (at the time limit; not in the box)"
+                if metric == "time"
+                else "failed trial (ended early; not in the box)"
+            )
+            box_plot(
+                part, metric, shown, folder / name, f"{title} ({population})", ylabel, split, note
+            )
             figures.append((str(population), metric, name))
     outcomes = _outcomes(trials, methods)
+    notes = caveats(trials, methods, stats, order, code_earlier)
     text = _markdown(
-        summary, verdicts, settings, methods, figures, belief_figures, outcomes, heading
+        summary,
+        stats,
+        verdicts,
+        settings,
+        methods,
+        figures,
+        belief_figures,
+        outcomes,
+        heading,
+        users,
+        order,
+        notes,
+        describe_code(code if code is not None else code_version()),
     )
     write_text_atomic(folder / "report.md", text)
     return stats
 
 
+def _ci(row: Mapping[Hashable, object], name: str, digits: int) -> str:
+    """``mean ± SD [low, high]`` of a user-level measure of a summary row."""
+    mean = float(row[f"{name}_user_mean"])  # type: ignore[arg-type]
+    sd = float(row[f"{name}_user_sd"])  # type: ignore[arg-type]
+    low = float(row[f"{name}_ci_low"])  # type: ignore[arg-type]
+    high = float(row[f"{name}_ci_high"])  # type: ignore[arg-type]
+    if not math.isfinite(mean):
+        return "n/a"
+    text = f"{mean:.{digits}f}"
+    if math.isfinite(sd):
+        text += f" ± {sd:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+    return text
+
+
 def _markdown(
     summary: pd.DataFrame,
+    stats: Mapping[str, Mapping[str, FriedmanResult]],
     verdicts: dict[str, dict[str, tuple[bool | None, str]]],
     settings: dict[str, object],
     methods: Sequence[str],
     figures: Sequence[tuple[object, str, str]],
     belief_figures: Sequence[tuple[str, str]],
-    outcomes: pd.DataFrame | None = None,
-    heading: str = "Simulated pilot study",
+    outcomes: pd.DataFrame | None,
+    heading: str,
+    users: pd.DataFrame,
+    order: Mapping[str, FriedmanResult],
+    notes: Sequence[str],
+    code: str,
 ) -> str:
     lines = [f"# {heading}", ""]
     lines += ["Settings: " + ", ".join(f"{k} = {v}" for k, v in settings.items()), ""]
+    lines += [f"Code: {code}.", ""]
     lines += ["## Hypotheses", ""]
     for pop, verdict in verdicts.items():
         for h, (holds, why) in verdict.items():
@@ -233,35 +580,52 @@ def _markdown(
         "H1: direct control takes much longer with more input than the assisted methods.",
         "H2: the DMP method has a lower angular difference between user input and "
         "assistive motion than hindsight optimization. Significance level 0.05; "
-        "Friedman test across methods with users as blocks, Conover post-hoc.",
+        "Friedman test across methods with users as blocks, Conover post-hoc. Inputs are "
+        "compared on successful trials only (a failed trial's totals stop when it ends).",
         "",
     ]
+    lines += ["## Caveats", ""]
+    lines += [f"- {n}." for n in notes] if notes else ["- none found in this run."]
+    lines.append("")
     lines += ["## Table I, side by side with the paper", ""]
-    head = ["population", "method", "time (s)", "paper", "inputs", "paper", "angle (rad)"]
-    lines.append("| " + " | ".join([*head, "paper", "success"]) + " |")
-    lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    head = [
+        *("population", "method", "users", "time (s)", "paper", "success"),
+        *("time of successful trials (s)", "inputs, successful trials", "paper"),
+        *("angle (rad)", "paper"),
+    ]
+    lines.append("| " + " | ".join(head) + " |")
+    lines.append("| " + " | ".join("---" for _ in head) + " |")
     for row in summary.to_dict("records"):
         method = str(row["method"])
         ref = PAPER_TABLE_I.get(method, {})
+        n_ok, n_all = int(row["n_success"]), int(row["n_trials"])
         cells = [
             str(row["population"]),
             LABELS.get(method, method),
-            f"{row['time_s']:.1f}",
+            f"{int(row['time_users'])}",
+            _ci(row, "time", 1),
             _num(ref.get("time", np.nan), 0),
-            f"{row['inputs']:.0f}",
+            f"{100 * row['success_rate']:.0f}% ({n_ok}/{n_all})",
+            _ci(row, "time_success", 1) + f" ({_trials_word(n_ok)})",
+            _ci(row, "inputs_success", 0) + f" ({_trials_word(n_ok)})",
             _num(ref.get("inputs", np.nan), 0),
-            _num(row["angle_rad"]),
+            _ci(row, "angle", 2),
             _num(ref.get("angle", np.nan)),
-            f"{100 * row['success_rate']:.0f}%",
         ]
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Inputs: per-step joystick deflection magnitude in [0, 1] summed over 100 Hz "
-        "steps (the paper's unit is not stated; its 2612 inputs in 103 s would be a mean "
-        "deflection of 0.25 at 100 Hz).",
+        "Each cell: mean ± SD over the users [95 % confidence interval of the mean, "
+        "t-interval over the users' means] — a user's mean over their trials of the method "
+        "is one value, as the statistics' blocks. Time: every trial, a failed one at the "
+        "time limit. Inputs and the time of successful trials: successful trials only (a "
+        "user without one has no value). Inputs: per-step joystick deflection magnitude in "
+        "[0, 1] summed over 100 Hz steps (the paper's unit is not stated; its 2612 inputs "
+        "in 103 s would be a mean deflection of 0.25 at 100 Hz).",
         "",
     ]
+    lines += ["## Test statistics and effect sizes", ""]
+    lines += _statistics_markdown(stats)
     if outcomes is not None and not outcomes.empty:
         lines += [
             "## How the trials ended",
@@ -273,14 +637,143 @@ def _markdown(
             markdown_table(outcomes),
             "",
         ]
-    lines += ["## More measures", "", markdown_table(summary), ""]
+    lines += _users_markdown(users, methods, order)
+    lines += ["## More measures", "", markdown_table(summary[_MORE]), ""]
+    lines += [
+        "All measures with their SDs and intervals: `summary.csv`; each user's: `users.csv`.",
+        "",
+    ]
     lines += ["## Figures", ""]
+    lines += [
+        "Box plots: time and inputs over the successful trials, each failed trial a red "
+        "cross (at the time limit for time); n under each method is the trials in its box.",
+        "",
+    ]
     for group, metric, figure in figures:
         lines.append(f"![{metric} {group}]({figure})")
     for title, figure in belief_figures:
         lines += ["", f"![{title}]({figure})"]
     lines.append("")
     return "\n".join(lines)
+
+
+_MORE = [
+    *("population", "method", "time_s", "time_success_s", "inputs", "inputs_success"),
+    *("input_seconds", "angle_rad", "angle_full_rad", "success_rate", "liquid_lost_rate"),
+    *("mode_switches", "mode_switches_success", "switching_share", "accuracy"),
+    *("time_to_stable_s", "prediction_switches", "mean_alpha", "spill", "n_trials", "n_success"),
+]
+"""The summary's columns shown under "More measures" (trial means)."""
+
+
+def _statistics_markdown(stats: Mapping[str, Mapping[str, FriedmanResult]]) -> list[str]:
+    tests, pairs = [], []
+    for pop, res in stats.items():
+        for metric, r in res.items():
+            tests.append(
+                {
+                    "population": pop,
+                    "measure": metric,
+                    "users": r.n_blocks,
+                    "Friedman chi2": r.statistic,
+                    "df": r.df,
+                    "p": _p(r.pvalue),
+                    "smallest p possible": f"{r.min_pvalue:.2g}",
+                    "Kendall's W": r.kendall_w,
+                }
+            )
+            for i, a in enumerate(r.methods):
+                for b in r.methods[i + 1 :]:
+                    mean, low, high = r.differences[(a, b)]
+                    pairs.append(
+                        {
+                            "population": pop,
+                            "measure": metric,
+                            "pair": f"{a} - {b}",
+                            "mean difference [95 % CI]": _interval(mean, low, high),
+                            "rank-biserial r": r.rank_biserial[(a, b)],
+                            "Conover p": _p(r.posthoc[(a, b)]),
+                        }
+                    )
+    if not tests:
+        return ["No test: needs at least 2 users with every method compared.", ""]
+    return [
+        markdown_table(pd.DataFrame(tests)),
+        "",
+        "Kendall's W = chi2 / (n (k - 1)) (0: the users rank the methods at random, 1: all "
+        "alike). `time_success`: the time of successful trials only. Per pair, on the "
+        "users' means: the mean paired difference with its t-interval and the matched-"
+        "pairs rank-biserial correlation (+1: the first method larger for every user, -1: "
+        "smaller for every user), next to the Conover p.",
+        "",
+        markdown_table(pd.DataFrame(pairs)),
+        "",
+    ]
+
+
+def _interval(mean: float, low: float, high: float) -> str:
+    if not math.isfinite(mean):
+        return "n/a"
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return f"{mean:.3g}"
+    return f"{mean:.3g} [{low:.3g}, {high:.3g}]"
+
+
+def _users_markdown(
+    users: pd.DataFrame, methods: Sequence[str], order: Mapping[str, FriedmanResult]
+) -> list[str]:
+    if users.empty:
+        return []
+    lines = [
+        "## Per user",
+        "",
+        "Each user's mean time per method (s; every trial, failed ones at the time limit) "
+        "and successful trials; the order is the user's method order.",
+        "",
+    ]
+    rows = []
+    for (pop, user), part in users.groupby(["population", "user"], sort=False):
+        by = part.set_index("method")
+        sequence: list[str] = (
+            [str(m) for m in part.sort_values("position")["method"]]
+            if part["position"].notna().all()
+            else []
+        )
+        row: dict[str, object] = {"population": pop, "user": user, "order": ", ".join(sequence)}
+        for m in methods:
+            if m in by.index:
+                time, ok, n = by.loc[m, ["time_s", "successes", "trials"]].to_numpy(float)
+                row[m] = f"{time:.1f} ({ok:.0f}/{n:.0f})"
+            else:
+                row[m] = "n/a"
+        rows.append(row)
+    lines += [markdown_table(pd.DataFrame(rows)), ""]
+    lines += ["### Order effect", ""]
+    if not order:
+        lines += ["Not tested: needs at least 2 users with every position.", ""]
+        return lines
+    lines += [
+        "Each user's mean time with the method they used first, second, ...: Friedman "
+        "test across the positions, users as blocks.",
+        "",
+    ]
+    effect_rows = []
+    for pop, effect in order.items():
+        cells: dict[str, object] = {"population": pop, "users": effect.n_blocks}
+        cells |= {f"position {n} (s)": _ci_text(effect, n) for n in effect.methods}
+        cells |= {
+            "Friedman chi2": effect.statistic,
+            "p": _p(effect.pvalue),
+            "Kendall's W": effect.kendall_w,
+        }
+        effect_rows.append(cells)
+    lines += [markdown_table(pd.DataFrame(effect_rows)), ""]
+    return lines
+
+
+def _ci_text(r: FriedmanResult, name: str) -> str:
+    low, high = r.cis.get(name, (np.nan, np.nan))
+    return _interval(r.means[name], low, high)
 
 
 def _outcomes(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame | None:
@@ -293,6 +786,10 @@ def _outcomes(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame | No
     return table.sort_values(
         ["population", "method"], key=lambda c: c.map(order) if c.name == "method" else c
     ).reset_index(drop=True)
+
+
+def _trials_word(n: int, word: str = "trial") -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
 
 
 def _num(value: float, digits: int = 2) -> str:

@@ -5,12 +5,18 @@ With 6 users and 3 methods the smallest p-value a Friedman test can reach is abo
 0.0025, so the paper's "p < 0.001" must have come from more blocks; ``blocks="trial"``
 pairs each user's k-th trial of every method into a block (6 users x 5 trials = 30
 blocks), which reaches such values.
+
+Next to the tests: Kendall's W (the Friedman statistic scaled to [0, 1], how far the
+blocks agree on the ranking), the matched-pairs rank-biserial correlation of each pair
+of methods (an effect size in [-1, 1] that goes with the Wilcoxon signed-rank test), the
+mean paired difference with its t-interval, and each method's mean, SD and t-interval
+over the blocks (:func:`mean_ci`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -20,7 +26,16 @@ from scipy import stats
 
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["BlockMode", "FriedmanResult", "block_matrix", "friedman_conover"]
+__all__ = [
+    "BlockMode",
+    "FriedmanResult",
+    "block_matrix",
+    "friedman_conover",
+    "kendall_w",
+    "mean_ci",
+    "min_friedman_p",
+    "rank_biserial",
+]
 
 BlockMode = Literal["user", "trial"]
 
@@ -41,6 +56,22 @@ class FriedmanResult:
         Conover p-value of each pair of methods (both orders).
     means : dict of str to float
         Mean of the metric per method over the blocks.
+    df : int
+        Degrees of freedom of the Friedman statistic (methods - 1).
+    kendall_w : float
+        Kendall's coefficient of concordance, ``statistic / (n_blocks * df)``, in [0, 1].
+    min_pvalue : float
+        The smallest Friedman p-value these many blocks and methods can give (every block
+        ranking the methods alike), by the same chi-square approximation.
+    sds : dict of str to float
+        SD of the metric per method over the blocks (ddof 1).
+    cis : dict of str to (float, float)
+        95 % t-interval of the mean per method over the blocks.
+    rank_biserial : dict of (str, str) to float
+        Matched-pairs rank-biserial correlation of each pair (both orders, ``(a, b)``
+        positive when ``a`` tends to be larger), on the block values.
+    differences : dict of (str, str) to (float, float, float)
+        Mean paired difference ``a - b`` over the blocks and its 95 % t-interval.
     """
 
     metric: str
@@ -50,22 +81,38 @@ class FriedmanResult:
     n_blocks: int
     posthoc: dict[tuple[str, str], float]
     means: dict[str, float]
+    df: int = 0
+    kendall_w: float = float("nan")
+    min_pvalue: float = float("nan")
+    sds: dict[str, float] = field(default_factory=dict)
+    cis: dict[str, tuple[float, float]] = field(default_factory=dict)
+    rank_biserial: dict[tuple[str, str], float] = field(default_factory=dict)
+    differences: dict[tuple[str, str], tuple[float, float, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready form (pairs as ``"a vs b"``)."""
-        pairs = {
-            f"{a} vs {b}": p
-            for (a, b), p in self.posthoc.items()
-            if self.methods.index(a) < self.methods.index(b)
-        }
+        ordered = [(a, b) for a, b in self.posthoc if self.methods.index(a) < self.methods.index(b)]
+        nan = float("nan")
         return {
             "metric": self.metric,
             "methods": list(self.methods),
             "friedman_statistic": self.statistic,
+            "friedman_df": self.df,
             "friedman_p": self.pvalue,
+            "friedman_min_p": self.min_pvalue,
+            "kendall_w": self.kendall_w,
             "n_blocks": self.n_blocks,
-            "conover_p": pairs,
+            "conover_p": {f"{a} vs {b}": self.posthoc[(a, b)] for a, b in ordered},
+            "rank_biserial": {
+                f"{a} vs {b}": self.rank_biserial.get((a, b), nan) for a, b in ordered
+            },
+            "mean_difference": {
+                f"{a} vs {b}": list(self.differences.get((a, b), (nan, nan, nan)))
+                for a, b in ordered
+            },
             "means": self.means,
+            "sds": self.sds,
+            "ci95": {m: list(v) for m, v in self.cis.items()},
         }
 
 
@@ -150,10 +197,132 @@ def friedman_conover(
         for j in range(len(names))
         if i != j
     }
-    means = {m: float(matrix[m].mean()) for m in names}
+    n, k = values.shape
+    described = {m: mean_ci(values[:, i]) for i, m in enumerate(names)}
+    effects: dict[tuple[str, str], float] = {}
+    differences: dict[tuple[str, str], tuple[float, float, float]] = {}
+    for i, a in enumerate(names):
+        for j, b in enumerate(names):
+            if i != j:
+                effects[(a, b)] = rank_biserial(values[:, i], values[:, j])
+                mean, _, _, low, high = mean_ci(values[:, i] - values[:, j])
+                differences[(a, b)] = (mean, low, high)
     return FriedmanResult(
-        metric, tuple(names), float(statistic), float(pvalue), len(matrix), posthoc, means
+        metric,
+        tuple(names),
+        float(statistic),
+        float(pvalue),
+        n,
+        posthoc,
+        {m: d[0] for m, d in described.items()},
+        df=k - 1,
+        kendall_w=kendall_w(float(statistic), n, k),
+        min_pvalue=min_friedman_p(n, k),
+        sds={m: d[1] for m, d in described.items()},
+        cis={m: (d[3], d[4]) for m, d in described.items()},
+        rank_biserial=effects,
+        differences=differences,
     )
+
+
+def kendall_w(statistic: float, n: int, k: int) -> float:
+    """Kendall's W from a Friedman chi-square: ``statistic / (n (k - 1))``.
+
+    Parameters
+    ----------
+    statistic : float
+        Friedman chi-square (tie-corrected as scipy computes it: W is then the
+        tie-corrected coefficient).
+    n : int
+        Blocks.
+    k : int
+        Treatments (methods), at least 2.
+
+    Returns
+    -------
+    float
+        In [0, 1]: 0 when the blocks rank the methods at random, 1 when they all rank
+        them alike. NaN where the statistic is.
+    """
+    if n < 1 or k < 2:
+        raise InvalidInputError(f"Kendall's W: need n >= 1 and k >= 2, got n={n}, k={k}")
+    return float(statistic) / (n * (k - 1))
+
+
+def min_friedman_p(n: int, k: int) -> float:
+    """The smallest Friedman p-value of ``n`` blocks and ``k`` methods (chi-square form).
+
+    Every block ranking the methods alike gives the largest statistic, ``n (k - 1)``.
+    With 6 users and 3 methods: ``chi2.sf(12, 2)`` = 0.0025.
+    """
+    if n < 1 or k < 2:
+        raise InvalidInputError(f"Friedman: need n >= 1 and k >= 2, got n={n}, k={k}")
+    return float(stats.chi2.sf(n * (k - 1), k - 1))
+
+
+def mean_ci(
+    values: np.ndarray | Sequence[float], confidence: float = 0.95
+) -> tuple[float, float, int, float, float]:
+    """Mean, SD, n and the t-interval of the mean of ``values`` (NaNs left out).
+
+    Parameters
+    ----------
+    values : array-like, shape (n,)
+        One value per block (e.g. each user's mean).
+    confidence : float, optional
+        Coverage of the interval.
+
+    Returns
+    -------
+    (mean, sd, n, low, high) : (float, float, int, float, float)
+        SD with ddof 1; ``mean -/+ t_{(1+confidence)/2, n-1} sd / sqrt(n)``. With one
+        value the SD and the interval are NaN; with none, the mean too.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise InvalidInputError(f"confidence: expected in (0, 1), got {confidence}")
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    nan = float("nan")
+    if n == 0:
+        return nan, nan, 0, nan, nan
+    mean = float(np.mean(x))
+    if n == 1:
+        return mean, nan, 1, nan, nan
+    sd = float(np.std(x, ddof=1))
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * sd / np.sqrt(n)
+    return mean, sd, n, mean - half, mean + half
+
+
+def rank_biserial(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> float:
+    """Matched-pairs rank-biserial correlation of paired samples (Kerby's simple difference).
+
+    The differences ``a - b`` that are zero are left out (as the Wilcoxon test's default
+    ``zero_method="wilcox"``); the others are ranked by magnitude, ties averaged, and
+    ``r = (R+ - R-) / (R+ + R-)`` with ``R+`` and ``R-`` the rank sums of the positive
+    and the negative differences.
+
+    Parameters
+    ----------
+    a, b : array-like, shape (n,)
+        Paired values (one pair per block).
+
+    Returns
+    -------
+    float
+        In [-1, 1]: +1 when ``a`` is larger in every pair, -1 when smaller in every
+        pair; NaN when every pair is equal.
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.ndim != 1:
+        raise InvalidInputError(f"rank-biserial: expected two 1-D samples, got shape {d.shape}")
+    d = d[np.isfinite(d) & (d != 0.0)]
+    if d.size == 0:
+        return float("nan")
+    ranks = stats.rankdata(np.abs(d))
+    plus = float(ranks[d > 0].sum())
+    minus = float(ranks[d < 0].sum())
+    return (plus - minus) / (plus + minus)
 
 
 def _friedman_two(values: np.ndarray) -> tuple[float, float]:

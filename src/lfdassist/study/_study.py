@@ -6,8 +6,13 @@
 - ``trials/<key>.parquet`` and ``logs/<key>.parquet``: one row of measures and the step
   log of every finished trial, each written atomically when the trial ends,
 - ``trials.parquet``: all trial rows in one table,
-- ``summary.csv``, ``stats.json``, ``figures/*.png`` and ``report.md``
+- ``summary.csv``, ``users.csv``, ``stats.json``, ``figures/*.png`` and ``report.md``
   (:func:`lfdassist.study.write_report`).
+
+``study.json`` also records the code that ran the study (``code``: the lfdassist
+version and git commit, :func:`lfdassist.study.code_version`) and, when a study was
+resumed by other code, the earlier versions (``code_earlier``); neither counts as a
+setting when a study is resumed.
 """
 
 from __future__ import annotations
@@ -48,13 +53,14 @@ from lfdassist.study._runner import (
 )
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
+from lfdassist.study._version import code_version
 from lfdassist.users import POPULATIONS
 
 __all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
 
 _OUTPUTS = (
     *("trials", "logs", "figures", "damaged"),
-    *("trials.parquet", "summary.csv", "stats.json"),
+    *("trials.parquet", "summary.csv", "users.csv", "stats.json"),
 )
 _OUTPUTS_TEXT = ("report.md", "study.json")
 
@@ -147,6 +153,8 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
     of a write that a killed run left are removed here.
     """
     remove_partial_writes(out)
+    code = code_version()
+    earlier: list[dict[str, object]] = []
     if resume:
         expected = set(SPEC_COLUMNS) | {f.name for f in fields(TrialMetrics)}
         for key, why in set_aside_damaged(out, expected):
@@ -181,6 +189,10 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
         )
     elif finished:
         saved = json.loads(saved_path.read_text(encoding="utf-8"))
+        earlier = [c for c in saved.pop("code_earlier", []) if isinstance(c, dict)]
+        before = saved.pop("code", None)
+        if isinstance(before, dict) and before != json.loads(json.dumps(code)):
+            earlier = [c for c in earlier if c != before] + [before]
         if saved != json.loads(json.dumps(settings)):
             changed = sorted(k for k in settings if saved.get(k) != settings[k])
             raise InvalidInputError(
@@ -189,7 +201,10 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
                 "another --out"
             )
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(saved_path, json.dumps(settings, indent=1) + "\n")
+    record: dict[str, object] = {**settings, "code": code}
+    if earlier:
+        record["code_earlier"] = earlier
+    write_text_atomic(saved_path, json.dumps(record, indent=1) + "\n")
 
 
 def _trials_table(out: Path, plan: list[TrialSpec]) -> pd.DataFrame:
@@ -212,12 +227,17 @@ def _belief_figures(
         columns = [f"p_{n}" for n in GOAL_NAMES]
         if log.empty or not set(columns) <= set(log.columns):
             continue
-        t = log["t"].to_numpy()
-        changes = log["subtask"].to_numpy()
-        boundaries = t[1:][np.diff(changes) != 0].tolist()
         name = f"figures/belief_{spec.population}_{spec.method}.png"
         title = f"{spec.method}, {spec.population} user 0, trial 1"
-        belief_plot(t, log[columns].to_numpy(float), GOAL_NAMES, out / name, title, boundaries)
+        belief_plot(
+            log["t"].to_numpy(),
+            log[columns].to_numpy(float),
+            GOAL_NAMES,
+            out / name,
+            title,
+            subtask=log["subtask"].to_numpy(),
+            intended=log["intended"].to_numpy() if "intended" in log else None,
+        )
         figures.append((f"Belief over time: {title}", name))
     return figures
 
@@ -267,7 +287,16 @@ class OpenStudy:
         if config.params:
             settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
         figures = _belief_figures(folder, plan, config.methods)
-        stats = write_report(trials, config.methods, folder, settings, figures)
+        record = json.loads((folder / "study.json").read_text(encoding="utf-8"))
+        stats = write_report(
+            trials,
+            config.methods,
+            folder,
+            settings,
+            figures,
+            code=record.get("code"),
+            code_earlier=record.get("code_earlier", []),
+        )
         summary = summary_table(trials, config.methods)
         return StudyOutcome(folder, trials, summary, stats, ran)
 
