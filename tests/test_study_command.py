@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -53,6 +54,32 @@ def test_every_output_exists_with_its_columns(small_study: Path) -> None:
         assert (out / "figures" / f"{figure}.png").read_bytes()[:4] == b"\x89PNG"
     settings = json.loads((out / "study.json").read_text())
     assert settings["users"] == 2 and settings["backend"] == "kinematic"
+    assert settings["code"]["lfdassist"] and "code_earlier" not in settings
+    assert "Code: lfdassist " in report and "## Caveats" in report
+    users = pd.read_csv(out / "users.csv")
+    assert len(users) == 2 * 3 and set(users["position"]) == {1, 2, 3}
+    assert {"time_ci_low", "time_ci_high", "inputs_success", "n_success"} <= set(summary.columns)
+    ok = trials[trials["success"]].groupby("method")["inputs"].mean()
+    by_method = summary.set_index("method")
+    for method, value in ok.items():
+        assert by_method.loc[method, "inputs_success"] == pytest.approx(value)
+
+
+def test_a_study_resumed_by_other_code_says_so(small_study: Path, tmp_path: Path) -> None:
+    out = tmp_path / "copy"
+    shutil.copytree(small_study, out)
+    saved = json.loads((out / "study.json").read_text())
+    older = {"lfdassist": "0.0.1", "commit": "feedfacecafe0000", "dirty": False}
+    saved["code"] = older
+    (out / "study.json").write_text(json.dumps(saved))
+    args = ["study", *SMALL, "--population", "direct", "--out", str(out), "--resume"]
+    assert main(args) == 0  # the code version is not a setting: the study resumes
+    again = json.loads((out / "study.json").read_text())
+    assert again["code_earlier"] == [older] and again["code"] != older
+    report = (out / "report.md").read_text()
+    assert "run by other code: lfdassist 0.0.1, commit feedfacecafe" in report
+    assert main(args) == 0  # once more by the same code: the earlier one is kept once
+    assert json.loads((out / "study.json").read_text())["code_earlier"] == [older]
 
 
 def test_resume_runs_nothing_twice_and_refuses_other_settings(

@@ -183,7 +183,9 @@ def friedman_conover(
         )
     values = matrix.to_numpy(dtype=float)
     if len(methods) >= 3:
-        statistic, pvalue = stats.friedmanchisquare(*values.T)
+        # Every block tied throughout (e.g. every trial at the time limit): NaN, no warning.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            statistic, pvalue = stats.friedmanchisquare(*values.T)
     else:
         # With two methods the Friedman test is the sign test; scipy needs three groups.
         statistic, pvalue = _friedman_two(values)
