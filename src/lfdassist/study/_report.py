@@ -317,6 +317,14 @@ def hypotheses(stats: dict[str, FriedmanResult]) -> dict[str, tuple[bool | None,
                 f"direct control is slower than {', '.join(slower)} only, not {', '.join(faster)}",
             )
         verdict["H1"] = (bool(ok), "; ".join(parts))
+    elif time is not None and "direct" in time.methods:
+        # Time could be tested but inputs not: too few users succeeded with every method.
+        means = ", ".join(f"{m} {time.means[m]:.1f}" for m in time.methods)
+        verdict["H1"] = (
+            None,
+            "the inputs of successful trials need at least 2 users who succeeded with every "
+            f"method; time: {means} s (Friedman p {_p(time.pvalue)})",
+        )
     else:
         verdict["H1"] = (None, "needs direct control, an assisted method and at least 2 users")
     angle = stats.get("angle")
@@ -511,7 +519,7 @@ def write_report(
             note = (
                 "failed trial (at the time limit; not in the box)"
                 if metric == "time"
-                else "failed trial (ended early; not in the box)"
+                else "failed trial (not in the box)"
             )
             box_plot(
                 part, metric, shown, folder / name, f"{title} ({population})", ylabel, split, note
