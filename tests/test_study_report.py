@@ -20,6 +20,7 @@ from lfdassist.study import (
     code_version,
     describe_code,
     friedman_conover,
+    hypotheses,
     mean_ci,
     method_orders,
     order_effect,
@@ -128,8 +129,8 @@ def test_the_caveats_name_failures_confounds_and_the_smallest_p() -> None:
     text = "\n".join(notes)
     assert "people: hindsight failed 9 of 12 trials (75 %: liquid lost 9)" in text
     assert "rest on its 3 successful trials" in text
-    assert "success differs between dmp (100 %) and hindsight (25 %)" in text
-    assert "success differs between dmp (100 %) and direct" not in text
+    assert "success differs between dmp (100 %) and hindsight (25 %); hindsight (25 %) and " in text
+    assert "dmp (100 %) and direct" not in text
     assert "smallest Friedman p reachable is 0.0025" in text
     assert "the inputs test rests on 3 of 6 users" in text
     assert "counterbalancing is incomplete" not in text and "one trial per method" not in text
@@ -261,3 +262,18 @@ def test_the_code_version_comes_from_the_checkout_or_is_left_out(
     bare = code_version()
     assert bare["commit"] is None and bare["dirty"] is None
     assert describe_code(bare).endswith("not run from a git checkout (no commit known)")
+
+
+def test_h1_is_not_tested_when_a_method_never_succeeds() -> None:
+    trials = _trials()
+    lost = trials["method"] == "hindsight"
+    trials.loc[lost, "success"] = False
+    trials.loc[lost, "time"] = LIMIT
+    res = study_statistics(trials, METHODS)["people"]
+    assert "inputs" not in res and "time" in res
+    holds, why = hypotheses(res)["H1"]
+    assert holds is None
+    assert why.startswith("the inputs of successful trials need at least 2 users")
+    assert "hindsight 180.0" in why
+    clean = hypotheses(study_statistics(_trials(fail=False), METHODS)["people"])["H1"]
+    assert clean[0] is True  # direct 30-40 s slower with more input for every user

@@ -399,14 +399,17 @@ def caveats(
                     f"at the time limit in its time, and its inputs and mode switches rest on "
                     f"its {_trials_word(len(d) - failed, 'successful trial')}"
                 )
-        for i, a in enumerate(methods):
-            for b in methods[i + 1 :]:
-                if a in rates and b in rates and abs(rates[a] - rates[b]) >= 0.2 - 1e-12:
-                    notes.append(
-                        f"{pop}: success differs between {a} ({100 * rates[a]:.0f} %) and "
-                        f"{b} ({100 * rates[b]:.0f} %): their time comparison mixes speed and "
-                        "failure (see the time of successful trials only)"
-                    )
+        differ = [
+            f"{a} ({100 * rates[a]:.0f} %) and {b} ({100 * rates[b]:.0f} %)"
+            for i, a in enumerate(methods)
+            for b in methods[i + 1 :]
+            if a in rates and b in rates and abs(rates[a] - rates[b]) >= 0.2 - 1e-12
+        ]
+        if differ:
+            notes.append(
+                f"{pop}: success differs between {'; '.join(differ)}: their time comparison "
+                "mixes speed and failure (see the time of successful trials only)"
+            )
         for metric, r in res.items():
             if math.isfinite(r.kendall_w) and r.kendall_w < 0.3:
                 notes.append(
@@ -614,8 +617,8 @@ def _markdown(
             _ci(row, "time", 1),
             _num(ref.get("time", np.nan), 0),
             f"{100 * row['success_rate']:.0f}% ({n_ok}/{n_all})",
-            _ci(row, "time_success", 1) + f" ({_trials_word(n_ok)})",
-            _ci(row, "inputs_success", 0) + f" ({_trials_word(n_ok)})",
+            _ci(row, "time_success", 1) + f" ({_trials_word(n_ok)}, {_users(row)})",
+            _ci(row, "inputs_success", 0) + f" ({_trials_word(n_ok)}, {_users(row)})",
             _num(ref.get("inputs", np.nan), 0),
             _ci(row, "angle", 2),
             _num(ref.get("angle", np.nan)),
@@ -794,6 +797,11 @@ def _outcomes(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame | No
     return table.sort_values(
         ["population", "method"], key=lambda c: c.map(order) if c.name == "method" else c
     ).reset_index(drop=True)
+
+
+def _users(row: Mapping[Hashable, object]) -> str:
+    n = int(float(row["time_success_users"]))  # type: ignore[arg-type]
+    return f"{n} user" + ("" if n == 1 else "s")
 
 
 def _trials_word(n: int, word: str = "trial") -> str:
