@@ -100,6 +100,7 @@ def box_plot(
     handles = [
         Line2D([], [], linestyle="none", markersize=7, label="mean", **mean_style),  # type: ignore[arg-type]
         Line2D([], [], color="#3a8f3a", label="median"),
+        Line2D([], [], linestyle="none", marker="o", color="black", markersize=3, label="outlier"),
     ]
     if any(f.size for f in failed):
         rng = np.random.default_rng(0)  # a fixed jitter: the same figure every time
