@@ -177,7 +177,22 @@ def test_the_table_holds_each_cells_study_summary_and_settings(local_sweep: Path
             name = f"figures/{measure}_vs_{parameter}.png"
             assert (out / name).read_bytes()[:4] == b"\x89PNG"
             assert f"({name})" in text
-    assert text.count("\n| 00") == 8
+    # The sweep's table (8 rows) and where assistance pays off (a row per cell).
+    assert text.count("\n| 00") == 8 + 4
+    sensitivity = pd.read_csv(out / "sensitivity.csv")
+    assert list(sensitivity["cell"]) == [c.name for c in grid.cells]
+    times = table.set_index(["cell", "method"])["time_s"]
+    for _, row in sensitivity.iterrows():
+        direct, dmp = times[(row["cell"], "direct")], times[(row["cell"], "dmp")]
+        assert row["direct_time_s"] == pytest.approx(direct)
+        assert row["ratio_dmp"] == pytest.approx(direct / dmp)
+        # One user: no Friedman test, so neither hypothesis can be tested.
+        assert row["H1"] == "not tested" and row["H2"] == "not tested"
+    for parameter in ("dmp.p_max", "seed"):
+        name = f"figures/ratio_vs_{parameter}.png"
+        assert (out / name).read_bytes()[:4] == b"\x89PNG" and f"({name})" in text
+    assert "## Where assistance pays off" in text
+    assert "s in all (the sum of the skills' durations)" in text
 
 
 def test_a_cell_is_an_ordinary_study_folder(local_sweep: Path) -> None:

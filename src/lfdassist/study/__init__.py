@@ -49,6 +49,7 @@ from lfdassist.study._trial import (
     StudyConfig,
     compiled_methods,
     default_workers,
+    load_skills,
     run_study_trial,
 )
 from lfdassist.study._version import code_version, describe_code
@@ -89,6 +90,7 @@ __all__ = [
     "friedman_conover",
     "hypotheses",
     "kendall_w",
+    "load_skills",
     "markdown_table",
     "mean_ci",
     "method_orders",

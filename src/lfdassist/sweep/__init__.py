@@ -2,11 +2,13 @@
 
 from lfdassist.sweep._figures import MEASURES, parameter_plot
 from lfdassist.sweep._grid import SETTINGS, SweepCell, SweepGrid, grid_from_dict, read_grid
+from lfdassist.sweep._sensitivity import PAPER_RATIOS, sensitivity_plot, sensitivity_table
 from lfdassist.sweep._sweep import SweepOutcome, run_sweep
 from lfdassist.sweep._table import SETTING_COLUMNS, parameter_column, sweep_table
 
 __all__ = [
     "MEASURES",
+    "PAPER_RATIOS",
     "SETTINGS",
     "SETTING_COLUMNS",
     "SweepCell",
@@ -17,5 +19,7 @@ __all__ = [
     "parameter_plot",
     "read_grid",
     "run_sweep",
+    "sensitivity_plot",
+    "sensitivity_table",
     "sweep_table",
 ]

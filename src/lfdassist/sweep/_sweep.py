@@ -34,12 +34,14 @@ from lfdassist.study import (
     StudyOutcome,
     TrialJob,
     default_workers,
+    load_skills,
     markdown_table,
     open_study,
     run_jobs,
 )
 from lfdassist.sweep._figures import MEASURES, parameter_plot
 from lfdassist.sweep._grid import SweepCell, SweepGrid
+from lfdassist.sweep._sensitivity import PAPER_RATIOS, sensitivity_plot, sensitivity_table
 from lfdassist.sweep._table import parameter_column, sweep_table
 
 __all__ = ["SweepOutcome", "run_sweep"]
@@ -153,7 +155,21 @@ def run_sweep(
     table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
     write_table(table, folder / "sweep.parquet")
     figures = _figures(table, grid, folder)
-    write_text_atomic(folder / "sweep.md", _markdown(table, grid, figures))
+    stats = {c.name: outcomes[c.name].stats for c in grid.cells}
+    sensitivity = sensitivity_table(table, stats, grid.parameters)
+    sensitivity_figures = []
+    if len(sensitivity):
+        write_table(sensitivity, folder / "sensitivity.csv")
+        for parameter in grid.parameters:
+            if sensitivity[parameter_column(parameter)].nunique(dropna=False) < 2:
+                continue
+            name = f"figures/ratio_vs_{_safe(parameter)}.png"
+            sensitivity_plot(sensitivity, parameter, folder / name)
+            sensitivity_figures.append(name)
+    text = _markdown(table, grid, figures)
+    if len(sensitivity):
+        text += _sensitivity_markdown(sensitivity, grid, sensitivity_figures)
+    write_text_atomic(folder / "sweep.md", text)
     return SweepOutcome(folder, table, outcomes, len(ended))
 
 
@@ -212,6 +228,47 @@ def _markdown(table: pd.DataFrame, grid: SweepGrid, figures: list[str]) -> str:
     lines += ["## Cells", ""]
     lines += [f"- [{c.name}](cells/{c.name}/report.md): {_overrides(c)}" for c in grid.cells]
     lines.append("")
+    return "\n".join(lines)
+
+
+def _sensitivity_markdown(sensitivity: pd.DataFrame, grid: SweepGrid, figures: list[str]) -> str:
+    """Where assistance pays off: the ratios to direct control and the verdicts per cell."""
+    demonstrated = sorted(
+        {
+            round(sum(s.duration for s in load_skills(c.config.skills).values()), 1)
+            for c in grid.cells
+        }
+    )
+    ratios = [c for c in sensitivity.columns if c.startswith("ratio_")]
+    paying = {c: int((sensitivity[c] > 1.0).sum()) for c in ratios}
+    lines = ["## Where assistance pays off", ""]
+    lines += [
+        "Per cell and population: direct control's mean time, each assisted method's, the "
+        "ratio direct / assisted (above 1: the assisted method is faster; the paper's "
+        + ", ".join(f"{m} {r:.2f}" for m, r in PAPER_RATIOS.items())
+        + ") and the study's verdicts on H1 and H2 (`sensitivity.csv`).",
+        "",
+        "The demonstrations of the skills take "
+        + " / ".join(f"{d:.1f}" for d in demonstrated)
+        + " s in all (the sum of the skills' durations): a user who let the DMP drive at "
+        "the demonstrator's pace would need about that long; direct control takes "
+        f"{sensitivity['direct_time_s'].min():.1f}-{sensitivity['direct_time_s'].max():.1f} s "
+        "in these cells.",
+        "",
+    ]
+    lines += [
+        f"- `{c[len('ratio_') :]}` is faster than direct control in {n} of "
+        f"{int(sensitivity[c].notna().sum())} rows."
+        for c, n in paying.items()
+    ]
+    lines.append(
+        f"- H1 holds in {int((sensitivity['H1'] == 'holds').sum())} of {len(sensitivity)} "
+        f"rows, H2 in {int((sensitivity['H2'] == 'holds').sum())}."
+    )
+    lines += ["", markdown_table(sensitivity), ""]
+    lines += [f"![{Path(f).stem}]({f})" for f in figures]
+    if figures:
+        lines.append("")
     return "\n".join(lines)
 
 
