@@ -24,15 +24,18 @@ from lfdassist.study import StudyConfig, default_workers, run_study
 VARIANTS: dict[str, tuple[str, dict[str, object]]] = {
     "direct control": ("direct", {}),
     "dmp (defaults)": ("dmp", {}),
-    "dmp, no handover at goal (literal)": ("dmp", {"handover_at_goal": False}),
-    "dmp, blend active axes": ("dmp", {"blend_axes": "active"}),
-    "dmp, robot velocity": ("dmp", {"velocity_state": "robot"}),
-    "dmp, active axes + robot velocity": (
+    "dmp, Algorithm 1's arbitration (preset=paper)": ("dmp", {"preset": "paper"}),
+    "dmp, paper's arbitration and cosine": (
         "dmp",
-        {"blend_axes": "active", "velocity_state": "robot"},
+        {"preset": "paper", "predictor": "cosine", "evidence": "step"},
     ),
-    "hindsight (fixed magnitude)": ("hindsight", {}),
-    "hindsight, position only (rotation_weight 0)": ("hindsight", {"rotation_weight": 0.0}),
+    "dmp, no handover at goal (literal)": ("dmp", {"handover_at_goal": False}),
+    "dmp, robot velocity": ("dmp", {"velocity_state": "robot"}),
+    "dmp, pause limit 3 s": ("dmp", {"pause_limit": 3.0}),
+    "dmp, alpha capped at 0.7": ("dmp", {"alpha_max": 0.7}),
+    "hindsight (defaults: target sets)": ("hindsight", {}),
+    "hindsight, the published pose targets": ("hindsight", {"targets": "pose"}),
+    "hindsight, additive preset": ("hindsight", {"preset": "additive"}),
 }
 
 
