@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study test lint bench clean skills images examples
+.PHONY: study test lint bench clean skills images examples docs docs-check
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 $(STAMP): pyproject.toml
@@ -52,6 +52,15 @@ images: $(STAMP)
 
 examples: $(STAMP)
 	$(BIN)/python -m lfdassist.examples._build
+
+# The results in README.md and docs/study.md, generated from `make study`'s output.
+DOCS_GENERATED := README.md docs/study.md
+
+docs: $(STAMP)
+	$(BIN)/python -m lfdassist.study._docs study-results $(DOCS_GENERATED)
+
+docs-check: $(STAMP)
+	$(BIN)/python -m lfdassist.study._docs study-results $(DOCS_GENERATED) --check
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .mypy_cache .ruff_cache
