@@ -13,11 +13,12 @@ from lfdassist.io import read_goals, read_trajectory
 from lfdassist.skills import DATA
 
 NAMES = ["goals.json", "log.csv", "reach1.csv", "reach2.csv", "skill.json"]
+SCRIPTS = ["controller_loop.py", "learn.py", "predict.py", "rollout.py", "small_study.py"]
 
 
 def test_copy_writes_the_data_set(tmp_path: Path) -> None:
     written = copy_examples(tmp_path / "ex")
-    assert [p.name for p in written] == NAMES
+    assert [p.name for p in written] == sorted(NAMES + SCRIPTS)
     assert (tmp_path / "ex" / "skill.json").read_bytes() == (DATA / "reach.json").read_bytes()
     goals = read_goals(tmp_path / "ex" / "goals.json")
     assert [g.name for g in goals] == ["bottle", "cup", "bowl"]

@@ -140,10 +140,23 @@ def _imports(path: Path) -> Iterator[tuple[str, int]]:
                 yield target, node.lineno
 
 
+def _modules() -> list[Path]:
+    """The package's modules: its ``.py`` files in folders that are packages.
+
+    Files in a folder without ``__init__.py`` are data (the example scripts of
+    ``examples/scripts``, which import the public API as users do), not modules.
+    """
+    return [
+        p
+        for p in sorted(PACKAGE.rglob("*.py"))
+        if all((d / "__init__.py").is_file() for d in p.parents if d.is_relative_to(PACKAGE))
+    ]
+
+
 def _edges() -> list[tuple[str, str, int]]:
     """``(importer, imported, line)`` over the package, internal imports only."""
     edges = []
-    for path in sorted(PACKAGE.rglob("*.py")):
+    for path in _modules():
         importer = _module_name(path)
         for target, line in _imports(path):
             if target == "lfdassist" or target.startswith("lfdassist."):
@@ -180,7 +193,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 
 def _layers_on_disk() -> set[str]:
-    return {_layer(_module_name(p)) for p in PACKAGE.rglob("*.py")} - {"lfdassist"}
+    return {_layer(_module_name(p)) for p in _modules()} - {"lfdassist"}
 
 
 def test_every_layer_is_in_the_map_and_the_map_has_no_cycle() -> None:

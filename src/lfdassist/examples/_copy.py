@@ -9,14 +9,21 @@ from pathlib import Path
 from lfdassist.errors import OutputFileError
 from lfdassist.skills import DATA
 
-__all__ = ["EXAMPLES", "copy_examples"]
+__all__ = ["EXAMPLES", "SCRIPTS", "copy_examples"]
 
 EXAMPLES = Path(__file__).parent / "data"
 """Folder of the shipped example files."""
 
+SCRIPTS = Path(__file__).parent / "scripts"
+"""Folder of the example scripts, one per README section (they run on the example files)."""
+
 
 def copy_examples(folder: str | os.PathLike[str], overwrite: bool = False) -> list[Path]:
-    """Copy the example files and the shipped reach skill (``skill.json``) into ``folder``.
+    """Copy the example files, scripts and the shipped reach skill into ``folder``.
+
+    The files of ``data/``, the scripts of ``scripts/`` (``learn.py``, ``rollout.py``,
+    ``predict.py``, ``controller_loop.py``, ``small_study.py``) and the shipped reach
+    skill as ``skill.json``, all in ``folder`` itself.
 
     Parameters
     ----------
@@ -39,6 +46,7 @@ def copy_examples(folder: str | os.PathLike[str], overwrite: bool = False) -> li
     base = Path(folder)
     sources = {p.name: p for p in sorted(EXAMPLES.iterdir()) if p.is_file()}
     sources["skill.json"] = DATA / "reach.json"
+    sources |= {p.name: p for p in sorted(SCRIPTS.glob("*.py"))}
     if base.exists() and not base.is_dir():
         raise OutputFileError(f"{base}: is a file; expected a folder for the examples")
     clash = [name for name in sources if (base / name).exists()]
