@@ -47,7 +47,13 @@ from lfdassist.study._runner import (
     set_aside_damaged,
 )
 from lfdassist.study._stats import FriedmanResult
-from lfdassist.study._trial import StudyConfig, compiled_methods, load_skills, run_study_trial
+from lfdassist.study._trial import (
+    StudyConfig,
+    compiled_methods,
+    load_skills,
+    run_study_trial,
+    warm_methods,
+)
 from lfdassist.users import POPULATIONS
 
 __all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
@@ -315,7 +321,14 @@ def open_study(
             _say(
                 verbose, f"  the simulation's loop is ready ({time.perf_counter() - started:.1f} s)"
             )
-        yield OpenStudy(config, folder, study_plan(config), engine, logs)
+        plan = study_plan(config)
+        # The kernels the trials call outside the loop, likewise (the controllers').
+        _say(verbose, WARM_NOTE)
+        started = time.perf_counter()
+        done = completed_keys(folder)
+        warm_methods([s for s in plan if s.key not in done], config, engine)
+        _say(verbose, f"  the controllers are ready ({time.perf_counter() - started:.1f} s)")
+        yield OpenStudy(config, folder, plan, engine, logs)
 
 
 def run_study(
@@ -369,8 +382,7 @@ def run_study(
         jobs = study.jobs()
         _say(
             progress,
-            f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es) (the "
-            "first time on a machine each also compiles the controllers: about 30 s more here)",
+            f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es)",
         )
         started = time.perf_counter()
         ended = run_jobs(jobs, executor or LocalExecutor(workers), progress, len(study.plan))
@@ -386,6 +398,12 @@ COMPILE_NOTE = (
     "about 80 s on a shared 2-core machine; cached on disk afterwards)"
 )
 """What a study says before it loads its compiled loop."""
+
+WARM_NOTE = (
+    "loading the controllers' kernels: a tenth of a second of one trial per method (the "
+    "first time on a machine: compiling them, about 25 s)"
+)
+"""What a study says before it warms the controllers (:func:`warm_methods`)."""
 
 
 def _say(verbose: bool, text: str) -> None:

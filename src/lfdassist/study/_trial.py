@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +29,7 @@ __all__ = [
     "default_workers",
     "load_skills",
     "run_study_trial",
+    "warm_methods",
 ]
 
 ENGINES = ("auto", "python")
@@ -146,6 +148,35 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
         outcome=episode.outcome,
     )
     return TrialResult(spec, dict(metrics.as_dict()), episode.log)
+
+
+WARM_TIME = 0.1
+"""Simulated seconds of the trial :func:`warm_methods` runs per method, s."""
+
+
+def warm_methods(plan: Sequence[TrialSpec], config: StudyConfig, engine: str = "auto") -> None:
+    """Run the first :data:`WARM_TIME` s of one trial of each method of ``plan``, here.
+
+    A trial calls compiled kernels outside the compiled loop too (the DMP controller's
+    rollouts and its prior, at each subtask's start); the first time on a machine they
+    are compiled where they are first called. A study calls this before it forks its
+    workers, so that they find those kernels ready instead of each compiling them
+    (about 25 s per worker here); afterwards they are loaded from the disk cache in a
+    fraction of a second. Nothing is written: the trials are not the study's.
+
+    Parameters
+    ----------
+    plan : sequence of TrialSpec
+        The study's trials; the first of each method is run.
+    config : StudyConfig
+    engine : {"auto", "python"}, optional
+    """
+    short = dataclasses.replace(config, max_time=WARM_TIME)
+    first: dict[str, TrialSpec] = {}
+    for spec in plan:
+        first.setdefault(spec.method, spec)
+    for spec in first.values():
+        run_study_trial(spec, short, engine)
 
 
 _COMPILED: dict[tuple[object, ...], bool] = {}
