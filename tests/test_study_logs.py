@@ -43,3 +43,27 @@ def test_logs_modes_keep_the_same_trials(tmp_path: Path) -> None:
 def test_unknown_logs_mode(tmp_path: Path) -> None:
     with pytest.raises(InvalidInputError, match="--logs: expected one of full, compact, none"):
         run_study(CONFIG, tmp_path / "x", progress=False, logs="some")
+
+
+def test_logs_are_zstd_with_split_floats_and_lossless(tmp_path: Path) -> None:
+    import pyarrow.parquet as pq
+
+    from lfdassist.io import write_table
+    from lfdassist.study import run_study_trial, study_plan
+
+    outcome = run_study(CONFIG, tmp_path / "s", workers=1, progress=False)
+    spec = study_plan(CONFIG)[0]
+    path = outcome.out / "logs" / f"{spec.key}.parquet"
+    # Lossless: the log read back is the trial's log, bit for bit.
+    pd.testing.assert_frame_equal(pd.read_parquet(path), run_study_trial(spec, CONFIG).log)
+    meta = pq.ParquetFile(path).metadata.row_group(0)
+    columns = [meta.column(i) for i in range(meta.num_columns)]
+    assert {c.compression for c in columns} == {"ZSTD"}
+    log = pd.read_parquet(path)
+    floats = {str(c) for c in log.columns if log[c].dtype == np.float64}
+    assert len(floats) > 30
+    split = {c.path_in_schema for c in columns if "BYTE_STREAM_SPLIT" in c.encodings}
+    assert split == floats
+    # Smaller than the same table in pandas' default codec (snappy).
+    write_table(log, tmp_path / "snappy.parquet")
+    assert path.stat().st_size < 0.85 * (tmp_path / "snappy.parquet").stat().st_size

@@ -24,7 +24,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -593,7 +593,23 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     return pd.DataFrame(data)
 
 
-def write_table(frame: pd.DataFrame, path: str | os.PathLike[str]) -> None:
+def _zstd_options(frame: pd.DataFrame) -> dict[str, Any]:
+    """Parquet options of ``write_table(..., zstd=True)`` for ``frame``'s columns."""
+    floats = [str(c) for c in frame.columns if pd.api.types.is_float_dtype(frame[c].dtype)]
+    others = [str(c) for c in frame.columns if str(c) not in floats]
+    return {
+        "compression_level": ZSTD_LEVEL,
+        "use_byte_stream_split": floats,
+        "use_dictionary": others,  # a byte_stream_split column is not dictionary-encoded
+    }
+
+
+ZSTD_LEVEL = 3
+"""zstd's level for ``write_table(..., zstd=True)`` (levels 1-9 give within 1 % the
+same size for step logs; measured with ``benchmarks/log_codecs.py``)."""
+
+
+def write_table(frame: pd.DataFrame, path: str | os.PathLike[str], zstd: bool = False) -> None:
     """Write a table atomically, CSV or Parquet by extension; without the index.
 
     Floats in CSV are written with 17 significant digits, so that they read back exactly.
@@ -604,6 +620,12 @@ def write_table(frame: pd.DataFrame, path: str | os.PathLike[str]) -> None:
         The table.
     path : str or os.PathLike
         A ``.csv``, ``.parquet`` or ``.pq`` file; missing directories are created.
+    zstd : bool, optional
+        Parquet only: compress with zstd (level :data:`ZSTD_LEVEL`) and store the float
+        columns in Parquet's ``BYTE_STREAM_SPLIT`` encoding (the bytes of each value by
+        position, so that the slowly varying high bytes of a smooth signal compress):
+        lossless, about two thirds of the default (snappy) for step logs. Any Parquet
+        reader reads it. Default: pandas' default (snappy).
 
     Raises
     ------
@@ -615,6 +637,8 @@ def write_table(frame: pd.DataFrame, path: str | os.PathLike[str]) -> None:
         with atomic_write(path) as tmp:
             if fmt == "csv":
                 frame.to_csv(tmp, index=False, float_format="%.17g", lineterminator="\n")
+            elif zstd:
+                frame.to_parquet(tmp, index=False, compression="zstd", **_zstd_options(frame))
             else:
                 frame.to_parquet(tmp, index=False)
     except OutputFileError:

@@ -146,7 +146,7 @@ def compact_log(log: pd.DataFrame, mode: str) -> pd.DataFrame:
 def _save(out: Path, result: TrialResult, logs: str = "full") -> None:
     """Write the log first, then the trial row: a trial row means a finished trial."""
     trial_path, log_path = _paths(out, result.spec)
-    write_table(compact_log(result.log, logs), log_path)
+    write_table(compact_log(result.log, logs), log_path, zstd=True)
     spec = result.spec
     row = {name: getattr(spec, name) for name in SPEC_COLUMNS} | result.metrics
     write_table(pd.DataFrame([row]), trial_path)
