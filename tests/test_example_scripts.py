@@ -101,8 +101,8 @@ def test_controller_loop(folder: Path) -> None:
     assert steps == pytest.approx(100 * seconds, abs=1)
     assert distance_mm < 10.0 and seconds < 10.0  # it got there within the 10 s
     assert "predicted bottle" in out
-    (alpha,) = _numbers(r"alpha ([\d.]+)", out)
-    assert 0.0 <= alpha <= 1.0
+    (alpha,) = _numbers(r"mean alpha ([\d.]+)", out)
+    assert 0.0 < alpha <= 1.0  # the assistance took part
 
 
 def test_small_study(folder: Path) -> None:

@@ -3,7 +3,8 @@
 A scripted user pushes the joystick straight at the bottle's grasp pose (translation only,
 full deflection) while the DMP controller blends its assistance in, 100 Hz, for at most
 10 s in the kinematic world. Run in a folder holding the example data set
-(``lfdassist examples copy .``); prints where the hand ended, the belief and ``alpha``.
+(``lfdassist examples copy .``); prints where the hand ended, the belief and the mean ``alpha`` (the
+assistance's share).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ def main() -> None:
     controller.reset(candidates, obs.ee_pose)
     target = skill.goal_for(obs.objects["bottle"]).position
     out = None
-    steps = 0
+    alphas: list[float] = []
     while obs.t < 10.0:
         error = target - obs.ee_pose.position
         if np.linalg.norm(error) < 0.01:
@@ -34,14 +35,12 @@ def main() -> None:
         command[:3] = error / np.linalg.norm(error)  # full deflection towards the bottle
         out = controller.step(obs.ee_pose, command, DT)
         obs = world.step(scale.to_twist(out.executed))
-        steps += 1
+        alphas.append(out.alpha)
     assert out is not None
     distance = float(np.linalg.norm(target - obs.ee_pose.position))
     belief = ", ".join(f"{g.name} {p:.2f}" for g, p in zip(candidates, out.belief, strict=True))
-    print(
-        f"after {steps} steps ({obs.t:.2f} s): {1e3 * distance:.1f} mm from the bottle's grasp pose"
-    )
-    print(f"predicted {out.goal_name}; belief {belief}; alpha {out.alpha:.2f}")
+    print(f"after {len(alphas)} steps ({obs.t:.2f} s): {1e3 * distance:.1f} mm from the bottle")
+    print(f"predicted {out.goal_name}; belief {belief}; mean alpha {np.mean(alphas):.2f}")
 
 
 if __name__ == "__main__":
