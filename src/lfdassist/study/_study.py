@@ -401,7 +401,7 @@ COMPILE_NOTE = (
 
 WARM_NOTE = (
     "loading the controllers' kernels: a tenth of a second of one trial per method (the "
-    "first time on a machine: compiling them, 13-25 s here)"
+    "first time on a machine: compiling them, 8-25 s here)"
 )
 """What a study says before it warms the controllers (:func:`warm_methods`)."""
 

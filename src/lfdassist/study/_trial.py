@@ -161,7 +161,7 @@ def warm_methods(plan: Sequence[TrialSpec], config: StudyConfig, engine: str = "
     rollouts and its prior, at each subtask's start); the first time on a machine they
     are compiled where they are first called. A study calls this before it forks its
     workers, so that they find those kernels ready instead of each compiling them
-    (13-25 s per worker on the shared 2-core machine); afterwards they are loaded from
+    (8-25 s per worker on the shared 2-core machine); afterwards they are loaded from
     the disk cache in a fraction of a second. Nothing is written: the trials are not the
     study's.
 
