@@ -9,14 +9,20 @@ from lfdassist.study._calibrate import (
     format_calibration,
 )
 from lfdassist.study._executor import Executor, LocalExecutor, TrialFailedError
-from lfdassist.study._figures import belief_plot, box_plot
+from lfdassist.study._figures import belief_panels, belief_plot, box_data, box_plot
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
 from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
 from lfdassist.study._ray import STORES, RayExecutor
 from lfdassist.study._report import (
+    EFFORT,
     PAPER_TABLE_I,
+    USER_MEASURES,
+    caveats,
     hypotheses,
     markdown_table,
+    order_effect,
+    per_user_table,
+    study_statistics,
     summary_table,
     write_report,
 )
@@ -28,7 +34,16 @@ from lfdassist.study._runner import (
     run_jobs,
     run_trials,
 )
-from lfdassist.study._stats import BlockMode, FriedmanResult, block_matrix, friedman_conover
+from lfdassist.study._stats import (
+    BlockMode,
+    FriedmanResult,
+    block_matrix,
+    friedman_conover,
+    kendall_w,
+    mean_ci,
+    min_friedman_p,
+    rank_biserial,
+)
 from lfdassist.study._study import (
     OpenStudy,
     StudyOutcome,
@@ -42,15 +57,19 @@ from lfdassist.study._trial import (
     StudyConfig,
     compiled_methods,
     default_workers,
+    load_skills,
     run_study_trial,
 )
+from lfdassist.study._version import code_version, describe_code
 
 __all__ = [
     "CALIBRATION_TARGETS",
+    "EFFORT",
     "ENGINES",
     "LOGS",
     "PAPER_TABLE_I",
     "STORES",
+    "USER_MEASURES",
     "BlockMode",
     "CalibrationRow",
     "CalibrationTarget",
@@ -68,25 +87,38 @@ __all__ = [
     "TrialSpec",
     "UserCalibration",
     "angle_between",
+    "belief_panels",
     "belief_plot",
     "block_matrix",
+    "box_data",
     "box_plot",
     "calibrate_users",
+    "caveats",
     "check_config",
+    "code_version",
     "compiled_methods",
     "completed_keys",
     "default_workers",
+    "describe_code",
     "format_calibration",
     "friedman_conover",
     "hypotheses",
+    "kendall_w",
+    "load_skills",
     "markdown_table",
+    "mean_ci",
     "method_orders",
+    "min_friedman_p",
     "open_study",
+    "order_effect",
+    "per_user_table",
+    "rank_biserial",
     "run_jobs",
     "run_study",
     "run_study_trial",
     "run_trials",
     "study_plan",
+    "study_statistics",
     "summary_table",
     "trial_metrics",
     "trial_plan",

@@ -6,8 +6,13 @@
 - ``trials/<key>.parquet`` and ``logs/<key>.parquet``: one row of measures and the step
   log of every finished trial, each written atomically when the trial ends,
 - ``trials.parquet``: all trial rows in one table,
-- ``summary.csv``, ``stats.json``, ``figures/*.png`` and ``report.md``
+- ``summary.csv``, ``users.csv``, ``stats.json``, ``figures/*.png`` and ``report.md``
   (:func:`lfdassist.study.write_report`).
+
+``study.json`` also records the code that ran the study (``code``: the lfdassist
+version and git commit, :func:`lfdassist.study.code_version`) and, when a study was
+resumed by other code, the earlier versions (``code_earlier``); neither counts as a
+setting when a study is resumed.
 """
 
 from __future__ import annotations
@@ -53,7 +58,9 @@ from lfdassist.study._trial import (
     compiled_methods,
     load_skills,
     run_study_trial,
+    warm_methods,
 )
+from lfdassist.study._version import code_version
 from lfdassist.users import POPULATIONS, with_overrides
 from lfdassist.users import population as draw_population
 
@@ -61,7 +68,7 @@ __all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study
 
 _OUTPUTS = (
     *("trials", "logs", "figures", "damaged"),
-    *("trials.parquet", "summary.csv", "stats.json"),
+    *("trials.parquet", "summary.csv", "users.csv", "stats.json"),
 )
 _OUTPUTS_TEXT = ("report.md", "study.json")
 
@@ -166,6 +173,8 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
     of a write that a killed run left are removed here.
     """
     remove_partial_writes(out)
+    code = code_version()
+    earlier: list[dict[str, object]] = []
     if resume:
         expected = set(SPEC_COLUMNS) | {f.name for f in fields(TrialMetrics)}
         for key, why in set_aside_damaged(out, expected):
@@ -200,6 +209,10 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
         )
     elif finished:
         saved = json.loads(saved_path.read_text(encoding="utf-8"))
+        earlier = [c for c in saved.pop("code_earlier", []) if isinstance(c, dict)]
+        before = saved.pop("code", None)
+        if isinstance(before, dict) and before != json.loads(json.dumps(code)):
+            earlier = [c for c in earlier if c != before] + [before]
         if saved != json.loads(json.dumps(settings)):
             changed = sorted(k for k in settings if saved.get(k) != settings[k])
             raise InvalidInputError(
@@ -208,7 +221,10 @@ def _prepare(out: Path, config: StudyConfig, resume: bool, overwrite: bool) -> N
                 "another --out"
             )
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(saved_path, json.dumps(settings, indent=1) + "\n")
+    record: dict[str, object] = {**settings, "code": code}
+    if earlier:
+        record["code_earlier"] = earlier
+    write_text_atomic(saved_path, json.dumps(record, indent=1) + "\n")
 
 
 def _trials_table(out: Path, plan: list[TrialSpec]) -> pd.DataFrame:
@@ -231,12 +247,17 @@ def _belief_figures(
         columns = [f"p_{n}" for n in GOAL_NAMES]
         if log.empty or not set(columns) <= set(log.columns):
             continue
-        t = log["t"].to_numpy()
-        changes = log["subtask"].to_numpy()
-        boundaries = t[1:][np.diff(changes) != 0].tolist()
         name = f"figures/belief_{spec.population}_{spec.method}.png"
         title = f"{spec.method}, {spec.population} user 0, trial 1"
-        belief_plot(t, log[columns].to_numpy(float), GOAL_NAMES, out / name, title, boundaries)
+        belief_plot(
+            log["t"].to_numpy(),
+            log[columns].to_numpy(float),
+            GOAL_NAMES,
+            out / name,
+            title,
+            subtask=log["subtask"].to_numpy(),
+            intended=log["intended"].to_numpy() if "intended" in log else None,
+        )
         figures.append((f"Belief over time: {title}", name))
     return figures
 
@@ -287,7 +308,16 @@ class OpenStudy:
         if config.params:
             settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
         figures = _belief_figures(folder, plan, config.methods)
-        stats = write_report(trials, config.methods, folder, settings, figures)
+        record = json.loads((folder / "study.json").read_text(encoding="utf-8"))
+        stats = write_report(
+            trials,
+            config.methods,
+            folder,
+            settings,
+            figures,
+            code=record.get("code"),
+            code_earlier=record.get("code_earlier", []),
+        )
         summary = summary_table(trials, config.methods)
         return StudyOutcome(folder, trials, summary, stats, ran)
 
@@ -338,7 +368,14 @@ def open_study(
             _say(
                 verbose, f"  the simulation's loop is ready ({time.perf_counter() - started:.1f} s)"
             )
-        yield OpenStudy(config, folder, study_plan(config), engine, logs)
+        plan = study_plan(config)
+        # The kernels the trials call outside the loop, likewise (the controllers').
+        _say(verbose, WARM_NOTE)
+        started = time.perf_counter()
+        done = completed_keys(folder)
+        warm_methods([s for s in plan if s.key not in done], config, engine)
+        _say(verbose, f"  the controllers are ready ({time.perf_counter() - started:.1f} s)")
+        yield OpenStudy(config, folder, plan, engine, logs)
 
 
 def run_study(
@@ -392,8 +429,7 @@ def run_study(
         jobs = study.jobs()
         _say(
             progress,
-            f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es) (the "
-            "first time on a machine each also compiles the controllers: about 30 s more here)",
+            f"running {len(jobs)} of {len(study.plan)} trials on {workers} process(es)",
         )
         started = time.perf_counter()
         ended = run_jobs(jobs, executor or LocalExecutor(workers), progress, len(study.plan))
@@ -409,6 +445,12 @@ COMPILE_NOTE = (
     "about 80 s on a shared 2-core machine; cached on disk afterwards)"
 )
 """What a study says before it loads its compiled loop."""
+
+WARM_NOTE = (
+    "loading the controllers' kernels: a tenth of a second of one trial per method (the "
+    "first time on a machine: compiling them, 8-25 s here)"
+)
+"""What a study says before it warms the controllers (:func:`warm_methods`)."""
 
 
 def _say(verbose: bool, text: str) -> None:
