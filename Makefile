@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study test lint bench clean skills images examples docs docs-check
+.PHONY: study test lint bench clean skills images examples docs docs-check sensitivity
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 $(STAMP): pyproject.toml
@@ -61,6 +61,10 @@ docs: $(STAMP)
 
 docs-check: $(STAMP)
 	$(BIN)/python -m lfdassist.study._docs study-results $(DOCS_GENERATED) --check
+
+# Where assistance pays off: H1/H2 over user skill, acceptance and planning time (docs/study.md).
+sensitivity: $(STAMP)
+	$(BIN)/lfdassist sweep benchmarks/sensitivity.yaml --out sensitivity-results --resume
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .mypy_cache .ruff_cache

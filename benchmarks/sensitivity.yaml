@@ -12,5 +12,5 @@ study:
 grid:
   dmp.preset: [sound, paper]
   user.speed: [x0.8, x1.0, x1.2]            # skill: the preferred deflection
-  user.acceptance: [0.0, 0.02, 0.05]        # m the robot may be off the user's own path
+  user.acceptance: [0.0, 0.05, 0.15]        # m the robot may be off the user's own path
   user.plan_pause: [x0.5, x1.0]             # planning time at each subgoal

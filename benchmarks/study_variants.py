@@ -44,7 +44,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--users", type=int, default=4)
     parser.add_argument("--trials", type=int, default=2)
-    parser.add_argument("--populations", default="demo-like,direct,axis")
+    parser.add_argument("--populations", default="people,direct")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
     populations = tuple(args.populations.split(","))

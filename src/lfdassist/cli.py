@@ -462,7 +462,7 @@ def study(
             help="User populations, comma-separated: demo-like, direct, axis, novice, expert, "
             "mixed, people"
         ),
-    ] = "demo-like,direct,axis",
+    ] = "people",
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Study seed (users and trials).")] = 0,
     workers: Annotated[

@@ -78,7 +78,7 @@ class StudyConfig:
     users: int = 6
     trials: int = 5
     methods: tuple[str, ...] = ("dmp", "hindsight", "direct")
-    populations: tuple[str, ...] = ("demo-like", "direct", "axis")
+    populations: tuple[str, ...] = ("people",)
     backend: str = "kinematic"
     seed: int = 0
     max_time: float = 180.0

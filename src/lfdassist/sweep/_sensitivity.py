@@ -100,11 +100,11 @@ def sensitivity_plot(
 ) -> None:
     """The time ratio direct / assisted against one swept parameter.
 
-    A panel per population, a line per assisted method (and per value of ``by``, e.g. a
-    method's form); a point is the mean over the cells with that value of ``parameter``
-    (and of ``by``) and its bar spans their least and greatest value. Above 1 the
-    assisted method is faster than direct control; the dotted lines are the paper's
-    ratios (:data:`PAPER_RATIOS`).
+    A panel per population, a line per assisted method (and, where ``by`` is a parameter
+    of that method such as ``dmp.preset``, per value of ``by``); a point is the mean over
+    the cells with that value of ``parameter`` (and of ``by``) and its bar spans their
+    least and greatest value. Above 1 the assisted method is faster than direct control;
+    the dotted lines are the paper's ratios (:data:`PAPER_RATIOS`).
 
     Parameters
     ----------
@@ -115,7 +115,8 @@ def sensitivity_plot(
     path : path-like
         PNG to write (atomically).
     by : str, optional
-        Another swept parameter that splits the lines.
+        Another swept parameter, of one method (``METHOD.NAME``), that splits that
+        method's line.
     """
     column = parameter_column(parameter)
     split = None if by is None else parameter_column(by)
@@ -129,8 +130,10 @@ def sensitivity_plot(
         numeric = all(isinstance(v, int | float | np.number) for v in values)
         order = sorted(values) if numeric else values
         x = np.array(order, dtype=float) if numeric else np.arange(len(order), dtype=float)
-        groups = [None] if split is None else list(dict.fromkeys(part[split]))
         for method in methods:
+            # A method's own parameter (``dmp.preset``) splits that method's line only.
+            own = split is not None and by is not None and by.startswith(f"{method}.")
+            groups = list(dict.fromkeys(part[split])) if own else [None]
             for group in groups:
                 sub = part if group is None else part[part[split] == group]
                 ratios = [sub.loc[sub[column] == v, f"ratio_{method}"].dropna() for v in order]

@@ -164,7 +164,8 @@ def run_sweep(
             if sensitivity[parameter_column(parameter)].nunique(dropna=False) < 2:
                 continue
             name = f"figures/ratio_vs_{_safe(parameter)}.png"
-            sensitivity_plot(sensitivity, parameter, folder / name)
+            by = next((p for p in grid.parameters if p != parameter and _method_param(p)), None)
+            sensitivity_plot(sensitivity, parameter, folder / name, by)
             sensitivity_figures.append(name)
     text = _markdown(table, grid, figures)
     if len(sensitivity):
@@ -202,6 +203,12 @@ def _figures(table: pd.DataFrame, grid: SweepGrid, folder: Path) -> list[str]:
             parameter_plot(table, parameter, measure, methods, folder / name)
             names.append(name)
     return names
+
+
+def _method_param(parameter: str) -> bool:
+    """Whether a grid key is a method's parameter (``dmp.preset``), not a user's or a setting."""
+    method, dot, _ = parameter.partition(".")
+    return bool(dot) and method != "user"
 
 
 def _safe(text: str) -> str:
