@@ -107,11 +107,13 @@ def test_two_studies_started_together_in_one_folder_one_is_refused(tmp_path: Pat
     """Two real studies in one folder at the same time: the second is refused.
 
     The second starts once the first holds the folder (two processes started at the same
-    instant need not overlap: a small study can end before the other has imported).
+    instant need not overlap: a small study can end before the other has imported). The
+    first runs the `people` users' long trials, so that it holds the folder for several
+    times as long as the second takes to start.
     """
     out = tmp_path / "both"
     command = [sys.executable, "-m", "lfdassist", "study", "--out", str(out), "--users", "3"]
-    command += ["--trials", "4", "--methods", "direct,dmp", "--population", "demo-like"]
+    command += ["--trials", "4", "--methods", "direct,dmp", "--population", "people"]
     command += ["--workers", "1", "--no-progress"]
     pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
     first = subprocess.Popen(command, **pipes)  # type: ignore[call-overload]
@@ -237,3 +239,24 @@ def test_damaged_finished_trials_are_set_aside_and_run_again(
         f"{k}.parquet" for k in keys
     ]
     pd.testing.assert_frame_equal(outcome.summary, clean)
+
+
+def test_a_finished_study_leaves_no_temporary_file_of_a_killed_write(tmp_path: Path) -> None:
+    """A worker killed while it wrote (its trial then ran again) leaves a hidden temporary
+    file; the study deletes it once its trials are done, without a second run."""
+    from lfdassist.study import LocalExecutor, open_study, run_jobs
+
+    config = StudyConfig(
+        users=1, trials=1, methods=("direct",), populations=("demo-like",), max_time=3.0
+    )
+    out = tmp_path / "s"
+    with open_study(config, out) as study:
+        jobs = study.jobs()
+        ended = run_jobs(jobs, LocalExecutor(1), False, len(jobs))
+        left = [out / "logs" / ".x.parquet.0123456789ab.tmp.parquet"]
+        left.append(out / "trials" / ".x.parquet.0123456789ab.tmp.parquet")
+        for path in left:
+            path.write_bytes(b"PAR1 half a file")
+        study.finish([job.spec.key for job in ended])
+    assert not any(path.exists() for path in left)
+    assert len(completed_keys(out)) == 1

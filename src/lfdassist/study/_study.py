@@ -290,8 +290,13 @@ class OpenStudy:
         ]
 
     def finish(self, ran: list[str]) -> StudyOutcome:
-        """Write the trials table and the report once every trial is finished."""
+        """Write the trials table and the report once every trial is finished.
+
+        The temporary files of writes that a killed worker left (its trial ran again) are
+        removed first: no trial of the study is running any more.
+        """
         config, folder, plan = self.config, self.folder, self.plan
+        remove_partial_writes(folder)
         trials = _trials_table(folder, plan)
         write_table(trials, folder / "trials.parquet")
         settings: dict[str, object] = {
