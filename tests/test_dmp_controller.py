@@ -477,3 +477,40 @@ def test_dmp_presets_set_the_arbitration_and_yield_to_explicit_values() -> None:
     assert sound.speed_weight == DMP_PRESETS["sound"]["speed_weight"]
     with pytest.raises(InvalidInputError, match=r"preset.*paper, sound"):
         dmp_config_from_params({"preset": "best"}, scale)
+
+
+def _go_along(controller: DMPController, start: Pose, seconds: float) -> float:
+    """A user who goes along: pushes (0.6) along the top goal's assistive command in the
+    mode where that command is larger; the distance to that goal's pose at the end, m."""
+    scale = CommandScale()
+    pose, command = start, np.zeros(6)
+    command[0] = 1e-3
+    for _ in range(round(seconds / DT)):
+        out = controller.step(pose, command, DT)
+        u = out.assistive
+        command = np.zeros(6)
+        part = slice(0, 3) if np.linalg.norm(u[:3]) >= np.linalg.norm(u[3:]) else slice(3, 6)
+        norm = np.linalg.norm(u[part])
+        if norm > 1e-9:
+            command[part] = 0.6 * u[part] / norm
+        pose = integrate_twist(pose, scale.to_twist(out.executed), DT)
+    target = controller.goal_poses[out.goal]
+    return float(np.linalg.norm(pose.position - target.position))
+
+
+def test_a_user_who_goes_along_with_the_shipped_return_skill_reaches_its_goal() -> None:
+    """The paper's phase estimate ends at progress 1, where the return skill's forcing
+    still holds the DMP's equilibrium centimetres from the goal; the leading phase goes
+    on decaying after T of input, so the DMP converges."""
+    from lfdassist.study import load_skills
+    from lfdassist.tasks import paper_layout
+
+    skill = load_skills(None)["return"]
+    goals = list(paper_layout().spot_goals)[:1]
+    left = {}
+    for phase in ("leading", "progress"):
+        controller = DMPController(skill, DMPAssistConfig(phase=phase))  # type: ignore[arg-type]
+        controller.reset(goals, skill.demo_start)
+        left[phase] = _go_along(controller, skill.demo_start, 40.0)
+    assert left["leading"] < 0.02  # the DMP's goal tolerance
+    assert left["progress"] > 0.1

@@ -216,7 +216,7 @@ class ReferenceDMPController:
             phases = self.phase.phases(distance, self.start_distance)
             if self.config.phase != "progress":
                 alpha_x = dmp.position.gains.alpha_x
-                clock = min(self.phase.elapsed / self.skill.duration, 1.0)
+                clock = self.phase.elapsed / self.skill.duration
                 progress = -np.log(phases) / alpha_x
                 progress = clock if self.config.phase == "clock" else np.maximum(progress, clock)
                 phases = np.exp(-alpha_x * np.broadcast_to(progress, phases.shape))

@@ -125,9 +125,12 @@ class DMPAssistConfig:
         demonstrations do not (a lift that first takes the hand away from the goal, a
         rotation that comes before any translation), a user who goes along can hold the
         phase where the skill moves away, so that the movement never ends. ``clock``:
-        ``s = t_e / T``, the canonical system running while the user gives input.
-        ``leading`` (default): the later of the two, so that the phase keeps up with the
-        user and reaches its end after ``T`` of input at the latest.
+        ``s = t_e / T``, the canonical system running while the user gives input, not
+        stopped at 1. ``leading`` (default): the later of the two, so that the phase keeps
+        up with the user and, after ``T`` of input, goes on decaying: the forcing term,
+        which the paper's progress holds at its value at the demonstrations' end, then
+        vanishes and each goal's DMP is its point attractor (with the shipped return
+        skill the paper's estimate held the hand 3-7 cm from the goal).
     restart_on_pause : bool, optional
         Whether a long pause restarts the movement (Algorithm 1; default True).
     keep_belief_on_pause : bool, optional

@@ -432,9 +432,10 @@ def step_goals_into(
         Carried twists (m/s, rad/s); replaced by the twists after the step.
     phase_mode : int
         How the phase is estimated: :data:`PHASE_PROGRESS` (the paper's eqs. 3-4, from
-        the distance still to go and ``t_e``), :data:`PHASE_CLOCK` (``t_e / T``: the
-        canonical system, running while the user gives input) or :data:`PHASE_LEADING`
-        (the later of the two).
+        the distance still to go and ``t_e``; its progress ends at 1), :data:`PHASE_CLOCK`
+        (``t_e / T``: the canonical system, running while the user gives input, and on
+        after ``T`` so that the forcing term vanishes) or :data:`PHASE_LEADING` (the
+        later of the two).
     elapsed, duration, alpha_x, rho, dt : float
         ``t_e`` (s), ``T`` (s), the phase decay, the pose-distance weight (m/rad) and the
         period (s).
@@ -492,7 +493,7 @@ def step_goals_into(
         total = elapsed + min(max(ratio, 0.0), 1.0) * duration
         progress = elapsed / max(total, _PHASE_EPS) if total > _PHASE_EPS else 1.0
         if phase_mode != PHASE_PROGRESS:
-            clock = min(elapsed / duration, 1.0)
+            clock = elapsed / duration
             progress = clock if phase_mode == PHASE_CLOCK else max(progress, clock)
         x = math.exp(-alpha_x * progress)
         phases[g] = x
