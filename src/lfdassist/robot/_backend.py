@@ -17,10 +17,32 @@ import numpy as np
 
 from lfdassist.spatial import Pose
 
-__all__ = ["DryRun", "JoyBuffer", "JoyMessage", "RobotBackend", "RobotState", "wait_tick"]
+__all__ = [
+    "DryRun",
+    "JoyBuffer",
+    "JoyMessage",
+    "RobotBackend",
+    "RobotState",
+    "fill_pose_msg",
+    "pose_of_msg",
+    "wait_tick",
+]
 
 JoyMessage = tuple[tuple[float, ...], tuple[int, ...], float]
 """A ``sensor_msgs/Joy`` as ``(axes, buttons, arrival time s)`` (``time.monotonic``)."""
+
+
+def pose_of_msg(msg: Any) -> Pose:
+    """The pose of a ``geometry_msgs/PoseStamped`` (ROS 1 or ROS 2): position m, quaternion."""
+    p, q = msg.pose.position, msg.pose.orientation
+    return Pose([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+
+
+def fill_pose_msg(msg: Any, pose: Pose) -> None:
+    """Write ``pose`` into a ``geometry_msgs/PoseStamped`` (ROS 1 or ROS 2); not its stamp."""
+    p, q = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = (float(x) for x in pose.position)
+    q.x, q.y, q.z, q.w = (float(x) for x in pose.quaternion)
 
 
 def wait_tick(next_tick: float, period: float) -> float:

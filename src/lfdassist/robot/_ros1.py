@@ -29,7 +29,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from lfdassist.robot._backend import JoyBuffer, RobotState, wait_tick
+from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg, wait_tick
 from lfdassist.robot._ros1env import kinova_msgs, ros1
 from lfdassist.sim import DT, finger_angle, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -76,11 +76,6 @@ def init_ros1_node(name: str) -> Any:
     if not rospy.core.is_initialized():
         rospy.init_node(name, anonymous=True, disable_signals=True)
     return rospy
-
-
-def _pose_of(msg: Any) -> Pose:
-    p, q = msg.pose.position, msg.pose.orientation
-    return Pose([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
 
 
 class Ros1KinovaBackend:
@@ -165,7 +160,7 @@ class Ros1KinovaBackend:
             time.sleep(0.01)
 
     def _on_pose(self, msg: Any) -> None:
-        pose = _pose_of(msg)
+        pose = pose_of_msg(msg)
         with self._lock:
             self._pose, self._pose_time = pose, time.monotonic()
 
@@ -435,14 +430,7 @@ class Ros1FakeDriver:
                 self.fingers += np.clip(self.finger_goal - self.fingers, -step, step)
                 pose, f = self.pose, self.fingers.copy()
             msg.header.stamp = r.rospy.Time.now()
-            p, q = pose.position, pose.quaternion
-            msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(x) for x in p)
-            (
-                msg.pose.orientation.x,
-                msg.pose.orientation.y,
-                msg.pose.orientation.z,
-                msg.pose.orientation.w,
-            ) = (float(x) for x in q)
+            fill_pose_msg(msg, pose)
             self._pose_pub.publish(msg)
             fingers.finger1, fingers.finger2, fingers.finger3 = (float(x) for x in f)
             self._finger_pub.publish(fingers)

@@ -34,7 +34,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.robot._backend import JoyBuffer, RobotState, wait_tick
+from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg, wait_tick
 from lfdassist.robot._ros1env import RosUnavailableError
 from lfdassist.sim import DT, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
@@ -290,8 +290,7 @@ class Ros2Backend:
             time.sleep(0.02)
 
     def _on_pose(self, msg: Any) -> None:
-        p, q = msg.pose.position, msg.pose.orientation
-        pose = Pose([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+        pose = pose_of_msg(msg)
         with self._lock:
             self._pose, self._pose_time = pose, time.monotonic()
 
@@ -490,14 +489,7 @@ class Ros2FakeDriver:
                 pose = self.pose
             stamp = _now_msg(self._node)
             msg.header.stamp = stamp
-            p, q = pose.position, pose.quaternion
-            msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(x) for x in p)
-            (
-                msg.pose.orientation.x,
-                msg.pose.orientation.y,
-                msg.pose.orientation.z,
-                msg.pose.orientation.w,
-            ) = (float(x) for x in q)
+            fill_pose_msg(msg, pose)
             self._pose_pub.publish(msg)
             joints.header.stamp = stamp
             self._joint_pub.publish(joints)
