@@ -16,10 +16,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import lfdassist.engine._episode as compiled_episode
+import lfdassist.loop._compiled as compiled_episode
 from lfdassist.assist import DMPAssistConfig, DMPController, make_controller
 from lfdassist.command import CommandScale
-from lfdassist.engine import _kernels as k
+from lfdassist.loop import _registry as registry
+from lfdassist.loop import _trial as k
 from lfdassist.engine import compiled_kind, run_compiled_episode
 from lfdassist.episode import Episode, run_episode
 from lfdassist.errors import InvalidInputError
@@ -165,11 +166,11 @@ def test_every_hindsight_option_runs_compiled_the_same(params: dict[str, object]
 def test_only_what_the_loop_runs_is_accepted() -> None:
     skills = load_skills(None)
     reach = skills["reach"]
-    assert compiled_kind(make_controller("dmp", reach)) == k.KIND_DMP
-    assert compiled_kind(make_controller("direct", reach)) == k.KIND_DIRECT
-    assert compiled_kind(make_controller("hindsight", reach)) == k.KIND_HINDSIGHT
+    assert compiled_kind(make_controller("dmp", reach)) == registry.DMP
+    assert compiled_kind(make_controller("direct", reach)) == registry.DIRECT
+    assert compiled_kind(make_controller("hindsight", reach)) == registry.HINDSIGHT
     assert compiled_kind(make_controller("distance", reach)) is None
-    assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) == k.KIND_DMP
+    assert compiled_kind(make_controller("dmp", reach, {"arbitration": "sigmoid"})) == registry.DMP
     custom = DMPController(reach, DMPAssistConfig(arbitration=lambda p: min(1.0, 2.0 * p)))
     assert compiled_kind(custom) is None
 
@@ -204,10 +205,10 @@ def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
         1.5,
         None,
     )
-    before = [record.copy() for record in loop.WT]
+    before = [record.copy() for record in loop.W]
     twist = np.array([0.0, np.nan, 0.0, 0.0, 0.0, 0.0])
-    assert k.world_step(loop.loop, loop.WT, twist, 0.0) != k.STEP_OK
-    for was, now in zip(before, loop.WT, strict=True):
+    assert k.world_step(loop.loop, loop.W, twist, 0.0) != k.STEP_OK
+    for was, now in zip(before, loop.W, strict=True):
         assert was.tobytes() == now.tobytes()
     assert "not finite" in compiled_episode._ERRORS[k.ERR_TWIST]
 

@@ -44,19 +44,17 @@ ALLOWED: dict[str, set[str]] = {
         *("predict", "tasks"),
     },
     "users": {"errors", "_validation", "_compile", "command", "spatial", "joystick", "tasks"},
-    # The closed loop and what runs it.
-    "episode": {
-        *("errors", "_validation", "command", "spatial", "joystick", "assist"),
-        *("tasks", "sim", "users"),
+    # The closed loop (its step body, its log, its drivers) and what runs it.
+    "loop": {
+        *("errors", "_validation", "_compile", "command", "spatial", "goals", "joystick"),
+        *("predict", "assist", "tasks", "sim", "users"),
     },
+    "episode": {"loop"},
     "skills": {
         *("errors", "spatial", "io", "dmp", "assist", "tasks", "sim", "users"),
         "episode",
     },
-    "engine": {
-        *("errors", "_compile", "command", "spatial", "dmp", "predict", "assist"),
-        *("joystick", "tasks", "sim", "users", "episode"),
-    },
+    "engine": {"loop"},
     "examples": {
         *("errors", "_atomic", "command", "assist", "tasks", "sim", "users", "episode"),
         "skills",
@@ -66,7 +64,7 @@ ALLOWED: dict[str, set[str]] = {
         *("episode", "skills", "engine"),
     },
     "teleop": {
-        *("errors", "command", "spatial", "io", "joystick", "assist", "sim"),
+        *("errors", "command", "spatial", "io", "joystick", "assist", "sim", "loop"),
         "skills",
         "robot",
     },
@@ -250,7 +248,7 @@ def test_the_checks_see_what_they_should() -> None:
     """The scanner on the imports it must catch: in functions, relative, of a submodule."""
     edges = {(a, b) for a, b, _ in _edges()}
     assert ("lfdassist.cli", "lfdassist.study") in edges  # inside a function
-    assert ("lfdassist.engine._episode", "lfdassist.engine._kernels") in edges  # from x import _y
+    assert ("lfdassist.loop._compiled", "lfdassist.loop._trial") in edges  # from x import _y
     assert ("lfdassist.assist", "lfdassist.assist._dmp") in edges
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None

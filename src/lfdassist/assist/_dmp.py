@@ -26,6 +26,15 @@ import numpy as np
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
 from lfdassist.assist._base import ControlOutput
 from lfdassist.assist._blend import BlendMode
+from lfdassist.assist._dmp_arrays import (
+    DMPBundle,
+    DMPGoals,
+    DMPMovement,
+    DMPPose,
+    DMPPredictor,
+    DMPScratch,
+    DMPSkill,
+)
 from lfdassist.command import CommandScale
 from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
@@ -394,14 +403,15 @@ class DMPController:
             k.MOTIONS[config.motion], config.lookahead,
         )  # fmt: skip
         q = 4 if self._needs_orientation else 0
-        self._pose = (np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
+        self._pose = DMPPose(np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
         sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
-        self._scratch = (*(np.zeros(n) for n in sizes), np.zeros(self._size))
+        phi, phi_q, raw, f = (np.zeros(n) for n in sizes)
+        self._scratch = DMPScratch(phi, phi_q, raw, f, np.zeros(self._size))
         self._u = np.zeros(self._size)
         self._executed = np.zeros(self._size)
         self._set_goal_arrays(0)
         self._restarts = 0
-        self._movement: tuple[np.ndarray, ...] = (
+        self._movement = DMPMovement(
             np.zeros(0), np.zeros((0, self._dim)), np.zeros((0, q)),
             np.zeros((0, self._dim, self._dim)), np.zeros((0, self._dim)),
             np.zeros((0, 3, 3)), np.zeros((0, 3)),
@@ -437,7 +447,7 @@ class DMPController:
                 np.ascontiguousarray(promp.centers), *promp_scratch(promp.n_basis, d),
             )  # fmt: skip
         self._path_length = np.zeros((n, samples))
-        self._arrays = (
+        self._arrays = DMPPredictor(  # type: ignore[call-arg]
             self._prior, self._reference_p, self._reference_q, *model, self._path_length
         )  # fmt: skip
 
@@ -476,20 +486,20 @@ class DMPController:
         """Belief per goal, shape (n,)."""
         return self._belief.copy()
 
-    def kernel_arrays(self) -> tuple[object, ...]:
+    def kernel_arrays(self) -> DMPBundle:
         """The arrays the step kernels work on, live (for a compiled loop that steps it).
 
-        ``(state, constants, skill, movement, goals, scale, all_axes)`` as
-        ``assist/_dmp_step.py`` describes them. They are replaced at :meth:`reset` and
-        after a pause's restart; the pose, command and scratch arrays are the loop's own.
+        A :class:`~lfdassist.assist._dmp_arrays.DMPBundle` (its fields are described
+        there and in ``assist/_dmp_step.py``). Some are replaced at :meth:`reset` and after
+        a pause's restart: take the bundle again then.
         """
-        goals = (
+        goals = DMPGoals(
             self._velocity, self._assistive, self._phases, self._distances,
             self._predictor.belief.array, self._belief, self._costs, self._arrays,
         )  # fmt: skip
-        return (
+        return DMPBundle(
             self._state, self._constants, self._skill_arrays, self._movement, goals,
-            self._scale_vector, self._all_axes,
+            self._scale_vector, self._all_axes, self._pose, self._scratch,
         )  # fmt: skip
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
@@ -549,7 +559,7 @@ class DMPController:
         goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
         maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q)
         start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
-        self._movement = (
+        self._movement = DMPMovement(
             np.ascontiguousarray(start_distance, dtype=float),
             goal_p,
             np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q),
@@ -647,7 +657,7 @@ class DMPController:
         position[:] = pose.position
         if orientation.size:
             orientation[:] = pose.quaternion
-        state, constants, skill, movement, goals, scale, axes = self.kernel_arrays()
+        state, constants, skill, movement, goals, scale, axes, _, _ = self.kernel_arrays()
         if self._arbitrate is not None:
             alpha = k.step(
                 state, constants, skill, movement, goals, self._pose, scale, axes, u,
@@ -727,7 +737,7 @@ def _transfer_code(arbitration: Arbitration) -> tuple[int, float, float] | None:
     return None
 
 
-def _skill_arrays(skill: Skill) -> tuple[np.ndarray, ...]:
+def _skill_arrays(skill: Skill) -> DMPSkill:
     """The skill's bases, weights and gains in the form the step kernels take."""
     dmp = skill.dmp
     pos = dmp.position
@@ -746,7 +756,7 @@ def _skill_arrays(skill: Skill) -> tuple[np.ndarray, ...]:
             np.ascontiguousarray(part.weights, dtype=float),
             np.array([part.tau, part.gains.alpha_z, part.gains.beta_z], dtype=float),
         ]
-    return tuple(arrays)
+    return DMPSkill(*arrays)
 
 
 @cache

@@ -2,11 +2,21 @@
 
 Not user API: the controllers of :mod:`lfdassist.assist` are. ``dmp_*`` are the DMP
 controller's step (``assist/_dmp_step.py`` says how a loop calls them and on which
-arrays: :meth:`lfdassist.assist.DMPController.kernel_arrays`); :func:`blend` and
+arrays: :meth:`lfdassist.assist.DMPController.kernel_arrays`, a :class:`DMPBundle`);
+:func:`blend` and
 :func:`hindsight_act` the compiled blend and the hindsight controller's action.
 """
 
 from lfdassist.assist._blend import _compiled as _blend_compiled
+from lfdassist.assist._dmp_arrays import (
+    DMPBundle,
+    DMPGoals,
+    DMPMovement,
+    DMPPose,
+    DMPPredictor,
+    DMPScratch,
+    DMPSkill,
+)
 from lfdassist.assist._dmp_step import (
     DMP_CONSTANTS,
     DMP_STATE,
@@ -29,6 +39,13 @@ __all__ = [
     "DMP_STATE",
     "LINEAR",
     "SIGMOID",
+    "DMPBundle",
+    "DMPGoals",
+    "DMPMovement",
+    "DMPPose",
+    "DMPPredictor",
+    "DMPScratch",
+    "DMPSkill",
     "blend",
     "dmp_advance_phase",
     "dmp_execute",

@@ -1,14 +1,10 @@
-"""The compiled closed loop: whole study trials at the speed of compiled code.
+"""The compiled closed loop (from :mod:`lfdassist.loop`), where the docs name it.
 
-:func:`run_compiled_episode` runs :func:`lfdassist.episode.run_episode`'s loop over the
-kinematic world in compiled code. It calls the components' own kernels (the simulated
-user, the Kinova joystick, the DMP or hindsight controller or direct control, the
-kinematic world and its task) on the components' own state, so both loops run one
-implementation of every step and give the same episode; it adds only the loop's order
-and the per-step log. The study uses it for the kinematic backend wherever
-:func:`compiled_kind` accepts the method's controller.
+:func:`run_compiled_episode` runs a study trial (a simulated user on the kinematic or
+MuJoCo world) with the whole loop in compiled code; it runs the same step body as
+:func:`lfdassist.episode.run_episode` and gives the same episode.
 """
 
-from lfdassist.engine._episode import compiled_kind, run_compiled_episode, warm_up
+from lfdassist.loop import compiled_kind, run_compiled_episode, warm_up
 
 __all__ = ["compiled_kind", "run_compiled_episode", "warm_up"]

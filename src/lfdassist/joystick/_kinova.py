@@ -27,7 +27,7 @@ import numpy.typing as npt
 from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 
-__all__ = ["JoystickMode", "JoystickOutput", "KinovaJoystick"]
+__all__ = ["JoystickMode", "JoystickOutput", "KinovaJoystick", "check_axes"]
 
 _MAX_AXIS = 1.0 + 1e-9
 """Largest accepted axis deflection; the tolerance absorbs rounding in callers' scaling."""
@@ -105,6 +105,10 @@ class KinovaJoystick:
             raise InvalidInputError(f"joystick mode: expected a JoystickMode, got {mode!r}")
         self._state[0] = (mode.value, False, 0, False, 0.0, False)
 
+    def kernel_arrays(self) -> np.ndarray:
+        """Its ``JOYSTICK_STATE`` record, live (for a loop that reads it in compiled code)."""
+        return self._state
+
     def read(self, axes: npt.ArrayLike, button: bool = False) -> JoystickOutput:
         """Turn one reading of the handle into a command.
 
@@ -125,7 +129,7 @@ class KinovaJoystick:
         InvalidInputError
             If the axes are not three finite numbers in ``[-1, 1]``.
         """
-        a = _checked_axes(axes)
+        a = check_axes(axes)
         command = np.zeros(6)
         _kernels().read_joystick(self._state, a, bool(button), command)
         s = self._state[0]
@@ -134,7 +138,7 @@ class KinovaJoystick:
         )
 
 
-def _checked_axes(axes: npt.ArrayLike) -> np.ndarray:
+def check_axes(axes: npt.ArrayLike) -> np.ndarray:
     """``axes`` as a contiguous float array, shape (3,), each finite and in ``[-1, 1]``.
 
     Raises

@@ -29,6 +29,10 @@ between ``stale_after - STOP_LEAD`` and ``stale_after`` after the last report as
 no step wakes up more than :data:`STOP_LEAD` late; :attr:`TeleopLoop.late_wakeups` counts
 those that did.
 
+Each step that moves the arm runs the closed loop's one step body (joystick, controller,
+twist, log row: :class:`lfdassist.loop.Stepper`), as the study's loops do; a stopped step
+logs a row with a zero command and no prediction.
+
 Recording: every step is appended to :attr:`TeleopLoop.log`; :meth:`TeleopLoop.save`
 writes one demonstration table (the columns of :mod:`lfdassist.io`) per subtask, with
 the ``target_*`` columns of that subtask's intended object's goal frame, so
@@ -48,16 +52,25 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
-from lfdassist.assist import Controller, ControlOutput, notice_input
+from lfdassist.assist import Controller, ControlOutput
 from lfdassist.command import CommandScale
 from lfdassist.io import Trajectory, write_trajectory
 from lfdassist.joystick import JoystickMode, JoystickOutput, KinovaJoystick
-from lfdassist.sim import DT, Observation, World, gripper_opening
+from lfdassist.loop import TELEOP_COLUMNS, Stepper, closure
+from lfdassist.sim import DT, Observation, World
 from lfdassist.skills import moving_span
 from lfdassist.spatial import Pose
 from lfdassist.teleop._input import DEAD_ZONE, InputDevice, InputState, apply_dead_zone
 
-__all__ = ["RECORD_COLUMNS", "STALE_AFTER", "STOP_LEAD", "LiveView", "TeleopLoop", "TeleopStep"]
+__all__ = [
+    "RECORD_COLUMNS",
+    "STALE_AFTER",
+    "STOP_LEAD",
+    "LiveView",
+    "TeleopLoop",
+    "TeleopStep",
+    "closure",
+]
 
 STALE_AFTER = 0.1
 """Age of the last good reading at which the arm is stopped, s: the first zero command
@@ -72,17 +85,14 @@ _TIME_EPS = 1e-9
 
 _AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
 _POSE = ("x", "y", "z", "qx", "qy", "qz", "qw")
-RECORD_COLUMNS = (
-    ["trial", "t", *_POSE, *_AXES, "gripper", "gripper_cmd", "mode", "stopped"]
-    + ["subtask", "name", "intended", *[f"target_{c}" for c in _POSE]]
-    + ["alpha", "goal"]
-)
-"""Columns of :attr:`TeleopLoop.log`: the pose before the step, the user's twist (m/s,
-rad/s), finger closure (0 open, 1 holding), the finger command, the joystick mode, whether
-the arm was stopped, the subtask, its intended goal and that goal's frame, the blending
-factor and the predicted goal."""
+RECORD_COLUMNS = TELEOP_COLUMNS
+"""Columns of :attr:`TeleopLoop.log` (the ``teleop`` record of :data:`lfdassist.loop.COLUMNS`):
+the trial, the pose before the step, the user's twist (m/s, rad/s), finger closure (0
+open, 1 holding), the finger command, the commands (user's, assistive, executed), the
+blending factor and the predicted goal, the subtask, its name, its intended goal and that
+goal's frame, the joystick mode, whether it switched, and whether the arm was stopped."""
 
-_OPEN = gripper_opening(0.0)
+_ZERO_AXES = np.zeros(3)
 _STOPPED = InputState(np.zeros(3), False, False, False)
 
 
@@ -152,11 +162,6 @@ class LiveView(Protocol):
         ...
 
 
-def closure(obs: Observation) -> float:
-    """Finger closure: 1 holding the bottle, 0 fully open."""
-    return 1.0 if obs.grasped else float(np.clip(1.0 - obs.gripper / _OPEN, 0.0, 1.0))
-
-
 class TeleopLoop:
     """Teleoperate a world with an input device through a shared-control method.
 
@@ -196,8 +201,8 @@ class TeleopLoop:
         self._clock = clock or time.monotonic
         self.stale_after = float(stale_after)
         self.dead_zone = float(dead_zone)
-        self.joystick = KinovaJoystick()
-        self._rows: dict[str, list[object]] = {k: [] for k in RECORD_COLUMNS}
+        self._stepper = Stepper(self.scale)
+        self.joystick: KinovaJoystick = self._stepper.joystick
         self.trial = 0
         self.count = 0
         self.late_wakeups = 0
@@ -274,7 +279,7 @@ class TeleopLoop:
         if obs.subtask.index != self._subtask:
             self._subtask = obs.subtask.index
             self._controller = self._controller_for(obs.subtask.name)
-            self._controller.reset(obs.candidates, obs.ee_pose)
+            self._stepper.begin(self._controller, obs)
         state, when, fault = self._read()
         now = self._clock()
         if when is not None:
@@ -296,22 +301,20 @@ class TeleopLoop:
             result = TeleopStep(self.obs, stopped_reading, None, True, True)
             self._show(result)
             return result
+        target = next((g.pose for g in obs.candidates if g.name == obs.intended), None)
         if not fresh:
             self.faults += 1
             self.last_fault = fault
+            self._stepper(obs, _ZERO_AXES, False, "stopped", True, self.trial, target)
             reading = JoystickOutput(np.zeros(6), 0.0, self.joystick.mode, False)
-            self._record(obs, reading, None, True)
             self.obs = self.world.step(None)
             result = TeleopStep(self.obs, reading, None, True, False, fault)
         else:
             axes = apply_dead_zone(state.axes, self.dead_zone)
-            reading = self.joystick.read(axes, state.button_mode)
-            assert self._controller is not None
-            if reading.operated:
-                notice_input(self._controller)
-            out = self._controller.step(obs.ee_pose, reading.command, DT)
-            self._record(obs, reading, out, False)
-            self.obs = self.world.step(self.scale.to_twist(out.executed), reading.gripper)
+            twist = self._stepper(obs, axes, state.button_mode, "person", False, self.trial, target)
+            reading = self._stepper.reading()
+            out = self._stepper.output()
+            self.obs = self.world.step(twist.copy(), reading.gripper)
             result = TeleopStep(self.obs, reading, out, False, False)
         self._show(result)
         return result
@@ -390,25 +393,10 @@ class TeleopLoop:
             view.close()
         self.device.close()
 
-    def _record(
-        self, obs: Observation, reading: JoystickOutput, out: ControlOutput | None, stopped: bool
-    ) -> None:
-        pose = obs.ee_pose
-        target = next((g.pose for g in obs.candidates if g.name == obs.intended), None)
-        tq = target.quaternion if target is not None else np.full(4, np.nan)
-        tp = target.position if target is not None else np.full(3, np.nan)
-        values: list[object] = [self.trial, obs.t, *pose.position, *pose.quaternion]
-        values += [*self.scale.to_twist(reading.command), closure(obs), reading.gripper]
-        values += [reading.mode.name.lower(), stopped, obs.subtask.index, obs.subtask.name]
-        values += [obs.intended, *tp, *tq]
-        values += [out.alpha if out else 0.0, out.goal_name if out else ""]
-        for key, value in zip(RECORD_COLUMNS, values, strict=True):
-            self._rows[key].append(value)
-
     @property
     def log(self) -> pd.DataFrame:
         """Every step so far (columns :data:`RECORD_COLUMNS`)."""
-        return pd.DataFrame(self._rows)
+        return self._stepper.frame("teleop")
 
     def demonstrations(self, include_unfinished: bool = False) -> list[tuple[str, Trajectory]]:
         """One demonstration per subtask of each trial, still ends trimmed.
