@@ -19,11 +19,11 @@ import pytest
 import lfdassist.loop._compiled as compiled_episode
 from lfdassist.assist import DMPAssistConfig, DMPController, make_controller
 from lfdassist.command import CommandScale
-from lfdassist.loop import _registry as registry
-from lfdassist.loop import _trial as k
 from lfdassist.engine import compiled_kind, run_compiled_episode
 from lfdassist.episode import Episode, run_episode
 from lfdassist.errors import InvalidInputError
+from lfdassist.loop import _registry as registry
+from lfdassist.loop import _trial as k
 from lfdassist.sim import make_world
 from lfdassist.study import StudyConfig
 from lfdassist.study._protocol import trial_plan

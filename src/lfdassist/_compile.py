@@ -26,8 +26,12 @@ __all__ = ["cache_directory", "compiled", "jit_disabled", "kernel", "source_dige
 _F = TypeVar("_F", bound=Callable[..., Any])
 
 _PACKAGE = Path(__file__).resolve().parent
-_DEFINES_KERNELS = re.compile(rb"^\s*@(kernel|compiled|intrinsic)\b|\b(kernel|compiled)\(", re.M)
-"""A module that defines a kernel: a decorator, or ``kernel(function)`` called."""
+_DEFINES_KERNELS = re.compile(
+    rb"^\s*@(kernel|compiled|intrinsic)\b|\b(kernel|compiled)\(|^# lfdassist: kernel constants$",
+    re.M,
+)
+"""A module that defines a kernel (a decorator, or ``kernel(function)`` called) or the
+constants that kernels read at their import (marked ``# lfdassist: kernel constants``)."""
 
 
 @cache

@@ -14,12 +14,10 @@ restart of the movements after a pause.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from types import ModuleType
-from typing import Literal
 
 import numpy as np
 
@@ -35,12 +33,26 @@ from lfdassist.assist._dmp_arrays import (
     DMPScratch,
     DMPSkill,
 )
+from lfdassist.assist._dmp_options import (
+    DEFAULTS,
+    OPTIONS,
+    BlendAxes,
+    CompareMode,
+    Evidence,
+    Motion,
+    PathAlignment,
+    PhaseMode,
+    PredictorName,
+    VelocityState,
+    check_options,
+    fill_constants,
+)
 from lfdassist.command import CommandScale
 from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal, validate_step
-from lfdassist.predict import DEFAULT_ZERO_ASSIST_COST, DMPCosinePredictor
-from lfdassist.spatial import DEFAULT_RHO, Pose, pose_distances
+from lfdassist.predict import DMPCosinePredictor
+from lfdassist.spatial import Pose, pose_distances
 
 __all__ = [
     "BlendAxes",
@@ -53,15 +65,6 @@ __all__ = [
     "PredictorName",
     "VelocityState",
 ]
-
-CompareMode = Literal["active", "full"]
-PredictorName = Literal["cosine", "trajectory", "cost-to-go", "promp"]
-Evidence = Literal["step", "second", "deflection"]
-PathAlignment = Literal["phase", "nearest"]
-VelocityState = Literal["dmp", "robot"]
-PhaseMode = Literal["progress", "leading", "clock"]
-BlendAxes = Literal["all", "active", "hybrid"]
-Motion = Literal["pursuit", "rollout"]
 
 
 DEFAULT_RATIONALITY: dict[str, float] = {
@@ -245,91 +248,36 @@ class DMPAssistConfig:
     """
 
     arbitration: Arbitration = field(default_factory=LinearArbitration)
-    alpha_max: float = 1.0
-    speed_weight: bool = True
-    blend: BlendMode = "direction"
-    blend_axes: BlendAxes = "hybrid"
-    motion: Motion = "pursuit"
-    lookahead: float = 0.1
-    compare: CompareMode = "active"
-    pause_limit: float = 1.0
-    phase: PhaseMode = "leading"
-    restart_on_pause: bool = True
-    keep_belief_on_pause: bool = True
-    belief_floor: float | None = 20.0
-    zero_assist_cost: float = DEFAULT_ZERO_ASSIST_COST
-    goal_tolerance: float = 0.02
-    rho: float = DEFAULT_RHO
-    handover_at_goal: bool = True
-    velocity_state: VelocityState = "dmp"
-    predictor: PredictorName = "trajectory"
-    evidence: Evidence = "second"
-    rationality: float | None = None
-    path_scale: float = 0.05
-    path_alignment: PathAlignment = "nearest"
-    path_resolution: float = 0.001
-    path_lookahead: float = 0.05
-    via_interval: float = 0.1
+    alpha_max: float = DEFAULTS["alpha_max"]
+    speed_weight: bool = DEFAULTS["speed_weight"]
+    blend: BlendMode = DEFAULTS["blend"]
+    blend_axes: BlendAxes = DEFAULTS["blend_axes"]
+    motion: Motion = DEFAULTS["motion"]
+    lookahead: float = DEFAULTS["lookahead"]
+    compare: CompareMode = DEFAULTS["compare"]
+    pause_limit: float = DEFAULTS["pause_limit"]
+    phase: PhaseMode = DEFAULTS["phase"]
+    restart_on_pause: bool = DEFAULTS["restart_on_pause"]
+    keep_belief_on_pause: bool = DEFAULTS["keep_belief_on_pause"]
+    belief_floor: float | None = DEFAULTS["belief_floor"]
+    zero_assist_cost: float = DEFAULTS["zero_assist_cost"]
+    goal_tolerance: float = DEFAULTS["goal_tolerance"]
+    rho: float = DEFAULTS["rho"]
+    handover_at_goal: bool = DEFAULTS["handover_at_goal"]
+    velocity_state: VelocityState = DEFAULTS["velocity_state"]
+    predictor: PredictorName = DEFAULTS["predictor"]
+    evidence: Evidence = DEFAULTS["evidence"]
+    rationality: float | None = DEFAULTS["rationality"]
+    path_scale: float = DEFAULTS["path_scale"]
+    path_alignment: PathAlignment = DEFAULTS["path_alignment"]
+    path_resolution: float = DEFAULTS["path_resolution"]
+    path_lookahead: float = DEFAULTS["path_lookahead"]
+    via_interval: float = DEFAULTS["via_interval"]
     scale: CommandScale = field(default_factory=CommandScale)
 
     def __post_init__(self) -> None:
-        if self.predictor not in DEFAULT_RATIONALITY:
-            valid = ", ".join(repr(p) for p in DEFAULT_RATIONALITY)
-            raise InvalidInputError(f"predictor: expected one of {valid}, got {self.predictor!r}")
-        if self.evidence not in ("second", "step", "deflection"):
-            raise InvalidInputError(
-                f"evidence: expected 'second', 'deflection' or 'step', got {self.evidence!r}"
-            )
-        if self.rationality is not None:
-            _check_number("rationality", self.rationality, "", strict=False)
-        _check_number("path_scale", self.path_scale, " m", strict=True)
-        _check_number("alpha_max", self.alpha_max, "", strict=True)
-        if self.alpha_max > 1.0:
-            raise InvalidInputError(f"alpha_max: expected a number in (0, 1], got {self.alpha_max}")
-        if not isinstance(self.speed_weight, bool):
-            raise InvalidInputError(
-                f"speed_weight: expected true or false, got {self.speed_weight!r}"
-            )
-        _check_number("path_resolution", self.path_resolution, " m", strict=False)
-        _check_number("path_lookahead", self.path_lookahead, "", strict=False)
-        if self.path_lookahead > 1.0:
-            raise InvalidInputError(
-                f"path_lookahead: expected a share of the skill's duration in [0, 1], got "
-                f"{self.path_lookahead}"
-            )
-        _check_number("lookahead", self.lookahead, "", strict=True)
-        if self.lookahead > 1.0:
-            raise InvalidInputError(
-                f"lookahead: expected a share of the skill's duration in (0, 1], got "
-                f"{self.lookahead}"
-            )
-        if self.motion not in ("pursuit", "rollout"):
-            raise InvalidInputError(f"motion: expected 'pursuit' or 'rollout', got {self.motion!r}")
-        _check_number("via_interval", self.via_interval, " s", strict=True)
-        if self.phase not in ("progress", "leading", "clock"):
-            raise InvalidInputError(
-                f"phase: expected 'progress', 'leading' or 'clock', got {self.phase!r}"
-            )
-        if self.path_alignment not in ("phase", "nearest"):
-            raise InvalidInputError(
-                f"path_alignment: expected 'phase' or 'nearest', got {self.path_alignment!r}"
-            )
-        if self.velocity_state not in ("dmp", "robot"):
-            raise InvalidInputError(
-                f"velocity_state: expected 'dmp' or 'robot', got {self.velocity_state!r}"
-            )
-        if self.blend not in ("direction", "literal"):
-            raise InvalidInputError(f"blend: expected 'direction' or 'literal', got {self.blend!r}")
-        if self.blend_axes not in ("all", "active", "hybrid"):
-            raise InvalidInputError(
-                f"blend_axes: expected 'hybrid', 'active' or 'all', got {self.blend_axes!r}"
-            )
-        if self.compare not in ("active", "full"):
-            raise InvalidInputError(f"compare: expected 'active' or 'full', got {self.compare!r}")
-        if not (np.isfinite(self.goal_tolerance) and self.goal_tolerance > 0):
-            raise InvalidInputError(f"goal_tolerance: expected > 0 m, got {self.goal_tolerance}")
-        if not (np.isfinite(self.rho) and self.rho >= 0):
-            raise InvalidInputError(f"rho: expected >= 0 m/rad, got {self.rho}")
+        # Every option's choices or bounds: assist/_dmp_options.py's table.
+        check_options({name: getattr(self, name) for name in OPTIONS})
 
     @property
     def beta(self) -> float:
@@ -354,8 +302,6 @@ class DMPController:
         self.skill = skill
         self.config = DMPAssistConfig() if config is None else config
         config = self.config
-        if not (np.isfinite(config.pause_limit) and config.pause_limit > 0):
-            raise InvalidInputError(f"pause limit: must be > 0 s, got {config.pause_limit}")
         k = _kernels()
         dmp = skill.dmp
         if config.predictor == "promp" and skill.promp is None:
@@ -386,22 +332,21 @@ class DMPController:
             np.array_equal(pos.basis.centers, ori.basis.centers)
             and np.array_equal(pos.basis.widths, ori.basis.widths)
         )
-        self._constants[0] = (
-            float(skill.duration), pos.gains.alpha_x, config.rho, config.pause_limit,
-            config.goal_tolerance, transfer, a, b, config.zero_assist_cost,
-            self._predictor.belief.floor_value, LOGIT_FLOOR, config.restart_on_pause,
-            config.handover_at_goal, config.velocity_state == "robot",
-            k.BLEND_AXES[config.blend_axes], config.compare == "active",
-            config.blend == "direction", shared, _predictor_code(config.predictor),
-            config.beta, _kernels().EVIDENCE[config.evidence], config.path_scale,
-            config.path_alignment == "nearest", config.path_resolution,
-            config.path_lookahead * float(skill.duration),
-            config.via_interval,
-            skill.promp.width if skill.promp else 1.0,
-            skill.promp.noise if skill.promp else 1.0,
-            config.alpha_max, config.speed_weight, _phase_code(config.phase),
-            k.MOTIONS[config.motion], config.lookahead,
+        # The options' fields, by name (assist/_dmp_options.py), then the skill's, the
+        # arbitration's and the predictor's.
+        fill_constants(
+            self._constants, {name: getattr(config, name) for name in OPTIONS},
+            float(skill.duration),
         )  # fmt: skip
+        record = self._constants[0]
+        record["duration"], record["alpha_x"] = float(skill.duration), pos.gains.alpha_x
+        record["transfer"], record["transfer_a"], record["transfer_b"] = transfer, a, b
+        record["floor"] = self._predictor.belief.floor_value
+        record["logit_floor"] = LOGIT_FLOOR
+        record["shared_basis"] = shared
+        record["rationality"] = config.beta
+        record["promp_width"] = skill.promp.width if skill.promp else 1.0
+        record["promp_noise"] = skill.promp.noise if skill.promp else 1.0
         q = 4 if self._needs_orientation else 0
         self._pose = DMPPose(np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
         sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
@@ -701,30 +646,8 @@ class DMPController:
         return bool(d < self.config.goal_tolerance)
 
 
-def _check_number(name: str, value: object, unit: str, strict: bool) -> None:
-    """Refuse a parameter that is not a finite number > 0 (``strict``) or >= 0."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    ok = ok and math.isfinite(value) and (value > 0 if strict else value >= 0)  # type: ignore[arg-type, operator]
-    if not ok:
-        bound = "> 0" if strict else ">= 0"
-        raise InvalidInputError(f"{name}: expected a number {bound}{unit}, got {value!r}")
-
-
 _ROLLOUT_DT = 0.02
 """Time step of the trajectory predictor's rollouts, s."""
-
-
-def _phase_code(name: str) -> int:
-    """The step kernel's code of phase estimate ``name``."""
-    from lfdassist.dmp.kernels import PHASE_MODES
-
-    return PHASE_MODES[name]
-
-
-def _predictor_code(name: str) -> int:
-    """The step kernel's code of predictor ``name``."""
-    code: int = _kernels().PREDICTORS[name]
-    return code
 
 
 def _transfer_code(arbitration: Arbitration) -> tuple[int, float, float] | None:

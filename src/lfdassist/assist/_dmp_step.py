@@ -69,7 +69,9 @@ import numpy as np
 
 from lfdassist._compile import kernel
 from lfdassist.assist._blend import _compiled
+from lfdassist.assist._dmp_options import codes
 from lfdassist.dmp.kernels import (
+    PHASE_MODES,
     goal_phases_into,
     phase_clock,
     promp_observe,
@@ -113,34 +115,34 @@ __all__ = [
 LINEAR = 0
 SIGMOID = 1
 
-COSINE = 0
-TRAJECTORY = 1
-COST_TO_GO = 2
-PROMP = 3
-PREDICTORS = {
-    "cosine": COSINE,
-    "trajectory": TRAJECTORY,
-    "cost-to-go": COST_TO_GO,
-    "promp": PROMP,
-}
+# The codes of the options' choices: assist/_dmp_options.py's table (a choice's position
+# in its Literal).
+PREDICTORS = codes("predictor")
 """The goal predictors the step kernel runs, by name (``DMPAssistConfig.predictor``)."""
+COSINE = PREDICTORS["cosine"]
+TRAJECTORY = PREDICTORS["trajectory"]
+COST_TO_GO = PREDICTORS["cost-to-go"]
+PROMP = PREDICTORS["promp"]
 
-ROLLOUT = 0
-PURSUIT = 1
-MOTIONS = {"rollout": ROLLOUT, "pursuit": PURSUIT}
+MOTIONS = codes("motion")
 """The assistive motions, by name (``DMPAssistConfig.motion``)."""
+ROLLOUT = MOTIONS["rollout"]
+PURSUIT = MOTIONS["pursuit"]
 
-BLEND_ALL = 0
-BLEND_ACTIVE = 1
-BLEND_HYBRID = 2
-BLEND_AXES = {"all": BLEND_ALL, "active": BLEND_ACTIVE, "hybrid": BLEND_HYBRID}
+BLEND_AXES = codes("blend_axes")
 """The components of ``u_a`` blended, by name (``DMPAssistConfig.blend_axes``)."""
+BLEND_ALL = BLEND_AXES["all"]
+BLEND_ACTIVE = BLEND_AXES["active"]
+BLEND_HYBRID = BLEND_AXES["hybrid"]
 
-PER_STEP = 0
-PER_SECOND = 1
-PER_DEFLECTION = 2
-EVIDENCE = {"step": PER_STEP, "second": PER_SECOND, "deflection": PER_DEFLECTION}
+EVIDENCE = codes("evidence")
 """The weights of a step's evidence, by name (``DMPAssistConfig.evidence``)."""
+PER_STEP = EVIDENCE["step"]
+PER_SECOND = EVIDENCE["second"]
+PER_DEFLECTION = EVIDENCE["deflection"]
+
+if codes("phase") != PHASE_MODES:
+    raise AssertionError("the phase option's codes differ from dmp.kernels.PHASE_MODES")
 
 DMP_STATE = np.dtype(
     [

@@ -14,6 +14,7 @@ from lfdassist.assist._arbitration import LinearArbitration, SigmoidArbitration
 from lfdassist.assist._base import Controller
 from lfdassist.assist._direct import DirectController
 from lfdassist.assist._dmp import DMPAssistConfig, DMPController
+from lfdassist.assist._dmp_options import DMP_PRESETS
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._targets import (
     DEFAULT_GRASP_ORIENTATION,
@@ -61,32 +62,6 @@ def parse_value(text: str) -> Any:
 
 
 _DMP_ARBITRATION = ("p_min", "p_max", "sigmoid_center", "sigmoid_steepness", "arbitration")
-
-DMP_PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {
-        "motion": "rollout",
-        "blend_axes": "all",
-        "speed_weight": False,
-        "alpha_max": 1.0,
-        "pause_limit": 1.0,
-        "phase": "progress",
-    },
-    "sound": {
-        "motion": "pursuit",
-        "blend_axes": "hybrid",
-        "speed_weight": True,
-        "alpha_max": 1.0,
-        "pause_limit": 1.0,
-        "phase": "leading",
-    },
-}
-"""The DMP method's arbitration forms (``--param dmp.preset=NAME``); other parameters
-given with a preset override its values. ``paper``: Algorithm 1's literal assistance (the
-DMP's open-loop velocity at the estimated phase, the 6-DoF blend, no speed weight, no cap,
-a 1 s pause limit, the phase of eqs. 3-4). ``sound``, the defaults of
-:class:`DMPAssistConfig`: the closed-loop pursuit of each goal's rollout, the 6-DoF blend
-while the user translates and the rotation blend while the user rotates, weighted by the
-DMP's speed, and the leading phase (docs/study.md says why)."""
 
 
 def dmp_config_from_params(params: Mapping[str, Any], scale: CommandScale) -> DMPAssistConfig:

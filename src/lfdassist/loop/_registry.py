@@ -246,6 +246,7 @@ def _accepts_dmp(c: object) -> bool:
     """A DMP controller on 3-D poses with orientation and a linear or sigmoid arbitration."""
     if not _plain(c, DMPController):
         return False
+    assert isinstance(c, DMPController)
     dmp = c.skill.dmp
     constants = c.kernel_arrays().constants
     return dmp.dim == 3 and dmp.orientation is not None and constants[0]["transfer"] >= 0
