@@ -127,7 +127,7 @@ class _Loop:
             )
         self.slot.take(
             self.controller_for(obs.subtask.name), obs.candidates, obs.ee_pose,
-            compiled_only=True,
+            kernels="required",
         )  # fmt: skip
         self.subtasks[obs.subtask.index] = _log.Subtask(
             obs.subtask.name, obs.intended, tuple(g.name for g in obs.candidates)

@@ -2,8 +2,10 @@
 
 The operator (a simulated user or the demonstrator) reads the world and deflects the
 Kinova joystick; the step body (``loop._step``, through a :class:`~lfdassist.loop.Stepper`)
-reads the joystick, runs the shared-control controller of the current subtask, turns the
-executed command into a twist and logs the step; the twist and the finger command go to
+reads the joystick, runs the shared-control controller of the current subtask (always
+through its own ``step``: the reference that the compiled trial loop, which runs the
+registry's kernels for the controllers it has, is held to), turns the executed command
+into a twist and logs the step; the twist and the finger command go to
 the world. When the world moves on to the next subtask, the controller is reset with the
 new candidates (and the skill of that subtask) and the operator is given its new plan.
 The log's columns: :data:`lfdassist.loop.COLUMNS`.
@@ -145,7 +147,9 @@ def run_episode(
     -------
     Episode
     """
-    stepper = Stepper(scale, rows=int(max_time / DT) + 16)
+    # Each controller through its own ``step``: the reference the compiled trial loop,
+    # which runs the registry's kernels, is held to.
+    stepper = Stepper(scale, rows=int(max_time / DT) + 16, kernels=False)
     obs = world.step(np.zeros(6), 0.0)
     starts: list[float] = []
     hand_in_bottle: Pose | None = None

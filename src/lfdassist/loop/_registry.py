@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -356,17 +356,33 @@ class ControllerSlot:
         return Bundles(*(entry.stand_in(n) for entry in REGISTRY))  # type: ignore[arg-type]
 
     def take(
-        self, controller: Controller, goals: Sequence[Goal], pose: Pose, compiled_only: bool
+        self,
+        controller: Controller,
+        goals: Sequence[Goal],
+        pose: Pose,
+        kernels: Literal["use", "never", "required"] = "use",
     ) -> None:
         """Reset ``controller`` for ``goals`` from ``pose`` and make it the current one.
+
+        Parameters
+        ----------
+        controller : Controller
+        goals : sequence of Goal
+        pose : Pose
+        kernels : {"use", "never", "required"}, optional
+            Whether the step body runs it by its registry entry where it has one
+            (``use``), always through its own ``step`` (``never``: the reference the
+            registry's entries are held to), or only by its entry (``required``).
 
         Raises
         ------
         InvalidInputError
-            With ``compiled_only``, if no registry entry runs it.
+            With ``required``, if no registry entry runs it.
         """
-        entry = next((e for e in REGISTRY if e.accepts(controller)), None)
-        if entry is None and compiled_only:
+        entry = None
+        if kernels != "never":
+            entry = next((e for e in REGISTRY if e.accepts(controller)), None)
+        if entry is None and kernels == "required":
             raise InvalidInputError(
                 f"compiled episode: controller {type(controller).__name__} is not supported "
                 "(see lfdassist.loop.REGISTRY)"
@@ -382,10 +398,9 @@ class ControllerSlot:
     def restart(self, pose: Pose) -> None:
         """The current controller's restart after a pause (``DMPController.restart``)."""
         c = self.controller
-        if not isinstance(c, DMPController):
-            raise InvalidInputError("restart: only the DMP controller restarts its movements")
+        if not isinstance(c, DMPController) or self._entry is None:
+            raise InvalidInputError("restart: only the DMP controller's kernels restart it")
         c.restart(pose)
-        assert self._entry is not None
         self.bundles = self.bundles._replace(**{self._entry.name: self._entry.bundle(c)})  # type: ignore[arg-type]
 
     def python_step(

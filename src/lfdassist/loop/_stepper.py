@@ -85,9 +85,15 @@ class Stepper:
     scale : CommandScale, optional
     rows : int, optional
         Log rows to make room for at first (more are added as needed).
+    kernels : bool, optional
+        Run the controllers that the registry (``loop._registry.REGISTRY``) runs by
+        their kernels (default); False runs every controller through its own ``step``.
     """
 
-    def __init__(self, scale: CommandScale | None = None, rows: int = 1024) -> None:
+    def __init__(
+        self, scale: CommandScale | None = None, rows: int = 1024, kernels: bool = True
+    ) -> None:
+        self._kernels: Literal["use", "never"] = "use" if kernels else "never"
         scale = scale or CommandScale()
         self.scale = scale
         self.joystick = KinovaJoystick()
@@ -116,7 +122,7 @@ class Stepper:
 
     def begin(self, controller: Controller, obs: Observation) -> None:
         """A new subtask: ``controller`` reset with its candidates, at the pose of ``obs``."""
-        self.slot.take(controller, obs.candidates, obs.ee_pose, compiled_only=False)
+        self.slot.take(controller, obs.candidates, obs.ee_pose, self._kernels)
         self.constants[0]["kind"] = self.slot.kind
         self.arrays = body.step_arrays(len(obs.candidates))
         self.subtasks[obs.subtask.index] = _log.Subtask(
