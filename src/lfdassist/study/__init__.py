@@ -18,6 +18,7 @@ from lfdassist.study._figures import (
     budget_data,
     budget_plot,
 )
+from lfdassist.study._job import LOGS, TrialJob, TrialResult
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
 from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
 from lfdassist.study._ray import STORES, RayExecutor
@@ -36,9 +37,6 @@ from lfdassist.study._report import (
     write_report,
 )
 from lfdassist.study._runner import (
-    LOGS,
-    TrialJob,
-    TrialResult,
     completed_keys,
     run_jobs,
     run_trials,

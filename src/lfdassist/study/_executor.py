@@ -23,7 +23,7 @@ from threadpoolctl import threadpool_limits
 from lfdassist.errors import InvalidInputError, LfdassistError
 
 if TYPE_CHECKING:
-    from lfdassist.study._runner import TrialJob
+    from lfdassist.study._job import TrialJob
 
 __all__ = ["Executor", "LocalExecutor", "TrialFailedError"]
 

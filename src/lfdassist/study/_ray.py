@@ -27,7 +27,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.study._executor import TrialFailedError
 
 if TYPE_CHECKING:
-    from lfdassist.study._runner import TrialJob, TrialResult
+    from lfdassist.study._job import TrialJob, TrialResult
 
 __all__ = ["STORES", "RayExecutor"]
 

@@ -16,9 +16,9 @@ from lfdassist.dmp import Skill
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim import DT, make_world
 from lfdassist.skills import shipped_skills
+from lfdassist.study._job import TrialResult
 from lfdassist.study._metrics import trial_metrics
 from lfdassist.study._protocol import TrialSpec
-from lfdassist.study._runner import TrialResult
 from lfdassist.tasks import LAYOUTS, layout_named
 from lfdassist.users import SimulatedUser, population, with_overrides
 

@@ -16,7 +16,7 @@ from lfdassist.spatial import Pose
 from lfdassist.tasks._layout import Bottle
 from lfdassist.tasks._liquid import pose_array
 
-__all__ = ["TaskTolerances", "grasp_fits"]
+__all__ = ["TaskTolerances", "condition_params", "grasp_fits"]
 
 
 @dataclass(frozen=True)
@@ -87,5 +87,35 @@ def grasp_fits(ee: Pose, bottle_pose: Pose, bottle: Bottle, tol: TaskTolerances)
     """
     from lfdassist.tasks import _kernels
 
-    params = _kernels.condition_params(bottle, tol)
+    params = condition_params(bottle, tol)
     return bool(_kernels.grasp_fits(params, pose_array(ee), pose_array(bottle_pose)))
+
+
+def condition_params(bottle: Bottle, tolerances: TaskTolerances) -> np.ndarray:
+    """A ``TASK_PARAMS`` record of the bottle and the tolerances, the rest zero.
+
+    Enough for the kernels ``grasp_fits``, ``grasp_stop``, ``update_grasp`` and
+    ``placed_on`` (with the bottle's own spot as home).
+
+    Returns
+    -------
+    numpy.ndarray, shape (1,), dtype TASK_PARAMS
+    """
+    from lfdassist.tasks import _kernels
+
+    params = np.zeros(1, _kernels.TASK_PARAMS)
+    p = params[0]
+    p["radius"], p["height"], p["liquid"] = bottle.radius, bottle.height, bottle.liquid
+    p["home"] = bottle.pose.as_array()
+    for name in (
+        "grasp_radial",
+        "grasp_low",
+        "grasp_high",
+        "grasp_angle",
+        "release_margin",
+        "place_distance",
+        "upright",
+        "resting_height",
+    ):
+        p[name] = getattr(tolerances, name)
+    return params

@@ -2,8 +2,9 @@
 
 One trial's task state is a one-row structured array of dtype :data:`TASK_STATE`; its
 constants (the bottle, the tolerances, the pour model, the containers) are a one-row
-:data:`TASK_PARAMS` record made by :func:`task_params`. Every kernel takes the records
-whole (``state``, ``params``, shape (1,)) and reads and writes their fields by name.
+:data:`TASK_PARAMS` record, filled by ``task_params`` of ``tasks._state`` (both are in
+:mod:`lfdassist.tasks.kernels`). Every kernel takes the records whole (``state``,
+``params``, shape (1,)) and reads and writes their fields by name.
 Poses are arrays, shape (7,): position, m, base frame, then the unit quaternion
 ``(qx, qy, qz, qw)``.
 
@@ -27,17 +28,10 @@ so that ``import lfdassist`` does not import numba.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lfdassist._compile import kernel
-
-if TYPE_CHECKING:
-    from lfdassist.tasks._conditions import TaskTolerances
-    from lfdassist.tasks._layout import Bottle, Container, SceneLayout
-    from lfdassist.tasks._state import TaskConfig
 
 __all__ = [
     "EVENT_GRASP",
@@ -54,8 +48,6 @@ __all__ = [
     "axis_x",
     "axis_z",
     "ballistic",
-    "condition_params",
-    "container_rows",
     "grasp_fits",
     "grasp_stop",
     "landing",
@@ -64,8 +56,6 @@ __all__ = [
     "pour",
     "pour_flow",
     "pour_needed",
-    "task_params",
-    "task_state",
     "tilt",
     "update_grasp",
 ]
@@ -134,87 +124,6 @@ the tolerances of :class:`~lfdassist.tasks.TaskTolerances` (m, rad, fractions), 
 model of :class:`~lfdassist.tasks.PourModel` (rad, ml/s, m/s) with gravity (m/s^2), the
 pour target (a fraction of the liquid), and the containers in the order the stream meets
 them (highest rim first) with their target codes."""
-
-
-# --- constants and state ---------------------------------------------------------------------
-
-
-def condition_params(bottle: Bottle, tolerances: TaskTolerances) -> np.ndarray:
-    """A :data:`TASK_PARAMS` record of the bottle and the tolerances, the rest zero.
-
-    Enough for :func:`grasp_fits`, :func:`grasp_stop`, :func:`update_grasp` and
-    :func:`placed_on` (with the bottle's own spot as home).
-
-    Returns
-    -------
-    numpy.ndarray, shape (1,), dtype TASK_PARAMS
-    """
-    params = np.zeros(1, TASK_PARAMS)
-    p = params[0]
-    p["radius"], p["height"], p["liquid"] = bottle.radius, bottle.height, bottle.liquid
-    p["home"] = bottle.pose.as_array()
-    for name in (
-        "grasp_radial",
-        "grasp_low",
-        "grasp_high",
-        "grasp_angle",
-        "release_margin",
-        "place_distance",
-        "upright",
-        "resting_height",
-    ):
-        p[name] = getattr(tolerances, name)
-    return params
-
-
-def container_rows(containers: Mapping[str, Container]) -> tuple[list[str], np.ndarray]:
-    """The containers in the order a falling stream meets them, as :func:`landing` takes them.
-
-    Returns
-    -------
-    names : list of str
-        In row order: highest rim first (containers of equal height in their given order).
-    rows : numpy.ndarray, shape (n, 4)
-        Rim height, x, y and rim radius of each, m.
-    """
-    ordered = sorted(containers.items(), key=lambda item: -item[1].height)
-    rows = np.array([[c.height, c.xy[0], c.xy[1], c.radius] for _, c in ordered], dtype=float)
-    return [name for name, _ in ordered], rows.reshape(len(ordered), 4)
-
-
-def task_params(layout: SceneLayout, config: TaskConfig) -> np.ndarray:
-    """The :data:`TASK_PARAMS` record of a trial.
-
-    Returns
-    -------
-    numpy.ndarray, shape (1,), dtype TASK_PARAMS
-    """
-    from lfdassist.tasks._liquid import GRAVITY
-
-    params = condition_params(layout.bottle, config.tolerances)
-    p = params[0]
-    pour = config.pour
-    p["threshold_full"], p["threshold_empty"] = pour.threshold_full, pour.threshold_empty
-    p["saturation"], p["max_flow"] = pour.saturation, pour.max_flow
-    p["exit_speed"], p["gravity"] = pour.exit_speed, GRAVITY
-    p["pour_target"] = config.pour_target
-    names, rows = container_rows({"cup": layout.cup, "bowl": layout.bowl})
-    p["containers"] = rows
-    p["targets"] = [TARGETS.index(name) for name in names]
-    return params
-
-
-def task_state(params: np.ndarray) -> np.ndarray:
-    """The :data:`TASK_STATE` of a trial's start: nothing held, all the liquid in the bottle.
-
-    Returns
-    -------
-    numpy.ndarray, shape (1,), dtype TASK_STATE
-    """
-    state = np.zeros(1, TASK_STATE)
-    state[0]["liquid"][0] = params[0]["liquid"]
-    state[0]["stream"] = NO_STREAM
-    return state
 
 
 # --- geometry --------------------------------------------------------------------------------
@@ -403,7 +312,7 @@ def landing(
         m/s^2.
     containers : numpy.ndarray, shape (n, 4)
         Rim height, x, y and rim radius, m, of each container, highest rim first
-        (:func:`container_rows`).
+        (``container_rows`` of ``tasks._liquid``).
     mouth, point : numpy.ndarray, shape (3,)
         Written: the mouth and the landing point, m, base frame.
 

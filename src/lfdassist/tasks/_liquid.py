@@ -27,7 +27,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 from lfdassist.tasks._layout import Container
 
-__all__ = ["PourModel", "StreamLanding", "bottle_tilt", "pose_array"]
+__all__ = ["GRAVITY", "PourModel", "StreamLanding", "bottle_tilt", "container_rows", "pose_array"]
 
 GRAVITY = 9.81
 """m/s^2."""
@@ -36,6 +36,21 @@ GRAVITY = 9.81
 def pose_array(pose: Pose) -> np.ndarray:
     """Position and quaternion of ``pose`` (the identity for a position-only one), shape (7,)."""
     return np.concatenate((pose.position, pose.quaternion))
+
+
+def container_rows(containers: Mapping[str, Container]) -> tuple[list[str], np.ndarray]:
+    """The containers in the order a falling stream meets them (as the kernel ``landing`` wants).
+
+    Returns
+    -------
+    names : list of str
+        In row order: highest rim first (containers of equal height in their given order).
+    rows : numpy.ndarray, shape (n, 4)
+        Rim height, x, y and rim radius of each, m.
+    """
+    ordered = sorted(containers.items(), key=lambda item: -item[1].height)
+    rows = np.array([[c.height, c.xy[0], c.xy[1], c.radius] for _, c in ordered], dtype=float)
+    return [name for name, _ in ordered], rows.reshape(len(ordered), 4)
 
 
 def bottle_tilt(pose: Pose) -> float:
@@ -138,7 +153,7 @@ class PourModel:
         """
         from lfdassist.tasks import _kernels
 
-        names, rows = _kernels.container_rows(containers)
+        names, rows = container_rows(containers)
         mouth, point = np.zeros(3), np.zeros(3)
         row = _kernels.landing(
             pose_array(bottle), float(height), self.exit_speed, GRAVITY, rows, mouth, point

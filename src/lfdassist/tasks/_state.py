@@ -18,14 +18,16 @@ from dataclasses import dataclass, field
 from functools import cache
 from types import ModuleType
 
+import numpy as np
+
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
-from lfdassist.tasks._conditions import TaskTolerances
+from lfdassist.tasks._conditions import TaskTolerances, condition_params
 from lfdassist.tasks._layout import SceneLayout
-from lfdassist.tasks._liquid import PourModel, StreamLanding, pose_array
+from lfdassist.tasks._liquid import GRAVITY, PourModel, StreamLanding, container_rows, pose_array
 from lfdassist.tasks._subtasks import SUBTASKS, Subtask
 
-__all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskState"]
+__all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskState", "task_params", "task_state"]
 
 
 @cache
@@ -102,8 +104,8 @@ class TaskState:
     def __init__(self, layout: SceneLayout, config: TaskConfig | None = None) -> None:
         self.layout = layout
         self.config = config or TaskConfig()
-        self.params = _kernels().task_params(layout, self.config)
-        self.state = _kernels().task_state(self.params)
+        self.params = task_params(layout, self.config)
+        self.state = task_state(self.params)
 
     @property
     def grasped(self) -> bool:
@@ -180,3 +182,37 @@ class TaskState:
 
 _EVENTS = (GraspEvent.NONE, GraspEvent.GRASP, GraspEvent.RELEASE)
 """The :class:`GraspEvent` of each event code of :func:`lfdassist.tasks.kernels.update_grasp`."""
+
+
+def task_params(layout: SceneLayout, config: TaskConfig) -> np.ndarray:
+    """The ``TASK_PARAMS`` record of a trial (:mod:`lfdassist.tasks.kernels`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (1,), dtype TASK_PARAMS
+    """
+    params = condition_params(layout.bottle, config.tolerances)
+    p = params[0]
+    pour = config.pour
+    p["threshold_full"], p["threshold_empty"] = pour.threshold_full, pour.threshold_empty
+    p["saturation"], p["max_flow"] = pour.saturation, pour.max_flow
+    p["exit_speed"], p["gravity"] = pour.exit_speed, GRAVITY
+    p["pour_target"] = config.pour_target
+    names, rows = container_rows({"cup": layout.cup, "bowl": layout.bowl})
+    p["containers"] = rows
+    p["targets"] = [_kernels().TARGETS.index(name) for name in names]
+    return params
+
+
+def task_state(params: np.ndarray) -> np.ndarray:
+    """The ``TASK_STATE`` of a trial's start: nothing held, all the liquid in the bottle.
+
+    Returns
+    -------
+    numpy.ndarray, shape (1,), dtype TASK_STATE
+    """
+    kernels = _kernels()
+    state = np.zeros(1, kernels.TASK_STATE)
+    state[0]["liquid"][0] = params[0]["liquid"]
+    state[0]["stream"] = kernels.NO_STREAM
+    return state

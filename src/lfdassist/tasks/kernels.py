@@ -4,6 +4,7 @@ Not part of the user API: :class:`lfdassist.tasks.TaskState` is. Importing this 
 imports numba.
 """
 
+from lfdassist.tasks._conditions import condition_params
 from lfdassist.tasks._kernels import (
     EVENT_GRASP,
     EVENT_NONE,
@@ -19,8 +20,6 @@ from lfdassist.tasks._kernels import (
     axis_x,
     axis_z,
     ballistic,
-    condition_params,
-    container_rows,
     grasp_fits,
     grasp_stop,
     landing,
@@ -29,11 +28,11 @@ from lfdassist.tasks._kernels import (
     pour,
     pour_flow,
     pour_needed,
-    task_params,
-    task_state,
     tilt,
     update_grasp,
 )
+from lfdassist.tasks._liquid import container_rows
+from lfdassist.tasks._state import task_params, task_state
 
 __all__ = [
     "EVENT_GRASP",

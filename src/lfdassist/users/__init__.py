@@ -3,9 +3,11 @@
 from lfdassist.users._demonstrator import Demonstrator, DemonstratorParams
 from lfdassist.users._lift import LIFT_FULL, LIFT_START, transit_lift
 from lfdassist.users._params import (
+    FINISH_MARGIN,
     PEOPLE,
     PEOPLE_SOURCES,
     POPULATIONS,
+    STUCK_TIME,
     PathStyle,
     Population,
     UserParams,
@@ -15,7 +17,7 @@ from lfdassist.users._params import (
 )
 from lfdassist.users._plans import LIFT_HEIGHT, subtask_plan
 from lfdassist.users._task import GripperAction, UserTask
-from lfdassist.users._user import FINISH_MARGIN, STUCK_TIME, SimulatedUser, UserAction
+from lfdassist.users._user import SimulatedUser, UserAction
 
 __all__ = [
     "FINISH_MARGIN",

@@ -22,7 +22,7 @@ from lfdassist._compile import kernel
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial.kernels import qrotate, quat_angle, rotation_error
 from lfdassist.users._lift import compiled_lift_height
-from lfdassist.users._params import UserParams
+from lfdassist.users._params import FINISH_MARGIN, LOOKAHEAD, STUCK_TIME, UserParams
 from lfdassist.users._task import UserTask
 
 __all__ = [
@@ -205,8 +205,6 @@ def user_params(params: UserParams, dt: float) -> np.ndarray:
     -------
     numpy.ndarray, shape (1,), dtype USER_PARAMS
     """
-    from lfdassist.users._user import _LOOKAHEAD, FINISH_MARGIN, STUCK_TIME
-
     if not (math.isfinite(dt) and dt > 0.0):
         raise InvalidInputError(f"simulated user: expected a control period > 0, got {dt}")
     p = params
@@ -224,7 +222,7 @@ def user_params(params: UserParams, dt: float) -> np.ndarray:
     r["magnitude_decay"], r["magnitude_spread"] = _noise_factors(
         p.magnitude_noise, p.noise_time, dt
     )
-    r["lookahead"], r["finish_margin"], r["stuck_time"] = _LOOKAHEAD, FINISH_MARGIN, STUCK_TIME
+    r["lookahead"], r["finish_margin"], r["stuck_time"] = LOOKAHEAD, FINISH_MARGIN, STUCK_TIME
     r["style"] = _STYLES[p.style]
     r["plan_pause"] = p.plan_pause
     r["log_plan_pause"] = float(np.log(p.plan_pause)) if p.plan_pause > 0 else 0.0

@@ -11,9 +11,12 @@ import numpy as np
 from lfdassist.errors import InvalidInputError
 
 __all__ = [
+    "FINISH_MARGIN",
+    "LOOKAHEAD",
     "PEOPLE",
     "PEOPLE_SOURCES",
     "POPULATIONS",
+    "STUCK_TIME",
     "PathStyle",
     "Population",
     "UserParams",
@@ -21,6 +24,17 @@ __all__ = [
     "population",
     "with_overrides",
 ]
+
+FINISH_MARGIN = 3.0
+"""A user who is rotating goes back to translation only once the position is off by more
+than this many times its tolerance (a person finishes the turn in hand first)."""
+
+STUCK_TIME = 4.0
+"""How long a user keeps working in one mode without getting closer before trying the
+other part of the error (translation or rotation) for as long, s."""
+
+LOOKAHEAD = 0.04
+"""Distance along the path ahead of the nearest point that the user aims at, m."""
 
 PathStyle = Literal["straight", "lift", "axis"]
 Population = Literal["demo-like", "direct", "axis", "novice", "expert", "mixed", "people"]

@@ -26,18 +26,7 @@ from lfdassist.spatial import Pose
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
 
-__all__ = ["FINISH_MARGIN", "STUCK_TIME", "SimulatedUser", "UserAction"]
-
-FINISH_MARGIN = 3.0
-"""A user who is rotating goes back to translation only once the position is off by more
-than this many times its tolerance (a person finishes the turn in hand first)."""
-
-STUCK_TIME = 4.0
-"""How long a user keeps working in one mode without getting closer before trying the
-other part of the error (translation or rotation) for as long, s."""
-
-_LOOKAHEAD = 0.04
-"""Distance along the path ahead of the nearest point that the user aims at, m."""
+__all__ = ["SimulatedUser", "UserAction"]
 
 
 @dataclass(frozen=True, eq=False)
