@@ -1,9 +1,10 @@
 """The compiled and shortcut forms agree with the plain NumPy formulas they replace.
 
 Each reference below is the formula as the docs state it, written with the library's
-NumPy building blocks (``derivatives``, ``forcing``, ``orientation_error``,
-``estimate_phase``, ``angle_costs``, ``LogBelief``, ``HindsightModel.evaluate``,
-``clip_top_belief``). Inputs are random (seeded); agreement is to 1e-9.
+NumPy building blocks (``derivatives``, ``forcing``, ``orientation_error``, ``LogBelief``)
+and the oracles of ``tests/oracles.py`` for what exists in the package only as a kernel
+(the phase estimate, the angle costs, the hindsight model and its clip). Inputs are
+random (seeded); agreement is to 1e-9.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pytest
 
+import oracles
 from lfdassist._validation import finite_array
 from lfdassist.assist import DMPAssistConfig, DMPController, Goal, HindsightController, blend
 from lfdassist.command import CommandScale, limit_to_unit_box
@@ -20,22 +22,17 @@ from lfdassist.demo import demo_scene, learn_demo_skill, synthetic_reach
 from lfdassist.dmp import (
     BasisFunctions,
     DMPGains,
-    PhaseEstimator,
     PoseDMP,
     PositionDMP,
     QuaternionDMP,
     Skill,
+    estimate_phase,
 )
 from lfdassist.dmp._orientation import orientation_error
 from lfdassist.dmp._position import derivatives
 from lfdassist.errors import InvalidInputError
 from lfdassist.predict import LogBelief, angle_costs
-from lfdassist.predict._hindsight import (
-    HindsightModel,
-    HindsightParams,
-    HindsightPredictor,
-    clip_top_belief,
-)
+from lfdassist.predict._hindsight import HindsightParams, HindsightPredictor
 from lfdassist.spatial import (
     Pose,
     normalize_quaternion,
@@ -171,19 +168,23 @@ def reference_blend(user: np.ndarray, assistive: np.ndarray, alpha: float, mode:
 
 
 class ReferenceDMPController:
-    """The DMP controller (docs/dmp.md) composed of the NumPy building blocks.
+    """Algorithm 1 with the rollout motion (docs/dmp.md), from the NumPy oracles.
 
-    With the paper's assistive motion (``motion="rollout"``); the pursuit is held to its
-    mechanism in ``tests/test_dmp_pursuit.py``.
+    Per step: the clock of active time and pauses (a step of input after more than
+    ``pause_limit`` s without any restarts the movements from the pose now), each goal's
+    phase from its distance still to go (:func:`oracles.estimate_phase`, eqs. 3-4 or the
+    ``phase`` mode), one step of each goal's DMP from the robot's pose at that phase
+    (position RK4 and the quaternion group step), the angle costs (:func:`oracles.angle_costs`,
+    eq. 5, within the joystick mode in use with ``compare="active"``) folded into the
+    log-belief (eqs. 6-8), then arbitration (eq. 11, capped, speed-weighted) and the blend
+    (eq. 9) over the blended axes. The pursuit motion is held to its mechanism in
+    ``tests/test_dmp_pursuit.py``.
     """
 
     def __init__(self, skill: Skill, config: DMPAssistConfig) -> None:
         self.skill, self.config = skill, config
-        dmp = skill.dmp
-        self.phase = PhaseEstimator(
-            skill.duration, dmp.position.gains.alpha_x, config.pause_limit, config.restart_on_pause
-        )
-        self.scale = config.scale.vector(dmp.velocity_size)
+        self.scale = config.scale.vector(skill.dmp.velocity_size)
+        self.alpha_x = skill.dmp.position.gains.alpha_x
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         self.goals = list(goals)
@@ -193,6 +194,7 @@ class ReferenceDMPController:
         self.restart(pose)
 
     def restart(self, pose: Pose) -> None:
+        """Every goal's movement starts at ``pose``, at rest; the clock from zero."""
         n, dmp = len(self.goals), self.skill.dmp
         self.start_p = np.tile(pose.position, (n, 1))
         self.goal_p = np.array([g.position for g in self.targets])
@@ -204,26 +206,34 @@ class ReferenceDMPController:
             self.start_p, self.goal_p, self.start_q, self.goal_q, self.config.rho
         )
         self.velocity = np.zeros((n, dmp.velocity_size))
-        self.phase.reset()
+        self.elapsed, self.paused = 0.0, 0.0
+
+    def _clock(self, active: bool, dt: float) -> bool:
+        """Algorithm 1's pause rule; True when this step restarts the movements."""
+        if not active:
+            self.paused += dt
+            return False
+        ended = self.config.restart_on_pause and self.paused > self.config.pause_limit + 1e-9
+        self.paused = 0.0
+        self.elapsed = 0.0 if ended else self.elapsed + dt
+        return ended
 
     def step(self, pose: Pose, command: np.ndarray, dt: float) -> dict[str, object]:
+        config, dmp, d = self.config, self.skill.dmp, self.skill.dmp.dim
         user = np.asarray(command, dtype=float)
         active = bool(np.any(user != 0.0))
-        if self.phase.advance(active, dt):
+        if self._clock(active, dt):
             self.restart(pose)
-            if not self.config.keep_belief_on_pause:
-                self.belief = LogBelief(len(self.goals), self.config.belief_floor)
+            if not config.keep_belief_on_pause:
+                self.belief = LogBelief(len(self.goals), config.belief_floor)
+        moving, turning = bool(np.any(user[:3] != 0.0)), bool(np.any(user[3:] != 0.0))
         if active:
-            dmp, d = self.skill.dmp, self.skill.dmp.dim
             q = pose.orientation if self.goal_q is not None else None
-            distance = pose_distances(pose.position, self.goal_p, q, self.goal_q, self.config.rho)
-            phases = self.phase.phases(distance, self.start_distance)
-            if self.config.phase != "progress":
-                alpha_x = dmp.position.gains.alpha_x
-                clock = self.phase.elapsed / self.skill.duration
-                progress = -np.log(phases) / alpha_x
-                progress = clock if self.config.phase == "clock" else np.maximum(progress, clock)
-                phases = np.exp(-alpha_x * np.broadcast_to(progress, phases.shape))
+            distance = pose_distances(pose.position, self.goal_p, q, self.goal_q, config.rho)
+            phases = oracles.estimate_phase(
+                distance, self.start_distance, self.elapsed, self.skill.duration,
+                self.alpha_x, config.phase,
+            )  # fmt: skip
             _, v = reference_position_step(
                 dmp.position, pose.position, self.velocity[:, :d], phases, dt,
                 self.start_p, self.goal_p, self.transforms[0],
@@ -237,39 +247,41 @@ class ReferenceDMPController:
                 )
                 v = np.concatenate([v, eta / ori.tau], axis=1)
             v[~np.all(np.isfinite(v), axis=1)] = 0.0
-            self.velocity = v
-            self.assistive = v / self.scale
-            self.phases = phases
+            self.velocity, self.assistive, self.phases = v, v / self.scale, phases
             mask = None
-            if self.config.compare == "active" and user.size == 6:
-                mask = np.repeat([np.any(user[:3] != 0.0), np.any(user[3:] != 0.0)], 3)
-            costs = angle_costs(user, self.assistive, mask, self.config.zero_assist_cost)
+            if config.compare == "active" and user.size == 6:
+                mask = np.repeat([moving, turning], 3)
+            costs = oracles.angle_costs(user, self.assistive, mask, config.zero_assist_cost)
             self.belief.update(-(costs**2))
         belief = self.belief.probabilities
         top = int(np.argmax(belief))
-        alpha = min(self.config.arbitration(float(belief[top])), self.config.alpha_max)
+        alpha = min(config.arbitration(float(belief[top])), config.alpha_max)
         assistive = self.assistive[top].copy()
         within = assistive.copy()
-        if self.config.blend_axes == "active" and user.size == 6:
-            within[np.repeat([not np.any(user[:3] != 0.0), not np.any(user[3:] != 0.0)], 3)] = 0.0
-        elif self.config.blend_axes == "hybrid" and user.size == 6:
-            within[:3] = within[:3] if np.any(user[:3] != 0.0) else 0.0
-        elif self.config.blend_axes != "all":
-            within[:] = within if np.any(user != 0.0) else 0.0
+        if config.blend_axes == "active" and user.size == 6:
+            within[np.repeat([not moving, not turning], 3)] = 0.0
+        elif config.blend_axes == "hybrid" and user.size == 6 and not moving:
+            within[:3] = 0.0
+        elif config.blend_axes != "all" and not active:
+            within[:] = 0.0
         norm_u = float(np.linalg.norm(user))
-        if self.config.speed_weight and norm_u > 0.0:
+        if config.speed_weight and norm_u > 0.0:
             alpha *= min(1.0, float(np.linalg.norm(within)) / norm_u)
-        executed = reference_blend(user, within, alpha, self.config.blend)
+        executed = reference_blend(user, within, alpha, config.blend)
         return {"executed": executed, "assistive": assistive, "belief": belief, "alpha": alpha}
 
 
 def reference_hindsight_update(
-    model: HindsightModel, belief: LogBelief, params: HindsightParams, pose: Pose, twist: np.ndarray
+    targets: Sequence[Sequence[Pose]],
+    belief: LogBelief,
+    params: HindsightParams,
+    pose: Pose,
+    twist: np.ndarray,
 ) -> np.ndarray:
     """``log b -= Q - V``, normalised, top belief capped (docs/baselines.md)."""
-    ev = model.evaluate(pose, twist)
-    belief.set_log(belief.log - (ev.qvalue - ev.value))
-    belief.set_log(clip_top_belief(belief.log, params.max_belief))
+    ev = oracles.hindsight_evaluate(targets, pose, twist, params)
+    belief.set_log(belief.log - (ev["qvalue"] - ev["value"]))
+    belief.set_log(oracles.clip_top_belief(belief.log, params.max_belief))
     return belief.probabilities
 
 
@@ -604,7 +616,7 @@ def test_hindsight_beliefs_match_the_slow_formula(preset: str, oriented: bool) -
         goals, pose, table = _hindsight_scene(rng, oriented, int(rng.integers(1, 6)))
         predictor = HindsightPredictor(params, targets=_lookup(table))
         predictor.reset(goals, pose)
-        model = HindsightModel(goals, pose, params, _lookup(table))
+        targets = [table[g.name] for g in goals]
         belief = LogBelief(len(goals))
         size = 6 if oriented else 3
         for k in range(120):
@@ -613,14 +625,20 @@ def test_hindsight_beliefs_match_the_slow_formula(preset: str, oriented: bool) -
                 t = table[goals[0].name][0]
                 pose = Pose(t.position, pose.orientation if t.orientation is None else t.quaternion)
             fast = predictor.update(pose, command, 0.025)
-            slow = reference_hindsight_update(model, belief, params, pose, scale.to_twist(command))
-            np.testing.assert_allclose(fast, slow, rtol=0, atol=TOL)
-            ev, ref = predictor.evaluation, model.evaluate(pose, scale.to_twist(command))
-            assert ev is not None
-            np.testing.assert_array_equal(ev.target, ref.target)
-            for name in ("value", "qvalue", "assistance"):
-                _close(getattr(ev, name), getattr(ref, name))
             twist = scale.to_twist(command)
+            slow = reference_hindsight_update(targets, belief, params, pose, twist)
+            np.testing.assert_allclose(fast, slow, rtol=0, atol=TOL)
+            ev = predictor.evaluation
+            ref = oracles.hindsight_evaluate(targets, pose, twist, params)
+            assert ev is not None
+            np.testing.assert_array_equal(ev.target, ref["target"])
+            for name in ("value", "qvalue", "assistance"):
+                _close(getattr(ev, name), ref[name])
+            # The model's own evaluation is the same kernel's.
+            assert predictor.model is not None
+            own = predictor.model.evaluate(pose, twist)
+            for name in ("value", "qvalue", "target", "assistance"):
+                np.testing.assert_array_equal(getattr(own, name), getattr(ev, name))
             q = pose.orientation
             if q is not None:
                 q = quat_multiply(quat_exp(0.5 * 0.025 * twist[3:]), q)
@@ -669,6 +687,40 @@ def test_hindsight_controller_matches_the_numpy_action(policy: str, preset: str)
 
 
 # --- small shortcuts -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", ["progress", "clock", "leading"])
+def test_estimate_phase_is_eqs_3_4_and_the_phase_modes(mode: str) -> None:
+    rng = np.random.default_rng(["progress", "clock", "leading"].index(mode))
+    for _ in range(200):
+        n = int(rng.integers(1, 8))
+        d0 = rng.uniform(0.0, 0.5, n) * (rng.uniform(size=n) > 0.2)  # some starts at the goal
+        d = rng.uniform(0.0, 0.7, n) * (rng.uniform(size=n) > 0.2)
+        elapsed, duration = float(rng.uniform(0.0, 6.0)) * (rng.uniform() > 0.1), 3.0
+        alpha_x = float(rng.uniform(1.0, 6.0))
+        fast = estimate_phase(d, d0, elapsed, duration, alpha_x, mode)
+        _close(fast, oracles.estimate_phase(d, d0, elapsed, duration, alpha_x, mode))
+    # The one-shot estimate is the controller's: it broadcasts one start distance.
+    _close(
+        estimate_phase([0.1, 0.2], 0.3, 1.0, 2.0, 4.0, mode),
+        oracles.estimate_phase(np.array([0.1, 0.2]), np.array([0.3, 0.3]), 1.0, 2.0, 4.0, mode),
+    )
+    with pytest.raises(InvalidInputError, match="phase mode"):
+        estimate_phase([0.1], [0.2], 1.0, 2.0, 4.0, "later")
+
+
+def test_angle_costs_are_eq_5() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        m, n = int(rng.choice([2, 3, 6])), int(rng.integers(1, 6))
+        user = rng.uniform(-1, 1, m) * (rng.uniform(size=m) > 0.3)
+        assistive = rng.normal(0, 1, (n, m)) * (rng.uniform(size=(n, 1)) > 0.2)
+        mask = rng.uniform(size=m) > 0.4 if rng.uniform() > 0.5 else None
+        cost = float(rng.uniform(0.5, 2.0))
+        fast = angle_costs(user, assistive, mask, cost)
+        _close(fast, oracles.angle_costs(user, assistive, mask, cost))
+    with pytest.raises(InvalidInputError, match="mask"):
+        angle_costs(np.ones(3), np.ones((2, 3)), np.ones(2, dtype=bool))
 
 
 def test_blend_matches_the_numpy_form() -> None:

@@ -12,16 +12,9 @@ from lfdassist.assist import Controller
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
-from lfdassist.predict._hindsight import (
-    HindsightModel,
-    HindsightParams,
-    HindsightPredictor,
-    clip_top_belief,
-    huber_cost,
-    huber_slope,
-    huber_value,
-)
+from lfdassist.predict._hindsight import HindsightModel, HindsightParams, HindsightPredictor
 from lfdassist.spatial import Pose, quat_angle, quat_exp, quat_multiply
+from oracles import clip_top_belief, huber_value
 
 PITCH_30 = Rotation.from_euler("y", 30, degrees=True).as_quat()
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
@@ -58,15 +51,25 @@ def test_reference_beliefs_of_the_published_implementation() -> None:
 
 
 def test_huber_value_is_continuous_with_its_slope_at_the_switch() -> None:
-    L, delta, c = 2.25, 0.07, 0.2
+    """The model's value of a distance, and its cost ``dt_user * H'(d)`` (zero twist)."""
+    params = HindsightParams.preset("additive")
+    L, delta, c = params.translation_linear, params.translation_delta, params.translation_constant
+    model = HindsightModel([Goal("g", Pose([0.0, 0.0, 0.0]))], Pose([0.0, 0.0, 0.0]), params)
+
+    def value_and_slope(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ev = [model.evaluate(Pose([x, 0.0, 0.0]), np.zeros(3)) for x in d]
+        value = np.array([e.value[0] for e in ev])
+        return value, (np.array([e.qvalue[0] for e in ev]) - value) / params.dt_user
+
     eps = 1e-9
-    below, above = huber_value([delta - eps, delta + eps], L, delta, c)
+    (below, above), _ = value_and_slope(np.array([delta - eps, delta + eps]))
     assert above - below == pytest.approx(2 * eps * (L + c), abs=1e-12)
     d = np.linspace(0.0, 0.3, 301)
-    numeric = np.gradient(huber_value(d, L, delta, c), d)
-    np.testing.assert_allclose(numeric[1:-1], huber_slope(d, L, delta, c)[1:-1], atol=0.02)
-    np.testing.assert_allclose(huber_cost(d, L, delta, c, 0.1), 0.1 * huber_slope(d, L, delta, c))
-    assert huber_value(0.0, L, delta, c) == 0.0
+    value, slope = value_and_slope(d)
+    np.testing.assert_allclose(np.gradient(value, d)[1:-1], slope[1:-1], atol=0.02)
+    np.testing.assert_allclose(slope[d > delta], L + c, rtol=1e-12)
+    np.testing.assert_allclose(value, huber_value(d, L, delta, c), rtol=1e-12, atol=1e-15)
+    assert value[0] == 0.0
 
 
 def test_presets_hold_the_published_constants() -> None:
@@ -108,6 +111,7 @@ def test_replace_validates_names_and_values() -> None:
 
 
 def test_clip_spreads_the_excess_evenly() -> None:
+    """The oracle's clip on a known case (test_fast_paths holds the kernel to it)."""
     p = np.array([0.995, 0.004, 0.001])
     out = np.exp(clip_top_belief(np.log(p), 0.99))
     np.testing.assert_allclose(out, [0.99, 0.0065, 0.0035])

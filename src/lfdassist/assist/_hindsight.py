@@ -96,7 +96,7 @@ class HindsightController:
             command space (for ``blend``, the top goal's, also while it is not applied;
             it may leave the unit box); ``alpha`` as in the module docstring.
         """
-        u_h, belief = self.predictor._update(pose, command, dt)  # validates the inputs
+        u_h, belief = self.predictor.update_checked(pose, command, dt)  # validates the inputs
         ev = self.predictor.evaluation
         assert ev is not None  # set by update
         u_a = np.empty(u_h.size)
@@ -106,7 +106,7 @@ class HindsightController:
             belief,
             top,
             ev.assistance,
-            self.predictor._scale_vector,
+            self.predictor.scale_vector,
             u_h,
             self.policy == "blend",
             self.params.blend_margin,

@@ -2,7 +2,8 @@
 
 The formulas are those of ``docs/dmp.md`` as the NumPy building blocks state them
 (``_position.derivatives``, ``forcing``, ``_orientation.orientation_error``,
-``_basis.BasisFunctions.features``, ``_phase.estimate_phase``); each kernel evaluates
+``_basis.BasisFunctions.features``; the phase, :func:`phase_of`, is only here, and
+``_phase.estimate_phase`` calls it); each kernel evaluates
 them per scalar, in the same order, except that the position rollout applies RK4's
 linear map (see :func:`position_rollout`). ``tests/test_fast_paths.py`` holds every
 kernel to the NumPy form to 1e-9. What NumPy does well stays in NumPy: the basis features
@@ -33,7 +34,7 @@ from lfdassist.spatial.kernels import quat_angle as _quat_angle
 from lfdassist.spatial.kernels import rotation_error as _rotation_error
 
 _PHASE_EPS = 1e-9
-"""``_phase._EPS``: distances and times below it count as zero."""
+"""Distances (m) and times (s) below it count as zero in the phase estimate."""
 
 
 # --- the transformation systems --------------------------------------------------------------
@@ -393,7 +394,20 @@ def _goal_phase(
         d2 = d2 + angle * angle
     distance = math.sqrt(d2)
     distances[g] = distance
-    d0 = start_distance[g]
+    x = phase_of(distance, start_distance[g], elapsed, duration, alpha_x, phase_mode)
+    phases[g] = x
+    return x
+
+
+@kernel
+def phase_of(
+    distance: float, d0: float, elapsed: float, duration: float, alpha_x: float, phase_mode: int
+) -> float:
+    """One goal's phase from the distance still to go (``dmp.estimate_phase``).
+
+    ``distance`` and ``d0`` are the pose distances now and at the movement's start, m;
+    ``elapsed`` the active time ``t_e`` and ``duration`` the skill's ``T``, s.
+    """
     if d0 > _PHASE_EPS:
         ratio = distance / max(d0, _PHASE_EPS)
     else:
@@ -403,9 +417,17 @@ def _goal_phase(
     if phase_mode != PHASE_PROGRESS:
         clock = elapsed / duration
         progress = clock if phase_mode == PHASE_CLOCK else max(progress, clock)
-    x = math.exp(-alpha_x * progress)
-    phases[g] = x
-    return x
+    return math.exp(-alpha_x * progress)
+
+
+@kernel
+def phases_into(
+    distance: np.ndarray, start_distance: np.ndarray, elapsed: float, duration: float,
+    alpha_x: float, phase_mode: int, phases: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`phase_of` of every goal into ``phases``; arrays of shape (n,)."""
+    for g in range(distance.size):
+        phases[g] = phase_of(distance[g], start_distance[g], elapsed, duration, alpha_x, phase_mode)
 
 
 @kernel
@@ -466,7 +488,7 @@ def step_goals_into(
     """Estimate every goal's phase and step its DMP one period from the robot's pose.
 
     The batch behind the DMP controller's step: per goal ``g``, the pose distance to its
-    goal gives the phase (``_phase.estimate_phase``), the phase gives the forcing, and one
+    goal gives the phase (:func:`phase_of`), the phase gives the forcing, and one
     step of the position DMP (RK4, constant forcing) and of the quaternion DMP from the
     robot's pose with the goal's carried twist gives its new twist (``PoseDMP.step``).
     Non-finite twists are set to zero. The twists divided by the command scale are the

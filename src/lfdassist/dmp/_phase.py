@@ -26,8 +26,6 @@ from lfdassist.errors import InvalidInputError
 
 __all__ = ["PhaseEstimator", "estimate_phase"]
 
-_EPS = 1e-9
-
 PHASE_CLOCK = np.dtype([("elapsed", np.float64), ("paused", np.float64), ("operated", np.bool_)])
 """The clock of :class:`PhaseEstimator` (``dmp.kernels.phase_clock`` runs it)."""
 
@@ -38,36 +36,58 @@ def estimate_phase(
     elapsed: float,
     duration: float,
     alpha_x: float = DEFAULT_ALPHA_X,
+    mode: str = "progress",
 ) -> np.ndarray:
     """Phase of each goal's DMP from the robot's progress towards it.
+
+    The compiled estimate of the DMP controller (``dmp.kernels`` ``phase_of``), on
+    arrays.
 
     Parameters
     ----------
     distance : array-like, shape (n,)
         ``d(y_s, g)``: current distance to each goal, m.
     start_distance : array-like, shape (n,)
-        ``d(y_0, g)``: distance from the movement's start to each goal, m.
+        ``d(y_0, g)``: distance from the movement's start to each goal, m (broadcast
+        against ``distance``).
     elapsed : float
         ``t_e``: active time since the movement started, s.
     duration : float
-        ``T``: the skill's duration, s.
+        ``T``: the skill's duration, s (> 0).
     alpha_x : float, optional
         Phase decay constant.
+    mode : {"progress", "clock", "leading"}, optional
+        ``progress`` (default): eqs. 3-4 as above, ``s_g = t_e / (t_e + t_togo)``;
+        ``clock``: ``s = t_e / T`` for every goal, past 1 after ``T``; ``leading``: the
+        larger of the two (the controller's ``DMPAssistConfig.phase``).
 
     Returns
     -------
     numpy.ndarray, shape (n,)
-        ``x_g`` in ``[exp(-alpha_x), 1]``.
+        ``x_g = exp(-alpha_x s_g)``, in ``[exp(-alpha_x), 1]`` for ``progress``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``mode`` is not one of the three or ``duration`` is not positive.
     """
-    d = np.asarray(distance, dtype=float)
-    d0 = np.asarray(start_distance, dtype=float)
-    # A start at the goal has nothing left to go while the robot is there; once it has
-    # moved away, the whole movement is still to go.
-    ratio = np.where(d0 > _EPS, d / np.maximum(d0, _EPS), np.where(d > _EPS, 1.0, 0.0))
-    t_togo = np.clip(ratio, 0.0, 1.0) * duration
-    total = elapsed + t_togo
-    progress = np.where(total > _EPS, elapsed / np.maximum(total, _EPS), 1.0)
-    return np.exp(-alpha_x * progress)
+    from lfdassist.dmp._kernels import PHASE_MODES, phases_into
+
+    if mode not in PHASE_MODES:
+        raise InvalidInputError(
+            f"phase mode: expected one of {', '.join(PHASE_MODES)}, got {mode!r}"
+        )
+    if not (np.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"phase: duration must be a positive number of s, got {duration}")
+    d, d0 = np.broadcast_arrays(
+        np.asarray(distance, dtype=float), np.asarray(start_distance, dtype=float)
+    )
+    out = np.empty(d.shape)
+    phases_into(
+        np.ascontiguousarray(d).reshape(-1), np.ascontiguousarray(d0).reshape(-1),
+        float(elapsed), float(duration), float(alpha_x), PHASE_MODES[mode], out.reshape(-1),
+    )  # fmt: skip
+    return out
 
 
 class PhaseEstimator:
@@ -158,6 +178,10 @@ class PhaseEstimator:
     def paused(self, value: float) -> None:
         self._clock[0]["paused"] = value
 
-    def phases(self, distance: npt.ArrayLike, start_distance: npt.ArrayLike) -> np.ndarray:
+    def phases(
+        self, distance: npt.ArrayLike, start_distance: npt.ArrayLike, mode: str = "progress"
+    ) -> np.ndarray:
         """Current phase of each goal's DMP, shape (n,); see :func:`estimate_phase`."""
-        return estimate_phase(distance, start_distance, self.elapsed, self.duration, self.alpha_x)
+        return estimate_phase(
+            distance, start_distance, self.elapsed, self.duration, self.alpha_x, mode
+        )

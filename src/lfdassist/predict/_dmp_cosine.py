@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfdassist._validation import finite_array
+from lfdassist.errors import InvalidInputError
 from lfdassist.predict._belief import LogBelief
 
 __all__ = ["DEFAULT_ZERO_ASSIST_COST", "DMPCosinePredictor", "angle_costs"]
@@ -21,8 +22,6 @@ DEFAULT_ZERO_ASSIST_COST = float(np.pi / 2)
 """Cost of a goal whose assistive velocity is (near) zero: the angle of an orthogonal
 command. Such a goal (the robot is at it, or its DMP has stopped) neither agrees nor
 disagrees with the user."""
-
-_EPS = 1e-9
 
 
 def angle_costs(
@@ -47,15 +46,25 @@ def angle_costs(
     Returns
     -------
     numpy.ndarray, shape (n,)
-        ``C_g`` in ``[0, pi]``; never NaN.
+        ``C_g`` in ``[0, pi]``, or ``zero_cost`` where the (masked) command or assistive
+        command has a norm below 1e-9; never NaN.
+
+    Notes
+    -----
+    The predictor's compiled update (``predict.kernels.cosine_update``) with no weight
+    on the evidence, so that the costs are computed once, there.
     """
-    u = command if mask is None else command[mask]
-    a = assistive if mask is None else assistive[:, mask]
-    nu = np.sqrt(u @ u)
-    na = np.sqrt(np.sum(a * a, axis=1))
-    ok = (na > _EPS) & (nu > _EPS)
-    cos = np.where(ok, (a @ u) / np.maximum(na * nu, _EPS), 0.0)
-    return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), zero_cost)
+    u = finite_array(command, "user command", (None,))
+    a = finite_array(assistive, "assistive commands", (None, u.size))
+    full = np.ones(u.size, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    if full.shape != u.shape:
+        raise InvalidInputError(f"angle costs: mask has shape {full.shape}, the command {u.shape}")
+    n = a.shape[0]
+    costs = np.empty(n)
+    _cosine_update()(
+        u, a, full, False, float(zero_cost), np.zeros(n), np.inf, costs, np.empty(n), 0.0
+    )
+    return costs
 
 
 @cache

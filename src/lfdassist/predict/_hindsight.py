@@ -24,6 +24,7 @@ import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from dataclasses import replace as _dc_replace
+from functools import cache
 from typing import Any, Literal
 
 import numpy as np
@@ -34,7 +35,7 @@ from lfdassist.command import CommandScale, command_size
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal, check_pose_kind, validate_step
 from lfdassist.predict._belief import LogBelief
-from lfdassist.spatial import Pose, quat_conjugate, quat_exp, quat_log, quat_multiply
+from lfdassist.spatial import Pose
 
 __all__ = [
     "HindsightEvaluation",
@@ -42,10 +43,7 @@ __all__ = [
     "HindsightParams",
     "HindsightPredictor",
     "TargetsFn",
-    "clip_top_belief",
-    "huber_cost",
-    "huber_slope",
-    "huber_value",
+    "param_vector",
     "resolve_targets",
 ]
 
@@ -262,92 +260,31 @@ class HindsightParams:
         return _dc_replace(self, **overrides)
 
 
-def huber_value(d: npt.ArrayLike, linear: float, delta: float, constant: float) -> np.ndarray:
-    """Huber-like value of a distance: quadratic within ``delta``, linear beyond.
+def param_vector(params: HindsightParams) -> np.ndarray:
+    """The constants as the compiled update takes them, shape (13,).
 
-    Parameters
-    ----------
-    d : array-like, shape (...)
-        Distances (m or rad), ``>= 0``.
-    linear, delta, constant : float
-        ``L``, ``delta`` and ``c``.
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-        ``L/(2 delta) d^2 + c d`` for ``d <= delta``, else ``(L + c) d - L delta / 2``
-        (continuous with a continuous slope at ``delta``).
+    ``L, delta, c, L_r, delta_r, c_r, w_r, K_t, K_r, dt_user, taper_distance, taper_angle,
+    max_belief`` (see ``predict.kernels.hindsight_update_into``).
     """
-    d = np.asarray(d, dtype=float)
-    near = linear / (2.0 * delta) * d * d + constant * d
-    far = (linear + constant) * d - 0.5 * linear * delta
-    return np.where(d <= delta, near, far)
+    p = params
+    return np.array(
+        [
+            p.translation_linear, p.translation_delta, p.translation_constant,
+            p.rotation_linear, p.rotation_delta, p.rotation_constant, p.rotation_weight,
+            p.robot_translation_cost, p.robot_rotation_cost, p.dt_user,
+            p.taper_distance, p.taper_angle, p.max_belief,
+        ],
+        dtype=float,
+    )  # fmt: skip
 
 
-def huber_slope(d: npt.ArrayLike, linear: float, delta: float, constant: float) -> np.ndarray:
-    """Slope of :func:`huber_value`: its derivative with respect to the distance.
+@cache
+def _update_kernel() -> Callable[..., bool]:
+    """The compiled evaluation and belief update (``predict._kernels``, on first use)."""
+    from lfdassist.predict import _kernels
 
-    Parameters
-    ----------
-    d : array-like, shape (...)
-        Distances (m or rad), ``>= 0``.
-    linear, delta, constant : float
-        ``L``, ``delta`` and ``c``.
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-        ``L/delta d + c`` for ``d <= delta``, else ``L + c``.
-    """
-    d = np.asarray(d, dtype=float)
-    return np.where(d <= delta, linear / delta * d + constant, linear + constant)
-
-
-def huber_cost(
-    d: npt.ArrayLike, linear: float, delta: float, constant: float, dt: float
-) -> np.ndarray:
-    """Cost of applying an action for ``dt`` at distance ``d``: ``dt * H'(d)``.
-
-    Parameters
-    ----------
-    d : array-like, shape (...)
-        Distances (m or rad), ``>= 0``.
-    linear, delta, constant : float
-        ``L``, ``delta`` and ``c``.
-    dt : float
-        Duration of the action, s.
-
-    Returns
-    -------
-    numpy.ndarray, shape (...)
-    """
-    return dt * huber_slope(d, linear, delta, constant)
-
-
-def clip_top_belief(log_belief: npt.ArrayLike, max_belief: float) -> np.ndarray:
-    """Cap the top belief at ``max_belief`` and spread the excess evenly over the others.
-
-    Parameters
-    ----------
-    log_belief : array-like, shape (n,)
-        Normalised log-beliefs.
-    max_belief : float
-        The cap, in ``(0, 1]``.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n,)
-        Normalised log-beliefs; unchanged when ``n == 1`` or the top one is below the cap.
-    """
-    lb = np.array(log_belief, dtype=float)
-    top = int(np.argmax(lb))
-    if lb.size <= 1 or lb[top] <= np.log(max_belief):
-        return lb
-    share = (np.exp(lb[top]) - max_belief) / (lb.size - 1)
-    # log(p + share) without leaving log space, so beliefs that underflow stay finite.
-    lb = np.logaddexp(lb, np.log(share)) if share > 0 else lb
-    lb[top] = np.log(max_belief)
-    return lb
+    kernel: Callable[..., bool] = _kernels.hindsight_update
+    return kernel
 
 
 @dataclass(frozen=True, eq=False)
@@ -416,6 +353,7 @@ class HindsightModel:
             [[self.rotation and t.has_orientation for t in p] for p in padded]
         )
         self._arrays = (self._position, self._quaternion, self._valid, self._oriented)
+        self._params = param_vector(self.params)
 
     @property
     def n_goals(self) -> int:
@@ -442,53 +380,29 @@ class HindsightModel:
         HindsightEvaluation
         """
         self.check_pose(pose)
-        p = self.params
         v = finite_array(twist, "user twist", (self.size,))
-        x = pose.position
-        x_next = x + p.dt_user * v[: self.dim]
-        diff_now = x - self._position
-        diff_next = x_next - self._position
-        d_now = np.linalg.norm(diff_now, axis=-1)
-        d_next = np.linalg.norm(diff_next, axis=-1)
-        trans = (p.translation_linear, p.translation_delta, p.translation_constant)
-        value_now = huber_value(d_now, *trans)
-        value_next = huber_value(d_next, *trans)
-        cost = huber_cost(d_now, *trans, p.dt_user)
-        slope = huber_slope(d_next, *trans)
-        # -grad V(x') with the linear taper near the target: diff / max(d, taper) equals
-        # diff / d far away and (diff / d) * (d / taper) within the taper, and stays finite
-        # at d = 0.
-        assist_lin = -(slope / p.robot_translation_cost)[..., None] * (
-            diff_next / np.maximum(d_next, p.taper_distance)[..., None]
+        n = self.n_goals
+        ev = HindsightEvaluation(
+            value=np.empty(n),
+            qvalue=np.empty(n),
+            target=np.empty(n, dtype=np.int64),
+            assistance=np.empty((n, self.size)),
         )
-        assist = assist_lin
-        if self.rotation:
-            q = pose.quaternion
-            q_next = quat_multiply(quat_exp(0.5 * p.dt_user * v[3:]), q)
-            rot = (p.rotation_linear, p.rotation_delta, p.rotation_constant)
-            # Rotation vectors (world frame) from the pose to each target, shortest arc.
-            r_now = 2.0 * quat_log(quat_multiply(self._quaternion, quat_conjugate(q)))
-            r_next = 2.0 * quat_log(quat_multiply(self._quaternion, quat_conjugate(q_next)))
-            a_now = np.linalg.norm(r_now, axis=-1)
-            a_next = np.linalg.norm(r_next, axis=-1)
-            w = np.where(self._oriented, p.rotation_weight, 0.0)
-            value_now = value_now + w * huber_value(a_now, *rot)
-            value_next = value_next + w * huber_value(a_next, *rot)
-            cost = cost + w * huber_cost(a_now, *rot, p.dt_user)
-            rot_slope = w * huber_slope(a_next, *rot) / p.robot_rotation_cost
-            assist_rot = rot_slope[..., None] * (
-                r_next / np.maximum(a_next, p.taper_angle)[..., None]
-            )
-            assist = np.concatenate([assist_lin, assist_rot], axis=-1)
-        masked = np.where(self._valid, value_now, np.inf)
-        best = np.argmin(masked, axis=1)
-        rows = np.arange(self.n_goals)
-        return HindsightEvaluation(
-            value=value_now[rows, best],
-            qvalue=(cost + value_next)[rows, best],
-            target=best,
-            assistance=assist[rows, best],
+        # The predictor's compiled update, on a scratch belief that is then dropped.
+        _update_kernel()(
+            pose.position,
+            _NO_ORIENTATION if pose.orientation is None else pose.orientation,
+            v,
+            *self._arrays,
+            self._params,
+            np.full(n, -np.log(n)),
+            ev.value,
+            ev.qvalue,
+            ev.target,
+            ev.assistance,
+            np.empty(n),
         )
+        return ev
 
     def check_pose(self, pose: Pose) -> None:
         """Refuse a pose whose dimension or orientation presence differs from the model's."""
@@ -527,22 +441,11 @@ class HindsightPredictor:
         self._belief: LogBelief | None = None
         self._goals: tuple[Goal, ...] = ()
         self._last: HindsightEvaluation | None = None
-        p = self.params
-        self._params = np.array(
-            [
-                p.translation_linear, p.translation_delta, p.translation_constant,
-                p.rotation_linear, p.rotation_delta, p.rotation_constant, p.rotation_weight,
-                p.robot_translation_cost, p.robot_rotation_cost, p.dt_user,
-                p.taper_distance, p.taper_angle, p.max_belief,
-            ],
-            dtype=float,
-        )  # fmt: skip
+        self._params = param_vector(self.params)
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         """Start over with a uniform belief over ``goals`` from ``pose``."""
-        from lfdassist.predict import _kernels
-
-        self._kernel = _kernels.hindsight_update
+        self._kernel = _update_kernel()
         self._model = HindsightModel(goals, pose, self.params, self._targets)
         self._scale_vector = self.scale.vector(self._model.size)
         self._belief = LogBelief(len(goals))
@@ -568,8 +471,8 @@ class HindsightPredictor:
         """Update the belief with one tick of user input.
 
         The compiled form (``predict._kernels.hindsight_update``) of
-        :meth:`HindsightModel.evaluate`, the belief update and :func:`clip_top_belief`;
-        tests hold it to those to 1e-9.
+        :meth:`HindsightModel.evaluate`, the belief update and the clip of the top
+        belief; tests hold it to the equations above to 1e-9.
 
         Parameters
         ----------
@@ -585,10 +488,25 @@ class HindsightPredictor:
         numpy.ndarray, shape (n_goals,)
             The belief after the update.
         """
-        return self._update(pose, command, dt)[1]
+        return self.update_checked(pose, command, dt)[1]
 
-    def _update(self, pose: Pose, command: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`update`; returns the checked command (command space) and the belief."""
+    def update_checked(
+        self, pose: Pose, command: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update`, also returning the command as checked (for a controller's action).
+
+        Parameters
+        ----------
+        pose, command, dt
+            As :meth:`update`.
+
+        Returns
+        -------
+        command : numpy.ndarray, shape (m,)
+            The user's command, checked and as floats, command space.
+        belief : numpy.ndarray, shape (n_goals,)
+            The belief after the update.
+        """
         model, belief = self._require()
         model.check_pose(pose)
         u = validate_step(pose, command, dt, model.size)
@@ -631,6 +549,18 @@ class HindsightPredictor:
         """
         model, belief = self._require()
         return (*model._arrays, self._params, belief.array, self._scale_vector)
+
+    @property
+    def scale_vector(self) -> np.ndarray:
+        """Twist per unit of command on each axis, m/s and rad/s, shape (m,) (after :meth:`reset`).
+
+        Raises
+        ------
+        InvalidInputError
+            Before :meth:`reset`.
+        """
+        self._require()
+        return self._scale_vector
 
     @property
     def model(self) -> HindsightModel | None:

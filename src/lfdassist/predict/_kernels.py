@@ -1,12 +1,10 @@
 """Compiled kernels of the goal predictors' per-step updates.
 
-The NumPy forms are the reference: ``angle_costs`` and ``LogBelief`` (the DMP-cosine
-belief), ``HindsightModel.evaluate``, ``clip_top_belief`` and ``LogBelief`` (the hindsight
-belief). Each kernel does the same arithmetic, per scalar and in the same order where
-NumPy's order is defined, and ``tests/test_fast_paths.py`` holds them together to 1e-9 on
-random inputs. A control step with a handful of goals is a few hundred floating-point
-operations; in NumPy it is some fifty small calls, each costing more than its arithmetic,
-here one call.
+Each formula is here once: ``angle_costs`` and ``HindsightModel.evaluate`` call these
+kernels. ``tests/test_fast_paths.py`` holds them to NumPy oracles of the published
+equations (``tests/oracles.py``) to 1e-9 on random inputs. A control step with a
+handful of goals is a few hundred floating-point operations; in NumPy it is some fifty
+small calls, each costing more than its arithmetic, here one call.
 
 The module is imported on first use, not with the package, so that ``import lfdassist``
 does not import numba; the kernels are cached on disk after their first compilation
@@ -26,7 +24,7 @@ from lfdassist.spatial.kernels import quat_angle as _quat_angle
 from lfdassist.spatial.kernels import rotation_error as _rotation_error
 
 _COSINE_EPS = 1e-9
-"""``_dmp_cosine._EPS``: norms below it count as zero."""
+"""Norms of commands below it count as zero."""
 
 _LOG2 = math.log(2.0)
 
@@ -389,7 +387,7 @@ def cost_to_go(
 
 @kernel
 def _huber(d: float, linear: float, delta: float, constant: float) -> tuple[float, float]:
-    """Value and slope of the Huber-like function (``huber_value``, ``huber_slope``)."""
+    """Value and slope of the Huber-like function (``docs/baselines.md``)."""
     if d <= delta:
         return linear / (2.0 * delta) * d * d + constant * d, linear / delta * d + constant
     return (linear + constant) * d - 0.5 * linear * delta, linear + constant
@@ -451,7 +449,7 @@ def hindsight_update(
     -------
     bool
         False when the updated log-belief would not be finite; nothing is updated then
-        (the caller reports the error the NumPy form raises).
+        (the caller raises the error).
     """
     n, _, d = target_p.shape
     return hindsight_update_into(
