@@ -1,10 +1,12 @@
 """The package graph: imports go down the layering, never in a cycle, never into privates.
 
-Every module's imports (those inside functions too) are read with ``ast``. A module's
-layer is the first name after ``lfdassist`` (``lfdassist.sim._base`` is in ``sim``; a
-top-level module such as ``lfdassist.errors`` is its own layer). Each import must be one
-that :data:`ALLOWED` permits, the permitted graph must have no cycle, and no module may
-import a private module (a name with a leading underscore) of a package it is not in.
+Every module's imports (those inside functions and under ``TYPE_CHECKING`` too) are read
+with ``ast``. A module's layer is the first name after ``lfdassist``
+(``lfdassist.sim._base`` is in ``sim``; a top-level module such as ``lfdassist.errors`` is
+its own layer). Each import must be one that :data:`ALLOWED` permits, the permitted graph
+must have no cycle, no module may import a private module (a name with a leading
+underscore) of a package it is not in, and inside each package the modules import each
+other without a cycle either.
 """
 
 from __future__ import annotations
@@ -39,10 +41,13 @@ ALLOWED: dict[str, set[str]] = {
         *("dmp", "predict"),
     },
     "tasks": {"errors", "_validation", "_compile", "spatial", "goals"},
-    "sim": {
-        *("errors", "_validation", "_compile", "_atomic", "command", "spatial", "goals"),
-        *("predict", "tasks"),
+    "sim": {"errors", "_validation", "_compile", "command", "spatial", "goals", "tasks"},
+    # Images of the worlds (with a belief from a predictor), and the gymnasium environment
+    # whose frames they are: above the world, which does not know how it is drawn.
+    "render": {
+        *("errors", "_atomic", "spatial", "goals", "predict", "tasks", "sim"),
     },
+    "gym": {"command", "tasks", "sim", "render"},
     "users": {"errors", "_validation", "_compile", "command", "spatial", "joystick", "tasks"},
     # The closed loop and what runs it.
     "episode": {
@@ -66,7 +71,7 @@ ALLOWED: dict[str, set[str]] = {
         *("episode", "skills", "engine"),
     },
     "teleop": {
-        *("errors", "command", "spatial", "io", "joystick", "assist", "sim"),
+        *("errors", "command", "spatial", "io", "joystick", "assist", "sim", "render"),
         "skills",
         "robot",
     },
@@ -88,7 +93,7 @@ ALLOWED: dict[str, set[str]] = {
         *("assist", "tasks", "sim", "users", "episode", "skills", "engine"),
     },
     "cli": {
-        *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "skills"),
+        *("errors", "command", "spatial", "io", "dmp", "assist", "sim", "render", "skills"),
         *("study", "teleop", "demo", "evaluate"),
         "sweep",
         "robot",
@@ -227,6 +232,30 @@ def test_the_packages_import_each_other_without_a_cycle() -> None:
     assert _cycle(graph) is None
 
 
+def _package_graph() -> dict[str, dict[str, set[str]]]:
+    """Per package, its modules' imports of modules of the same package (itself excluded).
+
+    The package's ``__init__`` is a node too: a module that imports a name from its own
+    package imports the ``__init__``, which imports the modules.
+    """
+    graphs: dict[str, dict[str, set[str]]] = {}
+    for importer, target, _ in _edges():
+        layer = _layer(importer)
+        if layer == "lfdassist" or _layer(target) != layer or importer == target:
+            continue
+        graphs.setdefault(layer, {}).setdefault(importer, set()).add(target)
+    return graphs
+
+
+def test_the_modules_of_a_package_import_each_other_without_a_cycle() -> None:
+    cycles = {}
+    for layer, graph in sorted(_package_graph().items()):
+        found = _cycle(graph)
+        if found is not None:
+            cycles[layer] = " -> ".join(found)
+    assert cycles == {}
+
+
 def test_no_module_imports_a_private_module_of_another_package() -> None:
     wrong, used = [], set()
     for importer, target, line in _edges():
@@ -252,6 +281,13 @@ def test_the_checks_see_what_they_should() -> None:
     assert ("lfdassist.cli", "lfdassist.study") in edges  # inside a function
     assert ("lfdassist.engine._episode", "lfdassist.engine._kernels") in edges  # from x import _y
     assert ("lfdassist.assist", "lfdassist.assist._dmp") in edges
+    # Under TYPE_CHECKING (a type-only import still ties the modules together).
+    assert ("lfdassist.study._executor", "lfdassist.study._job") in edges
+    # A package's modules are nodes of its own graph, the __init__ among them.
+    tasks = _package_graph()["tasks"]
+    assert "lfdassist.tasks._kernels" in tasks["lfdassist.tasks._state"]
+    assert "lfdassist.tasks._state" in tasks["lfdassist.tasks.kernels"]
+    assert "lfdassist.tasks._state" in tasks["lfdassist.tasks"]
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None
 

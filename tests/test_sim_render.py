@@ -8,16 +8,15 @@ from gymnasium.utils.env_checker import check_env
 from PIL import Image
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.sim import (
-    MicoPourEnv,
+from lfdassist.gym import MicoPourEnv
+from lfdassist.render import (
     RenderingUnavailableError,
     SceneRenderer,
-    ScriptedOperator,
     gl_backend,
     render_scene,
     render_trial,
-    run_scripted_trial,
 )
+from lfdassist.sim import ScriptedOperator, run_scripted_trial
 from lfdassist.tasks import paper_layout
 
 

@@ -363,7 +363,7 @@ def test_recorded_teleop_run_learns_a_skill_for_the_dmp_controller(tmp_path: Pat
 def test_status_line_and_frames(tmp_path: Path) -> None:
     import io
 
-    from lfdassist.sim import RenderingUnavailableError
+    from lfdassist.render import RenderingUnavailableError
     from lfdassist.teleop import FrameWriter
 
     device = FakeDevice()
@@ -510,7 +510,7 @@ def test_teleop_command_headless_with_the_virtual_gamepad(
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    from lfdassist.sim import RenderingUnavailableError
+    from lfdassist.render import RenderingUnavailableError
     from lfdassist.teleop.command import teleop_command
 
     monkeypatch.delenv("DISPLAY", raising=False)

@@ -351,7 +351,7 @@ def render_scene_command(
     height: Annotated[int, typer.Option(help="Pixels.")] = 600,
 ) -> None:
     """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
-    from lfdassist.sim import MAX_IMAGE_SIZE, render_scene
+    from lfdassist.render import MAX_IMAGE_SIZE, render_scene
 
     for option, value in (("--width", width), ("--height", height)):
         if not 1 <= value <= MAX_IMAGE_SIZE:
@@ -367,7 +367,8 @@ def render_trial_command(
     backend: Annotated[str, _BACKEND] = "mujoco",
 ) -> None:
     """Animate a scripted run of the whole task, with the nearest-goal belief drawn."""
-    from lfdassist.sim import render_trial, run_scripted_trial
+    from lfdassist.render import render_trial
+    from lfdassist.sim import run_scripted_trial
 
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")

@@ -31,9 +31,8 @@ import numpy as np
 from gymnasium import spaces
 
 from lfdassist.command import CommandScale
-from lfdassist.sim._base import Observation, TaskWorld
-from lfdassist.sim._render import SceneRenderer
-from lfdassist.sim._worlds import make_world
+from lfdassist.render import SceneRenderer
+from lfdassist.sim import Observation, TaskWorld, make_world
 from lfdassist.tasks import SceneLayout
 
 __all__ = ["MicoPourEnv"]

@@ -1,9 +1,10 @@
-"""A scripted run of the task, and images of it: a still of the scene, an animated trial.
+"""Images of the task: a still of the scene, an animated trial with the goal belief.
 
 These are the functions behind ``lfdassist render``: :func:`render_scene` writes a PNG of
 a layout with the arm at home, :func:`render_trial` an animated GIF of a recorded trial
-with the goal belief drawn on every frame, and :func:`run_scripted_trial` records the
-trial of :class:`~lfdassist.sim.ScriptedOperator` in either backend.
+(by default :func:`lfdassist.sim.run_scripted_trial`'s) with the goal belief drawn on
+every frame, by default the nearest-goal belief of :func:`distance_beliefs`, which is why
+this package sits above both ``sim`` and ``predict``.
 """
 
 from __future__ import annotations
@@ -19,50 +20,15 @@ from lfdassist._atomic import atomic_write
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
 from lfdassist.predict import DistancePredictor
-from lfdassist.sim._base import DT, Observation
-from lfdassist.sim._mujoco import MujocoWorld
-from lfdassist.sim._render import SceneRenderer
-from lfdassist.sim._scripted import ScriptedOperator
-from lfdassist.sim._worlds import make_world
+from lfdassist.render._renderer import SceneRenderer
+from lfdassist.sim import DT, MujocoWorld, Observation, run_scripted_trial
 from lfdassist.spatial import Pose, quat_rotate
 from lfdassist.tasks import SceneLayout, paper_layout
 
-__all__ = ["distance_beliefs", "render_scene", "render_trial", "run_scripted_trial"]
+__all__ = ["distance_beliefs", "render_scene", "render_trial"]
 
 _UP = np.array([0.0, 0.0, 1.0])
 """The z axis of a frame: the bottle's axis in its own frame."""
-
-
-def run_scripted_trial(
-    backend: str = "mujoco", layout: SceneLayout | None = None, max_time: float = 60.0
-) -> list[Observation]:
-    """Record the scripted operator doing the task.
-
-    Parameters
-    ----------
-    backend : str, optional
-        ``"mujoco"`` (default) or ``"kinematic"``.
-    layout : SceneLayout, optional
-        Default :func:`~lfdassist.tasks.paper_layout`.
-    max_time : float, optional
-        Give up after this long, s.
-
-    Returns
-    -------
-    list of Observation
-        From the reset to half a second after the last subtask succeeded (or ``max_time``).
-    """
-    world = make_world(backend, layout)
-    obs = world.reset()
-    operator = ScriptedOperator(world.layout)
-    trace = [obs]
-    after = 0
-    while obs.t < max_time and after < round(0.5 / DT):
-        twist, gripper = operator.act(obs)
-        obs = world.step(twist, gripper)
-        trace.append(obs)
-        after += int(obs.success)
-    return trace
 
 
 def distance_beliefs(
@@ -157,7 +123,8 @@ def render_trial(
         Output ``.gif`` (written atomically).
     trace : sequence of Observation, optional
         The trial, one observation per control step, from either backend. Default: the
-        scripted operator in MuJoCo on ``layout`` (:func:`run_scripted_trial`).
+        scripted operator in MuJoCo on ``layout``
+        (:func:`lfdassist.sim.run_scripted_trial`).
     layout : SceneLayout, optional
         The trial's layout (default :func:`~lfdassist.tasks.paper_layout`).
     beliefs : sequence of mapping of str to float, optional

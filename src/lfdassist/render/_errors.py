@@ -1,4 +1,4 @@
-"""Exceptions of :mod:`lfdassist.sim`."""
+"""Exceptions of :mod:`lfdassist.render`."""
 
 from __future__ import annotations
 

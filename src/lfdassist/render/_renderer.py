@@ -21,12 +21,15 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.sim._base import Observation
-from lfdassist.sim._errors import RenderingUnavailableError
-from lfdassist.sim._gripper import finger_angle
-from lfdassist.sim._ik import DifferentialIK
-from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
-from lfdassist.sim._scene import scene_xml
+from lfdassist.render._errors import RenderingUnavailableError
+from lfdassist.sim import (
+    HOME_JOINTS,
+    JOINT_NAMES,
+    DifferentialIK,
+    Observation,
+    finger_angle,
+    scene_xml,
+)
 from lfdassist.spatial import Pose, quat_conjugate, quat_log, quat_multiply, quat_rotate
 from lfdassist.tasks import SceneLayout
 

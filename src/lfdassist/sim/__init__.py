@@ -5,15 +5,10 @@ m1n6s200 under physics, a Cartesian velocity interface at 100 Hz tracked by damp
 least-squares IK) and :class:`KinematicWorld` (ideal twist integration, pure numpy). Both
 run the same task (:mod:`lfdassist.tasks`). Twists are ``(vx, vy, vz, wx, wy, wz)`` in m/s
 and rad/s, base frame (z up, table top at ``z = 0``); quaternions are scalar-last. Around
-them: a scripted operator, offscreen rendering (PNG, GIF) and a gymnasium environment.
+them: a scripted operator. Images of the worlds are :mod:`lfdassist.render`, the
+gymnasium environment :mod:`lfdassist.gym`.
 """
 
-from lfdassist.sim._animation import (
-    distance_beliefs,
-    render_scene,
-    render_trial,
-    run_scripted_trial,
-)
 from lfdassist.sim._base import (
     DT,
     Observation,
@@ -22,9 +17,7 @@ from lfdassist.sim._base import (
     pose_velocity,
     validate_command,
 )
-from lfdassist.sim._errors import RenderingUnavailableError
 from lfdassist.sim._gripper import Gripper, finger_angle, gripper_opening
-from lfdassist.sim._gym import MicoPourEnv
 from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._kinematic import (
     PAD_CLEARANCE,
@@ -43,8 +36,8 @@ from lfdassist.sim._mico import (
     JOINT_UPPER,
 )
 from lfdassist.sim._mujoco import MujocoWorld
-from lfdassist.sim._render import MAX_IMAGE_SIZE, SceneRenderer, gl_backend
-from lfdassist.sim._scripted import ScriptedOperator
+from lfdassist.sim._scene import scene_xml
+from lfdassist.sim._scripted import ScriptedOperator, run_scripted_trial
 from lfdassist.sim._worlds import BACKENDS, make_world
 
 __all__ = [
@@ -56,33 +49,26 @@ __all__ = [
     "JOINT_NAMES",
     "JOINT_SPEED_LIMITS",
     "JOINT_UPPER",
-    "MAX_IMAGE_SIZE",
     "PAD_CLEARANCE",
     "REACH",
     "DifferentialIK",
     "Gripper",
     "KinematicWorld",
-    "MicoPourEnv",
     "MujocoWorld",
     "Observation",
-    "RenderingUnavailableError",
-    "SceneRenderer",
     "ScriptedOperator",
     "TaskWorld",
     "World",
     "dh_forward",
     "dh_jacobian",
     "dh_transforms",
-    "distance_beliefs",
     "finger_angle",
-    "gl_backend",
     "gripper_opening",
     "home_pose",
     "make_world",
     "pose_velocity",
-    "render_scene",
-    "render_trial",
     "run_scripted_trial",
+    "scene_xml",
     "toppling_angle",
     "validate_command",
 ]

@@ -15,6 +15,7 @@ import numpy as np
 
 from lfdassist.command import CommandScale
 from lfdassist.sim._base import DT, Observation
+from lfdassist.sim._worlds import make_world
 from lfdassist.spatial import (
     Pose,
     quat_angle,
@@ -36,7 +37,7 @@ from lfdassist.tasks import (
     pregrasp_pose,
 )
 
-__all__ = ["ScriptedOperator"]
+__all__ = ["ScriptedOperator", "run_scripted_trial"]
 
 _GAIN = 2.5
 """Proportional gain of the pose controller, 1/s."""
@@ -163,3 +164,35 @@ class ScriptedOperator:
         if self._timer > 0.6:
             return np.zeros(6), 0.0
         return np.concatenate([0.1 * back, np.zeros(3)]), -1.0
+
+
+def run_scripted_trial(
+    backend: str = "mujoco", layout: SceneLayout | None = None, max_time: float = 60.0
+) -> list[Observation]:
+    """Record the scripted operator doing the task.
+
+    Parameters
+    ----------
+    backend : str, optional
+        ``"mujoco"`` (default) or ``"kinematic"``.
+    layout : SceneLayout, optional
+        Default :func:`~lfdassist.tasks.paper_layout`.
+    max_time : float, optional
+        Give up after this long, s.
+
+    Returns
+    -------
+    list of Observation
+        From the reset to half a second after the last subtask succeeded (or ``max_time``).
+    """
+    world = make_world(backend, layout)
+    obs = world.reset()
+    operator = ScriptedOperator(world.layout)
+    trace = [obs]
+    after = 0
+    while obs.t < max_time and after < round(0.5 / DT):
+        twist, gripper = operator.act(obs)
+        obs = world.step(twist, gripper)
+        trace.append(obs)
+        after += int(obs.success)
+    return trace

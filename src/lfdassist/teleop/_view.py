@@ -5,7 +5,7 @@ same overlay as the frames: :func:`overlay_text` (time, subtask, mode, alpha, pr
 goal, belief bars) in the top-left corner and :func:`add_belief_markers` (a sphere over
 each candidate, growing with its probability) in the scene. Headless (no ``DISPLAY``)
 the viewer cannot open, so the fallback is :class:`FrameWriter` (a PNG every N steps,
-drawn by :class:`~lfdassist.sim.SceneRenderer` with the belief per candidate, plus the
+drawn by :class:`~lfdassist.render.SceneRenderer` with the belief per candidate, plus the
 mode, alpha and subtask) and :class:`StatusLine` (one line, rewritten in place, on the
 terminal).
 """
@@ -21,7 +21,7 @@ from typing import Any, TextIO
 import numpy as np
 from PIL import Image, ImageDraw
 
-from lfdassist.sim import SceneRenderer
+from lfdassist.render import SceneRenderer
 from lfdassist.teleop._loop import TeleopStep
 
 __all__ = [
@@ -100,7 +100,7 @@ def overlay_text(step: TeleopStep) -> tuple[str, str]:
 def add_belief_markers(scene: Any, step: TeleopStep) -> int:
     """Replace the geoms of ``scene`` by one sphere over each candidate goal.
 
-    As :class:`~lfdassist.sim.SceneRenderer` draws them: radius and green grow with the
+    As :class:`~lfdassist.render.SceneRenderer` draws them: radius and green grow with the
     probability, the most probable goal is bright green. Nothing is drawn when the arm
     was stopped.
 
