@@ -431,3 +431,22 @@ def test_nan_and_inf_input_is_refused(
     predictor.reset(goals, pose)
     with pytest.raises(InvalidInputError):
         predictor.update(pose, u, 0.025)
+
+
+def test_the_predictor_gives_the_controller_its_checked_command_and_scale() -> None:
+    """What the controller needs from the predictor, through public names."""
+    predictor = HindsightPredictor(HindsightParams.preset("fixed-magnitude"))
+    with pytest.raises(InvalidInputError, match="reset"):
+        _ = predictor.scale_vector
+    pose = Pose([0.0, 0.0, 0.0], IDENTITY)
+    predictor.reset(reference_goals(), pose)
+    np.testing.assert_array_equal(predictor.scale_vector, [0.2, 0.2, 0.2, 0.4, 0.4, 0.4])
+    other = HindsightPredictor(HindsightParams.preset("fixed-magnitude"))
+    other.reset(reference_goals(), pose)
+    command = [0.5, 0.3, 0, 0, 0, 0]  # a list: checked into floats
+    u, belief = predictor.update_checked(pose, command, 0.025)  # type: ignore[arg-type]
+    assert u.dtype == np.float64 and u.tolist() == command
+    np.testing.assert_array_equal(belief, other.update(pose, np.array(command, float), 0.025))
+    assert belief[0] > belief[1] > belief[2]  # driving towards the left goal (y = 0.25)
+    with pytest.raises(InvalidInputError, match="NaN or Inf"):
+        predictor.update_checked(pose, np.array([np.nan, 0, 0, 0, 0, 0]), 0.025)
