@@ -426,3 +426,40 @@ def test_the_default_dmp_neither_steers_when_stalled_nor_turns_rotation_to_trans
         shares[name] = (stalled.sum() / active.sum(), moved / total)
     assert shares["paper"][0] > 0.05 and shares["paper"][1] > 0.1
     assert shares["default"] == (0.0, 0.0)
+
+
+# --- every predictor, phase mode, preset, arbitration and the people population ------------
+# Both loops run the one step body; the compiled loop runs the controllers by the
+# registry's kernels, run_episode through their own ``step``: these hold the registry to
+# the controllers, and the compiled world and user to their Python classes.
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("method", "pop", "params"),
+    [
+        ("dmp", "people", None),
+        ("direct", "people", None),
+        ("hindsight", "people", None),
+        ("dmp", "demo-like", {"predictor": "cosine", "evidence": "step"}),
+        ("dmp", "demo-like", {"predictor": "cosine", "evidence": "deflection"}),
+        ("dmp", "demo-like", {"predictor": "cost-to-go"}),
+        ("dmp", "demo-like", {"predictor": "promp"}),
+        ("dmp", "demo-like", {"predictor": "trajectory", "path_alignment": "phase"}),
+        ("dmp", "direct", {"phase": "progress"}),
+        ("dmp", "direct", {"phase": "clock"}),
+        ("dmp", "direct", {"phase": "leading", "motion": "rollout"}),
+        ("dmp", "people", {"preset": "paper"}),
+        ("dmp", "people", {"preset": "sound"}),
+        ("dmp", "axis", {"arbitration": "sigmoid"}),
+        ("dmp", "axis", {"arbitration": "sigmoid", "sigmoid_center": 0.4, "alpha_max": 0.7}),
+    ],
+)
+def test_the_compiled_loop_is_run_episode_for_every_form(
+    method: str, pop: str, params: dict[str, object] | None
+) -> None:
+    python, person_a = _trial(method, pop, 2, 51, compiled=False, max_time=40.0, params=params)
+    fast, person_b = _trial(method, pop, 2, 51, compiled=True, max_time=40.0, params=params)
+    assert len(python.log) > 1000
+    _same_episode(python, fast)
+    assert person_a._rng.bit_generator.state == person_b._rng.bit_generator.state
