@@ -26,7 +26,7 @@ from lfdassist.loop import _log
 from lfdassist.loop import _step as body
 from lfdassist.loop import _trial as k
 from lfdassist.loop._episode import Episode, plan_subtask
-from lfdassist.loop._registry import ERR_BELIEF, ControllerSlot
+from lfdassist.loop._registry import ControllerSlot
 from lfdassist.loop._stepper import LogBuffers
 from lfdassist.sim import DT, KinematicWorld, MujocoWorld, Observation, gripper_opening
 from lfdassist.sim.kernels import kinematic_params
@@ -184,10 +184,9 @@ class _Loop:
 
 
 _ERRORS = {
+    **body.MESSAGES,
     k.ERR_TWIST: "twist: the executed command is not finite",
     k.ERR_SEEN: "compiled episode: the user's reaction delay holds too many poses",
-    body.ERR_ROWS: "compiled episode: more steps than max_time allows",
-    ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
 }
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from lfdassist._compile import kernel
 from lfdassist.joystick.kernels import read_joystick
 from lfdassist.loop._log import write_row
-from lfdassist.loop._registry import PYTHON, Bundles, before_control, control
+from lfdassist.loop._registry import ERR_BELIEF, PYTHON, Bundles, before_control, control
 
 __all__ = [
     "EV_CONTROL",
@@ -41,6 +41,7 @@ __all__ = [
     "EV_STEP",
     "LOOP_CONSTANTS",
     "LOOP_STATE",
+    "MESSAGES",
     "StepArrays",
     "step_body",
 ]
@@ -56,6 +57,12 @@ EV_ERROR = 3
 
 ERR_ROWS = 4
 """No room left in the log buffers."""
+
+MESSAGES = {
+    ERR_ROWS: "step log: no room left (more steps than the run allows)",
+    ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
+}
+"""What each of the step body's error codes (``loop["error"]``) means."""
 
 LOOP_STATE = np.dtype(
     [

@@ -24,7 +24,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.joystick import JoystickMode, JoystickOutput, KinovaJoystick, check_axes
 from lfdassist.loop import _log
 from lfdassist.loop import _step as body
-from lfdassist.loop._registry import ERR_BELIEF, ControllerSlot
+from lfdassist.loop._registry import ControllerSlot
 from lfdassist.sim import DT, Observation, gripper_opening
 from lfdassist.spatial import Pose
 
@@ -205,7 +205,7 @@ class Stepper:
                 operated = bool(self._joystick[0]["operated"])
                 self.slot.python_step(pose, X.u, operated, DT, X.top_a, X.executed, X.shown, loop)
             else:
-                raise InvalidInputError(_ERRORS.get(int(loop[0]["error"]), "step failed"))
+                raise InvalidInputError(body.MESSAGES.get(int(loop[0]["error"]), "step failed"))
 
     def reading(self) -> JoystickOutput:
         """The joystick's reading of the last step (copies)."""
@@ -232,8 +232,3 @@ class Stepper:
             self.actions if action_names is None else action_names,
         )  # fmt: skip
 
-
-_ERRORS = {
-    body.ERR_ROWS: "step log: no room left",
-    ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
-}
