@@ -12,8 +12,9 @@ record: the world before the step, the operator's reading of the handle), :func:
 3. runs the controller's step (``_registry.control``), or, for a controller in Python,
    returns :data:`EV_CONTROL`, the driver calls ``controller.step``
    (``ControllerSlot.python_step``) and calls again;
-4. turns the executed command into a twist (``CommandScale.to_twist``: m/s and rad/s at
-   full deflection);
+4. refuses an executed command that is not finite (``EV_ERROR``: no twist, no row; NaN
+   never reaches an arm, whichever driver and world), and turns it into a twist
+   (``CommandScale.to_twist``: m/s and rad/s at full deflection);
 5. writes the step's log row (``_log.write_row``).
 
 A step in which the driver's safety rule stops the arm (``step["stopped"]``) reads no
@@ -25,6 +26,7 @@ belief, and its twist is zero. The drivers: the compiled trial loop (``loop._tri
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -58,7 +60,11 @@ EV_ERROR = 3
 ERR_ROWS = 4
 """No room left in the log buffers."""
 
+ERR_COMMAND = 7
+"""The controller's executed command was not finite."""
+
 MESSAGES = {
+    ERR_COMMAND: "executed command: not finite (the controller's output); the arm was not moved",
     ERR_ROWS: "step log: no room left (more steps than the run allows)",
     ERR_BELIEF: "log-belief: contains NaN or Inf; expected finite numbers",
 }
@@ -182,6 +188,13 @@ def step_body(
         s["alpha"] = control(kind, B, st["ee"], X.u, k["dt"], X.top_a, X.executed, X.shown, loop)
         if s["error"]:
             return EV_ERROR
+    # NaN never reaches an arm: a non-finite command ends the step before its twist exists.
+    square = 0.0
+    for j in range(6):
+        square += X.executed[j] * X.executed[j]
+    if not math.isfinite(square):
+        s["error"] = ERR_COMMAND
+        return EV_ERROR
     row = s["rows"]
     if row >= LF.shape[0]:
         s["error"] = ERR_ROWS
