@@ -14,6 +14,7 @@ import pytest
 
 from lfdassist.assist import DMPController, make_controller
 from lfdassist.command import CommandScale
+from lfdassist.errors import InvalidInputError
 from lfdassist.loop import (
     COLUMNS,
     LOG_COLUMNS,
@@ -172,3 +173,63 @@ def test_the_teleop_loop_replays_run_episode(method: str) -> None:
         log[shared].reset_index(drop=True), reference[shared], check_exact=True
     )
     np.testing.assert_allclose(log["t"] + DT, reference["t"], rtol=0, atol=1e-9)
+
+
+class _Failing:
+    """Direct control whose command turns NaN after ``after`` steps."""
+
+    def __init__(self, after: int) -> None:
+        self.inner = make_controller("direct")
+        self.after = after
+        self.steps = 0
+
+    def reset(self, goals, pose):  # type: ignore[no-untyped-def]
+        self.inner.reset(goals, pose)
+
+    def step(self, pose, command, dt):  # type: ignore[no-untyped-def]
+        out = self.inner.step(pose, command, dt)
+        self.steps += 1
+        if self.steps > self.after:
+            out.executed[1] = np.nan
+        return out
+
+
+class _Pushing:
+    """A device that pushes the handle forward, always alive."""
+
+    def poll(self) -> InputState:
+        return InputState(np.array([0.0, 0.8, 0.0]), False, False, True)
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_non_finite_command_never_reaches_the_world_in_any_driver() -> None:
+    """The step body refuses it: run_episode and the teleop loop raise, the world unmoved."""
+    layout = paper_layout()
+    world = make_world("kinematic", layout)
+    world.reset(layout)
+    user = SimulatedUser(population("demo-like", 1, seed=0)[0], seed=0)
+    steps: list[float] = []
+    real_step = world.step
+
+    def counting(twist, command=0.0):  # type: ignore[no-untyped-def]
+        if twist is not None:
+            assert np.all(np.isfinite(twist))
+        steps.append(world.state[0]["t"])
+        return real_step(twist, command)
+
+    world.step = counting  # type: ignore[method-assign]
+    with pytest.raises(InvalidInputError, match="executed command: not finite"):
+        run_episode(world, layout, user, lambda s: _Failing(30), 10.0, SCALE)
+    # The zero step, then 30 steps with a command: the 31st never reached the world.
+    assert len(steps) == 31
+    teleop_world = make_world("kinematic", layout)
+    loop = TeleopLoop(teleop_world, _Pushing(), lambda s: _Failing(5), SCALE, clock=lambda: 0.0)
+    for _ in range(5):
+        loop.step()
+    before = teleop_world.state.copy()
+    with pytest.raises(InvalidInputError, match="executed command: not finite"):
+        loop.step()
+    assert teleop_world.state.tobytes() == before.tobytes()
+    assert len(loop.log) == 5
