@@ -23,6 +23,7 @@ import pandas as pd
 from lfdassist.assist import Controller
 from lfdassist.command import CommandScale
 from lfdassist.joystick import JoystickMode
+from lfdassist.loop._step import replan_due
 from lfdassist.loop._stepper import Stepper, closure
 from lfdassist.sim import DT, Observation, World
 from lfdassist.spatial import Pose
@@ -154,7 +155,6 @@ def run_episode(
     starts: list[float] = []
     hand_in_bottle: Pose | None = None
     subtask = -1
-    idle_since: float | None = None
     try:
         while not obs.success and obs.t < max_time and not obs.lost:
             if obs.subtask.index != subtask:
@@ -163,17 +163,13 @@ def run_episode(
                 plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
                 operator.start(plan, obs.ee_pose, obs.t)
                 stepper.begin(controller_for(obs.subtask.name), obs)
-                idle_since = None
+                stepper.loop[0]["idle"] = False
             action = operator.act(obs.t, obs.ee_pose, closure(obs), stepper.mode, DT)
-            if action.state == "done":
-                idle_since = obs.t if idle_since is None else idle_since
-                if obs.t - idle_since > replan_after and obs.subtask.name != "pour":
-                    # The operator starts the subtask again; the controller goes on.
-                    plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
-                    operator.start(plan, obs.ee_pose, obs.t)
-                    idle_since = None
-            else:
-                idle_since = None
+            done, pour = action.state == "done", obs.subtask.name == "pour"
+            if replan_due(stepper.loop, obs.t, done, pour, replan_after):
+                # The operator starts the subtask again; the controller goes on.
+                plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
+                operator.start(plan, obs.ee_pose, obs.t)
             twist = stepper(obs, action.axes, action.button, action.state)
             obs = world.step(twist.copy(), float(stepper.reading().gripper))
         log = stepper.frame("episode")

@@ -45,6 +45,8 @@ __all__ = [
     "LOOP_STATE",
     "MESSAGES",
     "StepArrays",
+    "finger_closure",
+    "replan_due",
     "step_body",
 ]
 
@@ -129,6 +131,35 @@ class StepArrays(NamedTuple):
     """(n,) the belief over the candidates."""
     pose: np.ndarray
     """(7,) the pose the operator saw (the trial loop's)."""
+
+
+@kernel
+def finger_closure(grasped: bool, opening: float, open_hand: float) -> float:
+    """Finger closure as the operator perceives it: 1 holding the bottle, 0 fully open.
+
+    Without the bottle, from the fingers' ``opening`` (m) against the open hand's (m).
+    """
+    return 1.0 if grasped else min(max(1.0 - opening / open_hand, 0.0), 1.0)
+
+
+@kernel
+def replan_due(loop: np.ndarray, t: float, done: bool, pour: bool, replan_after: float) -> bool:
+    """Whether an operator done with its plan (``done``) should plan the subtask again.
+
+    After ``replan_after`` s of being done while the subtask goes on, never in the pour
+    (``pour``); keeps ``loop["idle"]`` and ``loop["idle_since"]`` (s).
+    """
+    s = loop[0]
+    if not done:
+        s["idle"] = False
+        return False
+    if not s["idle"]:
+        s["idle"] = True
+        s["idle_since"] = t
+    if t - s["idle_since"] > replan_after and not pour:
+        s["idle"] = False
+        return True
+    return False
 
 
 def step_arrays(n: int) -> StepArrays:

@@ -73,8 +73,7 @@ class LogBuffers:
 
 def closure(obs: Observation) -> float:
     """Finger closure as the operator perceives it: 1 holding the bottle, 0 fully open."""
-    # numpy.clip of one number, without its overhead.
-    return 1.0 if obs.grasped else float(min(max(1.0 - obs.gripper / _OPEN, 0.0), 1.0))
+    return float(body.finger_closure(bool(obs.grasped), float(obs.gripper), _OPEN))
 
 
 class Stepper:
@@ -231,4 +230,3 @@ class Stepper:
             self.buffers.LF[:rows], self.buffers.LI[:rows], self.subtasks, record,
             self.actions if action_names is None else action_names,
         )  # fmt: skip
-

@@ -28,7 +28,15 @@ from numba.extending import intrinsic
 
 from lfdassist._compile import jit_disabled, kernel
 from lfdassist.loop._registry import Bundles
-from lfdassist.loop._step import EV_CONTROL, EV_RESTART, EV_STEP, StepArrays, step_body
+from lfdassist.loop._step import (
+    EV_CONTROL,
+    EV_RESTART,
+    EV_STEP,
+    StepArrays,
+    finger_closure,
+    replan_due,
+    step_body,
+)
 from lfdassist.sim.kernels import STEP_OK, kinematic_step
 from lfdassist.tasks.kernels import lost
 from lfdassist.users.kernels import DONE as USER_DONE
@@ -158,9 +166,7 @@ def advance(
                 return EV_SUBTASK
             stage = 1
         if stage == 1:
-            # loop.closure: 1 holding the bottle, else from the opening
-            opened = min(max(1.0 - gripper[0]["opening"] / k["open"], 0.0), 1.0)
-            closure = 1.0 if t["grasped"] else opened
+            closure = finger_closure(t["grasped"], gripper[0]["opening"], k["open"])
             ee = w["ee"]
             for j in range(7):
                 X.pose[j] = ee[j]
@@ -179,16 +185,10 @@ def advance(
             st["spilled"] = t["liquid"][4]
             st["subtask"] = t["subtask"]
             st["action"] = action
-            if action == USER_DONE:
-                if not s["idle"]:
-                    s["idle"] = True
-                    s["idle_since"] = w["t"]
-                if w["t"] - s["idle_since"] > k["replan_after"] and t["subtask"] != POUR:
-                    s["idle"] = False
-                    s["stage"] = 2
-                    return EV_REPLAN
-            else:
-                s["idle"] = False
+            pour = t["subtask"] == POUR
+            if replan_due(loop, w["t"], action == USER_DONE, pour, k["replan_after"]):
+                s["stage"] = 2
+                return EV_REPLAN
             stage = 2
         if stage == 2:
             if s["body"] == 0:
