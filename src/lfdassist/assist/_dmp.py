@@ -364,6 +364,7 @@ class DMPController:
 
     def _set_goal_arrays(self, n: int) -> None:
         """Per-goal arrays for ``n`` goals (the belief's taken from the predictor)."""
+        self._bundle: DMPBundle | None = None
         self._velocity = np.zeros((n, self._size))
         self._assistive = np.zeros((n, self._size))
         self._phases = np.ones(n)
@@ -434,18 +435,26 @@ class DMPController:
     def kernel_arrays(self) -> DMPBundle:
         """The arrays the step kernels work on, live (for a compiled loop that steps it).
 
-        A :class:`~lfdassist.assist._dmp_arrays.DMPBundle` (its fields are described
-        there and in ``assist/_dmp_step.py``). Some are replaced at :meth:`reset` and after
-        a pause's restart: take the bundle again then.
+        A :class:`~lfdassist.assist.kernels.DMPBundle` (its fields are described there
+        and in ``assist/_dmp_step.py``). Some are replaced at :meth:`reset` and after a
+        pause's restart: take the bundle again then.
         """
-        goals = DMPGoals(
-            self._velocity, self._assistive, self._phases, self._distances,
-            self._predictor.belief.array, self._belief, self._costs, self._arrays,
-        )  # fmt: skip
-        return DMPBundle(
-            self._state, self._constants, self._skill_arrays, self._movement, goals,
-            self._scale_vector, self._all_axes, self._pose, self._scratch,
-        )  # fmt: skip
+        bundle = self._bundle
+        if (
+            bundle is None
+            or bundle.movement is not self._movement
+            or bundle.goals.log_belief is not self._predictor.belief.array
+        ):
+            goals = DMPGoals(
+                self._velocity, self._assistive, self._phases, self._distances,
+                self._predictor.belief.array, self._belief, self._costs, self._arrays,
+            )  # fmt: skip
+            bundle = DMPBundle(
+                self._state, self._constants, self._skill_arrays, self._movement, goals,
+                self._scale_vector, self._all_axes, self._pose, self._scratch,
+            )  # fmt: skip
+            self._bundle = bundle
+        return bundle
 
     def reset(self, goals: Sequence[Goal], pose: Pose) -> None:
         """Start a subtask: uniform belief, each goal's movement starting at ``pose``.
