@@ -232,6 +232,13 @@ def predict(
         table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
         raise DataFileError(f"{log}: {exc}") from exc
+    beliefs = table[[f"p_{g.name}" for g in candidates]].to_numpy(dtype=float)
+    if not np.all(np.isfinite(beliefs)):  # never a NaN belief written or printed
+        row = int(np.flatnonzero(~np.all(np.isfinite(beliefs), axis=1))[0])
+        raise DataFileError(
+            f"{skill if skill is not None else goals}: the {method} belief is not finite "
+            f"from step {row} of {log}; the file's parameters are out of range"
+        )
     write_table(table, out)
     final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
     typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")

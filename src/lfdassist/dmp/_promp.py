@@ -44,6 +44,17 @@ covariance of a few demonstrations full rank."""
 _RIDGE = 1e-6
 """Ridge of the per-demonstration weight regression."""
 
+MAX_MAGNITUDE = 100.0
+"""Largest mean weight, reference coordinate or standard deviation of a ProMP, m (a
+reach of an arm is about 1 m: anything near this is a broken file, not a movement)."""
+
+MAX_CONDITION = 1e12
+"""Largest condition number of a ProMP's weight covariance (its conditioning at a via
+point is a solve with it: beyond this it loses every digit)."""
+
+_SYMMETRY_TOLERANCE = 1e-9
+"""Largest ``|cov - cov.T|``, relative to the largest entry of ``cov``."""
+
 
 @cache
 def _kernels() -> Any:
@@ -79,6 +90,13 @@ class ProMP:
         Observation noise of a via point, m.
     mode : {"planar", "similarity"}
         How the distribution generalises to a new start and goal.
+
+    Raises
+    ------
+    InvalidInputError
+        If a part does not fit: shapes, NaN or Inf, centres outside [0, 1], magnitudes
+        over :data:`MAX_MAGNITUDE`, a covariance that is not symmetric or not positive
+        definite, or whose condition number is over :data:`MAX_CONDITION`.
     """
 
     centers: np.ndarray
@@ -114,8 +132,22 @@ class ProMP:
                 raise InvalidInputError(f"promp {name}: contains NaN or Inf")
         if not (np.isfinite(self.width) and self.width > 0):
             raise InvalidInputError(f"promp width: expected > 0, got {self.width}")
-        if not (np.isfinite(self.noise) and self.noise > 0):
-            raise InvalidInputError(f"promp noise: expected > 0 m, got {self.noise}")
+        if not (np.isfinite(self.noise) and 0 < self.noise <= MAX_MAGNITUDE):
+            raise InvalidInputError(
+                f"promp noise: expected > 0 and at most {MAX_MAGNITUDE:g} m, got {self.noise}"
+            )
+        if not self.width <= 1.0:
+            raise InvalidInputError(f"promp width: expected at most 1 (progress), got {self.width}")
+        if np.any(self.centers < 0.0) or np.any(self.centers > 1.0):
+            raise InvalidInputError("promp centers: expected values in [0, 1] (progress)")
+        for name in ("mean", "ref_start", "ref_goal"):
+            largest = float(np.max(np.abs(getattr(self, name))))
+            if largest > MAX_MAGNITUDE:
+                raise InvalidInputError(
+                    f"promp {name}: a value of {largest:.3g} m; expected at most "
+                    f"{MAX_MAGNITUDE:g} m in magnitude"
+                )
+        _check_covariance(self.cov)
 
     @property
     def dim(self) -> int:
@@ -270,6 +302,33 @@ class ProMP:
             return cls(width=width, noise=noise, mode=mode, **arrays)
         except InvalidInputError as exc:
             raise InvalidInputError(f"{source}: key 'promp': {exc}") from exc
+
+
+def _check_covariance(cov: np.ndarray) -> None:
+    """Refuse a weight covariance that is not symmetric positive definite and well-conditioned.
+
+    Parameters
+    ----------
+    cov : numpy.ndarray, shape (n, n)
+        Finite, m^2.
+    """
+    scale = float(np.max(np.abs(cov)))
+    if float(np.max(np.abs(cov - cov.T))) > _SYMMETRY_TOLERANCE * scale:
+        raise InvalidInputError("promp cov: expected a symmetric matrix")
+    if scale > MAX_MAGNITUDE**2:
+        raise InvalidInputError(
+            f"promp cov: an entry of {scale:.3g} m^2; expected at most {MAX_MAGNITUDE**2:g} m^2"
+        )
+    eigen = np.linalg.eigvalsh(cov)
+    if not eigen[0] > 0.0:
+        raise InvalidInputError(
+            f"promp cov: expected positive definite, its smallest eigenvalue is {eigen[0]:.3g}"
+        )
+    if eigen[-1] / eigen[0] > MAX_CONDITION:
+        raise InvalidInputError(
+            f"promp cov: condition number {eigen[-1] / eigen[0]:.3g}; expected at most "
+            f"{MAX_CONDITION:.0e}"
+        )
 
 
 def promp_scratch(n_basis: int, dim: int) -> tuple[np.ndarray, ...]:

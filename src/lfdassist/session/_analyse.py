@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from lfdassist.errors import DataFileError, InvalidInputError
-from lfdassist.io import read_table, write_table, write_text_atomic
+from lfdassist.io import check_writable, read_table, write_table, write_text_atomic
 from lfdassist.session._questionnaire import SCALES
 from lfdassist.session._store import SessionStore
 from lfdassist.sim import DT
@@ -73,6 +73,9 @@ class SessionAnalysis:
     table_ii : pandas.DataFrame
     subjective : dict of str to FriedmanResult
     h3 : (bool or None, str)
+    warnings : tuple of str
+        What the analysis found odd but analysed (a method this lfdassist does not
+        know, say); the command prints each on stderr.
     """
 
     trials: pd.DataFrame
@@ -80,6 +83,26 @@ class SessionAnalysis:
     table_ii: pd.DataFrame
     subjective: dict[str, FriedmanResult]
     h3: tuple[bool | None, str]
+    warnings: tuple[str, ...] = ()
+
+
+def _method(
+    store: SessionStore, key: dict[tuple[str, int], str], code: str, label: int, where: str
+) -> str:
+    """The method behind ``label`` for ``code`` by the blinding key, one of the study's."""
+    settings = store.settings()
+    assert settings is not None
+    method = key.get((code, label))
+    if method is None:
+        raise InvalidInputError(
+            f"{store.path}: {where}: participant {code!r} has no method {label} in the blinding key"
+        )
+    if method not in settings.methods:
+        raise InvalidInputError(
+            f"{store.path}: blinding key: participant {code!r} method {label} is {method!r}, "
+            f"not one of the study's methods {list(settings.methods)}"
+        )
+    return method
 
 
 def _trials_table(store: SessionStore) -> pd.DataFrame:
@@ -90,7 +113,8 @@ def _trials_table(store: SessionStore) -> pd.DataFrame:
     for t in store.trials():
         if t["kind"] != "trial" or not t["valid"]:
             continue
-        method = key[(t["code"], t["label"])]
+        method = _method(store, key, t["code"], t["label"], f"trial {t['id']}")
+        store.log_file(str(t["log_path"]), t["id"])  # confined to the session's logs
         k = count.get((t["code"], method), 0)
         count[(t["code"], method)] = k + 1
         position = order.get(t["code"], 0)
@@ -123,7 +147,7 @@ def _budget(store: SessionStore, trial: dict[str, object], method: str) -> dict[
     if all(name in metrics for name in _BUDGET_FIELDS):
         return {}
     try:
-        log = read_table(store.path.parent / str(trial["log_path"]))
+        log = read_table(store.log_file(str(trial["log_path"]), trial["id"]))
     except DataFileError:
         return dict.fromkeys(_BUDGET_FIELDS, math.nan)
     return time_budget(log, DT, assisted=method != "direct").as_dict()
@@ -137,17 +161,18 @@ def _ratings(store: SessionStore) -> pd.DataFrame:
     scales = {i.id: i.scale for i in settings.items}
     rows: dict[tuple[str, int], dict[str, object]] = {}
     for code, label, name, value in store.answers():
+        where = f"answer of {code!r} to {name!r} about method {label}"
         row = rows.setdefault(
             (code, label),
             {
                 "participant": code,
                 "user": positions[code],
-                "method": key[(code, label)],
+                "method": _method(store, key, code, label, where),
                 "label": label,
                 "trial": 0,
             },
         )
-        row[name] = value if SCALES.get(scales.get(name, "text")) is None else float(value)
+        row[name] = _answer(store, scales.get(name, "text"), value, where)
     frame = pd.DataFrame(list(rows.values()))
     for item in settings.items:
         if item.id not in frame and not frame.empty:
@@ -160,6 +185,28 @@ def _ratings(store: SessionStore) -> pd.DataFrame:
     if tlx and not frame.empty:
         frame["tlx_raw"] = frame[tlx].mean(axis=1)
     return frame
+
+
+def _answer(store: SessionStore, scale: str, value: str, where: str) -> str | float:
+    """A stored answer as analysed: text, or a rating checked against its scale."""
+    bounds = SCALES.get(scale)
+    if bounds is None:
+        return value
+    low, high, step = bounds
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not (math.isfinite(number) and number == int(number)):
+        raise InvalidInputError(
+            f"{store.path}: {where}: {value[:40]!r} is not a whole number on the {scale} scale"
+        )
+    if not (low <= number <= high) or (int(number) - low) % step:
+        raise InvalidInputError(
+            f"{store.path}: {where}: {value} is outside the {scale} scale ({low} to {high}"
+            + (f" in steps of {step})" if step != 1 else ")")
+        )
+    return number
 
 
 def _rated(store: SessionStore, ratings: pd.DataFrame) -> list[tuple[str, str]]:
@@ -217,7 +264,11 @@ def h3_verdict(results: dict[str, FriedmanResult]) -> tuple[bool | None, str]:
 def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) -> SessionAnalysis:
     """Write the study's report of the sessions in ``db`` and the subjective measures.
 
-    The database is opened read-only: nothing is written into it.
+    The database is opened read-only: nothing is written into it (a database in a
+    read-only folder is read from a private copy). Every row is checked, and ``out``
+    too, before anything is written: a rating outside its scale, metrics that are not
+    JSON, a log path outside the session's logs folder, a method missing from the
+    blinding key are each refused in one line naming the row.
 
     Parameters
     ----------
@@ -243,7 +294,16 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
         items = _rated(store, ratings) if not ratings.empty else []
     finally:
         store.close()
+    from lfdassist.assist import CONTROLLERS
+
+    notes = tuple(
+        f"{db}: method {m!r} is not one this lfdassist knows ({', '.join(CONTROLLERS)}); "
+        "analysed under its stored name"
+        for m in methods
+        if m not in CONTROLLERS
+    )
     folder = Path(out)
+    _check_out(folder, Path(db))
     folder.mkdir(parents=True, exist_ok=True)
     write_table(trials, folder / "trials.parquet")
     report_settings: dict[str, object] = {
@@ -285,7 +345,15 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
     report = (folder / "report.md").read_text(encoding="utf-8")
     report += _subjective_markdown(table, results, h3, figures, methods, ratings)
     write_text_atomic(folder / "report.md", report)
-    return SessionAnalysis(trials, ratings, table, results, h3)
+    return SessionAnalysis(trials, ratings, table, results, h3, notes)
+
+
+def _check_out(folder: Path, db: Path) -> None:
+    """Refuse an output folder that is a file (the database, say) or cannot be written."""
+    if folder.exists() and not folder.is_dir():
+        what = "the database itself" if folder.resolve() == db.resolve() else "a file"
+        raise InvalidInputError(f"{folder}: --out is {what}; expected an output folder")
+    check_writable(folder / "report.md")
 
 
 def _subjective_markdown(

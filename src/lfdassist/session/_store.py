@@ -13,7 +13,9 @@ from __future__ import annotations
 import json
 import os
 import secrets
+import shutil
 import sqlite3
+import tempfile
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -215,38 +217,93 @@ class SessionStore:
         self.path = Path(path)
         self.readonly = readonly
         self._lock = threading.RLock()
+        self._copy: tempfile.TemporaryDirectory[str] | None = None
+        if self.path.is_dir():
+            raise InvalidInputError(f"{self.path}: is a folder; expected a session database file")
         if readonly and not self.path.is_file():
             raise InvalidInputError(f"{self.path}: no such session database")
-        uri = f"file:{self.path.resolve()}" + ("?mode=ro" if readonly else "")
+        if not readonly and self.path.exists() and not os.access(self.path, os.W_OK):
+            raise InvalidInputError(
+                f"{self.path}: cannot write the session database (permission denied); "
+                "analyse or export it, or copy it somewhere writable"
+            )
         try:
-            self._db = sqlite3.connect(uri, uri=True, check_same_thread=False, timeout=30)
-            self._db.execute("PRAGMA foreign_keys = ON")
-            if not readonly:
-                self._db.execute("PRAGMA journal_mode = WAL")
+            self._db = self._connect(self.path)
             tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master")}
-        except sqlite3.DatabaseError as exc:
-            raise InvalidInputError(f"{self.path}: not a session database: {exc}") from exc
-        if "meta" in tables:
-            row = self._db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
-            version = int(row[0]) if row else 0
-            if version > SCHEMA_VERSION:
+        except sqlite3.OperationalError:
+            if hasattr(self, "_db"):
                 self._db.close()
+            if not readonly:
+                raise InvalidInputError(
+                    f"{self.path}: cannot open the session database for writing (is its "
+                    "folder writable?)"
+                ) from None
+            # A WAL database in a read-only folder (or an archived copy) cannot be read in
+            # place (SQLite needs to create its -shm file): read a private copy instead.
+            tables = self._open_copy()
+        except sqlite3.DatabaseError as exc:
+            raise InvalidInputError(f"{self.path}: not a session database: {exc}") from None
+        if "meta" in tables:
+            version = self._schema_version()
+            if version > SCHEMA_VERSION:
+                self.close()
                 raise InvalidInputError(
                     f"{self.path}: the database has schema version {version}, newer than this "
                     f"lfdassist's {SCHEMA_VERSION}; open it with a newer lfdassist"
                 )
             if version < 1:
-                self._db.close()
+                self.close()
                 raise InvalidInputError(f"{self.path}: 'meta' has no schema_version")
         elif tables and tables != {"sqlite_sequence"}:
-            self._db.close()
+            self.close()
             raise InvalidInputError(f"{self.path}: not a session database (no 'meta' table)")
         elif readonly:
+            self.close()
             raise InvalidInputError(f"{self.path}: an empty database, no study in it")
         else:
             with self._write() as db:
                 db.executescript(_SCHEMA)
                 db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+
+    def _connect(self, path: Path) -> sqlite3.Connection:
+        uri = f"file:{path.resolve()}" + ("?mode=ro" if self.readonly else "")
+        db = sqlite3.connect(uri, uri=True, check_same_thread=False, timeout=30)
+        db.execute("PRAGMA foreign_keys = ON")
+        if not self.readonly:
+            db.execute("PRAGMA journal_mode = WAL")
+        return db
+
+    def _open_copy(self) -> set[str]:
+        """Read a copy of the database (and its write-ahead log) in a temporary folder."""
+        self._copy = tempfile.TemporaryDirectory(prefix="lfdassist-session-")
+        copy = Path(self._copy.name) / self.path.name
+        try:
+            shutil.copyfile(self.path, copy)
+            wal = self.path.with_name(self.path.name + "-wal")
+            if wal.is_file():
+                shutil.copyfile(wal, copy.with_name(copy.name + "-wal"))
+            self._db = self._connect(copy)
+            return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master")}
+        except OSError as exc:
+            self._copy.cleanup()
+            raise InvalidInputError(
+                f"{self.path}: cannot read the session database ({exc.strerror})"
+            ) from None
+        except sqlite3.DatabaseError as exc:
+            self._copy.cleanup()
+            raise InvalidInputError(f"{self.path}: not a session database: {exc}") from None
+
+    def _schema_version(self) -> int:
+        row = self._db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        if row is None:
+            return 0
+        try:
+            return int(row[0])
+        except (TypeError, ValueError):
+            self.close()
+            raise InvalidInputError(
+                f"{self.path}: meta: schema_version {row[0]!r} is not a whole number"
+            ) from None
 
     @property
     def logs_folder(self) -> Path:
@@ -255,15 +312,23 @@ class SessionStore:
 
     @_locked
     def close(self) -> None:
-        """Close the connection."""
+        """Close the connection (and remove the private copy of a read-only folder's)."""
         self._db.close()
+        if self._copy is not None:
+            self._copy.cleanup()
+            self._copy = None
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Connection]:
         if self.readonly:
             raise InvalidInputError(f"{self.path}: opened read-only")
-        with self._db:  # one transaction, committed on leaving
-            yield self._db
+        try:
+            with self._db:  # one transaction, committed on leaving
+                yield self._db
+        except sqlite3.OperationalError as exc:  # read-only file, full disk, locked
+            raise InvalidInputError(
+                f"{self.path}: cannot write the session database: {exc}"
+            ) from None
 
     # The study -------------------------------------------------------------------------
 
@@ -390,15 +455,52 @@ class SessionStore:
         out = []
         for r in self._db.execute(sql + " ORDER BY t.id", args).fetchall():
             row = dict(zip(names, r, strict=True))
-            row["metrics"] = json.loads(row["metrics"])
+            try:
+                row["metrics"] = json.loads(row["metrics"])
+            except (TypeError, json.JSONDecodeError):
+                row["metrics"] = None
+            if not isinstance(row["metrics"], dict):
+                raise InvalidInputError(
+                    f"{self.path}: trial {row['id']}: metrics are not a JSON object of "
+                    f"measures, got {str(r[10])[:40]!r}"
+                )
             row["valid"] = bool(row["valid"])
             out.append(row)
         return out
 
+    def log_file(self, log_path: str, trial: object = "?") -> Path:
+        """The step log that a trial row names, confined to :attr:`logs_folder`.
+
+        Parameters
+        ----------
+        log_path : str
+            The row's ``log_path``: relative to the database's folder.
+        trial : object, optional
+            The row's id, for the message.
+
+        Raises
+        ------
+        InvalidInputError
+            If the path leads outside the logs folder (absolute, ``..``, a link out).
+        """
+        base = self.path.parent.resolve()
+        folder = (base / self.logs_folder.name).resolve()
+        path = (base / str(log_path)).resolve()
+        if not path.is_relative_to(folder) or path == folder:
+            raise InvalidInputError(
+                f"{self.path}: trial {trial}: log_path {str(log_path)[:80]!r} is outside the "
+                f"session's logs folder {self.logs_folder.name}/"
+            )
+        return path
+
     @_locked
     def add_trial(self, code: str, step: Step, log_path: str, metrics: dict[str, object]) -> bool:
-        """Store a finished trial or practice of ``step``; False if it was stored already."""
+        """Store a finished trial or practice of ``step``; False if it was stored already.
+
+        ``log_path`` is relative to the database's folder and inside :attr:`logs_folder`.
+        """
         p = self.participant(code)
+        self.log_file(log_path)
         try:
             with self._write() as db:
                 db.execute(

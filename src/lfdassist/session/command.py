@@ -103,6 +103,8 @@ def analyse(
     from lfdassist.session._analyse import analyse_sessions
 
     result = analyse_sessions(db, out)
+    for note in result.warnings:
+        typer.echo(f"lfdassist: warning: {note}", err=True)
     word = {True: "holds", False: "does not hold", None: "not tested"}[result.h3[0]]
     typer.echo(f"{len(result.trials)} trials, {len(result.ratings)} questionnaires -> {out}")
     typer.echo(f"H3 {word}: {result.h3[1]}")

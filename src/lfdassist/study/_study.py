@@ -64,7 +64,27 @@ from lfdassist.study._version import code_version
 from lfdassist.users import POPULATIONS, with_overrides
 from lfdassist.users import population as draw_population
 
-__all__ = ["OpenStudy", "StudyOutcome", "check_config", "open_study", "run_study", "study_plan"]
+__all__ = [
+    "MAX_SEED",
+    "MAX_STUDY_TRIALS",
+    "MAX_TRIALS",
+    "MAX_USERS",
+    "OpenStudy",
+    "StudyOutcome",
+    "check_config",
+    "open_study",
+    "run_study",
+    "study_plan",
+]
+
+MAX_USERS = 10_000
+"""Most simulated users per population a study may draw."""
+MAX_TRIALS = 1_000
+"""Most trials per user and method."""
+MAX_STUDY_TRIALS = 1_000_000
+"""Most trials of one study (users x trials x methods x populations)."""
+MAX_SEED = 2**32 - 1
+"""Largest study seed (seeds are 0 to this; each trial's seed derives from it)."""
 
 _OUTPUTS = (
     *("trials", "logs", "figures", "damaged"),
@@ -99,11 +119,27 @@ class StudyOutcome:
 
 
 def check_config(config: StudyConfig) -> None:
-    """Refuse settings that cannot run, naming the one that is wrong."""
+    """Refuse settings that cannot run, naming the one that is wrong.
+
+    Sizes are bounded (:data:`MAX_USERS`, :data:`MAX_TRIALS`, :data:`MAX_STUDY_TRIALS`)
+    and the seed is 0 to :data:`MAX_SEED`, before anything is drawn or allocated.
+    """
     if config.users < 1 or config.trials < 1:
         raise InvalidInputError(
             f"study: need >= 1 user and >= 1 trial, got users={config.users}, "
             f"trials={config.trials}"
+        )
+    if config.users > MAX_USERS:
+        raise InvalidInputError(f"--users: expected at most {MAX_USERS}, got {config.users}")
+    if config.trials > MAX_TRIALS:
+        raise InvalidInputError(f"--trials: expected at most {MAX_TRIALS}, got {config.trials}")
+    if not 0 <= config.seed <= MAX_SEED:
+        raise InvalidInputError(f"--seed: expected 0 to {MAX_SEED}, got {config.seed}")
+    total = config.users * config.trials * len(config.methods) * len(config.populations)
+    if total > MAX_STUDY_TRIALS:
+        raise InvalidInputError(
+            f"study: {total} trials (users x trials x methods x populations); expected at "
+            f"most {MAX_STUDY_TRIALS}, run fewer users or trials"
         )
     if not config.methods or len(set(config.methods)) != len(config.methods):
         raise InvalidInputError(f"--methods: expected distinct names, got {list(config.methods)}")

@@ -21,6 +21,11 @@ the carry path; ``layout: [paper, clear]`` in ``grid`` runs and reports both),
 same as ``dmp.p_max: 0.9``; TOML writes it so) and ``user.NAME`` for a user parameter
 applied to every drawn user (a number sets it, a text ``xF`` scales each user's own
 value; :func:`lfdassist.users.with_overrides`).
+
+A file that sets nothing (empty, or a bare ``study:``) is refused rather than run as the
+default study, and so is a key given twice in one table. A grid has at most
+:data:`MAX_CELLS` cells and :data:`MAX_SWEEP_TRIALS` trials in all, counted before any
+cell is built.
 """
 
 from __future__ import annotations
@@ -40,7 +45,20 @@ from lfdassist.assist import CONTROLLERS
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
 from lfdassist.study import StudyConfig, check_config
 
-__all__ = ["SETTINGS", "SweepCell", "SweepGrid", "grid_from_dict", "read_grid"]
+__all__ = [
+    "MAX_CELLS",
+    "MAX_SWEEP_TRIALS",
+    "SETTINGS",
+    "SweepCell",
+    "SweepGrid",
+    "grid_from_dict",
+    "read_grid",
+]
+
+MAX_CELLS = 1_000
+"""Most cells of one grid (each is a study folder with its own report)."""
+MAX_SWEEP_TRIALS = 1_000_000
+"""Most trials of one sweep, all cells together."""
 
 SETTINGS = (
     *("users", "trials", "methods", "population", "backend", "seed", "max_time", "skills"),
@@ -105,17 +123,54 @@ def read_grid(path: str | os.PathLike[str]) -> SweepGrid:
         text = file.read_text(encoding="utf-8")
     except OSError as exc:
         raise DataFileError(f"{file}: cannot read the grid file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise DataFileError(
+            f"{file}: not a text grid file (byte {exc.start} is not UTF-8)"
+        ) from None
     try:
         if suffix == ".toml":
             data: Any = tomllib.loads(text)
         else:
-            import yaml
-
-            data = yaml.safe_load(text)
+            data = _load_yaml(text)
+    except DataFileError as exc:
+        raise DataFileError(f"{file}: {exc}") from None
     except Exception as exc:  # yaml.YAMLError, tomllib.TOMLDecodeError
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataFileError(f"{file}: not a valid {suffix[1:].upper()} file: {first}") from None
     return grid_from_dict(data, str(file), base_folder=file.parent)
+
+
+def _load_yaml(text: str) -> Any:
+    """The YAML document in ``text``, refusing a key given twice in one mapping.
+
+    Raises
+    ------
+    DataFileError
+        Naming the key and its line, for a duplicate key.
+    yaml.YAMLError
+        If the text is not YAML.
+    """
+    import yaml
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> Any:
+        seen: set[object] = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node)  # type: ignore[no-untyped-call]
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:  # an unhashable key: the mapping constructor says so
+                break
+            if duplicate:
+                line = key_node.start_mark.line + 1
+                raise DataFileError(f"line {line}: the key {key!r} is given twice")
+        return loader.construct_mapping(node)
+
+    _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return yaml.load(text, Loader=_Loader)
 
 
 def grid_from_dict(
@@ -145,6 +200,11 @@ def grid_from_dict(
         raise DataFileError(
             f"{source}: unknown table {unknown[0]!r}; expected some of {', '.join(_TABLES)}"
         )
+    if not any(data.get(t) for t in _TABLES):
+        raise DataFileError(
+            f"{source}: the grid sets nothing; expected settings under study, grid or cells "
+            "(an empty study: table would run the default study)"
+        )
     base = _flat(data.get("study") or {}, f"{source}: study")
     axes: dict[str, list[object]] = {}
     for key, values in _flat(data.get("grid") or {}, f"{source}: grid").items():
@@ -159,6 +219,12 @@ def grid_from_dict(
     if not isinstance(listed, list) or not listed:
         raise InvalidInputError(f"{source}: cells: expected a non-empty list of mappings")
     extra = [_flat(c, f"{source}: cells[{i}]") for i, c in enumerate(listed)]
+    count = len(extra) * math.prod(len(v) for v in axes.values())
+    if count > MAX_CELLS:
+        raise InvalidInputError(
+            f"{source}: {count} cells ({' x '.join(str(len(v)) for v in axes.values()) or 1}"
+            f" grid points x {len(extra)} listed); expected at most {MAX_CELLS}, split the grid"
+        )
 
     _config({}, base, f"{source}: study", base_folder)
     parameters = list(axes)
@@ -173,6 +239,15 @@ def grid_from_dict(
             config = _config(base, overrides, where, base_folder)
             _check(config, base, overrides, where, base_folder)
             cells.append(SweepCell(name, overrides, config))
+    trials = sum(
+        c.config.users * c.config.trials * len(c.config.methods) * len(c.config.populations)
+        for c in cells
+    )
+    if trials > MAX_SWEEP_TRIALS:
+        raise InvalidInputError(
+            f"{source}: {trials} trials in all {len(cells)} cells; expected at most "
+            f"{MAX_SWEEP_TRIALS}, run fewer cells, users or trials"
+        )
     return SweepGrid(tuple(parameters), tuple(cells))
 
 
@@ -267,7 +342,12 @@ def _check(
 
 
 def _integer(value: object, what: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value != int(value)
+    ):
         raise InvalidInputError(f"{what}: expected an integer, got {value!r}")
     return int(value)
 

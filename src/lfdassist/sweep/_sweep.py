@@ -94,9 +94,21 @@ def _check_folder(out: Path, grid: SweepGrid, resume: bool) -> None:
         raise InvalidInputError(
             f"{out}: holds a sweep (sweep.json); use --resume to continue it or another --out"
         )
-    saved = json.loads(saved_path.read_text(encoding="utf-8"))
+    try:
+        saved = json.loads(saved_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) else "not JSON"
+        raise InvalidInputError(
+            f"{saved_path}: --resume refused, the sweep's record is damaged ({why}); "
+            "choose another --out"
+        ) from None
+    if not isinstance(saved, dict) or not isinstance(saved.get("cells"), list):
+        raise InvalidInputError(
+            f"{saved_path}: --resume refused, not a sweep's record (no list of cells); "
+            "choose another --out"
+        )
     if saved != _cells_json(grid):
-        before = {c["name"]: c for c in saved.get("cells", [])}
+        before = {c.get("name"): c for c in saved["cells"] if isinstance(c, dict)}
         now = {c["name"]: c for c in _cells_json(grid)["cells"]}  # type: ignore[attr-defined]
         changed = sorted(set(before) ^ set(now)) or sorted(
             n for n in now if before.get(n) != now[n]
