@@ -727,29 +727,31 @@ def sweep(
     ] = None,
     resume: Annotated[bool, typer.Option(help="Continue a stopped sweep in --out.")] = False,
     store: Annotated[
-        str,
+        str | None,
         typer.Option(
-            help="Ray: shared (workers write into --out, every node must see it) or head "
-            "(trials come back and this process writes them)."
+            help="Ray: shared (workers write into --out, every node must see it; default) or "
+            "head (trials come back and this process writes them)."
         ),
-    ] = "shared",
+    ] = None,
     retries: Annotated[
-        int, typer.Option(help="Ray: times a trial whose worker died runs again.")
-    ] = 3,
+        int | None, typer.Option(help="Ray: times a trial whose worker died runs again (3).")
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
     from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
-    from lfdassist.sweep import read_grid, run_sweep
+    from lfdassist.sweep import check_ray_address, read_grid, run_sweep
 
     cells = read_grid(grid)
     chosen: Executor
     if executor == "local":
-        if address is not None:
-            raise InvalidInputError("--address: only with --executor ray")
+        for option, value in (("--address", address), ("--store", store), ("--retries", retries)):
+            if value is not None:
+                raise InvalidInputError(f"{option}: only with --executor ray")
         chosen = LocalExecutor(default_workers() if workers is None else workers)
     elif executor == "ray":
-        chosen = RayExecutor(address, workers, store, retries)
+        chosen = RayExecutor(address, workers, store or "shared", 3 if retries is None else retries)
+        check_ray_address(address)
     else:
         raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
     outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)

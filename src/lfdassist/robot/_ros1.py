@@ -31,6 +31,7 @@ import numpy as np
 
 from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg, wait_tick
 from lfdassist.robot._ros1env import kinova_msgs, ros1
+from lfdassist.robot._world import RobotError
 from lfdassist.sim import DT, finger_angle, gripper_opening, home_pose
 from lfdassist.spatial import Pose, integrate_twist
 
@@ -39,6 +40,7 @@ __all__ = [
     "Ros1FakeDriver",
     "Ros1JoySource",
     "Ros1KinovaBackend",
+    "check_ros_master",
     "init_ros1_node",
     "opening_of_turns",
     "turns_of_opening",
@@ -74,8 +76,62 @@ def init_ros1_node(name: str) -> Any:
     """
     rospy = ros1().rospy
     if not rospy.core.is_initialized():
+        check_ros_master()
         rospy.init_node(name, anonymous=True, disable_signals=True)
     return rospy
+
+
+MASTER_TIMEOUT = 3.0
+"""How long to wait for the ROS master to answer, s (rospy itself waits forever)."""
+
+
+def check_ros_master(uri: str | None = None, timeout: float = MASTER_TIMEOUT) -> None:
+    """Refuse, within ``timeout``, a ROS master that does not answer.
+
+    Parameters
+    ----------
+    uri : str, optional
+        The master's URI; default ``ROS_MASTER_URI`` (``http://localhost:11311``).
+    timeout : float, optional
+        s.
+
+    Raises
+    ------
+    RobotError
+        Naming the URI and what to change (start ``roscore``, set ``ROS_MASTER_URI``).
+    """
+    import os
+    import socket
+    import xmlrpc.client
+    from urllib.parse import urlsplit
+
+    uri = uri or os.environ.get("ROS_MASTER_URI") or "http://localhost:11311"
+    try:
+        parts = urlsplit(uri)
+        host, port = parts.hostname, parts.port or 11311
+    except ValueError:
+        host = None
+    if not host:
+        raise RobotError(f"ROS_MASTER_URI: expected http://HOST:PORT, got {uri!r}")
+    fix = "start roscore there, or set ROS_MASTER_URI to the robot's master"
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except socket.gaierror:
+        raise RobotError(f"ROS_MASTER_URI: unknown host {host!r} in {uri}; {fix}") from None
+    except OSError as exc:
+        why = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise RobotError(f"no ROS master at {uri} ({why}); {fix}") from None
+    socket_timeout = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(timeout)
+    try:
+        code, _, _ = xmlrpc.client.ServerProxy(uri).getPid("/lfdassist_check")
+    except (OSError, xmlrpc.client.Error) as exc:
+        raise RobotError(f"no ROS master at {uri} (it does not answer: {exc}); {fix}") from None
+    finally:
+        socket.setdefaulttimeout(socket_timeout)
+    if code != 1:
+        raise RobotError(f"no ROS master at {uri} (getPid answered {code}); {fix}")
 
 
 class Ros1KinovaBackend:

@@ -58,6 +58,40 @@ _FINGER_STEP = 0.0005
 """Smallest change of the finger goal worth sending, m."""
 
 
+TABLE_TOLERANCE = 0.05
+"""How far below the table top (z = 0 of the base frame) an object may stand, m."""
+
+
+def goal_problem(name: str, pose: Pose, limits: SafetyLimits | None = None) -> str | None:
+    """What is wrong with an object's place for the arm, or None when it is in reach.
+
+    Parameters
+    ----------
+    name : str
+        The goal's (or tf frame's) name, for the message.
+    pose : Pose
+        Where it stands, base frame, m.
+    limits : SafetyLimits, optional
+        Whose workspace box the object must stand in (``x``, ``y`` within the box, ``z``
+        from :data:`TABLE_TOLERANCE` below the table top to the box's top); default
+        :class:`SafetyLimits`'s.
+    """
+    box = limits or SafetyLimits()
+    p = np.asarray(pose.position, dtype=float)
+    if p.shape != (3,):
+        return f"goal {name!r}: expected a 3-D position, got {p.size} values"
+    lower = (box.lower[0], box.lower[1], -TABLE_TOLERANCE)
+    upper = box.upper
+    if not np.all(np.isfinite(p)) or np.any(p < lower) or np.any(p > upper):
+        where = ", ".join(f"{v:.3g}" for v in p)
+        return (
+            f"goal {name!r} at ({where}) m is outside the workspace box x, y in "
+            f"[{lower[0]:g}, {upper[0]:g}] x [{lower[1]:g}, {upper[1]:g}], z in "
+            f"[{lower[2]:g}, {upper[2]:g}] (the table top is z = 0 of the base frame)"
+        )
+    return None
+
+
 class RobotError(LfdassistError):
     """The robot does not answer (no state), or a request to it failed."""
 
@@ -79,7 +113,8 @@ def layout_from_goals(
     Raises
     ------
     InvalidInputError
-        If an object is missing, naming it and the names found.
+        If an object is missing, naming it and the names found, or stands outside the
+        workspace box (:func:`goal_problem`).
     """
     base = base or paper_layout()
     poses = goals if isinstance(goals, dict) else {g.name: g.pose for g in goals}
@@ -89,6 +124,11 @@ def layout_from_goals(
             f"goals: missing {', '.join(missing)} (found {', '.join(sorted(poses)) or 'none'}); "
             "the task needs bottle, cup and bowl"
         )
+    for name, pose in poses.items():
+        if name in OBJECTS or name.startswith("free_spot_"):
+            problem = goal_problem(name, pose)
+            if problem is not None:
+                raise InvalidInputError(f"goals: {problem}")
 
     def xy(name: str) -> np.ndarray:
         return np.asarray(poses[name].position[:2], dtype=float)
@@ -314,6 +354,11 @@ class RobotWorld(TaskWorld):
         """Move the objects to where tf has them (the held bottle stays in the hand)."""
         names = [n for n in OBJECTS if moving or not (n == "bottle" and self._task.grasped)]
         found = self.backend.object_poses(names)
+        for name, pose in list(found.items()):
+            problem = goal_problem(name, pose)
+            if problem is not None:  # a tf frame out of reach: the object keeps its place
+                LOG.warning("tf: %s; ignored", problem)
+                del found[name]
         if not found:
             return
         poses = {

@@ -6,6 +6,7 @@ and the study's analysis load when a command runs.
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 from typing import Annotated
 
@@ -45,6 +46,7 @@ def serve(
 
     if not 0 < port < 65536:
         raise InvalidInputError(f"--port: expected 1-65535, got {port}")
+    _check_bind(host, port)
     store = SessionStore(db)
     runner: TrialRunner = (
         SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
@@ -55,6 +57,32 @@ def serve(
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:
         store.close()
+
+
+def _check_bind(host: str, port: int) -> None:
+    """Refuse, before anything is created, an address the server could not listen on."""
+    import socket
+
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror:
+        raise InvalidInputError(
+            f"--host: cannot resolve {host!r} to an address of this machine"
+        ) from None
+    family, kind, proto, _, address = infos[0]
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+        try:
+            probe.bind(address)
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise InvalidInputError(
+                    f"--port: {port} is in use on {host} (another server?); choose another --port"
+                ) from None
+            raise InvalidInputError(
+                f"--host: cannot listen on {host}:{port} ({exc.strerror}); --host must be an "
+                "address of this machine"
+            ) from None
 
 
 @session_app.command("simulate")

@@ -123,7 +123,13 @@ class RayExecutor:
         options: dict[str, Any] = {"logging_level": logging.WARNING, "log_to_driver": False}
         if self.address is None:
             options |= {"num_cpus": self.workers, "include_dashboard": False}
-        ray.init(address=self.address, **options)
+        try:
+            ray.init(address=self.address, **options)
+        except (ConnectionError, RuntimeError) as exc:  # no cluster, or not Ray's there
+            raise InvalidInputError(
+                f"--address: cannot join a Ray cluster at {self.address or 'a new local one'} "
+                f"({' '.join(str(exc).split())[:160]})"
+            ) from None
         return True
 
     def _finish(self, ray: Any, ref: Any, job: TrialJob) -> None:

@@ -3,7 +3,7 @@
 from lfdassist.sweep._figures import MEASURES, parameter_plot
 from lfdassist.sweep._grid import SETTINGS, SweepCell, SweepGrid, grid_from_dict, read_grid
 from lfdassist.sweep._sensitivity import PAPER_RATIOS, sensitivity_plot, sensitivity_table
-from lfdassist.sweep._sweep import SweepOutcome, run_sweep
+from lfdassist.sweep._sweep import SweepOutcome, check_ray_address, run_sweep
 from lfdassist.sweep._table import SETTING_COLUMNS, parameter_column, sweep_table
 
 __all__ = [
@@ -14,6 +14,7 @@ __all__ = [
     "SweepCell",
     "SweepGrid",
     "SweepOutcome",
+    "check_ray_address",
     "grid_from_dict",
     "parameter_column",
     "parameter_plot",

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import socket
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass
@@ -44,7 +45,48 @@ from lfdassist.sweep._grid import SweepCell, SweepGrid
 from lfdassist.sweep._sensitivity import PAPER_RATIOS, sensitivity_plot, sensitivity_table
 from lfdassist.sweep._table import parameter_column, sweep_table
 
-__all__ = ["SweepOutcome", "run_sweep"]
+__all__ = ["SweepOutcome", "check_ray_address", "run_sweep"]
+
+CONNECT_TIMEOUT = 3.0
+"""How long a cluster's address may take to accept a connection, s."""
+
+
+def check_ray_address(address: str | None, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Refuse, within ``timeout``, a Ray address that nothing listens on.
+
+    Parameters
+    ----------
+    address : str or None
+        ``HOST:PORT`` or ``ray://HOST:PORT``; None, ``auto`` and ``local`` are left to
+        Ray (a new local cluster, or the one started on this machine).
+    timeout : float, optional
+        s.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``--address``, the address and why (an unknown host, refused, timed out).
+    """
+    if address is None or address in ("auto", "local"):
+        return
+    text = address.split("://", 1)[1] if "://" in address else address
+    host, colon, port_text = text.rstrip("/").rpartition(":")
+    if not colon or not host or not port_text.isdigit() or not 0 < int(port_text) < 65536:
+        raise InvalidInputError(
+            f"--address: expected HOST:PORT (ray start --head prints it), got {address!r}"
+        )
+    host = host.strip("[]")
+    try:
+        with socket.create_connection((host, int(port_text)), timeout=timeout):
+            pass
+    except socket.gaierror:
+        raise InvalidInputError(f"--address: unknown host {host!r} in {address!r}") from None
+    except OSError as exc:
+        why = f"timed out after {timeout:g} s" if isinstance(exc, TimeoutError) else exc.strerror
+        raise InvalidInputError(
+            f"--address: no Ray cluster answers at {address} ({why}); start one with "
+            "ray start --head, or give its address"
+        ) from None
 
 
 @dataclass(frozen=True, eq=False)

@@ -17,7 +17,7 @@ from typing import Any
 
 import typer
 
-from lfdassist.errors import LfdassistError
+from lfdassist.errors import InvalidInputError, LfdassistError
 from lfdassist.sim import Observation
 from lfdassist.teleop._input import InputDevice
 from lfdassist.teleop._loop import TeleopStep
@@ -82,7 +82,17 @@ def run_robot_session(
 
     axes, invert = parse_joy_axes(joy_axes)
     mode_button, reset_button = parse_joy_buttons(joy_buttons)
-    layout = layout_from_goals(read_goals(goals)) if goals is not None else None
+    if home and robot.split(":", 1)[0] == "ros2":
+        raise LfdassistError(
+            "--home: only for ros1 robots; over ROS 2 homing is the robot's own business "
+            "(use its tools before the session)"
+        )
+    layout = None
+    if goals is not None:
+        try:
+            layout = layout_from_goals(read_goals(goals))
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"{goals}: {exc}") from None
     if bag is not None and bag.exists():
         raise LfdassistError(f"--bag: {bag} exists; a bag goes into a new folder")
     signal.signal(signal.SIGTERM, _terminate)
