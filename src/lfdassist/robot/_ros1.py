@@ -125,13 +125,14 @@ def check_ros_master(uri: str | None = None, timeout: float = MASTER_TIMEOUT) ->
     socket_timeout = socket.getdefaulttimeout()
     socket.setdefaulttimeout(timeout)
     try:
-        code, _, _ = xmlrpc.client.ServerProxy(uri).getPid("/lfdassist_check")
+        answer: Any = xmlrpc.client.ServerProxy(uri).getPid("/lfdassist_check")
+        code = answer[0]
     except (OSError, xmlrpc.client.Error) as exc:
         raise RobotError(f"no ROS master at {uri} (it does not answer: {exc}); {fix}") from None
     finally:
         socket.setdefaulttimeout(socket_timeout)
     if code != 1:
-        raise RobotError(f"no ROS master at {uri} (getPid answered {code}); {fix}")
+        raise RobotError(f"no ROS master at {uri} (getPid answered {code!r}); {fix}")
 
 
 class Ros1KinovaBackend:

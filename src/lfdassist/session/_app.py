@@ -9,14 +9,27 @@
 
 A trial runs in a background thread (one at a time); its page reloads every second until
 the trial's row is committed.
+
+Against a local attacker (another page in the participant's browser, another user of the
+machine): every form carries a token that this server issued for that page's owner (the
+experimenter, or one participant: an HMAC of a secret drawn when the server starts), and
+every form post is refused (403) unless its token is the one issued, its ``Origin`` (or
+``Referer``) is this server and its ``Host`` is the address served. Unknown participants,
+methods and trial ids are 404; a failed trial shows its error to the experimenter only
+(the participant reads that the trial could not run). At start the temporary files of a
+log write that a killed server left are removed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import html
+import logging
 import math
+import secrets
 import threading
-from collections.abc import Mapping
+from collections.abc import Awaitable, Callable, Collection, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +44,17 @@ from lfdassist.session._questionnaire import SCALES, Item, check_answers, defaul
 from lfdassist.session._store import SessionStore, Step, StudySettings
 from lfdassist.session._trials import TrialRunner
 
-__all__ = ["SessionApp", "make_app"]
+__all__ = ["LOCAL_HOSTS", "SessionApp", "make_app"]
+
+LOG = logging.getLogger("lfdassist.session")
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+"""The host names a request may name in ``Host`` (besides the one served)."""
+
+_MAX_ID = 2**63 - 1
+"""Largest trial id or method number a URL may name (SQLite's integers)."""
+
+_Handler = Callable[[Request], Awaitable[Response]]
 
 _STYLE = """
 body{font-family:sans-serif;max-width:52em;margin:2em auto;padding:0 1em;line-height:1.4}
@@ -66,15 +89,68 @@ class SessionApp:
     store : SessionStore
     runner : TrialRunner
         Runs every trial (a real input device, or a simulated participant).
+    hosts : collection of str, optional
+        Host names a request's ``Host`` header may give (default :data:`LOCAL_HOSTS`);
+        None in it: any (a server bound to every interface).
     """
 
-    def __init__(self, store: SessionStore, runner: TrialRunner) -> None:
+    def __init__(
+        self, store: SessionStore, runner: TrialRunner, hosts: Collection[str | None] = ()
+    ) -> None:
         self.store = store
         self.runner = runner
+        self.hosts = {*LOCAL_HOSTS, *hosts}
+        self._secret = secrets.token_bytes(32)
         self._lock = threading.Lock()
         self.running: dict[str, Step] = {}
         self.failures: dict[str, str] = {}
         self._threads: list[threading.Thread] = []
+
+    # Forms -----------------------------------------------------------------------------
+
+    def token(self, owner: str) -> str:
+        """The form token this server issues to ``owner`` (``"experimenter"`` or ``p:CODE``)."""
+        return hmac.new(self._secret, owner.encode(), hashlib.sha256).hexdigest()[:32]
+
+    def form_problem(self, request: Request, form: Mapping[str, object], owner: str) -> str | None:
+        """Why a form post is refused (a forged or foreign form), or None when it may go on."""
+        host = request.headers.get("host", "")
+        name = host.rsplit(":", 1)[0] if not host.startswith("[") else host[1:].split("]")[0]
+        if None not in self.hosts and name not in self.hosts:
+            return f"Host {host!r} is not this server"
+        own = f"{request.url.scheme}://{host}"
+        origin = request.headers.get("origin")
+        referer = request.headers.get("referer")
+        if origin is not None and origin != own:
+            return f"Origin {origin!r} is not this server"
+        if (
+            origin is None
+            and referer is not None
+            and not (referer == own or referer.startswith(own + "/"))
+        ):
+            return "Referer is not this server"
+        given = str(form.get("csrf", ""))
+        if not hmac.compare_digest(given.encode(), self.token(owner).encode()):
+            return "the form token is not one this server issued"
+        return None
+
+    def _refused(self, why: str) -> Response:
+        LOG.warning("session: form refused: %s", why)
+        return _page(
+            "Not accepted",
+            _errors([f"This form was not accepted ({why}). Reload the page and try again."]),
+            status=403,
+        )
+
+    def _known(self, code: str) -> bool:
+        try:
+            self.store.participant(code)
+        except InvalidInputError:
+            return False
+        return True
+
+    def _not_found(self, what: str) -> Response:
+        return _page("Not found", _errors([what]), status=404)
 
     # Trials ----------------------------------------------------------------------------
 
@@ -112,7 +188,8 @@ class SessionApp:
             write_table(outcome.log, path)
             relative = str(path.relative_to(self.store.path.parent))
             self.store.add_trial(code, step, relative, outcome.metrics)
-        except Exception as exc:  # shown on the participant's and experimenter's pages
+        except Exception as exc:  # shown on the experimenter's page only
+            LOG.exception("session: %s: the trial failed", code)
             self.failures[code] = f"{type(exc).__name__}: {exc}"[:300]
         finally:
             with self._lock:
@@ -128,46 +205,70 @@ class SessionApp:
     async def home(self, request: Request) -> Response:
         settings = self.store.settings()
         if settings is None:
-            return _page("New study", _create_form({}, []))
+            return _page("New study", _create_form({}, [], self.token("experimenter")))
         return _page(f"Study: {settings.name}", self._dashboard(settings))
 
     async def create(self, request: Request) -> Response:
         form = {k: str(v) for k, v in (await request.form()).items()}
+        if (why := self.form_problem(request, form, "experimenter")) is not None:
+            return self._refused(why)
+        if self.store.settings() is not None:
+            return RedirectResponse("/", status_code=303)
         try:
             settings = _settings_from_form(form)
             self.store.create_study(settings)
         except InvalidInputError as exc:
-            return _page("New study", _create_form(form, [str(exc)]), status=400)
+            return _page(
+                "New study", _create_form(form, [str(exc)], self.token("experimenter")), status=400
+            )
         return RedirectResponse("/", status_code=303)
 
     async def enrol(self, request: Request) -> Response:
         form = await request.form()
+        if (why := self.form_problem(request, form, "experimenter")) is not None:
+            return self._refused(why)
+        settings = self.store.settings()
+        if settings is None:
+            return self._not_found("no study yet: create it first")
         code = str(form.get("code", ""))
         try:
             self.store.enrol(code)
         except InvalidInputError as exc:
-            settings = self.store.settings()
-            assert settings is not None
             return _page("Study", _errors([str(exc)]) + self._dashboard(settings), status=400)
         return RedirectResponse("/", status_code=303)
 
     async def invalid(self, request: Request) -> Response:
         form = await request.form()
+        if (why := self.form_problem(request, form, "experimenter")) is not None:
+            return self._refused(why)
+        settings = self.store.settings()
+        trial = int(request.path_params["trial"])
+        if settings is None or not 0 < trial <= _MAX_ID:
+            return self._not_found(f"no trial with id {trial}")
+        if trial not in {t["id"] for t in self.store.trials()}:
+            return self._not_found(f"no trial with id {trial}")
         try:
-            self.store.mark_invalid(int(request.path_params["trial"]), str(form.get("reason", "")))
-        except (InvalidInputError, ValueError) as exc:
-            settings = self.store.settings()
-            assert settings is not None
+            self.store.mark_invalid(trial, str(form.get("reason", "")))
+        except InvalidInputError as exc:
             return _page("Study", _errors([str(exc)]) + self._dashboard(settings), status=400)
         return RedirectResponse("/", status_code=303)
 
     def _dashboard(self, s: StudySettings) -> str:
+        csrf = _hidden("csrf", self.token("experimenter"))
+        failed = "".join(
+            f"<li>{html.escape(code)}: {html.escape(text)}</li>"
+            for code, text in sorted(self.failures.items())
+        )
         parts = [
+            f'<div class="errors" id="failures"><p>Trials that could not run:</p><ul>{failed}'
+            "</ul></div>"
+            if failed
+            else "",
             f"<p>{len(s.methods)} methods, {s.trials} trials per method, practice "
             f"{s.practice_time:g} s, time limit {s.max_time:g} s, backend {s.backend}, "
             f"{s.participants} planned participants ({s.design} counterbalancing), "
             f"{len(s.items)} questionnaire items.</p>",
-            '<form method="post" action="/enrol"><label>Pseudonymous participant ID '
+            f'<form method="post" action="/enrol">{csrf}<label>Pseudonymous participant ID '
             '<input name="code" id="code"></label> <button id="enrol">Enrol</button></form>',
             "<h2>Participants</h2><table><tr><th>ID</th><th>next</th><th>page</th></tr>",
         ]
@@ -187,7 +288,7 @@ class SessionApp:
             mark = ""
             if t["valid"] and t["kind"] == "trial":
                 mark = (
-                    f'<form method="post" action="/trial/{t["id"]}/invalid">'
+                    f'<form method="post" action="/trial/{t["id"]}/invalid">{csrf}'
                     f'<input name="reason" placeholder="reason" id="reason-{t["id"]}">'
                     f'<button id="invalid-{t["id"]}">mark invalid</button></form>'
                 )
@@ -227,13 +328,24 @@ class SessionApp:
                 "controller; this page updates by itself.</p>",
                 refresh=1,
             )
-        failure = _errors([self.failures[code]]) if code in self.failures else ""
+        failure = (
+            _errors(
+                [
+                    "The last run could not finish; the experimenter has been told. Press "
+                    "Start to try again."
+                ]
+            )
+            if code in self.failures
+            else ""
+        )
         action = f"/p/{html.escape(code)}"
+        csrf = _hidden("csrf", self.token(f"p:{code}"))
         if step.what == "consent":
             body = (
                 "<p>You are taking part in a study of robot control methods. Your data are "
                 "stored under a pseudonym only. You can stop at any time.</p>"
-                f'<form method="post" action="{action}/consent"><label><input type="checkbox" '
+                f'<form method="post" action="{action}/consent">{csrf}<label><input '
+                'type="checkbox" '
                 'name="agree" value="yes" id="agree"> I agree to take part.</label> '
                 '<button id="consent">Continue</button></form>'
             )
@@ -247,7 +359,8 @@ class SessionApp:
                 text = "Pour into the bowl, then put the bottle back."
             body = (
                 f'{failure}<p id="step">{html.escape(text)}</p><form method="post" '
-                f'action="{action}/run"><input type="hidden" name="what" value="{step.what}">'
+                f'action="{action}/run">{csrf}<input type="hidden" name="what" '
+                f'value="{step.what}">'
                 f'<input type="hidden" name="label" value="{step.label}">'
                 f'<input type="hidden" name="index" value="{step.index}">'
                 f'<input type="hidden" name="attempt" value="{step.attempt}">'
@@ -255,9 +368,13 @@ class SessionApp:
             )
             return _page(title, body)
         if step.what == "questionnaire":
-            token = self.store.new_token()
             body = _questionnaire_form(
-                action, step.label, list(settings.items), token, values or {}
+                action,
+                step.label,
+                list(settings.items),
+                self._questionnaire_token(code, step.label),
+                self.token(f"p:{code}"),
+                values or {},
             )
             return _page(
                 f"Method {step.label}: questionnaire",
@@ -266,9 +383,25 @@ class SessionApp:
             )
         return _page("Thank you", '<p id="done">The session is complete. Thank you!</p>')
 
-    async def consent(self, request: Request) -> Response:
-        code = request.path_params["code"]
+    def _questionnaire_token(self, code: str, label: int) -> str:
+        """The token of ``code``'s questionnaire about method ``label`` (stored with it)."""
+        return self.token(f"q:{code}:{label}")
+
+    async def _participant_post(self, request: Request) -> tuple[str, Any] | Response:
+        """The code and form of a participant's post, or the refusal (unknown: 404)."""
+        code = str(request.path_params["code"])
         form = await request.form()
+        if not self._known(code):
+            return self._not_found(f"no participant {code!r}")
+        if (why := self.form_problem(request, form, f"p:{code}")) is not None:
+            return self._refused(why)
+        return code, form
+
+    async def consent(self, request: Request) -> Response:
+        got = await self._participant_post(request)
+        if isinstance(got, Response):
+            return got
+        code, form = got
         if form.get("agree") != "yes":
             settings = self.store.settings()
             assert settings is not None
@@ -279,8 +412,10 @@ class SessionApp:
         return RedirectResponse(f"/p/{code}", status_code=303)
 
     async def run(self, request: Request) -> Response:
-        code = request.path_params["code"]
-        form = await request.form()
+        got = await self._participant_post(request)
+        if isinstance(got, Response):
+            return got
+        code, form = got
         step = self.store.next_step(code)
         asked = (str(form.get("what")), str(form.get("label")), str(form.get("index")))
         asked_attempt = str(form.get("attempt"))
@@ -292,11 +427,16 @@ class SessionApp:
         return RedirectResponse(f"/p/{code}", status_code=303)
 
     async def questionnaire(self, request: Request) -> Response:
-        code = request.path_params["code"]
+        got = await self._participant_post(request)
+        if isinstance(got, Response):
+            return got
+        code, raw = got
+        form = {k: str(v) for k, v in raw.items()}
         label = int(request.path_params["label"])
         settings = self.store.settings()
         assert settings is not None
-        form = {k: str(v) for k, v in (await request.form()).items()}
+        if not 1 <= label <= len(settings.methods):
+            return self._not_found(f"no method {label}")
         if self.store.submitted(code, label):
             return _page(
                 "Already submitted",
@@ -308,9 +448,9 @@ class SessionApp:
         if step != Step("questionnaire", label):
             return RedirectResponse(f"/p/{code}", status_code=303)
         answers, problems = check_answers(list(settings.items), form)
-        token = form.get("token", "")
-        if not token:
-            problems.append("the form has no token; reload the page")
+        token = self._questionnaire_token(code, label)
+        if not hmac.compare_digest(form.get("token", "").encode(), token.encode()):
+            problems.append("the form's token is not this questionnaire's; submit it again")
         if problems:
             return self._participant_page(code, step, settings, problems, form, status=400)
         if not self.store.submit(code, label, token, answers):
@@ -338,11 +478,16 @@ def _field(name: str, label: str, value: str, default: str) -> str:
     return f'<p><label>{label} <input name="{name}" id="{name}" value="{v}"></label></p>'
 
 
-def _create_form(form: Mapping[str, str], problems: list[str]) -> str:
+def _hidden(name: str, value: str) -> str:
+    return f'<input type="hidden" name="{name}" value="{html.escape(value)}">'
+
+
+def _create_form(form: Mapping[str, str], problems: list[str], csrf: str) -> str:
     g = form.get
     return (
         _errors(problems)
         + '<form method="post" action="/study">'
+        + _hidden("csrf", csrf)
         + _field("name", "Study name", g("name", ""), "pilot")
         + _field("methods", "Methods (comma-separated)", g("methods", ""), "dmp,hindsight,direct")
         + _field("trials", "Trials per method", g("trials", ""), "5")
@@ -409,12 +554,13 @@ def _settings_from_form(form: Mapping[str, str]) -> StudySettings:
 
 
 def _questionnaire_form(
-    action: str, label: int, items: list[Item], token: str, values: Mapping[str, str]
+    action: str, label: int, items: list[Item], token: str, csrf: str, values: Mapping[str, str]
 ) -> str:
     parts = [
         f"<p>About method {label}. 1 = strongly disagree, 7 = strongly agree.</p>",
         f'<form method="post" action="{action}/questionnaire/{label}" id="questionnaire">',
-        f'<input type="hidden" name="token" value="{token}">',
+        _hidden("token", token),
+        _hidden("csrf", csrf),
     ]
     for item in items:
         text = html.escape(item.text)
@@ -444,15 +590,29 @@ def _questionnaire_form(
     return "".join(parts)
 
 
-def make_app(store: SessionStore, runner: TrialRunner) -> Starlette:
+def make_app(
+    store: SessionStore, runner: TrialRunner, hosts: Collection[str | None] = ()
+) -> Starlette:
     """The Starlette app over ``store``, running trials with ``runner``.
+
+    The temporary files of log writes that a killed server left are removed first.
+
+    Parameters
+    ----------
+    store : SessionStore
+    runner : TrialRunner
+    hosts : collection of str, optional
+        Host names besides :data:`LOCAL_HOSTS` that requests may name (the address
+        served); None in it allows any.
 
     Returns
     -------
     starlette.applications.Starlette
         With the :class:`SessionApp` at ``app.state.session``.
     """
-    session = SessionApp(store, runner)
+    for path in store.remove_partial_writes():
+        LOG.warning("session: removed %s, a log write that did not finish", path.name)
+    session = SessionApp(store, runner, hosts)
     routes = [
         Route("/", session.home),
         Route("/study", session.create, methods=["POST"]),
@@ -463,6 +623,16 @@ def make_app(store: SessionStore, runner: TrialRunner) -> Starlette:
         Route("/p/{code}/run", session.run, methods=["POST"]),
         Route("/p/{code}/questionnaire/{label:int}", session.questionnaire, methods=["POST"]),
     ]
-    app = Starlette(routes=routes)
+    app = Starlette(routes=routes, exception_handlers={Exception: _server_error})
     app.state.session = session
     return app
+
+
+async def _server_error(request: Request, exc: Exception) -> Response:
+    """Any unexpected error: logged in full, a page without details (no server paths)."""
+    LOG.error(
+        "session: %s %s failed: %s: %s", request.method, request.url.path, type(exc).__name__, exc
+    )
+    return _page(
+        "Error", _errors(["Something went wrong; please call the experimenter."]), status=500
+    )

@@ -310,6 +310,18 @@ class SessionStore:
         """Where the step logs go: ``<db name>.logs/`` beside the database."""
         return self.path.with_name(self.path.name + ".logs")
 
+    def remove_partial_writes(self) -> list[Path]:
+        """Delete the temporary files of log writes that a killed server left; them.
+
+        Only the hidden temporary files of atomic writes in the participants' folders of
+        :attr:`logs_folder` (``.<name>.<token>.tmp.parquet``); a stored log is never touched.
+        """
+        removed = []
+        for path in sorted(self.logs_folder.glob("*/.*.tmp.parquet")):
+            path.unlink(missing_ok=True)
+            removed.append(path)
+        return removed
+
     @_locked
     def close(self) -> None:
         """Close the connection (and remove the private copy of a read-only folder's)."""

@@ -51,7 +51,7 @@ def serve(
     runner: TrialRunner = (
         SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
     )
-    app = make_app(store, runner)
+    app = make_app(store, runner, hosts=[None] if host in ("0.0.0.0", "::", "") else [host])
     typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
     try:
         uvicorn.run(app, host=host, port=port, log_level="warning")

@@ -158,7 +158,7 @@ def _load_yaml(text: str) -> Any:
     def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> Any:
         seen: set[object] = set()
         for key_node, _ in node.value:
-            key = loader.construct_object(key_node)  # type: ignore[no-untyped-call]
+            key = loader.construct_object(key_node)
             try:
                 duplicate = key in seen
                 seen.add(key)

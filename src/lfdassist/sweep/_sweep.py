@@ -150,7 +150,7 @@ def _check_folder(out: Path, grid: SweepGrid, resume: bool) -> None:
             "choose another --out"
         )
     if saved != _cells_json(grid):
-        before = {c.get("name"): c for c in saved["cells"] if isinstance(c, dict)}
+        before = {str(c.get("name")): c for c in saved["cells"] if isinstance(c, dict)}
         now = {c["name"]: c for c in _cells_json(grid)["cells"]}  # type: ignore[attr-defined]
         changed = sorted(set(before) ^ set(now)) or sorted(
             n for n in now if before.get(n) != now[n]
