@@ -205,7 +205,10 @@ class SessionStore:
     ----------
     path : path-like
     readonly : bool, optional
-        Open read-only (analysis and export never write into the database).
+        Open read-only (analysis and export never write into the database, nor beside
+        it): opened ``immutable``, or, while a write-ahead log (``-wal``) is there, a
+        private copy of the database and its log is read. A database in a read-only
+        folder or an archived copy reads the same.
 
     Raises
     ------
@@ -228,8 +231,13 @@ class SessionStore:
                 "analyse or export it, or copy it somewhere writable"
             )
         try:
-            self._db = self._connect(self.path)
-            tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master")}
+            if readonly and self._wal().exists():
+                # A server is writing (or was killed): its -wal holds committed rows, and
+                # reading in place would leave -shm and -wal files beside the database.
+                tables = self._open_copy()
+            else:
+                self._db = self._connect(self.path)
+                tables = {r[0] for r in self._db.execute("SELECT name FROM sqlite_master")}
         except sqlite3.OperationalError:
             if hasattr(self, "_db"):
                 self._db.close()
@@ -238,8 +246,8 @@ class SessionStore:
                     f"{self.path}: cannot open the session database for writing (is its "
                     "folder writable?)"
                 ) from None
-            # A WAL database in a read-only folder (or an archived copy) cannot be read in
-            # place (SQLite needs to create its -shm file): read a private copy instead.
+            # Not readable in place (a read-only folder where SQLite needs its -shm):
+            # read a private copy instead.
             tables = self._open_copy()
         except sqlite3.DatabaseError as exc:
             raise InvalidInputError(f"{self.path}: not a session database: {exc}") from None
@@ -260,17 +268,34 @@ class SessionStore:
         elif readonly:
             self.close()
             raise InvalidInputError(f"{self.path}: an empty database, no study in it")
-        else:
+        if not readonly:  # only a session database is ever changed, here to WAL mode
+            try:
+                self._db.execute("PRAGMA journal_mode = WAL")
+            except sqlite3.OperationalError as exc:
+                self.close()
+                raise InvalidInputError(
+                    f"{self.path}: cannot write the session database: {exc}"
+                ) from None
+        if "meta" not in tables:
             with self._write() as db:
                 db.executescript(_SCHEMA)
                 db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
 
-    def _connect(self, path: Path) -> sqlite3.Connection:
-        uri = f"file:{path.resolve()}" + ("?mode=ro" if self.readonly else "")
+    def _wal(self) -> Path:
+        return self.path.with_name(self.path.name + "-wal")
+
+    def _connect(self, path: Path, immutable: bool = True) -> sqlite3.Connection:
+        """A connection to ``path``: read-write, or read-only and (``immutable``) lock-free.
+
+        Read-only without a write-ahead log the file is opened ``immutable``: SQLite then
+        creates nothing beside it (no ``-shm``), so a database in a read-only folder or an
+        archived copy reads as it is.
+        """
+        uri = f"file:{path.resolve()}"
+        if self.readonly:
+            uri += "?mode=ro&immutable=1" if immutable else "?mode=ro"
         db = sqlite3.connect(uri, uri=True, check_same_thread=False, timeout=30)
         db.execute("PRAGMA foreign_keys = ON")
-        if not self.readonly:
-            db.execute("PRAGMA journal_mode = WAL")
         return db
 
     def _open_copy(self) -> set[str]:
@@ -279,10 +304,10 @@ class SessionStore:
         copy = Path(self._copy.name) / self.path.name
         try:
             shutil.copyfile(self.path, copy)
-            wal = self.path.with_name(self.path.name + "-wal")
+            wal = self._wal()
             if wal.is_file():
                 shutil.copyfile(wal, copy.with_name(copy.name + "-wal"))
-            self._db = self._connect(copy)
+            self._db = self._connect(copy, immutable=False)
             return {r[0] for r in self._db.execute("SELECT name FROM sqlite_master")}
         except OSError as exc:
             self._copy.cleanup()
@@ -348,7 +373,13 @@ class SessionStore:
     def settings(self) -> StudySettings | None:
         """The study's settings; None before one is created."""
         row = self._db.execute("SELECT settings FROM study WHERE id = 1").fetchone()
-        return None if row is None else StudySettings.from_json(row[0])
+        if row is None:
+            return None
+        try:
+            return StudySettings.from_json(row[0])
+        except (TypeError, ValueError, KeyError, AttributeError) as exc:  # JSONDecodeError too
+            what = f"no {exc}" if isinstance(exc, KeyError) else "not the settings' JSON"
+            raise InvalidInputError(f"{self.path}: study: the stored settings are {what}") from None
 
     @_locked
     def create_study(self, settings: StudySettings) -> None:
@@ -481,7 +512,10 @@ class SessionStore:
         return out
 
     def log_file(self, log_path: str, trial: object = "?") -> Path:
-        """The step log that a trial row names, confined to :attr:`logs_folder`.
+        """The step log that a trial row names, confined to the session's folder.
+
+        The session's folder is the database's: the logs are in :attr:`logs_folder`, and
+        a renamed or moved copy of the database with its logs folder still reads.
 
         Parameters
         ----------
@@ -493,15 +527,15 @@ class SessionStore:
         Raises
         ------
         InvalidInputError
-            If the path leads outside the logs folder (absolute, ``..``, a link out).
+            If the path leads outside that folder (absolute, ``..``, a link out) or is the
+            folder itself.
         """
         base = self.path.parent.resolve()
-        folder = (base / self.logs_folder.name).resolve()
         path = (base / str(log_path)).resolve()
-        if not path.is_relative_to(folder) or path == folder:
+        if not path.is_relative_to(base) or path == base:
             raise InvalidInputError(
                 f"{self.path}: trial {trial}: log_path {str(log_path)[:80]!r} is outside the "
-                f"session's logs folder {self.logs_folder.name}/"
+                "session's folder (the database's)"
             )
         return path
 
