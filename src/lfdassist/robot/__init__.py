@@ -27,6 +27,7 @@ if TYPE_CHECKING:
         Ros1FakeDriver,
         Ros1JoySource,
         Ros1KinovaBackend,
+        check_ros_master,
         init_ros1_node,
         opening_of_turns,
         turns_of_opening,
@@ -42,7 +43,13 @@ if TYPE_CHECKING:
         target_of,
     )
     from lfdassist.robot._safety import SafetyLimits, safe_twist
-    from lfdassist.robot._world import OBJECTS, RobotError, RobotWorld, layout_from_goals
+    from lfdassist.robot._world import (
+        OBJECTS,
+        RobotError,
+        RobotWorld,
+        goal_problem,
+        layout_from_goals,
+    )
 
 _WHERE = {
     "BagRecorder": "_bag",
@@ -65,6 +72,8 @@ _WHERE = {
     "RosUnavailableError": "_ros1env",
     "SafetyLimits": "_safety",
     "TARGETS": "_ros2",
+    "check_ros_master": "_ros1",
+    "goal_problem": "_world",
     "init_ros1_node": "_ros1",
     "kinova_msgs": "_ros1env",
     "layout_from_goals": "_world",
@@ -109,6 +118,8 @@ __all__ = [
     "Ros2Target",
     "RosUnavailableError",
     "SafetyLimits",
+    "check_ros_master",
+    "goal_problem",
     "init_ros1_node",
     "kinova_msgs",
     "layout_from_goals",

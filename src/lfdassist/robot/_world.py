@@ -45,7 +45,14 @@ from lfdassist.tasks.kernels import (
     update_grasp,
 )
 
-__all__ = ["OBJECTS", "RobotError", "RobotWorld", "layout_from_goals"]
+__all__ = [
+    "OBJECTS",
+    "TABLE_TOLERANCE",
+    "RobotError",
+    "RobotWorld",
+    "goal_problem",
+    "layout_from_goals",
+]
 
 LOG = logging.getLogger("lfdassist.robot")
 
