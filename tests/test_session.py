@@ -269,3 +269,34 @@ def test_analyse_takes_the_time_budget_from_the_logs_of_older_trials(tmp_path: P
         assert np.nansum(row[list(BUDGET)].astype(float)) == pytest.approx(row["duration"])
     report = (tmp_path / "out" / "report.md").read_text()
     assert "## Where the time goes" in report and "figures/time_budget.png" in report
+
+
+def test_analyse_warns_of_a_method_it_does_not_know_and_refuses_a_rating_off_the_scale(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A study stored with a method this lfdassist lacks is analysed under its name, with a
+    warning; a stored rating of 99 on the 1-7 scale is refused, naming the row, and nothing
+    is written."""
+    from lfdassist.cli import main
+
+    db = tmp_path / "s.sqlite"
+    simulate_session(db, "axis", 2, settings(participants=2))
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE study SET settings = replace(settings, '\"direct\"', '\"mystery\"')")
+        con.execute("UPDATE blinding_key SET method = 'mystery' WHERE method = 'direct'")
+    con.close()
+    assert main(["session", "analyse", str(db), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"lfdassist: warning: {db}: method 'mystery' is not one this lfdassist knows "
+        "(direct, distance, dmp, hindsight); analysed under its stored name"
+    ]
+    table = pd.read_csv(tmp_path / "out" / "table_ii.csv")
+    assert set(table["method"]) == {"dmp", "hindsight", "mystery"}
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE answer SET value = '99' WHERE item = 'quick' AND label = 2")
+    con.close()
+    assert main(["session", "analyse", str(db), "--out", str(tmp_path / "again")]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "answer of 'S001' to 'quick' about method 2: 99 is outside the likert7 scale" in line
+    assert not (tmp_path / "again").exists()
