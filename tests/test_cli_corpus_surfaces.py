@@ -5,7 +5,9 @@ As in ``tests/test_cli_corpus.py``: every case runs in-process through
 :func:`lfdassist.cli.main` in one folder of inputs, and the test asserts exactly one line
 on stderr, starting ``lfdassist: error:``, exit code 2, no warning, the fragment the line
 must contain (the file, key, row or option), no file added to or removed from the folder
-and every input unchanged (SHA-256 before and after).
+and every input unchanged (its size, modification time and mode before and after). The
+hand-written cases run with every test run; the generated families (each malformed value
+of each setting, answer, row and ProMP part) with the slow ones.
 """
 
 from __future__ import annotations
@@ -185,6 +187,130 @@ CASES: list[tuple[str, str, str]] = [
 ]
 
 
+# -- families: each malformed value of each part, generated -------------------------------
+# (file name, file text) of the grids, (name, SQL) of the database variants, (name,
+# edit) of the ProMP parts; each gives a case of CASES.
+GRIDS: dict[str, str] = {}
+VARIANTS: dict[str, tuple[str, ...]] = {}
+PROMPS: dict[str, tuple[str, object]] = {}
+
+_BAD_SETTINGS = {
+    "seed": (
+        "-1",
+        "-2147483648",
+        "4294967296",
+        "1.0e+30",
+        ".inf",
+        "-.inf",
+        ".nan",
+        "1.5",
+        "one",
+        "true",
+        "[1]",
+        "{a: 1}",
+    ),
+    "users": ("0", "-1", "10001", "1000000000", "1.5", "many", "true", ".inf", "[2]"),
+    "trials": ("0", "-1", "1001", "1000000", "2.5", "x", ".nan"),
+    "max_time": ("-1", "0", ".inf", ".nan", "long", "true", "[1]"),
+    "methods": ("[]", "[nope]", "''", "[dmp, dmp]", "5", "[1, 2]"),
+    "population": ("nope", "[]", "[axis, axis]", "3"),
+    "backend": ("nope", "3", "[kinematic]"),
+    "layout": ("nope", "3"),
+    "skills": ("nowhere", "3"),
+    "dmp.p_max": ("2.0", "-1", "abc", "[0.5]"),
+    "hindsight.preset": ("nope",),
+    "user.speed": ("1.0e+9", "-1", "x1e9", "[1]", "true"),
+}
+for _key, _values in _BAD_SETTINGS.items():
+    for _k, _value in enumerate(_values):
+        _name = f"family_{_key.replace('.', '_')}_{_k}.yaml"
+        GRIDS[_name] = f"study:\n  users: 1\n  {_key}: {_value}\n"
+
+_ANSWER = (
+    "UPDATE answer SET value = '{value}' WHERE participant_id = {p} AND label = {label} "
+    "AND item = '{item}'"
+)
+for _item in ("control", "did_what_wanted", "quick", "prefer"):
+    for _k, _value in enumerate(("great", "99", "0", "8", "-1", "4.5", "nan", "inf", "1e9", "")):
+        VARIANTS[f"fam_answer_{_item}_{_k}"] = (
+            _ANSWER.format(value=_value, p=1 + _k % 2, label=1 + _k % 3, item=_item),
+        )
+for _id in range(1, 13):
+    for _k, _value in enumerate(("{not json", "[1, 2]", "null", "3", '"text"', "")):
+        VARIANTS[f"fam_metrics_{_id}_{_k}"] = (
+            f"UPDATE trial SET metrics = '{_value}' WHERE id = {_id}",
+        )
+for _id in (2, 4, 6, 8, 10, 12):
+    for _k, _value in enumerate(("/etc/passwd", "../x.parquet", "..", ".", "/", "/tmp/x")):
+        VARIANTS[f"fam_log_{_id}_{_k}"] = (
+            f"UPDATE trial SET log_path = '{_value}' WHERE id = {_id}",
+        )
+for _k, _value in enumerate(("abc", "1.5", "", "0", "-1", "7", "99", "1e3")):
+    VARIANTS[f"fam_schema_{_k}"] = (
+        f"UPDATE meta SET value = '{_value}' WHERE key = 'schema_version'",
+    )
+for _key in (
+    "name",
+    "methods",
+    "trials",
+    "practice_time",
+    "max_time",
+    "participants",
+    "backend",
+    "items",
+):
+    VARIANTS[f"fam_settings_no_{_key}"] = (
+        f"UPDATE study SET settings = json_remove(settings, '$.{_key}')",
+    )
+for _key, _value in (
+    ("trials", '"abc"'),
+    ("items", "5"),
+    ("methods", "3"),
+    ("items", '[{"nope": 1}]'),
+    ("max_time", '"long"'),
+):
+    VARIANTS[f"fam_settings_bad_{_key}_{len(VARIANTS)}"] = (
+        f"UPDATE study SET settings = json_set(settings, '$.{_key}', json('{_value}'))",
+    )
+for _p in (1, 2):
+    for _label in (1, 2, 3):
+        VARIANTS[f"fam_key_nope_{_p}_{_label}"] = (
+            f"UPDATE blinding_key SET method = 'nope' WHERE participant_id = {_p} "
+            f"AND label = {_label}",
+        )
+        VARIANTS[f"fam_key_gone_{_p}_{_label}"] = (
+            f"DELETE FROM blinding_key WHERE participant_id = {_p} AND label = {_label}",
+        )
+
+for _part in ("centers", "mean", "cov", "ref_start", "ref_goal"):
+    for _k, _value in enumerate(("nan", "inf", "1e300", "text", "missing")):
+        PROMPS[f"{_part}_{_k}"] = (_part, _value)
+for _part in ("width", "noise"):
+    for _k, _value in enumerate(("0", "-1", "1e300", "nan", "text", "missing")):
+        PROMPS[f"{_part}_{_k}"] = (_part, _value)
+PROMPS["mode_0"] = ("mode", "nope")
+
+
+def _family_cases() -> list[tuple[str, str, str]]:
+    cases = []
+    for name in GRIDS:
+        key = name.removeprefix("family_").rsplit("_", 1)[0]
+        cases.append((f"sweep-{name[:-5]}", f"sweep {name} --out o", f"{name}: "))
+        del key
+    for name in VARIANTS:
+        cases.append((f"analyse-{name}", f"{ANALYSE} {name}.sqlite --out a", f"{name}.sqlite: "))
+    for name in PROMPS:
+        cases.append(
+            (f"promp-{name}", f"{PREDICT} --skill fp_{name}.json --out p.csv", f"fp_{name}.json")
+        )
+    return cases
+
+
+FAMILY = _family_cases()
+"""The generated cases: run with the slow tests (a minute and a half in all)."""
+CASES += FAMILY
+
+
 def _write_sweep_inputs(base: Path) -> None:
     text = {
         "ok.yaml": "study:\n  users: 1\n  trials: 1\n",
@@ -232,7 +358,7 @@ def _write_sweep_inputs(base: Path) -> None:
         "skills.yaml": "study:\n  skills: nowhere\n  dmp.p_max: 0.9\n",
         "grid.txt": "study:\n  users: 1\n",
     }
-    for name, content in text.items():
+    for name, content in {**text, **GRIDS}.items():
         (base / name).write_text(content)
     (base / "bin.yaml").write_bytes(b"\xff\xfe\x00binary" * 8)
     (base / "bin.toml").write_bytes(b"\xff\xfe\x00binary" * 8)
@@ -303,6 +429,8 @@ def _write_session_inputs(base: Path) -> None:
     variant("key_gone", "DELETE FROM blinding_key WHERE participant_id = 1 AND label = 1")
     variant("settings_junk", "UPDATE study SET settings = 'not json'")
     variant("settings_key", "UPDATE study SET settings = json_remove(settings, '$.trials')")
+    for name, sql in VARIANTS.items():
+        variant(name, *sql)
     (base / "junk.sqlite").write_bytes(bytes(range(256)) * 8)
     (base / "empty.sqlite").write_bytes(b"")
     with sqlite3.connect(base / "foreign.sqlite") as db:
@@ -337,6 +465,20 @@ def _write_skill_inputs(base: Path) -> None:
     put("noise", lambda p: p.update(noise=1e300))
     put("centers", lambda p: p["centers"].__setitem__(0, -3.0))
     put("shape", lambda p: p.update(cov=np.eye(n - 1).tolist()))
+    values = {"nan": float("nan"), "inf": float("inf"), "1e300": 1e300, "text": "text"}
+    for name, (part, value) in PROMPS.items():
+        data = copy.deepcopy(skill)
+        if value == "missing":
+            del data["promp"][part]
+        elif part in ("width", "noise", "mode"):
+            data["promp"][part] = value if part == "mode" else values.get(value, value)
+            if part != "mode" and value not in values:
+                data["promp"][part] = float(value)
+        elif part == "cov":
+            data["promp"]["cov"][1][1] = values[value]
+        else:
+            data["promp"][part][0] = values[value]
+        (base / f"fp_{name}.json").write_text(json.dumps(data))
 
 
 def _write_robot_inputs(base: Path) -> None:
@@ -378,18 +520,23 @@ def inputs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     yield base
 
 
-def _snapshot(base: Path) -> dict[str, str]:
-    import hashlib
+def _snapshot(base: Path) -> dict[str, object]:
+    """Every path under ``base`` with its size, modification time (ns) and mode.
 
-    out = {}
+    A write changes the modification time (the folder's too, for a file added or
+    removed); hashing the hundreds of databases twice per case would take minutes.
+    """
+    out: dict[str, object] = {}
     for path in sorted(base.rglob("*")):
-        key = str(path.relative_to(base))
-        out[key] = "dir" if path.is_dir() else hashlib.sha256(path.read_bytes()).hexdigest()
+        st = path.lstat()
+        out[str(path.relative_to(base))] = (st.st_size, st.st_mtime_ns, st.st_mode)
+    st = base.stat()
+    out["."] = (st.st_mtime_ns, st.st_mode)
     return out
 
 
 def test_the_corpus_is_large_and_distinct() -> None:
-    assert len(CASES) >= 120
+    assert len(CASES) >= 317
     assert len({c[0] for c in CASES}) == len(CASES)
     assert len({c[1] for c in CASES}) == len(CASES)
 
@@ -412,7 +559,16 @@ def _one_error_line(
     return code, lines, captured.err
 
 
-@pytest.mark.parametrize(("command", "fragment"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+_SLOW = {c[0] for c in FAMILY}
+
+
+@pytest.mark.parametrize(
+    ("command", "fragment"),
+    [
+        pytest.param(*c[1:], id=c[0], marks=[pytest.mark.slow] if c[0] in _SLOW else [])
+        for c in CASES
+    ],
+)
 def test_malformed_input_gives_one_error_line(
     inputs: Path,
     command: str,

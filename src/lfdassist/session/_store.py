@@ -261,7 +261,9 @@ class SessionStore:
                 )
             if version < 1:
                 self.close()
-                raise InvalidInputError(f"{self.path}: 'meta' has no schema_version")
+                raise InvalidInputError(
+                    f"{self.path}: 'meta' has no schema_version (1 to {SCHEMA_VERSION})"
+                )
         elif tables and tables != {"sqlite_sequence"}:
             self.close()
             raise InvalidInputError(f"{self.path}: not a session database (no 'meta' table)")
@@ -323,7 +325,7 @@ class SessionStore:
         if row is None:
             return 0
         try:
-            return int(row[0])
+            return int(str(row[0]))
         except (TypeError, ValueError):
             self.close()
             raise InvalidInputError(

@@ -174,6 +174,8 @@ def check_config(config: StudyConfig) -> None:
                     with_overrides(drawn, config.user)
                 except InvalidInputError as exc:
                     raise InvalidInputError(f"--user: {exc}") from None
+    if config.skills is not None:
+        load_skills(config.skills)  # a folder that does not hold the skills: refused here
     for method, params in config.params.items():
         if method not in config.methods:
             raise InvalidInputError(
