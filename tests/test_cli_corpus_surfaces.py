@@ -32,6 +32,15 @@ from lfdassist.session import SessionStore, Step, StudySettings, default_items
 PREDICT = "predict --method dmp --param predictor=promp --goals goals.json --log log.csv"
 ANALYSE = "session analyse"
 SIM = "session simulate new.sqlite --participants 1 --trials 1"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+SERVE = f"session serve --db s.sqlite --port {_free_port()}"
 ROBOT = "teleop --robot ros1:m1n6s200 --input joy --dry-run --duration 1"
 HINT = "ROS /joy (sensor_msgs/Joy): --joy-axes"
 
@@ -157,6 +166,9 @@ CASES: list[tuple[str, str, str]] = [
     ("simulate-db-folder", "session simulate folder.yaml --participants 1", "is a folder"),
     ("simulate-db-junk", "session simulate junk.sqlite --participants 1", "not a session"),
     ("simulate-db-foreign", "session simulate foreign.sqlite --participants 1", "no 'meta'"),
+    ("serve-population-unknown", f"{SERVE} --simulated nope", "--simulated: unknown population"),
+    ("serve-input-unknown", f"{SERVE} --input nope", "--input: expected gamepad or keyboard"),
+    ("simulate-population-unknown", f"{SIM} --simulated nope", "--simulated: unknown popul"),
     ("serve-port-0", "session serve --db s.sqlite --port 0", "--port"),
     ("serve-port-huge", "session serve --db s.sqlite --port 70000", "--port"),
     ("serve-host-unknown", "session serve --db s.sqlite --host nohost.invalid", "--host"),

@@ -80,6 +80,9 @@ def simulate_session(
     list of str
         The pseudonyms enrolled.
     """
+    runner = SimulatedRunner(population, seed)  # checked before the database is created
+    if participants < 1:
+        raise InvalidInputError(f"participants: expected >= 1, got {participants}")
     store = SessionStore(db)
     try:
         if store.settings() is None:
@@ -88,7 +91,6 @@ def simulate_session(
             store.create_study(settings)
         study = store.settings()
         assert study is not None
-        runner = SimulatedRunner(population, seed)
         app = SessionApp(store, runner)
         start = len(store.participants())
         codes = []

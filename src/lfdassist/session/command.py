@@ -47,10 +47,10 @@ def serve(
     if not 0 < port < 65536:
         raise InvalidInputError(f"--port: expected 1-65535, got {port}")
     _check_bind(host, port)
-    store = SessionStore(db)
-    runner: TrialRunner = (
+    runner: TrialRunner = (  # checked before the database is created
         SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
     )
+    store = SessionStore(db)
     app = make_app(store, runner, hosts=[None] if host in ("0.0.0.0", "::", "") else [host])
     typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
     try:
