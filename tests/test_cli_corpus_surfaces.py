@@ -155,6 +155,8 @@ CASES: list[tuple[str, str, str]] = [
     ("analyse-out-unwritable", f"{ANALYSE} good.sqlite --out /proc/lfdassist-no/a", "/proc/"),
     ("export-metrics-not-json", "session export metrics_junk.sqlite --out e", "trial 2"),
     ("export-not-database", "session export junk.sqlite --out e", "not a session database"),
+    ("export-out-db", "session export good.sqlite --out good.sqlite", "good.sqlite is a file"),
+    ("export-out-unwritable", "session export good.sqlite --out /proc/lfdassist-no", "/proc/"),
     # -- session simulate and serve ----------------------------------------------------------
     ("simulate-participants-0", "session simulate n.sqlite --participants 0", "--participants"),
     ("simulate-trials-0", f"{SIM.replace('--trials 1', '--trials 0')}", "trials"),
