@@ -232,6 +232,13 @@ def predict(
         table = replay(data, candidates, controller, scale)
     except InvalidInputError as exc:
         raise DataFileError(f"{log}: {exc}") from exc
+    beliefs = table[[f"p_{g.name}" for g in candidates]].to_numpy(dtype=float)
+    if not np.all(np.isfinite(beliefs)):  # never a NaN belief written or printed
+        row = int(np.flatnonzero(~np.all(np.isfinite(beliefs), axis=1))[0])
+        raise DataFileError(
+            f"{skill if skill is not None else goals}: the {method} belief is not finite "
+            f"from step {row} of {log}; the file's parameters are out of range"
+        )
     write_table(table, out)
     final = {g.name: round(float(table[f"p_{g.name}"].iloc[-1]), 4) for g in candidates}
     typer.echo(f"predicted {len(table)} steps with {method}; final belief {final} -> {out}")
@@ -721,29 +728,31 @@ def sweep(
     ] = None,
     resume: Annotated[bool, typer.Option(help="Continue a stopped sweep in --out.")] = False,
     store: Annotated[
-        str,
+        str | None,
         typer.Option(
-            help="Ray: shared (workers write into --out, every node must see it) or head "
-            "(trials come back and this process writes them)."
+            help="Ray: shared (workers write into --out, every node must see it; default) or "
+            "head (trials come back and this process writes them)."
         ),
-    ] = "shared",
+    ] = None,
     retries: Annotated[
-        int, typer.Option(help="Ray: times a trial whose worker died runs again.")
-    ] = 3,
+        int | None, typer.Option(help="Ray: times a trial whose worker died runs again (3).")
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
     from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
-    from lfdassist.sweep import read_grid, run_sweep
+    from lfdassist.sweep import check_ray_address, read_grid, run_sweep
 
     cells = read_grid(grid)
     chosen: Executor
     if executor == "local":
-        if address is not None:
-            raise InvalidInputError("--address: only with --executor ray")
+        for option, value in (("--address", address), ("--store", store), ("--retries", retries)):
+            if value is not None:
+                raise InvalidInputError(f"{option}: only with --executor ray")
         chosen = LocalExecutor(default_workers() if workers is None else workers)
     elif executor == "ray":
-        chosen = RayExecutor(address, workers, store, retries)
+        chosen = RayExecutor(address, workers, store or "shared", 3 if retries is None else retries)
+        check_ray_address(address)
     else:
         raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
     outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)

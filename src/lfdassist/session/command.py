@@ -6,6 +6,7 @@ and the study's analysis load when a command runs.
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 from typing import Annotated
 
@@ -45,16 +46,43 @@ def serve(
 
     if not 0 < port < 65536:
         raise InvalidInputError(f"--port: expected 1-65535, got {port}")
-    store = SessionStore(db)
-    runner: TrialRunner = (
+    _check_bind(host, port)
+    runner: TrialRunner = (  # checked before the database is created
         SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
     )
-    app = make_app(store, runner)
+    store = SessionStore(db)
+    app = make_app(store, runner, hosts=[None] if host in ("0.0.0.0", "::", "") else [host])
     typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
     try:
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:
         store.close()
+
+
+def _check_bind(host: str, port: int) -> None:
+    """Refuse, before anything is created, an address the server could not listen on."""
+    import socket
+
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except socket.gaierror:
+        raise InvalidInputError(
+            f"--host: cannot resolve {host!r} to an address of this machine"
+        ) from None
+    family, kind, proto, _, address = infos[0]
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+        try:
+            probe.bind(address)
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise InvalidInputError(
+                    f"--port: {port} is in use on {host} (another server?); choose another --port"
+                ) from None
+            raise InvalidInputError(
+                f"--host: cannot listen on {host}:{port} ({exc.strerror}); --host must be an "
+                "address of this machine"
+            ) from None
 
 
 @session_app.command("simulate")
@@ -103,6 +131,8 @@ def analyse(
     from lfdassist.session._analyse import analyse_sessions
 
     result = analyse_sessions(db, out)
+    for note in result.warnings:
+        typer.echo(f"lfdassist: warning: {note}", err=True)
     word = {True: "holds", False: "does not hold", None: "not tested"}[result.h3[0]]
     typer.echo(f"{len(result.trials)} trials, {len(result.ratings)} questionnaires -> {out}")
     typer.echo(f"H3 {word}: {result.h3[1]}")
