@@ -30,6 +30,9 @@ _COSINE_EPS = 1e-9
 
 _LOG2 = math.log(2.0)
 
+_BRACKET = 1e-12
+"""``nearest_on_path``: relative widening of a score's bracket (rounding is ~1e-15)."""
+
 
 # --- log-space beliefs (LogBelief) ----------------------------------------------------------
 
@@ -271,37 +274,87 @@ def nearest_on_path(
 
     Over the polyline of ``path_p[g]`` (shape (K, d), m): on each segment the point
     nearest to ``position`` (the fraction ``w`` in [0, 1] along it), scored by its
-    squared distance plus, with ``rho > 0`` and orientations (``orientation`` shape (4,),
-    ``path_q`` shape (n, K, 4)), the squared ``rho``-weighted angle to the orientation of
-    the segment's nearer end. With ``rho = 0`` the nearest point by position alone.
+    squared distance ``e2`` plus, with ``rho > 0`` and orientations (``orientation``
+    shape (4,), ``path_q`` shape (n, K, 4)), the squared ``rho``-weighted angle to the
+    orientation of the segment's nearer end, ``(rho 2 acos |q . q_k|)^2``. With
+    ``rho = 0`` the nearest point by position alone. Returns the segment of least score,
+    the first of equal ones.
+
+    The angle's ``acos`` is taken only where the ranking needs it: a segment's score is
+    first bracketed from ``acos x = 2 asin h``, ``h = sqrt((1 - x) / 2)``, and
+    ``h + h^3/6 <= asin h <= h + h^3/3`` (``h^2 <= 1/2``), widened by far more than the
+    rounding of either form; a segment whose bracket lies wholly below or above the best
+    one's is ranked by it, the others by their scores.
     """
     samples, d = path_p.shape[1], path_p.shape[2]
     oriented = rho > 0.0 and orientation.size == 4 and path_q.shape[2] == 4
-    best, best_k, best_w = math.inf, 0, 0.0
+    # The best so far: its score lies in [best_lo, best_hi] (equal once computed).
+    best_lo, best_hi, best_k, best_w, best_e2, best_q = math.inf, math.inf, 0, 0.0, 0.0, 0
     for k in range(samples - 1):
-        along = 0.0
-        length2 = 0.0
-        for j in range(d):
-            seg = path_p[g, k + 1, j] - path_p[g, k, j]
-            along += (position[j] - path_p[g, k, j]) * seg
-            length2 += seg * seg
-        w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
-        e2 = 0.0
-        for j in range(d):
-            diff = position[j] - (path_p[g, k, j] + w * (path_p[g, k + 1, j] - path_p[g, k, j]))
-            e2 += diff * diff
-        if oriented and e2 < best:
-            # The angle from the quaternions' dot product (2 acos |q0 . q1|): cheaper than
-            # the product's log, and exact enough to rank the segments.
-            q = path_q[g, k] if w < 0.5 else path_q[g, k + 1]
-            dot = 0.0
-            for j in range(4):
-                dot += orientation[j] * q[j]
-            angle = rho * 2.0 * math.acos(min(abs(dot), 1.0))
-            e2 += angle * angle
-        if e2 < best:
-            best, best_k, best_w = e2, k, w
+        if d == 3:
+            # The sums below, written out: the same terms in the same order.
+            ax, ay, az = path_p[g, k, 0], path_p[g, k, 1], path_p[g, k, 2]
+            sx, sy, sz = (
+                path_p[g, k + 1, 0] - ax,
+                path_p[g, k + 1, 1] - ay,
+                path_p[g, k + 1, 2] - az,
+            )
+            along = 0.0 + (position[0] - ax) * sx + (position[1] - ay) * sy
+            along += (position[2] - az) * sz
+            length2 = 0.0 + sx * sx + sy * sy + sz * sz
+            w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
+            dx = position[0] - (ax + w * sx)
+            dy = position[1] - (ay + w * sy)
+            dz = position[2] - (az + w * sz)
+            e2 = 0.0 + dx * dx + dy * dy + dz * dz
+        else:
+            along = 0.0
+            length2 = 0.0
+            for j in range(d):
+                seg = path_p[g, k + 1, j] - path_p[g, k, j]
+                along += (position[j] - path_p[g, k, j]) * seg
+                length2 += seg * seg
+            w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
+            e2 = 0.0
+            for j in range(d):
+                diff = position[j] - (path_p[g, k, j] + w * (path_p[g, k + 1, j] - path_p[g, k, j]))
+                e2 += diff * diff
+        if not e2 < best_hi:
+            continue  # its score is at least e2: not below the best one's
+        if not oriented:
+            best_lo, best_hi, best_k, best_w = e2, e2, k, w
+            continue
+        near = k if w < 0.5 else k + 1
+        dot = 0.0
+        for j in range(4):
+            dot += orientation[j] * path_q[g, near, j]
+        x = min(abs(dot), 1.0)
+        h = math.sqrt(0.5 * (1.0 - x))
+        h3 = h * h * h
+        a_lo, a_hi = 4.0 * rho * (h + h3 / 6.0), 4.0 * rho * (h + h3 / 3.0)
+        lo = (e2 + a_lo * a_lo) * (1.0 - _BRACKET) - 1e-300
+        hi = (e2 + a_hi * a_hi) * (1.0 + _BRACKET) + 1e-300
+        if hi < best_lo:
+            best_lo, best_hi, best_k, best_w, best_e2, best_q = lo, hi, k, w, e2, near
+        elif not lo > best_hi:
+            score = e2 + _angle_term(orientation, path_q, g, near, rho)
+            if best_lo != best_hi:
+                best_lo = best_hi = best_e2 + _angle_term(orientation, path_q, g, best_q, rho)
+            if score < best_hi:
+                best_lo, best_hi, best_k, best_w, best_e2, best_q = score, score, k, w, e2, near
     return best_k, best_w
+
+
+@kernel
+def _angle_term(orientation: np.ndarray, path_q: np.ndarray, g: int, k: int, rho: float) -> float:
+    """``(rho 2 acos |q . path_q[g, k]|)^2``: :func:`nearest_on_path`'s angle term, m^2."""
+    # The angle from the quaternions' dot product: cheaper than the product's log, and
+    # exact enough to rank the segments.
+    dot = 0.0
+    for j in range(4):
+        dot += orientation[j] * path_q[g, k, j]
+    angle = rho * 2.0 * math.acos(min(abs(dot), 1.0))
+    return angle * angle
 
 
 # --- the maximum-entropy cost-to-go predictor (Dragan and Srinivasa) ---------------------------
