@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,6 +17,36 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose, normalize_quaternion
 
 __all__ = ["PoseDMP", "PoseRollout"]
+
+_FEATURES: weakref.WeakKeyDictionary[BasisFunctions, dict[tuple[float, ...], np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
+"""Per basis, the features of the last rollouts' phases, by ``(tau, dt, alpha_x, K)``."""
+
+_FEATURES_KEPT = 4
+"""Phase sequences whose features are kept per basis."""
+
+
+def _rollout_features(
+    basis: BasisFunctions, tau: float, dt: float, alpha_x: float, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The phases of a rollout at ``t`` and at the midpoints, and their features.
+
+    They are the same for every start and goal (a controller rolls its skill out to each
+    of its goals from each new start), so the features are computed once and kept,
+    read-only. Shapes (K,), (K - 1,), (2K - 1, N).
+    """
+    x_knots, x_mid = rollout_phases(t, tau, dt, alpha_x)
+    kept = _FEATURES.setdefault(basis, {})
+    key = (tau, dt, alpha_x, float(t.size))
+    features = kept.get(key)
+    if features is None:
+        features = basis.features(np.concatenate([x_knots, x_mid]))
+        features.flags.writeable = False
+        if len(kept) >= _FEATURES_KEPT:
+            del kept[next(iter(kept))]
+        kept[key] = features
+    return x_knots, x_mid, features
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,8 +287,7 @@ class PoseDMP:
             return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
         # One phase drives both parts: their features at the sample times are the same.
         tau, t = rollout_times(duration, pos.tau, dt, pos.basis.size)
-        x_knots, x_mid = rollout_phases(t, tau, dt, pos.gains.alpha_x)
-        features = pos.basis.features(np.concatenate([x_knots, x_mid]))
+        x_knots, x_mid, features = _rollout_features(pos.basis, tau, dt, pos.gains.alpha_x, t)
         v0 = np.zeros(6) if v0 is None else v0
         y, z = pos._rollout(
             np.array(start.position), np.array(goal.position), tau * v0[:n], tau, dt,
