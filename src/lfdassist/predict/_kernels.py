@@ -282,14 +282,15 @@ def nearest_on_path(
 
     The angle's ``acos`` is taken only where the ranking needs it: a segment's score is
     first bracketed from ``acos x = 2 asin h``, ``h = sqrt((1 - x) / 2)``, and
-    ``h + h^3/6 <= asin h <= h + h^3/3`` (``h^2 <= 1/2``), widened by far more than the
-    rounding of either form; a segment whose bracket lies wholly below or above the best
+    ``h + 0.16 h^3 <= asin h <= h + 0.34 h^3`` (asin's series, ``h^2 <= 1/2``), widened by
+    far more than the rounding of either form; a segment whose bracket lies wholly below or above the best
     one's is ranked by it, the others by their scores.
     """
     samples, d = path_p.shape[1], path_p.shape[2]
     oriented = rho > 0.0 and orientation.size == 4 and path_q.shape[2] == 4
     # The best so far: its score lies in [best_lo, best_hi] (equal once computed).
     best_lo, best_hi, best_k, best_w, best_e2, best_q = math.inf, math.inf, 0, 0.0, 0.0, 0
+    ax = ay = az = sx = sy = sz = 0.0
     for k in range(samples - 1):
         if d == 3:
             # The sums below, written out: the same terms in the same order.
@@ -302,11 +303,6 @@ def nearest_on_path(
             along = 0.0 + (position[0] - ax) * sx + (position[1] - ay) * sy
             along += (position[2] - az) * sz
             length2 = 0.0 + sx * sx + sy * sy + sz * sz
-            w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
-            dx = position[0] - (ax + w * sx)
-            dy = position[1] - (ay + w * sy)
-            dz = position[2] - (az + w * sz)
-            e2 = 0.0 + dx * dx + dy * dy + dz * dz
         else:
             along = 0.0
             length2 = 0.0
@@ -314,7 +310,20 @@ def nearest_on_path(
                 seg = path_p[g, k + 1, j] - path_p[g, k, j]
                 along += (position[j] - path_p[g, k, j]) * seg
                 length2 += seg * seg
+        # min(max(along / length2, 0), 1), without the division where it is 0 or 1 (a
+        # quotient that could round to -0 is divided).
+        if along * 1e300 < -length2:
+            w = 0.0
+        elif along >= length2 and length2 > 0.0:
+            w = 1.0
+        else:
             w = min(max(along / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
+        if d == 3:
+            dx = position[0] - (ax + w * sx)
+            dy = position[1] - (ay + w * sy)
+            dz = position[2] - (az + w * sz)
+            e2 = 0.0 + dx * dx + dy * dy + dz * dz
+        else:
             e2 = 0.0
             for j in range(d):
                 diff = position[j] - (path_p[g, k, j] + w * (path_p[g, k + 1, j] - path_p[g, k, j]))
@@ -331,7 +340,7 @@ def nearest_on_path(
         x = min(abs(dot), 1.0)
         h = math.sqrt(0.5 * (1.0 - x))
         h3 = h * h * h
-        a_lo, a_hi = 4.0 * rho * (h + h3 / 6.0), 4.0 * rho * (h + h3 / 3.0)
+        a_lo, a_hi = 4.0 * rho * (h + 0.16 * h3), 4.0 * rho * (h + 0.34 * h3)
         lo = (e2 + a_lo * a_lo) * (1.0 - _BRACKET) - 1e-300
         hi = (e2 + a_hi * a_hi) * (1.0 + _BRACKET) + 1e-300
         if hi < best_lo:
