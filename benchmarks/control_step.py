@@ -1,18 +1,22 @@
 """Time of one control step of the DMP controller, against a 100 Hz control period.
 
 The skill is the built-in 6-DoF reach (``lfdassist.demo.learn_demo_skill``: position and
-quaternion DMP, 30 bases) and the scene has three candidate goals (bottle, cup, bowl). A
+quaternion DMP, 30 bases) and the scene has three candidate goals (bottle, cup, bowl), or
+100 (those three, then objects spread over the table, as the timing suite places them). A
 scripted user pushes the joystick towards the bottle with 60 % deflection and direction
 noise (``lfdassist.demo.scripted_command``), and the pose is integrated from the executed
-command, so every timed step sees a fresh state: phase estimation, one pose-DMP step per
-goal, the belief update, arbitration and the blend. The pose integration and the user
-model are outside the timed region.
+command, so every timed step sees a fresh state: with the default configuration each
+goal's phase, its pursuit (the nearest point of its rollout path and the target ahead),
+the trajectory predictor's belief, arbitration and the blend. The pose integration and
+the user model are outside the timed region; the reach starts over every 400 steps (the
+reset is not timed).
 
-Also timed: a step with zero input (no DMP is stepped; only the pause clock runs) and
+Also timed: a step with zero input (no goal is stepped; only the pause clock runs) and
 ``PoseDMP.step`` alone (one goal's position and orientation DMP).
 
-Run: ``.venv/bin/python benchmarks/control_step.py``. The timing suite of issue 7
-(``lfdassist bench``, module ``lfdassist.bench``) measures this and more, with targets.
+Run: ``.venv/bin/python benchmarks/control_step.py`` (pinned to one core: ``taskset -c 0
+...``). The timing suite (``lfdassist bench``, ``benchmarks/suite.py``) measures this and
+more, with targets.
 """
 
 from __future__ import annotations
@@ -28,12 +32,15 @@ from lfdassist.assist import DMPController
 from lfdassist.command import CommandScale
 from lfdassist.demo import demo_scene, learn_demo_skill, scripted_command
 from lfdassist.spatial import integrate_twist
+from suite import table_goals
 
 DT = 0.01
 """Control period, s (100 Hz)."""
 
 WARMUP = 200
 STEPS = 2000
+EPISODE = 400
+"""Steps after which the reach starts over from the start pose."""
 
 
 def report(label: str, samples: np.ndarray) -> None:
@@ -46,11 +53,12 @@ def report(label: str, samples: np.ndarray) -> None:
     )
 
 
-def time_controller(zero_input: bool) -> np.ndarray:
-    """Per-step times (s) of ``DMPController.step`` over a scripted reach."""
+def time_controller(zero_input: bool, n_goals: int = 3) -> np.ndarray:
+    """Per-step times (s) of ``DMPController.step`` over scripted reaches."""
     rng = np.random.default_rng(0)
     skill = learn_demo_skill()
-    start, goals = demo_scene()
+    start, _ = demo_scene()
+    goals = table_goals(n_goals)
     controller = DMPController(skill)
     controller.reset(goals, start)
     target = controller.goal_poses[0]
@@ -58,6 +66,9 @@ def time_controller(zero_input: bool) -> np.ndarray:
     pose = start
     times = np.empty(WARMUP + STEPS)
     for k in range(WARMUP + STEPS):
+        if k % EPISODE == 0:
+            pose = start
+            controller.reset(goals, pose)
         command = (
             np.zeros(6) if zero_input else scripted_command(rng, pose.position, target.position)
         )
@@ -99,6 +110,7 @@ def main() -> None:
     print("-" * len(header))
     cases: list[tuple[str, Callable[[], np.ndarray]]] = [
         ("DMPController.step, 3 goals", lambda: time_controller(zero_input=False)),
+        ("DMPController.step, 100 goals", lambda: time_controller(False, n_goals=100)),
         ("DMPController.step, zero input", lambda: time_controller(zero_input=True)),
         ("PoseDMP.step, 1 goal (6-DoF)", time_pose_dmp_step),
     ]

@@ -148,7 +148,7 @@ def _reach_skill() -> Skill:
     return learn_demo_skill()
 
 
-def _table_goals(n: int) -> list[Goal]:
+def table_goals(n: int) -> list[Goal]:
     """``n`` candidate objects: the demo scene's three, then others spread over the table."""
     _, goals = demo_scene()
     rng = np.random.default_rng(7)
@@ -194,7 +194,7 @@ def _drive(
 def _dmp_controller(n_goals: int) -> Callable[[Settings], np.ndarray]:
     def measure(settings: Settings) -> np.ndarray:
         controller = DMPController(_reach_skill())
-        goals = _table_goals(n_goals)
+        goals = table_goals(n_goals)
         controller.reset(goals, demo_scene()[0])
         return _drive(controller, goals, controller.goal_poses[0].position, settings)
 
@@ -221,7 +221,7 @@ def _hindsight(n_targets: int) -> Callable[[Settings], np.ndarray]:
     def measure(settings: Settings) -> np.ndarray:
         targets = _grasp_targets(n_targets) if n_targets > 1 else None
         controller = HindsightController(targets=targets)
-        goals = _table_goals(3)
+        goals = table_goals(3)
         first = targets(goals[0])[0] if targets is not None else goals[0].pose
         return _drive(controller, goals, first.position, settings)
 
