@@ -518,7 +518,7 @@ BENCHMARKS: list[Benchmark] = [
         "us",
         f"DMPController.step, 3 candidate goals, {_SKILL}, scripted user",
         _dmp_controller(3),
-        target=20.0,
+        target=15.0,
     ),
     Benchmark(
         "dmp_controller.step.10_goals",
@@ -531,7 +531,7 @@ BENCHMARKS: list[Benchmark] = [
         "us",
         f"DMPController.step, 100 candidate goals, {_SKILL}",
         _dmp_controller(100),
-        target=200.0,
+        target=80.0,
     ),
     Benchmark(
         "hindsight.step.3x1",

@@ -282,9 +282,11 @@ def nearest_on_path(
 
     The angle's ``acos`` is taken only where the ranking needs it: a segment's score is
     first bracketed from ``acos x = 2 asin h``, ``h = sqrt((1 - x) / 2)``, and
-    ``h + 0.16 h^3 <= asin h <= h + 0.34 h^3`` (asin's series, ``h^2 <= 1/2``), widened by
-    far more than the rounding of either form; a segment whose bracket lies wholly below or above the best
-    one's is ranked by it, the others by their scores.
+    ``h + 0.16 h^3 <= asin h <= h + 0.34 h^3`` (asin's series, ``h^2 <= 1/2``), widened
+    by far more than the rounding of either form; a segment whose bracket lies wholly
+    below or above the best one's is ranked by it, the others by their scores. A 3-D
+    path's sums are written out, the same terms in the same order as the loop of other
+    dimensions, and a fraction clamped to 0 or 1 is found without the division.
     """
     samples, d = path_p.shape[1], path_p.shape[2]
     oriented = rho > 0.0 and orientation.size == 4 and path_q.shape[2] == 4
