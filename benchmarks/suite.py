@@ -148,7 +148,7 @@ def _reach_skill() -> Skill:
     return learn_demo_skill()
 
 
-def _table_goals(n: int) -> list[Goal]:
+def table_goals(n: int) -> list[Goal]:
     """``n`` candidate objects: the demo scene's three, then others spread over the table."""
     _, goals = demo_scene()
     rng = np.random.default_rng(7)
@@ -194,7 +194,7 @@ def _drive(
 def _dmp_controller(n_goals: int) -> Callable[[Settings], np.ndarray]:
     def measure(settings: Settings) -> np.ndarray:
         controller = DMPController(_reach_skill())
-        goals = _table_goals(n_goals)
+        goals = table_goals(n_goals)
         controller.reset(goals, demo_scene()[0])
         return _drive(controller, goals, controller.goal_poses[0].position, settings)
 
@@ -221,7 +221,7 @@ def _hindsight(n_targets: int) -> Callable[[Settings], np.ndarray]:
     def measure(settings: Settings) -> np.ndarray:
         targets = _grasp_targets(n_targets) if n_targets > 1 else None
         controller = HindsightController(targets=targets)
-        goals = _table_goals(3)
+        goals = table_goals(3)
         first = targets(goals[0])[0] if targets is not None else goals[0].pose
         return _drive(controller, goals, first.position, settings)
 
@@ -518,7 +518,7 @@ BENCHMARKS: list[Benchmark] = [
         "us",
         f"DMPController.step, 3 candidate goals, {_SKILL}, scripted user",
         _dmp_controller(3),
-        target=20.0,
+        target=15.0,
     ),
     Benchmark(
         "dmp_controller.step.10_goals",
@@ -531,7 +531,7 @@ BENCHMARKS: list[Benchmark] = [
         "us",
         f"DMPController.step, 100 candidate goals, {_SKILL}",
         _dmp_controller(100),
-        target=200.0,
+        target=80.0,
     ),
     Benchmark(
         "hindsight.step.3x1",
