@@ -21,7 +21,14 @@ from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["cache_directory", "compiled", "jit_disabled", "kernel", "source_digest"]
+__all__ = [
+    "cache_directory",
+    "compiled",
+    "entry_for",
+    "jit_disabled",
+    "kernel",
+    "source_digest",
+]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -70,6 +77,24 @@ def jit_disabled() -> bool:
     from numba import config
 
     return bool(config.DISABLE_JIT)  # type: ignore[attr-defined]
+
+
+def entry_for(function: Callable[..., Any], args: tuple[Any, ...]) -> Callable[..., Any]:
+    """The compiled code of ``function`` for the types of ``args``, without the dispatch.
+
+    numba resolves the type of every argument on every call (for a bundle of 45 arrays,
+    twice the time of the DMP controller's step itself). A caller whose arguments keep
+    their types (the same arrays, or arrays of the same dtypes, dimensions and layouts)
+    takes this once and calls it instead; it must take it again whenever an argument may
+    have another type (the DMP controller does at each new bundle). With the JIT
+    disabled it is ``function`` itself.
+    """
+    if jit_disabled():
+        return function
+    dispatcher: Any = function
+    signature = tuple(dispatcher.typeof_pyval(a) for a in args)
+    entry: Callable[..., Any] = dispatcher.compile(signature)
+    return entry
 
 
 def kernel(function: _F) -> _F:

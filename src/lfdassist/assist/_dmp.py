@@ -14,13 +14,14 @@ restart of the movements after a pause.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from types import ModuleType
 
 import numpy as np
 
+from lfdassist._compile import entry_for
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
 from lfdassist.assist._base import ControlOutput
 from lfdassist.assist._blend import BlendMode
@@ -356,6 +357,9 @@ class DMPController:
         self._executed = np.zeros(self._size)
         self._set_goal_arrays(0)
         self._restarts = 0
+        self._advance: Callable[..., bool] | None = None
+        self._step: Callable[..., float] = _kernels().step
+        self._step_bundle: DMPBundle | None = None
         self._movement = DMPMovement(
             np.zeros(0), np.zeros((0, self._dim)), np.zeros((0, q)),
             np.zeros((0, self._dim, self._dim)), np.zeros((0, self._dim)),
@@ -604,19 +608,27 @@ class DMPController:
         self._check_pose(pose)
         u = self._u
         u[:] = validate_step(pose, command, dt, self._size)
+        dt = float(dt)
         k = _kernels()
-        if k.advance_phase(self._state, self._constants, u, dt):
+        if self._advance is None:
+            self._advance = entry_for(k.advance_phase, (self._state, self._constants, u, dt))
+        if self._advance(self._state, self._constants, u, dt):
             self.restart(pose)
         position, orientation = self._pose[0], self._pose[1]
         position[:] = pose.position
         if orientation.size:
             orientation[:] = pose.quaternion
-        state, constants, skill, movement, goals, scale, axes, _, _ = self.kernel_arrays()
+        bundle = self.kernel_arrays()
+        state, constants, skill, movement, goals, scale, axes, _, _ = bundle
         if self._arbitrate is not None:
-            alpha = k.step(
-                state, constants, skill, movement, goals, self._pose, scale, axes, u,
-                float(dt), self._scratch, self._executed,
+            args = (
+                state, constants, skill, movement, goals, self._pose, scale, axes, u, dt,
+                self._scratch, self._executed,
             )  # fmt: skip
+            if self._step_bundle is not bundle:
+                # The kernel's compiled code for this bundle's types, without the dispatch.
+                self._step, self._step_bundle = entry_for(k.step, args), bundle
+            alpha = self._step(*args)
         else:
             k.update(
                 state, constants, skill, movement, goals, self._pose, scale, axes, u,
