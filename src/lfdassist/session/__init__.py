@@ -40,7 +40,6 @@ if TYPE_CHECKING:
     from lfdassist.session._trials import (
         DeviceRunner,
         SimulatedRunner,
-        StepRecorder,
         TrialOutcome,
         TrialRunner,
     )
@@ -62,7 +61,7 @@ _WHERE = {
     **dict.fromkeys(("BASE_RATINGS", "scripted_answers", "simulate_session"), "_simulate"),
     **dict.fromkeys(("SCHEMA_VERSION", "SessionStore", "Step", "StudySettings"), "_store"),
     **dict.fromkeys(
-        ("DeviceRunner", "SimulatedRunner", "StepRecorder", "TrialOutcome", "TrialRunner"),
+        ("DeviceRunner", "SimulatedRunner", "TrialOutcome", "TrialRunner"),
         "_trials",
     ),
 }
@@ -89,7 +88,6 @@ __all__ = [
     "SessionStore",
     "SimulatedRunner",
     "Step",
-    "StepRecorder",
     "StudySettings",
     "TrialOutcome",
     "TrialRunner",

@@ -4,8 +4,8 @@ Two runners, one interface (:class:`TrialRunner`):
 
 - :class:`DeviceRunner`: the participant's own input device (a gamepad through SDL, or the
   keyboard of the server's terminal) through :class:`lfdassist.teleop.TeleopLoop` in real
-  time. A recording view (:class:`StepRecorder`) keeps, per step, the study's step-log
-  columns that :func:`lfdassist.study.trial_metrics` needs.
+  time; its log is the closed loop's step log (``TeleopLoop.step_log``: the study's
+  step-log columns that :func:`lfdassist.study.trial_metrics` reads).
 - :class:`SimulatedRunner`: a simulated participant of a population
   (:mod:`lfdassist.users`) through the study's own trial runner
   (:func:`lfdassist.study.run_study_trial`), for demonstrations and tests.
@@ -17,18 +17,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
-import numpy as np
 import pandas as pd
 
 from lfdassist.assist import make_controller
-from lfdassist.command import AXES
 from lfdassist.errors import InvalidInputError
 from lfdassist.sim import DT, make_world
 from lfdassist.skills import shipped_skills
 from lfdassist.study import StudyConfig, TrialSpec, run_study_trial, trial_metrics
-from lfdassist.teleop import TeleopStep
 
-__all__ = ["DeviceRunner", "SimulatedRunner", "StepRecorder", "TrialOutcome", "TrialRunner"]
+__all__ = ["DeviceRunner", "SimulatedRunner", "TrialOutcome", "TrialRunner"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,53 +55,6 @@ class TrialRunner(Protocol):
         trial's number within the method, ``participants`` the study's planned count.
         """
         ...
-
-
-class StepRecorder:
-    """A :class:`lfdassist.teleop.LiveView` that keeps the study's step-log columns.
-
-    Per step: ``t``, ``subtask``, ``intended``, ``goal``, ``alpha``, ``mode``,
-    ``switched``, ``deflection`` (norm of the joystick command, at most 1), ``state``
-    (``switching`` on a mode switch, ``moving`` with input, else ``idle``), ``stopped``
-    and ``cmd_*``, ``assist_*``, ``exec_*`` (command space; zero when stopped).
-    """
-
-    def __init__(self) -> None:
-        self.rows: list[dict[str, object]] = []
-
-    def update(self, step: TeleopStep, count: int) -> None:
-        """Record step number ``count``."""
-        obs, reading, out = step.obs, step.reading, step.output
-        cmd = np.asarray(reading.command, dtype=float)
-        zero = np.zeros(len(AXES))
-        assist = zero if out is None else np.asarray(out.assistive, dtype=float)
-        executed = zero if out is None else np.asarray(out.executed, dtype=float)
-        deflection = min(1.0, float(np.linalg.norm(cmd)))
-        row: dict[str, object] = {
-            "t": float(obs.t),
-            "subtask": int(obs.subtask.index),
-            "intended": str(obs.intended),
-            "goal": "" if out is None else str(out.goal_name),
-            "alpha": 0.0 if out is None else float(out.alpha),
-            "mode": reading.mode.name.lower(),
-            "switched": bool(reading.switched),
-            "deflection": deflection,
-            "state": "switching" if reading.switched else ("moving" if deflection else "idle"),
-            "stopped": bool(step.stopped),
-        }
-        for k, a in enumerate(AXES):
-            row[f"cmd_{a}"] = float(cmd[k])
-            row[f"assist_{a}"] = float(assist[k]) if assist.size == len(AXES) else 0.0
-            row[f"exec_{a}"] = float(executed[k]) if executed.size == len(AXES) else 0.0
-        self.rows.append(row)
-
-    def close(self) -> None:
-        """Nothing to release."""
-
-    @property
-    def log(self) -> pd.DataFrame:
-        """The recorded steps."""
-        return pd.DataFrame(self.rows)
 
 
 class DeviceRunner:
@@ -155,20 +105,18 @@ class DeviceRunner:
         skills = shipped_skills()
         world = make_world(backend)
         world.reset()
-        recorder = StepRecorder()
         device = self._device()
         loop = TeleopLoop(
             world,
             device,  # type: ignore[arg-type]
             lambda name: make_controller(method, skills[name]),
-            views=[recorder],
         )
         try:
             final = loop.run(duration, realtime=self.realtime, until_success=not practice)
         finally:
             loop.stop()
             loop.close()
-        log = recorder.log
+        log = loop.step_log
         if log.empty:
             raise InvalidInputError("the trial ended before its first step")
         metrics = trial_metrics(

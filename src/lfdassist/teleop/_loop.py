@@ -398,6 +398,22 @@ class TeleopLoop:
         """Every step so far (columns :data:`RECORD_COLUMNS`)."""
         return self._stepper.frame("teleop")
 
+    @property
+    def step_log(self) -> pd.DataFrame:
+        """Every step so far as the study's step log (:data:`lfdassist.loop.LOG_COLUMNS`).
+
+        What :func:`lfdassist.study.trial_metrics` reads. A person's action is not known,
+        so ``state`` is read off the step: ``switching`` on a mode switch, ``moving`` with
+        a deflection, else ``idle``; a ``stopped`` column says where the safety rule
+        stopped the arm.
+        """
+        frame = self._stepper.frame("episode")
+        switched = frame["switched"].to_numpy(dtype=bool)
+        moving = frame["deflection"].to_numpy(dtype=float) > 0.0
+        frame["state"] = np.where(switched, "switching", np.where(moving, "moving", "idle"))
+        frame["stopped"] = self._stepper.frame("teleop")["stopped"].to_numpy(dtype=bool)
+        return frame
+
     def demonstrations(self, include_unfinished: bool = False) -> list[tuple[str, Trajectory]]:
         """One demonstration per subtask of each trial, still ends trimmed.
 
