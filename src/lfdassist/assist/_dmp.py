@@ -349,7 +349,8 @@ class DMPController:
         record["promp_width"] = skill.promp.width if skill.promp else 1.0
         record["promp_noise"] = skill.promp.noise if skill.promp else 1.0
         q = 4 if self._needs_orientation else 0
-        self._pose = DMPPose(np.zeros(self._dim), np.zeros(q), np.zeros(self._dim), np.zeros(q))
+        # The pose now, at the last step, and at the last step with input.
+        self._pose = DMPPose(*(np.zeros(n) for _ in range(3) for n in (self._dim, q)))
         sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
         phi, phi_q, raw, f = (np.zeros(n) for n in sizes)
         self._scratch = DMPScratch(phi, phi_q, raw, f, np.zeros(self._size))
@@ -419,6 +420,11 @@ class DMPController:
     @property
     def assistive(self) -> np.ndarray:
         """Each goal's assistive command ``u_a(g)`` at the last step with input, (n, m)."""
+        k = _kernels()
+        if self._state[0]["pursued_top"]:
+            # The step pursued the predicted goal only (the one it executes); the others'
+            # from the same pose, now that they are asked for.
+            k.pursue_goals(self.kernel_arrays(), self._assistive)
         return self._assistive.copy()
 
     @property

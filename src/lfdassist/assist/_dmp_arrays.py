@@ -125,6 +125,9 @@ class DMPPose(NamedTuple):
     """(4,) xyzw, (0,) without orientation."""
     previous_position: np.ndarray
     previous_orientation: np.ndarray
+    active_position: np.ndarray
+    """(d,) the pose at the last step with input (where the goals' pursuits were due)."""
+    active_orientation: np.ndarray
 
 
 class DMPScratch(NamedTuple):

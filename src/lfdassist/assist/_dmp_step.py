@@ -69,6 +69,7 @@ import numpy as np
 
 from lfdassist._compile import kernel
 from lfdassist.assist._blend import _compiled
+from lfdassist.assist._dmp_arrays import DMPBundle
 from lfdassist.assist._dmp_options import codes
 from lfdassist.dmp.kernels import (
     PHASE_MODES,
@@ -106,6 +107,7 @@ __all__ = [
     "advance_phase",
     "execute",
     "pursue",
+    "pursue_goals",
     "start_prior",
     "step",
     "transfer",
@@ -153,6 +155,7 @@ DMP_STATE = np.dtype(
         ("has_previous", np.bool_),
         ("next_via", np.float64),
         ("operated", np.bool_),
+        ("pursued_top", np.bool_),
     ]
 )
 
@@ -333,6 +336,24 @@ def pursue(
 
 
 @kernel
+def pursue_goals(B: DMPBundle, assistive: np.ndarray) -> None:
+    """Every goal's pursuit from the pose of the last step with input, into ``assistive``.
+
+    ``B`` is the controller's ``DMPBundle``; what a step that pursued only the predicted
+    goal (``state["pursued_top"]``) leaves out, the same numbers it would have given.
+    """
+    c = B.constants[0]
+    arrays = B.goals.predictor
+    position, orientation = B.pose.active_position, B.pose.active_orientation
+    for g in range(assistive.shape[0]):
+        pursue(
+            position, orientation, arrays.reference_p, arrays.reference_q,
+            arrays.path_length, g, c["lookahead"], c["duration"], c["rho"], B.scale,
+            assistive,
+        )  # fmt: skip
+
+
+@kernel
 def update(
     state: np.ndarray,
     constants: np.ndarray,
@@ -348,8 +369,8 @@ def update(
 ) -> None:
     """Step 2: measured velocity, every goal's DMP step, hand-over and belief."""
     s, c = state[0], constants[0]
-    velocity, assistive, phases, distances, log_belief, belief, costs, arrays = goals
-    position, orientation, previous_p, previous_q = pose
+    velocity, assistive, phases, distances, _, _, _, arrays = goals
+    position, orientation, previous_p, previous_q = pose[0], pose[1], pose[2], pose[3]
     c_p, w_p, weights_p, gains_p, c_q, w_q, weights_q, gains_q = skill
     start_distance, goal_p, goal_q, a_p, b_p, a_q, b_q = movement
     phi, phi_q, raw, f, _ = scratch
@@ -383,18 +404,30 @@ def update(
     s["handover"] = False
     if not active:
         return
-    prior, reference_p, reference_q = arrays[0], arrays[1], arrays[2]
-    if c["motion"] == PURSUIT:
+    reference_p, reference_q = arrays[1], arrays[2]
+    pursuit = c["motion"] == PURSUIT
+    # The cosine predictor compares every goal's u_a; the other predictors do not, and the
+    # step executes the predicted goal's alone: then only that goal is pursued (the
+    # others' are computed when asked for, from the same pose: pursue_goals).
+    top_only = pursuit and c["predictor"] != COSINE
+    s["pursued_top"] = top_only
+    if pursuit:
         # The goals' DMPs are not stepped: their velocities would not be used.
         goal_phases_into(
             position, orientation, s["elapsed"], c["duration"], c["alpha_x"], c["rho"],
             c["phase_mode"], start_distance, goal_p, goal_q, phases, distances,
         )  # fmt: skip
-        for g in range(goal_p.shape[0]):
-            pursue(
-                position, orientation, reference_p, reference_q, arrays[12], g,
-                c["lookahead"], c["duration"], c["rho"], scale, assistive,
-            )  # fmt: skip
+        active_p, active_q = pose[4], pose[5]
+        for j in range(d):
+            active_p[j] = position[j]
+        for j in range(active_q.size):
+            active_q[j] = orientation[j]
+        if not top_only:
+            for g in range(goal_p.shape[0]):
+                pursue(
+                    position, orientation, reference_p, reference_q, arrays[12], g,
+                    c["lookahead"], c["duration"], c["rho"], scale, assistive,
+                )  # fmt: skip
     else:
         step_goals_into(
             position, orientation, velocity, s["elapsed"], c["duration"], c["alpha_x"],
@@ -403,8 +436,36 @@ def update(
             c["logit_floor"], scale, phases, assistive, distances, phi, phi_q, raw, f,
         )  # fmt: skip
     s["handover"] = c["handover_at_goal"] and distances[s["top"]] < c["goal_tolerance"]
-    if s["handover"]:
-        return
+    if not s["handover"]:
+        _observe(state, constants, movement, goals, pose, scale, all_axes, u, dt, scratch)
+    if top_only:
+        pursue(
+            position, orientation, reference_p, reference_q, arrays[12], s["top"],
+            c["lookahead"], c["duration"], c["rho"], scale, assistive,
+        )  # fmt: skip
+
+
+@kernel
+def _observe(
+    state: np.ndarray,
+    constants: np.ndarray,
+    movement: tuple[np.ndarray, ...],
+    goals: tuple[np.ndarray, ...],
+    pose: tuple[np.ndarray, ...],
+    scale: np.ndarray,
+    all_axes: np.ndarray,
+    u: np.ndarray,
+    dt: float,
+    scratch: tuple[np.ndarray, ...],
+) -> None:
+    """The belief's observation of this step, by the configured predictor."""
+    s, c = state[0], constants[0]
+    _, assistive, phases, _, log_belief, belief, costs, arrays = goals
+    position, orientation = pose[0], pose[1]
+    goal_p, goal_q = movement[1], movement[2]
+    raw = scratch[2]
+    d = position.size
+    prior, reference_p, reference_q = arrays[0], arrays[1], arrays[2]
     rate = c["rationality"]
     if c["evidence"] >= PER_SECOND:
         rate = rate * dt

@@ -269,7 +269,7 @@ def _dmp_stand_in(n: int) -> DMPBundle:
         np.zeros((n, 6)), np.zeros((n, 6)), phases, distances, log_belief, belief, costs,
         predictor,
     )  # fmt: skip
-    pose = DMPPose(np.zeros(3), np.zeros(4), np.zeros(3), np.zeros(4))
+    pose = DMPPose(*(np.zeros(n) for _ in range(3) for n in (3, 4)))
     scratch = DMPScratch(np.zeros(1), np.zeros(1), three, np.zeros(3), np.zeros(6))
     return DMPBundle(
         np.zeros(1, DMP_STATE), np.zeros(1, DMP_CONSTANTS), skill, movement, goals,
