@@ -117,3 +117,32 @@ def test_the_blend_axes(axes: str, reach_skill: Skill, scene) -> None:  # type: 
         assert max(turned) > 0.05 and closer and moved == 0.0
     else:
         assert max(turned) > 0.05 and closer and moved > 0.05
+
+
+def test_only_the_predicted_goal_is_pursued_and_the_others_on_request(
+    reach_skill: Skill,
+    scene,  # type: ignore[no-untyped-def]
+) -> None:
+    """With the trajectory predictor the step pursues the goal it executes alone; every
+    goal's u_a, read from ``assistive``, is what pursuing all of them in the step gives
+    (the cosine predictor does, for it compares them all), and reading it changes no step."""
+    start, goals = scene
+    u = np.array([0.4, 0.6, -0.1, 0.0, 0.0, 0.0])
+    a, b = DMPController(reach_skill), DMPController(reach_skill)
+    everyone = DMPController(reach_skill, DMPAssistConfig(predictor="cosine"))
+    for c in (a, b, everyone):
+        c.reset(goals, start)
+    pose = start
+    for _ in range(40):
+        out_a, out_b = a.step(pose, u, 0.01), b.step(pose, u, 0.01)
+        everyone.step(pose, u, 0.01)
+        seen = b.assistive  # read every step
+        np.testing.assert_array_equal(out_a.executed, out_b.executed)
+        assert out_a.alpha == out_b.alpha and out_a.goal == out_b.goal
+        # The same pursuit per goal as the controller that computes all in its step.
+        np.testing.assert_array_equal(seen, everyone.assistive)
+        pose = Pose(pose.position + 0.002 * u[:3], pose.quaternion)
+    assert a.kernel_arrays().state[0]["pursued_top"]
+    assert not everyone.kernel_arrays().state[0]["pursued_top"]
+    np.testing.assert_array_equal(a.assistive, b.assistive)
+    assert np.count_nonzero(np.linalg.norm(a.assistive, axis=1)) == len(goals)
