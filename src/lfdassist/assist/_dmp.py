@@ -326,6 +326,7 @@ class DMPController:
         self._skill_arrays = _skill_arrays(skill)
         self._state = np.zeros(1, k.DMP_STATE)
         self._constants = np.zeros(1, k.DMP_CONSTANTS)
+        self._top = self._state["top"]  # a view: the predicted goal, read without a record
         self._arbitrate = _transfer_code(config.arbitration)
         transfer, a, b = self._arbitrate or (-1, 0.0, 0.0)
         pos, ori = dmp.position, dmp.orientation or _NO_ORIENTATION_DMP
@@ -612,8 +613,8 @@ class DMPController:
         if not self._goals:
             raise InvalidInputError("step: call reset(goals, pose) first")
         self._check_pose(pose)
-        u = self._u
-        u[:] = validate_step(pose, command, dt, self._size)
+        # A fresh contiguous float64 array (the type the step's compiled code takes).
+        u = validate_step(pose, command, dt, self._size)
         dt = float(dt)
         k = _kernels()
         if self._advance is None:
@@ -646,7 +647,7 @@ class DMPController:
                 float(self.config.arbitration(confidence)), self._dim, self._scratch[4],
                 self._executed,
             )  # fmt: skip
-        top = int(self._state[0]["top"])
+        top = int(self._top[0])
         return ControlOutput(
             self._executed.copy(), self._assistive[top].copy(), self._belief.copy(),
             float(alpha), top, self._goals[top].name,
