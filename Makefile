@@ -8,19 +8,32 @@ STAMP := $(VENV)/.installed
 .PHONY: study test lint bench clean skills images examples docs docs-check sensitivity
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
-$(STAMP): pyproject.toml
+# The study installs the core dependencies and the `study` extra only ($(STUDY_STAMP));
+# `make test` and the maintainers' targets install the `dev` extra, everything ($(STAMP)).
+STUDY_STAMP := $(VENV)/.installed-study
+
+$(BIN)/python:
 	@echo "== creating the environment in $(VENV)"; t=$$(date +%s); \
 	$(PYTHON) -m venv $(VENV) && $(BIN)/python -m pip install --quiet --upgrade pip && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
-	@echo "== installing lfdassist and its dependencies (a few minutes on a fresh machine)"; \
+
+$(STUDY_STAMP): pyproject.toml | $(BIN)/python
+	@echo "== installing lfdassist with the study's dependencies: pip install -e '.[study]'"; \
+	t=$$(date +%s); $(BIN)/python -m pip install --quiet -e '.[study]' && \
+	echo "   done ($$(( $$(date +%s) - t )) s)"
+	@touch $(STUDY_STAMP)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	@echo "== installing lfdassist with every extra and the tools: pip install -e '.[dev]'"; \
 	t=$$(date +%s); $(BIN)/python -m pip install --progress-bar on -e '.[dev]' && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
-	@touch $(STAMP)
+	@touch $(STAMP) $(STUDY_STAMP)
 
-study: $(STAMP)
+study: $(STUDY_STAMP)
 	@echo "== the study: lfdassist study --out study-results --overwrite"; t=$$(date +%s); \
 	$(BIN)/lfdassist study --out study-results --overwrite && \
-	echo "   done ($$(( $$(date +%s) - t )) s): study-results/report.md"
+	echo "   done ($$(( $$(date +%s) - t )) s): study-results/report.md" && \
+	echo "== lfdassist is $(BIN)/lfdassist; to put it on PATH: source $(BIN)/activate"
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
