@@ -414,3 +414,4 @@ def test_dry_run_reads_the_robot_and_publishes_nothing(
     moving = "dry run: /m1n6s200_driver/in/cartesian_velocity <- twist [+0.1000 +0.0000"
     assert moving in text
     assert "0 not finite" in text
+    assert "would have published" in text and " twists published" not in text

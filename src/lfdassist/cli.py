@@ -2,29 +2,38 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
-from typing import Annotated
+from types import FrameType, ModuleType
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
+import typer.main
 
-from lfdassist.assist import CONTROLLERS, make_controller, parse_value, replay
-from lfdassist.command import CommandScale
-from lfdassist.dmp import MAX_BASIS, MODES, Skill, check_rollout, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
-from lfdassist.io import (
-    TABLE_EXTENSIONS,
-    Trajectory,
-    check_writable,
-    read_goals,
-    read_trajectory,
-    write_table,
-    write_trajectory,
-)
-from lfdassist.spatial import Pose
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lfdassist.command import CommandScale
+    from lfdassist.spatial import Pose
+
+# Start-up imports typer and the errors only: `lfdassist --help` and every `--help` stay
+# fast (no numpy, pandas, scipy, numba, mujoco or matplotlib); each command imports what
+# it runs. The help's lists are spelled here, tests/test_cli.py checks them against the
+# library's (CONTROLLERS, MODES, MAX_BASIS, BACKENDS).
+METHODS = ("direct", "distance", "dmp", "hindsight")
+"""The controllers' names, as :data:`lfdassist.assist.CONTROLLERS` has them."""
+MODES = ("ijspeert", "hoffmann", "similarity", "planar")
+"""The generalisation modes, as :data:`lfdassist.dmp.MODES`."""
+MAX_BASIS = 1000
+"""The most basis functions per dimension, as :data:`lfdassist.dmp.MAX_BASIS`."""
+BACKENDS = ("mujoco", "kinematic")
+"""The simulation backends, as :data:`lfdassist.sim.BACKENDS`."""
 
 __all__ = ["app", "main", "run"]
 
@@ -55,7 +64,45 @@ def _options(
     """Shared autonomy for assistive arms: DMP skills, goal prediction, blended assistance."""
 
 
+class _Stopped(BaseException):
+    """SIGTERM or SIGINT (Ctrl-C) arrived: the command ends, and its worker processes."""
+
+    def __init__(self, signum: int, resume: str) -> None:
+        super().__init__(signum)
+        self.signum = signum
+        self.resume = resume
+
+
+@contextlib.contextmanager
+def _ends_when_asked(resume: str) -> Iterator[None]:
+    """End the command and its worker processes at once on SIGTERM or Ctrl-C.
+
+    Without it a Ctrl-C waits for the running trials (the process pool's shutdown) and
+    SIGTERM leaves the workers to find out by themselves. ``resume`` is what the stop
+    message tells the user (how to continue).
+    """
+    stopping: list[int] = []
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        import multiprocessing
+
+        for child in multiprocessing.active_children():
+            child.terminate()
+        if not stopping:  # a second signal only ends the workers again
+            stopping.append(signum)
+            raise _Stopped(signum, resume)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
 def _parse_pose(text: str | None, option: str) -> Pose | None:
+    from lfdassist.spatial import Pose
+
     if text is None:
         return None
     try:
@@ -71,6 +118,8 @@ def _parse_pose(text: str | None, option: str) -> Pose | None:
 
 
 def _parse_params(items: list[str] | None) -> dict[str, object]:
+    from lfdassist.assist import parse_value
+
     params: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -114,6 +163,9 @@ def learn(
     With --goals and --target the skill's goal is stored relative to that object; otherwise
     each demonstration's own target_x.. columns are used when present.
     """
+    from lfdassist.dmp import fit_skill
+    from lfdassist.io import read_goals, read_trajectory
+
     if (goals is None) != (target is None):
         raise InvalidInputError("--goals and --target must be given together")
     if mode not in MODES:
@@ -153,6 +205,9 @@ def rollout(
     dt: Annotated[float, typer.Option(help="Sample period, s.")] = 0.01,
 ) -> None:
     """Write the open-loop trajectory of a skill (defaults: the demonstrations' own)."""
+    from lfdassist.dmp import Skill, check_rollout
+    from lfdassist.io import TABLE_EXTENSIONS, Trajectory, write_trajectory
+
     _check_out(out, [skill_path], TABLE_EXTENSIONS, "a trajectory table")
     skill = Skill.load(skill_path)
     if goal is not None and target is not None:
@@ -180,6 +235,8 @@ def rollout(
 
 
 def _with_orientation(pose: Pose, default: Pose, option: str) -> Pose:
+    from lfdassist.spatial import Pose
+
     if pose.dim != 3 or pose.has_orientation:
         return pose
     if default.orientation is None:
@@ -189,7 +246,7 @@ def _with_orientation(pose: Pose, default: Pose, option: str) -> Pose:
 
 @app.command()
 def predict(
-    method: Annotated[str, typer.Option(help=f"Method: {', '.join(sorted(CONTROLLERS))}.")],
+    method: Annotated[str, typer.Option(help=f"Method: {', '.join(METHODS)}.")],
     goals: Annotated[Path, typer.Option(help="Candidate goals (JSON).")],
     log: Annotated[Path, typer.Option(help="Recorded log with poses and user twist vx..wz.")],
     out: Annotated[Path, typer.Option("--out", help="Prediction table (CSV or Parquet).")],
@@ -207,6 +264,11 @@ def predict(
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    from lfdassist.assist import make_controller, replay
+    from lfdassist.command import CommandScale
+    from lfdassist.dmp import Skill
+    from lfdassist.io import TABLE_EXTENSIONS, read_goals, read_trajectory, write_table
+
     _check_out(out, [log, goals, skill], TABLE_EXTENSIONS, "a prediction table")
     if method == "dmp" and skill is None:
         raise InvalidInputError("--skill: --method dmp needs a skill file")
@@ -239,6 +301,8 @@ def predict(
 
 def _check_speed(twist: np.ndarray, scale: CommandScale, log: Path) -> None:
     """Refuse a log whose twist exceeds full deflection, naming the scale option to raise."""
+    import numpy as np
+
     n = twist.shape[1]
     parts = [("--linear-scale", "m/s", twist[:, : min(n, 3)], scale.linear)]
     if n == 6:
@@ -275,8 +339,6 @@ _BACKEND = typer.Option(help="Simulation backend: kinematic or mujoco.")
 
 
 def _check_backend(backend: str) -> None:
-    from lfdassist.sim import BACKENDS
-
     if backend not in BACKENDS:
         raise InvalidInputError(
             f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}"
@@ -351,6 +413,7 @@ def render_scene_command(
     height: Annotated[int, typer.Option(help="Pixels.")] = 600,
 ) -> None:
     """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
+    from lfdassist.io import check_writable
     from lfdassist.sim import MAX_IMAGE_SIZE, render_scene
 
     for option, value in (("--width", width), ("--height", height)):
@@ -367,6 +430,7 @@ def render_trial_command(
     backend: Annotated[str, _BACKEND] = "mujoco",
 ) -> None:
     """Animate a scripted run of the whole task, with the nearest-goal belief drawn."""
+    from lfdassist.io import check_writable
     from lfdassist.sim import render_trial, run_scripted_trial
 
     _check_backend(backend)
@@ -420,6 +484,8 @@ def _split(text: str, option: str) -> tuple[str, ...]:
 
 
 def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
+    from lfdassist.assist import parse_value
+
     params: dict[str, dict[str, object]] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -525,16 +591,17 @@ def study(
         layout=layout,
         user=_user_overrides(user),
     )
-    outcome = run_study(
-        config,
-        out,
-        default_workers() if workers is None else workers,
-        resume=resume,
-        overwrite=overwrite,
-        progress=progress,
-        engine=engine,
-        logs=logs,
-    )
+    with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
+        outcome = run_study(
+            config,
+            out,
+            default_workers() if workers is None else workers,
+            resume=resume,
+            overwrite=overwrite,
+            progress=progress,
+            engine=engine,
+            logs=logs,
+        )
     shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
     typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     typer.echo(f"ran {len(outcome.ran)} of {len(outcome.trials)} trials -> {out / 'report.md'}")
@@ -551,6 +618,8 @@ def bench(
     quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
     """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    from lfdassist.io import check_writable
+
     if json_path is not None:
         check_writable(json_path)
     suite = _bench_suite()
@@ -616,6 +685,7 @@ def evaluate_run(
 
     from rich.console import Console
 
+    from lfdassist.command import CommandScale
     from lfdassist.evaluate import (
         DEFAULT_PREDICTORS,
         EvalSet,
@@ -745,7 +815,8 @@ def sweep(
         chosen = RayExecutor(address, workers, store, retries)
     else:
         raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
-    outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
+    with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
+        outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
     total = sum(len(s.trials) for s in outcome.studies.values())
     typer.echo(
         f"{len(cells.cells)} cells, ran {outcome.ran} of {total} trials -> {out / 'sweep.md'}"
@@ -803,18 +874,51 @@ def main(argv: list[str] | None = None) -> int:
         ``lfdassist: error: ...`` on stderr.
     """
     try:
-        app(args=argv, prog_name="lfdassist", standalone_mode=False)
+        command = typer.main.get_command(app)
+        _placeholders(command)
+        command(args=argv, prog_name="lfdassist", standalone_mode=False)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except LfdassistError as exc:
         typer.echo(f"lfdassist: error: {' '.join(str(exc).splitlines())}", err=True)
         return 2
+    except _Stopped as stopped:
+        name = signal.Signals(stopped.signum).name
+        typer.echo(f"lfdassist: stopped by {name}: {stopped.resume}", err=True)
+        return 128 + stopped.signum
     except Exception as exc:
         code = _click_exit(exc)
         if code is None:
             raise
         return code
     return 0
+
+
+def _placeholders(command: Any) -> None:
+    """Give every option of ``command`` (and its subcommands) the one placeholder style.
+
+    A flag (``--resume/--no-resume``) shows none; an option without its own metavar shows
+    its type in capitals (``PATH``, ``INT``, ``FLOAT``, ``TEXT``; a repeatable option its
+    item's, its help says it repeats), as an explicit metavar (``NAME=VALUE``) does.
+    """
+    for sub in getattr(command, "commands", {}).values():
+        _placeholders(sub)
+    # --help is made on first use and kept (click's get_help_option): made here, it is seen.
+    shown_help = command.get_help_option(command.context_class(command))
+    for param in [*getattr(command, "params", []), *([shown_help] if shown_help else [])]:
+        if getattr(param, "param_type_name", "") != "option" or param.metavar is not None:
+            continue
+        if getattr(param, "is_flag", False) or getattr(param, "is_bool_flag", False):
+            param.metavar = ""
+            continue
+        shown = str(param.display_type(None)).strip("<>")
+        if shown.startswith("list[") and shown.endswith("]"):
+            shown = shown[5:-1]
+        param.metavar = _TYPE_NAMES.get(shown.lower(), shown.upper())
+
+
+_TYPE_NAMES = {"str": "TEXT", "path": "PATH", "int": "INT", "float": "FLOAT"}
+"""Placeholders of the option types."""
 
 
 def _click_exit(exc: Exception) -> int | None:

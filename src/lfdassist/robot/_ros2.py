@@ -271,7 +271,7 @@ class Ros2Backend:
         else:
             raise RosUnavailableError(
                 f"{self.name}: tf2_ros is not importable here (rclpy from the wheels has "
-                "none); source a ROS 2 installation or pass a pose topic"
+                "none); source a ROS 2 installation or pass --pose-topic TOPIC (PoseStamped)"
             )
         self._gripper: Any = None
         if r.control_msgs is not None:

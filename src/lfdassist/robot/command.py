@@ -85,3 +85,9 @@ def fake_driver_command(
             stop.wait(0.05)
     finally:
         driver.close()
+        if ros == "ros1":
+            # rospy's timers and the action server run in threads that are not daemons:
+            # the process can exit only once the node is shut down.
+            from lfdassist.robot._ros1env import ros1
+
+            ros1().rospy.signal_shutdown("the fake driver was stopped")

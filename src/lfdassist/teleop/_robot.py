@@ -139,7 +139,8 @@ def run_robot_session(
         done = " ".join("x" if d else "-" for d in final.done)
         typer.echo(
             f"stopped at t = {final.t:.2f} s, subtasks [{done}], {loop.count} steps, "
-            f"{world.published} twists published, {world.nonfinite} not finite (zeroed)"
+            f"{'would have published' if dry_run else 'published'} {world.published} twists, "
+            f"{world.nonfinite} not finite (zeroed)"
         )
     if recorder is not None:
         counts = ", ".join(f"{topic} {n}" for topic, n in sorted(recorder.counts.items()))

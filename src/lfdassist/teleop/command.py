@@ -7,6 +7,7 @@ and the command loads the loop, the world and the devices when it runs.
 from __future__ import annotations
 
 import math
+import signal
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -167,6 +168,8 @@ def _teleop(
     error: Exception | None = None
     failed_at = 0.0
     started = time.perf_counter()
+    # SIGTERM ends the run as Ctrl-C does: the arm stopped, the summary, the recording.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
@@ -174,6 +177,7 @@ def _teleop(
     except Exception as exc:  # stop the arm first, then report it
         error, failed_at = exc, loop.obs.t
     finally:
+        signal.signal(signal.SIGTERM, previous)
         closing = _stop_and_close(loop)
     if error is not None:
         raise LfdassistError(
@@ -245,6 +249,11 @@ def _check_options(method: str, input: str, duration: float | None) -> None:
         raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM as Ctrl-C: a KeyboardInterrupt where the loop is."""
+    raise KeyboardInterrupt
 
 
 def _one_line(exc: BaseException) -> str:
