@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import importlib.util
 import signal
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType, ModuleType
@@ -98,6 +100,19 @@ def _ends_when_asked(resume: str) -> Iterator[None]:
     finally:
         for signum, old in previous.items():
             signal.signal(signum, old)
+
+
+def _require_study_extra() -> None:
+    """Refuse a study before its trials when the ``study`` extra is missing."""
+    if importlib.util.find_spec("scikit_posthocs") is None:
+        raise LfdassistError(
+            "the study's statistics need scikit-posthocs: pip install 'lfdassist[study]'"
+        )
+
+
+def _say(text: str) -> None:
+    """A stage of a long command, on stderr (as the study prints its stages)."""
+    typer.echo(text, err=True)
 
 
 def _parse_pose(text: str | None, option: str) -> Pose | None:
@@ -258,7 +273,8 @@ def predict(
         str | None, typer.Option(help="Hindsight constants: fixed-magnitude or additive.")
     ] = None,
     param: Annotated[
-        list[str] | None, typer.Option(help="Override a parameter: NAME=VALUE (repeatable).")
+        list[str] | None,
+        typer.Option(metavar="NAME=VALUE", help="Override a parameter (repeatable)."),
     ] = None,
     linear_scale: Annotated[float, typer.Option(help="m/s at full deflection.")] = 0.2,
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
@@ -347,7 +363,7 @@ def _check_backend(backend: str) -> None:
 
 @demos_app.command("record")
 def demos_record(
-    out: Annotated[Path, typer.Option("--out", help="Folder for <skill>_<k>.parquet tables.")],
+    out: Annotated[Path, typer.Option("--out", help="Folder for SKILL_K.parquet tables (reach_0.parquet, ...).")],
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
@@ -365,7 +381,7 @@ def demos_record(
 @skills_app.command("build")
 def skills_build(
     out: Annotated[
-        Path | None, typer.Option(help="Folder for demos/ and <skill>.json (required).")
+        Path | None, typer.Option(help="Folder for demos/ and SKILL.json (required).")
     ] = None,
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
@@ -388,7 +404,7 @@ def skills_build(
         )
     _check_backend(backend)
     where = DATA if out is None else out
-    skills = build_skills(where, n, backend, seed)
+    skills = build_skills(where, n, backend, seed, say=_say)
     summary = ", ".join(f"{k} (T = {v.duration:.1f} s)" for k, v in skills.items())
     typer.echo(f"learned {summary} from {n} demonstrations each -> {where}")
 
@@ -436,8 +452,14 @@ def render_trial_command(
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")
     check_writable(out)
+    started = time.perf_counter()
+    _say(f"a scripted run of the whole task ({backend})")
     trace = run_scripted_trial(backend)
-    typer.echo(f"wrote {render_trial(out, trace)}")
+    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing and encoding the frames")
+    started = time.perf_counter()
+    written = render_trial(out, trace)
+    _say(f"  done ({time.perf_counter() - started:.1f} s)")
+    typer.echo(f"wrote {written}")
 
 
 examples_app = typer.Typer(no_args_is_help=True, help="The example data set.")
@@ -542,13 +564,17 @@ def study(
     ] = None,
     param: Annotated[
         list[str] | None,
-        typer.Option(help="Method parameter METHOD.NAME=VALUE, e.g. dmp.p_max=0.95."),
+        typer.Option(
+            metavar="METHOD.NAME=VALUE",
+            help="Method parameter, e.g. dmp.p_max=0.95 (repeatable).",
+        ),
     ] = None,
     user: Annotated[
         list[str] | None,
         typer.Option(
-            help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR "
-            "(e.g. speed=x0.8, plan_pause=2)."
+            metavar="NAME=VALUE",
+            help="User parameter for every drawn user, a value or a factor xF "
+            "(e.g. speed=x0.8, plan_pause=2; repeatable).",
         ),
     ] = None,
     resume: Annotated[bool, typer.Option(help="Continue a stopped study in --out.")] = False,
@@ -577,6 +603,8 @@ def study(
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     from lfdassist.study import StudyConfig, default_workers, run_study
+
+    _require_study_extra()
 
     config = StudyConfig(
         users=users,
@@ -669,8 +697,9 @@ def evaluate_run(
     predictor: Annotated[
         list[str] | None,
         typer.Option(
+            metavar="SPEC",
             help="[LABEL=]METHOD[:NAME=VALUE,...], e.g. traj=dmp:predictor=trajectory "
-            "(repeatable; default dmp, hindsight, distance)."
+            "(repeatable; default dmp, hindsight, distance).",
         ),
     ] = None,
     out: Annotated[Path, typer.Option("--out", help="Folder for the report.")] = Path("evaluation"),
@@ -767,6 +796,7 @@ def evaluate_sets(
         None if lasa is None else _split(lasa, "--lasa"),
         overwrite,
         lasa_rate,
+        say=_say,
     )
     for s in made:
         rows = sum(len(m.log) for m in s.movements)
@@ -804,6 +834,8 @@ def sweep(
     """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
     from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
     from lfdassist.sweep import read_grid, run_sweep
+
+    _require_study_extra()
 
     cells = read_grid(grid)
     chosen: Executor
@@ -846,7 +878,10 @@ def users_calibrate(
     ] = 180.0,
     user: Annotated[
         list[str] | None,
-        typer.Option(help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR."),
+        typer.Option(
+            metavar="NAME=VALUE",
+            help="User parameter for every drawn user, a value or a factor xF (repeatable).",
+        ),
     ] = None,
 ) -> None:
     """Run direct-control trials of a population and print its fit to people's measures."""
@@ -906,7 +941,8 @@ def _placeholders(command: Any) -> None:
     # --help is made on first use and kept (click's get_help_option): made here, it is seen.
     shown_help = command.get_help_option(command.context_class(command))
     for param in [*getattr(command, "params", []), *([shown_help] if shown_help else [])]:
-        if getattr(param, "param_type_name", "") != "option" or param.metavar is not None:
+        kind = getattr(param, "param_type_name", "")
+        if kind not in ("option", "argument") or (kind == "option" and param.metavar is not None):
             continue
         if getattr(param, "is_flag", False) or getattr(param, "is_bool_flag", False):
             param.metavar = ""
@@ -914,7 +950,11 @@ def _placeholders(command: Any) -> None:
         shown = str(param.display_type(None)).strip("<>")
         if shown.startswith("list[") and shown.endswith("]"):
             shown = shown[5:-1]
-        param.metavar = _TYPE_NAMES.get(shown.lower(), shown.upper())
+        placeholder = _TYPE_NAMES.get(shown.lower(), shown.upper())
+        if kind == "option":
+            param.metavar = placeholder
+        else:  # an argument is shown by its name, and its type beside it
+            param.display_type_rich = lambda ctx, shown=placeholder: shown
 
 
 _TYPE_NAMES = {"str": "TEXT", "path": "PATH", "int": "INT", "float": "FLOAT"}

@@ -19,7 +19,7 @@ Two variants per population, with the same rows:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -159,6 +159,7 @@ def simulated_sets(
     backend: str = "kinematic",
     populations: Sequence[str] = POPULATIONS,
     max_time: float = 180.0,
+    say: Callable[[str], None] | None = None,
 ) -> list[EvalSet]:
     """Two sets per population (``sim-<population>-pose`` and ``-position``).
 
@@ -176,6 +177,8 @@ def simulated_sets(
     populations : sequence of str, optional
     max_time : float, optional
         A trial stops after this long, s; its unfinished subtask is left out.
+    say : callable, optional
+        Called with a line naming each population as its trials start.
 
     Returns
     -------
@@ -189,6 +192,8 @@ def simulated_sets(
     pos_skills = position_skills()
     sets = []
     for p, pop in enumerate(populations):
+        if say is not None:
+            say(f"  {pop}: {users} user(s) x {trials} trial(s) ({p + 1} of {len(populations)})")
         drawn = population(pop, users, seed=seed)
         full: list[Movement] = []
         flat: list[Movement] = []

@@ -8,6 +8,7 @@ with a :class:`SimulatedRunner`), and the questionnaires are answered by a scrip
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -58,6 +59,7 @@ def simulate_session(
     settings: StudySettings | None = None,
     seed: int = 0,
     answers: Callable[[list[Item], str, int], Mapping[str, str]] | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> list[str]:
     """Enrol ``participants`` simulated people and run each one's whole session.
 
@@ -74,6 +76,8 @@ def simulate_session(
     seed : int, optional
     answers : callable, optional
         ``(items, method, position) -> answers``; default :func:`scripted_answers`.
+    say : callable, optional
+        Called with a line as each participant starts and as each of their trials ends.
 
     Returns
     -------
@@ -97,12 +101,18 @@ def simulate_session(
             position = store.enrol(code)
             store.consent(code)
             codes.append(code)
+            if say is not None:
+                say(f"{code} ({k + 1} of {participants})")
             while (step := store.next_step(code)).what != "done":
                 if step.what in ("practice", "trial"):
+                    started = time.perf_counter()
                     app.start(code, step)
                     app.wait()
                     if code in app.failures:
                         raise InvalidInputError(f"{code}: trial failed: {app.failures[code]}")
+                    if say is not None:
+                        took = time.perf_counter() - started
+                        say(f"  {code}: {step.what} {step.label} done ({took:.1f} s)")
                     continue
                 method = store.method_of(code, step.label)
                 given = (answers or (lambda i, m, p: scripted_answers(i, m, p, seed)))(

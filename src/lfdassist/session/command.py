@@ -11,13 +11,24 @@ from typing import Annotated
 
 import typer
 
-from lfdassist.errors import InvalidInputError
+from lfdassist.errors import InvalidInputError, LfdassistError
 
 __all__ = ["session_app"]
 
 session_app = typer.Typer(
     no_args_is_help=True, help="Run the study with people: sessions, questionnaires, analysis."
 )
+
+
+def _require_session_extra() -> None:
+    """One line naming the ``session`` extra when the web framework is not installed."""
+    import importlib.util
+
+    for module in ("starlette", "uvicorn", "multipart"):
+        if importlib.util.find_spec(module) is None:
+            raise LfdassistError(
+                f"the session app needs {module}: pip install 'lfdassist[session]'"
+            )
 
 
 @session_app.command("serve")
@@ -28,8 +39,8 @@ def serve(
     ),
     port: Annotated[int, typer.Option(help="TCP port.")] = 8000,
     input: Annotated[
-        str, typer.Option("--input", help="The participant's device: gamepad or keyboard.")
-    ] = "gamepad",
+        str, typer.Option("--input", help="The participant's device: keyboard or gamepad.")
+    ] = "keyboard",
     simulated: Annotated[
         str | None,
         typer.Option(help="A simulated participant of this population runs the trials."),
@@ -37,6 +48,7 @@ def serve(
     seed: Annotated[int, typer.Option(help="Seed of the simulated participants.")] = 0,
 ) -> None:
     """Serve the experimenter's page (/) and the participants' pages (/p/ID) locally."""
+    _require_session_extra()
     import uvicorn
 
     from lfdassist.session._app import make_app
@@ -61,8 +73,11 @@ def serve(
 def simulate(
     db: Annotated[Path, typer.Argument(help="The study's SQLite database (created).")],
     population: Annotated[
-        str, typer.Option("--simulated", help="Population of the simulated participants.")
+        str, typer.Option("--population", help="Population of the simulated participants.")
     ] = "demo-like",
+    simulated: Annotated[
+        str | None, typer.Option("--simulated", hidden=True, help="Old name of --population.")
+    ] = None,
     participants: Annotated[int, typer.Option(help="How many to run.")] = 6,
     methods: Annotated[str, typer.Option(help="Methods, comma-separated.")] = (
         "dmp,hindsight,direct"
@@ -74,9 +89,11 @@ def simulate(
     seed: Annotated[int, typer.Option(help="Seed.")] = 0,
 ) -> None:
     """Simulated participants run whole sessions (trials and scripted questionnaires)."""
+    _require_session_extra()
     from lfdassist.session._app import _settings_from_form
     from lfdassist.session._simulate import simulate_session
 
+    population = population if simulated is None else simulated
     if participants < 1:
         raise InvalidInputError(f"--participants: expected >= 1, got {participants}")
     settings = _settings_from_form(
@@ -90,7 +107,9 @@ def simulate(
             "backend": backend,
         }
     )
-    codes = simulate_session(db, population, participants, settings, seed)
+    codes = simulate_session(
+        db, population, participants, settings, seed, say=lambda t: typer.echo(t, err=True)
+    )
     typer.echo(f"ran {len(codes)} simulated sessions ({', '.join(codes)}) -> {db}")
 
 

@@ -8,7 +8,8 @@ again.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from lfdassist.dmp import Skill, fit_skill
@@ -47,14 +48,24 @@ def build_skills(
     n: int = 6,
     backend: str = "kinematic",
     seed: int = 0,
+    say: Callable[[str], None] | None = None,
 ) -> dict[str, Skill]:
-    """Record demonstrations, learn the skills and write both to ``folder`` (default: shipped)."""
+    """Record demonstrations, learn the skills and write both to ``folder`` (default: shipped).
+
+    ``say``, when given, is called with a line per stage and one with its duration.
+    """
+    tell = say or (lambda text: None)
     base = DATA if folder is None else Path(folder)
+    started = time.perf_counter()
+    tell(f"the demonstrator records {n} demonstration(s) of each skill ({backend})")
     demos = record_demonstrations(n, backend, seed)
     for old in (base / "demos").glob("*.parquet") if (base / "demos").is_dir() else []:
         old.unlink()
     write_demonstrations(demos, base / "demos")
+    tell(f"  done ({time.perf_counter() - started:.1f} s); learning the skills")
+    started = time.perf_counter()
     skills = learn_skills(read_demonstrations(base / "demos"))
     for name, skill in skills.items():
         skill.save(base / f"{name}.json")
+    tell(f"  done ({time.perf_counter() - started:.1f} s)")
     return skills

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-import scikit_posthocs as sp
 from scipy import stats
 
-from lfdassist.errors import InvalidInputError
+from lfdassist.errors import InvalidInputError, LfdassistError
 
 __all__ = [
     "BlockMode",
@@ -116,6 +115,23 @@ class FriedmanResult:
         }
 
 
+def posthoc_module() -> Any:
+    """``scikit_posthocs``, from the ``study`` extra.
+
+    Raises
+    ------
+    LfdassistError
+        If it is not installed: one line naming the extra.
+    """
+    try:
+        import scikit_posthocs
+    except ImportError:
+        raise LfdassistError(
+            "the study's statistics need scikit-posthocs: pip install 'lfdassist[study]'"
+        ) from None
+    return scikit_posthocs
+
+
 def block_matrix(
     trials: pd.DataFrame, metric: str, methods: Sequence[str], blocks: BlockMode = "user"
 ) -> pd.DataFrame:
@@ -191,7 +207,7 @@ def friedman_conover(
         statistic, pvalue = _friedman_two(values)
     # Blocks that all rank the methods alike give zero residual variance: p = 0, no NaN.
     with np.errstate(divide="ignore", invalid="ignore"):
-        post = sp.posthoc_conover_friedman(values, p_adjust=p_adjust)
+        post = posthoc_module().posthoc_conover_friedman(values, p_adjust=p_adjust)
     names = list(methods)
     posthoc = {
         (names[i], names[j]): float(post.iloc[i, j])

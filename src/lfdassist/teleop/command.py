@@ -45,11 +45,11 @@ def teleop_command(
     method: Annotated[str, typer.Option(help="Method: dmp, hindsight, distance or direct.")] = (
         "dmp"
     ),
-    input: Annotated[str, typer.Option("--input", help="Input: gamepad or keyboard.")] = (
-        "keyboard"
-    ),
+    input: Annotated[
+        str, typer.Option("--input", help="Input: keyboard, gamepad, or joy (with --robot).")
+    ] = "keyboard",
     record: Annotated[
-        Path | None, typer.Option(help="Folder for <skill>_<k>.parquet demonstrations.")
+        Path | None, typer.Option(help="Folder for SKILL_K.parquet demonstrations.")
     ] = None,
     frames: Annotated[
         Path | None, typer.Option(help="Folder for offscreen PNG frames (headless view).")
@@ -58,11 +58,12 @@ def teleop_command(
         "mujoco"
     ),
     duration: Annotated[
-        float | None, typer.Option(help="Stop after this long, s (default: success or quit).")
+        float | None,
+        typer.Option(help="Stop after this much wall-clock time, s (default: success or quit)."),
     ] = None,
     robot: Annotated[
         str | None,
-        typer.Option(help="A real arm: ros1:<prefix> (kinova-ros), ros2:kortex or ros2:servo."),
+        typer.Option(help="A real arm: ros1:PREFIX (kinova-ros), ros2:kortex or ros2:servo."),
     ] = None,
     goals: Annotated[
         Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
@@ -77,13 +78,18 @@ def teleop_command(
         bool, typer.Option(help="Robot: print the commands instead of publishing them.")
     ] = False,
     home: Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")] = False,
-    joy_axes: Annotated[str, typer.Option(help="Joy axes x,y,twist (- inverts).")] = "-0,1,2",
-    joy_buttons: Annotated[str, typer.Option(help="Joy buttons mode,reset.")] = "0,1",
+    joy_axes: Annotated[
+        str, typer.Option(metavar="X,Y,TWIST", help="Joy axes x,y,twist (- inverts).")
+    ] = "-0,1,2",
+    joy_buttons: Annotated[
+        str, typer.Option(metavar="MODE,RESET", help="Joy buttons mode,reset.")
+    ] = "0,1",
     pose_topic: Annotated[
         str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
     ] = None,
     tf_frames: Annotated[
-        str | None, typer.Option(help="Robot (ROS 2): tf frames BASE,EE of the pose.")
+        str | None,
+        typer.Option(metavar="BASE,EE", help="Robot (ROS 2): tf frames BASE,EE of the pose."),
     ] = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
