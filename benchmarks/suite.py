@@ -431,6 +431,22 @@ def _startup_import(settings: Settings) -> np.ndarray:
     return np.array([r["import"] for r in _startup(settings, cold=False)])
 
 
+def _startup_cli(*args: str) -> Callable[[Settings], np.ndarray]:
+    """Wall time of ``python -m lfdassist ARGS`` in fresh interpreters, s."""
+
+    def measure(settings: Settings) -> np.ndarray:
+        times = []
+        for _ in range(settings.startup_runs):
+            begin = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "lfdassist", *args], capture_output=True, check=True
+            )
+            times.append(time.perf_counter() - begin)
+        return np.array(times)
+
+    return measure
+
+
 def _startup_first_cached(settings: Settings) -> np.ndarray:
     return np.array([r["first_calls"] for r in _startup(settings, cold=False)])
 
@@ -660,6 +676,20 @@ BENCHMARKS: list[Benchmark] = [
         "ms",
         "import lfdassist in a fresh interpreter",
         _startup_import,
+    ),
+    Benchmark(
+        "startup.cli.help",
+        "ms",
+        "lfdassist --help in a fresh interpreter (the process, start to exit)",
+        _startup_cli("--help"),
+        target=500.0,
+    ),
+    Benchmark(
+        "startup.cli.version",
+        "ms",
+        "lfdassist --version in a fresh interpreter (the process, start to exit)",
+        _startup_cli("--version"),
+        target=500.0,
     ),
     Benchmark(
         "startup.first_calls.cached",

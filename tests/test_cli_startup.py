@@ -105,10 +105,10 @@ def test_one_placeholder_style_and_no_bool_metavar(
     text = capsys.readouterr().out
     assert "<" not in text, text  # no <bool>, <int>, <path>; no <name> in the help either
     for line in text.splitlines():
-        if "--no-" in line:  # a flag: no placeholder between its names and its help
-            words = line.strip("│ ").split()
-            assert words[0].startswith("--") and words[1].startswith("--no-"), line
-            assert words[2] not in ("BOOL", "BOOLEAN", "TEXT", "INT", ""), line
+        words = line.split()
+        flags = [i for i, w in enumerate(words) if w.startswith("--no-")]
+        if flags and flags[0] + 1 < len(words):  # a flag: no placeholder after its names
+            assert words[flags[0] + 1] not in ("BOOL", "BOOLEAN", "TEXT", "INT"), line
 
 
 def test_duration_says_which_clock(capsys: pytest.CaptureFixture[str]) -> None:

@@ -48,9 +48,9 @@ app = typer.Typer(
 
 def _print_version(value: bool) -> None:
     if value:
-        from importlib.metadata import version
+        from lfdassist import __version__
 
-        typer.echo(f"lfdassist {version('lfdassist')}")
+        typer.echo(f"lfdassist {__version__}")
         raise typer.Exit()
 
 
@@ -908,6 +908,10 @@ def main(argv: list[str] | None = None) -> int:
         unknown option, a missing argument, a value of the wrong type), each one line
         ``lfdassist: error: ...`` on stderr.
     """
+    # Plain help, click's: rich's help formatter imports rich.markdown and markdown_it,
+    # which alone cost about as much as the rest of the start-up.
+    for typer_app in _typers(app):
+        typer_app.rich_markup_mode = None
     try:
         command = typer.main.get_command(app)
         _placeholders(command)
@@ -927,6 +931,14 @@ def main(argv: list[str] | None = None) -> int:
             raise
         return code
     return 0
+
+
+def _typers(top: typer.Typer) -> Iterator[typer.Typer]:
+    """``top`` and the command groups under it."""
+    yield top
+    for group in top.registered_groups:
+        if group.typer_instance is not None:
+            yield from _typers(group.typer_instance)
 
 
 def _placeholders(command: Any) -> None:
