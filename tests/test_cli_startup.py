@@ -20,8 +20,8 @@ from lfdassist.cli import main
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
-HEAVY = ("numpy", "pandas", "scipy", "numba", "mujoco", "matplotlib", "pyarrow", "PIL")
-"""Modules that the start-up must not import."""
+HEAVY = ("numpy", "pandas", "scipy", "numba", "mujoco", "matplotlib", "pyarrow", "PIL", "pydantic")
+"""Modules that the start-up must not import (pydantic: typer's option checks, not needed for help)."""
 
 
 def _imported(*args: str) -> tuple[set[str], str]:

@@ -363,7 +363,9 @@ def _check_backend(backend: str) -> None:
 
 @demos_app.command("record")
 def demos_record(
-    out: Annotated[Path, typer.Option("--out", help="Folder for SKILL_K.parquet tables (reach_0.parquet, ...).")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Folder for SKILL_K.parquet tables (reach_0.parquet ...).")
+    ],
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
@@ -915,6 +917,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         command = typer.main.get_command(app)
         _placeholders(command)
+        args = sys.argv[1:] if argv is None else argv
+        quick = _quick_answer(command, args)
+        if quick is not None:
+            typer.echo(quick)
+            return 0
         command(args=argv, prog_name="lfdassist", standalone_mode=False)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
@@ -931,6 +938,28 @@ def main(argv: list[str] | None = None) -> int:
             raise
         return code
     return 0
+
+
+def _quick_answer(command: Any, args: list[str]) -> str | None:
+    """The text of ``--version``, or of ``[COMMAND ...] --help``, without parsing; else None.
+
+    Parsing checks every option of each group on the way with typer's pydantic-based
+    coercion, whose import alone takes about 0.2 s; the help needs none of it.
+    """
+    if args == ["--version"]:
+        from lfdassist import __version__
+
+        return f"lfdassist {__version__}"
+    if not args or args[-1] != "--help":
+        return None
+    ctx = command.context_class(command, info_name="lfdassist")
+    for name in args[:-1]:
+        sub = getattr(command, "commands", {}).get(name)
+        if sub is None:
+            return None  # an option or a wrong name: the parser says what is wrong
+        command = sub
+        ctx = command.context_class(command, info_name=name, parent=ctx)
+    return str(command.get_help(ctx))
 
 
 def _typers(top: typer.Typer) -> Iterator[typer.Typer]:
