@@ -21,7 +21,7 @@ from lfdassist.cli import main
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 HEAVY = ("numpy", "pandas", "scipy", "numba", "mujoco", "matplotlib", "pyarrow", "PIL", "pydantic")
-"""Modules that the start-up must not import (pydantic: typer's option checks, not needed for help)."""
+"""Modules the start-up must not import (pydantic: typer's option checks, which help skips)."""
 
 
 def _imported(*args: str) -> tuple[set[str], str]:
@@ -91,7 +91,7 @@ def test_the_helps_lists_are_the_librarys() -> None:
     from lfdassist.dmp import MAX_BASIS, MODES
     from lfdassist.sim import BACKENDS
 
-    assert cli.METHODS == tuple(sorted(CONTROLLERS))
+    assert tuple(sorted(CONTROLLERS)) == cli.METHODS
     assert cli.MODES == MODES
     assert cli.MAX_BASIS == MAX_BASIS
     assert cli.BACKENDS == BACKENDS
