@@ -52,8 +52,14 @@ def test_the_suite_is_well_formed() -> None:
         "sim.step.mujoco",
         "study.throughput.kinematic",
         "study.throughput.mujoco",
+        "startup.cli.help",
+        "startup.cli.version",
     }
     assert required <= set(names)
+    assert {b.name: b.target for b in BENCHMARKS if b.name.startswith("startup.cli")} == {
+        "startup.cli.help": 500.0,
+        "startup.cli.version": 500.0,
+    }
 
 
 @pytest.mark.slow

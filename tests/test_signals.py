@@ -5,7 +5,8 @@ against a real graph (a private roscore; rclpy), ``session serve`` answering HTT
 ``teleop`` on the keyboard of a pseudo-terminal, and a sweep with its worker processes.
 Once it is working, the test sends the signal and checks that the process exits by itself
 (a clean exit code, not the SIGKILL the helper falls back to) and that no process it
-started is left. The time to exit is printed; the target is 2 s (README, "Processes").
+started is left. The time to exit is printed; the target is 2 s (README, "Stopping a long
+command").
 """
 
 from __future__ import annotations

@@ -1,7 +1,5 @@
 """``python -m lfdassist``."""
 
-import sys
+from lfdassist.cli import run
 
-from lfdassist.cli import main
-
-sys.exit(main())
+run()

@@ -1031,7 +1031,14 @@ def _click_exit(exc: Exception) -> int | None:
 
 def run() -> None:
     """Console-script entry point."""
-    sys.exit(main())
+    code = main()
+    if code > 128:
+        # Stopped by a signal: skip the interpreter's last collection of everything loaded
+        # (a second or more after a study's compiled code), so that the process ends now.
+        import gc
+
+        gc.freeze()
+    sys.exit(code)
 
 
 if __name__ == "__main__":
