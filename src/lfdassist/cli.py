@@ -48,10 +48,13 @@ app = typer.Typer(
 
 def _print_version(value: bool) -> None:
     if value:
-        from lfdassist import __version__
-
-        typer.echo(f"lfdassist {__version__}")
+        typer.echo(f"lfdassist {_version()}")
         raise typer.Exit()
+
+
+def _version() -> str:
+    """``lfdassist.__version__`` (the package is loaded with this module, before it)."""
+    return str(sys.modules["lfdassist"].__version__)
 
 
 @app.callback()
@@ -947,9 +950,7 @@ def _quick_answer(command: Any, args: list[str]) -> str | None:
     coercion, whose import alone takes about 0.2 s; the help needs none of it.
     """
     if args == ["--version"]:
-        from lfdassist import __version__
-
-        return f"lfdassist {__version__}"
+        return f"lfdassist {_version()}"
     if not args or args[-1] != "--help":
         return None
     ctx = command.context_class(command, info_name="lfdassist")
