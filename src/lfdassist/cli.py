@@ -849,6 +849,10 @@ def sweep(
             raise InvalidInputError("--address: only with --executor ray")
         chosen = LocalExecutor(default_workers() if workers is None else workers)
     elif executor == "ray":
+        if importlib.util.find_spec("ray") is None:  # before the sweep starts, not in it
+            raise InvalidInputError(
+                "--executor ray: Ray is not installed; pip install 'lfdassist[ray]'"
+            )
         chosen = RayExecutor(address, workers, store, retries)
     else:
         raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
