@@ -58,8 +58,13 @@ class BagRecorder:
         frame: str = "base_link",
         joy_topic: str | None = None,
     ) -> None:
-        from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+        try:
+            from rosbags.rosbag2 import StoragePlugin, Writer
+            from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+        except ImportError:
+            raise InvalidInputError(
+                "--bag needs the rosbags package: pip install 'lfdassist[ros2]'"
+            ) from None
 
         self.path = Path(path)
         if self.path.exists():
