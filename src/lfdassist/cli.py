@@ -2,29 +2,40 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import importlib.util
+import signal
 import sys
+import time
+from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
-from typing import Annotated
+from types import FrameType, ModuleType
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
+import typer.main
 
-from lfdassist.assist import CONTROLLERS, make_controller, parse_value, replay
-from lfdassist.command import CommandScale
-from lfdassist.dmp import MAX_BASIS, MODES, Skill, check_rollout, fit_skill
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
-from lfdassist.io import (
-    TABLE_EXTENSIONS,
-    Trajectory,
-    check_writable,
-    read_goals,
-    read_trajectory,
-    write_table,
-    write_trajectory,
-)
-from lfdassist.spatial import Pose
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from lfdassist.command import CommandScale
+    from lfdassist.spatial import Pose
+
+# Start-up imports typer and the errors only: `lfdassist --help` and every `--help` stay
+# fast (no numpy, pandas, scipy, numba, mujoco or matplotlib); each command imports what
+# it runs. The help's lists are spelled here, tests/test_cli.py checks them against the
+# library's (CONTROLLERS, MODES, MAX_BASIS, BACKENDS).
+METHODS = ("direct", "distance", "dmp", "hindsight")
+"""The controllers' names, as :data:`lfdassist.assist.CONTROLLERS` has them."""
+MODES = ("ijspeert", "hoffmann", "similarity", "planar")
+"""The generalisation modes, as :data:`lfdassist.dmp.MODES`."""
+MAX_BASIS = 1000
+"""The most basis functions per dimension, as :data:`lfdassist.dmp.MAX_BASIS`."""
+BACKENDS = ("mujoco", "kinematic")
+"""The simulation backends, as :data:`lfdassist.sim.BACKENDS`."""
 
 __all__ = ["app", "main", "run"]
 
@@ -37,10 +48,13 @@ app = typer.Typer(
 
 def _print_version(value: bool) -> None:
     if value:
-        from importlib.metadata import version
-
-        typer.echo(f"lfdassist {version('lfdassist')}")
+        typer.echo(f"lfdassist {_version()}")
         raise typer.Exit()
+
+
+def _version() -> str:
+    """``lfdassist.__version__`` (the package is loaded with this module, before it)."""
+    return str(sys.modules["lfdassist"].__version__)
 
 
 @app.callback()
@@ -55,7 +69,58 @@ def _options(
     """Shared autonomy for assistive arms: DMP skills, goal prediction, blended assistance."""
 
 
+class _Stopped(BaseException):
+    """SIGTERM or SIGINT (Ctrl-C) arrived: the command ends, and its worker processes."""
+
+    def __init__(self, signum: int, resume: str) -> None:
+        super().__init__(signum)
+        self.signum = signum
+        self.resume = resume
+
+
+@contextlib.contextmanager
+def _ends_when_asked(resume: str) -> Iterator[None]:
+    """End the command and its worker processes at once on SIGTERM or Ctrl-C.
+
+    Without it a Ctrl-C waits for the running trials (the process pool's shutdown) and
+    SIGTERM leaves the workers to find out by themselves. ``resume`` is what the stop
+    message tells the user (how to continue).
+    """
+    stopping: list[int] = []
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        import multiprocessing
+
+        for child in multiprocessing.active_children():
+            child.terminate()
+        if not stopping:  # a second signal only ends the workers again
+            stopping.append(signum)
+            raise _Stopped(signum, resume)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
+def _require_study_extra() -> None:
+    """Refuse a study before its trials when the ``study`` extra is missing."""
+    if importlib.util.find_spec("scikit_posthocs") is None:
+        raise LfdassistError(
+            "the study's statistics need scikit-posthocs: pip install 'lfdassist[study]'"
+        )
+
+
+def _say(text: str) -> None:
+    """A stage of a long command, on stderr (as the study prints its stages)."""
+    typer.echo(text, err=True)
+
+
 def _parse_pose(text: str | None, option: str) -> Pose | None:
+    from lfdassist.spatial import Pose
+
     if text is None:
         return None
     try:
@@ -71,6 +136,8 @@ def _parse_pose(text: str | None, option: str) -> Pose | None:
 
 
 def _parse_params(items: list[str] | None) -> dict[str, object]:
+    from lfdassist.assist import parse_value
+
     params: dict[str, object] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -114,6 +181,9 @@ def learn(
     With --goals and --target the skill's goal is stored relative to that object; otherwise
     each demonstration's own target_x.. columns are used when present.
     """
+    from lfdassist.dmp import fit_skill
+    from lfdassist.io import read_goals, read_trajectory
+
     if (goals is None) != (target is None):
         raise InvalidInputError("--goals and --target must be given together")
     if mode not in MODES:
@@ -153,6 +223,9 @@ def rollout(
     dt: Annotated[float, typer.Option(help="Sample period, s.")] = 0.01,
 ) -> None:
     """Write the open-loop trajectory of a skill (defaults: the demonstrations' own)."""
+    from lfdassist.dmp import Skill, check_rollout
+    from lfdassist.io import TABLE_EXTENSIONS, Trajectory, write_trajectory
+
     _check_out(out, [skill_path], TABLE_EXTENSIONS, "a trajectory table")
     skill = Skill.load(skill_path)
     if goal is not None and target is not None:
@@ -180,6 +253,8 @@ def rollout(
 
 
 def _with_orientation(pose: Pose, default: Pose, option: str) -> Pose:
+    from lfdassist.spatial import Pose
+
     if pose.dim != 3 or pose.has_orientation:
         return pose
     if default.orientation is None:
@@ -189,7 +264,7 @@ def _with_orientation(pose: Pose, default: Pose, option: str) -> Pose:
 
 @app.command()
 def predict(
-    method: Annotated[str, typer.Option(help=f"Method: {', '.join(sorted(CONTROLLERS))}.")],
+    method: Annotated[str, typer.Option(help=f"Method: {', '.join(METHODS)}.")],
     goals: Annotated[Path, typer.Option(help="Candidate goals (JSON).")],
     log: Annotated[Path, typer.Option(help="Recorded log with poses and user twist vx..wz.")],
     out: Annotated[Path, typer.Option("--out", help="Prediction table (CSV or Parquet).")],
@@ -201,12 +276,18 @@ def predict(
         str | None, typer.Option(help="Hindsight constants: fixed-magnitude or additive.")
     ] = None,
     param: Annotated[
-        list[str] | None, typer.Option(help="Override a parameter: NAME=VALUE (repeatable).")
+        list[str] | None,
+        typer.Option(metavar="NAME=VALUE", help="Override a parameter (repeatable)."),
     ] = None,
     linear_scale: Annotated[float, typer.Option(help="m/s at full deflection.")] = 0.2,
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    from lfdassist.assist import make_controller, replay
+    from lfdassist.command import CommandScale
+    from lfdassist.dmp import Skill
+    from lfdassist.io import TABLE_EXTENSIONS, read_goals, read_trajectory, write_table
+
     _check_out(out, [log, goals, skill], TABLE_EXTENSIONS, "a prediction table")
     if method == "dmp" and skill is None:
         raise InvalidInputError("--skill: --method dmp needs a skill file")
@@ -246,6 +327,8 @@ def predict(
 
 def _check_speed(twist: np.ndarray, scale: CommandScale, log: Path) -> None:
     """Refuse a log whose twist exceeds full deflection, naming the scale option to raise."""
+    import numpy as np
+
     n = twist.shape[1]
     parts = [("--linear-scale", "m/s", twist[:, : min(n, 3)], scale.linear)]
     if n == 6:
@@ -282,8 +365,6 @@ _BACKEND = typer.Option(help="Simulation backend: kinematic or mujoco.")
 
 
 def _check_backend(backend: str) -> None:
-    from lfdassist.sim import BACKENDS
-
     if backend not in BACKENDS:
         raise InvalidInputError(
             f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}"
@@ -292,7 +373,9 @@ def _check_backend(backend: str) -> None:
 
 @demos_app.command("record")
 def demos_record(
-    out: Annotated[Path, typer.Option("--out", help="Folder for <skill>_<k>.parquet tables.")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Folder for SKILL_K.parquet tables (reach_0.parquet ...).")
+    ],
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
     seed: Annotated[int, typer.Option(help="Seed of layouts and start poses.")] = 0,
@@ -310,7 +393,7 @@ def demos_record(
 @skills_app.command("build")
 def skills_build(
     out: Annotated[
-        Path | None, typer.Option(help="Folder for demos/ and <skill>.json (required).")
+        Path | None, typer.Option(help="Folder for demos/ and SKILL.json (required).")
     ] = None,
     n: Annotated[int, typer.Option(help="Demonstrations per skill.")] = 6,
     backend: Annotated[str, _BACKEND] = "kinematic",
@@ -333,7 +416,7 @@ def skills_build(
         )
     _check_backend(backend)
     where = DATA if out is None else out
-    skills = build_skills(where, n, backend, seed)
+    skills = build_skills(where, n, backend, seed, say=_say)
     summary = ", ".join(f"{k} (T = {v.duration:.1f} s)" for k, v in skills.items())
     typer.echo(f"learned {summary} from {n} demonstrations each -> {where}")
 
@@ -358,6 +441,7 @@ def render_scene_command(
     height: Annotated[int, typer.Option(help="Pixels.")] = 600,
 ) -> None:
     """Render the default scene offscreen (EGL or OSMesa; no display needed)."""
+    from lfdassist.io import check_writable
     from lfdassist.render import MAX_IMAGE_SIZE, render_scene
 
     for option, value in (("--width", width), ("--height", height)):
@@ -374,14 +458,21 @@ def render_trial_command(
     backend: Annotated[str, _BACKEND] = "mujoco",
 ) -> None:
     """Animate a scripted run of the whole task, with the nearest-goal belief drawn."""
+    from lfdassist.io import check_writable
     from lfdassist.render import render_trial
     from lfdassist.sim import run_scripted_trial
 
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")
     check_writable(out)
+    started = time.perf_counter()
+    _say(f"a scripted run of the whole task ({backend})")
     trace = run_scripted_trial(backend)
-    typer.echo(f"wrote {render_trial(out, trace)}")
+    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing and encoding the frames")
+    started = time.perf_counter()
+    written = render_trial(out, trace)
+    _say(f"  done ({time.perf_counter() - started:.1f} s)")
+    typer.echo(f"wrote {written}")
 
 
 examples_app = typer.Typer(no_args_is_help=True, help="The example data set.")
@@ -428,6 +519,8 @@ def _split(text: str, option: str) -> tuple[str, ...]:
 
 
 def _study_params(items: list[str] | None) -> dict[str, dict[str, object]]:
+    from lfdassist.assist import parse_value
+
     params: dict[str, dict[str, object]] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -484,13 +577,17 @@ def study(
     ] = None,
     param: Annotated[
         list[str] | None,
-        typer.Option(help="Method parameter METHOD.NAME=VALUE, e.g. dmp.p_max=0.95."),
+        typer.Option(
+            metavar="METHOD.NAME=VALUE",
+            help="Method parameter, e.g. dmp.p_max=0.95 (repeatable).",
+        ),
     ] = None,
     user: Annotated[
         list[str] | None,
         typer.Option(
-            help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR "
-            "(e.g. speed=x0.8, plan_pause=2)."
+            metavar="NAME=VALUE",
+            help="User parameter for every drawn user, a value or a factor xF "
+            "(e.g. speed=x0.8, plan_pause=2; repeatable).",
         ),
     ] = None,
     resume: Annotated[bool, typer.Option(help="Continue a stopped study in --out.")] = False,
@@ -520,6 +617,8 @@ def study(
     """Run the paper's pilot study with simulated users and write its report."""
     from lfdassist.study import StudyConfig, default_workers, run_study
 
+    _require_study_extra()
+
     config = StudyConfig(
         users=users,
         trials=trials,
@@ -533,16 +632,17 @@ def study(
         layout=layout,
         user=_user_overrides(user),
     )
-    outcome = run_study(
-        config,
-        out,
-        default_workers() if workers is None else workers,
-        resume=resume,
-        overwrite=overwrite,
-        progress=progress,
-        engine=engine,
-        logs=logs,
-    )
+    with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
+        outcome = run_study(
+            config,
+            out,
+            default_workers() if workers is None else workers,
+            resume=resume,
+            overwrite=overwrite,
+            progress=progress,
+            engine=engine,
+            logs=logs,
+        )
     shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
     typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     typer.echo(f"ran {len(outcome.ran)} of {len(outcome.trials)} trials -> {out / 'report.md'}")
@@ -559,6 +659,8 @@ def bench(
     quick: Annotated[bool, typer.Option(help="A few samples each: checks the suite.")] = False,
 ) -> None:
     """Time the real-time loop's parts, the worlds and the study (needs a source checkout)."""
+    from lfdassist.io import check_writable
+
     if json_path is not None:
         check_writable(json_path)
     suite = _bench_suite()
@@ -608,8 +710,9 @@ def evaluate_run(
     predictor: Annotated[
         list[str] | None,
         typer.Option(
+            metavar="SPEC",
             help="[LABEL=]METHOD[:NAME=VALUE,...], e.g. traj=dmp:predictor=trajectory "
-            "(repeatable; default dmp, hindsight, distance)."
+            "(repeatable; default dmp, hindsight, distance).",
         ),
     ] = None,
     out: Annotated[Path, typer.Option("--out", help="Folder for the report.")] = Path("evaluation"),
@@ -624,6 +727,7 @@ def evaluate_run(
 
     from rich.console import Console
 
+    from lfdassist.command import CommandScale
     from lfdassist.evaluate import (
         DEFAULT_PREDICTORS,
         EvalSet,
@@ -705,6 +809,7 @@ def evaluate_sets(
         None if lasa is None else _split(lasa, "--lasa"),
         overwrite,
         lasa_rate,
+        say=_say,
     )
     for s in made:
         rows = sum(len(m.log) for m in s.movements)
@@ -743,6 +848,8 @@ def sweep(
     from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
     from lfdassist.sweep import check_ray_address, read_grid, run_sweep
 
+    _require_study_extra()
+
     cells = read_grid(grid)
     chosen: Executor
     if executor == "local":
@@ -751,11 +858,16 @@ def sweep(
                 raise InvalidInputError(f"{option}: only with --executor ray")
         chosen = LocalExecutor(default_workers() if workers is None else workers)
     elif executor == "ray":
+        if importlib.util.find_spec("ray") is None:  # before the sweep starts, not in it
+            raise InvalidInputError(
+                "--executor ray: Ray is not installed; pip install 'lfdassist[ray]'"
+            )
         chosen = RayExecutor(address, workers, store or "shared", 3 if retries is None else retries)
         check_ray_address(address)
     else:
         raise InvalidInputError(f"--executor: expected local or ray, got {executor!r}")
-    outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
+    with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
+        outcome = run_sweep(cells, out, chosen, resume=resume, progress=progress)
     total = sum(len(s.trials) for s in outcome.studies.values())
     typer.echo(
         f"{len(cells.cells)} cells, ran {outcome.ran} of {total} trials -> {out / 'sweep.md'}"
@@ -785,7 +897,10 @@ def users_calibrate(
     ] = 180.0,
     user: Annotated[
         list[str] | None,
-        typer.Option(help="User parameter for every drawn user, NAME=VALUE or NAME=xFACTOR."),
+        typer.Option(
+            metavar="NAME=VALUE",
+            help="User parameter for every drawn user, a value or a factor xF (repeatable).",
+        ),
     ] = None,
 ) -> None:
     """Run direct-control trials of a population and print its fit to people's measures."""
@@ -812,19 +927,94 @@ def main(argv: list[str] | None = None) -> int:
         unknown option, a missing argument, a value of the wrong type), each one line
         ``lfdassist: error: ...`` on stderr.
     """
+    # Plain help, click's: rich's help formatter imports rich.markdown and markdown_it,
+    # which alone cost about as much as the rest of the start-up.
+    for typer_app in _typers(app):
+        typer_app.rich_markup_mode = None
     try:
-        app(args=argv, prog_name="lfdassist", standalone_mode=False)
+        command = typer.main.get_command(app)
+        _placeholders(command)
+        args = sys.argv[1:] if argv is None else argv
+        quick = _quick_answer(command, args)
+        if quick is not None:
+            typer.echo(quick)
+            return 0
+        command(args=argv, prog_name="lfdassist", standalone_mode=False)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except LfdassistError as exc:
         typer.echo(f"lfdassist: error: {' '.join(str(exc).splitlines())}", err=True)
         return 2
+    except _Stopped as stopped:
+        name = signal.Signals(stopped.signum).name
+        typer.echo(f"lfdassist: stopped by {name}: {stopped.resume}", err=True)
+        return 128 + stopped.signum
     except Exception as exc:
         code = _click_exit(exc)
         if code is None:
             raise
         return code
     return 0
+
+
+def _quick_answer(command: Any, args: list[str]) -> str | None:
+    """The text of ``--version``, or of ``[COMMAND ...] --help``, without parsing; else None.
+
+    Parsing checks every option of each group on the way with typer's pydantic-based
+    coercion, whose import alone takes about 0.2 s; the help needs none of it.
+    """
+    if args == ["--version"]:
+        return f"lfdassist {_version()}"
+    if not args or args[-1] != "--help":
+        return None
+    ctx = command.context_class(command, info_name="lfdassist")
+    for name in args[:-1]:
+        sub = getattr(command, "commands", {}).get(name)
+        if sub is None:
+            return None  # an option or a wrong name: the parser says what is wrong
+        command = sub
+        ctx = command.context_class(command, info_name=name, parent=ctx)
+    return str(command.get_help(ctx))
+
+
+def _typers(top: typer.Typer) -> Iterator[typer.Typer]:
+    """``top`` and the command groups under it."""
+    yield top
+    for group in top.registered_groups:
+        if group.typer_instance is not None:
+            yield from _typers(group.typer_instance)
+
+
+def _placeholders(command: Any) -> None:
+    """Give every option of ``command`` (and its subcommands) the one placeholder style.
+
+    A flag (``--resume/--no-resume``) shows none; an option without its own metavar shows
+    its type in capitals (``PATH``, ``INT``, ``FLOAT``, ``TEXT``; a repeatable option its
+    item's, its help says it repeats), as an explicit metavar (``NAME=VALUE``) does.
+    """
+    for sub in getattr(command, "commands", {}).values():
+        _placeholders(sub)
+    # --help is made on first use and kept (click's get_help_option): made here, it is seen.
+    shown_help = command.get_help_option(command.context_class(command))
+    for param in [*getattr(command, "params", []), *([shown_help] if shown_help else [])]:
+        kind = getattr(param, "param_type_name", "")
+        if kind not in ("option", "argument") or (kind == "option" and param.metavar is not None):
+            continue
+        if getattr(param, "is_flag", False) or getattr(param, "is_bool_flag", False):
+            param.metavar = ""
+            continue
+        shown = str(param.display_type(None)).strip("<>")
+        if shown.startswith("list[") and shown.endswith("]"):
+            shown = shown[5:-1]
+        placeholder = _TYPE_NAMES.get(shown.lower(), shown.upper())
+        if kind == "option":
+            param.metavar = placeholder
+        else:  # an argument is shown by its name, and its type beside it
+            param.display_type_rich = lambda ctx, shown=placeholder: shown
+
+
+_TYPE_NAMES = {"str": "TEXT", "path": "PATH", "int": "INT", "float": "FLOAT"}
+"""Placeholders of the option types."""
 
 
 def _click_exit(exc: Exception) -> int | None:
@@ -856,7 +1046,14 @@ def _click_exit(exc: Exception) -> int | None:
 
 def run() -> None:
     """Console-script entry point."""
-    sys.exit(main())
+    code = main()
+    if code > 128:
+        # Stopped by a signal: skip the interpreter's last collection of everything loaded
+        # (a second or more after a study's compiled code), so that the process ends now.
+        import gc
+
+        gc.freeze()
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ and the command loads the loop, the world and the devices when it runs.
 from __future__ import annotations
 
 import math
+import signal
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -44,11 +45,11 @@ def teleop_command(
     method: Annotated[str, typer.Option(help="Method: dmp, hindsight, distance or direct.")] = (
         "dmp"
     ),
-    input: Annotated[str, typer.Option("--input", help="Input: gamepad or keyboard.")] = (
-        "keyboard"
-    ),
+    input: Annotated[
+        str, typer.Option("--input", help="Input: keyboard, gamepad, or joy (with --robot).")
+    ] = "keyboard",
     record: Annotated[
-        Path | None, typer.Option(help="Folder for <skill>_<k>.parquet demonstrations.")
+        Path | None, typer.Option(help="Folder for SKILL_K.parquet demonstrations.")
     ] = None,
     frames: Annotated[
         Path | None, typer.Option(help="Folder for offscreen PNG frames (headless view).")
@@ -57,11 +58,12 @@ def teleop_command(
         "mujoco"
     ),
     duration: Annotated[
-        float | None, typer.Option(help="Stop after this long, s (default: success or quit).")
+        float | None,
+        typer.Option(help="Stop after this much wall-clock time, s (default: success or quit)."),
     ] = None,
     robot: Annotated[
         str | None,
-        typer.Option(help="A real arm: ros1:<prefix> (kinova-ros), ros2:kortex or ros2:servo."),
+        typer.Option(help="A real arm: ros1:PREFIX (kinova-ros), ros2:kortex or ros2:servo."),
     ] = None,
     goals: Annotated[
         Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
@@ -76,13 +78,18 @@ def teleop_command(
         bool, typer.Option(help="Robot: print the commands instead of publishing them.")
     ] = False,
     home: Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")] = False,
-    joy_axes: Annotated[str, typer.Option(help="Joy axes x,y,twist (- inverts).")] = "-0,1,2",
-    joy_buttons: Annotated[str, typer.Option(help="Joy buttons mode,reset.")] = "0,1",
+    joy_axes: Annotated[
+        str, typer.Option(metavar="X,Y,TWIST", help="Joy axes x,y,twist (- inverts).")
+    ] = "-0,1,2",
+    joy_buttons: Annotated[
+        str, typer.Option(metavar="MODE,RESET", help="Joy buttons mode,reset.")
+    ] = "0,1",
     pose_topic: Annotated[
         str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
     ] = None,
     tf_frames: Annotated[
-        str | None, typer.Option(help="Robot (ROS 2): tf frames BASE,EE of the pose.")
+        str | None,
+        typer.Option(metavar="BASE,EE", help="Robot (ROS 2): tf frames BASE,EE of the pose."),
     ] = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
@@ -167,6 +174,8 @@ def _teleop(
     error: Exception | None = None
     failed_at = 0.0
     started = time.perf_counter()
+    # SIGTERM ends the run as Ctrl-C does: the arm stopped, the summary, the recording.
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
@@ -174,6 +183,7 @@ def _teleop(
     except Exception as exc:  # stop the arm first, then report it
         error, failed_at = exc, loop.obs.t
     finally:
+        signal.signal(signal.SIGTERM, previous)
         closing = _stop_and_close(loop)
     if error is not None:
         raise LfdassistError(
@@ -245,6 +255,11 @@ def _check_options(method: str, input: str, duration: float | None) -> None:
         raise InvalidInputError(f"--input: expected one of {', '.join(INPUTS)}, got {input!r}")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"--duration: expected a positive number of s, got {duration}")
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    """SIGTERM as Ctrl-C: a KeyboardInterrupt where the loop is."""
+    raise KeyboardInterrupt
 
 
 def _one_line(exc: BaseException) -> str:
