@@ -283,6 +283,8 @@ def predict(
     angular_scale: Annotated[float, typer.Option(help="rad/s at full deflection.")] = 0.4,
 ) -> None:
     """Run goal prediction over a recorded log and write beliefs, alpha and the top goal."""
+    import numpy as np
+
     from lfdassist.assist import make_controller, replay
     from lfdassist.command import CommandScale
     from lfdassist.dmp import Skill
