@@ -29,7 +29,6 @@ from lfdassist.loop._episode import Episode, plan_subtask
 from lfdassist.loop._registry import ControllerSlot
 from lfdassist.loop._stepper import LogBuffers
 from lfdassist.sim import DT, KinematicWorld, MujocoWorld, Observation, gripper_opening
-from lfdassist.sim.kernels import kinematic_params
 from lfdassist.spatial import Pose, pose_from_record
 from lfdassist.tasks import SceneLayout
 from lfdassist.users import SimulatedUser
@@ -70,14 +69,8 @@ class _Loop:
         self.starts: list[float] = []
         external = isinstance(world, MujocoWorld)
         # The MuJoCo world steps in Python (a callback); kinematic constants stand in.
-        params = (
-            world.params if isinstance(world, KinematicWorld) else kinematic_params(world.layout)
-        )
-        self.W = k.WorldBundle(
-            world.state, params, world.gripper.state, world.gripper.params,
-            world.task.state, world.task.params,
-        )  # fmt: skip
-        self.U = k.UserBundle(*user.kernel_arrays(DT))
+        self.W = world.kernel_arrays()
+        self.U = user.kernel_arrays(DT)
         self.loop = np.zeros(1, body.LOOP_STATE)
         self.loop[0]["subtask"] = -1
         self.c = np.zeros(1, body.LOOP_CONSTANTS)
@@ -113,7 +106,7 @@ class _Loop:
             obs, self.layout, self.hand_in_bottle, self.goal_names
         )
         self.user.start(plan, obs.ee_pose, obs.t)
-        self.U = k.UserBundle(*self.user.kernel_arrays(DT))
+        self.U = self.user.kernel_arrays(DT)
 
     def start_subtask(self) -> None:
         """A new subtask: the user's plan, a new controller, reset at the pose now."""

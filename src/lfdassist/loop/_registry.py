@@ -49,7 +49,7 @@ from lfdassist.assist.kernels import (
 )
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
-from lfdassist.predict.kernels import hindsight_update_into
+from lfdassist.predict.kernels import HindsightArrays, hindsight_update_into
 from lfdassist.spatial import Pose
 
 __all__ = [
@@ -277,13 +277,13 @@ def _dmp_stand_in(n: int) -> DMPBundle:
     )  # fmt: skip
 
 
-def _hindsight_arrays(arrays: Sequence[np.ndarray], options: np.ndarray, n: int) -> HindsightBundle:
-    target_p, target_q, valid, oriented, params, log_belief, scale = arrays
+def _hindsight_arrays(a: HindsightArrays, options: np.ndarray, n: int) -> HindsightBundle:
     return HindsightBundle(
-        np.ascontiguousarray(target_p), np.ascontiguousarray(target_q),
-        np.ascontiguousarray(valid), np.ascontiguousarray(oriented), params, log_belief,
-        scale, options, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(6),
-        np.zeros(3), np.zeros(n), np.zeros(n), np.zeros((n, 6)), np.zeros(3), np.zeros(4),
+        np.ascontiguousarray(a.target_p), np.ascontiguousarray(a.target_q),
+        np.ascontiguousarray(a.valid), np.ascontiguousarray(a.oriented), a.params,
+        a.log_belief, a.scale, options, np.zeros(n), np.zeros(n),
+        np.zeros(n, dtype=np.int64), np.zeros(6), np.zeros(3), np.zeros(n), np.zeros(n),
+        np.zeros((n, 6)), np.zeros(3), np.zeros(4),
     )  # fmt: skip
 
 
@@ -297,11 +297,11 @@ def _hindsight_bundle(c: HindsightController) -> HindsightBundle:
         [float(c.policy == "blend"), float(c.params.fix_magnitude), c.params.blend_margin]
     )
     arrays = c.predictor.kernel_arrays()
-    return _hindsight_arrays(arrays, options, arrays[0].shape[0])
+    return _hindsight_arrays(arrays, options, arrays.target_p.shape[0])
 
 
 def _hindsight_stand_in(n: int) -> HindsightBundle:
-    arrays = (
+    arrays = HindsightArrays(
         np.zeros((n, 1, 3)), np.zeros((n, 1, 4)), np.ones((n, 1), dtype=np.bool_),
         np.ones((n, 1), dtype=np.bool_), np.zeros(13), np.zeros(n), np.ones(6),
     )  # fmt: skip

@@ -19,7 +19,6 @@ from __future__ import annotations
 import ctypes
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 from llvmlite import ir
@@ -37,37 +36,12 @@ from lfdassist.loop._step import (
     replan_due,
     step_body,
 )
-from lfdassist.sim.kernels import STEP_OK, kinematic_step
+from lfdassist.sim.kernels import STEP_OK, WorldArrays, kinematic_step
 from lfdassist.tasks.kernels import lost
 from lfdassist.users.kernels import DONE as USER_DONE
-from lfdassist.users.kernels import ERROR_SEEN, user_act
+from lfdassist.users.kernels import ERROR_SEEN, UserArrays, user_act
 
-__all__ = ["STEP_OK", "UserBundle", "WorldBundle", "advance", "world_step"]
-
-
-class WorldBundle(NamedTuple):
-    """The kinematic world's records and constants, as ``sim.kernels.kinematic_step`` takes them."""
-
-    world: np.ndarray
-    world_params: np.ndarray
-    gripper: np.ndarray
-    gripper_params: np.ndarray
-    task: np.ndarray
-    task_params: np.ndarray
-
-
-class UserBundle(NamedTuple):
-    """The simulated user's arrays (``SimulatedUser.kernel_arrays``), as ``user_act`` takes them."""
-
-    state: np.ndarray
-    params: np.ndarray
-    plan_f: np.ndarray
-    plan_i: np.ndarray
-    path: np.ndarray
-    segments: np.ndarray
-    blocks: np.ndarray
-    seen_t: np.ndarray
-    seen_p: np.ndarray
+__all__ = ["STEP_OK", "advance", "world_step"]
 
 
 @intrinsic
@@ -108,7 +82,7 @@ POUR = 1
 
 
 @kernel
-def world_step(loop: np.ndarray, W: WorldBundle, twist: np.ndarray, command: float) -> int:
+def world_step(loop: np.ndarray, W: WorldArrays, twist: np.ndarray, command: float) -> int:
     """One step of the kinematic world (``sim.kernels.kinematic_step``); its status code.
 
     Keeps the end effector before the step in ``loop["last_ee"]``.
@@ -125,7 +99,7 @@ def world_step(loop: np.ndarray, W: WorldBundle, twist: np.ndarray, command: flo
 
 @kernel
 def advance(
-    loop: np.ndarray, c: np.ndarray, W: WorldBundle, U: UserBundle, rng: np.random.Generator,
+    loop: np.ndarray, c: np.ndarray, W: WorldArrays, U: UserArrays, rng: np.random.Generator,
     joystick: np.ndarray, step: np.ndarray, B: Bundles, X: StepArrays, LF: np.ndarray,
     LI: np.ndarray,
 ) -> int:  # fmt: skip

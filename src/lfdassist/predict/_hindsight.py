@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from dataclasses import replace as _dc_replace
 from functools import cache
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -409,6 +409,25 @@ class HindsightModel:
         check_pose_kind("hindsight", pose, self.dim, self.rotation)
 
 
+class HindsightArrays(NamedTuple):
+    """What the hindsight update's kernel works on (``HindsightPredictor.kernel_arrays``)."""
+
+    target_p: np.ndarray
+    """(n, T, d) each goal's target positions, m."""
+    target_q: np.ndarray
+    """(n, T, 4) their quaternions."""
+    valid: np.ndarray
+    """(n, T) bool: which targets exist."""
+    oriented: np.ndarray
+    """(n, T) bool: which have an orientation."""
+    params: np.ndarray
+    """The model's constants (``param_vector``)."""
+    log_belief: np.ndarray
+    """(n,) nats, updated in place."""
+    scale: np.ndarray
+    """(m,) command scale per axis."""
+
+
 class HindsightPredictor:
     """Goal belief of the hindsight-optimization method.
 
@@ -535,12 +554,12 @@ class HindsightPredictor:
         self._last = ev
         return u, probabilities
 
-    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+    def kernel_arrays(self) -> HindsightArrays:
         """The arrays its compiled update works on, live (for a loop that runs it itself).
 
-        ``(target_p, target_q, valid, oriented, params, log_belief, scale)``: the model's
-        targets (``HindsightModel``), the constants, the log-belief (updated in place)
-        and the command scale per axis. Replaced at :meth:`reset`.
+        A :class:`HindsightArrays`: the model's targets (``HindsightModel``), the
+        constants, the log-belief (updated in place) and the command scale per axis.
+        Replaced at :meth:`reset`.
 
         Raises
         ------
@@ -548,7 +567,7 @@ class HindsightPredictor:
             Before :meth:`reset`.
         """
         model, belief = self._require()
-        return (*model._arrays, self._params, belief.array, self._scale_vector)
+        return HindsightArrays(*model._arrays, self._params, belief.array, self._scale_vector)
 
     @property
     def scale_vector(self) -> np.ndarray:

@@ -3,6 +3,7 @@
 Not user API: the predictors of :mod:`lfdassist.predict` are.
 """
 
+from lfdassist.predict._hindsight import HindsightArrays
 from lfdassist.predict._kernels import (
     cosine_update,
     cost_to_go,
@@ -14,6 +15,7 @@ from lfdassist.predict._kernels import (
 )
 
 __all__ = [
+    "HindsightArrays",
     "cosine_update",
     "cost_to_go",
     "cost_to_go_update",

@@ -18,7 +18,7 @@ from __future__ import annotations
 import abc
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -185,6 +185,22 @@ def validate_command(twist: npt.ArrayLike | None, gripper: float) -> tuple[np.nd
     if not np.isfinite(g) or abs(g) > 1.0 + 1e-9:
         raise InvalidInputError(f"gripper command: expected a number in [-1, 1], got {gripper}")
     return v, float(np.clip(g, -1.0, 1.0))
+
+
+class WorldArrays(NamedTuple):
+    """A world's records and constants, as ``sim.kernels.kinematic_step`` takes them.
+
+    What a compiled loop steps (``world.kernel_arrays()``): the world's ``KINEMATIC_STATE``
+    record (time, poses) and ``KINEMATIC_PARAMS``, the gripper's record and constants, the
+    task's ``TASK_STATE`` and ``TASK_PARAMS``.
+    """
+
+    world: np.ndarray
+    world_params: np.ndarray
+    gripper: np.ndarray
+    gripper_params: np.ndarray
+    task: np.ndarray
+    task_params: np.ndarray
 
 
 class TaskWorld(abc.ABC):

@@ -20,7 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
+from lfdassist.sim._base import DT, Observation, TaskWorld, WorldArrays, validate_command
 from lfdassist.sim._gripper import _kernels
 from lfdassist.sim._kinematics import dh_forward
 from lfdassist.sim._mico import D1, HOME_JOINTS
@@ -116,6 +116,13 @@ class KinematicWorld(TaskWorld):
         s["bottle"] = self._layout.bottle.pose.as_array()
         s["held"] = 0.0
         s["holding"] = False
+
+    def kernel_arrays(self) -> WorldArrays:
+        """Its records and constants, live, for a compiled loop that steps it itself."""
+        return WorldArrays(
+            self.state, self.params, self.gripper.state, self.gripper.params,
+            self.task.state, self.task.params,
+        )  # fmt: skip
 
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""

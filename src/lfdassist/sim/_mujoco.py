@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from lfdassist.sim._base import DT, Observation, TaskWorld, validate_command
+from lfdassist.sim._base import DT, Observation, TaskWorld, WorldArrays, validate_command
 from lfdassist.sim._gripper import finger_angle
 from lfdassist.sim._ik import DifferentialIK
 from lfdassist.sim._mico import HOME_JOINTS, JOINT_NAMES
@@ -164,6 +164,19 @@ class MujocoWorld(TaskWorld):
         self._qd = np.zeros(len(JOINT_NAMES))
         mujoco.mj_forward(m, d)
         self._mirror()
+
+    def kernel_arrays(self) -> WorldArrays:
+        """Its records, live, for a compiled loop that calls :meth:`advance` back.
+
+        The world's constants are the kinematic world's for its layout: its own step is
+        :meth:`advance`, which the loop calls; the loop reads the records.
+        """
+        from lfdassist.sim._kinematic import kinematic_params
+
+        return WorldArrays(
+            self.state, kinematic_params(self.layout), self.gripper.state,
+            self.gripper.params, self.task.state, self.task.params,
+        )  # fmt: skip
 
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Advance one control period (see :meth:`lfdassist.sim.World.step`)."""

@@ -5,6 +5,7 @@ module imports numba. :func:`kinematic_step` is the whole step of the kinematic 
 (its signature: :mod:`lfdassist.sim._kernels`).
 """
 
+from lfdassist.sim._base import WorldArrays
 from lfdassist.sim._kernels import (
     BAD_GRIPPER,
     BAD_TWIST,
@@ -29,6 +30,7 @@ __all__ = [
     "KINEMATIC_PARAMS",
     "KINEMATIC_STATE",
     "STEP_OK",
+    "WorldArrays",
     "attach",
     "gripper_step",
     "kinematic_params",

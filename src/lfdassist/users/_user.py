@@ -23,6 +23,7 @@ import numpy as np
 from lfdassist.errors import InvalidInputError
 from lfdassist.joystick import JoystickMode
 from lfdassist.spatial import Pose
+from lfdassist.users._arrays import UserArrays
 from lfdassist.users._params import UserParams
 from lfdassist.users._task import UserTask
 
@@ -169,11 +170,11 @@ class SimulatedUser:
         s = state[0]
         return UserAction(s["axes"].copy(), bool(s["button"]), k.ACTION_NAMES[code])
 
-    def kernel_arrays(self, dt: float) -> tuple[np.ndarray, ...]:
+    def kernel_arrays(self, dt: float) -> UserArrays:
         """The arrays ``user_act`` works on, live, for a compiled loop that steps the user.
 
-        ``(state, constants, plan_f, plan_i, path, segments, blocks, seen_t, seen_p)`` as
-        :mod:`lfdassist.users.kernels` describes them, with the constants of the period
+        A :class:`~lfdassist.users.kernels.UserArrays` (as :mod:`lfdassist.users.kernels`
+        describes them), with the constants of the period
         ``dt`` (s) and room in the seen-pose buffer for the whole reaction delay (a
         compiled loop cannot grow it). The plan arrays are replaced at :meth:`start`;
         the generator is :attr:`rng`.
@@ -182,7 +183,7 @@ class SimulatedUser:
             self._constants = _kernels().user_params(self.params, dt)
         while self._seen_t.shape[0] < self.params.reaction_delay / dt + 4:
             self._grow_seen()
-        return (
+        return UserArrays(
             self._state, self._constants, self._plan_f, self._plan_i, self._path,
             self._segments, self._blocks, self._seen_t, self._seen_p,
         )  # fmt: skip

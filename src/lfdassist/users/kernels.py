@@ -51,6 +51,7 @@ Kernels:
   a pause and, for a pause, one log-normal draw of its length.
 """
 
+from lfdassist.users._arrays import UserArrays
 from lfdassist.users._kernels import (
     ACTION_NAMES,
     CHECKING,
@@ -104,6 +105,7 @@ __all__ = [
     "TRANSLATION",
     "USER_PARAMS",
     "USER_STATE",
+    "UserArrays",
     "fill_plan",
     "new_user_state",
     "user_act",
