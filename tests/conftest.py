@@ -1,12 +1,94 @@
-"""Shared fixtures: synthetic demonstrations and the demo scene."""
+"""Shared fixtures (synthetic demonstrations, the demo scene) and how a test run ends.
+
+A test run ends cleanly however it is stopped: SIGTERM (``make test`` stopped by its
+caller, CI's time limit) ends it as Ctrl-C does, by ``KeyboardInterrupt`` in the test that
+runs, so that the test's ``finally`` blocks and every fixture's teardown run (Ray clusters,
+roscore, servers, browsers). Whatever process is still below pytest when it ends
+(a test's child that outlived its test) is terminated, then killed. A test that installs
+a SIGTERM or SIGINT handler in this process has it replaced by the run's own after the
+test.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import sys
+from collections.abc import Iterator
+from types import FrameType
+
 import numpy as np
+import psutil
 import pytest
 
 from lfdassist.demo import demo_scene, learn_demo_skill
 from lfdassist.dmp import Skill
+
+_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+_before_run: dict[int, object] = {}
+
+
+def _is_xdist_controller(config: pytest.Config) -> bool:
+    """Whether this process hands tests to pytest-xdist workers (``-n N``)."""
+    return bool(config.pluginmanager.hasplugin("dsession")) and not hasattr(config, "workerinput")
+
+
+def _stop_on_sigterm(config: pytest.Config) -> None:
+    """SIGTERM ends the run as Ctrl-C does; a controller passes it on to its workers first."""
+    controller = _is_xdist_controller(config)
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if controller:
+            for child in psutil.Process().children():
+                with contextlib.suppress(psutil.Error):
+                    child.send_signal(signal.SIGTERM)
+        raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+    _before_run[signal.SIGTERM] = signal.signal(signal.SIGTERM, handler)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    _stop_on_sigterm(config)
+
+
+def _end_descendants(timeout: float = 5.0) -> list[str]:
+    """Terminate, then kill, every process below this one; what was still running."""
+    if "ray" in sys.modules:
+        import ray
+
+        if ray.is_initialized():
+            ray.shutdown()
+    children = psutil.Process().children(recursive=True)
+    left = []
+    for child in children:
+        try:
+            left.append(f"{child.pid} {child.name()}")
+            child.terminate()
+        except psutil.Error:
+            pass
+    _, alive = psutil.wait_procs(children, timeout=timeout)
+    for child in alive:
+        with contextlib.suppress(psutil.Error):
+            child.kill()
+    return left
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    left = _end_descendants()
+    if left:
+        sys.stderr.write(f"conftest: ended processes left by the tests: {', '.join(left)}\n")
+    for signum, handler in _before_run.items():
+        signal.signal(signum, handler)  # type: ignore[arg-type]
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers() -> Iterator[None]:
+    """The run's SIGTERM and SIGINT handlers again after each test (a test may set its own)."""
+    before = {signum: signal.getsignal(signum) for signum in _SIGNALS}
+    yield
+    for signum, handler in before.items():
+        if signal.getsignal(signum) is not handler:
+            signal.signal(signum, handler)  # type: ignore[arg-type]
 
 
 @pytest.fixture(scope="session")
