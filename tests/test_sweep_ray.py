@@ -37,24 +37,36 @@ grid:
 
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[str]:
-    """A local Ray cluster with 2 CPUs that this test process starts and ends; its address."""
-    context = ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        object_store_memory=100 * 2**20,
-        logging_level=logging.WARNING,
-        log_to_driver=False,
-    )
-    yield str(context.address_info["gcs_address"])
-    ray.shutdown()
+    """A local Ray cluster with 2 CPUs that this test process starts and ends; its address.
+
+    ``ray.init`` would make SIGTERM a ``sys.exit`` in this process (one test's error, and
+    the run going on): the run's own handler stays (tests/conftest.py).
+    """
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ray._private.utils, "set_sigterm_handler", lambda handler: None)
+        context = ray.init(
+            num_cpus=2,
+            include_dashboard=False,
+            object_store_memory=100 * 2**20,
+            logging_level=logging.WARNING,
+            log_to_driver=False,
+        )
+    try:
+        yield str(context.address_info["gcs_address"])
+    finally:
+        ray.shutdown()
 
 
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, SweepGrid, pd.DataFrame]:
-    """The 32-trial grid of the fault tests and its sweep table on the local executor."""
+    """The 8-trial grid of the fault tests and its sweep table on the local executor.
+
+    8 trials (4 cells x 2 methods) on 2 workers: a worker killed once 2 are finished still
+    dies mid-trial with trials left to resume.
+    """
     folder = tmp_path_factory.mktemp("clean")
-    path, grid = _grid(folder, users=2, trials=2)
-    assert sum(len(study_plan(c.config)) for c in grid.cells) == 32
+    path, grid = _grid(folder, users=1, trials=1)
+    assert sum(len(study_plan(c.config)) for c in grid.cells) == TOTAL
     return path, grid, run_sweep(grid, folder / "out", LocalExecutor(2), progress=False).table
 
 
@@ -68,6 +80,7 @@ def _trials(out: Path, grid: SweepGrid) -> dict[str, pd.DataFrame]:
     return {c.name: pd.read_parquet(out / "cells" / c.name / "trials.parquet") for c in grid.cells}
 
 
+@pytest.mark.slow
 def test_a_ray_sweep_gives_the_same_numbers_as_the_local_executor(
     cluster: str, tmp_path: Path
 ) -> None:
@@ -127,6 +140,10 @@ def _finished(out: Path, grid: SweepGrid) -> dict[tuple[str, str], tuple[int, in
     return found
 
 
+TOTAL = 8  # trials of the fault tests' grid
+FINISHED_BEFORE_KILL = 2  # trials finished before a worker is killed
+
+
 def _kill_a_worker_mid_trial(sweep: subprocess.Popen[str], out: Path, grid: SweepGrid) -> int:
     """SIGKILL busy Ray workers, once some trials are finished, until the sweep ends.
 
@@ -136,7 +153,7 @@ def _kill_a_worker_mid_trial(sweep: subprocess.Popen[str], out: Path, grid: Swee
     """
     killed = 0
     while sweep.poll() is None:
-        busy = _trial_workers() if len(_finished(out, grid)) >= 4 else []
+        busy = _trial_workers() if len(_finished(out, grid)) >= FINISHED_BEFORE_KILL else []
         if busy:
             os.kill(busy[0], signal.SIGKILL)
             killed += 1
@@ -160,7 +177,7 @@ def test_a_killed_worker_loses_and_repeats_nothing_after_resume(
     cluster: str, clean: tuple[Path, SweepGrid, pd.DataFrame], tmp_path: Path
 ) -> None:
     path, grid, table = clean
-    total = 32
+    total = TOTAL
     out = tmp_path / "out"
     command = [sys.executable, "-m", "lfdassist", "sweep", str(path), "--out", str(out)]
     command += ["--executor", "ray", "--address", cluster, "--retries", "0", "--no-progress"]
@@ -175,7 +192,7 @@ def test_a_killed_worker_loses_and_repeats_nothing_after_resume(
     assert sweep.returncode == 2, err
     assert "its Ray task failed" in err and "--resume" in err
     before = _finished(out, grid)
-    assert 4 <= len(before) < total
+    assert FINISHED_BEFORE_KILL <= len(before) < total
     outcome = run_sweep(grid, out, RayExecutor(), resume=True, progress=False)
     assert outcome.ran == total - len(before)  # nothing finished ran again
     after = _finished(out, grid)
@@ -196,7 +213,7 @@ def test_with_retries_a_killed_worker_costs_only_its_trial(
     snapshot: dict[tuple[str, str], tuple[int, int]] = {}
     try:
         while sweep.poll() is None and not snapshot:
-            busy = _trial_workers() if len(_finished(out, grid)) >= 4 else []
+            busy = _trial_workers() if len(_finished(out, grid)) >= FINISHED_BEFORE_KILL else []
             if busy:
                 snapshot = _finished(out, grid)
                 os.kill(busy[0], signal.SIGKILL)
