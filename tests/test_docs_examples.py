@@ -10,14 +10,20 @@ is skipped silently.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from doc_interpreter import call, stop
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -69,35 +75,88 @@ def test_the_readme_has_runnable_blocks() -> None:
 
 
 RUNNABLE = [path for path in DOCS if any(b[2] == "run" for b in _blocks(path))]
+INTERPRETER = Path(__file__).resolve().parent / "doc_interpreter.py"
 
 
+@contextlib.contextmanager
+def _interpreter(cwd: Path, env: dict[str, str]) -> Iterator[tuple[str, Path]]:
+    """One interpreter for a doc file's blocks (tests/doc_interpreter.py): its socket, log."""
+    folder = Path(tempfile.mkdtemp(prefix="doc-"))  # short: a socket's path has 107 bytes
+    sock, log = str(folder / "s"), folder / "server.log"
+    with log.open("wb") as err:
+        server = subprocess.Popen(
+            [sys.executable, str(INTERPRETER), "serve", sock],
+            cwd=cwd,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+        )
+    try:
+        assert server.stdout is not None
+        assert server.stdout.readline() == "ready\n", log.read_text()
+        yield sock, log
+    finally:
+        if server.poll() is None:
+            server.terminate()
+        server.wait()
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("path", RUNNABLE, ids=[p.name for p in RUNNABLE])
 def test_runnable_blocks_run(path: Path, tmp_path: Path) -> None:
+    """Each doc file's blocks, in order, in one interpreter that imported lfdassist once.
+
+    A shell block runs in bash as written, its ``lfdassist`` a shell function that has the
+    interpreter run the command line in a child forked from it (the block's working folder,
+    environment and standard streams); a Python block runs the same way.
+    """
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    python = shlex.quote(sys.executable)
-    prelude = f'set -euo pipefail\nlfdassist() {{ {python} -m lfdassist "$@"; }}\n'
     blocks = _blocks(path)
-    if not any(m == "run" and "lfdassist examples copy" in c for _, _, m, c in blocks):
-        subprocess.run(
-            [sys.executable, "-m", "lfdassist", "examples", "copy", "."],
-            cwd=tmp_path,
-            env=env,
-            check=True,
-            capture_output=True,
-        )
-    ran = 0
-    for line, language, marker, code in blocks:
-        if marker != "run":
-            continue
-        if language == "python":
-            command = [sys.executable, "-c", code]
-        else:
-            command = ["bash", "-c", prelude + code]
-        done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
-        where = f"{path.relative_to(ROOT)}:{line}"
-        assert done.returncode == 0, f"{where} failed:\n{done.stdout}\n{done.stderr}"
-        ran += 1
-    assert ran >= 1
+    with _interpreter(tmp_path, env) as (sock, log):
+        client = f"{shlex.quote(sys.executable)} -S {shlex.quote(str(INTERPRETER))} call"
+        function = f'lfdassist() {{ {client} {shlex.quote(sock)} lfdassist "$@"; }}'
+        prelude = f"set -euo pipefail\n{function}\n"
+        if not any(m == "run" and "lfdassist examples copy" in c for _, _, m, c in blocks):
+            copy = subprocess.run(
+                ["bash", "-c", prelude + "lfdassist examples copy ."],
+                cwd=tmp_path,
+                env=env,
+                capture_output=True,
+                text=True,
+            )
+            assert copy.returncode == 0, copy.stderr
+        ran = 0
+        for line, language, marker, code in blocks:
+            if marker != "run":
+                continue
+            where = f"{path.relative_to(ROOT)}:{line}"
+            if language == "python":
+                with (
+                    open(os.devnull, "rb") as null,
+                    tempfile.TemporaryFile() as out,
+                    tempfile.TemporaryFile() as err,
+                ):
+                    streams = (null.fileno(), out.fileno(), err.fileno())
+                    status = call(sock, ["python", code], streams, str(tmp_path), env)
+                    out.seek(0)
+                    err.seek(0)
+                    said = f"{out.read().decode()}\n{err.read().decode()}"
+                assert status == 0, f"{where} failed:\n{said}\n{log.read_text()}"
+            else:
+                done = subprocess.run(
+                    ["bash", "-c", prelude + code],
+                    cwd=tmp_path,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                )
+                said = f"{done.stdout}\n{done.stderr}\n{log.read_text()}"
+                assert done.returncode == 0, f"{where} failed:\n{said}"
+            ran += 1
+        assert ran >= 1
+        stop(sock)
 
 
 def test_docs_stand_alone() -> None:
