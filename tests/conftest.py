@@ -4,9 +4,9 @@ A test run ends cleanly however it is stopped: SIGTERM (``make test`` stopped by
 caller, CI's time limit) ends it as Ctrl-C does, by ``KeyboardInterrupt`` in the test that
 runs, so that the test's ``finally`` blocks and every fixture's teardown run (Ray clusters,
 roscore, servers, browsers). Whatever process is still below pytest when it ends
-(a test's child that outlived its test) is terminated, then killed. A test that installs
-a SIGTERM or SIGINT handler in this process has it replaced by the run's own after the
-test.
+(a test's child that outlived its test) is terminated, then killed. A SIGTERM or SIGINT
+handler that a test (or a fixture) installs in this process is replaced by the run's own
+before and after each test.
 """
 
 from __future__ import annotations
@@ -24,31 +24,25 @@ import pytest
 from lfdassist.demo import demo_scene, learn_demo_skill
 from lfdassist.dmp import Skill
 
-_SIGNALS = (signal.SIGTERM, signal.SIGINT)
-_before_run: dict[int, object] = {}
+_before_run: dict[int, object] = {}  # the handlers before the run, put back at its end
+_run_handlers: dict[int, object] = {}  # the run's own
 
 
-def _is_xdist_controller(config: pytest.Config) -> bool:
-    """Whether this process hands tests to pytest-xdist workers (``-n N``)."""
-    return bool(config.pluginmanager.hasplugin("dsession")) and not hasattr(config, "workerinput")
-
-
-def _stop_on_sigterm(config: pytest.Config) -> None:
-    """SIGTERM ends the run as Ctrl-C does; a controller passes it on to its workers first."""
-    controller = _is_xdist_controller(config)
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        if controller:
-            for child in psutil.Process().children():
-                with contextlib.suppress(psutil.Error):
-                    child.send_signal(signal.SIGTERM)
-        raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
-
-    _before_run[signal.SIGTERM] = signal.signal(signal.SIGTERM, handler)
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM ends the run as Ctrl-C does."""
+    raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    _stop_on_sigterm(config)
+    _before_run[signal.SIGTERM] = signal.signal(signal.SIGTERM, _interrupt)
+    _run_handlers[signal.SIGTERM] = _interrupt
+    _run_handlers[signal.SIGINT] = signal.getsignal(signal.SIGINT)
+
+
+def _restore_run_handlers() -> None:
+    for signum, handler in _run_handlers.items():
+        if signal.getsignal(signum) is not handler:
+            signal.signal(signum, handler)  # type: ignore[arg-type]
 
 
 def _end_descendants(timeout: float = 5.0) -> list[str]:
@@ -83,12 +77,11 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 @pytest.fixture(autouse=True)
 def _signal_handlers() -> Iterator[None]:
-    """The run's SIGTERM and SIGINT handlers again after each test (a test may set its own)."""
-    before = {signum: signal.getsignal(signum) for signum in _SIGNALS}
+    """The run's SIGTERM and SIGINT handlers, before and after each test (a test, or a
+    fixture of a wider scope, may set its own)."""
+    _restore_run_handlers()
     yield
-    for signum, handler in before.items():
-        if signal.getsignal(signum) is not handler:
-            signal.signal(signum, handler)  # type: ignore[arg-type]
+    _restore_run_handlers()
 
 
 @pytest.fixture(scope="session")

@@ -40,10 +40,12 @@ def cluster() -> Iterator[str]:
     """A local Ray cluster with 2 CPUs that this test process starts and ends; its address.
 
     ``ray.init`` would make SIGTERM a ``sys.exit`` in this process (one test's error, and
-    the run going on): the run's own handler stays (tests/conftest.py).
+    the run going on) and Ray's core an abort (its failure signal handler): the run's own
+    handler stays (tests/conftest.py), so that a SIGTERM ends the run and this fixture.
     """
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(ray._private.utils, "set_sigterm_handler", lambda handler: None)
+        patch.setattr(ray._private.ray_constants, "RAY_DISABLE_FAILURE_SIGNAL_HANDLER", True)
         context = ray.init(
             num_cpus=2,
             include_dashboard=False,
