@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study test lint bench clean skills images examples docs docs-check sensitivity
+.PHONY: study check test lint bench clean skills images examples docs docs-check sensitivity
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 $(STAMP): pyproject.toml
@@ -22,11 +22,24 @@ study: $(STAMP)
 	$(BIN)/lfdassist study --out study-results --overwrite && \
 	echo "   done ($$(( $$(date +%s) - t )) s): study-results/report.md"
 
+# The test tiers (README, "Tests"). `make check`: lint, types and the quick tests (those
+# marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, the
+# `realtime` ones (they assert wall-clock bounds) alone after the rest. SIGTERM or Ctrl-C
+# stops either, leaving no process behind (tests/conftest.py).
+PYTEST := $(BIN)/python -m pytest -q
+
+check: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/mypy
+	$(PYTEST) -m "not slow and not realtime"
+
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
-	$(BIN)/python -m pytest -q
+	$(PYTEST) -m "not realtime"
+	$(PYTEST) -m realtime
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
