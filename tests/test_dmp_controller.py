@@ -43,6 +43,7 @@ def test_angle_costs_known_cases() -> None:
     assert masked == pytest.approx([0.0])
 
 
+@pytest.mark.slow
 def test_predictor_log_space_does_not_underflow() -> None:
     predictor = DMPCosinePredictor(3)
     u = np.array([1.0, 0.0])

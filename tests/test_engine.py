@@ -79,6 +79,7 @@ def _same_episode(a: Episode, b: Episode) -> None:
         assert np.array_equal(fa.stream.point, fb.stream.point)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("method", "pop", "user", "seed"),
     [
@@ -127,6 +128,7 @@ def test_the_trials_cover_every_subtask_and_outcome() -> None:
     assert "success" in outcomes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "params",
     [
@@ -146,6 +148,7 @@ def test_every_dmp_option_runs_compiled_the_same(params: dict[str, object]) -> N
     _same_episode(python, fast)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "params",
     [
@@ -212,6 +215,7 @@ def test_a_non_finite_twist_stops_the_world_before_it_moves() -> None:
     assert "not finite" in compiled_episode._ERRORS[k.ERR_TWIST]
 
 
+@pytest.mark.slow
 def test_study_trials_run_compiled_where_they_can_and_agree() -> None:
     config = StudyConfig(users=2, trials=1, max_time=40.0)
     assert compiled_methods(config) == {"dmp", "direct", "hindsight"}

@@ -142,6 +142,7 @@ def test_evaluate_a_real_predictor_on_a_straight_approach() -> None:
     assert ev.movements["nll"].iloc[0] == pytest.approx(ev.movements["nll"].iloc[1], abs=1e-12)
 
 
+@pytest.mark.slow
 def test_sets_are_also_scored_per_tag_from_the_same_predictions() -> None:
     goals = (Goal("a", Pose([0.3, 0.0])), Goal("b", Pose([0.0, 0.3])))
     to_a, to_b = _approach(np.array([0.3, 0.0])), _approach(np.array([0.0, 0.3]))
@@ -254,6 +255,7 @@ def test_simulated_sets_cut_direct_control_trials_per_subtask() -> None:
         assert np.any(full.log.twist[0] != 0) and np.any(full.log.twist[-1] != 0)
 
 
+@pytest.mark.slow
 def test_the_demonstrations_become_a_set_with_held_out_skills() -> None:
     evalset = demonstration_set()
     demos = read_demonstrations(DATA / "demos")
@@ -287,6 +289,7 @@ def test_lasa_movements_have_equidistant_distractors_and_held_out_skills() -> No
         assert m.skill.duration == pytest.approx(np.mean(others), abs=0.011)
 
 
+@pytest.mark.slow
 def test_cli_builds_a_set_and_evaluates_it(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

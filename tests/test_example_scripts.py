@@ -54,6 +54,7 @@ def test_every_script_is_copied_and_tested(folder: Path) -> None:
     assert set(names) <= tested
 
 
+@pytest.mark.slow
 def test_learn(folder: Path) -> None:
     out = _run(folder, "learn.py")
     duration, first, second = _numbers(
@@ -65,6 +66,7 @@ def test_learn(folder: Path) -> None:
     assert (folder / "reach.json").is_file()
 
 
+@pytest.mark.slow
 def test_rollout(folder: Path) -> None:
     out = _run(folder, "rollout.py")
     samples, seconds = _numbers(r"(\d+) samples over ([\d.]+) s", out)
@@ -82,6 +84,7 @@ def test_rollout(folder: Path) -> None:
     assert np.linalg.norm(path.position[-1] - goal) == pytest.approx(error_mm / 1e3, abs=1e-5)
 
 
+@pytest.mark.slow
 def test_predict(folder: Path) -> None:
     out = _run(folder, "predict.py")
     names = [g.name for g in read_goals(folder / "goals.json")]
@@ -95,6 +98,7 @@ def test_predict(folder: Path) -> None:
         assert 0 < share <= 100
 
 
+@pytest.mark.slow
 def test_controller_loop(folder: Path) -> None:
     out = _run(folder, "controller_loop.py")
     steps, seconds, distance_mm = _numbers(r"after (\d+) steps \(([\d.]+) s\): ([\d.]+) mm", out)
@@ -105,6 +109,7 @@ def test_controller_loop(folder: Path) -> None:
     assert 0.0 < alpha <= 1.0  # the assistance took part
 
 
+@pytest.mark.slow
 def test_small_study(folder: Path) -> None:
     out = _run(folder, "small_study.py")
     summary = pd.read_csv(folder / "small-study" / "summary.csv")

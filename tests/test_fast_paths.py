@@ -593,6 +593,7 @@ def _lookup(table: dict[str, list[Pose]]) -> Callable[[Goal], list[Pose]]:
     return lambda goal: table[goal.name]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset", ["additive", "fixed-magnitude"])
 @pytest.mark.parametrize("oriented", [True, False])
 def test_hindsight_beliefs_match_the_slow_formula(preset: str, oriented: bool) -> None:

@@ -222,6 +222,7 @@ def test_the_clear_layout_moves_the_cup_off_every_path() -> None:
         check_config(StudyConfig(layout="empty"))
 
 
+@pytest.mark.slow
 def test_the_study_runs_in_the_layout_it_records(tmp_path: Path) -> None:
     p_cup = {}
     for name in ("paper", "clear"):

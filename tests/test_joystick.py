@@ -108,6 +108,7 @@ def test_only_the_active_modes_axes_are_set(readings: list[tuple[list[float], bo
     assert joy.mode_switches == presses
 
 
+@pytest.mark.slow
 def test_the_kernel_runs_as_python_with_the_jit_disabled() -> None:
     """``NUMBA_DISABLE_JIT=1`` runs the joystick's kernel as Python, with the same readings."""
     import os

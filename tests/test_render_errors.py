@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 # Runs the CLI in a fresh interpreter where loading libOSMesa fails as it does on a
 # machine without the package (ctypes cannot open the shared object).
 HIDE_OSMESA = """
@@ -22,6 +24,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_forced_osmesa_without_the_library(tmp_path: Path) -> None:
     env = {**os.environ, "MUJOCO_GL": "osmesa"}
     env.pop("PYOPENGL_PLATFORM", None)

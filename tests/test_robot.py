@@ -169,6 +169,7 @@ def test_dry_run_prints_and_never_publishes() -> None:
     assert lines[3] == "dry run: fingers -> opening 0.0500 m"
 
 
+@pytest.mark.slow
 def test_importing_lfdassist_and_the_robot_package_needs_no_ros() -> None:
     code = (
         "import sys, lfdassist, lfdassist.robot, lfdassist.cli; "

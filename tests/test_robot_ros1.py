@@ -184,6 +184,7 @@ def test_reach_and_grasp_over_the_fake_driver(
     np.testing.assert_allclose(demo.target.position[:2], world.layout.bottle.xy, atol=1e-9)
 
 
+@pytest.mark.realtime
 def test_pose_velocity_arrives_at_100_hz(graph: dict[str, Any], backend: Ros1KinovaBackend) -> None:
     world = _world(backend)
     device = FakeDevice()
@@ -304,6 +305,7 @@ def _joy(pub: Any, axes: list[float], buttons: list[int] | None = None) -> float
     return t
 
 
+@pytest.mark.realtime
 def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_path: Path) -> None:
     """``lfdassist teleop --robot ros1:m1n6s200 --input joy --bag``, killed with SIGTERM."""
     pub = _joy_publisher()

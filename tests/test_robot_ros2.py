@@ -64,6 +64,7 @@ def test_reach_and_grasp_over_the_fake_twist_controller(tmp_path: Path) -> None:
         assert r["received"] > 100 and r["last_zero"]
 
 
+@pytest.mark.realtime
 def test_twists_arrive_at_100_hz_and_nan_becomes_zero(tmp_path: Path) -> None:
     r = run_case("rate", tmp_path)
     # One message per 10 ms control step: 10 s of steps give 1000 (the loop's own count,
@@ -75,6 +76,7 @@ def test_twists_arrive_at_100_hz_and_nan_becomes_zero(tmp_path: Path) -> None:
     assert r["all_finite"] and r["last_zero"]
 
 
+@pytest.mark.realtime
 def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     r = run_case("joy", tmp_path)
     assert r["code"] == 0, r["log"]

@@ -155,6 +155,7 @@ def test_device_runner_runs_the_teleop_loop_with_the_virtual_gamepad() -> None:
     assert np.isfinite(outcome.metrics["angle"])
 
 
+@pytest.mark.slow
 def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None:
     db = tmp_path / "s.sqlite"
     codes = simulate_session(db, "demo-like", 3, settings(participants=3))
@@ -206,6 +207,7 @@ def test_the_cli_refuses_a_newer_database_in_one_line(
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_the_simulate_analyse_and_export_commands(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -225,6 +227,7 @@ def test_the_simulate_analyse_and_export_commands(
     assert "no such session database" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_analyse_takes_the_time_budget_from_the_logs_of_older_trials(tmp_path: Path) -> None:
     """Trials stored without the budget (an earlier lfdassist) get it from their step logs:
     a study log, a log as the device runner records it (moving, switching, idle; the

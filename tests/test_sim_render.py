@@ -39,6 +39,7 @@ def test_render_scene_writes_a_png(gl, tmp_path) -> None:  # type: ignore[no-unt
     assert np.count_nonzero((r > 150) & (g < 150) & (b < 100) & (r - b > 80)) > 10
 
 
+@pytest.mark.slow
 def test_render_trial_writes_an_animation_with_the_belief(gl, tmp_path) -> None:  # type: ignore[no-untyped-def]
     trace = run_scripted_trial("kinematic", max_time=3.0)
     beliefs = [{"bottle": 0.7, "cup": 0.2, "bowl": 0.1}] * len(trace)
@@ -54,6 +55,7 @@ def test_render_trial_writes_an_animation_with_the_belief(gl, tmp_path) -> None:
         render_trial(tmp_path / "trial.mp4", trace)
 
 
+@pytest.mark.slow
 def test_renderer_draws_the_belief_and_the_stream(gl) -> None:  # type: ignore[no-untyped-def]
     trace = run_scripted_trial("kinematic")
     pouring = next(o for o in trace if o.stream is not None)

@@ -80,6 +80,7 @@ def test_bottle_moves_with_the_hand_once_grasped(trial) -> None:  # type: ignore
     )
 
 
+@pytest.mark.slow
 def test_kinematic_backend_completes_random_layouts() -> None:
     for seed in range(3):
         trace = run_scripted_trial("kinematic", random_layout(seed))

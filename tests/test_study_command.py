@@ -24,6 +24,7 @@ def small_study(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_every_output_exists_with_its_columns(small_study: Path) -> None:
     out = small_study
     trials = pd.read_parquet(out / "trials.parquet")
@@ -80,6 +81,7 @@ def test_every_output_exists_with_its_columns(small_study: Path) -> None:
     assert (out / "figures" / "time_budget.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_a_study_resumed_by_other_code_says_so(small_study: Path, tmp_path: Path) -> None:
     out = tmp_path / "copy"
     shutil.copytree(small_study, out)
@@ -97,6 +99,7 @@ def test_a_study_resumed_by_other_code_says_so(small_study: Path, tmp_path: Path
     assert json.loads((out / "study.json").read_text())["code_earlier"] == [older]
 
 
+@pytest.mark.slow
 def test_resume_runs_nothing_twice_and_refuses_other_settings(
     small_study: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -115,6 +118,7 @@ def test_resume_runs_nothing_twice_and_refuses_other_settings(
     assert json.loads((small_study / "study.json").read_text())["seed"] == 0
 
 
+@pytest.mark.slow
 def test_a_stopped_study_resumes_to_the_same_numbers(small_study: Path, tmp_path: Path) -> None:
     """Delete two finished trials (as if killed before them): resuming reruns only those."""
     reference = pd.read_parquet(small_study / "trials.parquet")
@@ -174,6 +178,7 @@ def test_one_user_gives_tables_but_no_test(tmp_path: Path) -> None:
     assert "H1, direct users: not tested.** needs direct control" in report
 
 
+@pytest.mark.slow
 def test_parallel_workers_give_the_same_numbers(small_study: Path, tmp_path: Path) -> None:
     reference = pd.read_parquet(small_study / "trials.parquet")
     config = StudyConfig(users=2, trials=1, populations=("direct",), max_time=12.0)
@@ -181,6 +186,7 @@ def test_parallel_workers_give_the_same_numbers(small_study: Path, tmp_path: Pat
     pd.testing.assert_frame_equal(result.trials, reference)
 
 
+@pytest.mark.slow
 def test_the_python_loop_gives_the_same_study(small_study: Path, tmp_path: Path) -> None:
     """``--engine python`` runs every trial in run_episode: the same trials and report."""
     out = tmp_path / "python"

@@ -45,6 +45,7 @@ def _cells(text: str) -> list[list[str]]:
     return [[c.strip() for c in r.strip("|").split("|")] for r in rows[2:]]
 
 
+@pytest.mark.slow
 def test_the_parts_are_the_study_numbers(study: Path) -> None:
     numbers = StudyNumbers.read(study)
     summary = pd.read_csv(study / "summary.csv")
@@ -89,6 +90,7 @@ def test_the_parts_are_the_study_numbers(study: Path) -> None:
     ]
 
 
+@pytest.mark.slow
 def test_check_finds_a_stale_doc_and_make_docs_rewrites_it(
     study: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -114,6 +116,7 @@ def test_check_finds_a_stale_doc_and_make_docs_rewrites_it(
     assert page.stat().st_mtime_ns == 1
 
 
+@pytest.mark.slow
 def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
     numbers = StudyNumbers.read(study)
     for name, part in (("README.md", "brief"), ("docs/study.md", "results")):
@@ -123,6 +126,7 @@ def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
         assert stale_parts(rendered, numbers, name) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("doc", "message"),
     [

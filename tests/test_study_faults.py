@@ -27,6 +27,7 @@ def _study(out: Path, **kwargs: object) -> pd.DataFrame:
     return outcome.summary
 
 
+@pytest.mark.slow
 def test_temporary_files_of_a_killed_write_are_not_trials_and_go_on_resume(
     tmp_path: Path,
 ) -> None:
@@ -66,6 +67,7 @@ def test_out_that_is_a_file_is_refused(tmp_path: Path) -> None:
     assert out.read_text() == "keep me"
 
 
+@pytest.mark.slow
 def test_a_second_study_in_the_same_folder_is_refused_naming_the_holder(
     tmp_path: Path,
 ) -> None:
@@ -87,7 +89,6 @@ def test_a_second_study_in_the_same_folder_is_refused_naming_the_holder(
     assert completed_keys(out)
 
 
-@pytest.mark.slow
 def _held(folder: Path) -> bool:
     """Whether another process holds the study lock (``flock``) on ``folder``."""
     try:
@@ -103,6 +104,7 @@ def _held(folder: Path) -> bool:
     return False
 
 
+@pytest.mark.slow
 def test_two_studies_started_together_in_one_folder_one_is_refused(tmp_path: Path) -> None:
     """Two real studies in one folder at the same time: the second is refused.
 
@@ -212,6 +214,7 @@ def test_workers_die_with_the_study_process(tmp_path: Path) -> None:
     assert after == finished
 
 
+@pytest.mark.slow
 def test_damaged_finished_trials_are_set_aside_and_run_again(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

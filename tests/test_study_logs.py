@@ -18,6 +18,7 @@ def _size(folder: Path) -> int:
     return sum(p.stat().st_size for p in (folder / "logs").glob("*.parquet"))
 
 
+@pytest.mark.slow
 def test_logs_modes_keep_the_same_trials(tmp_path: Path) -> None:
     outcomes = {
         mode: run_study(CONFIG, tmp_path / mode, workers=1, progress=False, logs=mode)
@@ -45,6 +46,7 @@ def test_unknown_logs_mode(tmp_path: Path) -> None:
         run_study(CONFIG, tmp_path / "x", progress=False, logs="some")
 
 
+@pytest.mark.slow
 def test_logs_are_zstd_with_split_floats_and_lossless(tmp_path: Path) -> None:
     import pyarrow.parquet as pq
 

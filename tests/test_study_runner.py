@@ -52,6 +52,7 @@ def test_runner_writes_every_trial(tmp_path: Path, workers: int) -> None:
         run_trials(plan, fake_trial, tmp_path, progress=False)
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path: Path) -> None:
     calls = tmp_path / "calls.txt"
     out = tmp_path / "study"
@@ -80,6 +81,7 @@ def test_resume_after_a_kill_loses_and_repeats_nothing(tmp_path: Path) -> None:
     assert Counter(calls.read_text().split())[started[0]] == 1
 
 
+@pytest.mark.slow
 def test_report_has_every_output(tmp_path: Path) -> None:
     plan = trial_plan(3, 3, METHODS, population="demo-like")
     plan += trial_plan(3, 3, METHODS, seed=1, population="direct")

@@ -154,6 +154,7 @@ def local_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_the_table_holds_each_cells_study_summary_and_settings(local_sweep: Path) -> None:
     out = local_sweep / "out"
     table = pd.read_parquet(out / "sweep.parquet")
@@ -195,6 +196,7 @@ def test_the_table_holds_each_cells_study_summary_and_settings(local_sweep: Path
     assert "s in all (the sum of the skills' durations)" in text
 
 
+@pytest.mark.slow
 def test_a_cell_is_an_ordinary_study_folder(local_sweep: Path) -> None:
     grid = read_grid(local_sweep / "grid.yaml")
     cell = grid.cells[1]
@@ -205,6 +207,7 @@ def test_a_cell_is_an_ordinary_study_folder(local_sweep: Path) -> None:
     pd.testing.assert_frame_equal(pd.read_csv(folder / "summary.csv"), before)
 
 
+@pytest.mark.slow
 def test_resume_runs_only_the_missing_trials_and_refuses_another_grid(
     local_sweep: Path, tmp_path: Path
 ) -> None:

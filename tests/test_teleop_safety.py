@@ -172,6 +172,7 @@ class Feeder(threading.Thread):
             time.sleep(float(self.rng.uniform(0.001, 0.004)))
 
 
+@pytest.mark.realtime
 def test_stale_input_stops_within_100_ms_in_real_time() -> None:
     latencies = []
     disturbed = []  # runs in which the machine woke a step more than STOP_LEAD late

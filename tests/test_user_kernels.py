@@ -228,6 +228,7 @@ def _scripted_run(people: bool = False) -> list[list[float]]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("people", [False, True])
 def test_user_act_gives_the_same_actions_without_the_compiler(tmp_path: Path, people: bool) -> None:
     compiled = np.array(_scripted_run(people))

@@ -48,6 +48,7 @@ def test_users_do_the_whole_task_under_direct_control(backend: str, style: str) 
     assert 0.05 < float(np.mean(log["state"] == "switching")) < 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_the_demonstrator_does_the_task_in_both_backends(backend: str) -> None:
     layout = paper_layout()
@@ -85,6 +86,7 @@ def test_shipped_skills_reach_their_goals(name: str) -> None:
         assert np.min(roll.position[:, 2]) > 0.0  # never under the table
 
 
+@pytest.mark.slow
 def test_demonstrations_record_and_learn_from_the_command_line(tmp_path: Path) -> None:
     assert main(["demos", "record", "--out", str(tmp_path / "demos"), "--n", "1"]) == 0
     files = sorted((tmp_path / "demos").glob("*.parquet"))

@@ -312,6 +312,7 @@ np.save(sys.argv[2], np.array(rows))
 """
 
 
+@pytest.mark.slow
 def test_kinematic_step_is_the_same_without_the_compiler(tmp_path: Path) -> None:
     # the commands of a scripted run through grasp, pour and release
     world = KinematicWorld()
