@@ -25,21 +25,22 @@ study: $(STAMP)
 # The test tiers (README, "Tests"). `make check`: lint, types and the quick tests (those
 # marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, the
 # `realtime` ones (they assert wall-clock bounds) alone after the rest. SIGTERM or Ctrl-C
-# stops either, leaving no process behind (tests/conftest.py).
+# stops either, leaving no process behind (tests/conftest.py): each line `exec`s its
+# command, so that make's SIGTERM reaches it (the shell would die and leave it running).
 PYTEST := $(BIN)/python -m pytest -q
 
 check: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
-	$(BIN)/mypy
-	$(PYTEST) -m "not slow and not realtime"
+	exec $(BIN)/ruff check src tests benchmarks
+	exec $(BIN)/ruff format --check src tests benchmarks
+	exec $(BIN)/mypy
+	exec $(PYTEST) -m "not slow and not realtime"
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
-	$(BIN)/mypy
-	$(PYTEST) -m "not realtime"
-	$(PYTEST) -m realtime
+	exec $(BIN)/ruff check src tests benchmarks
+	exec $(BIN)/ruff format --check src tests benchmarks
+	exec $(BIN)/mypy
+	exec $(PYTEST) -m "not realtime"
+	exec $(PYTEST) -m realtime
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
