@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study test lint bench clean skills images examples docs docs-check sensitivity
+.PHONY: study check test lint bench clean skills images examples docs docs-check sensitivity
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 # The study installs the core dependencies and the `study` extra only ($(STUDY_STAMP));
@@ -35,11 +35,25 @@ study: $(STUDY_STAMP)
 	echo "   done ($$(( $$(date +%s) - t )) s): study-results/report.md" && \
 	echo "== lfdassist is $(BIN)/lfdassist; to put it on PATH: source $(BIN)/activate"
 
+# The test tiers (README, "Tests"). `make check`: lint, types and the quick tests (those
+# marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, the
+# `realtime` ones (they assert wall-clock bounds) alone after the rest. SIGTERM or Ctrl-C
+# stops either, leaving no process behind (tests/conftest.py): each line `exec`s its
+# command, so that make's SIGTERM reaches it (the shell would die and leave it running).
+PYTEST := $(BIN)/python -m pytest -q
+
+check: $(STAMP)
+	exec $(BIN)/ruff check src tests benchmarks
+	exec $(BIN)/ruff format --check src tests benchmarks
+	exec $(BIN)/mypy
+	exec $(PYTEST) -m "not slow and not realtime"
+
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
-	$(BIN)/mypy
-	$(BIN)/python -m pytest -q
+	exec $(BIN)/ruff check src tests benchmarks
+	exec $(BIN)/ruff format --check src tests benchmarks
+	exec $(BIN)/mypy
+	exec $(PYTEST) -m "not realtime"
+	exec $(PYTEST) -m realtime
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -1,12 +1,87 @@
-"""Shared fixtures: synthetic demonstrations and the demo scene."""
+"""Shared fixtures (synthetic demonstrations, the demo scene) and how a test run ends.
+
+A test run ends cleanly however it is stopped: SIGTERM (``make test`` stopped by its
+caller, CI's time limit) ends it as Ctrl-C does, by ``KeyboardInterrupt`` in the test that
+runs, so that the test's ``finally`` blocks and every fixture's teardown run (Ray clusters,
+roscore, servers, browsers). Whatever process is still below pytest when it ends
+(a test's child that outlived its test) is terminated, then killed. A SIGTERM or SIGINT
+handler that a test (or a fixture) installs in this process is replaced by the run's own
+before and after each test.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import sys
+from collections.abc import Iterator
+from types import FrameType
+
 import numpy as np
+import psutil
 import pytest
 
 from lfdassist.demo import demo_scene, learn_demo_skill
 from lfdassist.dmp import Skill
+
+_before_run: dict[int, object] = {}  # the handlers before the run, put back at its end
+_run_handlers: dict[int, object] = {}  # the run's own
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM ends the run as Ctrl-C does."""
+    raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    _before_run[signal.SIGTERM] = signal.signal(signal.SIGTERM, _interrupt)
+    _run_handlers[signal.SIGTERM] = _interrupt
+    _run_handlers[signal.SIGINT] = signal.getsignal(signal.SIGINT)
+
+
+def _restore_run_handlers() -> None:
+    for signum, handler in _run_handlers.items():
+        if signal.getsignal(signum) is not handler:
+            signal.signal(signum, handler)  # type: ignore[arg-type]
+
+
+def _end_descendants(timeout: float = 5.0) -> list[str]:
+    """Terminate, then kill, every process below this one; what was still running."""
+    if "ray" in sys.modules:
+        import ray
+
+        if ray.is_initialized():
+            ray.shutdown()
+    children = psutil.Process().children(recursive=True)
+    left = []
+    for child in children:
+        try:
+            left.append(f"{child.pid} {child.name()}")
+            child.terminate()
+        except psutil.Error:
+            pass
+    _, alive = psutil.wait_procs(children, timeout=timeout)
+    for child in alive:
+        with contextlib.suppress(psutil.Error):
+            child.kill()
+    return left
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    left = _end_descendants()
+    if left:
+        sys.stderr.write(f"conftest: ended processes left by the tests: {', '.join(left)}\n")
+    for signum, handler in _before_run.items():
+        signal.signal(signum, handler)  # type: ignore[arg-type]
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers() -> Iterator[None]:
+    """The run's SIGTERM and SIGINT handlers, before and after each test (a test, or a
+    fixture of a wider scope, may set its own)."""
+    _restore_run_handlers()
+    yield
+    _restore_run_handlers()
 
 
 @pytest.fixture(scope="session")
