@@ -432,7 +432,8 @@ def skills_plot(
     from lfdassist.skills import DATA, plot_skills, read_demonstrations, shipped_skills
 
     base = skills or DATA
-    plot_skills(shipped_skills(base), read_demonstrations(base / "demos"), out)
+    source = "Shipped skills" if skills is None else f"Skills of {skills}"
+    plot_skills(shipped_skills(base), read_demonstrations(base / "demos"), out, source)
     typer.echo(f"wrote {out}")
 
 
@@ -617,7 +618,7 @@ def study(
     ] = "paper",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
-    from lfdassist.study import StudyConfig, default_workers, run_study
+    from lfdassist.study import StudyConfig, console_table, default_workers, run_study
 
     _require_study_extra()
 
@@ -645,8 +646,7 @@ def study(
             engine=engine,
             logs=logs,
         )
-    shown = outcome.summary[["population", "method", "time_s", "inputs", "angle_rad"]]
-    typer.echo(shown.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    typer.echo(console_table(outcome.summary))
     typer.echo(f"ran {len(outcome.ran)} of {len(outcome.trials)} trials -> {out / 'report.md'}")
 
 

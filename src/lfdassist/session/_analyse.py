@@ -59,7 +59,7 @@ POPULATION = "participants"
 """The population name of the real participants in the study's tables."""
 
 ALPHA = 0.05
-_LABELS = {"dmp": "DMP-based", "hindsight": "POMDP-based", "direct": "Direct control"}
+_LABELS = {"dmp": "DMP-based", "hindsight": "hindsight", "direct": "direct"}
 
 
 @dataclass(frozen=True, eq=False)

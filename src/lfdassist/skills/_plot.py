@@ -1,4 +1,4 @@
-"""Plots of the shipped skills: towards their own objects and towards the other candidates."""
+"""Plots of skills (the shipped ones or a user's): towards their own objects and the others."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ def plot_skills(
     skills: Mapping[str, Skill],
     demos: Mapping[str, Sequence[Trajectory]],
     path: str | os.PathLike[str],
+    source: str = "Shipped skills",
 ) -> None:
     """Top view and height profile of each skill applied to every candidate of its subtask.
 
@@ -35,6 +36,9 @@ def plot_skills(
         Their demonstrations.
     path : path-like
         PNG to write.
+    source : str, optional
+        Where the skills came from, the start of the figure's title (default: the
+        shipped skills; ``lfdassist skills plot --skills DIR`` gives ``Skills of DIR``).
     """
     layout = paper_layout()
     world = make_world("kinematic", layout)
@@ -62,7 +66,7 @@ def plot_skills(
         side.set_xlabel("normalised time")
         side.set_ylabel("z (m)")
         side.set_ylim(bottom=min(0.0, float(np.min(side.get_ylim()))))
-    fig.suptitle("Shipped skills: demonstrations (grey) and rollouts to each candidate goal")
+    fig.suptitle(f"{source}: demonstrations (grey) and rollouts to each candidate goal")
     fig.tight_layout()
     with atomic_write(path) as tmp:
         fig.savefig(tmp, format="png")

@@ -19,6 +19,7 @@ from lfdassist.study._figures import (
     budget_plot,
 )
 from lfdassist.study._job import LOGS, TrialJob, TrialResult
+from lfdassist.study._measures import MEASURES, Measure, console_table
 from lfdassist.study._metrics import TrialMetrics, angle_between, trial_metrics
 from lfdassist.study._protocol import TrialSpec, method_orders, trial_plan
 from lfdassist.study._ray import STORES, RayExecutor
@@ -76,6 +77,7 @@ __all__ = [
     "EFFORT",
     "ENGINES",
     "LOGS",
+    "MEASURES",
     "PAPER_TABLE_I",
     "STORES",
     "USER_MEASURES",
@@ -85,6 +87,7 @@ __all__ = [
     "Executor",
     "FriedmanResult",
     "LocalExecutor",
+    "Measure",
     "OpenStudy",
     "RayExecutor",
     "StudyConfig",
@@ -110,6 +113,7 @@ __all__ = [
     "code_version",
     "compiled_methods",
     "completed_keys",
+    "console_table",
     "default_workers",
     "describe_code",
     "format_calibration",

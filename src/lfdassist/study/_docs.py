@@ -24,8 +24,11 @@ The parts (``METHOD``: a study method such as ``dmp``; ``POPULATION``: a populat
 - ``range COLUMN METHOD``: the lowest and highest value over the populations, ``a-b``;
 - ``value COLUMN METHOD POPULATION``: one value.
 
-Rates and shares print as percentages without the sign; times and inputs with the
-decimals of :data:`DECIMALS`.
+A ``COLUMN`` is a measure's name (``time``, ``inputs_success``, ...: the users' means
+that Table I of ``report.md`` and the console show) or a column of ``summary.csv`` with
+a rounding rule. Every figure is rounded as :func:`lfdassist.study._measures.shown`
+rounds it, inline and in tables alike, so the docs show the report's figures; rates and
+shares print as percentages without the sign.
 """
 
 from __future__ import annotations
@@ -44,39 +47,28 @@ import pandas as pd
 
 from lfdassist.errors import InvalidInputError, LfdassistError
 from lfdassist.io import write_text_atomic
+from lfdassist.study._measures import DECIMALS, MEASURES, PERCENT, method_label, shown
 
-__all__ = ["DECIMALS", "PARTS", "StudyNumbers", "main", "render_docs", "stale_parts"]
+__all__ = ["PARTS", "StudyNumbers", "main", "render_docs", "stale_parts"]
 
 BEGIN = re.compile(r"<!-- generated: (?P<spec>[^>]*?) -->")
 END = "<!-- end generated -->"
 
-LABELS = {"dmp": "DMP-based", "hindsight": "hindsight", "distance": "distance"}
-"""How the tables name the methods (the others by their own name)."""
-
-PERCENT = {"success_rate", "liquid_lost_rate", "accuracy", "switching_share"}
-"""Columns of ``summary.csv`` that print as a percentage."""
-
-DECIMALS = {
-    "time_s": 1,
-    "time_success_s": 1,
-    "inputs": 0,
-    "input_seconds": 1,
-    "angle_rad": 2,
-    "angle_full_rad": 2,
-    "mode_switches": 1,
-    "time_to_stable_s": 1,
-    "prediction_switches": 1,
-    "mean_alpha": 2,
-    "spill": 1,
-    "n_trials": 0,
-}
-"""Decimals of each column of ``summary.csv`` in the tables; inline values drop the
-decimals of times and inputs (``44-64 s``) and keep the others."""
-
-INLINE_DECIMALS = {"time_s": 0, "time_success_s": 0, "input_seconds": 0}
-
 MISSING = "\u2013"
 """What the docs print for a value that does not exist (an en dash)."""
+
+RESULTS = (
+    "time",
+    "time_success",
+    "success_rate",
+    "inputs_success",
+    "angle",
+    "mode_switches_success",
+)
+"""The measures of the ``results`` table (:data:`lfdassist.study._measures.MEASURES`)."""
+
+REQUIRED = {"population", "method", "liquid_lost_rate", *(MEASURES[n].column for n in RESULTS)}
+"""The columns of ``summary.csv`` the parts need."""
 
 
 @dataclass(frozen=True)
@@ -115,7 +107,7 @@ class StudyNumbers:
                 )
         settings = json.loads(paths[0].read_text(encoding="utf-8"))
         summary = pd.read_csv(paths[1])
-        missing = {"population", "method", *DECIMALS, *PERCENT} - set(summary.columns)
+        missing = REQUIRED - set(summary.columns)
         if missing:
             raise InvalidInputError(f"{paths[1]}: no column {', '.join(sorted(missing))}")
         return cls(base, settings, summary)
@@ -140,14 +132,11 @@ class StudyNumbers:
         return rows.iloc[0]
 
 
-def _number(value: float, column: str, inline: bool = False) -> str:
-    """``value`` of ``column`` as the docs print it (:data:`MISSING` for no value)."""
+def _number(value: float, column: str) -> str:
+    """``value`` of ``column`` (or of a measure) as the docs print it (or :data:`MISSING`)."""
     if not math.isfinite(value):
         return MISSING
-    if column in PERCENT:
-        return f"{100 * value:.0f}"
-    decimals = INLINE_DECIMALS.get(column, DECIMALS[column]) if inline else DECIMALS[column]
-    return f"{value:.{decimals}f}"
+    return shown(value, column)
 
 
 def _success(row: pd.Series) -> str:
@@ -168,26 +157,16 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 def _results(numbers: StudyNumbers, args: list[str], where: str) -> str:
     _arity(args, 0, "results", where)
-    header = (
-        "population", "method", "time (s)", "time of successful trials (s)", "success",
-        "inputs", "angle (rad)", "mode switches",
-    )  # fmt: skip
+    header = ("population", "method", *(MEASURES[n].label for n in RESULTS))
     rows = []
     for population in numbers.order("populations", "population"):
         for method in numbers.order("methods", "method"):
             r = numbers.row(method, population, where)
-            rows.append(
-                [
-                    population,
-                    LABELS.get(method, method),
-                    _number(r["time_s"], "time_s"),
-                    _number(r["time_success_s"], "time_success_s"),
-                    _success(r),
-                    _number(r["inputs"], "inputs"),
-                    _number(r["angle_rad"], "angle_rad"),
-                    _number(r["mode_switches"], "mode_switches"),
-                ]
-            )
+            cells = [population, method_label(method)]
+            for name in RESULTS:
+                value = float(r[MEASURES[name].column])
+                cells.append(_success(r) if name == "success_rate" else _number(value, name))
+            rows.append(cells)
     return _table(header, rows)
 
 
@@ -196,10 +175,10 @@ def _brief(numbers: StudyNumbers, args: list[str], where: str) -> str:
     populations = numbers.order("populations", "population")
     rows = []
     for method in numbers.order("methods", "method"):
-        cells = [LABELS.get(method, method)]
+        cells = [method_label(method)]
         for population in populations:
             r = numbers.row(method, population, where)
-            cells.append(f"{_number(r['time_s'], 'time_s')} s, {_success(r)}")
+            cells.append(f"{_number(float(r[MEASURES['time'].column]), 'time')} s, {_success(r)}")
         rows.append(cells)
     return _table(["method", *(f"{p} users" for p in populations)], rows)
 
@@ -221,9 +200,11 @@ def _settings(numbers: StudyNumbers, args: list[str], where: str) -> str:
 
 
 def _column(numbers: StudyNumbers, column: str, where: str) -> str:
-    if column not in numbers.summary.columns or column not in (*DECIMALS, *PERCENT):
+    """The ``summary.csv`` column of a part's ``COLUMN`` (a measure's name or a column)."""
+    name = MEASURES[column].column if column in MEASURES else column
+    if name not in numbers.summary.columns or name not in (*DECIMALS, *PERCENT):
         raise InvalidInputError(f"{where}: unknown column {column!r} of summary.csv")
-    return column
+    return name
 
 
 def _range(numbers: StudyNumbers, args: list[str], where: str) -> str:
@@ -236,14 +217,14 @@ def _range(numbers: StudyNumbers, args: list[str], where: str) -> str:
     finite = [v for v in values if math.isfinite(v)]
     if not finite:
         return MISSING
-    low, high = (_number(v, column, inline=True) for v in (min(finite), max(finite)))
+    low, high = (_number(v, column) for v in (min(finite), max(finite)))
     return low if low == high else f"{low}-{high}"
 
 
 def _value(numbers: StudyNumbers, args: list[str], where: str) -> str:
     _arity(args, 3, "value COLUMN METHOD POPULATION", where)
     column = _column(numbers, args[0], where)
-    return _number(float(numbers.row(args[1], args[2], where)[column]), column, inline=True)
+    return _number(float(numbers.row(args[1], args[2], where)[column]), column)
 
 
 def _arity(args: list[str], n: int, usage: str, where: str) -> None:

@@ -122,7 +122,8 @@ def box_plot(
     ax.set_ylabel(ylabel)
     ax.tick_params(axis="x", labelsize=8)
     ax.grid(axis="y", alpha=0.3)
-    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=7)
+    # Two rows: the failed trials' note is long, one row of four would be clipped.
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(3, len(handles)), fontsize=7)
     with atomic_write(path) as tmp:
         fig.savefig(tmp, format="png")
 

@@ -17,6 +17,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.io import write_table, write_text_atomic
 from lfdassist.study._budget import BUDGET, BUDGET_LABELS
 from lfdassist.study._figures import box_plot, budget_plot
+from lfdassist.study._measures import DECIMALS, MEASURES, PERCENT, method_label, shown
 from lfdassist.study._stats import FriedmanResult, block_matrix, friedman_conover, mean_ci
 from lfdassist.study._version import code_version, describe_code
 from lfdassist.users import PEOPLE_SOURCES
@@ -48,7 +49,6 @@ METRICS = {
     "inputs": ("Total joystick inputs", "total input (deflection x steps)"),
     "angle": ("Angular difference", "angle (rad)"),
 }
-LABELS = {"dmp": "DMP-based", "hindsight": "POMDP-based", "direct": "Direct control"}
 ALPHA = 0.05
 
 EFFORT = ("inputs", "input_seconds", "mode_switches")
@@ -579,8 +579,9 @@ def write_report(
     return stats
 
 
-def _ci(row: Mapping[Hashable, object], name: str, digits: int) -> str:
-    """``mean ± SD [low, high]`` of a user-level measure of a summary row."""
+def _ci(row: Mapping[Hashable, object], name: str) -> str:
+    """``mean ± SD [low, high]`` of a user-level measure of a summary row, by its rule."""
+    digits = DECIMALS[MEASURES[name].column]
     mean = float(row[f"{name}_user_mean"])  # type: ignore[arg-type]
     sd = float(row[f"{name}_user_sd"])  # type: ignore[arg-type]
     low = float(row[f"{name}_ci_low"])  # type: ignore[arg-type]
@@ -613,19 +614,26 @@ def _markdown(
     lines += ["Settings: " + ", ".join(f"{k} = {v}" for k, v in settings.items()), ""]
     lines += [f"Code: {code}.", ""]
     lines += ["## Hypotheses", ""]
+    lines += [
+        "- **H1**: direct control takes much longer with more input than the assisted "
+        "methods (the time of every trial, the inputs of the successful trials).",
+        "- **H2**: the DMP method has a lower angular difference between user input and "
+        "assistive motion than hindsight optimization.",
+        "",
+        "Significance level 0.05; Friedman test across methods with users as blocks, "
+        "Conover post-hoc. Inputs are compared on successful trials only (a failed "
+        "trial's totals stop when it ends). The means in each verdict are the users' "
+        "means over the users in its test (those with a value for every method compared; "
+        "Table I's, where no user drops out), rounded as in Table I.",
+        "",
+        "### Verdicts",
+        "",
+    ]
     for pop, verdict in verdicts.items():
         for h, (holds, why) in verdict.items():
             word = {True: "holds", False: "does not hold", None: "not tested"}[holds]
-            lines.append(f"- **{h}, {pop} users: {word}.** {why}.")
-    lines += [
-        "",
-        "H1: direct control takes much longer with more input than the assisted methods.",
-        "H2: the DMP method has a lower angular difference between user input and "
-        "assistive motion than hindsight optimization. Significance level 0.05; "
-        "Friedman test across methods with users as blocks, Conover post-hoc. Inputs are "
-        "compared on successful trials only (a failed trial's totals stop when it ends).",
-        "",
-    ]
+            lines.append(f"- **{h} in the population `{pop}`: {word}.** {why}.")
+    lines.append("")
     if "people" in verdicts:
         lines += [_assumptions_text(), ""]
     lines += ["## Caveats", ""]
@@ -633,9 +641,9 @@ def _markdown(
     lines.append("")
     lines += ["## Table I, side by side with the paper", ""]
     head = [
-        *("population", "method", "users", "time (s)", "paper", "success"),
-        *("time of successful trials (s)", "inputs, successful trials", "paper"),
-        *("angle (rad)", "paper"),
+        *("population", "method", "users", MEASURES["time"].label, "paper"),
+        *(MEASURES["success_rate"].label, MEASURES["time_success"].label),
+        *(MEASURES["inputs_success"].label, "paper", MEASURES["angle"].label, "paper"),
     ]
     lines.append("| " + " | ".join(head) + " |")
     lines.append("| " + " | ".join("---" for _ in head) + " |")
@@ -645,15 +653,15 @@ def _markdown(
         n_ok, n_all = int(row["n_success"]), int(row["n_trials"])
         cells = [
             str(row["population"]),
-            LABELS.get(method, method),
+            method_label(method),
             f"{int(row['time_users'])}",
-            _ci(row, "time", 1),
+            _ci(row, "time"),
             _num(ref.get("time", np.nan), 0),
-            f"{100 * row['success_rate']:.0f}% ({n_ok}/{n_all})",
-            _ci(row, "time_success", 1) + f" ({_trials_word(n_ok)}, {_users(row)})",
-            _ci(row, "inputs_success", 0) + f" ({_trials_word(n_ok)}, {_users(row)})",
+            f"{shown(float(row['success_rate']), 'success_rate')} % ({n_ok}/{n_all})",
+            _ci(row, "time_success") + f" ({_trials_word(n_ok)}, {_users(row)})",
+            _ci(row, "inputs_success") + f" ({_trials_word(n_ok)}, {_users(row)})",
             _num(ref.get("inputs", np.nan), 0),
-            _ci(row, "angle", 2),
+            _ci(row, "angle"),
             _num(ref.get("angle", np.nan)),
         ]
         lines.append("| " + " | ".join(cells) + " |")
@@ -661,11 +669,15 @@ def _markdown(
         "",
         "Each cell: mean ± SD over the users [95 % confidence interval of the mean, "
         "t-interval over the users' means] — a user's mean over their trials of the method "
-        "is one value, as the statistics' blocks. Time: every trial, a failed one at the "
-        "time limit. Inputs and the time of successful trials: successful trials only (a "
-        "user without one has no value). Inputs: per-step joystick deflection magnitude in "
-        "[0, 1] summed over 100 Hz steps (the paper's unit is not stated; its 2612 inputs "
-        "in 103 s would be a mean deflection of 0.25 at 100 Hz).",
+        "is one value, as the statistics' blocks; the console summary and the docs show "
+        "the same means, rounded the same way. `hindsight` is hindsight optimization, "
+        'the paper\'s Table I calls it "POMDP-based". The measures, each with its '
+        "rounding rule:",
+        "",
+        *(f"- {MEASURES[n].label}: {MEASURES[n].definition}." for n in _TABLE_I),
+        "",
+        "The paper's unit of inputs is not stated; its 2612 inputs in 103 s would be a "
+        "mean deflection of 0.25 at 100 Hz.",
         "",
     ]
     lines += ["## Test statistics and effect sizes", ""]
@@ -683,8 +695,14 @@ def _markdown(
         ]
     lines += _budget_markdown(summary, methods, budget_figure)
     lines += _users_markdown(users, methods, order)
-    lines += ["## More measures", "", markdown_table(summary[_MORE]), ""]
+    lines += ["## More measures", ""]
     lines += [
+        "Means over every trial (columns of `summary.csv`, docs/study.md defines them; "
+        "shares and rates in %). The measures of Table I are not repeated here: their "
+        "users' means are in Table I.",
+        "",
+        _rounded_table(summary[_MORE]),
+        "",
         "All measures with their SDs and intervals: `summary.csv`; each user's: `users.csv`.",
         "",
     ]
@@ -703,12 +721,26 @@ def _markdown(
 
 
 _MORE = [
-    *("population", "method", "time_s", "time_success_s", "inputs", "inputs_success"),
-    *("input_seconds", "angle_rad", "angle_full_rad", "success_rate", "liquid_lost_rate"),
-    *("mode_switches", "mode_switches_success", "switching_share", "accuracy"),
-    *("time_to_stable_s", "prediction_switches", "mean_alpha", "spill", "n_trials", "n_success"),
+    *("population", "method", "angle_full_rad", "liquid_lost_rate"),
+    *("mode_switches", "switching_share", "accuracy", "time_to_stable_s"),
+    *("prediction_switches", "mean_alpha", "spill", "n_trials", "n_success"),
 ]
-"""The summary's columns shown under "More measures" (trial means)."""
+"""The summary's columns shown under "More measures" (trial means; none that Table I
+shows as users' means)."""
+
+_TABLE_I = ("time", "success_rate", "time_success", "inputs_success", "angle")
+"""The measures of Table I (:data:`lfdassist.study._measures.MEASURES`)."""
+
+
+def _rounded_table(frame: pd.DataFrame) -> str:
+    """``summary.csv`` columns as a Markdown table, each rounded by its rule (text as is)."""
+    cells = pd.DataFrame(
+        {
+            c: [shown(float(v), c) for v in frame[c]] if c in DECIMALS or c in PERCENT else frame[c]
+            for c in frame.columns
+        }
+    )
+    return markdown_table(cells)
 
 
 def _budget_markdown(
@@ -729,13 +761,14 @@ def _budget_markdown(
         cells: dict[str, object] = {
             "population": row["population"],
             "method": row["method"],
-            "duration (s)": float(np.nansum([row[c] for c in shown])),
+            "duration (s)": _shown(float(np.nansum([row[c] for c in shown])), "duration_s"),
         }
-        cells |= {f"{names[c]} (s)": float(row[c]) for c in shown}
-        cells["against (s)"] = float(row["against_s"])
+        cells |= {f"{names[c]} (s)": _shown(float(row[c]), c) for c in shown}
+        cells["against (s)"] = _shown(float(row["against_s"]), "against_s")
         cells["restarts (switch / plan / pause)"] = _restarts_text(row)
-        cells["path (m)"] = float(row["path_length_m"])
-        cells["away share"] = float(row["away_share"])
+        cells["path (m)"] = _shown(float(row["path_length_m"]), "path_length_m")
+        away = _shown(float(row["away_share"]), "away_share")
+        cells["away share (%)"] = away
         rows.append(cells)
     lines += [markdown_table(pd.DataFrame(rows)), ""]
     lines += [
@@ -784,7 +817,7 @@ def _restarts_text(row: Mapping[Hashable, object]) -> str:
     ]
     if not math.isfinite(values[0]):
         return "n/a"
-    return f"{values[0]:.3g} ({' / '.join(_num(v, 1) for v in values[1:])})"
+    return f"{_num(values[0], 1)} ({' / '.join(_num(v, 1) for v in values[1:])})"
 
 
 def _budget_reading(
@@ -845,7 +878,9 @@ def _statistics_markdown(stats: Mapping[str, Mapping[str, FriedmanResult]]) -> l
                             "population": pop,
                             "measure": metric,
                             "pair": f"{a} - {b}",
-                            "mean difference [95 % CI]": _interval(mean, low, high),
+                            "mean difference [95 % CI]": _interval(
+                                mean, low, high, _digits(metric)
+                            ),
                             "rank-biserial r": r.rank_biserial[(a, b)],
                             "Conover p": _p(r.posthoc[(a, b)]),
                         }
@@ -866,12 +901,24 @@ def _statistics_markdown(stats: Mapping[str, Mapping[str, FriedmanResult]]) -> l
     ]
 
 
-def _interval(mean: float, low: float, high: float) -> str:
+def _interval(mean: float, low: float, high: float, digits: int) -> str:
+    """``mean [low, high]``, each with ``digits`` decimals (the measure's rule)."""
     if not math.isfinite(mean):
         return "n/a"
     if not (math.isfinite(low) and math.isfinite(high)):
-        return f"{mean:.3g}"
-    return f"{mean:.3g} [{low:.3g}, {high:.3g}]"
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def _digits(metric: str) -> int:
+    """Decimals of a tested metric (``time``, ``inputs``, ``angle``, ``time_success``)."""
+    name = {"inputs": "inputs_success"}.get(metric, metric)
+    return DECIMALS[MEASURES[name].column] if name in MEASURES else 3
+
+
+def _shown(value: float, column: str) -> str:
+    """A budget or summary figure by its column's rule."""
+    return shown(value, column)
 
 
 def _users_markdown(
@@ -928,7 +975,7 @@ def _users_markdown(
 
 def _ci_text(r: FriedmanResult, name: str) -> str:
     low, high = r.cis.get(name, (np.nan, np.nan))
-    return _interval(r.means[name], low, high)
+    return _interval(r.means[name], low, high, _digits("time"))
 
 
 def _outcomes(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame | None:

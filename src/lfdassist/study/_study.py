@@ -286,7 +286,8 @@ def _belief_figures(
         if log.empty or not set(columns) <= set(log.columns):
             continue
         name = f"figures/belief_{spec.population}_{spec.method}.png"
-        title = f"{spec.method}, {spec.population} user 0, trial 1"
+        # Named as its files are: the trial index from 0 (``..._t00``), the log's key.
+        title = f"{spec.method}, {spec.population} user 0, trial 0 ({spec.key})"
         belief_plot(
             log["t"].to_numpy(),
             log[columns].to_numpy(float),
