@@ -248,7 +248,7 @@ def test_the_summary_and_the_report_give_the_budget(tmp_path: Path) -> None:
     section = report[report.index("## Where the time goes") :]
     assert "![time budget](figures/time_budget.png)" in section
     assert (tmp_path / "figures" / "time_budget.png").stat().st_size > 0
-    assert "| people | dmp | 24 |" in section and "4.5 (3.0 / 0.0 / 1.5)" in section
+    assert "| people | dmp | 24.0 |" in section and "4.5 (3.0 / 0.0 / 1.5)" in section
     assert "dmp 24.0 s, most in moving, translation 15.0 s (62 %)" in section
     assert "The methods differ most in moving, translation: dmp 15.0 s" in section
     saved = pd.read_csv(tmp_path / "summary.csv")

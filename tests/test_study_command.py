@@ -49,7 +49,7 @@ def test_every_output_exists_with_its_columns(small_study: Path) -> None:
     assert set(stats["direct"]["hypotheses"]) == {"H1", "H2"}
     assert stats["direct"]["statistics"]["time"]["n_blocks"] == 2
     report = (out / "report.md").read_text()
-    assert "H1, direct users" in report and "H2, direct users" in report
+    assert "H1 in the population `direct`" in report and "H2 in the population `direct`" in report
     for figure in ("time_direct", "inputs_direct", "angle_direct", "belief_direct_dmp"):
         assert f"figures/{figure}.png" in report
         assert (out / "figures" / f"{figure}.png").read_bytes()[:4] == b"\x89PNG"
@@ -165,7 +165,7 @@ def test_a_study_of_direct_control_alone_reports_without_angle(tmp_path: Path) -
     assert list(result.summary["method"]) == ["direct"]
     assert (tmp_path / "figures" / "time_direct.png").exists()
     assert not (tmp_path / "figures" / "angle_direct.png").exists()
-    assert "H1, direct users: not tested" in (tmp_path / "report.md").read_text()
+    assert "H1 in the population `direct`: not tested" in (tmp_path / "report.md").read_text()
 
 
 def test_one_user_gives_tables_but_no_test(tmp_path: Path) -> None:
@@ -175,7 +175,7 @@ def test_one_user_gives_tables_but_no_test(tmp_path: Path) -> None:
     result = run_study(config, tmp_path, progress=False)
     assert len(result.trials) == 2 and result.stats == {"direct": {}}
     report = (tmp_path / "report.md").read_text()
-    assert "H1, direct users: not tested.** needs direct control" in report
+    assert "H1 in the population `direct`: not tested.** needs direct control" in report
 
 
 @pytest.mark.slow

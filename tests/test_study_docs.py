@@ -19,8 +19,8 @@ CONFIG = StudyConfig(users=2, trials=1, populations=("direct", "axis"))
 DOC = """# A page
 
 Over <!-- generated: settings -->old<!-- end generated -->: direct control took
-<!-- generated: range time_s direct -->1-2<!-- end generated --> s, the axis users
-<!-- generated: value time_s direct axis -->9<!-- end generated --> s.
+<!-- generated: range time direct -->1-2<!-- end generated --> s, the axis users
+<!-- generated: value time direct axis -->9<!-- end generated --> s.
 
 <!-- generated: results -->
 | stale |
@@ -39,6 +39,10 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+def _or_missing(value: float, decimals: int) -> str:
+    return f"{value:.{decimals}f}" if np.isfinite(value) else MISSING
+
+
 def _cells(text: str) -> list[list[str]]:
     """The body rows of the first markdown table in ``text``."""
     rows = [line for line in text.splitlines() if line.startswith("| ")]
@@ -53,10 +57,11 @@ def test_the_parts_are_the_study_numbers(study: Path) -> None:
     assert text.startswith("# A page\n") and text.endswith("Text after.\n")
     assert "3 methods = 12 trials" in text and "kinematic backend, seed 0" in text
     direct = summary[summary["method"] == "direct"].set_index("population")
-    low, high = direct["time_s"].min(), direct["time_s"].max()
-    expected = f"{low:.0f}" if f"{low:.0f}" == f"{high:.0f}" else f"{low:.0f}-{high:.0f}"
-    assert f"direct control took\n<!-- generated: range time_s direct -->{expected}<" in text
-    assert f"-->{direct.loc['axis', 'time_s']:.0f}<!-- end generated --> s." in text
+    # The users' means of Table I, 1 decimal inline as in the tables.
+    low, high = direct["time_user_mean"].min(), direct["time_user_mean"].max()
+    expected = f"{low:.1f}" if f"{low:.1f}" == f"{high:.1f}" else f"{low:.1f}-{high:.1f}"
+    assert f"direct control took\n<!-- generated: range time direct -->{expected}<" in text
+    assert f"-->{direct.loc['axis', 'time_user_mean']:.1f}<!-- end generated --> s." in text
     results = text.split("<!-- generated: results -->")[1].split("<!-- end generated -->")[0]
     rows = _cells(results)
     # The study's population and method order, every cell from summary.csv.
@@ -66,25 +71,23 @@ def test_the_parts_are_the_study_numbers(study: Path) -> None:
     for row in rows:
         method = {"DMP-based": "dmp"}.get(row[1], row[1])
         s = summary[(summary["population"] == row[0]) & (summary["method"] == method)].iloc[0]
-        assert float(row[2]) == pytest.approx(s["time_s"], abs=0.05)
+        assert row[2] == f"{s['time_user_mean']:.1f}"
+        assert row[3] == _or_missing(s["time_success_user_mean"], 1)
         assert row[4].startswith(f"{100 * s['success_rate']:.0f} %")
         assert ("liquid lost" in row[4]) == (s["liquid_lost_rate"] > 0)
-        assert float(row[5]) == pytest.approx(s["inputs"], abs=0.5)
-        if np.isfinite(s["angle_rad"]):
-            assert float(row[6]) == pytest.approx(s["angle_rad"], abs=0.005)
-        else:
-            assert row[6] == MISSING
-        assert float(row[7]) == pytest.approx(s["mode_switches"], abs=0.05)
+        assert row[5] == _or_missing(s["inputs_success_user_mean"], 1)
+        assert row[6] == _or_missing(s["angle_user_mean"], 2)
+        assert row[7] == _or_missing(s["mode_switches_success_user_mean"], 1)
     brief = _cells(text.split("<!-- generated: brief -->")[1])
     assert [r[0] for r in brief] == ["DMP-based", "hindsight", "direct"]
-    assert brief[2][2] == f"{direct.loc['axis', 'time_s']:.1f} s, " + rows[-1][4]
+    assert brief[2][2] == f"{direct.loc['axis', 'time_user_mean']:.1f} s, " + rows[-1][4]
     # Rendering is idempotent: the rendered page is not stale.
     assert render_docs(text, numbers) == text
     assert stale_parts(text, numbers, "page.md") == []
     assert stale_parts(DOC, numbers, "page.md") == [
         "page.md:3: settings",
-        "page.md:4: range time_s direct",
-        "page.md:5: value time_s direct axis",
+        "page.md:4: range time direct",
+        "page.md:5: value time direct axis",
         "page.md:7: results",
         "page.md:11: brief",
     ]
@@ -133,7 +136,7 @@ def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
         ("a\n<!-- generated: results -->\n| x |\n", "page.md:2: <!-- generated: ... --> without"),
         ("a <!-- end generated -->\n", "page.md:1: <!-- end generated --> without"),
         ("<!-- generated: table -->x<!-- end generated -->", "unknown generated part 'table'"),
-        ("<!-- generated: range time_s -->x<!-- end generated -->", "range COLUMN METHOD"),
+        ("<!-- generated: range time -->x<!-- end generated -->", "range COLUMN METHOD"),
         ("<!-- generated: range nope dmp -->x<!-- end generated -->", "unknown column 'nope'"),
         (
             "<!-- generated: value time_s dmp expert -->x<!-- end generated -->",

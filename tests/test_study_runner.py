@@ -98,7 +98,8 @@ def test_report_has_every_output(tmp_path: Path) -> None:
     assert set(demo["statistics"]["angle"]["methods"]) == {"dmp", "hindsight"}
     assert demo["hypotheses"]["H2"]["holds"] in (True, False)
     report = (tmp_path / "report.md").read_text()
-    assert "H1, demo-like users" in report and "Table I" in report and "POMDP-based" in report
+    assert "H1 in the population `demo-like`" in report and "Table I" in report
+    assert "| hindsight |" in report and "POMDP" not in report.replace('"POMDP-based"', "")
     for name in ("time", "inputs", "angle"):
         figure = tmp_path / "figures" / f"{name}_direct.png"
         assert figure.read_bytes()[:4] == b"\x89PNG"

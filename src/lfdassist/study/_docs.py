@@ -18,7 +18,8 @@ The parts (``METHOD``: a study method such as ``dmp``; ``POPULATION``: a populat
 ``COLUMN``: a column of ``summary.csv``):
 
 - ``results``: per population and method, the time, the time of the successful trials,
-  the success (and liquid-lost) rate, the inputs, the angle and the mode switches;
+  the success (and liquid-lost) rate, the inputs and the mode switches of the successful
+  trials and the angle (:data:`RESULTS`: the users' means, as Table I);
 - ``brief``: one row per method, a column per population: time and success;
 - ``settings``: the study in words (backend, seed, number of trials);
 - ``range COLUMN METHOD``: the lowest and highest value over the populations, ``a-b``;
@@ -180,7 +181,7 @@ def _brief(numbers: StudyNumbers, args: list[str], where: str) -> str:
             r = numbers.row(method, population, where)
             cells.append(f"{_number(float(r[MEASURES['time'].column]), 'time')} s, {_success(r)}")
         rows.append(cells)
-    return _table(["method", *(f"{p} users" for p in populations)], rows)
+    return _table(["method", *(f"population {p}" for p in populations)], rows)
 
 
 def _settings(numbers: StudyNumbers, args: list[str], where: str) -> str:
