@@ -434,7 +434,7 @@ def skills_plot(
     base = skills or DATA
     source = "Shipped skills" if skills is None else f"Skills of {skills}"
     plot_skills(shipped_skills(base), read_demonstrations(base / "demos"), out, source)
-    typer.echo(f"wrote {out}")
+    typer.echo(f"wrote {out} ({source})")
 
 
 @render_app.command("scene")
