@@ -3,10 +3,11 @@
 The console summary of ``lfdassist study``, ``report.md`` (Table I, the hypotheses, the
 per-user and more-measures tables) and the generated parts of the docs
 (:mod:`lfdassist.study._docs`) all take a measure's figure from here, so the same
-quantity reads the same everywhere. Each of :data:`MEASURES` is the mean over the users
-of each user's mean over their trials of the method (the block value of the
-statistics), from one column of ``summary.csv``; :data:`DECIMALS` is the rounding rule
-of every column of ``summary.csv`` that is shown.
+quantity reads the same everywhere. Each of :data:`MEASURES` is, per population and
+method, the mean over the users of each user's mean over their trials of the method (the
+block value of the statistics; the success rate: the share of the trials, the same with
+as many trials per user), from one column of ``summary.csv``; :data:`DECIMALS` and
+:data:`PERCENT` give the rounding rule of every column of ``summary.csv`` that is shown.
 """
 
 from __future__ import annotations
