@@ -94,6 +94,17 @@ def _ask_to_stop(proc: subprocess.Popen[bytes], signum: int, log: Path) -> float
     return took
 
 
+def _default_signals() -> None:
+    """In the child: SIGINT and SIGTERM at their defaults, whatever the test run inherited.
+
+    A shell starts a background job (``make test &``) with SIGINT ignored, and an ignored
+    signal stays ignored across ``exec``: Python then installs no Ctrl-C handler, and the
+    command under test would never see the signal the test sends.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _start(args: list[str], log: Path, env: dict[str, str], **kwargs: object) -> subprocess.Popen:
     out = log.open("wb")
     return subprocess.Popen(  # type: ignore[call-overload,no-any-return]
@@ -101,6 +112,7 @@ def _start(args: list[str], log: Path, env: dict[str, str], **kwargs: object) ->
         env=env,
         stdout=out,
         stderr=subprocess.STDOUT,
+        preexec_fn=_default_signals,
         **kwargs,
     )
 

@@ -68,6 +68,12 @@ def _alive(pid: int, started: float) -> bool:
         return False
 
 
+def _default_signals() -> None:
+    """In the child: SIGINT and SIGTERM at their defaults, whatever this run inherited."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.realtime
 @pytest.mark.parametrize(
@@ -89,6 +95,9 @@ def test_a_stopped_test_run_ends_leaving_no_process(case: str, how: str, tmp_pat
             stdout=out,
             stderr=subprocess.STDOUT,
             start_new_session=True,  # its own process group, as a terminal's job
+            # Ctrl-C and SIGTERM at their defaults: a background job (``make test &``)
+            # inherits SIGINT ignored, and an ignored signal stays ignored across exec.
+            preexec_fn=_default_signals,
         )
     root = psutil.Process(run.pid)
     seen: dict[tuple[int, float], str] = {}
