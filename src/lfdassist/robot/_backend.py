@@ -70,9 +70,17 @@ class JoyBuffer:
         self._last: JoyMessage | None = None
         self._new: list[JoyMessage] = []
 
-    def on_joy(self, msg: Any) -> None:
-        """Keep a ``sensor_msgs/Joy`` with its arrival time."""
-        now = time.monotonic()
+    def on_joy(self, msg: Any, arrived: float | None = None) -> None:
+        """Keep a ``sensor_msgs/Joy`` with its arrival time.
+
+        Parameters
+        ----------
+        msg : sensor_msgs/Joy
+        arrived : float, optional
+            When it arrived (:func:`time.monotonic`, s), where the middleware says
+            (ROS 2's reception time); default now, when the callback runs.
+        """
+        now = time.monotonic() if arrived is None else arrived
         with self._lock:
             self._last = (tuple(msg.axes), tuple(msg.buttons), now)
             self._new.append(self._last)

@@ -339,7 +339,9 @@ class Ros1FakeDriver:
         Turns per second.
     record : path, optional
         CSV file that gets a line per received command: ``kind,t,values...`` with ``t``
-        from :func:`time.monotonic` (``twist`` lines carry 6 values, ``fingers`` lines 3).
+        from :func:`time.monotonic` (``twist`` lines carry 6 values, ``fingers`` lines 3),
+        and a ``frozen,t`` line when the state freezes (:meth:`freeze`), ``t`` the moment
+        of the last state published before it.
     objects : dict of str to Pose, optional
         Frames to broadcast on tf (static, parent ``<prefix>_link_base``).
     """
@@ -391,15 +393,33 @@ class Ros1FakeDriver:
         self._static: Any = None
         if objects:
             self._broadcast(objects)
+        self._record_lock = threading.Lock()
+        self._frozen = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="fake-driver", daemon=True)
         self._thread.start()
 
-    def _write(self, kind: str, values: Sequence[float] | np.ndarray) -> None:
+    def freeze(self) -> None:
+        """Stop publishing the state (pose, fingers) while still taking commands.
+
+        The first state not published writes ``frozen,t`` into the record, ``t`` the
+        moment (monotonic, s) the last one was published.
+        """
+        self._frozen.set()
+
+    def thaw(self) -> None:
+        """Publish the state again (after :meth:`freeze`)."""
+        self._frozen.clear()
+
+    def _write(
+        self, kind: str, values: Sequence[float] | np.ndarray, t: float | None = None
+    ) -> None:
         if self._record is not None:
-            line = ",".join([kind, repr(time.monotonic()), *(repr(float(v)) for v in values)])
-            self._record.write(line + "\n")
-            self._record.flush()
+            when = time.monotonic() if t is None else t
+            line = ",".join([kind, repr(when), *(repr(float(v)) for v in values)])
+            with self._record_lock:
+                self._record.write(line + "\n")
+                self._record.flush()
 
     def _on_twist(self, msg: Any) -> None:
         v = np.array(
@@ -478,6 +498,8 @@ class Ros1FakeDriver:
         msg.header.frame_id = self._frame
         fingers = self._k.FingerPosition()
         next_tick = time.monotonic()
+        published = -math.inf  # when the last state went out
+        frozen = False
         while not self._stop.is_set() and not r.rospy.is_shutdown():
             now = time.monotonic()
             with self._lock:
@@ -486,6 +508,14 @@ class Ros1FakeDriver:
                 step = self.finger_speed * DT
                 self.fingers += np.clip(self.finger_goal - self.fingers, -step, step)
                 pose, f = self.pose, self.fingers.copy()
+            if self._frozen.is_set():
+                if not frozen:
+                    self._write("frozen", (), published)
+                frozen = True
+                next_tick = wait_tick(next_tick, DT)
+                continue
+            frozen = False
+            published = time.monotonic()
             msg.header.stamp = r.rospy.Time.now()
             fill_pose_msg(msg, pose)
             self._pose_pub.publish(msg)

@@ -205,6 +205,36 @@ def _now_msg(node: Any) -> Any:
     return node.get_clock().now().to_msg()
 
 
+def arrival_of(info: Any) -> float:
+    """When a message arrived, by the middleware's reception time (:func:`time.monotonic`, s).
+
+    The executor runs callbacks on one Python thread, which waits for the GIL behind the
+    control loop: a callback can run tens of ms after its message came in. The DDS
+    reception time (``received_timestamp`` of the callback's message info, system clock
+    ns) is taken where the message is received, so a staleness rule keyed on it measures
+    from the message, not from the callback. Where the info has none, or it lies in the
+    future (the system clock stepped back), the time is now.
+
+    Parameters
+    ----------
+    info : dict
+        rclpy's message info (``received_timestamp``, int ns since the epoch).
+
+    Returns
+    -------
+    float
+        Monotonic time of the reception, s; never later than now.
+    """
+    now = time.monotonic()
+    try:
+        received = int(info["received_timestamp"])
+    except (TypeError, KeyError, ValueError):
+        return now
+    if received <= 0:
+        return now
+    return now - max(time.time_ns() - received, 0) * 1e-9
+
+
 class Ros2Backend:
     """A ROS 2 arm driven by twists (see the module docstring).
 
@@ -289,10 +319,11 @@ class Ros2Backend:
         ):
             time.sleep(0.02)
 
-    def _on_pose(self, msg: Any) -> None:
+    def _on_pose(self, msg: Any, info: Any) -> None:
         pose = pose_of_msg(msg)
+        arrived = arrival_of(info)
         with self._lock:
-            self._pose, self._pose_time = pose, time.monotonic()
+            self._pose, self._pose_time = pose, arrived
 
     def _on_joints(self, msg: Any) -> None:
         names = list(msg.name)
@@ -389,14 +420,17 @@ class Ros2Backend:
 
 
 class Ros2JoySource(JoyBuffer):
-    """The newest ``sensor_msgs/Joy`` on a topic, with when it arrived."""
+    """The newest ``sensor_msgs/Joy`` on a topic, with when it arrived (:func:`arrival_of`)."""
 
     def __init__(self, topic: str = "/joy") -> None:
         r = ros2()
         self.topic = topic
         super().__init__()
         self._node = _node("lfdassist_joy")
-        self._sub = self._node.create_subscription(r.sensor_msgs.Joy, topic, self.on_joy, 10)
+        self._sub = self._node.create_subscription(r.sensor_msgs.Joy, topic, self._on_joy, 10)
+
+    def _on_joy(self, msg: Any, info: Any) -> None:
+        self.on_joy(msg, arrival_of(info))
 
     def close(self) -> None:
         """Destroy the node."""
@@ -418,7 +452,10 @@ class Ros2FakeDriver:
     start : Pose, optional
     hold : float, optional
     record : path, optional
-        CSV file, a line per command: ``twist,t,vx,vy,vz,wx,wy,wz`` (``t`` monotonic, s).
+        CSV file, a line per command: ``twist,t,vx,vy,vz,wx,wy,wz`` (``t`` monotonic, s:
+        when the message was received, :func:`arrival_of`),
+        and a ``frozen,t`` line when the state freezes (:meth:`freeze`), ``t`` the moment
+        of the last state published before it.
     objects : dict of str to Pose, optional
         Not broadcast (no tf2_ros with the wheels); accepted for the same command line.
     """
@@ -449,11 +486,31 @@ class Ros2FakeDriver:
         )
         self._pose_pub = self._node.create_publisher(gm.PoseStamped, pose_topic, 1)
         self._joint_pub = self._node.create_publisher(r.sensor_msgs.JointState, "/joint_states", 1)
+        self._record_lock = threading.Lock()
+        self._frozen = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="fake-driver", daemon=True)
         self._thread.start()
 
-    def _on_twist(self, msg: Any) -> None:
+    def freeze(self) -> None:
+        """Stop publishing the state (pose, joints) while still taking commands.
+
+        The first state not published writes ``frozen,t`` into the record, ``t`` the
+        moment (monotonic, s) the last one was published.
+        """
+        self._frozen.set()
+
+    def thaw(self) -> None:
+        """Publish the state again (after :meth:`freeze`)."""
+        self._frozen.clear()
+
+    def _write(self, line: str) -> None:
+        if self._record is not None:
+            with self._record_lock:
+                self._record.write(line + "\n")
+                self._record.flush()
+
+    def _on_twist(self, msg: Any, info: Any) -> None:
         body = msg.twist if self.target.stamped else msg
         v = np.array(
             [
@@ -465,13 +522,13 @@ class Ros2FakeDriver:
                 body.angular.z,
             ]
         )
-        now = time.monotonic()
+        # When it reached this process (a C++ driver acts on it then), not when this
+        # Python callback got to run.
+        now = arrival_of(info)
         with self._lock:
             self._twist, self._twist_time = v, now
             self.commands += 1
-        if self._record is not None:
-            self._record.write(",".join(["twist", repr(now), *(repr(float(x)) for x in v)]) + "\n")
-            self._record.flush()
+        self._write(",".join(["twist", repr(now), *(repr(float(x)) for x in v)]))
 
     def _run(self) -> None:
         gm, sm = self._r.geometry_msgs, self._r.sensor_msgs
@@ -481,12 +538,22 @@ class Ros2FakeDriver:
         joints.name = [self.target.gripper_joint]
         joints.position = [0.0]
         next_tick = time.monotonic()
+        published = -math.inf  # when the last state went out
+        frozen = False
         while not self._stop.is_set():
             now = time.monotonic()
             with self._lock:
                 v = self._twist if now - self._twist_time <= self.hold else np.zeros(6)
                 self.pose = integrate_twist(self.pose, v, DT)
                 pose = self.pose
+            if self._frozen.is_set():
+                if not frozen:
+                    self._write(f"frozen,{published!r}")
+                frozen = True
+                next_tick = wait_tick(next_tick, DT)
+                continue
+            frozen = False
+            published = time.monotonic()
             stamp = _now_msg(self._node)
             msg.header.stamp = stamp
             fill_pose_msg(msg, pose)

@@ -78,6 +78,9 @@ def fake_driver_command(
         from lfdassist.robot._ros2 import Ros2FakeDriver, target_of
 
         driver = Ros2FakeDriver(target_of(target), record=record, objects=frames)
+    # SIGUSR1 freezes the state topics (the robot's state goes stale), SIGUSR2 thaws them.
+    signal.signal(signal.SIGUSR1, lambda signum, frame: driver.freeze())
+    signal.signal(signal.SIGUSR2, lambda signum, frame: driver.thaw())
     typer.echo(f"fake {ros} driver running", err=True)
     end = math.inf if duration is None else time.monotonic() + duration
     try:
