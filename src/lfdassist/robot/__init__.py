@@ -45,6 +45,7 @@ if TYPE_CHECKING:
     from lfdassist.robot._safety import SafetyLimits, safe_twist
     from lfdassist.robot._world import (
         OBJECTS,
+        STATE_LEAD,
         RobotError,
         RobotWorld,
         goal_problem,
@@ -70,6 +71,7 @@ _WHERE = {
     "Ros2JoySource": "_ros2",
     "Ros2Target": "_ros2",
     "RosUnavailableError": "_ros1env",
+    "STATE_LEAD": "_world",
     "SafetyLimits": "_safety",
     "TARGETS": "_ros2",
     "check_ros_master": "_ros1",
@@ -102,6 +104,7 @@ __all__ = [
     "MSG_DIR",
     "OBJECTS",
     "ROBOTS",
+    "STATE_LEAD",
     "TARGETS",
     "BagRecorder",
     "DryRun",

@@ -12,8 +12,9 @@ the hand fits the bottle grasps it (the fingers are sent to the bottle's diamete
 grasped bottle moves rigidly with the measured hand.
 
 Safety (see ``docs/robot.md``): a twist or finger command that is not finite is replaced by
-zero and logged, never published; no pose for ``state_stale`` s (200 ms) publishes zero
-and reports it; :meth:`RobotWorld.close` publishes zero twists before it releases the
+zero and logged, never published; a pose that would be ``state_stale`` s (200 ms) old
+within :data:`STATE_LEAD` publishes zero and reports it (the arm never moves on a pose
+older than the limit); :meth:`RobotWorld.close` publishes zero twists before it releases the
 node.
 """
 
@@ -47,6 +48,7 @@ from lfdassist.tasks.kernels import (
 
 __all__ = [
     "OBJECTS",
+    "STATE_LEAD",
     "TABLE_TOLERANCE",
     "RobotError",
     "RobotWorld",
@@ -58,6 +60,15 @@ LOG = logging.getLogger("lfdassist.robot")
 
 OBJECTS = ("bottle", "cup", "bowl")
 """The task's objects, by the names of their goals (file) or tf frames."""
+
+STATE_LEAD = 2 * DT
+"""How long past a step the robot's pose must stay within ``SafetyLimits.state_stale``, s.
+
+A step's twist holds until the next step, a period on, and in real time a step may wake
+up a period late; so the first zero twist goes out between ``state_stale - STATE_LEAD``
+and ``state_stale`` after the last pose arrived (as the teleop loop's ``STOP_LEAD`` does
+for the input).
+"""
 
 _FINGER_PERIOD = 0.05
 """Shortest time between two finger goals, s."""
@@ -268,13 +279,17 @@ class RobotWorld(TaskWorld):
         now = self._clock()
         age = math.inf if state.pose_time is None else now - state.pose_time
         s = self.state[0]
-        if state.pose is None or age > self.limits.state_stale:
+        # This step's twist holds until the next step, which may wake up late: the pose
+        # must stay within the limit for STATE_LEAD more.
+        if state.pose is None or age + STATE_LEAD > self.limits.state_stale:
             if not self.stale:
                 LOG.error(
-                    "%s: no robot state for %.0f ms (limit %.0f ms): the arm is stopped",
+                    "%s: no robot state for %.0f ms (limit %.0f ms, stopping %.0f ms "
+                    "before it): the arm is stopped",
                     self.backend.name,
                     1000 * min(age, 1e9),
                     1000 * self.limits.state_stale,
+                    1000 * STATE_LEAD,
                 )
             self.stale = True
             self._publish(np.zeros(6))
