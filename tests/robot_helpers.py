@@ -114,3 +114,22 @@ def bag_counts(log: str) -> dict[str, int]:
     (line,) = [ln for ln in log.splitlines() if ln.startswith("bag: ")]
     counts = line[len("bag: ") :].rsplit(" -> ", 1)[0]
     return {t: int(n) for t, n in (item.rsplit(" ", 1) for item in counts.split(", "))}
+
+
+def frozen_stops(path: Path) -> list[tuple[float, bool]]:
+    """For each freeze of a fake driver's state (its ``frozen,t`` lines): the time from the
+    last state it published to the first zero twist it received after, s, and whether the
+    twists of the 100 ms before that last state all moved the arm."""
+    if not path.exists():
+        return []
+    frozen = [
+        float(ln.split(",")[1]) for ln in path.read_text().splitlines() if ln[:7] == "frozen,"
+    ]
+    times, twists = read_record(path)
+    out = []
+    for t in frozen:
+        before = twists[(times > t - 0.1) & (times <= t)]
+        zeros = times[(times > t) & ~np.any(twists, axis=1)]
+        moved = bool(len(before) > 0 and np.all(np.any(before, axis=1)))
+        out.append((float(zeros[0] - t) if len(zeros) else float("inf"), moved))
+    return out
