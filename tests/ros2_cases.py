@@ -17,7 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from robot_helpers import Pacer, child_env, lfdassist, read_record, stop, wait_for
+from robot_helpers import (
+    Pacer,
+    child_env,
+    frozen_stops,
+    lfdassist,
+    read_record,
+    stop,
+    wait_for,
+)
 
 POSE_TOPIC = "/lfdassist_fake/ee_pose"
 
@@ -122,6 +130,31 @@ def rate(folder: Path) -> dict[str, Any]:
     }
 
 
+def state(folder: Path) -> dict[str, Any]:
+    """The fake controller's pose topic frozen (SIGUSR1) four times while it takes twists."""
+    from lfdassist.robot import RobotWorld
+
+    proc, record = _driver(folder, "kortex", "state")
+    try:
+        world = RobotWorld(_backend("kortex"))
+        world.reset()
+        pacer = Pacer()
+        for run in range(4):  # 0.3 s moving, 0.3 s frozen, 0.2 s thawed
+            twist = np.array([0.02 * (-1) ** run, 0.0, 0.0, 0.0, 0.0, 0.0])
+            for k in range(80):
+                if k == 30:
+                    proc.send_signal(signal.SIGUSR1)
+                elif k == 60:
+                    proc.send_signal(signal.SIGUSR2)
+                world.step(twist)
+                pacer.tick()
+        world.close()
+        time.sleep(0.2)
+    finally:
+        stop(proc)
+    return {"stops": frozen_stops(record)}
+
+
 def joy(folder: Path) -> dict[str, Any]:
     """``lfdassist teleop --robot ros2:servo --input joy --bag``: dead input, SIGTERM, bag."""
     from lfdassist.robot import ros2
@@ -192,7 +225,7 @@ def joy(folder: Path) -> dict[str, Any]:
     }
 
 
-CASES = {"reach": reach, "rate": rate, "joy": joy}
+CASES = {"reach": reach, "rate": rate, "state": state, "joy": joy}
 
 if __name__ == "__main__":
     case, folder = sys.argv[1], Path(sys.argv[2])

@@ -27,6 +27,7 @@ from robot_helpers import (
     bag_counts,
     child_env,
     free_port,
+    frozen_stops,
     lfdassist,
     read_record,
     roscore,
@@ -45,6 +46,7 @@ if shutil.which("roscore") is None:  # pragma: no cover
 
 from lfdassist.io import read_trajectory
 from lfdassist.robot import (
+    STATE_LEAD,
     RobotError,
     RobotWorld,
     Ros1KinovaBackend,
@@ -53,7 +55,7 @@ from lfdassist.robot import (
     opening_of_turns,
     turns_of_opening,
 )
-from lfdassist.sim import DT, home_pose
+from lfdassist.sim import home_pose
 from lfdassist.teleop import STALE_AFTER, STOP_LEAD, InputState, TeleopLoop
 from test_teleop import FakeDevice, controllers, reach_and_grasp
 
@@ -272,6 +274,45 @@ def test_robot_state_stale_stops_the_arm(graph: dict[str, Any], tmp_path: Path) 
     world.close()
 
 
+@pytest.mark.realtime
+def test_a_frozen_state_topic_stops_the_arm_within_the_limit(
+    graph: dict[str, Any], tmp_path: Path
+) -> None:
+    """The driver stops publishing tool_pose (SIGUSR1) while it takes commands: the first
+    zero twist reaches it at most ``state_stale`` (200 ms) after its last pose."""
+    record = tmp_path / "frozen.csv"
+    driver = lfdassist(
+        *("robot", "fake-driver", "ros1", "--prefix", "j2n6s300", "--record", str(record)),
+        env=graph["env"],
+        log=tmp_path / "driver.log",
+    )
+    try:
+        b = Ros1KinovaBackend("j2n6s300")
+        wait_for(lambda: b.state().pose is not None, 20.0, "j2n6s300 tool_pose")
+        world = RobotWorld(b)
+        world.reset()
+        pacer = Pacer()
+        for run in range(4):  # 0.3 s moving, 0.3 s frozen, 0.2 s thawed
+            twist = np.array([0.02 * (-1) ** run, 0.0, 0.0, 0.0, 0.0, 0.0])
+            for k in range(80):
+                if k == 30:
+                    driver.send_signal(signal.SIGUSR1)
+                elif k == 60:
+                    driver.send_signal(signal.SIGUSR2)
+                world.step(twist)
+                pacer.tick()
+        world.close()
+        time.sleep(0.2)
+    finally:
+        stop(driver)
+    stops = frozen_stops(record)
+    assert len(stops) == 4 and all(moved for _, moved in stops), stops
+    limit = SafetyLimits().state_stale
+    for after, _ in stops:
+        # Stopped by the rule (not before STATE_LEAD ahead of it), within the limit.
+        assert limit - STATE_LEAD <= after <= limit, stops
+
+
 def test_no_driver_is_a_clear_error(graph: dict[str, Any]) -> None:
     b = Ros1KinovaBackend("m1n4s200", server_wait=0.1)
     world = RobotWorld(b, wait=0.5)
@@ -304,6 +345,7 @@ def _joy(pub: Any, axes: list[float], buttons: list[int] | None = None) -> float
     return t
 
 
+@pytest.mark.realtime
 def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_path: Path) -> None:
     """``lfdassist teleop --robot ros1:m1n6s200 --input joy --bag``, killed with SIGTERM."""
     pub = _joy_publisher()
@@ -332,10 +374,10 @@ def test_joy_teleop_process_dead_input_kill_and_bag(graph: dict[str, Any], tmp_p
         assert np.all(twists[live][:, 0] == pytest.approx(0.1, abs=1e-6)), "0.5 x 0.2 m/s"
         later = times > last
         first_zero = times[later][np.flatnonzero(~np.any(twists[later], axis=1))[0]]
-        # The loop's first zero goes out at most 100 ms after the last report (from
-        # STOP_LEAD before that in real time); one period allowed for the transport.
-        assert first_zero - last <= STALE_AFTER + DT
-        assert first_zero - last >= STALE_AFTER - STOP_LEAD - DT
+        # The loop's first zero goes out at most 100 ms after the last report arrived (from
+        # STOP_LEAD before that in real time), and reaches the driver within 100 ms of it.
+        assert first_zero - last <= STALE_AFTER
+        assert first_zero - last >= STALE_AFTER - STOP_LEAD
         # Input again, then SIGTERM while the arm moves.
         pacer = Pacer(0.02)
         for _ in range(25):

@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from lfdassist.sim import DT
+from lfdassist.robot import STATE_LEAD, SafetyLimits
 from lfdassist.teleop import STALE_AFTER, STOP_LEAD
 from robot_helpers import bag_counts, child_env
 
@@ -75,13 +75,25 @@ def test_twists_arrive_at_100_hz_and_nan_becomes_zero(tmp_path: Path) -> None:
     assert r["all_finite"] and r["last_zero"]
 
 
+@pytest.mark.realtime
+def test_a_frozen_pose_topic_stops_the_arm_within_the_limit(tmp_path: Path) -> None:
+    stops = run_case("state", tmp_path)["stops"]
+    assert len(stops) == 4 and all(moved for _, moved in stops), stops
+    limit = SafetyLimits().state_stale
+    for after, _ in stops:
+        # Stopped by the rule (not before STATE_LEAD ahead of it), within the limit of the
+        # last pose the controller published.
+        assert limit - STATE_LEAD <= after <= limit, stops
+
+
+@pytest.mark.realtime
 def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     r = run_case("joy", tmp_path)
     assert r["code"] == 0, r["log"]
     assert r["live_vx"] and all(abs(v - 0.1) < 1e-6 for v in r["live_vx"])
-    # At most 100 ms after the last report (from STOP_LEAD before it); one period of
-    # transport allowed.
-    assert STALE_AFTER - STOP_LEAD - DT <= r["dead_after"] <= STALE_AFTER + DT
+    # The first zero twist reaches the controller at most 100 ms after the last report
+    # was published (the loop stops from STOP_LEAD before the limit).
+    assert STALE_AFTER - STOP_LEAD <= r["dead_after"] <= STALE_AFTER, r["dead_after"]
     assert r["moving_vx_min"] > 0.09
     assert r["last_zero"] and r["last_before_exit"]
     from mcap.reader import make_reader
