@@ -76,17 +76,6 @@ def test_twists_arrive_at_100_hz_and_nan_becomes_zero(tmp_path: Path) -> None:
 
 
 @pytest.mark.realtime
-def test_a_frozen_pose_topic_stops_the_arm_within_the_limit(tmp_path: Path) -> None:
-    stops = run_case("state", tmp_path)["stops"]
-    assert len(stops) == 4 and all(moved for _, moved in stops), stops
-    limit = SafetyLimits().state_stale
-    for after, _ in stops:
-        # Stopped by the rule (not before STATE_LEAD ahead of it), within the limit of the
-        # last pose the controller published.
-        assert limit - STATE_LEAD <= after <= limit, stops
-
-
-@pytest.mark.realtime
 def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     r = run_case("joy", tmp_path)
     assert r["code"] == 0, r["log"]
@@ -114,3 +103,14 @@ def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     assert counts == {t: n for t, (_, n) in found.items()}
     assert bag_counts(r["log"]) == counts, "the session wrote what the readers find"
+
+
+@pytest.mark.realtime
+def test_a_frozen_pose_topic_stops_the_arm_within_the_limit(tmp_path: Path) -> None:
+    stops = run_case("state", tmp_path)["stops"]
+    assert len(stops) == 4 and all(moved for _, moved in stops), stops
+    limit = SafetyLimits().state_stale
+    for after, _ in stops:
+        # Stopped by the rule (not before STATE_LEAD ahead of it), within the limit of the
+        # last pose the controller published.
+        assert limit - STATE_LEAD <= after <= limit, stops
