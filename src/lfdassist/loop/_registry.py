@@ -86,20 +86,8 @@ class DirectBundle(NamedTuple):
 class HindsightBundle(NamedTuple):
     """The hindsight controller's arrays: its predictor's (live) and the update's scratch."""
 
-    target_p: np.ndarray
-    """(n, T, 3) each goal's target positions, m."""
-    target_q: np.ndarray
-    """(n, T, 4) their quaternions."""
-    valid: np.ndarray
-    """(n, T) bool: which targets exist."""
-    oriented: np.ndarray
-    """(n, T) bool: which have an orientation."""
-    params: np.ndarray
-    """(13,) the model's constants (``HindsightPredictor.kernel_arrays``)."""
-    log_belief: np.ndarray
-    """(n,) nats, updated in place."""
-    scale: np.ndarray
-    """(6,) command scale per axis."""
+    model: HindsightArrays
+    """The predictor's (``HindsightPredictor.kernel_arrays``), contiguous."""
     options: np.ndarray
     """(3,) the ``blend`` policy (1/0), ``fix_magnitude`` (1/0), ``blend_margin``."""
     value: np.ndarray
@@ -181,10 +169,11 @@ def control(
         for j in range(4):
             H.orientation[j] = ee[3 + j]
         for j in range(6):
-            H.twist[j] = u[j] * H.scale[j]
+            H.twist[j] = u[j] * H.model.scale[j]
+        M = H.model
         if not hindsight_update_into(
-            H.position, H.orientation, H.twist, H.target_p, H.target_q, H.valid, H.oriented,
-            H.params, H.log_belief, H.value, H.qvalue, H.target, H.assistance, H.belief,
+            H.position, H.orientation, H.twist, M.target_p, M.target_q, M.valid, M.oriented,
+            M.params, M.log_belief, H.value, H.qvalue, H.target, H.assistance, H.belief,
             H.x_next, H.updated,
         ):  # fmt: skip
             s["error"] = ERR_BELIEF
@@ -197,7 +186,7 @@ def control(
         for g in range(n):
             shown[g] = H.belief[g]
         return hindsight_act(
-            H.belief, top, H.assistance, H.scale, u, H.options[0] != 0.0, H.options[2],
+            H.belief, top, H.assistance, H.model.scale, u, H.options[0] != 0.0, H.options[2],
             H.options[1] != 0.0, top_a, executed,
         )  # fmt: skip
     # DIRECT
@@ -278,12 +267,14 @@ def _dmp_stand_in(n: int) -> DMPBundle:
 
 
 def _hindsight_arrays(a: HindsightArrays, options: np.ndarray, n: int) -> HindsightBundle:
+    # The targets contiguous; the log-belief, the constants and the scale the predictor's own.
+    model = a._replace(
+        target_p=np.ascontiguousarray(a.target_p), target_q=np.ascontiguousarray(a.target_q),
+        valid=np.ascontiguousarray(a.valid), oriented=np.ascontiguousarray(a.oriented),
+    )  # fmt: skip
     return HindsightBundle(
-        np.ascontiguousarray(a.target_p), np.ascontiguousarray(a.target_q),
-        np.ascontiguousarray(a.valid), np.ascontiguousarray(a.oriented), a.params,
-        a.log_belief, a.scale, options, np.zeros(n), np.zeros(n),
-        np.zeros(n, dtype=np.int64), np.zeros(6), np.zeros(3), np.zeros(n), np.zeros(n),
-        np.zeros((n, 6)), np.zeros(3), np.zeros(4),
+        model, options, np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(6),
+        np.zeros(3), np.zeros(n), np.zeros(n), np.zeros((n, 6)), np.zeros(3), np.zeros(4),
     )  # fmt: skip
 
 
