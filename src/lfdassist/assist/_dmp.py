@@ -355,7 +355,6 @@ class DMPController:
         sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
         phi, phi_q, raw, f = (np.zeros(n) for n in sizes)
         self._scratch = DMPScratch(phi, phi_q, raw, f, np.zeros(self._size))
-        self._u = np.zeros(self._size)
         self._executed = np.zeros(self._size)
         self._set_goal_arrays(0)
         self._restarts = 0

@@ -122,9 +122,7 @@ class _Loop:
             self.controller_for(obs.subtask.name), obs.candidates, obs.ee_pose,
             kernels="required",
         )  # fmt: skip
-        self.subtasks[obs.subtask.index] = _log.Subtask(
-            obs.subtask.name, obs.intended, tuple(g.name for g in obs.candidates)
-        )
+        self.subtasks[obs.subtask.index] = _log.Subtask.of(obs)
         self.X = body.step_arrays(len(obs.candidates))
         self.c[0]["kind"] = self.slot.kind
 

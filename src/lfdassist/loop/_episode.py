@@ -171,7 +171,7 @@ def run_episode(
                 plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
                 operator.start(plan, obs.ee_pose, obs.t)
             twist = stepper(obs, action.axes, action.button, action.state)
-            obs = world.step(twist.copy(), float(stepper.reading().gripper))
+            obs = world.step(twist.copy(), stepper.gripper_command)
         log = stepper.frame("episode")
     finally:
         stepper.buffers.give_back()

@@ -24,10 +24,10 @@ import pandas as pd
 
 from lfdassist._compile import kernel
 from lfdassist.command import AXES
+from lfdassist.sim import Observation
 
 __all__ = [
     "COLUMNS",
-    "EPISODE_COLUMNS",
     "GOAL_NAMES",
     "LOG_COLUMNS",
     "STEP",
@@ -116,7 +116,6 @@ COLUMNS = _columns()
 
 LOG_COLUMNS = [c.name for c in COLUMNS if "episode" in c.records]
 """Columns of the study's step log (:func:`lfdassist.loop.run_episode`, the compiled loop)."""
-EPISODE_COLUMNS = LOG_COLUMNS
 TELEOP_COLUMNS = [c.name for c in COLUMNS if "teleop" in c.records]
 """Columns of the teleoperation loop's log (:attr:`lfdassist.teleop.TeleopLoop.log`)."""
 
@@ -265,6 +264,11 @@ class Subtask:
     intended: str
     candidates: tuple[str, ...]
 
+    @classmethod
+    def of(cls, obs: Observation) -> Subtask:
+        """The subtask of the world ``obs`` shows."""
+        return cls(obs.subtask.name, obs.intended, tuple(g.name for g in obs.candidates))
+
 
 def log_frame(
     LF: np.ndarray,
@@ -272,6 +276,7 @@ def log_frame(
     subtasks: Mapping[int, Subtask],
     record: Literal["episode", "teleop"] = "episode",
     action_names: Sequence[str] = (),
+    extra: Sequence[str] = (),
 ) -> pd.DataFrame:
     """The frame of a filled log: the columns of ``record``, one row per buffer row.
 
@@ -285,6 +290,8 @@ def log_frame(
     record : {"episode", "teleop"}
     action_names : sequence of str
         The operator's action names by code (the ``state`` column).
+    extra : sequence of str, optional
+        Columns of the table outside ``record`` to add after its own.
 
     Returns
     -------
@@ -314,9 +321,9 @@ def log_frame(
     order = sorted(subtasks)
     position = np.searchsorted(np.asarray(order, dtype=np.int64), subtask) if order else subtask
     columns: dict[str, Any] = {}
-    for c in COLUMNS:
-        if record not in c.records:
-            continue
+    chosen = [c for c in COLUMNS if record in c.records]
+    chosen += [c for c in COLUMNS if c.name in extra and record not in c.records]
+    for c in chosen:
         if c.decode == "belief":
             values: Any = beliefs[c.name[2:]]
         elif c.decode == "float":

@@ -124,9 +124,7 @@ class Stepper:
         self.slot.take(controller, obs.candidates, obs.ee_pose, self._kernels)
         self.constants[0]["kind"] = self.slot.kind
         self.arrays = body.step_arrays(len(obs.candidates))
-        self.subtasks[obs.subtask.index] = _log.Subtask(
-            obs.subtask.name, obs.intended, tuple(g.name for g in obs.candidates)
-        )
+        self.subtasks[obs.subtask.index] = _log.Subtask.of(obs)
 
     def __call__(
         self,
@@ -206,6 +204,11 @@ class Stepper:
             else:
                 raise InvalidInputError(body.MESSAGES.get(int(loop[0]["error"]), "step failed"))
 
+    @property
+    def gripper_command(self) -> float:
+        """The finger command of the last step's reading, in ``[-1, 1]``."""
+        return float(self._joystick[0]["gripper"])
+
     def reading(self) -> JoystickOutput:
         """The joystick's reading of the last step (copies)."""
         j = self._joystick[0]
@@ -223,10 +226,11 @@ class Stepper:
         self,
         record: Literal["episode", "teleop"] = "episode",
         action_names: Sequence[str] | None = None,
+        extra: Sequence[str] = (),
     ) -> pd.DataFrame:
-        """The log so far (the columns of ``record``)."""
+        """The log so far (the columns of ``record``, then those of ``extra``)."""
         rows = self.rows
         return _log.log_frame(
             self.buffers.LF[:rows], self.buffers.LI[:rows], self.subtasks, record,
-            self.actions if action_names is None else action_names,
+            self.actions if action_names is None else action_names, extra,
         )  # fmt: skip

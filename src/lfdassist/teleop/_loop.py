@@ -407,11 +407,10 @@ class TeleopLoop:
         a deflection, else ``idle``; a ``stopped`` column says where the safety rule
         stopped the arm.
         """
-        frame = self._stepper.frame("episode")
+        frame = self._stepper.frame("episode", extra=["stopped"])
         switched = frame["switched"].to_numpy(dtype=bool)
         moving = frame["deflection"].to_numpy(dtype=float) > 0.0
         frame["state"] = np.where(switched, "switching", np.where(moving, "moving", "idle"))
-        frame["stopped"] = self._stepper.frame("teleop")["stopped"].to_numpy(dtype=bool)
         return frame
 
     def demonstrations(self, include_unfinished: bool = False) -> list[tuple[str, Trajectory]]:
