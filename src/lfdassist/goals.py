@@ -10,15 +10,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
+import numpy.typing as npt
 
 from lfdassist._validation import finite_array
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 
-__all__ = ["Goal", "check_pose_kind", "validate_step"]
+__all__ = ["Goal", "check_pose_kind", "refuse_step", "validate_step"]
 
+# lfdassist: kernel constants
 _MAX_AXIS = 1.0 + 1e-9
 """Largest accepted command axis; the tolerance absorbs rounding in callers' scaling."""
 
@@ -80,6 +83,11 @@ def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.n
             and 0.0 < dt < math.inf
         ):
             return u
+    return _checked(command, dt, size)
+
+
+def _checked(command: npt.ArrayLike, dt: float, size: int) -> np.ndarray:
+    """The checks that name what is wrong with a step's inputs; the command if nothing is."""
     u = finite_array(command, "user command", (size,))
     if np.any(np.abs(u) > _MAX_AXIS):
         raise InvalidInputError(
@@ -88,6 +96,33 @@ def validate_step(pose: Pose, command: np.ndarray, dt: float, size: int) -> np.n
     if not (np.isfinite(dt) and dt > 0.0):
         raise InvalidInputError(f"dt: expected a positive finite period in s, got {dt}")
     return u
+
+
+def refuse_step(command: npt.ArrayLike, dt: float, size: int) -> NoReturn:
+    """Raise the error that names what is wrong with a step's command or period.
+
+    For a caller whose own check (a kernel's, with :func:`validate_step`'s bounds) has
+    refused them.
+
+    Parameters
+    ----------
+    command : array-like, shape (size,)
+        The user's command, as given.
+    dt : float
+        Control period, s.
+    size : int
+        Expected number of command axes.
+
+    Raises
+    ------
+    InvalidInputError
+        Always: the command's shape, a non-finite axis, an axis outside ``[-1, 1]``, or
+        ``dt``, whichever comes first.
+    """
+    _checked(command, dt, size)
+    raise InvalidInputError(
+        f"user command: refused (command {command!r}, dt {dt!r}, {size} axes expected)"
+    )
 
 
 def check_pose_kind(who: str, pose: Pose, dim: int, has_orientation: bool) -> None:

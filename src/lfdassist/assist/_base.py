@@ -17,7 +17,7 @@ import numpy as np
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
-__all__ = ["ControlOutput", "Controller", "notice_input"]
+__all__ = ["ControlOutput", "Controller", "notice_input", "owned_output"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +47,37 @@ class ControlOutput:
     alpha: float
     goal: int
     goal_name: str
+
+
+def owned_output(
+    executed: np.ndarray,
+    assistive: np.ndarray,
+    belief: np.ndarray,
+    alpha: float,
+    goal: int,
+    goal_name: str,
+) -> ControlOutput:
+    """A :class:`ControlOutput` of arrays that the caller has just made for it, built fast.
+
+    The same object as ``ControlOutput(...)`` with these fields, without the frozen
+    dataclass's ``__init__`` (which sets each field through ``object.__setattr__``: a
+    third of a microsecond a field); for a controller's step. The arrays become the
+    output's: the caller must hold no other reference to them (so that nobody who reads
+    the output can change the controller's state through it, nor the controller the
+    output). Parameters and shapes as the class's attributes.
+    """
+    out = _new(ControlOutput)
+    fields = out.__dict__
+    fields["executed"] = executed
+    fields["assistive"] = assistive
+    fields["belief"] = belief
+    fields["alpha"] = alpha
+    fields["goal"] = goal
+    fields["goal_name"] = goal_name
+    return out
+
+
+_new = object.__new__
 
 
 @runtime_checkable
