@@ -336,6 +336,235 @@ def test_bad_step_inputs_are_refused(reach_skill: Skill, scene) -> None:  # type
         controller.reset([], start)
 
 
+def _same_outputs(a, b) -> bool:  # type: ignore[no-untyped-def]
+    """Whether two ControlOutputs are equal, bit for bit."""
+    return bool(
+        np.array_equal(a.executed, b.executed)
+        and np.array_equal(a.assistive, b.assistive)
+        and np.array_equal(a.belief, b.belief)
+        and (a.alpha, a.goal, a.goal_name) == (b.alpha, b.goal, b.goal_name)
+    )
+
+
+@pytest.mark.parametrize("arbitration", [LinearArbitration(), lambda p: min(1.0, 2.0 * p)])
+def test_a_refused_step_changes_nothing(reach_skill: Skill, scene, arbitration) -> None:  # type: ignore[no-untyped-def]
+    """Refused inputs leave the controller as it was: its next steps are a twin's."""
+    start, goals = scene
+    config = DMPAssistConfig(arbitration=arbitration)
+    plain, refused = DMPController(reach_skill, config), DMPController(reach_skill, config)
+    plain.reset(goals, start)
+    refused.reset(goals, start)
+    target = plain.goal_poses[1].position
+    pose, scale = start, CommandScale()
+    bad = [
+        (Pose(start.position), np.zeros(6), DT, "orientation"),
+        (Pose([0.0, 0.0]), np.zeros(6), DT, "3-D position"),
+        (start, np.array([0.2, np.nan, 0, 0, 0, 0]), DT, "NaN or Inf"),
+        (start, np.array([0.2, 0, 0, 0, 0, -1.5]), DT, r"\[-1, 1\]"),
+        (start, np.zeros(7), DT, "shape"),
+        (start, np.zeros((1, 6)), DT, "shape"),
+        (start, [0.1, 0.0, 0.0, 0.0, 0.0, np.inf], DT, "NaN or Inf"),
+        (start, np.full(6, 0.1), 0.0, "dt"),
+        (start, np.full(6, 0.1), float("nan"), "dt"),
+        (Pose([0.0, 0.0]), np.array([np.nan] * 6), DT, "3-D position"),  # the pose first
+    ]
+    for k in range(300):
+        # Input, then a pause of 1.2 s (a restart at the next input), then input again.
+        delta = target - pose.position
+        command = 0.5 * np.concatenate([delta / np.linalg.norm(delta), np.zeros(3)])
+        if 100 <= k < 220:
+            command = np.zeros(6)
+        if k % 7 == 0:
+            for bad_pose, bad_command, dt, match in bad:
+                with pytest.raises(InvalidInputError, match=match):
+                    refused.step(bad_pose, bad_command, dt)
+        out = plain.step(pose, command, DT)
+        assert _same_outputs(refused.step(pose, command, DT), out)
+        pose = integrate_twist(pose, scale.to_twist(out.executed), DT)
+    assert plain.restarts == refused.restarts == 1
+    assert np.array_equal(plain.phases, refused.phases)
+    assert np.array_equal(plain.assistive, refused.assistive)
+    assert plain.elapsed == refused.elapsed > 0.5
+
+
+def test_any_float_command_gives_the_same_step(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    """A list, a strided or read-only view, float32 or big-endian: the same as float64."""
+    start, goals = scene
+    kinds = [
+        lambda u: u,
+        lambda u: u.tolist(),
+        lambda u: np.repeat(u, 2)[::2],  # strided
+        lambda u: np.asarray(u, dtype=np.float32),  # the values are float32's
+        lambda u: u.astype(">f8"),
+        lambda u: np.lib.stride_tricks.as_strided(u, writeable=False),
+        # Integers where the command is whole numbers (a third of the steps).
+        lambda u: u.astype(np.int64) if np.array_equal(u, np.round(u)) else u[::-1][::-1],
+    ]
+    controllers = [DMPController(reach_skill) for _ in kinds]
+    for controller in controllers:
+        controller.reset(goals, start)
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        u = np.asarray(rng.uniform(-0.7, 0.7, 6), dtype=np.float32).astype(float)
+        if rng.uniform() < 0.3:
+            u = np.round(u)
+        outs = [c.step(start, kind(u), DT) for c, kind in zip(controllers, kinds, strict=True)]
+        for out in outs[1:]:
+            assert _same_outputs(out, outs[0])
+    assert float(np.linalg.norm(outs[0].executed)) > 0.0
+
+
+def test_the_output_is_the_callers_own(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    """Changing a step's output changes nothing in the controller, nor it the output."""
+    start, goals = scene
+    plain, changed = DMPController(reach_skill), DMPController(reach_skill)
+    plain.reset(goals, start)
+    changed.reset(goals, start)
+    command = np.array([0.4, -0.2, 0.1, 0.0, 0.0, 0.0])
+    kept = []
+    for _ in range(40):
+        out = plain.step(start, command, DT)
+        mine = changed.step(start, command, DT)
+        assert _same_outputs(mine, out)
+        assert out.executed.flags.writeable and out.belief.flags.writeable
+        assert out.assistive.shape == (6,) and out.belief.shape == (3,)
+        kept.append((out, out.executed.copy(), out.assistive.copy(), out.belief.copy()))
+        for array in (mine.executed, mine.assistive, mine.belief):
+            array[:] = 7.0
+        assert np.array_equal(changed.belief, plain.belief)
+        assert np.array_equal(changed.assistive, plain.assistive)
+        assert np.array_equal(changed.assistive[out.goal], out.assistive)
+    # Later steps did not change earlier outputs.
+    for out, executed, assistive, belief in kept:
+        assert np.array_equal(out.executed, executed)
+        assert np.array_equal(out.assistive, assistive)
+        assert np.array_equal(out.belief, belief)
+    assert not np.array_equal(kept[0][3], kept[-1][3])  # the belief moved meanwhile
+    with pytest.raises(AttributeError):
+        out.alpha = 0.0  # type: ignore[misc]
+
+
+class _UnknownLinear(LinearArbitration):
+    """The linear ramp under a type that the step kernel does not know: the controller
+    steps it in parts (the advance, the restart, the pose copy, the update and the blend,
+    called one by one from Python, each input checked by ``goals.validate_step``)."""
+
+
+def _error(controller: DMPController, pose: Pose, command: object, dt: float) -> str:
+    """The message of the error that ``controller.step`` raises for these inputs."""
+    with pytest.raises(InvalidInputError) as caught:
+        controller.step(pose, command, dt)  # type: ignore[arg-type]
+    return str(caught.value)
+
+
+@pytest.mark.parametrize("keep_belief", [True, False])
+def test_the_one_call_step_is_the_step_in_parts(reach_skill: Skill, scene, keep_belief) -> None:  # type: ignore[no-untyped-def]
+    """The kernel's one call gives the outputs, errors and restarts of the steps in parts.
+
+    Every output bit for bit, each refused input's message word for word (a pose of
+    another kind, a command of another size, a NaN, an axis beyond 1, a bad period), and
+    the restart after a pause at the same step, with the belief kept or started again.
+    """
+    start, goals = scene
+    one = DMPController(reach_skill, DMPAssistConfig(keep_belief_on_pause=keep_belief))
+    parts = DMPController(
+        reach_skill, DMPAssistConfig(arbitration=_UnknownLinear(), keep_belief_on_pause=keep_belief)
+    )
+    one.reset(goals, start)
+    parts.reset(goals, start)
+    bad = [
+        (Pose(start.position), np.zeros(6), DT),  # no orientation
+        (Pose([0.1, 0.2]), np.zeros(6), DT),  # 2-D
+        (start, np.zeros(5), DT),
+        (start, np.array([0.3, 0.0, np.nan, 0.0, 0.0, 0.0]), DT),
+        (start, np.array([0.3, 0.0, 0.0, 0.0, -np.inf, 0.0]), DT),
+        (start, np.array([0.3, 0.0, 0.0, 1.0 + 1e-8, 0.0, 0.0]), DT),
+        (start, np.full(6, 0.1), -DT),
+        (start, np.full(6, 0.1), np.inf),
+    ]
+    target = one.goal_poses[2].position
+    pose, scale, restarted_at = start, CommandScale(), []
+    for k in range(260):
+        delta = target - pose.position
+        command = np.concatenate([0.6 * delta / np.linalg.norm(delta), [0.0, 0.1, 0.0]])
+        if 80 <= k < 200:  # a pause of 1.2 s: the movement restarts at the next input
+            command = np.zeros(6)
+        if k in (0, 79, 200, 259):
+            for bad_pose, bad_command, dt in bad:
+                assert _error(one, bad_pose, bad_command, dt) == _error(
+                    parts, bad_pose, bad_command, dt
+                )
+        out = one.step(pose, command, DT)
+        assert _same_outputs(out, parts.step(pose, command, DT))
+        if one.restarts > len(restarted_at):
+            restarted_at.append(k)
+        assert one.restarts == parts.restarts
+        pose = integrate_twist(pose, scale.to_twist(out.executed), DT)
+    assert restarted_at == [200]
+    # The active time since the restart: the 59 steps after the restart's own.
+    assert one.elapsed == parts.elapsed == pytest.approx(59 * DT)
+    assert np.array_equal(one.assistive, parts.assistive)
+    assert np.array_equal(one.phases, parts.phases)
+    assert out.alpha > 0.0
+
+
+def test_the_step_kernels_codes_come_before_any_change(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
+    """``control_step``'s codes: a refused pose or command, and the pause's restart, come
+    back before any of the controller's arrays changes (the pose is not copied in)."""
+    from lfdassist.assist import _dmp_step as k
+
+    start, goals = scene
+    controller = DMPController(reach_skill)
+    controller.reset(goals, start)
+    n, m = len(goals), 6
+    executed, assistive, belief = np.zeros(m), np.zeros(m), np.zeros(n)
+    moved = Pose(start.position + 0.05, start.orientation)
+
+    def call(pose: Pose, u: np.ndarray, dt: float, advance: bool = True) -> float:
+        orientation = np.zeros(0) if pose.orientation is None else pose.orientation
+        bundle = controller.kernel_arrays()
+        alpha: float = k.control_step(
+            bundle, pose.position, orientation, u, dt, advance, executed, assistive, belief
+        )
+        return alpha
+
+    def arrays() -> list[bytes]:
+        bundle = controller.kernel_arrays()
+        out: list[bytes] = []
+        stack: list[object] = [bundle, executed, assistive, belief]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, np.ndarray):
+                out.append(item.tobytes())
+            else:
+                stack.extend(item)  # type: ignore[call-overload]
+        return out
+
+    u = np.array([0.5, 0.1, 0.0, 0.0, 0.0, 0.0])
+    assert 0.0 <= call(start, u, DT) <= 1.0
+    for pose, command, dt, code in [
+        (Pose(start.position), u, DT, k.BAD_POSE),
+        (Pose([0.1, 0.2]), u, DT, k.BAD_POSE),
+        (start, np.zeros(7), DT, k.BAD_COMMAND),
+        (start, np.array([0.5, np.nan, 0.0, 0.0, 0.0, 0.0]), DT, k.BAD_COMMAND),
+        (start, np.array([0.5, 0.0, 0.0, 0.0, 0.0, -1.01]), DT, k.BAD_COMMAND),
+        (start, u, 0.0, k.BAD_COMMAND),
+        (start, u, np.nan, k.BAD_COMMAND),
+    ]:
+        before = arrays()
+        assert call(pose, command, dt) == code
+        assert arrays() == before
+    for _ in range(120):  # 1.2 s without input: longer than the pause limit
+        assert 0.0 <= call(start, np.zeros(m), DT) <= 1.0
+    position = controller.kernel_arrays().pose.position.copy()
+    assert call(moved, u, DT) == k.RESTART
+    assert np.array_equal(controller.kernel_arrays().pose.position, position)
+    controller.restart(moved)
+    assert 0.0 <= call(moved, u, DT, advance=False) <= 1.0
+    assert np.array_equal(controller.kernel_arrays().pose.position, moved.position)
+    assert controller.restarts == 1
+
+
 def test_velocity_state_robot_steps_from_the_measured_twist(reach_skill: Skill, scene) -> None:  # type: ignore[no-untyped-def]
     start, goals = scene
     scale = CommandScale()

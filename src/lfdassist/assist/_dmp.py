@@ -22,8 +22,9 @@ from types import ModuleType
 import numpy as np
 
 from lfdassist._compile import entry_for
+from lfdassist._validation import FLOAT64
 from lfdassist.assist._arbitration import Arbitration, LinearArbitration, SigmoidArbitration
-from lfdassist.assist._base import ControlOutput
+from lfdassist.assist._base import ControlOutput, owned_output
 from lfdassist.assist._blend import BlendMode
 from lfdassist.assist._dmp_arrays import (
     DMPBundle,
@@ -51,7 +52,7 @@ from lfdassist.assist._dmp_options import (
 from lfdassist.command import CommandScale
 from lfdassist.dmp import LOGIT_FLOOR, BasisFunctions, QuaternionDMP, Skill
 from lfdassist.errors import InvalidInputError
-from lfdassist.goals import Goal, validate_step
+from lfdassist.goals import Goal, refuse_step, validate_step
 from lfdassist.predict import DMPCosinePredictor
 from lfdassist.spatial import Pose, pose_distances
 
@@ -355,11 +356,10 @@ class DMPController:
         sizes = (pos.basis.size, ori.basis.size, max(self._dim, 3), max(self._dim, 3))
         phi, phi_q, raw, f = (np.zeros(n) for n in sizes)
         self._scratch = DMPScratch(phi, phi_q, raw, f, np.zeros(self._size))
-        self._executed = np.zeros(self._size)
         self._set_goal_arrays(0)
         self._restarts = 0
         self._advance: Callable[..., bool] | None = None
-        self._step: Callable[..., float] = _kernels().step
+        self._step: Callable[..., float] = _kernels().control_step
         self._step_bundle: DMPBundle | None = None
         self._movement = DMPMovement(
             np.zeros(0), np.zeros((0, self._dim)), np.zeros((0, q)),
@@ -450,11 +450,7 @@ class DMPController:
         pause's restart: take the bundle again then.
         """
         bundle = self._bundle
-        if (
-            bundle is None
-            or bundle.movement is not self._movement
-            or bundle.goals.log_belief is not self._predictor.belief.array
-        ):
+        if bundle is None:  # none yet, or an array replaced (by a reset or a restart)
             goals = DMPGoals(
                 self._velocity, self._assistive, self._phases, self._distances,
                 self._predictor.belief.array, self._belief, self._costs, self._arrays,
@@ -523,6 +519,7 @@ class DMPController:
         goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
         maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q)
         start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
+        self._bundle = None
         self._movement = DMPMovement(
             np.ascontiguousarray(start_distance, dtype=float),
             goal_p,
@@ -590,6 +587,7 @@ class DMPController:
     def _reset_belief(self) -> None:
         """Uniform belief over the current goals."""
         self._predictor.reset(len(self._goals))
+        self._bundle = None  # the log-belief is a new array
         self._belief[:] = self._predictor.probabilities
         self._state[0]["top"] = int(np.argmax(self._belief))
 
@@ -608,11 +606,90 @@ class DMPController:
         Returns
         -------
         ControlOutput
+            Its arrays are the step's own (changing them changes nothing here).
         """
         if not self._goals:
             raise InvalidInputError("step: call reset(goals, pose) first")
+        if self._arbitrate is None:
+            return self._step_in_parts(pose, command, dt)
+        u = command
+        if type(u) is not np.ndarray or u.dtype is not FLOAT64 or u.ndim != 1:
+            # Not a float array: checked and converted here (the kernel checks the rest).
+            self._check_pose(pose)
+            u = validate_step(pose, command, dt, self._size)
+        orientation = pose.orientation
+        if orientation is None:
+            orientation = _NO_ORIENTATION
+        bundle = self._bundle
+        if bundle is None:
+            bundle = self.kernel_arrays()
+        size = self._size
+        executed, assistive, belief = np.empty(size), np.empty(size), np.empty(len(self._goals))
+        if self._step_bundle is not bundle:
+            self._take_step_entry(bundle, executed, assistive, belief)
+        # One call: the checks, the phase clock, the pose copied in, the step, the output.
+        alpha = self._step(
+            bundle, pose.position, orientation, u, dt, True, executed, assistive, belief
+        )
+        if alpha < 0.0:
+            alpha = self._refuse_or_restart(
+                alpha, pose, orientation, command, u, dt, executed, assistive, belief
+            )
+        top = self._top.item()
+        return owned_output(executed, assistive, belief, alpha, top, self._goals[top].name)
+
+    def _take_step_entry(
+        self, bundle: DMPBundle, executed: np.ndarray, assistive: np.ndarray, belief: np.ndarray
+    ) -> None:
+        """The compiled code of ``control_step`` for this bundle's types, without the dispatch.
+
+        The pose's and the command's arrays are typed as any float vector (strided,
+        read-only), so that any 1-D float64 array can be passed to the compiled code.
+        """
+        args = (
+            bundle,
+            _ANY_VECTOR,
+            _ANY_VECTOR,
+            _ANY_VECTOR,
+            0.01,
+            True,
+            executed,
+            assistive,
+            belief,
+        )
+        self._step, self._step_bundle = entry_for(_kernels().control_step, args), bundle
+
+    def _refuse_or_restart(
+        self,
+        code: float,
+        pose: Pose,
+        orientation: np.ndarray,
+        command: np.ndarray,
+        u: np.ndarray,
+        dt: float,
+        executed: np.ndarray,
+        assistive: np.ndarray,
+        belief: np.ndarray,
+    ) -> float:
+        """After ``control_step`` returned ``code``: the error, or the restart and the step."""
+        k = _kernels()
+        if code == k.BAD_POSE:
+            self._check_pose(pose)
+            raise InvalidInputError(f"pose: refused by the skill {self.skill.name!r}")
+        if code == k.BAD_COMMAND:
+            refuse_step(command, dt, self._size)
+        # A pause has just ended the movement: it starts again from this pose.
+        self.restart(pose)
+        bundle = self.kernel_arrays()
+        self._take_step_entry(bundle, executed, assistive, belief)
+        alpha: float = self._step(
+            bundle, pose.position, orientation, u, dt, False, executed, assistive, belief
+        )
+        return alpha
+
+    def _step_in_parts(self, pose: Pose, command: np.ndarray, dt: float) -> ControlOutput:
+        """:meth:`step` with an arbitration that the kernels do not know (called here)."""
         self._check_pose(pose)
-        # A fresh contiguous float64 array (the type the step's compiled code takes).
         u = validate_step(pose, command, dt, self._size)
         dt = float(dt)
         k = _kernels()
@@ -624,32 +701,21 @@ class DMPController:
         position[:] = pose.position
         if orientation.size:
             orientation[:] = pose.quaternion
-        bundle = self.kernel_arrays()
-        state, constants, skill, movement, goals, scale, axes, _, _ = bundle
-        if self._arbitrate is not None:
-            args = (
-                state, constants, skill, movement, goals, self._pose, scale, axes, u, dt,
-                self._scratch, self._executed,
-            )  # fmt: skip
-            if self._step_bundle is not bundle:
-                # The kernel's compiled code for this bundle's types, without the dispatch.
-                self._step, self._step_bundle = entry_for(k.step, args), bundle
-            alpha = self._step(*args)
-        else:
-            k.update(
-                state, constants, skill, movement, goals, self._pose, scale, axes, u,
-                float(dt), self._scratch,
-            )  # fmt: skip
-            confidence = float(self._belief[self._state[0]["top"]])
-            alpha = k.execute(
-                state, constants, self._assistive, u,
-                float(self.config.arbitration(confidence)), self._dim, self._scratch[4],
-                self._executed,
-            )  # fmt: skip
-        top = int(self._top[0])
-        return ControlOutput(
-            self._executed.copy(), self._assistive[top].copy(), self._belief.copy(),
-            float(alpha), top, self._goals[top].name,
+        state, constants, skill, movement, goals, scale, axes, _, _ = self.kernel_arrays()
+        k.update(
+            state, constants, skill, movement, goals, self._pose, scale, axes, u, dt,
+            self._scratch,
+        )  # fmt: skip
+        confidence = float(self._belief[self._state[0]["top"]])
+        executed = np.empty(self._size)
+        alpha = k.execute(
+            state, constants, self._assistive, u, float(self.config.arbitration(confidence)),
+            self._dim, self._scratch[4], executed,
+        )  # fmt: skip
+        top = self._top.item()
+        return owned_output(
+            executed, self._assistive[top].copy(), self._belief.copy(), float(alpha), top,
+            self._goals[top].name,
         )  # fmt: skip
 
     def notice_input(self) -> None:
@@ -672,6 +738,15 @@ class DMPController:
         )
         return bool(d < self.config.goal_tolerance)
 
+
+_NO_ORIENTATION = np.zeros(0)
+"""The orientation passed to the step kernel for a pose without one."""
+_NO_ORIENTATION.flags.writeable = False
+
+_ANY_VECTOR = np.zeros(4)[::2]
+"""A strided read-only float vector: the type of the step kernel's pose and command (two
+elements apart: numpy counts a view of one element as contiguous)."""
+_ANY_VECTOR.flags.writeable = False
 
 _ROLLOUT_DT = 0.02
 """Time step of the trajectory predictor's rollouts, s."""

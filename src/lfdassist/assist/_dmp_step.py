@@ -26,7 +26,9 @@ Per control step, with the user's command ``u`` (command space, shape (m,)):
    user's, and the blend of ``u`` with the top goal's ``u_a`` (``assist._blend``), or
    ``u`` itself on hand-over.
 
-:func:`step` is 2 and 3 for the arbitrations :func:`transfer` knows (linear, sigmoid).
+:func:`step` is 2 and 3 for the arbitrations :func:`transfer` knows (linear, sigmoid);
+:func:`control_step` is ``DMPController.step`` in one call: the check of the step's
+inputs, 1, the pose copied in, 2 and 3, and the step's output copied out.
 
 Records (one-row structured arrays):
 
@@ -78,6 +80,7 @@ from lfdassist.dmp.kernels import (
     promp_observe,
     step_goals_into,
 )
+from lfdassist.goals import _MAX_AXIS
 from lfdassist.predict.kernels import (
     cosine_update,
     cost_to_go,
@@ -89,6 +92,8 @@ from lfdassist.predict.kernels import (
 from lfdassist.spatial.kernels import qconj, qexp, qlog, qmul, rotation_error
 
 __all__ = [
+    "BAD_COMMAND",
+    "BAD_POSE",
     "BLEND_ACTIVE",
     "BLEND_ALL",
     "BLEND_AXES",
@@ -102,9 +107,11 @@ __all__ = [
     "MOTIONS",
     "PREDICTORS",
     "PROMP",
+    "RESTART",
     "SIGMOID",
     "TRAJECTORY",
     "advance_phase",
+    "control_step",
     "execute",
     "pursue",
     "pursue_goals",
@@ -145,6 +152,16 @@ PER_DEFLECTION = EVIDENCE["deflection"]
 
 if codes("phase") != PHASE_MODES:
     raise AssertionError("the phase option's codes differ from dmp.kernels.PHASE_MODES")
+
+RESTART = -1.0
+""":func:`control_step`: a pause has just ended the movement (step 1 said so); the caller
+restarts it from the pose and calls again with ``advance`` False."""
+BAD_POSE = -2.0
+""":func:`control_step`: the pose is not of the skill's kind (its position's size, or no
+orientation for a skill with one)."""
+BAD_COMMAND = -3.0
+""":func:`control_step`: the command is not of the skill's size, not finite or leaves
+``[-1, 1]`` (``goals.validate_step``'s bounds), or ``dt`` is not a positive finite period."""
 
 DMP_STATE = np.dtype(
     [
@@ -596,3 +613,82 @@ def step(
     belief = goals[5]
     alpha = transfer(c["transfer"], belief[state[0]["top"]], c["transfer_a"], c["transfer_b"])
     return execute(state, constants, goals[1], u, alpha, pose[0].size, scratch[4], executed)
+
+
+@kernel
+def control_step(
+    B: DMPBundle,
+    position: np.ndarray,
+    orientation: np.ndarray,
+    u: np.ndarray,
+    dt: float,
+    advance: bool,
+    executed: np.ndarray,
+    top_assistive: np.ndarray,
+    belief: np.ndarray,
+) -> float:
+    """``DMPController.step`` in one call: the checks, steps 1 to 3 and the output.
+
+    Refuses a pose or a command that the step cannot take, before anything changes
+    (returns :data:`BAD_POSE` or :data:`BAD_COMMAND`; the caller raises the error that
+    names what is wrong); with ``advance``, step 1 (:func:`advance_phase`), returning
+    :data:`RESTART` when a pause has just ended the movement (the pose is not copied in
+    then: the caller restarts the movement and calls again with ``advance`` False); then
+    the pose copied into ``B.pose``, steps 2 and 3 (:func:`step`), and the predicted goal's
+    ``u_a`` and the belief copied out.
+
+    Parameters
+    ----------
+    B : DMPBundle
+        The controller's arrays (``DMPController.kernel_arrays``).
+    position : numpy.ndarray, shape (d,)
+        The robot's position, m.
+    orientation : numpy.ndarray, shape (4,) or (0,)
+        Its orientation (xyzw); empty for a pose without one (ignored by a position-only
+        skill).
+    u : numpy.ndarray, shape (m,)
+        The user's command, command space.
+    dt : float
+        Control period, s.
+    advance : bool
+        Whether to run step 1 (False on the call after a restart).
+    executed : numpy.ndarray, shape (m,)
+        Filled with the command executed (command space).
+    top_assistive : numpy.ndarray, shape (m,)
+        Filled with the predicted goal's ``u_a``.
+    belief : numpy.ndarray, shape (n,)
+        Filled with the belief.
+
+    Returns
+    -------
+    float
+        The blending factor alpha in ``[0, 1]``, or one of the negative codes above.
+    """
+    pose = B.pose
+    d = pose.position.size
+    oriented = pose.orientation.size == 4
+    if position.size != d or (oriented and orientation.size != 4):
+        return BAD_POSE
+    m = B.scale.size
+    if u.size != m or not 0.0 < dt < math.inf:
+        return BAD_COMMAND
+    for j in range(m):
+        if not abs(u[j]) <= _MAX_AXIS:  # NaN too
+            return BAD_COMMAND
+    if advance and advance_phase(B.state, B.constants, u, dt):
+        return RESTART
+    for j in range(d):
+        pose.position[j] = position[j]
+    if oriented:
+        for j in range(4):
+            pose.orientation[j] = orientation[j]
+    alpha = step(
+        B.state, B.constants, B.skill, B.movement, B.goals,  # type: ignore[arg-type]
+        pose, B.scale, B.all_axes, u, dt, B.scratch, executed,
+    )  # fmt: skip
+    top = B.state[0]["top"]
+    for j in range(m):
+        top_assistive[j] = B.goals.assistive[top, j]
+    for g in range(belief.size):
+        belief[g] = B.goals.belief[g]
+    return alpha
