@@ -113,6 +113,42 @@ def test_predictor_specs() -> None:
             parse_predictor(bad)
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        # The DMP controller's default predictor is the trajectory one: not "cosine".
+        (
+            "cosine=dmp",
+            "label 'cosine' names the DMP controller's predictor 'cosine', but the "
+            "parameters select 'trajectory'; give dmp:predictor=cosine or another label",
+        ),
+        ("cosine=dmp:preset=paper", "the parameters select 'trajectory'"),
+        ("trajectory=dmp:predictor=cosine", "the parameters select 'cosine'"),
+        ("promp=hindsight", "predictor 'promp', but the predictor runs 'hindsight'"),
+        ("dmp=hindsight", "label 'dmp' names the method 'dmp', but the predictor runs 'hindsight'"),
+        ("Distance=dmp", "label 'Distance' names the method 'distance'"),
+    ],
+)
+def test_a_label_that_names_another_predictor_is_refused(text: str, message: str) -> None:
+    with pytest.raises(InvalidInputError) as error:
+        parse_predictor(text)
+    assert str(error.value).startswith(f"--predictor {text!r}: predictor label ")
+    assert message in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_label_that_names_its_own_predictor_is_kept() -> None:
+    cosine = parse_predictor("cosine=dmp:predictor=cosine")
+    assert (cosine.label, cosine.method, cosine.params) == (
+        "cosine",
+        "dmp",
+        {"predictor": "cosine"},
+    )
+    assert parse_predictor("trajectory=dmp").label == "trajectory"  # the default predictor
+    assert parse_predictor("hindsight=hindsight:preset=additive").label == "hindsight"
+    with pytest.raises(InvalidInputError, match="names the method 'hindsight'"):
+        PredictorSpec("hindsight", "distance")
+
+
 def _approach(goal: np.ndarray, n: int = 101, dim: int = 2) -> Trajectory:
     """A straight push from the origin towards ``goal`` at 0.1 m/s, 100 Hz."""
     t = np.arange(n) * 0.01
@@ -333,3 +369,6 @@ def test_cli_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture
     args = ["evaluate", "run", "--log", str(log), "--goals", str(goals), "--intended", "a"]
     assert main([*args, "--predictor", "x=dmp"]) == 2
     assert "predictor 'x' on " in capsys.readouterr().err
+    assert main([*args, "--predictor", "cosine=dmp"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--predictor 'cosine=dmp': predictor label 'cosine'" in err

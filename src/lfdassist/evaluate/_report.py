@@ -17,7 +17,13 @@ from lfdassist.evaluate._run import Evaluation
 from lfdassist.evaluate._spec import PredictorSpec
 from lfdassist.io import write_table, write_text_atomic
 
-__all__ = ["REPORT_FILES", "summary_markdown", "summary_rich", "write_evaluation"]
+__all__ = [
+    "REPORT_FILES",
+    "summary_markdown",
+    "summary_rich",
+    "summary_table",
+    "write_evaluation",
+]
 
 REPORT_FILES = (
     "evaluation.md",
@@ -56,6 +62,23 @@ def _markdown_table(frame: pd.DataFrame, headers: Sequence[str]) -> list[str]:
     for row in frame.itertuples(index=False):
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
     return lines
+
+
+def summary_table(summary: pd.DataFrame) -> str:
+    """The summary table in markdown, as ``evaluation.md`` and docs/evaluation.md show it.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :attr:`Evaluation.summary` (or the ``summary`` rows of ``evaluation.json``):
+        columns among ``set``, ``predictor``, ``movements``, ``top1``, ...
+
+    Returns
+    -------
+    str
+        One line per row, no trailing newline; floats with 3 decimals.
+    """
+    return "\n".join(_markdown_table(summary, [_HEADERS[c] for c in summary.columns]))
 
 
 def summary_markdown(
@@ -98,8 +121,7 @@ def summary_markdown(
         f"error of the top belief over {evaluation.bins} bins; top-1 at end: at 100 % observed.",
         "",
     ]
-    summary = evaluation.summary
-    lines += _markdown_table(summary, [_HEADERS[c] for c in summary.columns])
+    lines += summary_table(evaluation.summary).splitlines()
     lines.append("")
     lines += [
         "## Calibration",

@@ -7,9 +7,12 @@ A predictor spec is the text ``[LABEL=]METHOD[:NAME=VALUE[,NAME=VALUE...]]``:
 - ``NAME=VALUE`` are its parameters, each value parsed as the study's ``--param`` values:
   a number, ``true``/``false``, ``none``, or else a word;
 - ``LABEL`` names the predictor in the tables and figures (default: the method, or the
-  whole text when parameters are given).
+  whole text when parameters are given). A label that is the name of another predictor
+  (another method, or a goal predictor of the DMP controller that the spec does not
+  select) is refused: ``cosine=dmp`` would label the DMP controller's default
+  (trajectory) predictor "cosine"; ``cosine=dmp:predictor=cosine`` is what it means.
 
-For example ``cosine=dmp``, ``traj=dmp:predictor=trajectory``,
+For example ``cosine=dmp:predictor=cosine``, ``traj=dmp:predictor=trajectory``,
 ``hindsight=hindsight:preset=additive`` or ``distance``.
 """
 
@@ -18,7 +21,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, get_args
 
 from lfdassist.assist import parse_value
 from lfdassist.errors import InvalidInputError
@@ -55,12 +58,45 @@ class PredictorSpec:
         if not self.method:
             raise InvalidInputError(f"predictor {self.label!r}: expected a method")
         object.__setattr__(self, "params", dict(self.params))
+        other = _names_another(self.label, self.method, self.params)
+        if other is not None:
+            raise InvalidInputError(f"predictor label {self.label!r} names {other}")
 
     @property
     def text(self) -> str:
         """The spec as :func:`parse_predictor` reads it back."""
         params = ",".join(f"{k}={v}" for k, v in self.params.items())
         return f"{self.label}={self.method}" + (f":{params}" if params else "")
+
+
+def _names_another(label: str, method: str, params: Mapping[str, Any]) -> str | None:
+    """Why ``label`` names another predictor than the spec's (in words), or None.
+
+    A label names another predictor when it is, case aside, a method of
+    :func:`lfdassist.assist.make_controller` other than ``method``, or a goal predictor of
+    the DMP controller (``cosine``, ``trajectory``, ...) that the spec does not run (its
+    method is not ``dmp``, or its parameters, preset included, select another one).
+    """
+    from lfdassist.assist._factory import CONTROLLERS, dmp_config_from_params
+    from lfdassist.assist._dmp_options import PredictorName
+    from lfdassist.command import CommandScale
+
+    name = label.lower()
+    if name in CONTROLLERS and name != method:
+        return f"the method {name!r}, but the predictor runs {method!r}; choose another label"
+    if name in get_args(PredictorName):
+        if method != "dmp":
+            return (
+                f"the DMP controller's predictor {name!r}, but the predictor runs {method!r}; "
+                "choose another label"
+            )
+        chosen = dmp_config_from_params(params, CommandScale()).predictor
+        if chosen != name:
+            return (
+                f"the DMP controller's predictor {name!r}, but the parameters select "
+                f"{chosen!r}; give dmp:predictor={name} or another label"
+            )
+    return None
 
 
 def parse_predictor(text: str) -> PredictorSpec:

@@ -1,4 +1,4 @@
-"""Docs that stay true: the results in markdown files, generated from a finished study.
+"""Docs that stay true: the results in markdown files, generated from recorded runs.
 
 A markdown file marks each generated part with a pair of HTML comments (invisible in the
 rendered page)::
@@ -9,13 +9,15 @@ rendered page)::
 
 A block (the markers on lines of their own) holds a table; an inline part (both markers
 on one line) holds a number or a range of numbers within a sentence. :func:`render_docs`
-rewrites what lies between the markers from the study folder's stable outputs
-(``study.json`` and ``summary.csv``, never ``report.md``), and ``python -m
-lfdassist.study._docs STUDY FILE...`` (``make docs``) writes the files, atomically;
-``--check`` only compares and names each part that is stale (exit 1).
+rewrites what lies between the markers from recorded runs: a study folder's stable outputs
+(``study.json`` and ``summary.csv``, never ``report.md``) and the record files under a
+data folder (``docs/data/``: :mod:`lfdassist._records`, and the summaries of ``lfdassist
+evaluate run``). ``python -m lfdassist.study._docs STUDY FILE... --data DIR`` (``make
+docs``) writes the files, atomically, and redraws the images made from a record
+(``--images DIR``); ``--check`` only compares and names each part that is stale (exit 1).
 
-The parts (``METHOD``: a study method such as ``dmp``; ``POPULATION``: a population;
-``COLUMN``: a column of ``summary.csv``):
+The study's parts (``METHOD``: a study method such as ``dmp``; ``POPULATION``: a
+population; ``COLUMN``: a column of ``summary.csv``):
 
 - ``results``: per population and method, the time, the time of the successful trials,
   the success (and liquid-lost) rate, the inputs and the mode switches of the successful
@@ -30,27 +32,53 @@ that Table I of ``report.md`` and the console show) or a column of ``summary.csv
 a rounding rule. Every figure is rounded as :func:`lfdassist.study._measures.shown`
 rounds it, inline and in tables alike, so the docs show the report's figures; rates and
 shares print as percentages without the sign.
+
+The records' parts (``FILE``: a path relative to the data folder):
+
+- ``table FILE``: a record's table, as recorded;
+- ``figure FILE KEY``: one of a record's figures;
+- ``evaluation FILE``: the summary table of an evaluation (``evaluation.json`` of
+  ``lfdassist evaluate run``, or the part of it that ``record-evaluation`` keeps), as
+  ``evaluation.md`` shows it;
+- ``eval-range FILE METRIC PREDICTOR SETS DECIMALS``: the lowest and highest ``METRIC``
+  of ``PREDICTOR`` over the sets matching the pattern ``SETS`` (``fnmatch``: ``sim-*``),
+  ``a-b`` with ``DECIMALS`` decimals;
+- ``eval-below FILE METRIC A B SETS``: on how many of those sets ``A``'s ``METRIC`` is
+  below ``B``'s, ``n of the m``;
+- ``eval-sets FILE SETS``: how many sets match.
 """
 
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import math
 import os
 import re
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
+from lfdassist._atomic import atomic_write
+from lfdassist._records import Record, read_record
 from lfdassist.errors import InvalidInputError, LfdassistError
 from lfdassist.io import write_text_atomic
 from lfdassist.study._measures import DECIMALS, MEASURES, PERCENT, method_label, shown
 
-__all__ = ["PARTS", "StudyNumbers", "main", "render_docs", "stale_parts"]
+__all__ = [
+    "PARTS",
+    "Sources",
+    "StudyNumbers",
+    "main",
+    "render_docs",
+    "render_images",
+    "stale_parts",
+]
 
 BEGIN = re.compile(r"<!-- generated: (?P<spec>[^>]*?) -->")
 END = "<!-- end generated -->"
@@ -233,12 +261,164 @@ def _arity(args: list[str], n: int, usage: str, where: str) -> None:
         raise InvalidInputError(f"{where}: expected <!-- generated: {usage} -->")
 
 
-PARTS: dict[str, Callable[[StudyNumbers, list[str], str], str]] = {
-    "results": _results,
-    "brief": _brief,
-    "settings": _settings,
-    "range": _range,
-    "value": _value,
+@dataclass(frozen=True)
+class Sources:
+    """What the generated parts are made of: a study and a folder of records.
+
+    Attributes
+    ----------
+    study : StudyNumbers or None
+        The study of the study's parts (None: a page that has none).
+    data : pathlib.Path or None
+        The folder the records' ``FILE`` arguments are relative to (``docs/data``).
+    """
+
+    study: StudyNumbers | None = None
+    data: Path | None = None
+    _cache: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def numbers(self, where: str) -> StudyNumbers:
+        """The study, or an error naming the part that needs one."""
+        if self.study is None:
+            raise InvalidInputError(f"{where}: a study's part, but no study was given")
+        return self.study
+
+    def path(self, name: str, where: str) -> Path:
+        """A record's path, checked to lie in the data folder."""
+        if self.data is None:
+            raise InvalidInputError(f"{where}: a record's part, but no data folder was given")
+        path = self.data / name
+        if Path(name).is_absolute() or ".." in Path(name).parts:
+            raise InvalidInputError(f"{where}: record {name!r}: expected a path inside {self.data}")
+        return path
+
+    def record(self, name: str, where: str) -> Record:
+        """The record file ``name`` (read once)."""
+        key = f"record:{name}"
+        if key not in self._cache:
+            path = self.path(name, where)
+            try:
+                self._cache[key] = read_record(path)
+            except InvalidInputError as exc:
+                raise InvalidInputError(f"{where}: {exc}") from None
+        record: Record = self._cache[key]
+        return record
+
+    def evaluation(self, name: str, where: str) -> pd.DataFrame:
+        """The summary rows of an evaluation file (``evaluation.json``'s ``summary``)."""
+        key = f"evaluation:{name}"
+        if key not in self._cache:
+            path = self.path(name, where)
+            if not path.is_file():
+                raise InvalidInputError(f"{where}: {path}: no such evaluation")
+            data = json.loads(path.read_text(encoding="utf-8"))
+            if not isinstance(data, dict) or data.get("format") != "lfdassist.evaluation":
+                raise InvalidInputError(
+                    f"{where}: {path}: expected an evaluation (format 'lfdassist.evaluation')"
+                )
+            rows = [
+                {k: (math.nan if v is None else v) for k, v in r.items()} for r in data["summary"]
+            ]
+            self._cache[key] = pd.DataFrame(rows)
+        frame: pd.DataFrame = self._cache[key]
+        return frame
+
+
+def _of_study(
+    part: Callable[[StudyNumbers, list[str], str], str],
+) -> Callable[[Sources, list[str], str], str]:
+    def run(sources: Sources, args: list[str], where: str) -> str:
+        return part(sources.numbers(where), args, where)
+
+    return run
+
+
+def _record_table(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 1, "table FILE", where)
+    record = sources.record(args[0], where)
+    if not record.header:
+        raise InvalidInputError(f"{where}: record {args[0]!r} has no table")
+    return _table(record.header, record.rows)
+
+
+def _record_figure(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 2, "figure FILE KEY", where)
+    record = sources.record(args[0], where)
+    if args[1] not in record.figures:
+        known = ", ".join(record.figures) or "none"
+        raise InvalidInputError(
+            f"{where}: record {args[0]!r} has no figure {args[1]!r}; it has {known}"
+        )
+    return record.figures[args[1]]
+
+
+def _evaluation(sources: Sources, args: list[str], where: str) -> str:
+    from lfdassist.evaluate._report import summary_table
+
+    _arity(args, 1, "evaluation FILE", where)
+    return summary_table(sources.evaluation(args[0], where))
+
+
+def _eval_metric(frame: pd.DataFrame, metric: str, where: str) -> None:
+    if metric not in frame.columns or metric in ("set", "predictor"):
+        known = ", ".join(c for c in frame.columns if c not in ("set", "predictor"))
+        raise InvalidInputError(f"{where}: unknown metric {metric!r}; expected one of {known}")
+
+
+def _eval_rows(frame: pd.DataFrame, predictor: str, sets: str, where: str) -> pd.DataFrame:
+    matches = frame["set"].astype(str).map(lambda n: fnmatch.fnmatchcase(n, sets))
+    chosen = frame[(frame["predictor"] == predictor) & matches.astype(bool)]
+    if chosen.empty:
+        raise InvalidInputError(
+            f"{where}: the evaluation has no {predictor!r} rows on sets matching {sets!r}"
+        )
+    return chosen
+
+
+def _eval_range(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 5, "eval-range FILE METRIC PREDICTOR SETS DECIMALS", where)
+    frame = sources.evaluation(args[0], where)
+    _eval_metric(frame, args[1], where)
+    if not args[4].isdigit():
+        raise InvalidInputError(f"{where}: DECIMALS {args[4]!r}: expected a whole number")
+    values = [float(v) for v in _eval_rows(frame, args[2], args[3], where)[args[1]]]
+    finite = [v for v in values if math.isfinite(v)]
+    if not finite:
+        return MISSING
+    low, high = (f"{v:.{int(args[4])}f}" for v in (min(finite), max(finite)))
+    return low if low == high else f"{low}-{high}"
+
+
+def _eval_below(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 5, "eval-below FILE METRIC A B SETS", where)
+    frame = sources.evaluation(args[0], where)
+    _eval_metric(frame, args[1], where)
+    a = _eval_rows(frame, args[2], args[4], where).set_index("set")[args[1]]
+    b = _eval_rows(frame, args[3], args[4], where).set_index("set")[args[1]]
+    common = a.index.intersection(b.index)
+    below = int((a[common].astype(float) < b[common].astype(float)).sum())
+    return f"{below} of the {len(common)}"
+
+
+def _eval_sets(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 2, "eval-sets FILE SETS", where)
+    frame = sources.evaluation(args[0], where)
+    names = {str(n) for n in frame["set"] if fnmatch.fnmatchcase(str(n), args[1])}
+    return str(len(names))
+
+
+PARTS: dict[str, Callable[[Sources, list[str], str], str]] = {
+    "results": _of_study(_results),
+    "brief": _of_study(_brief),
+    "settings": _of_study(_settings),
+    "range": _of_study(_range),
+    "value": _of_study(_value),
+    "table": _record_table,
+    "figure": _record_figure,
+    "evaluation": _evaluation,
+    "eval-range": _eval_range,
+    "eval-below": _eval_below,
+    "eval-sets": _eval_sets,
 }
 """The generated parts by name (the first word of the marker)."""
 
@@ -271,7 +451,11 @@ def _parts(text: str, name: str) -> list[_Part]:
     return parts
 
 
-def _render(part: _Part, numbers: StudyNumbers, name: str) -> str:
+def _sources(numbers: StudyNumbers | Sources) -> Sources:
+    return numbers if isinstance(numbers, Sources) else Sources(numbers)
+
+
+def _render(part: _Part, numbers: Sources, name: str) -> str:
     where = f"{name}:{part.line}"
     words = part.spec.split()
     if not words or words[0] not in PARTS:
@@ -282,14 +466,15 @@ def _render(part: _Part, numbers: StudyNumbers, name: str) -> str:
     return f"\n{content}\n" if part.block else content
 
 
-def render_docs(text: str, numbers: StudyNumbers, name: str = "<text>") -> str:
+def render_docs(text: str, numbers: StudyNumbers | Sources, name: str = "<text>") -> str:
     """``text`` with every generated part rewritten from ``numbers``.
 
     Parameters
     ----------
     text : str
         A markdown file's content.
-    numbers : StudyNumbers
+    numbers : StudyNumbers or Sources
+        The study (and the records) the parts are made of.
     name : str, optional
         The file's name, for the errors.
 
@@ -299,37 +484,86 @@ def render_docs(text: str, numbers: StudyNumbers, name: str = "<text>") -> str:
         A marker without its end, an unknown part, or a part the study cannot fill
         (named with the file and line).
     """
+    sources = _sources(numbers)
     out, pos = [], 0
     for part in _parts(text, name):
-        out += [text[pos : part.start], _render(part, numbers, name)]
+        out += [text[pos : part.start], _render(part, sources, name)]
         pos = part.end
     out.append(text[pos:])
     return "".join(out)
 
 
-def stale_parts(text: str, numbers: StudyNumbers, name: str = "<text>") -> list[str]:
+def stale_parts(text: str, numbers: StudyNumbers | Sources, name: str = "<text>") -> list[str]:
     """``FILE:LINE: NAME`` of each generated part of ``text`` that differs from ``numbers``."""
+    sources = _sources(numbers)
     stale = []
     for part in _parts(text, name):
-        if text[part.start : part.end] != _render(part, numbers, name):
+        if text[part.start : part.end] != _render(part, sources, name):
             stale.append(f"{name}:{part.line}: {part.spec}")
     return stale
 
 
+IMAGES = ("time_budget.png",)
+"""The images :func:`render_images` draws from the study: its report's time budget."""
+
+
+def render_images(sources: Sources, folder: str | os.PathLike[str]) -> dict[str, bytes]:
+    """The images made from a record, by file name in ``folder``, as PNG bytes.
+
+    ``time_budget.png``: the study's time budget as its report draws it
+    (:func:`lfdassist.study._report.draw_budget`, from ``summary.csv``).
+
+    Parameters
+    ----------
+    sources : Sources
+        With the study.
+    folder : path-like
+        Where the images go (``docs/images``); only used to name them.
+
+    Returns
+    -------
+    dict of str to bytes
+        Each image's path (``folder/name``) and content.
+    """
+    import tempfile
+
+    from lfdassist.study._report import draw_budget
+
+    numbers = sources.numbers(str(folder))
+    out: dict[str, bytes] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / IMAGES[0]
+        if draw_budget(numbers.summary, numbers.order("methods", "method"), path):
+            out[str(Path(folder) / IMAGES[0])] = path.read_bytes()
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m lfdassist.study._docs STUDY FILE... [--check]``; the exit code."""
+    """``python -m lfdassist.study._docs STUDY FILE... [--data DIR] [--images DIR] [--check]``.
+
+    Returns the exit code: 0 done (or fresh), 1 stale (``--check``), 2 bad input.
+    """
     parser = argparse.ArgumentParser(
         prog="python -m lfdassist.study._docs",
-        description="Rewrite the generated results in markdown files from a finished study.",
+        description="Rewrite the generated results in markdown files from recorded runs.",
     )
-    parser.add_argument("study", help="a finished study folder (make study: study-results)")
+    parser.add_argument("study", help="a finished study folder (make docs: docs/data/study)")
     parser.add_argument("files", nargs="+", help="markdown files with generated parts")
+    parser.add_argument(
+        "--data", type=Path, default=None, help="the records' folder (make docs: docs/data)"
+    )
+    parser.add_argument(
+        "--images",
+        type=Path,
+        default=None,
+        help="also draw the images made from the study into this folder (docs/images)",
+    )
     parser.add_argument(
         "--check", action="store_true", help="write nothing; exit 1 if a part is stale"
     )
     args = parser.parse_args(argv)
     try:
-        numbers = StudyNumbers.read(args.study)
+        sources = Sources(StudyNumbers.read(args.study), args.data)
         stale: list[str] = []
         for name in args.files:
             path = Path(name)
@@ -337,12 +571,24 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise InvalidInputError(f"{path}: no such markdown file")
             text = path.read_text(encoding="utf-8")
             if args.check:
-                stale += stale_parts(text, numbers, name)
+                stale += stale_parts(text, sources, name)
                 continue
-            new = render_docs(text, numbers, name)
+            new = render_docs(text, sources, name)
             if new != text:
                 write_text_atomic(path, new)
                 print(f"{name}: generated parts rewritten from {args.study}")
+        if args.images is not None:
+            for name, content in render_images(sources, args.images).items():
+                path = Path(name)
+                old = path.read_bytes() if path.is_file() else None
+                if old == content:
+                    continue
+                if args.check:
+                    stale.append(f"{name}: image")
+                else:
+                    with atomic_write(path) as tmp:
+                        tmp.write_bytes(content)
+                    print(f"{name}: drawn from {args.study}")
     except LfdassistError as exc:
         print(f"lfdassist: error: {exc}", file=sys.stderr)
         return 2

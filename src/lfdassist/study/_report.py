@@ -92,6 +92,35 @@ BUDGET_FIGURE = "figures/time_budget.png"
 Effort = Literal["success", "all"]
 
 
+def draw_budget(
+    summary: pd.DataFrame, methods: Sequence[str], path: str | os.PathLike[str]
+) -> bool:
+    """Draw the time budget's stacked bars (the report's ``figures/time_budget.png``).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        ``summary.csv``: one row per population and method.
+    methods : sequence of str
+        The study's methods, in its order.
+    path : path-like
+        PNG to write (atomically).
+
+    Returns
+    -------
+    bool
+        Whether it was drawn (False: the summary has no budget, nothing written).
+    """
+    budget = [BUDGET_SUMMARY[c] for c in BUDGET]
+    if summary.empty or not set(budget) <= set(summary.columns):
+        return False
+    if not summary[budget].notna().any().any():
+        return False
+    labels = {BUDGET_SUMMARY[c]: label for c, label in BUDGET_LABELS.items()}
+    budget_plot(summary, budget, labels, methods, path)
+    return True
+
+
 def summary_table(trials: pd.DataFrame, methods: Sequence[str]) -> pd.DataFrame:
     """Table I layout per population and method: mean time, inputs, angle, and more."""
     rows = []
@@ -551,12 +580,7 @@ def write_report(
                 part, metric, shown, folder / name, f"{title} ({population})", ylabel, split, note
             )
             figures.append((str(population), metric, name))
-    budget = [BUDGET_SUMMARY[c] for c in BUDGET]
-    budget_figure = None
-    if not summary.empty and summary[budget].notna().any().any():
-        labels = {BUDGET_SUMMARY[c]: label for c, label in BUDGET_LABELS.items()}
-        budget_plot(summary, budget, labels, methods, folder / BUDGET_FIGURE)
-        budget_figure = BUDGET_FIGURE
+    budget_figure = BUDGET_FIGURE if draw_budget(summary, methods, folder / BUDGET_FIGURE) else None
     outcomes = _outcomes(trials, methods)
     notes = caveats(trials, methods, stats, order, code_earlier)
     text = _markdown(

@@ -1,0 +1,338 @@
+"""Recorded results: the files under ``docs/data/`` that the docs' figures are made of.
+
+A record is a JSON file (``docs/data/README.md`` describes the format)::
+
+    {"format": "lfdassist.record", "version": 1,
+     "what": "what was measured", "command": "the command that wrote it",
+     "measured": "when and where", "source": "run",
+     "table": {"header": ["call", "median"], "rows": [["step", "24.0"], ...]},
+     "figures": {"step_3_goals_us": "24.0", ...}}
+
+``table`` (a markdown table, every cell text as the docs print it) and ``figures``
+(inline figures by key, text) are both optional, but a record has at least one of them.
+``source`` is ``"run"`` when the command wrote the file, else a sentence saying where the
+figures come from (for example figures transcribed from an earlier page, whose runs left
+no file). :func:`write_record` writes one (the benchmark scripts' ``--record FILE``);
+:func:`read_record` reads and checks one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from lfdassist.errors import InvalidInputError
+from lfdassist.io import write_text_atomic
+
+__all__ = [
+    "FORMAT",
+    "Record",
+    "duration",
+    "keep_evaluation",
+    "machine",
+    "read_record",
+    "set_sizes",
+    "timed",
+    "write_record",
+]
+
+FORMAT = "lfdassist.record"
+"""The ``format`` of a record file."""
+
+
+@dataclass(frozen=True)
+class Record:
+    """One record file's content.
+
+    Attributes
+    ----------
+    what : str
+        What was measured.
+    command : str
+        The command that wrote it (or that gave the figures).
+    measured : str
+        When and on what machine.
+    source : str
+        ``"run"`` or where the figures come from.
+    header : tuple of str
+        The table's header (empty: no table).
+    rows : tuple of tuple of str
+        The table's rows, each as long as ``header``.
+    figures : mapping of str to str
+        Inline figures by key.
+    """
+
+    what: str
+    command: str
+    measured: str
+    source: str = "run"
+    header: tuple[str, ...] = ()
+    rows: tuple[tuple[str, ...], ...] = ()
+    figures: Mapping[str, str] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, object]:
+        """The record as its file holds it."""
+        out: dict[str, object] = {
+            "format": FORMAT,
+            "version": 1,
+            "what": self.what,
+            "command": self.command,
+            "measured": self.measured,
+            "source": self.source,
+        }
+        if self.header:
+            out["table"] = {"header": list(self.header), "rows": [list(r) for r in self.rows]}
+        if self.figures:
+            out["figures"] = dict(self.figures)
+        return out
+
+
+def machine() -> str:
+    """The running machine in words: date (UTC), CPUs, OS, Python, NumPy, load average."""
+    import numpy as np
+
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    return (
+        f"{datetime.now(UTC):%Y-%m-%d}, {os.cpu_count()} CPUs ({platform.machine()}), "
+        f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
+        f"NumPy {np.__version__}, load average {load}"
+    )
+
+
+def write_record(
+    path: str | os.PathLike[str],
+    what: str,
+    header: Sequence[str] = (),
+    rows: Sequence[Sequence[object]] = (),
+    figures: Mapping[str, object] | None = None,
+    command: str | None = None,
+    measured: str | None = None,
+    source: str = "run",
+) -> Record:
+    """Write a record file (atomically) and return it.
+
+    Parameters
+    ----------
+    path : path-like
+        The JSON file to write.
+    what : str
+        What was measured.
+    header : sequence of str, optional
+        The table's header.
+    rows : sequence of sequences, optional
+        The table's rows; each cell is written as ``str(cell)``, so format numbers first.
+    figures : mapping, optional
+        Inline figures by key (``str(value)`` each).
+    command : str, optional
+        Default: this process's command line.
+    measured : str, optional
+        Default: :func:`machine`.
+    source : str, optional
+
+    Raises
+    ------
+    InvalidInputError
+        A row whose length is not the header's, or neither a table nor figures.
+    """
+    record = Record(
+        what,
+        command if command is not None else " ".join(["python", *sys.argv]),
+        measured if measured is not None else machine(),
+        source,
+        tuple(str(h) for h in header),
+        tuple(tuple(str(c) for c in r) for r in rows),
+        {str(k): str(v) for k, v in (figures or {}).items()},
+    )
+    _check(record, str(path))
+    write_text_atomic(path, json.dumps(record.as_dict(), indent=1, ensure_ascii=False) + "\n")
+    return record
+
+
+def _check(record: Record, name: str) -> None:
+    if not record.header and not record.figures:
+        raise InvalidInputError(f"{name}: a record needs a table or figures")
+    for i, row in enumerate(record.rows):
+        if len(row) != len(record.header):
+            raise InvalidInputError(
+                f"{name}: table row {i + 1} has {len(row)} cells; expected "
+                f"{len(record.header)} (the header's)"
+            )
+
+
+def read_record(path: str | os.PathLike[str]) -> Record:
+    """Read and check a record file.
+
+    Raises
+    ------
+    InvalidInputError
+        A missing file, not JSON, another format, or a malformed table (the file named).
+    """
+    name = str(path)
+    if not Path(path).is_file():
+        raise InvalidInputError(f"{name}: no such record")
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(f"{name}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise InvalidInputError(f"{name}: expected a record with format {FORMAT!r}")
+    table = data.get("table") or {}
+    figures = data.get("figures") or {}
+    if not isinstance(table, dict) or not isinstance(figures, dict):
+        raise InvalidInputError(f"{name}: 'table' and 'figures' must be objects")
+    record = Record(
+        str(data.get("what", "")),
+        str(data.get("command", "")),
+        str(data.get("measured", "")),
+        str(data.get("source", "")),
+        tuple(str(h) for h in table.get("header", [])),
+        tuple(tuple(str(c) for c in r) for r in table.get("rows", [])),
+        {str(k): str(v) for k, v in figures.items()},
+    )
+    _check(record, name)
+    return record
+
+
+EVALUATION_KEYS = ("format", "version", "command", "floor", "bins", "predictors", "sets", "summary")
+"""What an evaluation's record keeps of its ``evaluation.json`` (not the curves, the
+calibration bins or the movements: the docs show the summary)."""
+
+
+def keep_evaluation(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
+    """Write the part of an ``evaluation.json`` that the docs show (atomically).
+
+    Parameters
+    ----------
+    source : path-like
+        ``evaluation.json`` of ``lfdassist evaluate run``.
+    target : path-like
+        The record (``docs/data/evaluation/default.json``).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``source`` is not an evaluation.
+    """
+    path = Path(source)
+    if not path.is_file():
+        raise InvalidInputError(f"{path}: no such evaluation")
+    data = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict) or data.get("format") != "lfdassist.evaluation":
+        raise InvalidInputError(f"{path}: expected an evaluation (format 'lfdassist.evaluation')")
+    kept = {k: data[k] for k in EVALUATION_KEYS if k in data}
+    write_text_atomic(target, json.dumps(kept, indent=1, ensure_ascii=False) + "\n")
+
+
+def set_sizes(
+    folder: str | os.PathLike[str], target: str | os.PathLike[str], command: str | None = None
+) -> Record:
+    """Record the labelled sets in ``folder``: each set's movements and rows (a table).
+
+    Parameters
+    ----------
+    folder : path-like
+        A folder of set folders (``lfdassist evaluate sets --out``).
+    target : path-like
+        The record to write.
+    command : str, optional
+        The command to record (default: this process's).
+    """
+    from lfdassist.evaluate import read_sets
+
+    sets = read_sets([folder])
+    rows = [
+        (s.name, len(s.movements), f"{sum(len(m.log) for m in s.movements):,}".replace(",", " "))
+        for s in sets
+    ]
+    return write_record(
+        target,
+        f"the labelled sets of {Path(folder).name}: movements and rows",
+        ("set", "movements", "rows"),
+        rows,
+        command=command,
+    )
+
+
+def timed(record: str | os.PathLike[str], what: str, command: Sequence[str]) -> int:
+    """Run ``command`` and record its wall and CPU time (``figures``: ``wall``, ``cpu``).
+
+    The figures read ``2 min 19 s`` (or ``8.7 s`` under a minute); the CPU time is that of
+    the command and its children (user and system).
+
+    Returns
+    -------
+    int
+        The command's exit code; nothing is recorded unless it is 0.
+    """
+    import resource
+    import subprocess
+    import time
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    code = subprocess.call(list(command))
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if code == 0:
+        write_record(
+            record,
+            what,
+            figures={"wall": duration(wall), "cpu": duration(cpu)},
+            command=" ".join(command),
+        )
+    return code
+
+
+def duration(seconds: float) -> str:
+    """``8.7 s`` under a minute, else ``2 min 19 s``."""
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(round(seconds), 60)
+    return f"{minutes} min {rest} s"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m lfdassist._records evaluation SRC DST | sets DIR DST | time RECORD WHAT CMD``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m lfdassist._records", description="Write the records under docs/data."
+    )
+    sub = parser.add_subparsers(dest="action", required=True)
+    keep = sub.add_parser("evaluation", help="keep the summary of an evaluation.json")
+    keep.add_argument("source", help="evaluation.json of lfdassist evaluate run")
+    keep.add_argument("target", help="the record to write")
+    sizes = sub.add_parser("sets", help="record each labelled set's movements and rows")
+    sizes.add_argument("folder", help="a folder of set folders (lfdassist evaluate sets --out)")
+    sizes.add_argument("target", help="the record to write")
+    run = sub.add_parser("time", help="run a command and record its wall and CPU time")
+    run.add_argument("record", help="the record to write")
+    run.add_argument("what", help="what the command does, in words")
+    run.add_argument("command", nargs=argparse.REMAINDER, help="the command and its arguments")
+    args = parser.parse_args(argv)
+    given = list(sys.argv[1:] if argv is None else argv)
+    command = " ".join(["python -m lfdassist._records", *given])
+    try:
+        if args.action == "evaluation":
+            keep_evaluation(args.source, args.target)
+            return 0
+        if args.action == "sets":
+            set_sizes(args.folder, args.target, command)
+            return 0
+        if not args.command:
+            raise InvalidInputError("time: expected a command after RECORD WHAT")
+        return timed(args.record, args.what, args.command)
+    except InvalidInputError as exc:
+        print(f"lfdassist: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
