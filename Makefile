@@ -5,7 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: study check test lint bench clean skills images examples docs docs-check sensitivity
+.PHONY: study check test lint bench clean skills images examples docs docs-check sensitivity \
+	record-study record-evaluation record-bench
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 # The study installs the core dependencies and the `study` extra only ($(STUDY_STAMP));
@@ -80,14 +81,45 @@ images: $(STAMP)
 examples: $(STAMP)
 	$(BIN)/python -m lfdassist.examples._build
 
-# The results in README.md and docs/study.md, generated from `make study`'s output.
-DOCS_GENERATED := README.md docs/study.md
+# Every result figure in README.md and docs/*.md, generated from the recorded runs under
+# docs/data/ (docs/data/README.md: the records and the commands that write them), and the
+# images drawn from a record (docs/images/time_budget.png, from the study's record).
+# `make docs-check` (and tests/test_docs_generated.py) writes nothing and names each stale part.
+DOCS_GENERATED := README.md $(wildcard docs/*.md)
+DOCS := $(BIN)/python -m lfdassist.study._docs docs/data/study $(DOCS_GENERATED) \
+	--data docs/data --images docs/images
 
 docs: $(STAMP)
-	$(BIN)/python -m lfdassist.study._docs study-results $(DOCS_GENERATED)
+	$(DOCS)
 
 docs-check: $(STAMP)
-	$(BIN)/python -m lfdassist.study._docs study-results $(DOCS_GENERATED) --check
+	$(DOCS) --check
+
+# The records themselves: each target re-runs the commands the docs show and writes its
+# records under docs/data/ (outputs under work/record/, ignored); then `make docs`.
+RECORD := work/record
+
+record-study: $(STUDY_STAMP)
+	$(BIN)/lfdassist study --out $(RECORD)/study --overwrite
+	cp $(RECORD)/study/study.json $(RECORD)/study/summary.csv $(RECORD)/study/stats.json docs/data/study/
+
+record-evaluation: $(STAMP)
+	$(BIN)/python -m lfdassist._records time docs/data/evaluation/time-sets.json \
+		"build the default labelled sets" \
+		$(BIN)/lfdassist evaluate sets --out $(RECORD)/default-sets --overwrite
+	$(BIN)/python -m lfdassist._records sets $(RECORD)/default-sets docs/data/evaluation/sets.json
+	$(BIN)/python -m lfdassist._records time docs/data/evaluation/time-run.json \
+		"score dmp, hindsight and distance on the default sets" \
+		$(BIN)/lfdassist evaluate run --set $(RECORD)/default-sets --predictor dmp \
+		--predictor hindsight --predictor distance --out $(RECORD)/default-report
+	$(BIN)/python -m lfdassist._records evaluation $(RECORD)/default-report/evaluation.json \
+		docs/data/evaluation/default.json
+
+record-bench: $(STAMP)
+	taskset -c 0 $(BIN)/python benchmarks/lasa_reproduction.py \
+		--record docs/data/benchmarks/lasa_reproduction.json
+	taskset -c 0 $(BIN)/python benchmarks/generalisation.py \
+		--record docs/data/benchmarks/generalisation.json
 
 # Where assistance pays off: H1/H2 over planning and switch time, acceptance and skill (docs/study.md).
 sensitivity: $(STAMP)

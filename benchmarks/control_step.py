@@ -21,13 +21,16 @@ more, with targets.
 
 from __future__ import annotations
 
+import argparse
 import platform
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from lfdassist._records import write_record
 from lfdassist.assist import DMPController
 from lfdassist.command import CommandScale
 from lfdassist.demo import demo_scene, learn_demo_skill, scripted_command
@@ -98,7 +101,7 @@ def time_pose_dmp_step() -> np.ndarray:
     return times[WARMUP:]
 
 
-def main() -> None:
+def main(record: Path | None = None) -> None:
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
         f"{STEPS} timed calls after {WARMUP} warm-up calls; period {1e3 * DT:.0f} ms"
@@ -114,11 +117,18 @@ def main() -> None:
         ("DMPController.step, zero input", lambda: time_controller(zero_input=True)),
         ("PoseDMP.step, 1 goal (6-DoF)", time_pose_dmp_step),
     ]
+    rows = []
     for label, run in cases:
-        report(label, run())
+        samples = run()
+        report(label, samples)
+        rows.append([label, *(f"{v:.1f}" for v in 1e6 * np.percentile(samples, [50, 99]))])
     print("% = share of the 10 ms control period")
+    if record is not None:  # the docs' table (docs/data/README.md)
+        write_record(record, "control-step time, µs", ("call", "median", "p99"), rows)
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", type=Path, help="also write the table as a record (JSON)")
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main()
+        main(parser.parse_args().record)

@@ -44,17 +44,21 @@ Measures per rollout; the reference is the reach the demonstrator would make to 
 * ``speed``: peak speed divided by the demonstrations' peak speed (a blow-up shows here;
   goals up to 0.5 m away, against the demonstrated 0.42 m, need up to ~1.2).
 
-Run: ``.venv/bin/python benchmarks/generalisation.py``
+Run: ``.venv/bin/python benchmarks/generalisation.py [--record FILE]`` (``--record``:
+also write the tables as a record for the docs, ``docs/data/README.md``).
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from lfdassist._records import write_record
 from lfdassist.demo import GRASP_IN_OBJECT, demo_scene, synthetic_reach
 from lfdassist.dmp import MODES, PositionDMP
 from lfdassist.spatial import Pose
@@ -259,7 +263,56 @@ def case_row(case: str, mode: str, r: Result) -> str:
     )
 
 
-def run_scenario(title: str, demos: Demos, with_cases: bool) -> None:
+RING_HEADER = (
+    "demos",
+    "mode",
+    "final mm max",
+    "lift min / med / max",
+    "dips",
+    "side mm min / max",
+    "shape mm med / max",
+    "speed med / max",
+)
+CASES_HEADER = (
+    "case",
+    "demos",
+    "mode",
+    "final mm",
+    "lift",
+    "dip mm",
+    "side mm",
+    "shape mm",
+    "speed",
+)
+TABLES: dict[str, list[list[str]]] = {"ring": [], "lift": [], "cases": []}
+"""The rows of the record's tables (``--record``), filled by :func:`run_scenario`."""
+
+
+def signed(mm: float) -> str:
+    """``+41``, ``-49`` or ``0`` (a millimetre figure with its sign, none for zero)."""
+    text = f"{mm:+.0f}"
+    return "0" if text in ("+0", "-0") else text
+
+
+def ring_cells(label: str, mode: str, results: list[Result]) -> list[str]:
+    """One row of the record's ring table (extremes over the ring's goals)."""
+    lift = np.array([r.lift for r in results])
+    side = np.array([r.side_mm for r in results])
+    shape = np.array([r.shape_mm for r in results])
+    speed = np.array([r.speed for r in results])
+    return [
+        label,
+        mode,
+        f"{max(r.final_mm for r in results):.1f}",
+        f"{lift.min():.2f} / {np.median(lift):.2f} / {lift.max():.2f}",
+        f"{sum(r.dips for r in results)}/{len(results)}",
+        f"{signed(side.min())} / {signed(side.max())}",
+        f"{np.median(shape):.0f} / {shape.max():.0f}",
+        f"{np.median(speed):.2f} / {speed.max():.2f}",
+    ]
+
+
+def run_scenario(title: str, demos: Demos, with_cases: bool, label: str = "") -> None:
     """Fit every mode to ``demos`` and print the ring summary (and the single cases)."""
     d = demos.goal - demos.start
     az = float(np.rad2deg(np.arctan2(d[1], d[0])))
@@ -281,6 +334,7 @@ def run_scenario(title: str, demos: Demos, with_cases: bool) -> None:
     print(SUMMARY_HEADER)
     for mode, res in results.items():
         print(summary_row(mode, res))
+        TABLES["ring"].append(ring_cells(label, mode, res))
     print(f"\nring, the {sum(far)} goals more than 90 deg from the demonstrated azimuth:")
     print(SUMMARY_HEADER)
     for mode, res in results.items():
@@ -293,30 +347,58 @@ def run_scenario(title: str, demos: Demos, with_cases: bool) -> None:
             for r in DISTANCES
         ]
         print(f"{mode:<11} " + " ".join(f"{v:7.2f}" for v in by_r))
+        if with_cases and not demos.bow:
+            TABLES["lift"].append([mode, *(f"{v:.2f}" for v in by_r)])
     if with_cases:
         print("\nsingle cases:")
         print(CASE_HEADER)
         for case, goal in special_goals(demos):
             for mode, dmp in models.items():
-                print(case_row(case, mode, evaluate(dmp, demos, goal)))
+                r = evaluate(dmp, demos, goal)
+                print(case_row(case, mode, r))
+                TABLES["cases"].append(
+                    [case, label, mode, f"{r.final_mm:.1f}", f"{r.lift:.2f}", f"{r.dip_mm:.0f}"]
+                    + [signed(r.side_mm)]
+                    + [f"{r.shape_mm:.0f}", f"{r.speed:.2f}"]
+                )
 
 
-def main() -> None:
+def main(record: Path | None = None) -> None:
     begin = time.perf_counter()
-    run_scenario("A. straight reach to the bottle (built-in demonstrations)", make_demos(), True)
+    run_scenario(
+        "A. straight reach to the bottle (built-in demonstrations)", make_demos(), True, "A"
+    )
     run_scenario(
         f"B. the same reach bowed {1e3 * BOW:.0f} mm to the left in plan view",
         make_demos(bow=BOW),
         True,
+        "B",
     )
     run_scenario(
         "C. bowed reach straight along +y (x moves 1 mm): singular for ijspeert in x",
         make_demos(np.array([0.001, 0.40, -0.19]), bow=BOW),
         False,
+        "C",
     )
-    print(f"\nwall time {time.perf_counter() - begin:.1f} s")
+    wall = time.perf_counter() - begin
+    print(f"\nwall time {wall:.1f} s")
+    if record is not None:
+        distances = [f"{r:.1f} m" for r in DISTANCES]
+        write_record(
+            record,
+            "generalisation of a reach to new goals, per DMP mode",
+            figures={"wall": f"{wall:.1f} s"},
+            tables={
+                "ring": (RING_HEADER, TABLES["ring"]),
+                "lift": (("mode", *distances), TABLES["lift"]),
+                "cases": (CASES_HEADER, TABLES["cases"]),
+            },
+        )
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", type=Path, help="also write the tables as a record (JSON)")
+    args = parser.parse_args()
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main()
+        main(args.record)

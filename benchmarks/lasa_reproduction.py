@@ -12,18 +12,22 @@ identity; the modes differ only in how the forcing target is parameterised (``ho
 learns ``f / K + (g - y0) x``), so this measures fitting and integration, not
 generalisation (see ``generalisation.py`` for that).
 
-Run: ``.venv/bin/python benchmarks/lasa_reproduction.py``
+Run: ``.venv/bin/python benchmarks/lasa_reproduction.py [--record FILE]`` (``--record``:
+also write the table as a record for the docs, ``docs/data/README.md``).
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import time
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from lfdassist._records import write_record
 from lfdassist.dmp import MODES, PositionDMP
 
 N_BASIS = 50
@@ -54,7 +58,7 @@ def normalised_rmse(t: np.ndarray, y: np.ndarray, mode: str, from_rest: bool) ->
     return rmse / diagonal
 
 
-def main() -> None:
+def main(record: Path | None = None) -> None:
     shapes = load_lasa()
     n_demos = sum(len(d) for _, d in shapes)
     print(f"LASA handwriting: {len(shapes)} shapes, {n_demos} demonstrations, {N_BASIS} bases")
@@ -64,6 +68,7 @@ def main() -> None:
     print("-" * len(header))
     total = time.perf_counter()
     timings: dict[str, float] = {}
+    rows: list[list[str]] = []
     for mode in MODES:
         begin = time.perf_counter()
         for from_rest in (False, True):
@@ -75,10 +80,9 @@ def main() -> None:
             e = 100.0 * np.array(errors)
             worst = names[int(np.argmax(e))]
             start = "at rest" if from_rest else "demo v0"
-            print(
-                f"{mode:<11} {start:<9} {np.median(e):8.3f} {np.percentile(e, 90):8.3f} "
-                f"{np.max(e):8.3f}  {worst}"
-            )
+            figures = [f"{v:.3f}" for v in (np.median(e), np.percentile(e, 90), np.max(e))]
+            print(f"{mode:<11} {start:<9} " + " ".join(f"{v:>8}" for v in figures) + f"  {worst}")
+            rows.append([mode, start, *figures, worst])
         timings[mode] = time.perf_counter() - begin
     elapsed = time.perf_counter() - total
     per = elapsed / (len(MODES) * 2 * n_demos)
@@ -86,8 +90,19 @@ def main() -> None:
         f"\nwall time {elapsed:.1f} s ({1e3 * per:.1f} ms per fit + rollout); per mode: "
         + ", ".join(f"{m} {s:.1f} s" for m, s in timings.items())
     )
+    if record is not None:
+        write_record(
+            record,
+            "LASA reproduction error, % of the bounding-box diagonal",
+            ("mode", "start", "median", "p90", "max", "worst demonstration"),
+            rows,
+            figures={"wall": f"{elapsed:.1f} s", "per_fit_ms": f"{1e3 * per:.1f}"},
+        )
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", type=Path, help="also write the table as a record (JSON)")
+    args = parser.parse_args()
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main()
+        main(args.record)

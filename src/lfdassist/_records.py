@@ -6,10 +6,12 @@ A record is a JSON file (``docs/data/README.md`` describes the format)::
      "what": "what was measured", "command": "the command that wrote it",
      "measured": "when and where", "source": "run",
      "table": {"header": ["call", "median"], "rows": [["step", "24.0"], ...]},
+     "tables": {"ring": {"header": [...], "rows": [...]}, ...},
      "figures": {"step_3_goals_us": "24.0", ...}}
 
-``table`` (a markdown table, every cell text as the docs print it) and ``figures``
-(inline figures by key, text) are both optional, but a record has at least one of them.
+``table`` (a markdown table, every cell text as the docs print it), ``tables`` (more
+tables, by name) and ``figures`` (inline figures by key, text) are all optional, but a
+record has at least one table or figure.
 ``source`` is ``"run"`` when the command wrote the file, else a sentence saying where the
 figures come from (for example figures transcribed from an earlier page, whose runs left
 no file). :func:`write_record` writes one (the benchmark scripts' ``--record FILE``);
@@ -66,6 +68,8 @@ class Record:
         The table's rows, each as long as ``header``.
     figures : mapping of str to str
         Inline figures by key.
+    tables : mapping of str to (header, rows)
+        More tables, by name.
     """
 
     what: str
@@ -75,6 +79,15 @@ class Record:
     header: tuple[str, ...] = ()
     rows: tuple[tuple[str, ...], ...] = ()
     figures: Mapping[str, str] = field(default_factory=dict)
+    tables: Mapping[str, tuple[tuple[str, ...], tuple[tuple[str, ...], ...]]] = field(
+        default_factory=dict
+    )
+
+    def table(self, name: str = "") -> tuple[tuple[str, ...], tuple[tuple[str, ...], ...]] | None:
+        """The table ``name`` (``""``: the record's ``table``) as (header, rows), or None."""
+        if not name:
+            return (self.header, self.rows) if self.header else None
+        return self.tables.get(name)
 
     def as_dict(self) -> dict[str, object]:
         """The record as its file holds it."""
@@ -88,6 +101,11 @@ class Record:
         }
         if self.header:
             out["table"] = {"header": list(self.header), "rows": [list(r) for r in self.rows]}
+        if self.tables:
+            out["tables"] = {
+                k: {"header": list(h), "rows": [list(r) for r in rows]}
+                for k, (h, rows) in self.tables.items()
+            }
         if self.figures:
             out["figures"] = dict(self.figures)
         return out
@@ -114,6 +132,7 @@ def write_record(
     command: str | None = None,
     measured: str | None = None,
     source: str = "run",
+    tables: Mapping[str, tuple[Sequence[str], Sequence[Sequence[object]]]] | None = None,
 ) -> Record:
     """Write a record file (atomically) and return it.
 
@@ -134,6 +153,8 @@ def write_record(
     measured : str, optional
         Default: :func:`machine`.
     source : str, optional
+    tables : mapping of str to (header, rows), optional
+        More tables, by name.
 
     Raises
     ------
@@ -148,6 +169,10 @@ def write_record(
         tuple(str(h) for h in header),
         tuple(tuple(str(c) for c in r) for r in rows),
         {str(k): str(v) for k, v in (figures or {}).items()},
+        {
+            str(k): (tuple(str(c) for c in h), tuple(tuple(str(c) for c in r) for r in rows))
+            for k, (h, rows) in (tables or {}).items()
+        },
     )
     _check(record, str(path))
     write_text_atomic(path, json.dumps(record.as_dict(), indent=1, ensure_ascii=False) + "\n")
@@ -155,14 +180,17 @@ def write_record(
 
 
 def _check(record: Record, name: str) -> None:
-    if not record.header and not record.figures:
+    if not record.header and not record.figures and not record.tables:
         raise InvalidInputError(f"{name}: a record needs a table or figures")
-    for i, row in enumerate(record.rows):
-        if len(row) != len(record.header):
-            raise InvalidInputError(
-                f"{name}: table row {i + 1} has {len(row)} cells; expected "
-                f"{len(record.header)} (the header's)"
-            )
+    named = [("table", (record.header, record.rows))]
+    named += [(f"table {k!r}", t) for k, t in record.tables.items()]
+    for label, (header, rows) in named:
+        for i, row in enumerate(rows):
+            if len(row) != len(header):
+                raise InvalidInputError(
+                    f"{name}: {label} row {i + 1} has {len(row)} cells; expected "
+                    f"{len(header)} (the header's)"
+                )
 
 
 def read_record(path: str | os.PathLike[str]) -> Record:
@@ -183,9 +211,10 @@ def read_record(path: str | os.PathLike[str]) -> Record:
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise InvalidInputError(f"{name}: expected a record with format {FORMAT!r}")
     table = data.get("table") or {}
+    tables = data.get("tables") or {}
     figures = data.get("figures") or {}
-    if not isinstance(table, dict) or not isinstance(figures, dict):
-        raise InvalidInputError(f"{name}: 'table' and 'figures' must be objects")
+    if not all(isinstance(x, dict) for x in (table, tables, figures, *tables.values())):
+        raise InvalidInputError(f"{name}: 'table', 'tables' and 'figures' must be objects")
     record = Record(
         str(data.get("what", "")),
         str(data.get("command", "")),
@@ -194,6 +223,13 @@ def read_record(path: str | os.PathLike[str]) -> Record:
         tuple(str(h) for h in table.get("header", [])),
         tuple(tuple(str(c) for c in r) for r in table.get("rows", [])),
         {str(k): str(v) for k, v in figures.items()},
+        {
+            str(k): (
+                tuple(str(h) for h in t.get("header", [])),
+                tuple(tuple(str(c) for c in r) for r in t.get("rows", [])),
+            )
+            for k, t in tables.items()
+        },
     )
     _check(record, name)
     return record

@@ -35,7 +35,7 @@ shares print as percentages without the sign.
 
 The records' parts (``FILE``: a path relative to the data folder):
 
-- ``table FILE``: a record's table, as recorded;
+- ``table FILE [NAME]``: a record's table (or its table ``NAME``), as recorded;
 - ``figure FILE KEY``: one of a record's figures;
 - ``evaluation FILE``: the summary table of an evaluation (``evaluation.json`` of
   ``lfdassist evaluate run``, or the part of it that ``record-evaluation`` keeps), as
@@ -178,9 +178,14 @@ def _success(row: pd.Series) -> str:
     return text
 
 
+def _line(cells: Sequence[str]) -> str:
+    """A markdown table's line: ``| a | b |``, an empty cell as ``| |``."""
+    return "|" + "|".join(f" {c} " if c else " " for c in cells) + "|"
+
+
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    lines = [_line(header), _line(["---"] * len(header))]
+    lines += [_line(r) for r in rows]
     return "\n".join(lines)
 
 
@@ -334,11 +339,14 @@ def _of_study(
 
 
 def _record_table(sources: Sources, args: list[str], where: str) -> str:
-    _arity(args, 1, "table FILE", where)
+    if len(args) not in (1, 2):
+        raise InvalidInputError(f"{where}: expected <!-- generated: table FILE [NAME] -->")
     record = sources.record(args[0], where)
-    if not record.header:
-        raise InvalidInputError(f"{where}: record {args[0]!r} has no table")
-    return _table(record.header, record.rows)
+    table = record.table(args[1] if len(args) == 2 else "")
+    if table is None:
+        which = f"no table {args[1]!r}" if len(args) == 2 else "no table"
+        raise InvalidInputError(f"{where}: record {args[0]!r} has {which}")
+    return _table(*table)
 
 
 def _record_figure(sources: Sources, args: list[str], where: str) -> str:
