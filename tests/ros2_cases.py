@@ -194,6 +194,7 @@ def joy(folder: Path) -> dict[str, Any]:
         first_zero = float(times[later][np.flatnonzero(~np.any(twists[later], axis=1))[0]])
         live_vx = twists[live][:, 0].tolist()
         pacer = Pacer(0.02)
+        resumed = time.monotonic()
         for _ in range(25):
             send([-0.5, 0.0, 0.0])
             pacer.tick()
@@ -211,13 +212,15 @@ def joy(folder: Path) -> dict[str, Any]:
         stop(proc_d)
     times, twists = read_record(record)
     moving = (times > killed - 0.2) & (times < killed)
+    after = (times > resumed) & (twists[:, 0] > 0.05)
     log = (folder / "teleop.log").read_text()
     return {
         "code": code,
         "log": log[-2000:],
         "live_vx": live_vx,
         "dead_after": first_zero - last,
-        "moving_vx_min": float(twists[moving][:, 0].min()),
+        "moving_vx_min": float(twists[moving][:, 0].min()) if moving.any() else None,
+        "resumed_after": float(times[after][0] - resumed) if after.any() else None,
         "last_zero": bool(not np.any(twists[-1])),
         "last_before_exit": bool(times[-1] <= exited),
         "steps": int(log.split(" steps,")[0].rsplit(" ", 1)[1]),

@@ -84,7 +84,9 @@ def test_joy_teleop_process_dead_input_kill_and_bag(tmp_path: Path) -> None:
     # The first zero twist reaches the controller at most 100 ms after the last report
     # was published (the loop stops from STOP_LEAD before the limit).
     assert STALE_AFTER - STOP_LEAD <= r["dead_after"] <= STALE_AFTER, r["dead_after"]
-    assert r["moving_vx_min"] > 0.09
+    # Moving again when SIGTERM comes (None: no twist in the 0.2 s before it; resumed_after
+    # says when the arm first moved after the input came back, s).
+    assert r["moving_vx_min"] is not None and r["moving_vx_min"] > 0.09, r["resumed_after"]
     assert r["last_zero"] and r["last_before_exit"]
     from mcap.reader import make_reader
     from rosbags.rosbag2 import Reader

@@ -6,8 +6,11 @@ clock is the simulated time.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pty
+import signal
+import time
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -239,6 +242,49 @@ def test_not_alive_and_stale_input_stop_the_arm() -> None:
 
     device.poll = broken  # type: ignore[method-assign]
     assert loop.step().stopped
+
+
+class _Counting:
+    """A live view that counts the steps it was shown; the signal comes from another."""
+
+    def __init__(self, signal_at: int | None = None) -> None:
+        self.seen = 0
+        self.signal_at = signal_at
+
+    def update(self, step: object, count: int) -> None:
+        self.seen += 1
+        if count == self.signal_at:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    def close(self) -> None:
+        pass
+
+
+def test_sigterm_during_a_step_ends_the_robot_loop_after_that_step() -> None:
+    # A signal that lands while a step shows itself (after the world published its twist,
+    # before the bag has recorded it) must not cut that step: every view sees every step,
+    # and the loop's count and log agree with them. Raising KeyboardInterrupt from the
+    # handler, as before, left the second view one step short.
+    from lfdassist.teleop._robot import _StopOnSignal
+
+    device = FakeDevice()
+    device.state = InputState(np.array([0.0, 0.7, 0.0]), False, False, True)
+    first, second = _Counting(signal_at=5), _Counting()
+    loop = make_loop(device)
+    loop.views = [first, second]
+    handler = _StopOnSignal()
+    handler.loop = loop
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        with contextlib.suppress(KeyboardInterrupt):  # (what the old handler raised)
+            loop.run(duration=1.0, realtime=False)
+        assert not loop.running and loop.stop_requested
+        with pytest.raises(KeyboardInterrupt):  # outside the loop it interrupts
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert first.seen == second.seen == loop.count == len(loop.log) == 6
 
 
 def test_dead_zone_zeroes_small_axes() -> None:

@@ -214,6 +214,11 @@ class TeleopLoop:
         """Number of steps the input's fault stopped the arm (see :attr:`TeleopStep.fault`)."""
         self.last_fault: str | None = None
         """The latest of those faults."""
+        self.stop_requested = False
+        """Set (e.g. by a signal handler) to end :meth:`run` before its next step, so a
+        step is never cut between publishing its twist and recording it."""
+        self.running = False
+        """True while :meth:`run` steps."""
         self._reset_down = False
         self._start_trial()
 
@@ -331,7 +336,9 @@ class TeleopLoop:
     def run(
         self, duration: float | None = None, realtime: bool = True, until_success: bool = True
     ) -> Observation:
-        """Step until ``duration`` s have passed, the task succeeds or the user quits.
+        """Step until ``duration`` s pass, the task succeeds, the user quits or stops.
+
+        :attr:`stop_requested` is checked before each step.
 
         Parameters
         ----------
@@ -348,12 +355,22 @@ class TeleopLoop:
             The world at the end.
         """
         steps = None if duration is None else round(float(duration) / DT)
-        k = 0
         # The deadline logic needs the staleness clock to be the sleeping one.
         lead = STOP_LEAD if realtime and self._clock is time.monotonic else 0.0
         next_tick = time.monotonic()
+        self.running = True
+        try:
+            self._run(steps, realtime, until_success, lead, next_tick)
+        finally:
+            self.running = False
+        return self.obs
+
+    def _run(
+        self, steps: int | None, realtime: bool, until_success: bool, lead: float, next_tick: float
+    ) -> None:
+        k = 0
         while steps is None or k < steps:
-            if getattr(self.device, "quit_requested", False):
+            if self.stop_requested or getattr(self.device, "quit_requested", False):
                 break
             if realtime:
                 late = time.monotonic() - next_tick
@@ -374,7 +391,6 @@ class TeleopLoop:
                     time.sleep(delay)
                 elif delay < -0.5:
                     next_tick = time.monotonic()
-        return self.obs
 
     def stop(self) -> Observation:
         """Publish a zero command now (``world.step(None)``), e.g. after an error.

@@ -49,8 +49,22 @@ class BagView:
         self.bag.close()
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+class _StopOnSignal:
+    """SIGTERM and Ctrl-C: end the running loop at its next step, else interrupt.
+
+    While the loop runs, a signal only asks it to stop before its next step (at most one
+    period, 10 ms, later), so no step is cut between the twist it published and the bag
+    and log that record it; before or after the loop it raises :class:`KeyboardInterrupt`.
+    """
+
+    def __init__(self) -> None:
+        self.loop: Any = None
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        if self.loop is not None and self.loop.running:
+            self.loop.stop_requested = True
+        else:
+            raise KeyboardInterrupt
 
 
 def run_robot_session(
@@ -95,7 +109,11 @@ def run_robot_session(
             raise InvalidInputError(f"{goals}: {exc}") from None
     if bag is not None and bag.exists():
         raise LfdassistError(f"--bag: {bag} exists; a bag goes into a new folder")
-    signal.signal(signal.SIGTERM, _terminate)
+    handler = _StopOnSignal()
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is not signal.SIG_IGN:  # a background job keeps ignoring Ctrl-C
+        signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
     backend = open_robot(robot, dry_run=dry_run, pose_topic=pose_topic, frames=frames)
     world = RobotWorld(backend, layout=layout, tf_objects=tf_goals, home=home)
     views: list[LiveView] = []
@@ -132,6 +150,7 @@ def run_robot_session(
         views.append(StatusLine())
         typer.echo(f"{backend.name}: commands on {backend.command_topic}", err=True)
         loop = TeleopLoop(world, device, make_controller, views=views)
+        handler.loop = loop
         final = loop.run(duration, realtime=True)
     except KeyboardInterrupt:
         final = loop.obs if loop is not None else None
@@ -145,6 +164,7 @@ def run_robot_session(
             if device is not None:
                 device.close()
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, previous_int)
     if final is not None and loop is not None:
         done = " ".join("x" if d else "-" for d in final.done)
         typer.echo(
