@@ -42,12 +42,16 @@ def test_render_scene_writes_a_png(gl, tmp_path) -> None:  # type: ignore[no-unt
 def test_render_trial_writes_an_animation_with_the_belief(gl, tmp_path) -> None:  # type: ignore[no-untyped-def]
     trace = run_scripted_trial("kinematic", max_time=3.0)
     beliefs = [{"bottle": 0.7, "cup": 0.2, "bowl": 0.1}] * len(trace)
+    calls: list[tuple[int, int]] = []
     path = render_trial(
-        tmp_path / "trial.gif", trace, beliefs=beliefs, width=160, height=120, every=0.5
-    )
+        tmp_path / "trial.gif", trace, beliefs=beliefs, width=160, height=120, every=0.5,
+        progress=lambda done, total: calls.append((done, total)),
+    )  # fmt: skip
     with Image.open(path) as gif:
         picks = set(range(0, len(trace), 50)) | {len(trace) - 1}
         assert gif.n_frames == len(picks)
+    # One progress call per frame drawn, the last one before the GIF is encoded.
+    assert calls == [(k, len(picks)) for k in range(1, len(picks) + 1)]
     with pytest.raises(InvalidInputError):
         render_trial(tmp_path / "trial.gif", trace, beliefs=beliefs[:3])
     with pytest.raises(InvalidInputError):

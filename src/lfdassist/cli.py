@@ -471,10 +471,19 @@ def render_trial_command(
     started = time.perf_counter()
     _say(f"a scripted run of the whole task ({backend})")
     trace = run_scripted_trial(backend)
-    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing and encoding the frames")
+    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing the frames")
     started = time.perf_counter()
-    written = render_trial(out, trace)
-    _say(f"  done ({time.perf_counter() - started:.1f} s)")
+    shown = started
+
+    def drawn(done: int, total: int) -> None:
+        nonlocal shown
+        now = time.perf_counter()
+        if done == total or now - shown >= 4.0:
+            shown = now
+            _say(f"  frame {done}/{total} ({now - started:.1f} s)")
+
+    written = render_trial(out, trace, progress=drawn)
+    _say(f"  done ({time.perf_counter() - started:.1f} s): frames drawn and the GIF encoded")
     typer.echo(f"wrote {written}")
 
 

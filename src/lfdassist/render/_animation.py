@@ -10,7 +10,7 @@ this package sits above both ``sim`` and ``predict``.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +81,9 @@ def render_scene(
         Pixels.
     camera : str, optional
         ``"overview"`` or ``"side"``.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame is drawn (the last call,
+        ``done == total``, comes before the GIF is encoded).
 
     Returns
     -------
@@ -114,6 +117,7 @@ def render_trial(
     every: float = 0.2,
     speed: float = 2.0,
     camera: str = "overview",
+    progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Write an animated GIF of a trial, with the goal belief on every frame.
 
@@ -173,6 +177,8 @@ def render_trial(
             frames.append(
                 Image.fromarray(image).quantize(colors=96, method=Image.Quantize.MEDIANCUT)
             )
+            if progress is not None:
+                progress(len(frames), len(picks))
     duration = round(1000.0 * stride * DT / speed)
     with atomic_write(target) as tmp:
         frames[0].save(
