@@ -20,20 +20,20 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 
-from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg, wait_tick
+from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg
+from lfdassist.robot._fake import FakeArm
 from lfdassist.robot._ros1env import kinova_msgs, ros1
 from lfdassist.robot._world import RobotError
 from lfdassist.sim import DT, finger_angle, gripper_opening, home_pose
-from lfdassist.spatial import Pose, integrate_twist
+from lfdassist.spatial import Pose
 
 __all__ = [
     "FINGER_TURNS",
@@ -319,7 +319,7 @@ class Ros1JoySource(JoyBuffer):
         self._sub.unregister()
 
 
-class Ros1FakeDriver:
+class Ros1FakeDriver(FakeArm):
     """A stand-in for kinova-ros's driver node: same topics, action and service.
 
     At 100 Hz it integrates the newest ``PoseVelocity`` into the tool pose (a command older
@@ -362,16 +362,12 @@ class Ros1FakeDriver:
         driver = f"/{prefix}_driver"
         self.prefix = prefix
         self.home_pose = start or home_pose()
-        self.pose = self.home_pose
-        self.hold = float(hold)
+        super().__init__(self.home_pose, hold, record)
         self.finger_speed = float(finger_speed)
         self.fingers = np.zeros(3)
         self.finger_goal = np.zeros(3)
-        self.commands = 0
-        self._twist = np.zeros(6)
-        self._twist_time = -math.inf
-        self._lock = threading.Lock()
-        self._record: TextIO | None = open(record, "a") if record is not None else None  # noqa: SIM115
+        self._pose_msg = r.geometry_msgs.PoseStamped()
+        self._finger_msg = k.FingerPosition()
         self._pose_pub = rospy.Publisher(
             f"{driver}/out/tool_pose", r.geometry_msgs.PoseStamped, queue_size=1
         )
@@ -393,33 +389,8 @@ class Ros1FakeDriver:
         self._static: Any = None
         if objects:
             self._broadcast(objects)
-        self._record_lock = threading.Lock()
-        self._frozen = threading.Event()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="fake-driver", daemon=True)
-        self._thread.start()
-
-    def freeze(self) -> None:
-        """Stop publishing the state (pose, fingers) while still taking commands.
-
-        The first state not published writes ``frozen,t`` into the record, ``t`` the
-        moment (monotonic, s) the last one was published.
-        """
-        self._frozen.set()
-
-    def thaw(self) -> None:
-        """Publish the state again (after :meth:`freeze`)."""
-        self._frozen.clear()
-
-    def _write(
-        self, kind: str, values: Sequence[float] | np.ndarray, t: float | None = None
-    ) -> None:
-        if self._record is not None:
-            when = time.monotonic() if t is None else t
-            line = ",".join([kind, repr(when), *(repr(float(v)) for v in values)])
-            with self._record_lock:
-                self._record.write(line + "\n")
-                self._record.flush()
+        self._pose_msg.header.frame_id = self._frame
+        self._start()
 
     def _on_twist(self, msg: Any) -> None:
         v = np.array(
@@ -432,10 +403,7 @@ class Ros1FakeDriver:
                 msg.twist_angular_z,
             ]
         )
-        with self._lock:
-            self._twist, self._twist_time = v, time.monotonic()
-            self.commands += 1
-        self._write("twist", v)
+        self._take_twist(v, time.monotonic())
 
     def _on_home(self, request: Any) -> Any:
         with self._lock:  # kinova-ros homes the arm and initialises (opens) the fingers
@@ -447,7 +415,7 @@ class Ros1FakeDriver:
     def _on_fingers_goal(self, goal: Any) -> None:
         f = goal.fingers
         target = np.array([f.finger1, f.finger2, f.finger3], dtype=float)
-        self._write("fingers", target)
+        self._write("fingers", time.monotonic(), target)
         with self._lock:
             self.finger_goal = np.clip(target, 0.0, FINGER_TURNS)
         rospy = self._r.rospy
@@ -492,36 +460,23 @@ class Ros1FakeDriver:
             out.append(tf)
         self._static.sendTransform(out)
 
-    def _run(self) -> None:
-        r = self._r
-        msg = r.geometry_msgs.PoseStamped()
-        msg.header.frame_id = self._frame
-        fingers = self._k.FingerPosition()
-        next_tick = time.monotonic()
-        published = -math.inf  # when the last state went out
-        frozen = False
-        while not self._stop.is_set() and not r.rospy.is_shutdown():
-            now = time.monotonic()
-            with self._lock:
-                v = self._twist if now - self._twist_time <= self.hold else np.zeros(6)
-                self.pose = integrate_twist(self.pose, v, DT)
-                step = self.finger_speed * DT
-                self.fingers += np.clip(self.finger_goal - self.fingers, -step, step)
-                pose, f = self.pose, self.fingers.copy()
-            if self._frozen.is_set():
-                if not frozen:
-                    self._write("frozen", (), published)
-                frozen = True
-                next_tick = wait_tick(next_tick, DT)
-                continue
-            frozen = False
-            published = time.monotonic()
-            msg.header.stamp = r.rospy.Time.now()
-            fill_pose_msg(msg, pose)
-            self._pose_pub.publish(msg)
-            fingers.finger1, fingers.finger2, fingers.finger3 = (float(x) for x in f)
-            self._finger_pub.publish(fingers)
-            next_tick = wait_tick(next_tick, DT)
+    def _advance(self, now: float) -> tuple[Pose, np.ndarray]:
+        pose = super()._advance(now)
+        step = self.finger_speed * DT
+        self.fingers += np.clip(self.finger_goal - self.fingers, -step, step)
+        return pose, self.fingers.copy()
+
+    def _publish(self, state: tuple[Pose, np.ndarray]) -> None:
+        pose, f = state
+        msg, fingers = self._pose_msg, self._finger_msg
+        msg.header.stamp = self._r.rospy.Time.now()
+        fill_pose_msg(msg, pose)
+        self._pose_pub.publish(msg)
+        fingers.finger1, fingers.finger2, fingers.finger3 = (float(x) for x in f)
+        self._finger_pub.publish(fingers)
+
+    def _running(self) -> bool:
+        return super()._running() and not self._r.rospy.is_shutdown()
 
     def close(self) -> None:
         """Stop publishing and close the record."""
@@ -532,6 +487,4 @@ class Ros1FakeDriver:
             self._pose_pub.unregister()
             self._finger_pub.unregister()
             self._home.shutdown()
-        if self._record is not None:
-            self._record.close()
-            self._record = None
+        self._close_arm()

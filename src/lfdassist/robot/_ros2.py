@@ -20,7 +20,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import logging
-import math
 import os
 import threading
 import time
@@ -29,15 +28,16 @@ from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg, wait_tick
+from lfdassist.robot._backend import JoyBuffer, RobotState, fill_pose_msg, pose_of_msg
+from lfdassist.robot._fake import FakeArm
 from lfdassist.robot._ros1env import RosUnavailableError
-from lfdassist.sim import DT, gripper_opening, home_pose
-from lfdassist.spatial import Pose, integrate_twist
+from lfdassist.sim import gripper_opening, home_pose
+from lfdassist.spatial import Pose
 
 __all__ = [
     "TARGETS",
@@ -437,7 +437,7 @@ class Ros2JoySource(JoyBuffer):
         _drop_node(self._node)
 
 
-class Ros2FakeDriver:
+class Ros2FakeDriver(FakeArm):
     """A stand-in twist controller (or MoveIt Servo) that integrates the commands.
 
     At 100 Hz it integrates the newest twist (older than ``hold`` s counts as zero) and
@@ -472,13 +472,7 @@ class Ros2FakeDriver:
         r = ros2()
         self._r = r
         self.target = target
-        self.pose = start or home_pose()
-        self.hold = float(hold)
-        self.commands = 0
-        self._twist = np.zeros(6)
-        self._twist_time = -math.inf
-        self._lock = threading.Lock()
-        self._record: TextIO | None = open(record, "a") if record is not None else None  # noqa: SIM115
+        super().__init__(start or home_pose(), hold, record)
         self._node = _node("fake_twist_driver")
         gm = r.geometry_msgs
         self._sub = self._node.create_subscription(
@@ -486,29 +480,12 @@ class Ros2FakeDriver:
         )
         self._pose_pub = self._node.create_publisher(gm.PoseStamped, pose_topic, 1)
         self._joint_pub = self._node.create_publisher(r.sensor_msgs.JointState, "/joint_states", 1)
-        self._record_lock = threading.Lock()
-        self._frozen = threading.Event()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="fake-driver", daemon=True)
-        self._thread.start()
-
-    def freeze(self) -> None:
-        """Stop publishing the state (pose, joints) while still taking commands.
-
-        The first state not published writes ``frozen,t`` into the record, ``t`` the
-        moment (monotonic, s) the last one was published.
-        """
-        self._frozen.set()
-
-    def thaw(self) -> None:
-        """Publish the state again (after :meth:`freeze`)."""
-        self._frozen.clear()
-
-    def _write(self, line: str) -> None:
-        if self._record is not None:
-            with self._record_lock:
-                self._record.write(line + "\n")
-                self._record.flush()
+        self._pose_msg = gm.PoseStamped()
+        self._pose_msg.header.frame_id = target.base_frame
+        self._joints = r.sensor_msgs.JointState()
+        self._joints.name = [target.gripper_joint]
+        self._joints.position = [0.0]
+        self._start()
 
     def _on_twist(self, msg: Any, info: Any) -> None:
         body = msg.twist if self.target.stamped else msg
@@ -524,49 +501,19 @@ class Ros2FakeDriver:
         )
         # When it reached this process (a C++ driver acts on it then), not when this
         # Python callback got to run.
-        now = arrival_of(info)
-        with self._lock:
-            self._twist, self._twist_time = v, now
-            self.commands += 1
-        self._write(",".join(["twist", repr(now), *(repr(float(x)) for x in v)]))
+        self._take_twist(v, arrival_of(info))
 
-    def _run(self) -> None:
-        gm, sm = self._r.geometry_msgs, self._r.sensor_msgs
-        msg = gm.PoseStamped()
-        msg.header.frame_id = self.target.base_frame
-        joints = sm.JointState()
-        joints.name = [self.target.gripper_joint]
-        joints.position = [0.0]
-        next_tick = time.monotonic()
-        published = -math.inf  # when the last state went out
-        frozen = False
-        while not self._stop.is_set():
-            now = time.monotonic()
-            with self._lock:
-                v = self._twist if now - self._twist_time <= self.hold else np.zeros(6)
-                self.pose = integrate_twist(self.pose, v, DT)
-                pose = self.pose
-            if self._frozen.is_set():
-                if not frozen:
-                    self._write(f"frozen,{published!r}")
-                frozen = True
-                next_tick = wait_tick(next_tick, DT)
-                continue
-            frozen = False
-            published = time.monotonic()
-            stamp = _now_msg(self._node)
-            msg.header.stamp = stamp
-            fill_pose_msg(msg, pose)
-            self._pose_pub.publish(msg)
-            joints.header.stamp = stamp
-            self._joint_pub.publish(joints)
-            next_tick = wait_tick(next_tick, DT)
+    def _publish(self, state: Pose) -> None:
+        stamp = _now_msg(self._node)
+        self._pose_msg.header.stamp = stamp
+        fill_pose_msg(self._pose_msg, state)
+        self._pose_pub.publish(self._pose_msg)
+        self._joints.header.stamp = stamp
+        self._joint_pub.publish(self._joints)
 
     def close(self) -> None:
         """Stop and destroy the node."""
         self._stop.set()
         self._thread.join(timeout=1.0)
         _drop_node(self._node)
-        if self._record is not None:
-            self._record.close()
-            self._record = None
+        self._close_arm()
