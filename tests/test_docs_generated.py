@@ -1,0 +1,276 @@
+"""The docs are what ``make docs`` writes: every generated part fresh, from the records.
+
+These read only the committed records under ``docs/data`` (no study or benchmark runs),
+so they are quick and run in ``make check``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from lfdassist._records import read_record, timed, write_record
+from lfdassist.errors import InvalidInputError
+from lfdassist.study._docs import BEGIN, END, Sources, StudyNumbers, main, render_docs, stale_parts
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs" / "data"
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+WHOLLY_GENERATED = ("docs/evaluation.md", "docs/benchmarks.md")
+"""Pages on which every table of results lies between markers."""
+DESCRIPTIVE = "<!-- descriptive table -->"
+
+
+@pytest.fixture(scope="module")
+def sources() -> Sources:
+    return Sources(StudyNumbers.read(DATA / "study"), DATA)
+
+
+def _name(page: Path) -> str:
+    return page.relative_to(ROOT).as_posix()
+
+
+def test_every_generated_part_of_the_docs_is_fresh(sources: Sources) -> None:
+    stale = []
+    parts = 0
+    for page in PAGES:
+        text = page.read_text(encoding="utf-8")
+        parts += len(BEGIN.findall(text))
+        stale += stale_parts(text, sources, _name(page))
+    assert stale == [], "run `make docs`: " + "; ".join(stale)
+    # The pages that must have generated parts have them.
+    counts = {
+        _name(p): len(BEGIN.findall(p.read_text(encoding="utf-8")))
+        for p in PAGES
+        if _name(p) in ("README.md", "docs/study.md", *WHOLLY_GENERATED)
+    }
+    assert all(n > 0 for n in counts.values()), counts
+    assert parts >= 60
+
+
+def _tables(text: str) -> list[tuple[int, int]]:
+    """``(first line, last line)`` (0-based) of each markdown table in ``text``."""
+    lines = text.splitlines()
+    tables, i = [], 0
+    while i < len(lines):
+        if lines[i].startswith("|"):
+            j = i
+            while j + 1 < len(lines) and lines[j + 1].startswith("|"):
+                j += 1
+            tables.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return tables
+
+
+def _hand_typed_tables(text: str) -> list[int]:
+    """The 1-based first lines of the tables outside generated blocks and not descriptive."""
+    lines = text.splitlines()
+    inside = [False] * len(lines)
+    open_ = False
+    for k, line in enumerate(lines):
+        if BEGIN.fullmatch(line.strip()):
+            open_ = True
+        elif line.strip() == END:
+            open_ = False
+        inside[k] = open_
+    found = []
+    for first, _ in _tables(text):
+        if inside[first] or (first > 0 and lines[first - 1].strip() == DESCRIPTIVE):
+            continue
+        found.append(first + 1)
+    return found
+
+
+@pytest.mark.parametrize("page", WHOLLY_GENERATED)
+def test_no_table_of_results_is_typed_by_hand(page: str) -> None:
+    text = (ROOT / page).read_text(encoding="utf-8")
+    assert _hand_typed_tables(text) == []
+    # The descriptive tables hold no measured figure: no decimal number outside code
+    # (a version such as 0.9.1 is not one).
+    lines = text.splitlines()
+    for first, last in _tables(text):
+        if first > 0 and lines[first - 1].strip() == DESCRIPTIVE:
+            body = re.sub(r"`[^`]*`", "", "\n".join(lines[first : last + 1]))
+            figure = re.search(r"(?<![\d.])\d+\.\d+(?![\d.])", body)
+            assert figure is None, f"{page}:{first + 1}: {figure.group(0)} in a descriptive table"
+
+
+def test_a_hand_typed_table_is_found() -> None:
+    text = "# P\n\n| a | b |\n| --- | --- |\n| x | 1.5 |\n\n" + DESCRIPTIVE + "\n| c |\n| --- |\n"
+    assert _hand_typed_tables(text) == [3]
+    block = "<!-- generated: table t.json -->\n| a |\n| --- |\n<!-- end generated -->\n"
+    assert _hand_typed_tables(block) == []
+
+
+def test_a_changed_number_in_a_generated_part_is_found(sources: Sources) -> None:
+    name = "docs/evaluation.md"
+    text = (ROOT / name).read_text(encoding="utf-8")
+    fresh = render_docs(text, sources, name)
+    assert fresh == text
+    # One cell of the summary table, one inline figure of the prose.
+    table = text.index("<!-- generated: evaluation evaluation/default.json -->")
+    row = text.index("| demos-pose | dmp | 18 | ", table)
+    cell = text[row:].split("|")[4].strip()
+    changed = text[:row] + text[row:].replace(f"| {cell} |", "| 0.999 |", 1)
+    line = text.count("\n", 0, table) + 1
+    assert stale_parts(changed, sources, name) == [
+        f"{name}:{line}: evaluation evaluation/default.json"
+    ]
+    inline = re.search(r"(<!-- generated: eval-range [^>]* lasa 2 -->)([^<]+)<", text)
+    assert inline is not None
+    changed = text.replace(inline.group(0), inline.group(1) + "0.01<", 1)
+    assert len(stale_parts(changed, sources, name)) == 1
+
+
+def test_a_changed_record_makes_its_part_stale(tmp_path: Path) -> None:
+    data = tmp_path / "data"
+    shutil.copytree(DATA, data)
+    record = data / "benchmarks" / "lasa_reproduction.json"
+    content = json.loads(record.read_text(encoding="utf-8"))
+    content["table"]["rows"][0][2] = "9.999"
+    record.write_text(json.dumps(content), encoding="utf-8")
+    page = tmp_path / "benchmarks.md"
+    shutil.copy(ROOT / "docs" / "benchmarks.md", page)
+    argv = [str(data / "study"), str(page), "--data", str(data)]
+    assert main([*argv, "--check"]) == 1
+    assert main(argv) == 0
+    assert "| ijspeert | demo v0 | 9.999 |" in page.read_text(encoding="utf-8")
+    assert main([*argv, "--check"]) == 0
+
+
+@pytest.mark.slow
+def test_the_time_budget_image_is_drawn_from_the_study_record(tmp_path: Path) -> None:
+    images = tmp_path / "images"
+    page = tmp_path / "page.md"
+    page.write_text("no parts\n", encoding="utf-8")
+    argv = [str(DATA / "study"), str(page), "--images", str(images)]
+    assert main([*argv, "--check"]) == 1  # not drawn yet
+    assert main(argv) == 0
+    png = (images / "time_budget.png").read_bytes()
+    assert png[:4] == b"\x89PNG"
+    assert main([*argv, "--check"]) == 0
+
+
+def _evaluation(path: Path) -> Path:
+    rows = [
+        {"set": "sim-a", "predictor": "p", "movements": 3, "top1": 0.5, "ece": None},
+        {"set": "sim-a", "predictor": "q", "movements": 3, "top1": 0.25, "ece": 0.1},
+        {"set": "sim-b", "predictor": "p", "movements": 4, "top1": 0.125, "ece": 0.2},
+        {"set": "sim-b", "predictor": "q", "movements": 4, "top1": 0.75, "ece": 0.3},
+        {"set": "lasa", "predictor": "p", "movements": 9, "top1": 0.9, "ece": 0.4},
+    ]
+    path.write_text(json.dumps({"format": "lfdassist.evaluation", "summary": rows}), "utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("part", "shown"),
+    [
+        ("eval-range e.json top1 p sim-* 2", "0.12-0.50"),
+        ("eval-range e.json top1 p * 1", "0.1-0.9"),
+        ("eval-range e.json ece p sim-* 3", "0.200"),  # the missing value is left out
+        ("eval-range e.json movements p lasa 0", "9"),
+        ("eval-below e.json top1 q p sim-*", "1 of the 2"),
+        ("eval-below e.json top1 p q *", "1 of the 2"),  # lasa has no q
+        ("eval-sets e.json sim-*", "2"),
+    ],
+)
+def test_evaluation_figures(tmp_path: Path, part: str, shown: str) -> None:
+    _evaluation(tmp_path / "e.json")
+    text = f"x <!-- generated: {part} -->?<!-- end generated --> y"
+    assert render_docs(text, Sources(None, tmp_path), "p.md") == (
+        f"x <!-- generated: {part} -->{shown}<!-- end generated --> y"
+    )
+
+
+def test_the_evaluation_table_is_the_reports(tmp_path: Path) -> None:
+    _evaluation(tmp_path / "e.json")
+    text = "<!-- generated: evaluation e.json -->\n<!-- end generated -->\n"
+    lines = render_docs(text, Sources(None, tmp_path)).splitlines()[1:-1]
+    assert lines[0] == "| set | predictor | n | top-1 share | ECE |"
+    assert lines[1] == "|---|---|---|---|---|"
+    assert lines[2] == "| sim-a | p | 3 | 0.500 | nan |"
+    assert len(lines) == 7
+
+
+def test_records_round_trip_and_their_parts(tmp_path: Path) -> None:
+    path = tmp_path / "r.json"
+    write_record(
+        path,
+        "a test",
+        ("call", "median"),
+        [("step", 1.5), ("", "2")],
+        figures={"wall": "3.1 s"},
+        tables={"more": (("a",), [("x",)])},
+        command="cmd",
+        measured="now",
+    )
+    record = read_record(path)
+    assert (record.what, record.command, record.measured, record.source) == (
+        "a test",
+        "cmd",
+        "now",
+        "run",
+    )
+    assert record.rows == (("step", "1.5"), ("", "2"))
+    text = (
+        "<!-- generated: table r.json -->\n<!-- end generated -->\n"
+        "<!-- generated: table r.json more -->\n<!-- end generated -->\n"
+        "took <!-- generated: figure r.json wall -->?<!-- end generated -->.\n"
+    )
+    assert render_docs(text, Sources(None, tmp_path)) == (
+        "<!-- generated: table r.json -->\n| call | median |\n| --- | --- |\n| step | 1.5 |\n"
+        "| | 2 |\n<!-- end generated -->\n"
+        "<!-- generated: table r.json more -->\n| a |\n| --- |\n| x |\n<!-- end generated -->\n"
+        "took <!-- generated: figure r.json wall -->3.1 s<!-- end generated -->.\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("part", "message"),
+    [
+        ("table r.json other", "p.md:1: record 'r.json' has no table 'other'"),
+        ("figure r.json cpu", "p.md:1: record 'r.json' has no figure 'cpu'; it has wall"),
+        ("table ../r.json", "expected a path inside"),
+        ("table none.json", "none.json: no such record"),
+        ("eval-range r.json top1 p * 2", "expected an evaluation"),
+        ("results", "a study's part, but no study was given"),
+        ("figure r.json", "expected <!-- generated: figure FILE KEY -->"),
+    ],
+)
+def test_bad_record_parts_are_named(tmp_path: Path, part: str, message: str) -> None:
+    write_record(tmp_path / "r.json", "x", ("a",), [("1",)], figures={"wall": "1 s"})
+    with pytest.raises(InvalidInputError, match=re.escape(message)):
+        render_docs(
+            f"<!-- generated: {part} -->x<!-- end generated -->", Sources(None, tmp_path), "p.md"
+        )
+
+
+def test_bad_records_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError, match="row 1 has 1 cells; expected 2"):
+        write_record(tmp_path / "r.json", "x", ("a", "b"), [("1",)])
+    with pytest.raises(InvalidInputError, match="a record needs a table or figures"):
+        write_record(tmp_path / "r.json", "x")
+    assert not (tmp_path / "r.json").exists()
+    (tmp_path / "r.json").write_text('{"format": "other"}', encoding="utf-8")
+    with pytest.raises(InvalidInputError, match="expected a record with format"):
+        read_record(tmp_path / "r.json")
+
+
+def test_a_timed_command_is_recorded(tmp_path: Path) -> None:
+    path = tmp_path / "t.json"
+    assert timed(path, "nothing", [sys.executable, "-c", "pass"]) == 0
+    record = read_record(path)
+    assert set(record.figures) == {"wall", "cpu"}
+    assert all(re.fullmatch(r"\d+\.\d s", v) for v in record.figures.values())
+    assert record.command.endswith("-c pass")
+    # A failing command records nothing.
+    assert timed(tmp_path / "f.json", "fails", [sys.executable, "-c", "raise SystemExit(3)"]) == 3
+    assert not (tmp_path / "f.json").exists()
