@@ -120,6 +120,8 @@ record-bench: $(STAMP)
 		--record docs/data/benchmarks/lasa_reproduction.json
 	taskset -c 0 $(BIN)/python benchmarks/generalisation.py \
 		--record docs/data/benchmarks/generalisation.json
+	taskset -c 0 $(BIN)/python benchmarks/control_step.py --runs 3 \
+		--record docs/data/benchmarks/control-step.json
 
 # Where assistance pays off: H1/H2 over planning and switch time, acceptance and skill (docs/study.md).
 sensitivity: $(STAMP)

@@ -15,8 +15,10 @@ Also timed: a step with zero input (no goal is stepped; only the pause clock run
 ``PoseDMP.step`` alone (one goal's position and orientation DMP).
 
 Run: ``.venv/bin/python benchmarks/control_step.py`` (pinned to one core: ``taskset -c 0
-...``). The timing suite (``lfdassist bench``, ``benchmarks/suite.py``) measures this and
-more, with targets.
+...``); ``--runs 3`` times every call three times, ``--record FILE`` also writes the
+medians and 99th percentiles of each run as a record (``docs/data/README.md``:
+``docs/data/benchmarks/control-step.json`` is the docs' table). The timing suite
+(``lfdassist bench``, ``benchmarks/suite.py``) measures this and more, with targets.
 """
 
 from __future__ import annotations
@@ -101,7 +103,34 @@ def time_pose_dmp_step() -> np.ndarray:
     return times[WARMUP:]
 
 
-def main(record: Path | None = None) -> None:
+def record_rows(medians: dict[str, list[float]], p99s: dict[str, list[float]]) -> list[list[str]]:
+    """The record's rows: per call, its median and p99 (µs) of each run, comma-separated.
+
+    Parameters
+    ----------
+    medians, p99s : dict of str to list of float
+        Per case label (``"DMPController.step, 3 goals"``), the median and the 99th
+        percentile of each run, µs.
+
+    Returns
+    -------
+    list of list of str
+        ``["`DMPController.step`, 3 goals", "24.0, 23.7", "95, 57"]`` (the docs' row names).
+    """
+    rows = []
+    for label, values in medians.items():
+        call, _, case = label.partition(", ")
+        rows.append(
+            [
+                f"`{call}`, {case}",
+                ", ".join(f"{v:.1f}" for v in values),
+                ", ".join(f"{v:.0f}" for v in p99s[label]),
+            ]
+        )
+    return rows
+
+
+def main(record: Path | None = None, runs: int = 1) -> None:
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
         f"{STEPS} timed calls after {WARMUP} warm-up calls; period {1e3 * DT:.0f} ms"
@@ -109,26 +138,39 @@ def main(record: Path | None = None) -> None:
     header = (
         f"{'':<34} {'mean us':>8} {'median':>8} {'p99':>8} {'max':>8} {'mean %':>8} {'p99 %':>8}"
     )
-    print(header)
-    print("-" * len(header))
     cases: list[tuple[str, Callable[[], np.ndarray]]] = [
         ("DMPController.step, 3 goals", lambda: time_controller(zero_input=False)),
         ("DMPController.step, 100 goals", lambda: time_controller(False, n_goals=100)),
         ("DMPController.step, zero input", lambda: time_controller(zero_input=True)),
         ("PoseDMP.step, 1 goal (6-DoF)", time_pose_dmp_step),
     ]
-    rows = []
-    for label, run in cases:
-        samples = run()
-        report(label, samples)
-        rows.append([label, *(f"{v:.1f}" for v in 1e6 * np.percentile(samples, [50, 99]))])
+    medians: dict[str, list[float]] = {label: [] for label, _ in cases}
+    p99s: dict[str, list[float]] = {label: [] for label, _ in cases}
+    for run_index in range(runs):
+        if runs > 1:
+            print(f"run {run_index + 1} of {runs}")
+        print(header)
+        print("-" * len(header))
+        for label, run in cases:
+            samples = run()
+            report(label, samples)
+            median, p99 = 1e6 * np.percentile(samples, [50, 99])
+            medians[label].append(float(median))
+            p99s[label].append(float(p99))
     print("% = share of the 10 ms control period")
     if record is not None:  # the docs' table (docs/data/README.md)
-        write_record(record, "control-step time, µs", ("call", "median", "p99"), rows)
+        what = "control-step time, µs" + (f", {runs} runs" if runs > 1 else "")
+        write_record(record, what, ("call", "median", "p99"), record_rows(medians, p99s))
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", type=Path, help="also write the table as a record (JSON)")
+    parser.add_argument(
+        "--runs", type=int, default=1, help="time every call this many times (a figure per run)"
+    )
+    args = parser.parse_args()
+    if args.runs < 1:
+        parser.error(f"--runs {args.runs}: expected 1 or more")
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main(parser.parse_args().record)
+        main(args.record, args.runs)
