@@ -12,17 +12,22 @@ import shutil
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
-from lfdassist._records import read_record, timed, write_record
+from lfdassist._records import main as records_main
+from lfdassist._records import read_record, suite_record, timed, write_record
 from lfdassist.errors import InvalidInputError
 from lfdassist.study._docs import BEGIN, END, Sources, StudyNumbers, main, render_docs, stale_parts
+from lfdassist.study._measures import MEASURES
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 WHOLLY_GENERATED = ("docs/evaluation.md", "docs/benchmarks.md")
-"""Pages on which every table of results lies between markers."""
+"""Pages whose every table of results is a generated block."""
+CHECKED = ("README.md", *WHOLLY_GENERATED)
+"""Pages on which no table holds a figure typed by hand (README's are made of inline parts)."""
 DESCRIPTIVE = "<!-- descriptive table -->"
 
 
@@ -69,44 +74,71 @@ def _tables(text: str) -> list[tuple[int, int]]:
     return tables
 
 
-def _hand_typed_tables(text: str) -> list[int]:
-    """The 1-based first lines of the tables outside generated blocks and not descriptive."""
-    lines = text.splitlines()
-    inside = [False] * len(lines)
-    open_ = False
-    for k, line in enumerate(lines):
+INLINE = re.compile(r"<!-- generated: [^>]*-->[^<\n]*<!-- end generated -->")
+FIGURE = re.compile(r"(?<![\d.])(\d+\.\d+|\d+ ?%)(?![\d.])")
+"""A figure that is measured, not a parameter: a decimal number or a share."""
+
+
+def _in_blocks(lines: list[str]) -> list[bool]:
+    """Whether each line lies in a generated block (its markers included)."""
+    inside, open_ = [], False
+    for line in lines:
         if BEGIN.fullmatch(line.strip()):
             open_ = True
-        elif line.strip() == END:
+        inside.append(open_)
+        if line.strip() == END:
             open_ = False
-        inside[k] = open_
+    return inside
+
+
+def _hand_typed_tables(text: str) -> list[int]:
+    """The 1-based first lines of the tables outside generated blocks that are neither
+    marked descriptive nor made of inline generated parts."""
+    lines = text.splitlines()
+    inside = _in_blocks(lines)
     found = []
-    for first, _ in _tables(text):
+    for first, last in _tables(text):
         if inside[first] or (first > 0 and lines[first - 1].strip() == DESCRIPTIVE):
             continue
-        found.append(first + 1)
+        if not any(BEGIN.search(line) for line in lines[first : last + 1]):
+            found.append(first + 1)
     return found
 
 
-@pytest.mark.parametrize("page", WHOLLY_GENERATED)
+def _bare_figures(text: str) -> list[str]:
+    """``LINE: FIGURE`` of each figure typed into a table outside the generated blocks
+    (outside code and inline parts)."""
+    lines = text.splitlines()
+    inside = _in_blocks(lines)
+    found = []
+    for first, last in _tables(text):
+        for k in range(first, last + 1):
+            if not inside[k]:
+                bare = INLINE.sub("", re.sub(r"`[^`]*`", "", lines[k]))
+                found += [f"{k + 1}: {m.group(1)}" for m in FIGURE.finditer(bare)]
+    return found
+
+
+@pytest.mark.parametrize("page", CHECKED)
 def test_no_table_of_results_is_typed_by_hand(page: str) -> None:
     text = (ROOT / page).read_text(encoding="utf-8")
     assert _hand_typed_tables(text) == []
-    # The descriptive tables hold no measured figure: no decimal number outside code
-    # (a version such as 0.9.1 is not one).
-    lines = text.splitlines()
-    for first, last in _tables(text):
-        if first > 0 and lines[first - 1].strip() == DESCRIPTIVE:
-            body = re.sub(r"`[^`]*`", "", "\n".join(lines[first : last + 1]))
-            figure = re.search(r"(?<![\d.])\d+\.\d+(?![\d.])", body)
-            assert figure is None, f"{page}:{first + 1}: {figure.group(0)} in a descriptive table"
+    # Outside the generated parts, a table holds no measured figure.
+    assert _bare_figures(text) == [], page
 
 
 def test_a_hand_typed_table_is_found() -> None:
     text = "# P\n\n| a | b |\n| --- | --- |\n| x | 1.5 |\n\n" + DESCRIPTIVE + "\n| c |\n| --- |\n"
     assert _hand_typed_tables(text) == [3]
+    assert _bare_figures(text) == ["5: 1.5"]
     block = "<!-- generated: table t.json -->\n| a |\n| --- |\n<!-- end generated -->\n"
     assert _hand_typed_tables(block) == []
+    assert _bare_figures(block.replace("| a |", "| 1.5 |")) == []
+    # A table of inline parts is generated; a figure typed beside them is not.
+    part = "<!-- generated: figure t.json k -->2.5 s<!-- end generated -->"
+    inline = f"| what | result |\n| --- | --- |\n| x | {part}, `v0.9.1` |\n"
+    assert (_hand_typed_tables(inline), _bare_figures(inline)) == ([], [])
+    assert _bare_figures(inline.replace("`v0.9.1`", "77 %")) == ["3: 77 %"]
 
 
 def test_a_changed_number_in_a_generated_part_is_found(sources: Sources) -> None:
@@ -274,3 +306,82 @@ def test_a_timed_command_is_recorded(tmp_path: Path) -> None:
     # A failing command records nothing.
     assert timed(tmp_path / "f.json", "fails", [sys.executable, "-c", "raise SystemExit(3)"]) == 3
     assert not (tmp_path / "f.json").exists()
+
+
+def test_a_cell_of_a_record(tmp_path: Path) -> None:
+    write_record(
+        tmp_path / "r.json",
+        "x",
+        ("call", "median", "p99"),
+        [("`step`, 3 goals", "24.0", "95"), ("`step`, 100 goals", "178.1", "4285")],
+        tables={"more": (("a b", "c"), [("x", "1"), ("x", "2")])},
+    )
+    sources = Sources(None, tmp_path)
+    cases = {
+        'cell r.json - "`step`, 100 goals" median': "178.1",
+        "cell r.json - #1 #3": "95",
+        'cell r.json more #2 "a b"': "x",
+        "cell r.json more #2 c": "2",
+    }
+    for spec, shown in cases.items():
+        text = f"<!-- generated: {spec} -->?<!-- end generated -->"
+        assert render_docs(text, sources) == text.replace("?", shown), spec
+    bad = {
+        "cell r.json - nothing median": "no row 'nothing'",
+        "cell r.json more x c": "2 (use #N) row 'x'",
+        "cell r.json - #3 median": "row #3: the table has 2 rows",
+        "cell r.json - #1 p50": "no column 'p50'",
+        "cell r.json other #1 #1": "record 'r.json' has no table 'other'",
+        "cell r.json - #1": "expected <!-- generated: cell FILE NAME ROW COLUMN -->",
+        'cell r.json - "#1 #1': "No closing quotation",
+    }
+    for spec, message in bad.items():
+        with pytest.raises(InvalidInputError, match=r"^p\.md:1: .*" + re.escape(message)):
+            render_docs(f"<!-- generated: {spec} -->?<!-- end generated -->", sources, "p.md")
+
+
+def test_the_ratio_of_two_methods(sources: Sources) -> None:
+    numbers = sources.numbers("")
+    column = MEASURES["time"].column  # the users' mean time
+    row = numbers.summary.set_index("method")[column]
+    assert f"{row['direct'] / row['dmp']:.2f}" == "1.12"  # the README's speed-up
+    text = "<!-- generated: ratio time direct dmp -->?<!-- end generated -->"
+    assert render_docs(text, numbers) == text.replace("?", "1.12")
+    # Over two populations, the lowest and the highest.
+    other = numbers.summary.copy()
+    other["population"] = "other"
+    other.loc[other["method"] == "dmp", column] = row["direct"] / 2
+    two = StudyNumbers(
+        numbers.folder,
+        {**numbers.settings, "populations": ["people", "other"]},
+        pd.concat([numbers.summary, other], ignore_index=True),
+    )
+    assert render_docs(text, two) == text.replace("?", "1.12-2.00")
+    with pytest.raises(InvalidInputError, match="unknown column 'nothing'"):
+        render_docs(text.replace("time", "nothing"), two, "p.md")
+
+
+def test_a_timing_suite_run_is_recorded(tmp_path: Path) -> None:
+    figures = [
+        {"name": "study.throughput.kinematic", "unit": "sim s/s", "median": 2069.4,
+         "p99": 1785.04, "target": 2000, "rate": True, "samples": 5, "description": "d"},
+        {"name": "dmp_controller.step.3_goals", "unit": "us", "median": 15.6789,
+         "p99": 47.71, "target": None, "rate": False, "samples": 2000, "description": "d"},
+    ]  # fmt: skip
+    machine = {"cpu": "cpu", "cores": 2, "platform": "Linux", "versions": {"python": "3.11"}}
+    source = tmp_path / "suite.json"
+    source.write_text(json.dumps({"machine": machine, "figures": figures}), encoding="utf-8")
+    target = tmp_path / "r.json"
+    assert records_main(["suite", str(source), str(target), "--only", "study."]) == 0
+    record = read_record(target)
+    assert record.rows == (("study.throughput.kinematic", "sim s/s", "2069", "1785", "2000"),)
+    assert dict(record.figures) == {"study.throughput.kinematic": "2069"}
+    assert record.measured == "cpu, 2 cores, Linux, Python 3.11, NumPy ?"
+    assert record.command.endswith("suite " + f"{source} {target} --only study.")
+    everything = suite_record(source, target)
+    assert everything.rows[1] == ("dmp_controller.step.3_goals", "us", "15.68", "47.71", "")
+    with pytest.raises(InvalidInputError, match=r"no figure starts with sim\."):
+        suite_record(source, target, ["sim."])
+    source.write_text('{"figures": [{"name": "x"}]}', encoding="utf-8")
+    with pytest.raises(InvalidInputError, match="expected the timing suite's JSON"):
+        suite_record(source, target)

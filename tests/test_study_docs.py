@@ -11,7 +11,7 @@ import pytest
 
 from lfdassist.errors import InvalidInputError
 from lfdassist.study import StudyConfig, run_study
-from lfdassist.study._docs import MISSING, StudyNumbers, main, render_docs, stale_parts
+from lfdassist.study._docs import MISSING, Sources, StudyNumbers, main, render_docs, stale_parts
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = StudyConfig(users=2, trials=1, populations=("direct", "axis"))
@@ -121,7 +121,7 @@ def test_check_finds_a_stale_doc_and_make_docs_rewrites_it(
 
 @pytest.mark.slow
 def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
-    numbers = StudyNumbers.read(study)
+    numbers = Sources(StudyNumbers.read(study), ROOT / "docs" / "data")  # and the records
     for name, part in (("README.md", "brief"), ("docs/study.md", "results")):
         text = (ROOT / name).read_text(encoding="utf-8")
         assert f"<!-- generated: {part} -->\n" in text
@@ -135,7 +135,7 @@ def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
     [
         ("a\n<!-- generated: results -->\n| x |\n", "page.md:2: <!-- generated: ... --> without"),
         ("a <!-- end generated -->\n", "page.md:1: <!-- end generated --> without"),
-        ("<!-- generated: table -->x<!-- end generated -->", "unknown generated part 'table'"),
+        ("<!-- generated: nothing -->x<!-- end generated -->", "unknown generated part 'nothing'"),
         ("<!-- generated: range time -->x<!-- end generated -->", "range COLUMN METHOD"),
         ("<!-- generated: range nope dmp -->x<!-- end generated -->", "unknown column 'nope'"),
         (

@@ -40,6 +40,7 @@ __all__ = [
     "machine",
     "read_record",
     "set_sizes",
+    "suite_record",
     "timed",
     "write_record",
 ]
@@ -295,6 +296,86 @@ def set_sizes(
     )
 
 
+def suite_record(
+    source: str | os.PathLike[str],
+    target: str | os.PathLike[str],
+    only: Sequence[str] = (),
+    command: str | None = None,
+) -> Record:
+    """Record the figures of a timing-suite run (``lfdassist bench --json FILE``).
+
+    The table has a row per figure (``figure``, ``unit``, ``median``, ``p99``,
+    ``target``) and the figures hold each median by the figure's name
+    (``study.throughput.kinematic``), all rounded as the suite prints them (four
+    significant digits), so that a page shows the suite's own numbers.
+
+    Parameters
+    ----------
+    source : path-like
+        The suite's JSON (``{"machine": ..., "figures": [...]}``).
+    target : path-like
+        The record to write.
+    only : sequence of str, optional
+        Keep the figures whose name starts with one of these prefixes (default: all).
+    command : str, optional
+        The command to record (default: this process's).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``source`` is not a suite's JSON, or no figure matches ``only``.
+    """
+    path = Path(source)
+    if not path.is_file():
+        raise InvalidInputError(f"{path}: no such timing-suite output")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    entries = data.get("figures") if isinstance(data, dict) else None
+    if not isinstance(entries, list) or not all(
+        isinstance(e, dict) and {"name", "unit", "median", "p99"} <= set(e) for e in entries
+    ):
+        raise InvalidInputError(
+            f"{path}: expected the timing suite's JSON (lfdassist bench --json FILE): "
+            '{"figures": [{"name", "unit", "median", "p99", ...}]}'
+        )
+    kept = [e for e in entries if not only or any(str(e["name"]).startswith(p) for p in only)]
+    if not kept:
+        raise InvalidInputError(f"{path}: no figure starts with {', '.join(only)}")
+
+    def shown(value: object) -> str:
+        return "" if value is None else f"{float(str(value)):.4g}"
+
+    rows = [
+        (
+            str(e["name"]),
+            str(e["unit"]),
+            shown(e["median"]),
+            shown(e["p99"]),
+            shown(e.get("target")),
+        )
+        for e in kept
+    ]
+    info = data.get("machine") or {}
+    versions = info.get("versions") or {}
+    measured = (
+        f"{info.get('cpu', '?')}, {info.get('cores', '?')} cores, {info.get('platform', '?')}, "
+        f"Python {versions.get('python', '?')}, NumPy {versions.get('numpy', '?')}"
+        if isinstance(info, dict) and info
+        else None
+    )
+    return write_record(
+        target,
+        "timing-suite figures (lfdassist bench): medians, p99 (a rate's 1st percentile)",
+        ("figure", "unit", "median", "p99", "target"),
+        rows,
+        figures={r[0]: r[2] for r in rows},
+        command=command,
+        measured=measured,
+    )
+
+
 def timed(record: str | os.PathLike[str], what: str, command: Sequence[str]) -> int:
     """Run ``command`` and record its wall and CPU time (``figures``: ``wall``, ``cpu``).
 
@@ -335,7 +416,11 @@ def duration(seconds: float) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m lfdassist._records evaluation SRC DST | sets DIR DST | time RECORD WHAT CMD``."""
+    """Write a record: ``python -m lfdassist._records ACTION ...``.
+
+    ``evaluation SRC DST``, ``sets DIR DST``, ``suite SRC DST [--only PREFIX...]`` or
+    ``time RECORD WHAT CMD...``; returns the exit code (2: bad input).
+    """
     import argparse
 
     parser = argparse.ArgumentParser(
@@ -348,6 +433,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     sizes = sub.add_parser("sets", help="record each labelled set's movements and rows")
     sizes.add_argument("folder", help="a folder of set folders (lfdassist evaluate sets --out)")
     sizes.add_argument("target", help="the record to write")
+    suite = sub.add_parser("suite", help="record the figures of lfdassist bench --json FILE")
+    suite.add_argument("source", help="the timing suite's JSON (lfdassist bench --json FILE)")
+    suite.add_argument("target", help="the record to write")
+    suite.add_argument("--only", nargs="+", default=[], help="keep figures with these prefixes")
     run = sub.add_parser("time", help="run a command and record its wall and CPU time")
     run.add_argument("record", help="the record to write")
     run.add_argument("what", help="what the command does, in words")
@@ -361,6 +450,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.action == "sets":
             set_sizes(args.folder, args.target, command)
+            return 0
+        if args.action == "suite":
+            suite_record(args.source, args.target, args.only, command)
             return 0
         if not args.command:
             raise InvalidInputError("time: expected a command after RECORD WHAT")

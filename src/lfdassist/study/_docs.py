@@ -25,7 +25,9 @@ population; ``COLUMN``: a column of ``summary.csv``):
 - ``brief``: one row per method, a column per population: time and success;
 - ``settings``: the study in words (backend, seed, number of trials);
 - ``range COLUMN METHOD``: the lowest and highest value over the populations, ``a-b``;
-- ``value COLUMN METHOD POPULATION``: one value.
+- ``value COLUMN METHOD POPULATION``: one value;
+- ``ratio COLUMN A B``: ``A``'s value over ``B``'s (the users' means), the lowest and
+  highest over the populations, two decimals (``ratio time direct dmp``: the speed-up).
 
 A ``COLUMN`` is a measure's name (``time``, ``inputs_success``, ...: the users' means
 that Table I of ``report.md`` and the console show) or a column of ``summary.csv`` with
@@ -36,6 +38,9 @@ shares print as percentages without the sign.
 The records' parts (``FILE``: a path relative to the data folder):
 
 - ``table FILE [NAME]``: a record's table (or its table ``NAME``), as recorded;
+- ``cell FILE NAME ROW COLUMN``: one cell of a record's table ``NAME`` (``-``: its
+  ``table``): ``ROW`` is the text of the row's first cell (or ``#N``, the ``N``-th row),
+  ``COLUMN`` a header's text (or ``#N``); an argument with spaces is quoted (``"a b"``);
 - ``figure FILE KEY``: one of a record's figures;
 - ``evaluation FILE``: the summary table of an evaluation (``evaluation.json`` of
   ``lfdassist evaluate run``, or the part of it that ``record-evaluation`` keeps), as
@@ -56,6 +61,7 @@ import json
 import math
 import os
 import re
+import shlex
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -261,6 +267,21 @@ def _value(numbers: StudyNumbers, args: list[str], where: str) -> str:
     return _number(float(numbers.row(args[1], args[2], where)[column]), column)
 
 
+def _ratio(numbers: StudyNumbers, args: list[str], where: str) -> str:
+    _arity(args, 3, "ratio COLUMN A B", where)
+    column = _column(numbers, args[0], where)
+    ratios = []
+    for population in numbers.order("populations", "population"):
+        a = float(numbers.row(args[1], population, where)[column])
+        b = float(numbers.row(args[2], population, where)[column])
+        if math.isfinite(a) and math.isfinite(b) and b != 0:
+            ratios.append(a / b)
+    if not ratios:
+        return MISSING
+    low, high = (f"{v:.2f}" for v in (min(ratios), max(ratios)))
+    return low if low == high else f"{low}-{high}"
+
+
 def _arity(args: list[str], n: int, usage: str, where: str) -> None:
     if len(args) != n:
         raise InvalidInputError(f"{where}: expected <!-- generated: {usage} -->")
@@ -349,6 +370,31 @@ def _record_table(sources: Sources, args: list[str], where: str) -> str:
     return _table(*table)
 
 
+def _index(key: str, names: Sequence[str], what: str, where: str) -> int:
+    """The 0-based index of ``key`` (a name of ``names``, or ``#N``) in ``names``."""
+    if re.fullmatch(r"#\d+", key):
+        n = int(key[1:])
+        if not 1 <= n <= len(names):
+            raise InvalidInputError(f"{where}: {what} {key}: the table has {len(names)} {what}s")
+        return n - 1
+    found = [i for i, name in enumerate(names) if name == key]
+    if len(found) != 1:
+        which = "no" if not found else f"{len(found)} (use #N)"
+        raise InvalidInputError(f"{where}: {which} {what} {key!r}")
+    return found[0]
+
+
+def _record_cell(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 4, "cell FILE NAME ROW COLUMN", where)
+    record = sources.record(args[0], where)
+    table = record.table("" if args[1] == "-" else args[1])
+    if table is None:
+        raise InvalidInputError(f"{where}: record {args[0]!r} has no table {args[1]!r}")
+    header, rows = table
+    row = rows[_index(args[2], [r[0] if r else "" for r in rows], "row", where)]
+    return row[_index(args[3], header, "column", where)]
+
+
 def _record_figure(sources: Sources, args: list[str], where: str) -> str:
     _arity(args, 2, "figure FILE KEY", where)
     record = sources.record(args[0], where)
@@ -421,7 +467,9 @@ PARTS: dict[str, Callable[[Sources, list[str], str], str]] = {
     "settings": _of_study(_settings),
     "range": _of_study(_range),
     "value": _of_study(_value),
+    "ratio": _of_study(_ratio),
     "table": _record_table,
+    "cell": _record_cell,
     "figure": _record_figure,
     "evaluation": _evaluation,
     "eval-range": _eval_range,
@@ -465,7 +513,10 @@ def _sources(numbers: StudyNumbers | Sources) -> Sources:
 
 def _render(part: _Part, numbers: Sources, name: str) -> str:
     where = f"{name}:{part.line}"
-    words = part.spec.split()
+    try:
+        words = shlex.split(part.spec)
+    except ValueError as exc:
+        raise InvalidInputError(f"{where}: {part.spec!r}: {exc}") from None
     if not words or words[0] not in PARTS:
         raise InvalidInputError(
             f"{where}: unknown generated part {part.spec!r}; expected one of {', '.join(PARTS)}"
