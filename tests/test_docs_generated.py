@@ -18,7 +18,16 @@ import pytest
 from lfdassist._records import main as records_main
 from lfdassist._records import read_record, suite_record, timed, write_record
 from lfdassist.errors import InvalidInputError
-from lfdassist.study._docs import BEGIN, END, Sources, StudyNumbers, main, render_docs, stale_parts
+from lfdassist.study._docs import (
+    BEGIN,
+    END,
+    Sources,
+    StudyNumbers,
+    main,
+    render_docs,
+    render_images,
+    stale_parts,
+)
 from lfdassist.study._measures import MEASURES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -188,6 +197,10 @@ def test_the_time_budget_image_is_drawn_from_the_study_record(tmp_path: Path) ->
     png = (images / "time_budget.png").read_bytes()
     assert png[:4] == b"\x89PNG"
     assert main([*argv, "--check"]) == 0
+    # The repository's image is the one the record draws, byte for byte.
+    shipped = ROOT / "docs" / "images" / "time_budget.png"
+    drawn = render_images(Sources(StudyNumbers.read(DATA / "study")), shipped.parent)
+    assert drawn[str(shipped)] == shipped.read_bytes() == png
 
 
 def _evaluation(path: Path) -> Path:
