@@ -398,3 +398,14 @@ def test_a_timing_suite_run_is_recorded(tmp_path: Path) -> None:
     source.write_text('{"figures": [{"name": "x"}]}', encoding="utf-8")
     with pytest.raises(InvalidInputError, match="expected the timing suite's JSON"):
         suite_record(source, target)
+
+
+def test_where_a_records_figures_come_from(tmp_path: Path) -> None:
+    write_record(tmp_path / "r.json", "x", ("a",), [("1",)], command="cmd --x", measured="today")
+    write_record(tmp_path / "t.json", "x", ("a",), [("1",)], source="transcribed from a page")
+    text = "(<!-- generated: about r.json -->?<!-- end generated -->)"
+    assert render_docs(text, Sources(None, tmp_path)) == text.replace("?", "`cmd --x`, today")
+    other = text.replace("r.json", "t.json")
+    assert render_docs(other, Sources(None, tmp_path)) == other.replace(
+        "?", "transcribed from a page"
+    )

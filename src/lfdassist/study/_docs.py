@@ -42,6 +42,8 @@ The records' parts (``FILE``: a path relative to the data folder):
   ``table``): ``ROW`` is the text of the row's first cell (or ``#N``, the ``N``-th row),
   ``COLUMN`` a header's text (or ``#N``); an argument with spaces is quoted (``"a b"``);
 - ``figure FILE KEY``: one of a record's figures;
+- ``about FILE``: where a record's figures come from: for a run, its command and its
+  ``measured`` (date, machine, load), else its ``source``;
 - ``evaluation FILE``: the summary table of an evaluation (``evaluation.json`` of
   ``lfdassist evaluate run``, or the part of it that ``record-evaluation`` keeps), as
   ``evaluation.md`` shows it;
@@ -406,6 +408,14 @@ def _record_figure(sources: Sources, args: list[str], where: str) -> str:
     return record.figures[args[1]]
 
 
+def _record_about(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 1, "about FILE", where)
+    record = sources.record(args[0], where)
+    if record.source != "run":
+        return record.source
+    return f"`{record.command}`, {record.measured}"
+
+
 def _evaluation(sources: Sources, args: list[str], where: str) -> str:
     from lfdassist.evaluate._report import summary_table
 
@@ -470,6 +480,7 @@ PARTS: dict[str, Callable[[Sources, list[str], str], str]] = {
     "ratio": _of_study(_ratio),
     "table": _record_table,
     "cell": _record_cell,
+    "about": _record_about,
     "figure": _record_figure,
     "evaluation": _evaluation,
     "eval-range": _eval_range,
