@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 import time
@@ -27,11 +26,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from robot_helpers import (
     Pacer,
-    child_env,
-    free_port,
-    lfdassist,
+    fake_session,
     read_record,
-    roscore,
+    ros_graph,
     stop,
     wait_for,
 )
@@ -54,17 +51,7 @@ def _publisher(ros: str) -> tuple[object, object]:
 
 
 def measure(ros: str, events: int, folder: Path) -> dict[str, float]:
-    env = child_env()
-    record = folder / "driver.csv"
-    driver_args = ["robot", "fake-driver", ros, "--record", str(record)]
-    teleop_args = ["teleop", "--input", "joy", "--method", "direct"]
-    if ros == "ros1":
-        teleop_args += ["--robot", "ros1:m1n6s200"]
-    else:
-        driver_args += ["--target", "kortex"]
-        teleop_args += ["--robot", "ros2:kortex", "--pose-topic", "/lfdassist_fake/ee_pose"]
-    driver = lfdassist(*driver_args, env=env, log=folder / "driver.log")
-    teleop = lfdassist(*teleop_args, env=env, log=folder / "teleop.log")
+    driver, teleop, record = fake_session(ros, folder)
     pub, joy_type = _publisher(ros)
     count = (
         (lambda: pub.get_num_connections())  # type: ignore[attr-defined]
@@ -122,14 +109,8 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        if args.ros == "ros1":
-            with roscore(free_port(), folder / "roscore.log") as uri:
-                os.environ["ROS_MASTER_URI"] = uri
-                result = measure("ros1", args.events, folder)
-        else:
-            os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
-            os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            result = measure("ros2", args.events, folder)
+        with ros_graph(args.ros, folder):
+            result = measure(args.ros, args.events, folder)
     print(json.dumps({"ros": args.ros, **result}))
 
 

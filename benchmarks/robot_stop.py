@@ -47,11 +47,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from robot_helpers import (
     Pacer,
     child_env,
-    free_port,
+    fake_session,
     frozen_stops,
-    lfdassist,
     read_record,
-    roscore,
+    ros_graph,
     stop,
     wait_for,
 )
@@ -142,17 +141,7 @@ def _summary(figures: list[float], moved: list[bool]) -> dict[str, Any]:
 
 
 def measure(ros: str, runs: int, faults: list[str], folder: Path) -> dict[str, Any]:
-    env = child_env()
-    record = folder / "driver.csv"
-    driver_args = ["robot", "fake-driver", ros, "--record", str(record)]
-    teleop_args = ["teleop", "--input", "joy", "--method", "direct"]
-    if ros == "ros1":
-        teleop_args += ["--robot", "ros1:m1n6s200"]
-    else:
-        driver_args += ["--target", "kortex"]
-        teleop_args += ["--robot", "ros2:kortex", "--pose-topic", "/lfdassist_fake/ee_pose"]
-    driver = lfdassist(*driver_args, env=env, log=folder / "driver.log")
-    teleop = lfdassist(*teleop_args, env=env, log=folder / "teleop.log")
+    driver, teleop, record = fake_session(ros, folder)
     out: dict[str, Any] = {}
     rng = random.Random(0)
     try:
@@ -216,14 +205,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) if args.keep is None else args.keep
         folder.mkdir(parents=True, exist_ok=True)
-        if args.ros == "ros1":
-            with roscore(free_port(), folder / "roscore.log") as uri:
-                os.environ["ROS_MASTER_URI"] = uri
-                result = measure("ros1", args.runs, faults, folder)
-        else:
-            os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
-            os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            result = measure("ros2", args.runs, faults, folder)
+        with ros_graph(args.ros, folder):
+            result = measure(args.ros, args.runs, faults, folder)
     load = [round(x, 2) for x in os.getloadavg()]
     print(json.dumps({"ros": args.ros, "load_1_5_15": load, **result}))
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -27,6 +28,17 @@ def child_env(**extra: str) -> dict[str, str]:
     env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     env.update(extra)
     return env
+
+
+def default_signals() -> None:
+    """In a child (``preexec_fn``): SIGINT and SIGTERM at their defaults.
+
+    A shell starts a background job (``make test &``) with SIGINT ignored, and an ignored
+    signal stays ignored across ``exec``: Python then installs no Ctrl-C handler, and the
+    command under test would never see the signal a test sends.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def lfdassist(*args: str, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
@@ -133,3 +145,39 @@ def frozen_stops(path: Path) -> list[tuple[float, bool]]:
         moved = bool(len(before) > 0 and np.all(np.any(before, axis=1)))
         out.append((float(zeros[0] - t) if len(zeros) else float("inf"), moved))
     return out
+
+
+@contextlib.contextmanager
+def ros_graph(ros: str, folder: Path) -> Iterator[None]:
+    """This process's middleware for ``ros`` (``ros1``: a private roscore; ``ros2``: its own
+    domain, localhost discovery), as the benchmarks' processes inherit it."""
+    if ros == "ros1":
+        with roscore(free_port(), folder / "roscore.log") as uri:
+            os.environ["ROS_MASTER_URI"] = uri
+            yield
+    else:
+        os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        yield
+
+
+def fake_session(
+    ros: str, folder: Path
+) -> tuple[subprocess.Popen[bytes], subprocess.Popen[bytes], Path]:
+    """Start ``robot fake-driver`` and ``teleop --robot ... --input joy --method direct``.
+
+    Over ROS 1 the kinova-ros driver ``m1n6s200``, over ROS 2 the ``kortex`` twist
+    controller. Returns the driver, the teleop process and the driver's record.
+    """
+    env = child_env()
+    record = folder / "driver.csv"
+    driver_args = ["robot", "fake-driver", ros, "--record", str(record)]
+    teleop_args = ["teleop", "--input", "joy", "--method", "direct"]
+    if ros == "ros1":
+        teleop_args += ["--robot", "ros1:m1n6s200"]
+    else:
+        driver_args += ["--target", "kortex"]
+        teleop_args += ["--robot", "ros2:kortex", "--pose-topic", "/lfdassist_fake/ee_pose"]
+    driver = lfdassist(*driver_args, env=env, log=folder / "driver.log")
+    teleop = lfdassist(*teleop_args, env=env, log=folder / "teleop.log")
+    return driver, teleop, record

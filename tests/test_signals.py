@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from robot_helpers import child_env, free_port, roscore
+from robot_helpers import child_env, default_signals, free_port, roscore
 
 SIGNALS = [pytest.param(signal.SIGTERM, id="sigterm"), pytest.param(signal.SIGINT, id="sigint")]
 
@@ -63,8 +63,13 @@ def _alive(pids: set[int]) -> set[int]:
     return alive
 
 
+START_WITHIN = 300.0
+"""Seconds a command may take to get going: on a fresh machine its first run compiles the
+kernels (1.5-3 min on a loaded 2-core machine) before it starts a worker."""
+
+
 def _wait_for(check: Callable[[], bool], proc: subprocess.Popen[bytes], log: Path) -> None:
-    deadline = time.monotonic() + 120.0
+    deadline = time.monotonic() + START_WITHIN
     while not check():
         assert proc.poll() is None, f"exited early:\n{log.read_text(errors='replace')}"
         assert time.monotonic() < deadline, f"never got going:\n{log.read_text(errors='replace')}"
@@ -94,17 +99,6 @@ def _ask_to_stop(proc: subprocess.Popen[bytes], signum: int, log: Path) -> float
     return took
 
 
-def _default_signals() -> None:
-    """In the child: SIGINT and SIGTERM at their defaults, whatever the test run inherited.
-
-    A shell starts a background job (``make test &``) with SIGINT ignored, and an ignored
-    signal stays ignored across ``exec``: Python then installs no Ctrl-C handler, and the
-    command under test would never see the signal the test sends.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 def _start(args: list[str], log: Path, env: dict[str, str], **kwargs: object) -> subprocess.Popen:
     out = log.open("wb")
     return subprocess.Popen(  # type: ignore[call-overload,no-any-return]
@@ -112,7 +106,7 @@ def _start(args: list[str], log: Path, env: dict[str, str], **kwargs: object) ->
         env=env,
         stdout=out,
         stderr=subprocess.STDOUT,
-        preexec_fn=_default_signals,
+        preexec_fn=default_signals,
         **kwargs,
     )
 

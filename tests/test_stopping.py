@@ -20,7 +20,7 @@ from pathlib import Path
 import psutil
 import pytest
 
-from robot_helpers import child_env
+from robot_helpers import child_env, default_signals
 
 ROOT = Path(__file__).resolve().parents[1]
 # A quick test after the case's: it must not run (the run stops; it does not go on).
@@ -68,12 +68,6 @@ def _alive(pid: int, started: float) -> bool:
         return False
 
 
-def _default_signals() -> None:
-    """In the child: SIGINT and SIGTERM at their defaults, whatever this run inherited."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 @pytest.mark.slow
 @pytest.mark.realtime
 @pytest.mark.parametrize(
@@ -97,7 +91,7 @@ def test_a_stopped_test_run_ends_leaving_no_process(case: str, how: str, tmp_pat
             start_new_session=True,  # its own process group, as a terminal's job
             # Ctrl-C and SIGTERM at their defaults: a background job (``make test &``)
             # inherits SIGINT ignored, and an ignored signal stays ignored across exec.
-            preexec_fn=_default_signals,
+            preexec_fn=default_signals,
         )
     root = psutil.Process(run.pid)
     seen: dict[tuple[int, float], str] = {}
