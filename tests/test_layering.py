@@ -64,9 +64,10 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "_atomic", "command", "assist", "tasks", "sim", "users", "episode"),
         "skills",
     },
+    # The study's docs generator (study._docs) writes the evaluation's tables too.
     "study": {
         *("errors", "command", "io", "dmp", "assist", "tasks", "sim", "users"),
-        *("episode", "skills", "engine"),
+        *("_atomic", "episode", "skills", "engine", "_records", "evaluate"),
     },
     "teleop": {
         *("errors", "command", "spatial", "io", "joystick", "assist", "sim", "render", "loop"),
@@ -85,7 +86,10 @@ ALLOWED: dict[str, set[str]] = {
         *("errors", "command", "io", "assist", "sim", "skills", "users"),
         *("study", "teleop"),
     },
-    # Offline evaluation of predictors and the labelled sets; only the CLI imports it.
+    # The docs' records (docs/data): a table and figures per JSON file; a set's sizes.
+    "_records": {"errors", "io", "evaluate"},
+    # Offline evaluation of predictors and the labelled sets; the CLI and the docs
+    # generator import it.
     "evaluate": {
         *("errors", "_validation", "_atomic", "command", "spatial", "goals", "io", "dmp"),
         *("assist", "tasks", "sim", "users", "episode", "skills", "engine"),

@@ -11,7 +11,14 @@ from lfdassist.assist._dmp import (
     DMPController,
     VelocityState,
 )
-from lfdassist.assist._factory import CONTROLLERS, DMP_PRESETS, make_controller, parse_value
+from lfdassist.assist._dmp_options import PredictorName
+from lfdassist.assist._factory import (
+    CONTROLLERS,
+    DMP_PRESETS,
+    dmp_config_from_params,
+    make_controller,
+    parse_value,
+)
 from lfdassist.assist._hindsight import HindsightController
 from lfdassist.assist._replay import replay
 from lfdassist.assist._targets import TARGET_FORMS, hindsight_targets
@@ -34,9 +41,11 @@ __all__ = [
     "GoalPredictor",
     "HindsightController",
     "LinearArbitration",
+    "PredictorName",
     "SigmoidArbitration",
     "VelocityState",
     "blend",
+    "dmp_config_from_params",
     "hindsight_targets",
     "make_controller",
     "notice_input",

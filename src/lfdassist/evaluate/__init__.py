@@ -42,6 +42,7 @@ from lfdassist.evaluate._report import (
     REPORT_FILES,
     summary_markdown,
     summary_rich,
+    summary_table,
     write_evaluation,
 )
 from lfdassist.evaluate._run import SUMMARY_COLUMNS, Evaluation, evaluate, predict_movement
@@ -95,6 +96,7 @@ __all__ = [
     "subtask_movements",
     "summary_markdown",
     "summary_rich",
+    "summary_table",
     "top_credit",
     "top_goal",
     "write_evaluation",

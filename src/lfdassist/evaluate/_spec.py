@@ -77,8 +77,7 @@ def _names_another(label: str, method: str, params: Mapping[str, Any]) -> str | 
     the DMP controller (``cosine``, ``trajectory``, ...) that the spec does not run (its
     method is not ``dmp``, or its parameters, preset included, select another one).
     """
-    from lfdassist.assist._dmp_options import PredictorName
-    from lfdassist.assist._factory import CONTROLLERS, dmp_config_from_params
+    from lfdassist.assist import CONTROLLERS, PredictorName, dmp_config_from_params
     from lfdassist.command import CommandScale
 
     name = label.lower()

@@ -417,7 +417,7 @@ def _record_about(sources: Sources, args: list[str], where: str) -> str:
 
 
 def _evaluation(sources: Sources, args: list[str], where: str) -> str:
-    from lfdassist.evaluate._report import summary_table
+    from lfdassist.evaluate import summary_table
 
     _arity(args, 1, "evaluation FILE", where)
     return summary_table(sources.evaluation(args[0], where))
