@@ -39,7 +39,10 @@ if TYPE_CHECKING:
     from lfdassist.session._store import SCHEMA_VERSION, SessionStore, Step, StudySettings
     from lfdassist.session._trials import (
         DeviceRunner,
+        RobotRunner,
         SimulatedRunner,
+        TrialControl,
+        TrialError,
         TrialOutcome,
         TrialRunner,
     )
@@ -61,7 +64,10 @@ _WHERE = {
     **dict.fromkeys(("BASE_RATINGS", "scripted_answers", "simulate_session"), "_simulate"),
     **dict.fromkeys(("SCHEMA_VERSION", "SessionStore", "Step", "StudySettings"), "_store"),
     **dict.fromkeys(
-        ("DeviceRunner", "SimulatedRunner", "TrialOutcome", "TrialRunner"),
+        (
+            *("DeviceRunner", "RobotRunner", "SimulatedRunner", "TrialControl", "TrialError"),
+            *("TrialOutcome", "TrialRunner"),
+        ),
         "_trials",
     ),
 }
@@ -83,12 +89,15 @@ __all__ = [
     "SCHEMA_VERSION",
     "DeviceRunner",
     "Item",
+    "RobotRunner",
     "SessionAnalysis",
     "SessionApp",
     "SessionStore",
     "SimulatedRunner",
     "Step",
     "StudySettings",
+    "TrialControl",
+    "TrialError",
     "TrialOutcome",
     "TrialRunner",
     "analyse_sessions",

@@ -7,8 +7,18 @@
   database alone, so a refresh or a restarted server resumes where it stood. The methods
   are only ever named "method 1, 2, 3" there.
 
-A trial runs in a background thread (one at a time); its page reloads every second until
-the trial's row is committed.
+A trial runs in a background thread (one at a time); its page (and the experimenter's)
+reloads every second until the trial's row is committed. The experimenter's page shows
+what the running trial is doing (its time, the arm stopped by a dead input or a lost
+robot state) and a button that stops it (the arm is then stopped, as teleop's quit does;
+the trial is stored invalid, so it is run again).
+
+When a trial cannot run (the input device cannot be opened, the robot does not answer, a
+controller fails to build, the log or the database cannot be written), the experimenter's
+page and the server's log (ERROR, logger ``lfdassist.session``) get the same line naming
+the trial, the stage that failed and the error; the participant reads only that the run
+could not finish. Nothing of it is stored: no trial row, and a log written for a row that
+could not be committed is removed.
 
 Against a local attacker (another page in the participant's browser, another user of the
 machine): every form carries a token that this server issued for that page's owner (the
@@ -22,6 +32,7 @@ log write that a killed server left are removed.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import html
@@ -29,20 +40,21 @@ import logging
 import math
 import secrets
 import threading
-from collections.abc import Awaitable, Callable, Collection, Mapping
+from collections.abc import AsyncIterator, Awaitable, Callable, Collection, Mapping
 from pathlib import Path
 from typing import Any
 
+import anyio.to_thread
 from starlette.applications import Starlette
 from starlette.requests import Request
 from starlette.responses import HTMLResponse, RedirectResponse, Response
 from starlette.routing import Route
 
-from lfdassist.errors import InvalidInputError
+from lfdassist.errors import InvalidInputError, LfdassistError
 from lfdassist.io import write_table
 from lfdassist.session._questionnaire import SCALES, Item, check_answers, default_items, load_items
 from lfdassist.session._store import SessionStore, Step, StudySettings
-from lfdassist.session._trials import TrialRunner
+from lfdassist.session._trials import TrialControl, TrialError, TrialRunner
 
 __all__ = ["LOCAL_HOSTS", "SessionApp", "make_app"]
 
@@ -103,7 +115,12 @@ class SessionApp:
         self._secret = secrets.token_bytes(32)
         self._lock = threading.Lock()
         self.running: dict[str, Step] = {}
+        self.controls: dict[str, TrialControl] = {}
+        """The running (or last) trial's control of each participant."""
         self.failures: dict[str, str] = {}
+        """The last failure's line of each participant (cleared by their next start)."""
+        self.notes: dict[str, str] = {}
+        """What the experimenter should know about each participant's last trial."""
         self._threads: list[threading.Thread] = []
 
     # Forms -----------------------------------------------------------------------------
@@ -160,18 +177,39 @@ class SessionApp:
             if self.running:
                 return False
             self.running[code] = step
+            self.controls[code] = TrialControl()
             self.failures.pop(code, None)
+            self.notes.pop(code, None)
         thread = threading.Thread(target=self._run, args=(code, step), daemon=True)
         self._threads.append(thread)
         thread.start()
         return True
 
+    def stop(self) -> list[str]:
+        """Ask every running trial to stop (the arm is stopped); the participants' codes."""
+        with self._lock:
+            codes = sorted(self.running)
+            for code in codes:
+                self.controls[code].request_stop()
+        return codes
+
+    @staticmethod
+    def trial_id(code: str, step: Step) -> str:
+        """The name of a run: ``<code>/m<label>_<practice|trial><k>_a<attempt>`` (its log's)."""
+        return f"{code}/m{step.label}_{step.what}{step.index:02d}_a{step.attempt}"
+
     def _run(self, code: str, step: Step) -> None:
+        control = self.controls[code]
+        trial_id = self.trial_id(code, step)
+        written: Path | None = None
         try:
-            settings = self.store.settings()
-            assert settings is not None
-            participant = self.store.participant(code)
-            method = self.store.method_of(code, step.label)
+            try:
+                settings = self.store.settings()
+                assert settings is not None
+                participant = self.store.participant(code)
+                method = self.store.method_of(code, step.label)
+            except Exception as exc:
+                raise TrialError("reading the study", exc) from exc
             practice = step.what == "practice"
             duration = settings.practice_time if practice else settings.max_time
             outcome = self.runner.run(
@@ -182,23 +220,49 @@ class SessionApp:
                 settings.backend,
                 practice,
                 settings.participants,
+                control=control,
             )
-            name = f"m{step.label}_{step.what}{step.index:02d}_a{step.attempt}.parquet"
-            path = self.store.logs_folder / code / name
-            write_table(outcome.log, path)
+            path = self.store.logs_folder / f"{trial_id}.parquet"
+            try:
+                write_table(outcome.log, path)
+            except Exception as exc:
+                raise TrialError("writing the step log", exc) from exc
+            written = path
             relative = str(path.relative_to(self.store.path.parent))
-            self.store.add_trial(code, step, relative, outcome.metrics)
-        except Exception as exc:  # shown on the experimenter's page only
-            LOG.exception("session: %s: the trial failed", code)
-            self.failures[code] = f"{type(exc).__name__}: {exc}"[:300]
+            try:
+                self.store.add_trial(code, step, relative, outcome.metrics, outcome.stopped)
+            except Exception as exc:
+                raise TrialError("storing the trial", exc) from exc
+            written = None  # stored with its row
+            note = "; ".join(t for t in (outcome.stopped or "", outcome.note) if t)
+            if outcome.stopped:
+                note += " (the arm was stopped; stored invalid, so it is run again)"
+            if note:
+                self.notes[code] = f"trial {trial_id} ({_step_text(step)}): {note}"
+                LOG.warning("session: trial %s: %s", trial_id, note)
+        except Exception as exc:  # the line on the experimenter's page and in the log
+            failure = exc if isinstance(exc, TrialError) else TrialError(control.stage, exc)
+            line = f"trial {trial_id} ({_step_text(step)}): {failure}"[:600]
+            self.failures[code] = line
+            LOG.error("%s", line)
+            if not isinstance(failure.cause, (LfdassistError, AssertionError)):
+                LOG.debug("session: trial %s: the traceback", trial_id, exc_info=failure.cause)
+            if written is not None:  # a log without its row is half a trial
+                written.unlink(missing_ok=True)
         finally:
             with self._lock:
                 self.running.pop(code, None)
 
-    def wait(self) -> None:
-        """Wait for the running trial's thread (tests, shutdown)."""
+    def wait(self, timeout: float | None = None) -> None:
+        """Wait for the running trial's thread (tests, shutdown), at most ``timeout`` s each."""
         for thread in list(self._threads):
-            thread.join()
+            thread.join(timeout)
+
+    def shutdown(self) -> None:
+        """Stop the running trial (the arm is stopped) and wait for it (the server ends)."""
+        if self.stop():
+            LOG.warning("session: the server is stopping: the running trial is stopped")
+        self.wait(timeout=10.0)
 
     # Pages -----------------------------------------------------------------------------
 
@@ -206,7 +270,16 @@ class SessionApp:
         settings = self.store.settings()
         if settings is None:
             return _page("New study", _create_form({}, [], self.token("experimenter")))
-        return _page(f"Study: {settings.name}", self._dashboard(settings))
+        refresh = 1.0 if self.running else None
+        return _page(f"Study: {settings.name}", self._dashboard(settings), refresh=refresh)
+
+    async def stop_trial(self, request: Request) -> Response:
+        form = await request.form()
+        if (why := self.form_problem(request, form, "experimenter")) is not None:
+            return self._refused(why)
+        for code in self.stop():
+            LOG.warning("session: %s: the experimenter stopped the trial", code)
+        return RedirectResponse("/", status_code=303)
 
     async def create(self, request: Request) -> Response:
         form = {k: str(v) for k, v in (await request.form()).items()}
@@ -256,29 +329,42 @@ class SessionApp:
     def _dashboard(self, s: StudySettings) -> str:
         csrf = _hidden("csrf", self.token("experimenter"))
         failed = "".join(
-            f"<li>{html.escape(code)}: {html.escape(text)}</li>"
-            for code, text in sorted(self.failures.items())
+            f"<li>{html.escape(text)}</li>" for _, text in sorted(self.failures.items())
         )
+        notes = "".join(f"<li>{html.escape(text)}</li>" for _, text in sorted(self.notes.items()))
+        where = getattr(self.runner, "describe", None)
+        runs_on = where(s.backend) if where is not None else f"backend {s.backend}"
         parts = [
             f'<div class="errors" id="failures"><p>Trials that could not run:</p><ul>{failed}'
             "</ul></div>"
             if failed
             else "",
+            f'<div class="errors" id="notes"><ul>{notes}</ul></div>' if notes else "",
             f"<p>{len(s.methods)} methods, {s.trials} trials per method, practice "
-            f"{s.practice_time:g} s, time limit {s.max_time:g} s, backend {s.backend}, "
+            f"{s.practice_time:g} s, time limit {s.max_time:g} s, "
             f"{s.participants} planned participants ({s.design} counterbalancing), "
             f"{len(s.items)} questionnaire items.</p>",
+            f'<p id="runs-on">Trials run on {html.escape(runs_on)}.</p>',
             f'<form method="post" action="/enrol">{csrf}<label>Pseudonymous participant ID '
             '<input name="code" id="code"></label> <button id="enrol">Enrol</button></form>',
             "<h2>Participants</h2><table><tr><th>ID</th><th>next</th><th>page</th></tr>",
         ]
         for p in self.store.participants():
             step = self.store.next_step(p["code"])
-            now = "running" if p["code"] in self.running else _step_text(step)
+            running = self.running.get(p["code"])
+            now = _step_text(step)
+            stop = ""
+            if running is not None:
+                control = self.controls[p["code"]]
+                now = f"running {_step_text(running)}: {control.status()}"
+                stop = (
+                    f' <form method="post" action="/stop">{csrf}<button id="stop">Stop the '
+                    "trial</button></form>"
+                )
             code = html.escape(p["code"])
             parts.append(
-                f'<tr><td>{code}</td><td>{html.escape(now)}</td><td><a href="/p/{code}" '
-                f'id="open-{code}">participant page</a></td></tr>'
+                f'<tr><td>{code}</td><td id="next-{code}">{html.escape(now)}{stop}</td>'
+                f'<td><a href="/p/{code}" id="open-{code}">participant page</a></td></tr>'
             )
         parts.append("</table><h2>Trials</h2><table><tr><th>ID</th><th>method</th><th>what</th>")
         parts.append("<th>time (s)</th><th>success</th><th>valid</th><th></th></tr>")
@@ -329,12 +415,8 @@ class SessionApp:
                 refresh=1,
             )
         failure = (
-            _errors(
-                [
-                    "The last run could not finish; the experimenter has been told. Press "
-                    "Start to try again."
-                ]
-            )
+            '<div class="errors" id="failed"><p>The last run could not finish; the '
+            "experimenter has been told. Press Start when they say so.</p></div>"
             if code in self.failures
             else ""
         )
@@ -618,12 +700,20 @@ def make_app(
         Route("/study", session.create, methods=["POST"]),
         Route("/enrol", session.enrol, methods=["POST"]),
         Route("/trial/{trial:int}/invalid", session.invalid, methods=["POST"]),
+        Route("/stop", session.stop_trial, methods=["POST"]),
         Route("/p/{code}", session.participant),
         Route("/p/{code}/consent", session.consent, methods=["POST"]),
         Route("/p/{code}/run", session.run, methods=["POST"]),
         Route("/p/{code}/questionnaire/{label:int}", session.questionnaire, methods=["POST"]),
     ]
-    app = Starlette(routes=routes, exception_handlers={Exception: _server_error})
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: Starlette) -> AsyncIterator[None]:
+        yield
+        # The server ends (SIGTERM, Ctrl-C): a running trial stops the arm first.
+        await anyio.to_thread.run_sync(session.shutdown)
+
+    app = Starlette(routes=routes, exception_handlers={Exception: _server_error}, lifespan=lifespan)
     app.state.session = session
     return app
 

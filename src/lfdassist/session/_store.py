@@ -542,24 +542,37 @@ class SessionStore:
         return path
 
     @_locked
-    def add_trial(self, code: str, step: Step, log_path: str, metrics: dict[str, object]) -> bool:
+    def add_trial(
+        self,
+        code: str,
+        step: Step,
+        log_path: str,
+        metrics: dict[str, object],
+        invalid_reason: str | None = None,
+    ) -> bool:
         """Store a finished trial or practice of ``step``; False if it was stored already.
 
-        ``log_path`` is relative to the database's folder and inside :attr:`logs_folder`.
+        ``log_path`` is relative to the database's folder and inside :attr:`logs_folder`;
+        with ``invalid_reason`` (a trial the experimenter stopped) the row is stored
+        invalid with that reason, so the trial is run again.
         """
         p = self.participant(code)
         self.log_file(log_path)
+        reason = None if invalid_reason is None else invalid_reason.strip()[:500] or "invalid"
         try:
             with self._write() as db:
                 db.execute(
-                    "INSERT INTO trial (participant_id, label, kind, idx, attempt, log_path, "
-                    "metrics, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                    "INSERT INTO trial (participant_id, label, kind, idx, attempt, valid, "
+                    "invalid_reason, log_path, metrics, created) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (
                         p["id"],
                         step.label,
                         step.what,
                         step.index,
                         step.attempt,
+                        int(reason is None),
+                        reason,
                         log_path,
                         json.dumps(metrics, allow_nan=True),
                         _now(),

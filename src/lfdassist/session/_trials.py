@@ -1,39 +1,202 @@
 """Running one trial or practice block of a session, and its measures.
 
-Two runners, one interface (:class:`TrialRunner`):
+Three runners, one interface (:class:`TrialRunner`):
 
 - :class:`DeviceRunner`: the participant's own input device (a gamepad through SDL, or the
   keyboard of the server's terminal) through :class:`lfdassist.teleop.TeleopLoop` in real
-  time; its log is the closed loop's step log (``TeleopLoop.step_log``: the study's
-  step-log columns that :func:`lfdassist.study.trial_metrics` reads).
+  time on a simulated world; its log is the closed loop's step log
+  (``TeleopLoop.step_log``: the study's step-log columns that
+  :func:`lfdassist.study.trial_metrics` reads).
+- :class:`RobotRunner`: the same loop on a real arm, through the robot bridge of
+  ``lfdassist teleop --robot`` (:func:`lfdassist.teleop.robot_loop`: the same targets,
+  safety limits, watchdogs and dry run); the world's pose is the robot's.
 - :class:`SimulatedRunner`: a simulated participant of a population
   (:mod:`lfdassist.users`) through the study's own trial runner
   (:func:`lfdassist.study.run_study_trial`), for demonstrations and tests.
+
+A run shares a :class:`TrialControl` with the app: the experimenter's stop request, what
+the run is doing (its stage, for the error line) and the arm's live state (stopped by a
+dead input or a lost robot state). Whatever fails is raised as a :class:`TrialError`
+naming the stage: ``opening the input device``, ``connecting to the robot``, ``building
+the controller for <subtask>``, ...
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import pandas as pd
 
-from lfdassist.assist import make_controller
-from lfdassist.errors import InvalidInputError
-from lfdassist.sim import DT, make_world
+from lfdassist.assist import Controller, make_controller
+from lfdassist.errors import InvalidInputError, LfdassistError
+from lfdassist.sim import DT, Observation, make_world
 from lfdassist.skills import shipped_skills
 from lfdassist.study import StudyConfig, TrialSpec, run_study_trial, trial_metrics
 
-__all__ = ["DeviceRunner", "SimulatedRunner", "TrialOutcome", "TrialRunner"]
+__all__ = [
+    "DeviceRunner",
+    "RobotRunner",
+    "SimulatedRunner",
+    "TrialControl",
+    "TrialError",
+    "TrialOutcome",
+    "TrialRunner",
+]
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception on one line: its message (an lfdassist error's), else ``Type: message``."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, LfdassistError) and text:
+        return text
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+class TrialError(LfdassistError):
+    """A trial that could not run: the stage that failed and why.
+
+    Attributes
+    ----------
+    stage : str
+        What the run was doing, e.g. ``"opening the input device"``.
+    cause : BaseException
+        The error itself.
+    """
+
+    def __init__(self, stage: str, cause: BaseException) -> None:
+        self.stage = stage
+        self.cause = cause
+        super().__init__(f"{stage} failed: {one_line(cause)}")
 
 
 @dataclass(frozen=True, eq=False)
 class TrialOutcome:
-    """What a run produced: the step log and the trial's measures."""
+    """What a run produced: the step log, the trial's measures and how it ended.
+
+    Attributes
+    ----------
+    log : pandas.DataFrame
+        The step log.
+    metrics : dict
+        The trial's measures (:func:`lfdassist.study.trial_metrics`).
+    stopped : str or None
+        Why the experimenter's stop ended it (``"stopped by the experimenter at t =
+        12.30 s"``); None when it ran to success or its time.
+    note : str
+        What the experimenter should know (the arm stopped by the input or by a lost
+        robot state, how often); empty when nothing happened.
+    """
 
     log: pd.DataFrame
     metrics: dict[str, object]
+    stopped: str | None = None
+    note: str = ""
+
+
+@dataclass(eq=False)
+class TrialControl:
+    """What the app and a running trial share (one per run).
+
+    A :class:`lfdassist.teleop.LiveView` of the loop: each step updates the trial's time
+    and whether the arm is stopped now and why (the input, the robot's state), and counts
+    the times it was stopped. :meth:`request_stop` ends the run at its next step (the arm
+    is then stopped with zero twists, as teleop's quit does).
+
+    Attributes
+    ----------
+    stage : str
+        What the run is doing now (named by a :class:`TrialError`).
+    t : float
+        The trial's time, s.
+    arm_stopped : str or None
+        Why the arm is stopped now (``"no input (stale)"``, ``"no robot state"``), or None.
+    input_stops, state_stops : int
+        How many times a dead or silent input, or a lost robot state, stopped the arm.
+    """
+
+    stage: str = "preparing the trial"
+    t: float = 0.0
+    arm_stopped: str | None = None
+    input_stops: int = 0
+    state_stops: int = 0
+    world: Any = None
+    _stop: threading.Event = field(default_factory=threading.Event)
+
+    def set_stage(self, stage: str) -> None:
+        """Say what the run does next."""
+        self.stage = stage
+
+    def request_stop(self) -> None:
+        """Ask the run to end at its next step (the arm is stopped)."""
+        self._stop.set()
+
+    @property
+    def stop_requested(self) -> bool:
+        """Whether :meth:`request_stop` was called."""
+        return self._stop.is_set()
+
+    def update(self, step: Any, count: int) -> None:
+        """Take one :class:`lfdassist.teleop.TeleopStep` of the loop."""
+        self.t = float(step.obs.t)
+        lost = bool(getattr(self.world, "stale", False))
+        if lost:
+            reason: str | None = "no robot state"
+        elif step.stopped and step.fault is not None:
+            reason = f"no input ({step.fault})"
+        else:
+            reason = None
+        if reason is not None and reason != self.arm_stopped:
+            if lost:
+                self.state_stops += 1
+            else:
+                self.input_stops += 1
+        self.arm_stopped = reason
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    def note(self) -> str:
+        """What the experimenter should know about the run ("" when nothing happened)."""
+        parts = []
+        if self.input_stops:
+            parts.append(f"a dead or silent input stopped the arm {self.input_stops} time(s)")
+        if self.state_stops:
+            parts.append(f"a lost robot state stopped the arm {self.state_stops} time(s)")
+        return "; ".join(parts)
+
+    def status(self) -> str:
+        """One line for the experimenter's page while the run goes on."""
+        if self.stage != "running the trial":
+            return f"{self.stage} ..."
+        text = f"t = {self.t:.1f} s"
+        if self.arm_stopped is not None:
+            text += f", arm stopped: {self.arm_stopped}"
+        return text
+
+
+class _Stoppable:
+    """An input device whose ``quit_requested`` is also the experimenter's stop."""
+
+    def __init__(self, device: Any, control: TrialControl) -> None:
+        self._device = device
+        self._control = control
+
+    def poll(self) -> Any:
+        return self._device.poll()
+
+    def close(self) -> None:
+        self._device.close()
+
+    @property
+    def quit_requested(self) -> bool:
+        return self._control.stop_requested or bool(getattr(self._device, "quit_requested", False))
+
+    @property
+    def last_input(self) -> Any:
+        return getattr(self._device, "last_input", None)
 
 
 class TrialRunner(Protocol):
@@ -48,13 +211,77 @@ class TrialRunner(Protocol):
         backend: str,
         practice: bool,
         participants: int = 1,
+        control: TrialControl | None = None,
     ) -> TrialOutcome:
         """Run ``method`` for at most ``duration`` s (practice: for ``duration`` s).
 
         ``position`` is the participant's enrolment position (from 0), ``index`` the
-        trial's number within the method, ``participants`` the study's planned count.
+        trial's number within the method, ``participants`` the study's planned count;
+        ``control`` is shared with the app (stop request, stage, live state).
+
+        Raises
+        ------
+        TrialError
+            Naming the stage that failed.
         """
         ...
+
+
+def _controllers(method: str, control: TrialControl) -> Callable[[str], Controller]:
+    """``subtask name -> Controller`` of ``method``; a failure names the subtask."""
+    skills = shipped_skills()
+
+    def build(name: str) -> Controller:
+        try:
+            return make_controller(method, skills[name])
+        except Exception as exc:
+            raise TrialError(f"building the {method} controller for {name}", exc) from exc
+
+    control.set_stage("building the controllers")
+    return build
+
+
+def _run_loop(
+    loop: Any, control: TrialControl, duration: float, practice: bool, realtime: bool
+) -> Observation:
+    """Run the teleop loop until success (a trial), ``duration`` or the experimenter's stop."""
+    loop.device = _Stoppable(loop.device, control)
+    loop.views.append(control)
+    control.set_stage("running the trial")
+    final: Observation = loop.run(duration, realtime=realtime, until_success=not practice)
+    return final
+
+
+def _outcome(
+    loop: Any, final: Observation, method: str, duration: float, control: TrialControl
+) -> TrialOutcome:
+    """The step log, the measures and how the run ended."""
+    log = loop.step_log
+    if log.empty:
+        raise TrialError(control.stage, InvalidInputError("the trial ended before its first step"))
+    metrics = trial_metrics(
+        log,
+        DT,
+        success=bool(final.success),
+        spill=float(final.spilled),
+        poured=float(final.in_bowl),
+        assisted=method != "direct",
+        time_limit=duration,
+    )
+    stopped = None
+    if control.stop_requested:
+        stopped = f"stopped by the experimenter at t = {final.t:.2f} s"
+    return TrialOutcome(log, dict(metrics.as_dict()), stopped, control.note())
+
+
+def _failing(control: TrialControl, body: Callable[[], TrialOutcome]) -> TrialOutcome:
+    """``body()``, any error raised as a :class:`TrialError` of the stage it was in."""
+    try:
+        return body()
+    except TrialError:
+        raise
+    except Exception as exc:
+        raise TrialError(control.stage, exc) from exc
 
 
 class DeviceRunner:
@@ -77,10 +304,16 @@ class DeviceRunner:
         realtime: bool = True,
     ) -> None:
         if input not in ("gamepad", "keyboard"):
-            raise InvalidInputError(f"--input: expected gamepad or keyboard, got {input!r}")
+            raise InvalidInputError(
+                f"--input: expected gamepad or keyboard (joy needs --robot), got {input!r}"
+            )
         self.input = input
         self._factory = device_factory
         self.realtime = realtime
+
+    def describe(self, backend: str) -> str:
+        """Where the trials run, for the experimenter's page."""
+        return f"the simulated arm (backend {backend}), input {self.input}"
 
     def _device(self) -> object:
         if self._factory is not None:
@@ -98,37 +331,93 @@ class DeviceRunner:
         backend: str,
         practice: bool,
         participants: int = 1,
+        control: TrialControl | None = None,
     ) -> TrialOutcome:
         """Run one trial (until success or ``duration``) or practice (``duration``)."""
         from lfdassist.teleop import TeleopLoop
 
-        skills = shipped_skills()
-        world = make_world(backend)
-        world.reset()
-        device = self._device()
-        loop = TeleopLoop(
-            world,
-            device,  # type: ignore[arg-type]
-            lambda name: make_controller(method, skills[name]),
-        )
-        try:
-            final = loop.run(duration, realtime=self.realtime, until_success=not practice)
-        finally:
-            loop.stop()
-            loop.close()
-        log = loop.step_log
-        if log.empty:
-            raise InvalidInputError("the trial ended before its first step")
-        metrics = trial_metrics(
-            log,
-            DT,
-            success=bool(final.success),
-            spill=float(final.spilled),
-            poured=float(final.in_bowl),
-            assisted=method != "direct",
-            time_limit=duration,
-        )
-        return TrialOutcome(log, dict(metrics.as_dict()))
+        ctl = control or TrialControl()
+
+        def body() -> TrialOutcome:
+            controllers = _controllers(method, ctl)
+            ctl.set_stage(f"building the {backend} world")
+            world = make_world(backend)
+            world.reset()
+            ctl.set_stage("opening the input device")
+            device = self._device()
+            ctl.set_stage("starting the trial")
+            try:
+                loop = TeleopLoop(world, device, controllers)  # type: ignore[arg-type]
+            except BaseException:
+                device.close()  # type: ignore[attr-defined]
+                raise
+            try:
+                final = _run_loop(loop, ctl, duration, practice, self.realtime)
+            finally:
+                loop.stop()
+                loop.close()
+            return _outcome(loop, final, method, duration, ctl)
+
+        return _failing(ctl, body)
+
+
+class RobotRunner:
+    """Trials on a real arm: the teleop loop through ``lfdassist teleop --robot``'s bridge.
+
+    Each trial connects to the robot (:func:`lfdassist.teleop.robot_loop`), opens the input
+    device, runs the loop until success, its time or the experimenter's stop, and then
+    stops the arm (zero twists) and releases the bridge, whatever ended it. The world is
+    the robot's (:class:`lfdassist.robot.RobotWorld`); the study's simulation backend is
+    not used.
+
+    Parameters
+    ----------
+    options : lfdassist.teleop.RobotOptions
+        Checked here (a bad robot name, goals file, ``--home`` with ROS 2: one line).
+    realtime : bool, optional
+        Hold 100 Hz of wall-clock time (default True).
+    """
+
+    def __init__(self, options: Any, realtime: bool = True) -> None:
+        if options.input not in ("gamepad", "keyboard", "joy"):
+            raise InvalidInputError(
+                f"--input: expected one of gamepad, keyboard, joy, got {options.input!r}"
+            )
+        if options.bag is not None:
+            raise InvalidInputError("--bag: not offered by session serve (one bag per run)")
+        options.check()
+        self.options = options
+        self.realtime = realtime
+
+    def describe(self, backend: str) -> str:
+        """Where the trials run, for the experimenter's page."""
+        dry = " (dry run: nothing is published)" if self.options.dry_run else ""
+        return f"the robot {self.options.robot}{dry}, input {self.options.input}"
+
+    def run(
+        self,
+        method: str,
+        position: int,
+        index: int,
+        duration: float,
+        backend: str,
+        practice: bool,
+        participants: int = 1,
+        control: TrialControl | None = None,
+    ) -> TrialOutcome:
+        """Run one trial (until success or ``duration``) or practice (``duration``) on the arm."""
+        from lfdassist.teleop import robot_loop
+
+        ctl = control or TrialControl()
+
+        def body() -> TrialOutcome:
+            controllers = _controllers(method, ctl)
+            with robot_loop(self.options, controllers, on_stage=ctl.set_stage) as run:
+                ctl.world = run.world
+                final = _run_loop(run.loop, ctl, duration, practice, self.realtime)
+            return _outcome(run.loop, final, method, duration, ctl)
+
+        return _failing(ctl, body)
 
 
 class SimulatedRunner:
@@ -155,6 +444,10 @@ class SimulatedRunner:
         self.population = population
         self.seed = int(seed)
 
+    def describe(self, backend: str) -> str:
+        """Where the trials run, for the experimenter's page."""
+        return f"simulated participants ({self.population}), backend {backend}"
+
     def run(
         self,
         method: str,
@@ -164,6 +457,7 @@ class SimulatedRunner:
         backend: str,
         practice: bool,
         participants: int = 1,
+        control: TrialControl | None = None,
     ) -> TrialOutcome:
         """Run one trial of the simulated participant (practice: a trial of ``duration``)."""
         participants = max(1, int(participants))

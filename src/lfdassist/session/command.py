@@ -13,6 +13,19 @@ from typing import Annotated
 import typer
 
 from lfdassist.errors import InvalidInputError, LfdassistError
+from lfdassist.teleop.command import (
+    JOY_AXES,
+    JOY_BUTTONS,
+    DryRunOption,
+    GoalsOption,
+    HomeOption,
+    JoyAxesOption,
+    JoyButtonsOption,
+    PoseTopicOption,
+    RobotOption,
+    TfFramesOption,
+    TfGoalsOption,
+)
 
 __all__ = ["session_app"]
 
@@ -40,28 +53,74 @@ def serve(
     ),
     port: Annotated[int, typer.Option(help="TCP port.")] = 8000,
     input: Annotated[
-        str, typer.Option("--input", help="The participant's device: keyboard or gamepad.")
+        str,
+        typer.Option(
+            "--input", help="The participant's device: keyboard, gamepad, or joy (with --robot)."
+        ),
     ] = "keyboard",
     simulated: Annotated[
         str | None,
         typer.Option(help="A simulated participant of this population runs the trials."),
     ] = None,
     seed: Annotated[int, typer.Option(help="Seed of the simulated participants.")] = 0,
+    robot: RobotOption = None,
+    goals: GoalsOption = None,
+    tf_goals: TfGoalsOption = False,
+    dry_run: DryRunOption = False,
+    home: HomeOption = False,
+    joy_axes: JoyAxesOption = JOY_AXES,
+    joy_buttons: JoyButtonsOption = JOY_BUTTONS,
+    pose_topic: PoseTopicOption = None,
+    tf_frames: TfFramesOption = None,
 ) -> None:
-    """Serve the experimenter's page (/) and the participants' pages (/p/ID) locally."""
+    """Serve the experimenter's page (/) and the participants' pages (/p/ID) locally.
+
+    With --robot the trials drive a real arm through the same bridge as lfdassist teleop
+    --robot (its safety limits, watchdogs and --dry-run; docs/robot.md, docs/session.md).
+    """
     _require_session_extra()
     import uvicorn
 
     from lfdassist.session._app import make_app
     from lfdassist.session._store import SessionStore
-    from lfdassist.session._trials import DeviceRunner, SimulatedRunner, TrialRunner
+    from lfdassist.session._trials import (
+        DeviceRunner,
+        RobotRunner,
+        SimulatedRunner,
+        TrialRunner,
+    )
 
     if not 0 < port < 65536:
         raise InvalidInputError(f"--port: expected 1-65535, got {port}")
+    if robot is not None and simulated is not None:
+        raise InvalidInputError("--robot and --simulated: choose one (who runs the trials)")
     _check_bind(host, port)
-    runner: TrialRunner = (  # checked before the database is created
-        SimulatedRunner(simulated, seed) if simulated is not None else DeviceRunner(input)
-    )
+    runner: TrialRunner  # checked before the database is created
+    if simulated is not None:
+        runner = SimulatedRunner(simulated, seed)
+    elif robot is not None:
+        from lfdassist.teleop import RobotOptions
+
+        options = RobotOptions(
+            robot=robot,
+            input=input,
+            goals=goals,
+            tf_goals=tf_goals,
+            bag=None,
+            dry_run=dry_run,
+            home=home,
+            joy_axes=joy_axes,
+            joy_buttons=joy_buttons,
+            pose_topic=pose_topic,
+            frames=tf_frames,
+        )
+        runner = RobotRunner(options)
+    else:
+        _robot_only(goals=goals, tf_goals=tf_goals, dry_run=dry_run, home=home)
+        _robot_only(pose_topic=pose_topic, tf_frames=tf_frames)
+        _robot_only(joy_axes=joy_axes != JOY_AXES, joy_buttons=joy_buttons != JOY_BUTTONS)
+        runner = DeviceRunner(input)
+    _log_to_stderr()
     store = SessionStore(db)
     app = make_app(store, runner, hosts=[None] if host in ("0.0.0.0", "::", "") else [host])
     typer.echo(f"session: experimenter page http://{host}:{port}/ ({db})", err=True)
@@ -69,6 +128,25 @@ def serve(
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:
         store.close()
+
+
+def _robot_only(**given: object) -> None:
+    """Refuse a robot option given without ``--robot``, naming it."""
+    for name, value in given.items():
+        if value not in (None, False):
+            raise InvalidInputError(f"--{name.replace('_', '-')}: only with --robot")
+
+
+def _log_to_stderr() -> None:
+    """The server's log: lfdassist's records (a failed trial's line, a stopped arm) on stderr."""
+    import logging
+    import sys
+
+    logger = logging.getLogger("lfdassist")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
 
 
 def _check_bind(host: str, port: int) -> None:

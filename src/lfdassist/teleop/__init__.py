@@ -36,6 +36,7 @@ if TYPE_CHECKING:
         TeleopStep,
         closure,
     )
+    from lfdassist.teleop._robot import RobotOptions, RobotRun, robot_loop
     from lfdassist.teleop._view import (
         FrameWriter,
         MujocoViewer,
@@ -49,6 +50,9 @@ if TYPE_CHECKING:
     from lfdassist.teleop._virtual import VirtualJoystick, sdl_library
 
 _WHERE = {
+    "RobotOptions": "_robot",
+    "RobotRun": "_robot",
+    "robot_loop": "_robot",
     "DEAD_ZONE": "_input",
     "FrameWriter": "_view",
     "GamepadInput": "_input",
@@ -99,6 +103,8 @@ __all__ = [
     "KeyboardInput",
     "LiveView",
     "MujocoViewer",
+    "RobotOptions",
+    "RobotRun",
     "StatusLine",
     "TeleopLoop",
     "TeleopStep",
@@ -109,6 +115,7 @@ __all__ = [
     "closure",
     "has_display",
     "overlay_text",
+    "robot_loop",
     "sdl_library",
     "status_text",
 ]

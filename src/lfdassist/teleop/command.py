@@ -41,6 +41,44 @@ CONTROLS = {
 """One-line help per input device."""
 
 
+# The robot options, defined once: ``lfdassist teleop`` and ``lfdassist session serve``
+# take them with the same names, help and defaults (docs/robot.md, docs/session.md).
+RobotOption = Annotated[
+    str | None,
+    typer.Option(help="A real arm: ros1:PREFIX (kinova-ros), ros2:kortex or ros2:servo."),
+]
+GoalsOption = Annotated[
+    Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
+]
+TfGoalsOption = Annotated[
+    bool, typer.Option(help="Robot: objects from tf frames bottle, cup, bowl.")
+]
+BagOption = Annotated[
+    Path | None, typer.Option(help="Robot: write the session's topics to this MCAP bag.")
+]
+DryRunOption = Annotated[
+    bool, typer.Option(help="Robot: print the commands instead of publishing them.")
+]
+HomeOption = Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")]
+JOY_AXES = "-0,1,2"
+"""Default ``--joy-axes``: x, y, twist (``-`` inverts)."""
+JoyAxesOption = Annotated[
+    str, typer.Option(metavar="X,Y,TWIST", help="Joy axes x,y,twist (- inverts).")
+]
+JOY_BUTTONS = "0,1"
+"""Default ``--joy-buttons``: mode, reset."""
+JoyButtonsOption = Annotated[
+    str, typer.Option(metavar="MODE,RESET", help="Joy buttons mode,reset.")
+]
+PoseTopicOption = Annotated[
+    str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
+]
+TfFramesOption = Annotated[
+    str | None,
+    typer.Option(metavar="BASE,EE", help="Robot (ROS 2): tf frames BASE,EE of the pose."),
+]
+
+
 def teleop_command(
     method: Annotated[str, typer.Option(help="Method: dmp, hindsight, distance or direct.")] = (
         "dmp"
@@ -61,36 +99,16 @@ def teleop_command(
         float | None,
         typer.Option(help="Stop after this much wall-clock time, s (default: success or quit)."),
     ] = None,
-    robot: Annotated[
-        str | None,
-        typer.Option(help="A real arm: ros1:PREFIX (kinova-ros), ros2:kortex or ros2:servo."),
-    ] = None,
-    goals: Annotated[
-        Path | None, typer.Option(help="Robot: goals file with bottle, cup, bowl (JSON).")
-    ] = None,
-    tf_goals: Annotated[
-        bool, typer.Option(help="Robot: objects from tf frames bottle, cup, bowl.")
-    ] = False,
-    bag: Annotated[
-        Path | None, typer.Option(help="Robot: write the session's topics to this MCAP bag.")
-    ] = None,
-    dry_run: Annotated[
-        bool, typer.Option(help="Robot: print the commands instead of publishing them.")
-    ] = False,
-    home: Annotated[bool, typer.Option(help="Robot: home the arm first (ROS 1).")] = False,
-    joy_axes: Annotated[
-        str, typer.Option(metavar="X,Y,TWIST", help="Joy axes x,y,twist (- inverts).")
-    ] = "-0,1,2",
-    joy_buttons: Annotated[
-        str, typer.Option(metavar="MODE,RESET", help="Joy buttons mode,reset.")
-    ] = "0,1",
-    pose_topic: Annotated[
-        str | None, typer.Option(help="Robot (ROS 2): a PoseStamped topic instead of tf2.")
-    ] = None,
-    tf_frames: Annotated[
-        str | None,
-        typer.Option(metavar="BASE,EE", help="Robot (ROS 2): tf frames BASE,EE of the pose."),
-    ] = None,
+    robot: RobotOption = None,
+    goals: GoalsOption = None,
+    tf_goals: TfGoalsOption = False,
+    bag: BagOption = None,
+    dry_run: DryRunOption = False,
+    home: HomeOption = False,
+    joy_axes: JoyAxesOption = JOY_AXES,
+    joy_buttons: JoyButtonsOption = JOY_BUTTONS,
+    pose_topic: PoseTopicOption = None,
+    tf_frames: TfFramesOption = None,
 ) -> None:
     """Teleoperate the simulated pouring task live at 100 Hz with shared control.
 
