@@ -51,8 +51,22 @@ class BagView:
         self.bag.close()
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+class _StopOnSignal:
+    """SIGTERM and Ctrl-C: end the running loop at its next step, else interrupt.
+
+    While the loop runs, a signal only asks it to stop before its next step (at most one
+    period, 10 ms, later), so no step is cut between the twist it published and the bag
+    and log that record it; before or after the loop it raises :class:`KeyboardInterrupt`.
+    """
+
+    def __init__(self) -> None:
+        self.loop: Any = None
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        if self.loop is not None and self.loop.running:
+            self.loop.stop_requested = True
+        else:
+            raise KeyboardInterrupt
 
 
 @dataclass(frozen=True)
@@ -252,17 +266,23 @@ def run_robot_session(
         robot, input, goals, tf_goals, bag, dry_run, home, joy_axes, joy_buttons, pose_topic, frames
     )
     options.check()
-    signal.signal(signal.SIGTERM, _terminate)
+    handler = _StopOnSignal()
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is not signal.SIG_IGN:  # a background job keeps ignoring Ctrl-C
+        signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
     run: RobotRun | None = None
     final: Observation | None = None
     try:
         with robot_loop(options, make_controller, [StatusLine()]) as run:
             typer.echo(f"{run.backend.name}: commands on {run.backend.command_topic}", err=True)
+            handler.loop = run.loop
             final = run.loop.run(duration, realtime=True)
     except KeyboardInterrupt:
         final = run.loop.obs if run is not None else None
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, previous_int)
     if run is None:
         return
     loop, world, recorder = run.loop, run.world, run.recorder
