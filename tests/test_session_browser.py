@@ -3,7 +3,9 @@
 A whole study of two participants (consent, three methods, practice, trials run by a
 simulated participant, every questionnaire), bad input refused on the page, a
 questionnaire submitted from two tabs, a trial marked invalid and repeated, the server
-killed in the middle and restarted, and the analysis of the stored sessions.
+killed in the middle and restarted, and the analysis of the stored sessions. A server
+whose gamepad cannot be opened says so on the experimenter's page and in its log, tells
+the participant only that the run could not finish, and stores nothing.
 """
 
 from __future__ import annotations
@@ -56,19 +58,27 @@ def free_port() -> int:
 class Server:
     """``lfdassist session serve`` in its own process."""
 
-    def __init__(self, db: Path, port: int) -> None:
+    def __init__(
+        self,
+        db: Path,
+        port: int,
+        args: tuple[str, ...] = ("--simulated", "demo-like"),
+        env: dict[str, str] | None = None,
+    ) -> None:
         self.db, self.port = db, port
+        self.args = args
+        self.env = env or os.environ.copy()
         self.url = f"http://127.0.0.1:{port}"
         self.proc: subprocess.Popen[bytes] | None = None
         self.starts = 0
 
     def start(self) -> None:
         command = [sys.executable, "-m", "lfdassist.cli", "session", "serve", "--db", str(self.db)]
-        command += ["--port", str(self.port), "--simulated", "demo-like"]
+        command += ["--port", str(self.port), *self.args]
         self.log = self.db.with_suffix(f".server{self.starts}.log")
         self.starts += 1
         with self.log.open("wb") as err:
-            self.proc = subprocess.Popen(command, env=os.environ.copy(), stderr=err)
+            self.proc = subprocess.Popen(command, env=self.env, stderr=err)
         while True:  # until it answers (or dies)
             assert self.proc.poll() is None, f"the server exited: {self.log.read_text()}"
             try:
@@ -323,3 +333,64 @@ def test_a_session_with_the_virtual_gamepad_in_chromium(browser: object, tmp_pat
         assert t["metrics"]["inputs"] == pytest.approx(log["deflection"].sum())
     assert len(store.answers()) == 15
     store.close()
+
+
+def test_a_gamepad_that_cannot_be_opened_is_named_to_the_experimenter_only(
+    browser: object, tmp_path: Path
+) -> None:
+    """``serve --input gamepad`` where SDL has no joystick (its dummy video driver)."""
+    db = tmp_path / "pad.sqlite"
+    env = os.environ.copy() | {"SDL_VIDEODRIVER": "dummy"}
+    env.pop("DISPLAY", None)
+    env.pop("WAYLAND_DISPLAY", None)
+    server = Server(db, free_port(), ("--input", "gamepad"), env)
+    server.start()
+    try:
+        experimenter = browser.new_page()  # type: ignore[attr-defined]
+        experimenter.set_default_timeout(120_000)
+        experimenter.goto(server.url + "/")
+        values = {"#methods": "dmp,direct", "#trials": "1", "#practice_time": "5"}
+        values |= {"#max_time": "5", "#participants": "2", "#backend": "kinematic"}
+        for sel, v in values.items():
+            experimenter.fill(sel, v)
+        experimenter.click("#create")
+        assert "Trials run on the simulated arm (backend kinematic), input gamepad." in (
+            experimenter.inner_text("#runs-on")
+        )
+        experimenter.fill("#code", "P01")
+        experimenter.click("#enrol")
+
+        participant = browser.new_page()  # type: ignore[attr-defined]
+        participant.set_default_timeout(120_000)
+        participant.goto(server.url + "/p/P01")
+        participant.check("#agree")
+        participant.click("#consent")
+        line = (
+            "trial P01/m1_practice00_a0 (method 1: practice): opening the input device "
+            "failed: gamepad: no joystick at index 0 (0 found); plug one in or use --input "
+            "keyboard"
+        )
+        for attempt in range(2):  # a second Start fails the same way, nothing stored
+            assert participant.title() == "Method 1: practice"
+            participant.click("#start")
+            participant.locator("#failed").wait_for()
+            said = participant.inner_text("#failed")
+            assert said == (
+                "The last run could not finish; the experimenter has been told. Press Start "
+                "when they say so."
+            )
+            for internal in ("gamepad", "joystick", "input device", "Error", str(tmp_path)):
+                assert internal not in participant.content(), internal
+            experimenter.goto(server.url + "/")
+            assert experimenter.locator("#failures li").all_inner_texts() == [line]
+            assert experimenter.inner_text("#next-P01") == "method 1: practice"
+            logged = [ln for ln in server.log.read_text().splitlines() if "ERROR" in ln]
+            assert len(logged) == attempt + 1
+            assert logged[-1].endswith(f" ERROR lfdassist.session: {line}"), logged
+            assert counts(db) == (0, 0, 0)
+            assert not list((tmp_path / "pad.sqlite.logs").rglob("*.parquet"))
+            participant.goto(server.url + "/p/P01")
+    finally:
+        server.stop()
+    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as c:
+        assert c.execute("SELECT COUNT(*) FROM participant").fetchone()[0] == 1

@@ -177,8 +177,9 @@ def robot_loop(
         Besides the bag's (with ``options.bag``).
     on_stage : callable, optional
         Called with what is done next: ``"connecting to the robot"``, ``"opening the
-        input device"``, ``"starting the trial"`` (the first robot state, the world's
-        reset).
+        input device"``, ``"opening the bag"`` (with ``options.bag``), ``"waiting for the
+        robot's pose"`` (the world's reset; with ``home``: ``"homing the arm and waiting
+        for the robot's pose"``).
     """
     from lfdassist.robot import BagRecorder, RobotWorld, open_joy, open_robot
     from lfdassist.teleop._input import GamepadInput, KeyboardInput
@@ -209,6 +210,7 @@ def robot_loop(
             device = KeyboardInput()
         recorder = None
         if options.bag is not None:
+            on_stage("opening the bag")
             family = robot.split(":", 1)[0]
             stamped = getattr(getattr(backend, "target", None), "stamped", False)
             ctype = (
@@ -226,7 +228,8 @@ def robot_loop(
             )
             loop_views.append(BagView(recorder, world, joy))
         loop_views.extend(views)
-        on_stage("starting the trial")
+        home = "homing the arm and " if options.home else ""
+        on_stage(f"{home}waiting for the robot's pose")  # the world's reset
         loop = TeleopLoop(world, device, make_controller, views=loop_views)
         yield RobotRun(loop, world, backend, recorder)
     finally:
