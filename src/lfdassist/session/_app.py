@@ -38,7 +38,9 @@ import hmac
 import html
 import logging
 import math
+import os
 import secrets
+import shutil
 import threading
 from collections.abc import AsyncIterator, Awaitable, Callable, Collection, Mapping
 from pathlib import Path
@@ -185,12 +187,12 @@ class SessionApp:
         thread.start()
         return True
 
-    def stop(self) -> list[str]:
+    def stop(self, by: str = "the experimenter") -> list[str]:
         """Ask every running trial to stop (the arm is stopped); the participants' codes."""
         with self._lock:
             codes = sorted(self.running)
             for code in codes:
-                self.controls[code].request_stop()
+                self.controls[code].request_stop(by)
         return codes
 
     @staticmethod
@@ -201,7 +203,10 @@ class SessionApp:
     def _run(self, code: str, step: Step) -> None:
         control = self.controls[code]
         trial_id = self.trial_id(code, step)
-        written: Path | None = None
+        path = self.store.logs_folder / f"{trial_id}.parquet"
+        if self.runner.bags:  # recorded hidden, named as the log's when the row is stored
+            control.bag = self.store.new_bag(path)
+        written: list[Path] = []  # the log and bag written for a row not committed yet
         try:
             try:
                 settings = self.store.settings()
@@ -222,18 +227,22 @@ class SessionApp:
                 settings.participants,
                 control=control,
             )
-            path = self.store.logs_folder / f"{trial_id}.parquet"
             try:
                 write_table(outcome.log, path)
             except Exception as exc:
                 raise TrialError("writing the step log", exc) from exc
-            written = path
+            written.append(path)
+            if control.bag is not None:
+                try:
+                    written.append(self._keep_bag(control.bag, path))
+                except Exception as exc:
+                    raise TrialError("storing the bag", exc) from exc
             relative = str(path.relative_to(self.store.path.parent))
             try:
                 self.store.add_trial(code, step, relative, outcome.metrics, outcome.stopped)
             except Exception as exc:
                 raise TrialError("storing the trial", exc) from exc
-            written = None  # stored with its row
+            written.clear()  # stored with its row
             note = "; ".join(t for t in (outcome.stopped or "", outcome.note) if t)
             if outcome.stopped:
                 note += " (the arm was stopped; stored invalid, so it is run again)"
@@ -247,11 +256,28 @@ class SessionApp:
             LOG.error("%s", line)
             if not isinstance(failure.cause, (LfdassistError, AssertionError)):
                 LOG.debug("session: trial %s: the traceback", trial_id, exc_info=failure.cause)
-            if written is not None:  # a log without its row is half a trial
-                written.unlink(missing_ok=True)
+            for half in written:  # a log or bag without its row is half a trial
+                _remove(half)
+            if control.bag is not None:  # a bag of a run that failed
+                _remove(control.bag)
         finally:
             with self._lock:
                 self.running.pop(code, None)
+
+    def _keep_bag(self, recorded: Path, log: Path) -> Path:
+        """Name the bag ``recorded`` as the trial's (:meth:`SessionStore.bag_of`); that name.
+
+        A folder of that name already is a bag of this trial from a server killed before
+        the trial's row was stored (the trial is run because it has no row): replaced.
+        """
+        bag = self.store.bag_of(log)
+        if not recorded.is_dir():
+            raise InvalidInputError(f"{recorded}: the run recorded no bag")
+        if bag.is_dir() and not bag.is_symlink():
+            LOG.warning("session: replacing %s, the bag of a trial that was not stored", bag)
+            shutil.rmtree(bag)
+        os.replace(recorded, bag)
+        return bag
 
     def wait(self, timeout: float | None = None) -> None:
         """Wait for the running trial's thread (tests, shutdown), at most ``timeout`` s each."""
@@ -260,7 +286,7 @@ class SessionApp:
 
     def shutdown(self) -> None:
         """Stop the running trial (the arm is stopped) and wait for it (the server ends)."""
-        if self.stop():
+        if self.stop(by="the server's shutdown"):
             LOG.warning("session: the server is stopping: the running trial is stopped")
         self.wait(timeout=10.0)
 
@@ -545,6 +571,17 @@ class SessionApp:
         return RedirectResponse(f"/p/{code}", status_code=303)
 
 
+def _remove(path: Path) -> None:
+    """Delete a file or a folder (a bag) that a trial wrote, if it is there."""
+    try:
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.is_file() or path.is_symlink():
+            path.unlink()
+    except OSError as exc:  # the trial's own line says what failed; this one says what is left
+        LOG.warning("session: could not remove %s: %s", path, exc)
+
+
 def _step_text(step: Step) -> str:
     if step.what == "practice":
         return f"method {step.label}: practice"
@@ -693,7 +730,10 @@ def make_app(
         With the :class:`SessionApp` at ``app.state.session``.
     """
     for path in store.remove_partial_writes():
-        LOG.warning("session: removed %s, a log write that did not finish", path.name)
+        if path.suffix == ".bag":
+            LOG.warning("session: removed %s, the bag of a trial that was not stored", path.name)
+        else:
+            LOG.warning("session: removed %s, a log write that did not finish", path.name)
     session = SessionApp(store, runner, hosts)
     routes = [
         Route("/", session.home),

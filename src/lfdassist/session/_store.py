@@ -337,16 +337,46 @@ class SessionStore:
         """Where the step logs go: ``<db name>.logs/`` beside the database."""
         return self.path.with_name(self.path.name + ".logs")
 
-    def remove_partial_writes(self) -> list[Path]:
-        """Delete the temporary files of log writes that a killed server left; them.
+    @staticmethod
+    def bag_of(log: Path) -> Path:
+        """The MCAP bag folder of the step log ``<name>.parquet``: ``<name>.bag`` beside it."""
+        return log.with_suffix(".bag")
 
-        Only the hidden temporary files of atomic writes in the participants' folders of
-        :attr:`logs_folder` (``.<name>.<token>.tmp.parquet``); a stored log is never touched.
+    @staticmethod
+    def new_bag(log: Path) -> Path:
+        """A hidden folder name, not used yet, where the run of ``log`` records its bag.
+
+        ``.<name>.bag.<token>.tmp.bag`` beside the log; it becomes :meth:`bag_of` when the
+        trial is stored, and a killed server's is removed at the next start
+        (:meth:`remove_partial_writes`).
+        """
+        bag = SessionStore.bag_of(log)
+        return bag.with_name(f".{bag.name}.{secrets.token_hex(4)}.tmp.bag")
+
+    @_locked
+    def remove_partial_writes(self) -> list[Path]:
+        """Delete what a killed server left of trials that were not stored; those paths.
+
+        In the participants' folders of :attr:`logs_folder`: the hidden temporary files of
+        atomic log writes (``.<name>.<token>.tmp.parquet``), the hidden folders of bags
+        being recorded (:meth:`new_bag`), and a bag (:meth:`bag_of`) whose trial has no
+        row (the server was killed between naming it and storing the row). A stored log,
+        and the bag of a stored trial, are never touched.
         """
         removed = []
         for path in sorted(self.logs_folder.glob("*/.*.tmp.parquet")):
             path.unlink(missing_ok=True)
             removed.append(path)
+        stored = {r[0] for r in self._db.execute("SELECT log_path FROM trial")}
+        base = self.path.parent
+        bags = set(self.logs_folder.glob("*/*.bag")) | set(self.logs_folder.glob("*/.*.tmp.bag"))
+        for path in sorted(bags):
+            hidden = path.name.startswith(".")
+            if path.is_symlink() or not path.is_dir():
+                continue
+            if hidden or str(path.with_suffix(".parquet").relative_to(base)) not in stored:
+                shutil.rmtree(path, ignore_errors=True)
+                removed.append(path)
         return removed
 
     @_locked

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, Protocol
 
 import pandas as pd
@@ -102,8 +103,9 @@ class TrialControl:
 
     A :class:`lfdassist.teleop.LiveView` of the loop: each step updates the trial's time
     and whether the arm is stopped now and why (the input, the robot's state), and counts
-    the times it was stopped. :meth:`request_stop` ends the run at its next step (the arm
-    is then stopped with zero twists, as teleop's quit does).
+    the times it was stopped. :meth:`request_stop` ends the run at its next step through
+    the loop's own stop request (``TeleopLoop.stop_requested``, as a signal ends teleop's
+    loop); the arm is then stopped with zero twists, as teleop's quit does.
 
     Attributes
     ----------
@@ -115,6 +117,9 @@ class TrialControl:
         Why the arm is stopped now (``"no input (stale)"``, ``"no robot state"``), or None.
     input_stops, state_stops : int
         How many times a dead or silent input, or a lost robot state, stopped the arm.
+    bag : Path or None
+        Where the run records its MCAP bag (a new folder; a robot trial with ``--bags``),
+        or None: no bag.
     """
 
     stage: str = "preparing the trial"
@@ -122,21 +127,43 @@ class TrialControl:
     arm_stopped: str | None = None
     input_stops: int = 0
     state_stops: int = 0
+    bag: Path | None = None
     world: Any = None
+    _loop: Any = None
     _stop: threading.Event = field(default_factory=threading.Event)
+    _stopped_by: str = "the experimenter"
 
     def set_stage(self, stage: str) -> None:
         """Say what the run does next."""
         self.stage = stage
 
-    def request_stop(self) -> None:
-        """Ask the run to end at its next step (the arm is stopped)."""
-        self._stop.set()
+    def request_stop(self, by: str = "the experimenter") -> None:
+        """Ask the run to end at its next step (the arm is stopped); ``by`` whom, for its reason.
+
+        Before the loop runs (connecting, opening the device) the request waits for it:
+        the loop then ends before its first step.
+        """
+        if not self._stop.is_set():
+            self._stopped_by = by
+        self._stop.set()  # before reading the loop: see :meth:`attach`
+        if self._loop is not None:
+            self._loop.stop_requested = True
+
+    def attach(self, loop: Any) -> None:
+        """Take the run's :class:`lfdassist.teleop.TeleopLoop` (a stop request reaches it)."""
+        self._loop = loop  # before reading the request: see :meth:`request_stop`
+        if self._stop.is_set():
+            loop.stop_requested = True
 
     @property
     def stop_requested(self) -> bool:
         """Whether :meth:`request_stop` was called."""
         return self._stop.is_set()
+
+    @property
+    def stopped_by(self) -> str:
+        """Who asked the run to stop (``"the experimenter"``, the server's shutdown)."""
+        return self._stopped_by
 
     def update(self, step: Any, count: int) -> None:
         """Take one :class:`lfdassist.teleop.TeleopStep` of the loop."""
@@ -177,30 +204,11 @@ class TrialControl:
         return text
 
 
-class _Stoppable:
-    """An input device whose ``quit_requested`` is also the experimenter's stop."""
-
-    def __init__(self, device: Any, control: TrialControl) -> None:
-        self._device = device
-        self._control = control
-
-    def poll(self) -> Any:
-        return self._device.poll()
-
-    def close(self) -> None:
-        self._device.close()
-
-    @property
-    def quit_requested(self) -> bool:
-        return self._control.stop_requested or bool(getattr(self._device, "quit_requested", False))
-
-    @property
-    def last_input(self) -> Any:
-        return getattr(self._device, "last_input", None)
-
-
 class TrialRunner(Protocol):
     """Runs one trial (or a practice block) of one method."""
+
+    bags: bool
+    """Whether each run records an MCAP bag into ``control.bag`` (the app names it)."""
 
     def run(
         self,
@@ -245,8 +253,8 @@ def _run_loop(
     loop: Any, control: TrialControl, duration: float, practice: bool, realtime: bool
 ) -> Observation:
     """Run the teleop loop until success (a trial), ``duration`` or the experimenter's stop."""
-    loop.device = _Stoppable(loop.device, control)
     loop.views.append(control)
+    control.attach(loop)
     control.set_stage("running the trial")
     final: Observation = loop.run(duration, realtime=realtime, until_success=not practice)
     return final
@@ -258,7 +266,10 @@ def _outcome(
     """The step log, the measures and how the run ended."""
     log = loop.step_log
     if log.empty:
-        raise TrialError(control.stage, InvalidInputError("the trial ended before its first step"))
+        why = "the trial ended before its first step"
+        if control.stop_requested:
+            why = f"stopped by {control.stopped_by} before its first step"
+        raise TrialError(control.stage, InvalidInputError(why))
     metrics = trial_metrics(
         log,
         DT,
@@ -270,7 +281,7 @@ def _outcome(
     )
     stopped = None
     if control.stop_requested:
-        stopped = f"stopped by the experimenter at t = {final.t:.2f} s"
+        stopped = f"stopped by {control.stopped_by} at t = {final.t:.2f} s"
     return TrialOutcome(log, dict(metrics.as_dict()), stopped, control.note())
 
 
@@ -296,6 +307,8 @@ class DeviceRunner:
     realtime : bool, optional
         Hold 100 Hz of wall-clock time (default True: a person is in the loop).
     """
+
+    bags = False
 
     def __init__(
         self,
@@ -370,29 +383,45 @@ class RobotRunner:
     the robot's (:class:`lfdassist.robot.RobotWorld`); the study's simulation backend is
     not used.
 
+    With ``bags`` each run records teleop's MCAP bag (the commands it published, the
+    states it used, the ``/joy`` messages) into the new folder ``control.bag`` that the
+    app names (:class:`TrialControl`).
+
     Parameters
     ----------
     options : lfdassist.teleop.RobotOptions
-        Checked here (a bad robot name, goals file, ``--home`` with ROS 2: one line).
+        Checked here (a bad robot name, goals file, ``--home`` with ROS 2: one line); its
+        ``bag`` must be None (a run's bag is ``control.bag``).
     realtime : bool, optional
         Hold 100 Hz of wall-clock time (default True).
+    bags : bool, optional
+        Record a bag per run (needs the ``rosbags`` package).
     """
 
-    def __init__(self, options: Any, realtime: bool = True) -> None:
+    def __init__(self, options: Any, realtime: bool = True, bags: bool = False) -> None:
         if options.input not in ("gamepad", "keyboard", "joy"):
             raise InvalidInputError(
                 f"--input: expected one of gamepad, keyboard, joy, got {options.input!r}"
             )
         if options.bag is not None:
-            raise InvalidInputError("--bag: not offered by session serve (one bag per run)")
+            raise InvalidInputError("--bag: one bag per run; session serve takes --bags")
+        if bags:
+            import importlib.util
+
+            if importlib.util.find_spec("rosbags") is None:
+                raise InvalidInputError(
+                    "--bags needs the rosbags package: pip install 'lfdassist[ros2]'"
+                )
         options.check()
         self.options = options
         self.realtime = realtime
+        self.bags = bool(bags)
 
     def describe(self, backend: str) -> str:
         """Where the trials run, for the experimenter's page."""
         dry = " (dry run: nothing is published)" if self.options.dry_run else ""
-        return f"the robot {self.options.robot}{dry}, input {self.options.input}"
+        bags = ", a bag per trial" if self.bags else ""
+        return f"the robot {self.options.robot}{dry}, input {self.options.input}{bags}"
 
     def run(
         self,
@@ -412,7 +441,12 @@ class RobotRunner:
 
         def body() -> TrialOutcome:
             controllers = _controllers(method, ctl)
-            with robot_loop(self.options, controllers, on_stage=ctl.set_stage) as run:
+            options = self.options
+            if self.bags:
+                if ctl.bag is None:
+                    raise InvalidInputError("a robot trial with bags needs control.bag")
+                options = replace(options, bag=ctl.bag)
+            with robot_loop(options, controllers, on_stage=ctl.set_stage) as run:
                 ctl.world = run.world
                 final = _run_loop(run.loop, ctl, duration, practice, self.realtime)
             return _outcome(run.loop, final, method, duration, ctl)
@@ -432,6 +466,8 @@ class SimulatedRunner:
     The population has the study's planned number of participants; participant
     ``position`` is its user ``position mod participants``.
     """
+
+    bags = False
 
     def __init__(self, population: str, seed: int = 0) -> None:
         from lfdassist.users import POPULATIONS

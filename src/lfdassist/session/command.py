@@ -72,6 +72,13 @@ def serve(
     joy_buttons: JoyButtonsOption = JOY_BUTTONS,
     pose_topic: PoseTopicOption = None,
     tf_frames: TfFramesOption = None,
+    bags: Annotated[
+        bool,
+        typer.Option(
+            "--bags",
+            help="With --robot: each trial's MCAP bag (teleop's --bag) beside its step log.",
+        ),
+    ] = False,
 ) -> None:
     """Serve the experimenter's page (/) and the participants' pages (/p/ID) locally.
 
@@ -114,9 +121,9 @@ def serve(
             pose_topic=pose_topic,
             frames=tf_frames,
         )
-        runner = RobotRunner(options)
+        runner = RobotRunner(options, bags=bags)
     else:
-        _robot_only(goals=goals, tf_goals=tf_goals, dry_run=dry_run, home=home)
+        _robot_only(goals=goals, tf_goals=tf_goals, dry_run=dry_run, home=home, bags=bags)
         _robot_only(pose_topic=pose_topic, tf_frames=tf_frames)
         _robot_only(joy_axes=joy_axes != JOY_AXES, joy_buttons=joy_buttons != JOY_BUTTONS)
         runner = DeviceRunner(input)
