@@ -3,14 +3,19 @@
 A private roscore, the fake kinova-ros driver (``lfdassist robot fake-driver ros1``) and
 the session server, each in its own process; this process publishes the participant's
 ``/joy`` and reads the driver's ``tool_pose``. A practice block moves the fake arm towards
-the bottle within the safety limits and is stored with its log; in a trial a silent
-joystick and a frozen state topic stop the arm and the experimenter's page says so, and
-the experimenter's stop ends the trial with a zero twist, stored invalid.
+the bottle within the safety limits and is stored with its log and bag; in a trial a
+silent joystick and a frozen state topic stop the arm and the experimenter's page says
+so, and the experimenter's stop ends the trial with a zero twist, stored invalid; a bag
+that cannot be opened stores nothing and sends only zero twists; SIGTERM during a trial
+stores it stopped and the server leaves the graph; a dry run publishes nothing and prints
+the limited twists.
 """
 
 from __future__ import annotations
 
+import contextlib
 import html
+import os
 import re
 import shutil
 import signal
@@ -92,55 +97,71 @@ class ToolPose:
 
 
 @pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
-    """roscore, the fake driver, and ``session serve --robot ros1:m1n6s200 --input joy``."""
+def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
+    """A private roscore, the fake driver, this process's ``/joy`` and ``tool_pose``."""
     folder = tmp_path_factory.mktemp("session-robot")
     with roscore(free_port(), folder / "roscore.log") as uri:
-        env = child_env(ROS_MASTER_URI=uri)
-        import os
-
-        os.environ["ROS_MASTER_URI"] = uri
+        previous = os.environ.get("ROS_MASTER_URI")
+        os.environ["ROS_MASTER_URI"] = uri  # this process's node
         record = folder / "driver.csv"
+        env = child_env(ROS_MASTER_URI=uri)
         driver = lfdassist(
             *("robot", "fake-driver", "ros1", "--record", str(record)),
             env=env,
             log=folder / "driver.log",
         )
-        port = free_port()
-        db = folder / "s.sqlite"
-        server_log = folder / "server.log"
-        server = lfdassist(
-            *("session", "serve", "--db", str(db), "--port", str(port)),
-            *("--robot", "ros1:m1n6s200", "--input", "joy", "--home", "--bags"),
-            env=env,
-            log=server_log,
-        )
-        client = Client(f"http://127.0.0.1:{port}")
         joystick = None
         try:
-            while True:
-                assert server.poll() is None, server_log.read_text()
-                try:
-                    if client.request("/")[0] == 200:
-                        break
-                except (urllib.error.URLError, ConnectionError):
-                    time.sleep(0.2)
             joystick = Joystick()
             yield {
-                "client": client,
-                "db": db,
+                "folder": folder,
+                "env": env,
                 "record": record,
                 "driver": driver,
-                "server": server,
-                "log": server_log,
                 "joystick": joystick,
                 "pose": ToolPose(),
             }
         finally:
             if joystick is not None:
                 joystick.close()
-            stop(server)
             stop(driver)
+            if previous is None:
+                os.environ.pop("ROS_MASTER_URI", None)
+            else:
+                os.environ["ROS_MASTER_URI"] = previous
+
+
+@contextlib.contextmanager
+def _serve(graph: dict[str, Any], name: str, *args: str) -> Iterator[dict[str, Any]]:
+    """``session serve --robot ros1:m1n6s200 --input joy ARGS`` on the graph, answering."""
+    port = free_port()
+    db = graph["folder"] / f"{name}.sqlite"
+    log = graph["folder"] / f"{name}.log"
+    server = lfdassist(
+        *("session", "serve", "--db", str(db), "--port", str(port)),
+        *("--robot", "ros1:m1n6s200", "--input", "joy", *args),
+        env=graph["env"],
+        log=log,
+    )
+    client = Client(f"http://127.0.0.1:{port}")
+    try:
+        while True:
+            assert server.poll() is None, log.read_text()
+            try:
+                if client.request("/")[0] == 200:
+                    break
+            except (urllib.error.URLError, ConnectionError):
+                time.sleep(0.2)
+        yield {"client": client, "db": db, "server": server, "log": log}
+    finally:
+        stop(server)
+
+
+@pytest.fixture(scope="module")
+def served(graph: dict[str, Any]) -> Iterator[dict[str, Any]]:
+    """The graph and ``session serve ... --home --bags`` on it."""
+    with _serve(graph, "s", "--home", "--bags") as server:
+        yield graph | server
 
 
 def _rows(db: Path) -> list[tuple[Any, ...]]:
@@ -168,11 +189,9 @@ def _next(page: str, code: str = "P01") -> str:
     return match.group(1)
 
 
-def test_a_session_practice_moves_the_fake_arm_within_the_limits(served: dict[str, Any]) -> None:
-    client: Client = served["client"]
-    db: Path = served["db"]
-    home = client.request("/")[1]
-    csrf = _token(home)
+def _study(client: Client) -> str:
+    """Create the study (direct first for P01; practice 1.5 s), enrol P01 with consent."""
+    csrf = _token(client.request("/")[1])
     study = {
         "name": "robot",
         "methods": "direct,dmp",
@@ -185,10 +204,17 @@ def test_a_session_practice_moves_the_fake_arm_within_the_limits(served: dict[st
     }
     assert client.own("/study", study)[0] == 303
     assert client.own("/enrol", {"code": "P01", "csrf": csrf})[0] == 303
-    page = client.request("/")[1]
-    assert "Trials run on the robot ros1:m1n6s200, input joy, a bag per trial." in page
+    home = client.request("/")[1]
     page = client.request("/p/P01")[1]
     assert client.own("/p/P01/consent", {"agree": "yes", "csrf": _token(page)})[0] == 303
+    return home
+
+
+def test_a_session_practice_moves_the_fake_arm_within_the_limits(served: dict[str, Any]) -> None:
+    client: Client = served["client"]
+    db: Path = served["db"]
+    page = _study(client)
+    assert "Trials run on the robot ros1:m1n6s200, input joy, a bag per trial." in page
 
     joystick: Joystick = served["joystick"]
     joystick.on.set()
@@ -433,3 +459,46 @@ def test_sigterm_stops_the_running_trial_stores_it_and_the_server_ends(
     assert dict(subscribers).get("/joy", []) == []
     text = served["log"].read_text()
     assert "WARNING lfdassist.session: session: the server is stopping" in text
+
+
+def test_a_dry_run_reads_the_arm_and_publishes_nothing(graph: dict[str, Any]) -> None:
+    """``--dry-run``: teleop's dry run; the twists it prints are within teleop's limits."""
+    joystick: Joystick = graph["joystick"]
+    with _serve(graph, "dry", "--home", "--dry-run") as dry:
+        client: Client = dry["client"]
+        page = _study(client)
+        assert (
+            "Trials run on the robot ros1:m1n6s200 (dry run: nothing is published), input joy."
+        ) in page
+        held = graph["pose"].position
+        joystick.on.set()
+        started = time.monotonic()
+        _start(client, "P01")
+        wait_for(lambda: "t = " in _next(client.request("/")[1]), 30.0, "the trial running")
+        # While it runs, nothing of the server publishes on the arm's command topic.
+        _, _, (publishers, _, _) = R.rospy.get_master().getSystemState()
+        assert dict(publishers).get("/m1n6s200_driver/in/cartesian_velocity", []) == []
+        _until_stored(dry["db"], 1)
+        joystick.on.clear()
+        ended = time.monotonic()
+        printed = dry["log"].read_text()
+    times, _ = read_record(graph["record"])
+    assert not np.any((times > started) & (times < ended + 0.5)), "a twist reached the arm"
+    ((kind, _, _, valid, _, log_path, _),) = _rows(dry["db"])
+    assert (kind, valid) == ("practice", 1)
+    log = pd.read_parquet(dry["db"].parent / log_path)
+    assert len(log) == 150
+    p = log[["x", "y", "z"]].to_numpy()  # the arm's own pose, which did not move
+    np.testing.assert_allclose(p, np.tile(held, (len(p), 1)), atol=1e-6)
+    assert "dry run: home the arm" in printed
+    # The twists it would have sent: the push clipped to 0.20 m/s, its direction kept.
+    lines = re.findall(
+        r"dry run: /m1n6s200_driver/in/cartesian_velocity <- twist \[(.*?)\]", printed
+    )
+    twists = np.array([[float(v) for v in line.split()] for line in lines])
+    moving = twists[np.linalg.norm(twists[:, :3], axis=1) > 0.0]
+    assert len(moving) >= 10  # one line in ten steps, and each change to or from zero
+    limit = SafetyLimits().linear
+    np.testing.assert_allclose(np.linalg.norm(moving[-5:, :3], axis=1), limit, atol=2e-4)
+    want = np.array([0.12, 0.16, -0.18]) / np.linalg.norm([0.12, 0.16, -0.18])
+    np.testing.assert_allclose(moving[-5:, :3] / limit, np.tile(want, (5, 1)), atol=1e-3)
