@@ -4,7 +4,8 @@ The experimenter's stop reaches the teleop loop through its own stop request
 (``TeleopLoop.stop_requested``), whether it comes during the run or before the loop
 exists; a device that cannot be opened names that stage; what a killed server left of
 trials that were not stored (a hidden bag being recorded, a bag without its row) is
-removed at start, the bag of a stored trial is kept.
+removed at start, the bag of a stored trial is kept; ``--bags`` is refused without
+``--robot``, and a robot runner takes no one bag for every run.
 """
 
 from __future__ import annotations
@@ -133,3 +134,36 @@ def test_what_a_killed_server_left_of_unstored_trials_is_removed(tmp_path: Path)
     assert (kept / "metadata.yaml").is_file() and log.is_file() and elsewhere.is_dir()
     assert store.remove_partial_writes() == []
     store.close()
+
+
+def test_bags_are_a_robot_option_and_one_bag_per_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from typer.testing import CliRunner
+
+    from lfdassist.errors import InvalidInputError
+    from lfdassist.session import RobotRunner
+    from lfdassist.session.command import session_app
+    from lfdassist.teleop import RobotOptions
+
+    pytest.importorskip("uvicorn", reason="the session extra is not installed")
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(session_app, ["serve", "--db", "x.sqlite", "--bags"])
+    assert isinstance(result.exception, InvalidInputError)
+    assert str(result.exception) == "--bags: only with --robot"
+    assert list(tmp_path.iterdir()) == []  # refused before the database is created
+    options = RobotOptions(
+        robot="ros1:m1n6s200",
+        input="joy",
+        goals=None,
+        tf_goals=False,
+        bag=Path("one.bag"),
+        dry_run=True,
+        home=False,
+        joy_axes="-0,1,2",
+        joy_buttons="0,1",
+        pose_topic=None,
+    )
+    with pytest.raises(InvalidInputError) as caught:
+        RobotRunner(options)
+    assert str(caught.value) == "--bag: one bag per run; session serve takes --bags"
