@@ -215,19 +215,25 @@ def test_nan_twist_publishes_zero_and_logs(
 ) -> None:
     world = _world(backend)
     world.reset()
+    pacer = Pacer()  # the steps 10 ms apart, as a control loop sends them
     world.step(np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    pacer.tick()
     with caplog.at_level(logging.ERROR, logger="lfdassist.robot"):
-        world.step(np.array([np.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
         t_nan = time.monotonic()
+        world.step(np.array([np.nan, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        pacer.tick()
         world.step(np.array([np.inf, 0.0, 0.0, 0.0, 0.0, 0.0]), gripper=float("nan"))
     assert world.nonfinite == 3
     assert "not finite" in caplog.text
     assert not np.any(world.last_twist)
     time.sleep(0.2)
     times, twists = read_record(graph["record"])
-    after = twists[times >= t_nan - 0.005]
-    assert len(after) >= 2 and np.all(np.isfinite(twists))
-    assert not np.any(after[-2:])
+    # The publisher keeps the newest twist only (queue_size=1): on a loaded machine one of
+    # two twists 10 ms apart may be replaced before it is sent: a zero twist arrived after
+    # the NaN and is the last, and none that arrived is not finite.
+    after = twists[times >= t_nan]
+    assert np.all(np.isfinite(twists))
+    assert len(after) >= 1 and not np.any(after[-1])
 
 
 def test_limits_clip_speed_and_stop_at_the_workspace_box(
