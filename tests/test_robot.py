@@ -6,6 +6,7 @@ import io
 import json
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,15 @@ import pytest
 from lfdassist.cli import main
 from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
-from lfdassist.robot import DryRun, RobotState, SafetyLimits, layout_from_goals, parse_robot
+from lfdassist.robot import (
+    DryRun,
+    RobotError,
+    RobotState,
+    RobotWorld,
+    SafetyLimits,
+    layout_from_goals,
+    parse_robot,
+)
 from lfdassist.robot import safe_twist as safe
 from lfdassist.sim import DT
 from lfdassist.spatial import Pose
@@ -151,6 +160,19 @@ class Backend:
 
     def close(self) -> None:
         self.closed = True
+
+
+def test_a_cancel_ends_the_wait_for_the_first_pose() -> None:
+    # A backend that never sees a pose, a 60 s wait: the cancel (a session's stop while
+    # the trial connects) ends it with its own error instead of the timeout's.
+    cancel = threading.Event()
+    world = RobotWorld(Backend(), wait=60.0, cancel=cancel)  # type: ignore[arg-type]
+    threading.Timer(0.1, cancel.set).start()
+    with pytest.raises(RobotError, match=r"^test: stopped while waiting for the pose$"):
+        world.reset()
+    without = RobotWorld(Backend(), wait=0.05)  # type: ignore[arg-type]
+    with pytest.raises(RobotError, match=r"no end-effector pose within 0\.05 s"):
+        without.reset()
 
 
 def test_dry_run_prints_and_never_publishes() -> None:

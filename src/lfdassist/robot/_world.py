@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -188,6 +189,10 @@ class RobotWorld(TaskWorld):
     config : TaskConfig, optional
     on_publish : callable, optional
         Called with each published twist (for bags and measurements).
+    cancel : threading.Event, optional
+        Set by another thread to end a reset's wait for the first state at once (a
+        :class:`RobotError` that says so), as a session's stop does while a trial is still
+        connecting.
     """
 
     def __init__(
@@ -201,8 +206,10 @@ class RobotWorld(TaskWorld):
         clock: Callable[[], float] | None = None,
         config: TaskConfig | None = None,
         on_publish: Callable[[np.ndarray], None] | None = None,
+        cancel: threading.Event | None = None,
     ) -> None:
         super().__init__(layout, config)
+        self.cancel = cancel
         self.backend = backend
         self.limits = limits or SafetyLimits()
         self.tf_objects = bool(tf_objects)
@@ -248,6 +255,7 @@ class RobotWorld(TaskWorld):
     def _wait_for_state(self, since: float = -math.inf) -> RobotState:
         """The first state with a pose that arrived after ``since`` (monotonic s)."""
         deadline = time.monotonic() + self.wait
+        cancel = self.cancel or threading.Event()  # never set: 10 ms sleeps
         while True:
             state = self.backend.state()
             if state.pose is not None and state.pose_time is not None and state.pose_time > since:
@@ -257,7 +265,8 @@ class RobotWorld(TaskWorld):
                     f"{self.backend.name}: no end-effector pose within {self.wait:g} s; "
                     "is the driver running and the ROS graph reachable?"
                 )
-            time.sleep(0.01)
+            if cancel.wait(0.01):
+                raise RobotError(f"{self.backend.name}: stopped while waiting for the pose")
 
     def step(self, twist: npt.ArrayLike | None, gripper: float = 0.0) -> Observation:
         """Publish one twist (made safe) and the fingers; observe the newest state.

@@ -141,7 +141,8 @@ class TrialControl:
         """Ask the run to end at its next step (the arm is stopped); ``by`` whom, for its reason.
 
         Before the loop runs (connecting, opening the device) the request waits for it:
-        the loop then ends before its first step.
+        the loop then ends before its first step; a robot trial's wait for the arm's first
+        pose ends at once (:attr:`stop_event`).
         """
         if not self._stop.is_set():
             self._stopped_by = by
@@ -159,6 +160,14 @@ class TrialControl:
     def stop_requested(self) -> bool:
         """Whether :meth:`request_stop` was called."""
         return self._stop.is_set()
+
+    @property
+    def stop_event(self) -> threading.Event:
+        """Set by :meth:`request_stop`, for the waits before the loop runs.
+
+        The robot's first pose: a stop ends that wait at once instead of at its timeout.
+        """
+        return self._stop
 
     @property
     def stopped_by(self) -> str:
@@ -446,7 +455,9 @@ class RobotRunner:
                 if ctl.bag is None:
                     raise InvalidInputError("a robot trial with bags needs control.bag")
                 options = replace(options, bag=ctl.bag)
-            with robot_loop(options, controllers, on_stage=ctl.set_stage) as run:
+            with robot_loop(
+                options, controllers, on_stage=ctl.set_stage, cancel=ctl.stop_event
+            ) as run:
                 ctl.world = run.world
                 final = _run_loop(run.loop, ctl, duration, practice, self.realtime)
             return _outcome(run.loop, final, method, duration, ctl)

@@ -9,6 +9,7 @@ the process exits.
 from __future__ import annotations
 
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -160,6 +161,7 @@ def robot_loop(
     make_controller: Callable[[str], Any],
     views: Sequence[Any] = (),
     on_stage: Callable[[str], None] = _no_stage,
+    cancel: threading.Event | None = None,
 ) -> Iterator[RobotRun]:
     """Connect to the robot, open the input and yield the teleop loop on the arm.
 
@@ -180,6 +182,9 @@ def robot_loop(
         input device"``, ``"opening the bag"`` (with ``options.bag``), ``"waiting for the
         robot's pose"`` (the world's reset; with ``home``: ``"homing the arm and waiting
         for the robot's pose"``).
+    cancel : threading.Event, optional
+        Set by another thread, it ends the wait for the robot's first pose at once
+        (:class:`lfdassist.robot.RobotWorld`'s ``cancel``).
     """
     from lfdassist.robot import BagRecorder, RobotWorld, open_joy, open_robot
     from lfdassist.teleop._input import GamepadInput, KeyboardInput
@@ -194,7 +199,9 @@ def robot_loop(
     backend = open_robot(
         robot, dry_run=options.dry_run, pose_topic=options.pose_topic, frames=options.frames
     )
-    world = RobotWorld(backend, layout=layout, tf_objects=options.tf_goals, home=options.home)
+    world = RobotWorld(
+        backend, layout=layout, tf_objects=options.tf_goals, home=options.home, cancel=cancel
+    )
     loop_views: list[LiveView] = []
     device: InputDevice | None = None
     loop = None
