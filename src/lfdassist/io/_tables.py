@@ -595,7 +595,7 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
 
 def _zstd_options(frame: pd.DataFrame) -> dict[str, Any]:
     """Parquet options of ``write_table(..., zstd=True)`` for ``frame``'s columns."""
-    floats = [str(c) for c in frame.columns if pd.api.types.is_float_dtype(frame[c].dtype)]
+    floats = [str(c) for c, dtype in frame.dtypes.items() if pd.api.types.is_float_dtype(dtype)]
     others = [str(c) for c in frame.columns if str(c) not in floats]
     return {
         "compression_level": ZSTD_LEVEL,

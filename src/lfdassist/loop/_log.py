@@ -242,17 +242,16 @@ def _str_dtype() -> Any:
 def _strings(codes: np.ndarray, names: Sequence[str]) -> Any:
     """The column ``[names[c] for c in codes]``, of the dtype pandas infers for strings.
 
-    Through a pyarrow dictionary where pandas stores strings in pyarrow (a quarter of the
-    time of converting Python strings), else from an object array.
+    Taken from the names by pyarrow where pandas stores strings in pyarrow (a small
+    fraction of the time of converting Python strings), else from an object array.
     """
     dtype = _str_dtype()
     if getattr(dtype, "storage", None) == "pyarrow":
         import pyarrow as pa
+        import pyarrow.compute as pc
 
-        dictionary = pa.DictionaryArray.from_arrays(
-            pa.array(codes.astype(np.int32)), pa.array(list(names), type=pa.large_string())
-        )
-        return pd.array(dictionary.cast(pa.large_string()), dtype=dtype)
+        taken = pc.take(pa.array(list(names), type=pa.large_string()), pa.array(codes))
+        return pd.array(taken, dtype=dtype)
     return np.array(list(names), dtype=object)[codes]
 
 
@@ -296,10 +295,13 @@ def log_frame(
     Returns
     -------
     pandas.DataFrame
-        Every column its own contiguous array (the buffers may be reused).
+        Every column a contiguous array of its own memory, none of ``LF``'s or ``LI``'s
+        (the buffers may be reused).
     """
     rows = LF.shape[0]
-    subtask = np.ascontiguousarray(LI[:, LI_SUBTASK])
+    # One transposed copy of each buffer: every slot's column a contiguous row of it.
+    LFT, LIT = np.ascontiguousarray(LF.T), np.ascontiguousarray(LI.T)
+    subtask = LIT[LI_SUBTASK]
     # The predicted goal's name: the candidates differ by subtask; one code per
     # (subtask, candidate) pair, and a last code for no goal.
     names: list[str] = []
@@ -308,13 +310,13 @@ def log_frame(
     none = np.zeros(rows, dtype=bool)
     for index, part in sorted(subtasks.items()):
         mask = subtask == index
-        codes = LI[mask, LI_GOAL]
+        codes = LIT[LI_GOAL][mask]
         goal[mask] = codes + len(names)
         none[mask] = codes < 0
         names += part.candidates
         for slot, name in enumerate(part.candidates[:N_BELIEF]):
             if name in beliefs:
-                beliefs[name][mask] = LF[mask, L_BELIEF + slot]
+                beliefs[name][mask] = LFT[L_BELIEF + slot][mask]
     if none.any():
         goal[none] = len(names)
         names.append("")
@@ -327,15 +329,15 @@ def log_frame(
         if c.decode == "belief":
             values: Any = beliefs[c.name[2:]]
         elif c.decode == "float":
-            values = LF[:, FLOAT_SLOT[c.name]]
+            values = LFT[FLOAT_SLOT[c.name]]
         elif c.decode == "int":
-            values = LI[:, INT_SLOT[c.name]]
+            values = LIT[INT_SLOT[c.name]]
         elif c.decode == "bool":
-            values = LI[:, INT_SLOT[c.name]].astype(bool)
+            values = LIT[INT_SLOT[c.name]].astype(bool)
         elif c.decode == "goal":
             values = _strings(goal, names or [""])
         elif c.decode == "state":
-            values = _strings(LI[:, LI_STATE], action_names or [""])
+            values = _strings(LIT[LI_STATE], action_names or [""])
         else:
             labels = [getattr(subtasks[i], c.decode) for i in order]
             values = _strings(position, labels or [""])

@@ -23,7 +23,7 @@ columns the log lacks (``restart``; ``x, y, z``) is NaN too.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
@@ -138,7 +138,8 @@ class TimeBudget:
 
     def as_dict(self) -> dict[str, float]:
         """Flat mapping, field by field."""
-        return asdict(self)
+        # Not ``dataclasses.asdict``: its deep copy of every value is most of its time.
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def _mode_numbers(mode: pd.Series) -> np.ndarray:
@@ -153,15 +154,54 @@ def _mode_numbers(mode: pd.Series) -> np.ndarray:
 def command_matrix(log: pd.DataFrame, prefix: str) -> np.ndarray:
     """The commands ``prefix + vx .. wz`` of every step, shape (N, 6), command space.
 
-    Column by column, without building the sub-frame: the array of
-    ``log[columns].to_numpy()``, its layout (column-major) included, which the
-    reductions of ``angle_between`` depend on in the last bit. A missing column raises
-    ``KeyError``.
+    Column by column, without building the sub-frame (:func:`columns_matrix`). A missing
+    column raises ``KeyError``.
     """
-    out = np.empty((len(log), len(AXES)), order="F")
-    for i, a in enumerate(AXES):
-        out[:, i] = log[f"{prefix}{a}"].to_numpy(dtype=float)
+    return columns_matrix(log, [f"{prefix}{a}" for a in AXES])
+
+
+def columns_matrix(log: pd.DataFrame, names: list[str]) -> np.ndarray:
+    """``log[names].to_numpy(dtype=float)``, shape (N, len(names)), without the sub-frame.
+
+    Column-major, the layout of that array, which reductions along its rows (``einsum``)
+    depend on in the last bit; a fifth of the time of selecting the sub-frame.
+    """
+    out = np.empty((len(log), len(names)), order="F")
+    for i, name in enumerate(names):
+        out[:, i] = log[name].to_numpy(dtype=float)
     return out
+
+
+@dataclass(frozen=True)
+class Labels:
+    """A column of names (the ``state`` column, say) as integer codes.
+
+    Comparing integer codes with a name's code is a small fraction of the time of comparing
+    every row's string with the name; a trial's measures make a dozen such comparisons.
+
+    Attributes
+    ----------
+    codes : numpy.ndarray of int, shape (N,)
+        Each row's position in ``names``; -1 where the row holds no name (missing).
+    names : tuple of str
+        The distinct names, in the order of their first row.
+    """
+
+    codes: np.ndarray
+    names: tuple[str, ...]
+
+    @classmethod
+    def of(cls, column: pd.Series) -> Labels:
+        """The labels of ``column``, its values as strings (missing values: no name)."""
+        codes, names = pd.factorize(column.astype(str))
+        return cls(np.asarray(codes), tuple(str(n) for n in names))
+
+    def rows(self, *names: str) -> np.ndarray:
+        """Whether each row's name is one of ``names``, shape (N,) of bool."""
+        wanted = [i for i, name in enumerate(self.names) if name in names]
+        if len(wanted) == 1:
+            return self.codes == wanted[0]
+        return np.isin(self.codes, wanted)
 
 
 def _commands(log: pd.DataFrame, prefix: str) -> np.ndarray | None:
@@ -171,40 +211,53 @@ def _commands(log: pd.DataFrame, prefix: str) -> np.ndarray | None:
     return command_matrix(log, prefix)
 
 
-def _against(log: pd.DataFrame, moving: np.ndarray, dt: float) -> float:
-    """Seconds of moving steps against the assistance (see :class:`TimeBudget`)."""
-    user, assist = _commands(log, "cmd_"), _commands(log, "assist_")
-    if user is None or assist is None or "alpha" not in log:
+def _against(
+    user: np.ndarray | None, assist: np.ndarray | None, alpha: np.ndarray | None,
+    moving: np.ndarray, dt: float,
+) -> float:  # fmt: skip
+    """Seconds of moving steps against the assistance (see :class:`TimeBudget`).
+
+    ``user`` and ``assist`` (N, 6) are the commands (None where the log lacks them),
+    ``alpha`` (N,) the blending factor (None likewise), ``moving`` (N,) the moving steps.
+    """
+    if user is None or assist is None or alpha is None:
         return float("nan")
     # Within the user's mode, as ``angle_between(..., active_only=True)``.
     halves = np.stack([np.any(user[:, :3] != 0, axis=1), np.any(user[:, 3:] != 0, axis=1)], 1)
     assist = np.where(np.repeat(halves, 3, axis=1), assist, 0.0)
     both = (np.linalg.norm(user, axis=1) > _EPS) & (np.linalg.norm(assist, axis=1) > _EPS)
     apart = both & (np.einsum("ij,ij->i", user, assist) < 0.0)
-    alpha = log["alpha"].to_numpy(dtype=float)
     return float(np.count_nonzero(moving & apart & (alpha > AGAINST_ALPHA)) * dt)
 
 
-def _restarts(log: pd.DataFrame, states: np.ndarray) -> tuple[float, float, float, float]:
+def _restarts(log: pd.DataFrame, states: Labels) -> tuple[float, float, float, float]:
     """The restarts, and those after switching, planning and the other pauses."""
     if "restart" not in log:
         return (float("nan"),) * 4
-    rows = np.flatnonzero(log["restart"].astype("boolean").fillna(False).to_numpy(dtype=bool))
-    before = states[rows[rows > 0] - 1]
+    restart = log["restart"]
+    if restart.dtype != bool:  # an older log's column may hold missing values
+        restart = restart.astype("boolean").fillna(False)
+    rows = np.flatnonzero(restart.to_numpy(dtype=bool))
+    before = Labels(states.codes[rows[rows > 0] - 1], states.names)
     return (
         float(rows.size),
-        float(np.count_nonzero(before == "switching")),
-        float(np.count_nonzero(before == "planning")),
-        float(np.count_nonzero(np.isin(before, ("pausing", "checking", "looking")))),
+        float(np.count_nonzero(before.rows("switching"))),
+        float(np.count_nonzero(before.rows("planning"))),
+        float(np.count_nonzero(before.rows("pausing", "checking", "looking"))),
     )
 
 
-def _away_share(log: pd.DataFrame, position: np.ndarray) -> float:
-    """Share of the translating steps far from the end whose assistance points away."""
-    user, assist = _commands(log, "cmd_"), _commands(log, "assist_")
-    if user is None or assist is None or "subtask" not in log:
+def _away_share(
+    user: np.ndarray | None, assist: np.ndarray | None, subtask: np.ndarray | None,
+    position: np.ndarray,
+) -> float:  # fmt: skip
+    """Share of the translating steps far from the end whose assistance points away.
+
+    ``user`` and ``assist`` (N, 6) are the commands and ``subtask`` (N,) the subtask
+    indices (None where the log lacks them), ``position`` (N, 3) the end effector's, m.
+    """
+    if user is None or assist is None or subtask is None:
         return float("nan")
-    subtask = log["subtask"].to_numpy()
     end = np.empty_like(position)
     for index in np.unique(subtask):
         rows = subtask == index
@@ -236,36 +289,61 @@ def time_budget(log: pd.DataFrame, dt: float, assisted: bool = True) -> TimeBudg
     -------
     TimeBudget
     """
+    return budget_of(
+        log, dt, assisted, _commands(log, "cmd_"), _commands(log, "assist_"), state_labels(log)
+    )
+
+
+def state_labels(log: pd.DataFrame) -> Labels:
+    """The ``state`` column's :class:`Labels` (none where the log lacks the column)."""
+    if "state" not in log:
+        return Labels(np.zeros(0, dtype=np.intp), ())
+    return Labels.of(log["state"])
+
+
+def budget_of(
+    log: pd.DataFrame, dt: float, assisted: bool, user: np.ndarray | None,
+    assist: np.ndarray | None, states: Labels,
+) -> TimeBudget:  # fmt: skip
+    """:func:`time_budget` with the log's commands and states read already.
+
+    ``user`` and ``assist`` are ``command_matrix(log, "cmd_")`` and
+    ``command_matrix(log, "assist_")`` (None where the log lacks their columns),
+    ``states`` is ``state_labels(log)``, so that a caller that has them
+    (``trial_metrics``) does not read them again.
+    """
     nan = float("nan")
+    columns = set(log.columns)
     seconds = dict.fromkeys(BUDGET, nan)
-    states = log["state"].astype(str).to_numpy() if "state" in log else np.array([], str)
-    moving = states == "moving"
+    moving = states.rows("moving")
     against = nan
-    if "state" in log and "mode" in log:
+    if "state" in columns and "mode" in columns:
         mode = _mode_numbers(log["mode"])
-        kinds = "restart" in log or bool(np.isin(states, list(_PAUSE_KINDS)).any())
+        kinds = "restart" in columns or bool(states.rows(*_PAUSE_KINDS).any())
         counts = {
-            "switch_s": states == "switching",
+            "switch_s": states.rows("switching"),
             "move_translation_s": moving & (mode == 0),
             "move_rotation_s": moving & (mode == 1),
-            "gripper_s": (states == "gripping") | (moving & (mode == 2)),
-            "done_s": states == "done",
+            "gripper_s": states.rows("gripping") | (moving & (mode == 2)),
+            "done_s": states.rows("done"),
         }
         if kinds:
-            counts |= {name: states == state for state, name in _PAUSE_KINDS.items()}
-            counts["pause_s"] = np.isin(states, ("pausing", "idle"))
+            counts |= {name: states.rows(state) for state, name in _PAUSE_KINDS.items()}
+            counts["pause_s"] = states.rows("pausing", "idle")
         else:
-            counts["pause_s"] = np.isin(states, _PAUSES)
+            counts["pause_s"] = states.rows(*_PAUSES)
         seconds |= {name: float(np.count_nonzero(rows) * dt) for name, rows in counts.items()}
         if assisted:
-            against = _against(log, moving, dt)
+            alpha = log["alpha"].to_numpy(dtype=float) if "alpha" in columns else None
+            against = _against(user, assist, alpha, moving, dt)
     restarts = _restarts(log, states)
     away = path = nan
-    if {"x", "y", "z"} <= set(log.columns):
-        position = log[["x", "y", "z"]].to_numpy(dtype=float)
+    if {"x", "y", "z"} <= columns:
+        position = columns_matrix(log, ["x", "y", "z"])
         path = float(np.sum(np.linalg.norm(np.diff(position, axis=0), axis=1)))
         if assisted:
-            away = _away_share(log, position)
+            subtask = log["subtask"].to_numpy() if "subtask" in columns else None
+            away = _away_share(user, assist, subtask, position)
     return TimeBudget(
         **seconds,
         against_s=against,

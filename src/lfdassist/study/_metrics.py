@@ -24,15 +24,15 @@ The time budget (the seconds per activity, the restarts, the assistance's direct
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
 
 from lfdassist.command import AXES
 from lfdassist.errors import InvalidInputError
+from lfdassist.study._budget import budget_of, state_labels
 from lfdassist.study._budget import command_matrix as _commands
-from lfdassist.study._budget import time_budget
 
 __all__ = ["AXES", "TrialMetrics", "angle_between", "trial_metrics"]
 
@@ -169,7 +169,8 @@ class TrialMetrics:
 
     def as_dict(self) -> dict[str, object]:
         """Flat mapping for a results table."""
-        return asdict(self)
+        # Not ``dataclasses.asdict``: its deep copy of every value is most of its time.
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def trial_metrics(
@@ -213,8 +214,10 @@ def trial_metrics(
     if log.empty:
         raise InvalidInputError("trial log is empty")
     user = _commands(log, "cmd_")
+    states = state_labels(log)
     active = np.any(user != 0.0, axis=1)
     angle = angle_full = float("nan")
+    assist = None
     if assisted:
         assist = _commands(log, "assist_")
         a = angle_between(user, assist, active_only=True)
@@ -256,7 +259,7 @@ def trial_metrics(
         angle=angle,
         angle_full=angle_full,
         mode_switches=int(log["switched"].sum()),
-        switching_share=float(np.mean(log["state"].to_numpy() == "switching")),
+        switching_share=float(np.mean(states.rows("switching"))),
         spill=float(spill),
         poured=float(poured),
         accuracy=accuracy,
@@ -269,5 +272,5 @@ def trial_metrics(
             if assisted and "alpha" in log and active.any()
             else float("nan")
         ),
-        **time_budget(log, dt, assisted=assisted).as_dict(),
+        **budget_of(log, dt, assisted, user, assist, states).as_dict(),
     )

@@ -20,7 +20,7 @@ from lfdassist.study._job import TrialResult
 from lfdassist.study._metrics import trial_metrics
 from lfdassist.study._protocol import TrialSpec
 from lfdassist.tasks import LAYOUTS, layout_named
-from lfdassist.users import SimulatedUser, population, with_overrides
+from lfdassist.users import SimulatedUser, UserParams, population, with_overrides
 
 __all__ = [
     "ENGINES",
@@ -134,7 +134,7 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
     from lfdassist.episode import run_episode  # it imports the study's log columns
 
     skills = load_skills(config.skills)
-    drawn = population(spec.population, config.users, seed=config.seed)[spec.user]
+    drawn = _users(spec.population, config.users, config.seed)[spec.user]
     params = with_overrides(drawn, config.user)
     user = SimulatedUser(params, seed=spec.seed)
     layout = layout_named(config.layout)
@@ -161,6 +161,12 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
         outcome=episode.outcome,
     )
     return TrialResult(spec, dict(metrics.as_dict()), episode.log)
+
+
+@functools.lru_cache(maxsize=8)
+def _users(name: str, n: int, seed: int) -> tuple[UserParams, ...]:
+    """The drawn users of a population (:func:`lfdassist.users.population`), once per process."""
+    return tuple(population(name, n, seed=seed))
 
 
 WARM_TIME = 0.1

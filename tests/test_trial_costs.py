@@ -1,0 +1,157 @@
+"""The shortcuts that keep a study trial cheap give what the plain forms give.
+
+A kinematic study trial is tens of milliseconds, of which the compiled loop is under half:
+the rest is reading the step log into measures, framing the log and setting up. Each
+shortcut here (names compared as integer codes, sub-frames read column by column, the
+commands read once, the drawn population kept, the log framed from one transposed copy of
+its buffers) is held to the plain form it replaces, bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from lfdassist.command import AXES
+from lfdassist.loop import _log
+from lfdassist.study import _budget, _metrics
+from lfdassist.study import _trial as trial
+from lfdassist.study._budget import Labels, columns_matrix, time_budget
+from lfdassist.study._metrics import trial_metrics
+from lfdassist.users import UserParams, population
+
+STATES = ["moving", "planning", "switching", "moving", "done", "looking", "pausing", "idle"]
+
+
+def _log_frame(n: int = 400, seed: int = 0) -> pd.DataFrame:
+    """A step log of ``n`` rows with every column the measures read, random but seeded."""
+    rng = np.random.default_rng(seed)
+    data: dict[str, object] = {
+        "t": np.arange(n) * 0.01,
+        "x": rng.normal(size=n),
+        "y": rng.normal(size=n),
+        "z": rng.normal(size=n),
+        "deflection": rng.uniform(size=n),
+        "switched": rng.uniform(size=n) < 0.05,
+        "state": rng.choice(STATES, size=n),
+        "mode": rng.integers(0, 3, size=n),
+        "subtask": np.repeat([0, 1, 2], [n // 3, n // 3, n - 2 * (n // 3)]),
+        "intended": rng.choice(["bottle", "bowl"], size=n),
+        "goal": rng.choice(["bottle", "bowl", "cup"], size=n),
+        "alpha": rng.uniform(size=n),
+        "restart": rng.uniform(size=n) < 0.03,
+    }
+    for a in AXES:
+        # Zeros in both, so that the modes and the "no command" rows are met.
+        data[f"cmd_{a}"] = np.where(rng.uniform(size=n) < 0.4, 0.0, rng.normal(size=n))
+        data[f"assist_{a}"] = np.where(rng.uniform(size=n) < 0.2, 0.0, rng.normal(size=n))
+    return pd.DataFrame(data)
+
+
+def test_labels_compare_as_the_strings_do() -> None:
+    column = pd.Series(["moving", None, "done", "moving", np.nan, "idle"], dtype=object)
+    labels = Labels.of(column)
+    strings = column.astype(str).to_numpy()
+    for names in (("moving",), ("done", "idle"), ("absent",), ("moving", "absent"), ()):
+        np.testing.assert_array_equal(labels.rows(*names), np.isin(strings, names))
+    # A missing value is no name at all.
+    assert labels.codes[1] == -1 and labels.codes[4] == -1
+
+
+def test_columns_matrix_is_the_sub_frame_in_its_layout(tmp_path: Path) -> None:
+    log = _log_frame()
+    log.to_parquet(tmp_path / "log.parquet")
+    for frame in (log, pd.read_parquet(tmp_path / "log.parquet")):
+        names = ["x", "y", "z"]
+        expected = frame[names].to_numpy(dtype=float)
+        got = columns_matrix(frame, names)
+        np.testing.assert_array_equal(got, expected)
+        assert got.flags.f_contiguous == expected.flags.f_contiguous
+
+
+def test_the_measures_equal_the_plain_forms_bit_for_bit() -> None:
+    """The budget and the trial's measures, against the string comparisons they replace."""
+    log = _log_frame(seed=3)
+    budget = time_budget(log, 0.01)
+    states = log["state"].astype(str).to_numpy()
+    mode = log["mode"].to_numpy()
+    moving = states == "moving"
+    assert budget.move_rotation_s == float(np.count_nonzero(moving & (mode == 1)) * 0.01)
+    assert budget.pause_s == float(np.count_nonzero(np.isin(states, ["pausing", "idle"])) * 0.01)
+    rows = np.flatnonzero(log["restart"].to_numpy())
+    before = states[rows[rows > 0] - 1]
+    assert budget.restarts_plan == float(np.count_nonzero(before == "planning"))
+    position = log[["x", "y", "z"]].to_numpy(dtype=float)
+    assert budget.path_length == float(np.sum(np.linalg.norm(np.diff(position, axis=0), axis=1)))
+    metrics = trial_metrics(log, 0.01, success=True)
+    assert metrics.switching_share == float(np.mean(states == "switching"))
+    # The shallow as_dict is dataclasses.asdict.
+    assert metrics.as_dict() == dataclasses.asdict(metrics)
+    assert budget.as_dict() == dataclasses.asdict(budget)
+
+
+def test_trial_metrics_reads_each_command_matrix_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The budget takes the commands that ``trial_metrics`` read: two reads, not four."""
+    reads: list[str] = []
+    plain = _budget.command_matrix
+
+    def counted(log: pd.DataFrame, prefix: str) -> np.ndarray:
+        reads.append(prefix)
+        return plain(log, prefix)
+
+    monkeypatch.setattr(_budget, "command_matrix", counted)
+    monkeypatch.setattr(_metrics, "_commands", counted)
+    log = _log_frame()
+    measures = trial_metrics(log, 0.01, success=True)
+    assert sorted(reads) == ["assist_", "cmd_"]
+    assert measures.against_s == time_budget(log, 0.01).against_s
+
+
+def test_the_drawn_population_is_kept_per_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    draws: list[str] = []
+
+    def counted(name: str, n: int, seed: int = 0) -> list[UserParams]:
+        draws.append(name)
+        return population(name, n, seed=seed)
+
+    monkeypatch.setattr(trial, "population", counted)
+    trial._users.cache_clear()
+    try:
+        first = trial._users("people", 3, 0)
+        again = trial._users("people", 3, 0)
+        other = trial._users("people", 3, 1)
+    finally:
+        trial._users.cache_clear()
+    assert draws == ["people", "people"]  # once per (population, size, seed)
+    assert first is again and first == tuple(population("people", 3, seed=0))
+    assert other == tuple(population("people", 3, seed=1))
+
+
+def test_the_framed_log_holds_none_of_the_buffers() -> None:
+    """The frame's columns are copies: the loop reuses its buffers for the next trial."""
+    rng = np.random.default_rng(1)
+    rows = 50
+    LF = rng.normal(size=(rows, _log.N_LOG))
+    LI = np.zeros((rows, _log.N_LOG_INT), dtype=np.int64)
+    LI[:, _log.LI_SUBTASK] = np.repeat([0, 1], rows // 2)
+    LI[:, _log.LI_GOAL] = rng.integers(-1, 2, size=rows)
+    LI[:, _log.LI_MODE] = rng.integers(0, 3, size=rows)
+    subtasks = {
+        0: _log.Subtask("reach", "bottle", ("bottle", "cup")),
+        1: _log.Subtask("pour", "bowl", ("bowl", "cup")),
+    }
+    frame = _log.log_frame(LF, LI, subtasks, "episode", ["a", "b"])
+    kept = frame.copy(deep=True)
+    for name in frame.columns:
+        values = frame[name].to_numpy()
+        if values.dtype != object:
+            assert values.flags.c_contiguous
+            assert not np.shares_memory(values, LF) and not np.shares_memory(values, LI)
+    np.testing.assert_array_equal(frame["x"], LF[:, _log.L_POSE])
+    np.testing.assert_array_equal(frame["mode"], LI[:, _log.LI_MODE])
+    LF[:], LI[:] = np.nan, 7
+    pd.testing.assert_frame_equal(frame, kept)
