@@ -480,11 +480,13 @@ def test_atomic_write_trajectory_writer_fails(tmp_path: Path, monkeypatch) -> No
     write_trajectory(traj, path)
     before = path.read_bytes()
 
-    def broken(self, target, **kwargs) -> None:
-        Path(target).write_bytes(b"PAR1 partial")
+    plain = Path.write_bytes
+
+    def broken(self: Path, data: bytes) -> int:  # the disk fills in the middle of the file
+        plain(self, b"PAR1 partial")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(pd.DataFrame, "to_parquet", broken)
+    monkeypatch.setattr(Path, "write_bytes", broken)
     with pytest.raises(DataFileError, match=r"demo\.parquet: cannot write: No space left"):
         write_trajectory(_traj_6dof(np.random.default_rng(2)), path)
     assert path.read_bytes() == before

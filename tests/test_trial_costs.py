@@ -155,3 +155,20 @@ def test_the_framed_log_holds_none_of_the_buffers() -> None:
     np.testing.assert_array_equal(frame["mode"], LI[:, _log.LI_MODE])
     LF[:], LI[:] = np.nan, 7
     pd.testing.assert_frame_equal(frame, kept)
+
+
+@pytest.mark.parametrize("zstd", [True, False])
+def test_write_table_writes_the_bytes_of_to_parquet(tmp_path: Path, zstd: bool) -> None:
+    """Parquet is made in memory and written at once: the file ``to_parquet`` writes."""
+    from lfdassist.io import write_table
+    from lfdassist.io._tables import _zstd_options
+
+    log = _log_frame()
+    write_table(log, tmp_path / "ours.parquet", zstd=zstd)
+    options = {"compression": "zstd", **_zstd_options(log)} if zstd else {}
+    log.to_parquet(tmp_path / "pandas.parquet", index=False, **options)
+    assert (tmp_path / "ours.parquet").read_bytes() == (tmp_path / "pandas.parquet").read_bytes()
+    # A frame's attrs go into the file as to_parquet puts them there.
+    log.attrs["source"] = "test"
+    write_table(log, tmp_path / "attrs.parquet", zstd=zstd)
+    assert pd.read_parquet(tmp_path / "attrs.parquet").attrs == {"source": "test"}
