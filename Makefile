@@ -15,12 +15,12 @@ STUDY_STAMP := $(VENV)/.installed-study
 
 $(BIN)/python:
 	@echo "== creating the environment in $(VENV)"; t=$$(date +%s); \
-	$(PYTHON) -m venv $(VENV) && $(BIN)/python -m pip install --quiet --upgrade pip && \
+	$(PYTHON) -m venv $(VENV) && $(BIN)/python -m pip install --upgrade pip && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
 
 $(STUDY_STAMP): pyproject.toml | $(BIN)/python
 	@echo "== installing lfdassist with the study's dependencies: pip install -e '.[study]'"; \
-	t=$$(date +%s); $(BIN)/python -m pip install --quiet -e '.[study]' && \
+	t=$$(date +%s); $(BIN)/python -m pip install --progress-bar on -e '.[study]' && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
 	@touch $(STUDY_STAMP)
 
