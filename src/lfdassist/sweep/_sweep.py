@@ -19,6 +19,8 @@ import json
 import multiprocessing
 import os
 import socket
+import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass
@@ -183,7 +185,8 @@ def run_sweep(
         Continue a sweep in ``out`` that was stopped: every finished trial is kept and
         only the others run (the grid must be the same).
     progress : bool, optional
-        Show one progress bar over the trials of every cell.
+        Show one progress bar over the trials of every cell, and each stage (loading the
+        compiled code, the trials, the reports) with its duration on stderr.
 
     Returns
     -------
@@ -193,14 +196,30 @@ def run_sweep(
     _check_folder(folder, grid, resume)
     executor = executor or LocalExecutor(default_workers())
     with ExitStack() as stack:
+        # The first cell announces the loading (the first time: the compiling) of the
+        # compiled loop and the controllers' kernels; the other cells find them loaded.
+        started = time.perf_counter()
         studies = [
-            stack.enter_context(open_study(c.config, folder / "cells" / c.name, resume=resume))
-            for c in grid.cells
+            stack.enter_context(
+                open_study(
+                    c.config, folder / "cells" / c.name, resume=resume, verbose=progress and k == 0
+                )
+            )
+            for k, c in enumerate(grid.cells)
         ]
+        _say(progress, f"  {len(studies)} cells ready ({time.perf_counter() - started:.1f} s)")
         write_text_atomic(folder / "sweep.json", json.dumps(_cells_json(grid), indent=1) + "\n")
         jobs: list[TrialJob] = [job for study in studies for job in study.jobs()]
         total = sum(len(study.plan) for study in studies)
+        _say(progress, f"running {len(jobs)} of {total} trials of {len(studies)} cells")
+        started = time.perf_counter()
         ended = run_jobs(jobs, executor, progress, total)
+        _say(
+            progress,
+            f"  trials done ({time.perf_counter() - started:.1f} s); writing the cells' "
+            "reports and the sweep's table and figures",
+        )
+        started = time.perf_counter()
         ran: dict[Path, list[str]] = {}
         for job in ended:
             ran.setdefault(job.folder, []).append(job.spec.key)
@@ -225,7 +244,14 @@ def run_sweep(
     if len(sensitivity):
         text += _sensitivity_markdown(sensitivity, grid, sensitivity_figures)
     write_text_atomic(folder / "sweep.md", text)
+    _say(progress, f"  reports written ({time.perf_counter() - started:.1f} s)")
     return SweepOutcome(folder, table, outcomes, len(ended))
+
+
+def _say(verbose: bool, text: str) -> None:
+    """Print a stage of the sweep on stderr when ``verbose`` (as a study prints its stages)."""
+    if verbose:
+        print(text, file=sys.stderr, flush=True)
 
 
 def _finish(studies: list[OpenStudy], ran: dict[Path, list[str]]) -> list[StudyOutcome]:
