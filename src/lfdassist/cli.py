@@ -388,7 +388,10 @@ def demos_record(
     _check_backend(backend)
     if n < 1:
         raise InvalidInputError(f"--n: expected at least 1, got {n}")
+    started = time.perf_counter()
+    _say(f"the demonstrator records {n} demonstration(s) of each skill ({backend})")
     paths = write_demonstrations(record_demonstrations(n, backend, seed), out)
+    _say(f"  done ({time.perf_counter() - started:.1f} s)")
     typer.echo(f"recorded {len(paths)} demonstrations ({n} per skill) -> {out}")
 
 
@@ -470,7 +473,16 @@ def render_trial_command(
     check_writable(out)
     started = time.perf_counter()
     _say(f"a scripted run of the whole task ({backend})")
-    trace = run_scripted_trial(backend)
+    shown = started
+
+    def simulated(t: float) -> None:
+        nonlocal shown
+        now = time.perf_counter()
+        if now - shown >= 4.0:
+            shown = now
+            _say(f"  {t:.1f} s of the task simulated ({now - started:.1f} s)")
+
+    trace = run_scripted_trial(backend, progress=simulated)
     _say(f"  done ({time.perf_counter() - started:.1f} s); drawing the frames")
     started = time.perf_counter()
     shown = started
@@ -773,15 +785,28 @@ def evaluate_run(
     command = shlex.join(words)
     total = sum(len(s.movements) for s in loaded) * len(specs)
     count = 0
+    started = shown = time.perf_counter()
+    _say(
+        f"scoring {len(specs)} predictor(s) on {total // max(len(specs), 1)} movements of "
+        f"{len(loaded)} set(s)"
+    )
 
     def progress(set_name: str, label: str, done: int, of: int) -> None:
-        nonlocal count
+        # A line when a set is done, and one every 4 s within a long set.
+        nonlocal count, shown
         count += 1
-        if done == of:
-            typer.echo(f"  {set_name} / {label}: {of} movements ({count}/{total})", err=True)
+        now = time.perf_counter()
+        if done == of or now - shown >= 4.0:
+            typer.echo(
+                f"  {set_name} / {label}: {done} of {of} movements ({count}/{total})", err=True
+            )
+            shown = now
 
     evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
+    _say(f"  done ({time.perf_counter() - started:.1f} s); writing the report and its figures")
+    started = time.perf_counter()
     paths = write_evaluation(evaluation, out, specs, loaded, command)
+    _say(f"  report written ({time.perf_counter() - started:.1f} s)")
     Console(width=160).print(summary_rich(evaluation))
     typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")
 

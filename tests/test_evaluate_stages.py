@@ -1,0 +1,66 @@
+"""``lfdassist evaluate run`` says what it is doing, with durations, and ticks in long sets.
+
+Without these lines the command was silent for its first 7 s, for up to 13 s inside one
+large set (a line came only when a set was done) and for the 19 s its report's figures took.
+"""
+
+from __future__ import annotations
+
+import re
+import types
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from lfdassist.cli import main
+from lfdassist.goals import Goal
+from lfdassist.io import write_goals, write_table
+from lfdassist.spatial import Pose
+
+
+def _inputs(tmp_path: Path) -> list[str]:
+    """A log of two labelled movements (to ``a``, then to ``b``) and its goals file."""
+    goals = tmp_path / "goals.json"
+    write_goals([Goal("a", Pose([0.3, 0.0])), Goal("b", Pose([0.0, 0.3]))], goals)
+    t = np.arange(20) * 0.01
+    x = np.linspace(0.0, 0.1, 20)
+    frame = pd.DataFrame({"t": t, "x": x, "y": 0.0 * x, "vx": 0.1 + 0 * x, "vy": 0.0 * x})
+    frame["intended"] = ["a"] * 10 + ["b"] * 10
+    log = tmp_path / "log.csv"
+    write_table(frame, log)
+    return ["evaluate", "run", "--log", str(log), "--goals", str(goals)]
+
+
+def test_evaluate_run_prints_its_stages_with_durations(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = [*_inputs(tmp_path), "--predictor", "distance", "--out", str(tmp_path / "r")]
+    assert main(args) == 0
+    err = capsys.readouterr().err.splitlines()
+    expected = [
+        r"scoring 1 predictor\(s\) on 2 movements of 1 set\(s\)",
+        r"  logs / distance: 2 of 2 movements \(2/2\)",
+        r"  done \(\d+\.\d s\); writing the report and its figures",
+        r"  report written \(\d+\.\d s\)",
+    ]
+    assert len(err) == len(expected), err
+    for line, pattern in zip(err, expected, strict=True):
+        assert re.fullmatch(pattern, line), (line, pattern)
+
+
+def test_evaluate_run_ticks_within_a_set_every_4_s(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    clock = iter(np.arange(0.0, 1000.0, 5.0))  # 5 s between any two readings
+    fake = types.SimpleNamespace(perf_counter=lambda: float(next(clock)))
+    monkeypatch.setattr("lfdassist.cli.time", fake)
+    args = [*_inputs(tmp_path), "--predictor", "distance", "--out", str(tmp_path / "r")]
+    assert main(args) == 0
+    err = capsys.readouterr().err.splitlines()
+    ticks = [line for line in err if "movements (" in line]
+    assert ticks == [
+        "  logs / distance: 1 of 2 movements (1/2)",
+        "  logs / distance: 2 of 2 movements (2/2)",
+    ]
