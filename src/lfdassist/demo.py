@@ -9,6 +9,7 @@ the controllers against the same scripted user (:func:`scripted_command`).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -184,6 +185,13 @@ def run_demo(
     )
 
 
+LOAD_NOTE = (
+    "loading the DMP kernels with the first run (the first time on a machine: compiling "
+    "them, about 15 s on a shared 2-core machine; cached on disk afterwards)"
+)
+"""What :func:`print_demo` says before its first run."""
+
+
 def print_demo() -> None:
     """Run the demonstration towards each object in turn and print what happened."""
     from rich.console import Console
@@ -195,8 +203,14 @@ def print_demo() -> None:
         "to a bottle (goal stored in the bottle's frame) assists a scripted user who drives "
         "a kinematic end effector in translation mode towards one of three objects."
     )
-    for intended in ("bottle", "cup", "bowl"):
+    # The first run compiles the DMP kernels the first time on a machine (16 s on the
+    # loaded 2-core machine): said before it starts, not left as silence.
+    console.print(LOAD_NOTE)
+    started = time.perf_counter()
+    for k, intended in enumerate(("bottle", "cup", "bowl")):
         run = run_demo(intended)
+        if k == 0:
+            console.print(f"  the first run is done ({time.perf_counter() - started:.1f} s)")
         table = Table(title=f"user heads for the {intended}")
         table.add_column("t (s)", justify="right")
         for name in run.goal_names:
