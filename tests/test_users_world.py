@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -87,8 +88,14 @@ def test_shipped_skills_reach_their_goals(name: str) -> None:
 
 
 @pytest.mark.slow
-def test_demonstrations_record_and_learn_from_the_command_line(tmp_path: Path) -> None:
+def test_demonstrations_record_and_learn_from_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["demos", "record", "--out", str(tmp_path / "demos"), "--n", "1"]) == 0
+    # The recording's stage and its duration, on stderr (it was 6 s of silence).
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "the demonstrator records 1 demonstration(s) of each skill (kinematic)"
+    assert re.fullmatch(r"  done \(\d+\.\d s\)", err[1]) and len(err) == 2
     files = sorted((tmp_path / "demos").glob("*.parquet"))
     assert [f.stem for f in files] == ["pour_01", "reach_01", "return_01"]
     demo = read_trajectory(files[1])

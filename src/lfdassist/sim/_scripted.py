@@ -11,6 +11,8 @@ joystick's full deflection at most.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from lfdassist.command import CommandScale
@@ -167,7 +169,10 @@ class ScriptedOperator:
 
 
 def run_scripted_trial(
-    backend: str = "mujoco", layout: SceneLayout | None = None, max_time: float = 60.0
+    backend: str = "mujoco",
+    layout: SceneLayout | None = None,
+    max_time: float = 60.0,
+    progress: Callable[[float], None] | None = None,
 ) -> list[Observation]:
     """Record the scripted operator doing the task.
 
@@ -179,6 +184,8 @@ def run_scripted_trial(
         Default :func:`~lfdassist.tasks.paper_layout`.
     max_time : float, optional
         Give up after this long, s.
+    progress : callable, optional
+        Called with the simulated time, s, after each step (a command shows its progress).
 
     Returns
     -------
@@ -195,4 +202,6 @@ def run_scripted_trial(
         obs = world.step(twist, gripper)
         trace.append(obs)
         after += int(obs.success)
+        if progress is not None:
+            progress(obs.t)
     return trace
