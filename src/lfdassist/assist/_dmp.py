@@ -479,9 +479,9 @@ class DMPController:
         self._targets = [self.skill.goal_for(g.pose) for g in self._goals]
         self._set_goal_arrays(len(self._goals))
         self._reset_belief()
-        self._restart(pose)
+        transforms = self._restart(pose)
         if self._needs_reference:
-            self._roll_out(pose)
+            self._roll_out(pose, transforms)
         self._restarts = 0
 
     def _check_pose(self, pose: Pose) -> None:
@@ -509,7 +509,13 @@ class DMPController:
             self._reset_belief()
             self._start_prior(pose)
 
-    def _restart(self, pose: Pose) -> None:
+    def _restart(self, pose: Pose) -> tuple[np.ndarray, np.ndarray | None]:
+        """Each goal's movement from ``pose``, at rest; returns the forcing transforms.
+
+        The transforms (``PoseDMP.transforms`` of ``pose`` and each goal pose, (n, d, d)
+        and (n, 3, 3) or None) are computed once: the forcing maps are made of them, and
+        a reset's rollouts take them too.
+        """
         n = len(self._goals)
         dmp = self.skill.dmp
         start_p = np.tile(pose.position, (n, 1))
@@ -517,7 +523,8 @@ class DMPController:
         has_q = dmp.orientation is not None
         start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
         goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
-        maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q)
+        transforms = dmp.transforms(start_p, goal_p, start_q, goal_q)
+        maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q, transforms)
         start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
         self._bundle = None
         self._movement = DMPMovement(
@@ -536,14 +543,21 @@ class DMPController:
         state["paused"] = 0.0
         state["operated"] = False
         state["has_previous"] = False
+        return transforms
 
-    def _roll_out(self, pose: Pose) -> None:
-        """Each goal's rollout from ``pose``, sampled at even progress (pursuit, trajectory)."""
+    def _roll_out(self, pose: Pose, transforms: tuple[np.ndarray, np.ndarray | None]) -> None:
+        """Each goal's rollout from ``pose``, sampled at even progress (pursuit, trajectory).
+
+        ``transforms`` are the forcing transforms of ``pose`` and each goal pose
+        (:meth:`_restart`'s).
+        """
         dmp = self.skill.dmp
         samples = self._reference_p.shape[1]
         progress = np.linspace(0.0, 1.0, samples)
+        t_p, t_q = transforms
         for g, target in enumerate(self._targets):
-            roll = dmp.rollout(pose, target, dt=_ROLLOUT_DT)
+            row = (t_p[g], None if t_q is None else t_q[g])
+            roll = dmp.rollout(pose, target, dt=_ROLLOUT_DT, transforms=row)
             s = roll.t / roll.t[-1]
             for j in range(self._dim):
                 self._reference_p[g, :, j] = np.interp(progress, s, roll.position[:, j])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -50,12 +51,13 @@ from lfdassist.spatial import (
 __all__ = ["QuaternionDMP", "angular_velocity", "orientation_error"]
 
 
-def _transform(
-    mode: Mode, start: np.ndarray, goal: np.ndarray, ref_start: np.ndarray, ref_goal: np.ndarray
-) -> np.ndarray:
-    """Forcing transform of one start and goal orientation, (3, 3); see ``transform``."""
+def _transform(mode: Mode, start: np.ndarray, goal: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Forcing transform of one start and goal orientation, (3, 3); see ``transform``.
+
+    ``ref`` is the reference rotation vector ``orientation_error(ref_goal, ref_start)``
+    (3,), rad.
+    """
     new = orientation_error(goal, start)
-    ref = orientation_error(ref_goal, ref_start)
     if mode == "ijspeert":
         zero = np.zeros(3)
         return forcing_transform("ijspeert", zero, new, zero, ref)
@@ -125,6 +127,16 @@ class QuaternionDMP:
     mode: Mode = "planar"
     gains: DMPGains = field(default_factory=DMPGains)
 
+    @cached_property
+    def _reference_error(self) -> np.ndarray:
+        """The reference rotation vector ``2 log(ref_goal * conj(ref_start))``, (3,), rad.
+
+        It depends on the skill alone: computed once, read-only (every transform needs it).
+        """
+        ref = orientation_error(self.ref_goal, self.ref_start)
+        ref.flags.writeable = False
+        return ref
+
     def transform(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Forcing transform for a start and goal orientation (shape (4,) each), (3, 3).
 
@@ -132,7 +144,7 @@ class QuaternionDMP:
         """
         if np.ndim(start) == 2:
             return np.stack([self.transform(a, b) for a, b in zip(start, goal, strict=True)])
-        return _transform(self.mode, start, goal, self.ref_start, self.ref_goal)
+        return _transform(self.mode, start, goal, self._reference_error)
 
     def forcing(
         self, x: np.ndarray | float, start: np.ndarray, goal: np.ndarray, transform: np.ndarray
@@ -141,18 +153,17 @@ class QuaternionDMP:
 
         Broadcasts like :meth:`PositionDMP.forcing`.
         """
-        return self._forcing(self.basis.features(x), x, start, goal, transform)
+        return self._forcing(self.basis.features(x) @ self.weights, x, start, goal, transform)
 
     def _forcing(
         self,
-        features: np.ndarray,
+        raw: np.ndarray,
         x: np.ndarray | float,
         start: np.ndarray,
         goal: np.ndarray,
         transform: np.ndarray,
     ) -> np.ndarray:
-        """:meth:`forcing` from ``features = basis.features(x)`` already at hand."""
-        raw = features @ self.weights
+        """:meth:`forcing` from the learned forcing ``raw = basis.features(x) @ weights``."""
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - orientation_error(goal, start) * xs)
@@ -160,12 +171,16 @@ class QuaternionDMP:
             return raw @ transform.T
         return (transform @ raw[..., None])[..., 0]
 
-    def _forcing_map(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _forcing_map(
+        self, start: np.ndarray, goal: np.ndarray, transform: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``(A, b)`` with ``F(x) = A @ (features(x) @ weights) + b * x``, for the kernels.
 
         Parameters
         ----------
         start, goal : numpy.ndarray, shape (n, 4)
+        transform : numpy.ndarray, shape (n, 3, 3), optional
+            :meth:`transform` of ``start`` and ``goal``, if already computed.
 
         Returns
         -------
@@ -179,7 +194,9 @@ class QuaternionDMP:
                 np.broadcast_to(k * np.eye(3), (n, 3, 3)).copy(),
                 -k * orientation_error(goal, start),
             )
-        return self.transform(start, goal), np.zeros((n, 3))
+        if transform is None:
+            transform = self.transform(start, goal)
+        return transform, np.zeros((n, 3))
 
     def step(
         self,
@@ -253,7 +270,8 @@ class QuaternionDMP:
         goal = normalize_quaternion(finite_array(goal, "goal orientation", (4,)))
         x = canonical_phase(t, tau, self.gains.alpha_x)
         eta0 = np.zeros(3) if start_velocity is None else tau * np.asarray(start_velocity)
-        qs, etas = self._rollout(start, goal, eta0, tau, dt, x, self.basis.features(x))
+        raw = self.basis.features(x) @ self.weights
+        qs, etas = self._rollout(start, goal, eta0, tau, dt, x, raw)
         return t, qs, etas / tau
 
     def _rollout(
@@ -264,16 +282,20 @@ class QuaternionDMP:
         tau: float,
         dt: float,
         x: np.ndarray,
-        features: np.ndarray,
+        raw: np.ndarray,
+        transform: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Rollout (compiled) from checked inputs and the features of the phases ``x`` (K,).
+        """Rollout (compiled) from checked inputs and the learned forcing of the phases ``x``.
 
-        Returns the orientations (K, 4) and the scaled angular velocities ``tau * omega``
-        (K, 3).
+        ``raw`` is ``features(x) @ weights``, (K, 3); ``transform`` :meth:`transform` of
+        ``start`` and ``goal`` if already computed. Returns the orientations (K, 4) and the
+        scaled angular velocities ``tau * omega`` (K, 3).
         """
         from lfdassist.dmp import _kernels
 
-        forces = self._forcing(features, x, start, goal, self.transform(start, goal))
+        if transform is None:
+            transform = self.transform(start, goal)
+        forces = self._forcing(raw, x, start, goal, transform)
         qs = np.empty((x.size, 4))
         etas = np.empty((x.size, 3))
         a = self.gains
@@ -341,6 +363,7 @@ class QuaternionDMP:
         goals = np.array([q[-1] for _, q in seqs])
         ref_start = mean_quaternion(starts)
         ref_goal = mean_quaternion(goals)
+        ref = orientation_error(ref_goal, ref_start)
         phases, targets, durations = [], [], []
         for t, q in seqs:
             tau, x = demo_phase(t, gains.alpha_x)
@@ -351,7 +374,7 @@ class QuaternionDMP:
             if mode == "hoffmann":
                 target = force / gains.stiffness + orientation_error(q[-1], q[0]) * x[:, None]
             else:
-                transform = _transform(mode, q[0], q[-1], ref_start, ref_goal)
+                transform = _transform(mode, q[0], q[-1], ref)
                 target = force @ np.linalg.pinv(transform).T
             phases.append(x)
             targets.append(target)

@@ -49,6 +49,43 @@ def _rollout_features(
     return x_knots, x_mid, features
 
 
+_FORCING: weakref.WeakKeyDictionary[
+    PoseDMP, dict[tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray | None]]
+] = weakref.WeakKeyDictionary()
+"""Per pose DMP, the learned forcing of the last rollouts' phases, by the key of
+:data:`_FEATURES`: the features it was computed from, then the position's and the
+orientation's ``features @ weights``."""
+
+
+def _rollout_forcing(
+    dmp: PoseDMP, tau: float, dt: float, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The phases of a rollout at ``t`` and at the midpoints, and the learned forcing there.
+
+    The learned forcing ``features @ weights`` of a rollout's phases depends on the skill
+    alone (a controller rolls its skill out to each of its goals at each reset), so it is
+    computed once and kept, read-only, as long as the features it was computed from are
+    (:func:`_rollout_features`). Shapes (K,), (K - 1,), (2K - 1, d) (the knots' rows, then
+    the midpoints'), and (K, 3) for the orientation (None without one).
+    """
+    pos, ori = dmp.position, dmp.orientation
+    x_knots, x_mid, features = _rollout_features(pos.basis, tau, dt, pos.gains.alpha_x, t)
+    kept = _FORCING.setdefault(dmp, {})
+    key = (tau, dt, pos.gains.alpha_x, float(t.size))
+    entry = kept.get(key)
+    if entry is None or entry[0] is not features:
+        raw_p = features @ pos.weights
+        raw_p.flags.writeable = False
+        raw_q = None
+        if ori is not None:
+            raw_q = features[: t.size] @ ori.weights
+            raw_q.flags.writeable = False
+        if key not in kept and len(kept) >= _FEATURES_KEPT:
+            del kept[next(iter(kept))]
+        entry = kept[key] = (features, raw_p, raw_q)
+    return x_knots, x_mid, entry[1], entry[2]
+
+
 @dataclass(frozen=True, eq=False)
 class PoseRollout:
     """An open-loop rollout.
@@ -186,6 +223,7 @@ class PoseDMP:
         goal_position: np.ndarray,
         start_orientation: np.ndarray | None = None,
         goal_orientation: np.ndarray | None = None,
+        transforms: tuple[np.ndarray, np.ndarray | None] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Forcing of ``n`` movements as ``F(x) = A @ (features(x) @ weights) + b * x``.
 
@@ -197,6 +235,9 @@ class PoseDMP:
         ----------
         start_position, goal_position : numpy.ndarray, shape (n, d)
         start_orientation, goal_orientation : numpy.ndarray, shape (n, 4), optional
+        transforms : tuple of numpy.ndarray, optional
+            :meth:`transforms` of these starts and goals, if already computed (a
+            controller that also rolls the movements out computes them once).
 
         Returns
         -------
@@ -206,11 +247,12 @@ class PoseDMP:
         b_orientation : numpy.ndarray, shape (n, 3)
             Zeros when the DMP or the movements have no orientation.
         """
-        a_p, b_p = self.position._forcing_map(start_position, goal_position)
+        t_p, t_q = (None, None) if transforms is None else transforms
+        a_p, b_p = self.position._forcing_map(start_position, goal_position, t_p)
         n = start_position.shape[0]
         if self.orientation is None or start_orientation is None or goal_orientation is None:
             return a_p, b_p, np.zeros((n, 3, 3)), np.zeros((n, 3))
-        a_q, b_q = self.orientation._forcing_map(start_orientation, goal_orientation)
+        a_q, b_q = self.orientation._forcing_map(start_orientation, goal_orientation, t_q)
         return a_p, b_p, a_q, b_q
 
     def rollout(
@@ -220,6 +262,7 @@ class PoseDMP:
         duration: float | None = None,
         dt: float = 0.01,
         start_velocity: np.ndarray | None = None,
+        transforms: tuple[np.ndarray, np.ndarray | None] | None = None,
     ) -> PoseRollout:
         """Open-loop trajectory from ``start`` to ``goal``.
 
@@ -232,6 +275,11 @@ class PoseDMP:
             s.
         start_velocity : numpy.ndarray, shape (m,), optional
             Initial twist; default zero.
+        transforms : tuple of numpy.ndarray, optional
+            The forcing transforms of this start and goal, (d, d) and (3, 3) or None
+            (a row of :meth:`transforms`), if already computed. The orientation's is
+            used where normalising the start's and the goal's quaternion changes
+            neither (the rollout's transform is that of the normalised ones).
 
         Returns
         -------
@@ -248,7 +296,7 @@ class PoseDMP:
         self._check(goal, "goal")
         try:
             with np.errstate(over="raise", divide="raise", invalid="raise"):
-                result = self._rollout(start, goal, duration, dt, start_velocity)
+                result = self._rollout(start, goal, duration, dt, start_velocity, transforms)
         except (FloatingPointError, OverflowError) as exc:
             raise InvalidInputError(
                 f"rollout: the trajectory overflows ({exc}); expected start and goal "
@@ -271,32 +319,37 @@ class PoseDMP:
         duration: float | None,
         dt: float,
         start_velocity: np.ndarray | None,
+        transforms: tuple[np.ndarray, np.ndarray | None] | None = None,
     ) -> PoseRollout:
         n = self.dim
         v0 = None if start_velocity is None else np.asarray(start_velocity, dtype=float)
         pos, ori = self.position, self.orientation
-        if ori is None or not self._shares_phase(duration):
+        if ori is not None and not self._shares_phase(duration):
             t, y, v = pos.rollout(
                 start.position, goal.position, duration, dt, None if v0 is None else v0[:n]
             )
-            if ori is None:
-                return PoseRollout(t, y, None, v)
             _, q, w = ori.rollout(
                 start.quaternion, goal.quaternion, duration, dt, None if v0 is None else v0[n:]
             )
             return PoseRollout(t, y, q, np.concatenate([v, w], axis=1))
-        # One phase drives both parts: their features at the sample times are the same.
+        # One phase drives both parts: their features at the sample times are the same,
+        # and so is their learned forcing for every start and goal (kept).
         tau, t = rollout_times(duration, pos.tau, dt, pos.basis.size)
-        x_knots, x_mid, features = _rollout_features(pos.basis, tau, dt, pos.gains.alpha_x, t)
-        v0 = np.zeros(6) if v0 is None else v0
+        x_knots, x_mid, raw_p, raw_q = _rollout_forcing(self, tau, dt, t)
+        t_p, t_q = (None, None) if transforms is None else transforms
+        v0 = np.zeros(self.velocity_size) if v0 is None else v0
         y, z = pos._rollout(
             np.array(start.position), np.array(goal.position), tau * v0[:n], tau, dt,
-            x_knots, x_mid, features,
+            x_knots, x_mid, raw_p, t_p,
         )  # fmt: skip
-        q, eta = ori._rollout(
-            normalize_quaternion(start.quaternion), normalize_quaternion(goal.quaternion),
-            tau * v0[n:], tau, dt, x_knots, features[: t.size],
-        )  # fmt: skip
+        if ori is None or raw_q is None:
+            return PoseRollout(t, y, None, z / tau)
+        q0, q1 = normalize_quaternion(start.quaternion), normalize_quaternion(goal.quaternion)
+        if t_q is not None and not (
+            np.array_equal(q0, start.quaternion) and np.array_equal(q1, goal.quaternion)
+        ):
+            t_q = None  # given for the quaternions before normalising
+        q, eta = ori._rollout(q0, q1, tau * v0[n:], tau, dt, x_knots, raw_q, t_q)
         return PoseRollout(t, y, q, np.concatenate([z, eta], axis=1) / tau)
 
     def _shares_phase(self, duration: float | None) -> bool:

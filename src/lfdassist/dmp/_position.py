@@ -282,18 +282,21 @@ class PositionDMP:
         -------
         numpy.ndarray, shape (d,) or (K, d)
         """
-        return self._forcing(self.basis.features(x), x, start, goal, transform)
+        return self._forcing(self.basis.features(x) @ self.weights, x, start, goal, transform)
 
     def _forcing(
         self,
-        features: np.ndarray,
+        raw: np.ndarray,
         x: np.ndarray | float,
         start: np.ndarray,
         goal: np.ndarray,
         transform: np.ndarray,
     ) -> np.ndarray:
-        """:meth:`forcing` from ``features = basis.features(x)`` already at hand."""
-        raw = features @ self.weights
+        """:meth:`forcing` from the learned forcing ``raw = basis.features(x) @ weights``.
+
+        ``raw`` depends on the skill and the phases only, so a rollout's is computed once
+        for every start and goal (``PoseDMP``'s kept forcing).
+        """
         if self.mode == "hoffmann":
             xs = np.asarray(x, dtype=float)[..., None]
             return self.gains.stiffness * (raw - (goal - start) * xs)
@@ -301,12 +304,16 @@ class PositionDMP:
             return raw @ transform.T
         return (transform @ raw[..., None])[..., 0]
 
-    def _forcing_map(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _forcing_map(
+        self, start: np.ndarray, goal: np.ndarray, transform: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """``(A, b)`` with ``F(x) = A @ (features(x) @ weights) + b * x``, for the kernels.
 
         Parameters
         ----------
         start, goal : numpy.ndarray, shape (n, d)
+        transform : numpy.ndarray, shape (n, d, d), optional
+            :meth:`transform` of ``start`` and ``goal``, if already computed.
 
         Returns
         -------
@@ -317,7 +324,9 @@ class PositionDMP:
             k = self.gains.stiffness
             n, d = start.shape
             return np.broadcast_to(k * np.eye(d), (n, d, d)).copy(), -k * (goal - start)
-        return self.transform(start, goal), np.zeros(start.shape)
+        if transform is None:
+            transform = self.transform(start, goal)
+        return transform, np.zeros(start.shape)
 
     def step(
         self,
@@ -405,8 +414,8 @@ class PositionDMP:
         goal = finite_array(goal, "goal", (self.dim,))
         v0 = np.zeros(self.dim) if start_velocity is None else np.asarray(start_velocity)
         x_knots, x_mid = rollout_phases(t, tau, dt, self.gains.alpha_x)
-        features = self.basis.features(np.concatenate([x_knots, x_mid]))
-        ys, zs = self._rollout(start, goal, tau * v0, tau, dt, x_knots, x_mid, features)
+        raw = self.basis.features(np.concatenate([x_knots, x_mid])) @ self.weights
+        ys, zs = self._rollout(start, goal, tau * v0, tau, dt, x_knots, x_mid, raw)
         return t, ys, zs / tau
 
     def _rollout(
@@ -418,18 +427,22 @@ class PositionDMP:
         dt: float,
         x_knots: np.ndarray,
         x_mid: np.ndarray,
-        features: np.ndarray,
+        raw: np.ndarray,
+        transform: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """RK4 rollout (compiled) from checked inputs and the features of all its phases.
+        """RK4 rollout (compiled) from checked inputs and the learned forcing of its phases.
 
-        ``features`` holds the rows of ``x_knots`` (K) then those of ``x_mid`` (K - 1);
-        returns the positions and the scaled velocities ``z = tau * v``, shape (K, d).
+        ``raw`` (``features @ weights``, shape (2K - 1, d)) holds the rows of ``x_knots``
+        (K) then those of ``x_mid`` (K - 1); ``transform`` is :meth:`transform` of
+        ``start`` and ``goal`` if already computed. Returns the positions and the scaled
+        velocities ``z = tau * v``, shape (K, d).
         """
         from lfdassist.dmp import _kernels
 
         k = x_knots.size
-        transform = self.transform(start, goal)
-        forces = self._forcing(features, np.concatenate([x_knots, x_mid]), start, goal, transform)
+        if transform is None:
+            transform = self.transform(start, goal)
+        forces = self._forcing(raw, np.concatenate([x_knots, x_mid]), start, goal, transform)
         ys = np.empty((k, self.dim))
         zs = np.empty((k, self.dim))
         a = self.gains

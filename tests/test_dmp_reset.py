@@ -1,0 +1,228 @@
+"""The DMP controller's reset: each goal's transforms once, the skill's forcing once.
+
+The oracle is the reset's former form, computed here from the public pieces: every
+rollout computes its transforms and its learned forcing ``features @ weights`` afresh.
+The controller's arrays after a reset are those, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfdassist.assist import DMPController
+from lfdassist.demo import demo_scene, learn_demo_skill, synthetic_reach
+from lfdassist.dmp import PoseDMP, Skill, _kernels, _orientation, _pose_dmp, fit_skill
+from lfdassist.dmp._basis import rollout_phases, rollout_times
+from lfdassist.dmp._generalisation import forcing_transform
+from lfdassist.spatial import Pose, normalize_quaternion, pose_distances
+
+ROLLOUT_DT = 0.02
+"""The controller's rollout period, s (``assist/_dmp.py``)."""
+
+
+def _skill(mode: str) -> Skill:
+    """The demo reach learned with generalisation ``mode``."""
+    if mode == "planar":
+        return learn_demo_skill()
+    rng = np.random.default_rng(0)
+    start, goals = demo_scene()
+    demos = []
+    for _ in range(4):
+        offset = rng.uniform(-0.05, 0.05, 3) * [1, 1, 0]
+        s = Pose(start.position + offset, start.quaternion)
+        obj = Pose(goals[0].pose.position + rng.uniform(-0.05, 0.05, 3) * [1, 1, 0])
+        demos.append(synthetic_reach(s, obj, duration=4.0 + rng.uniform(-0.5, 0.5)))
+    return fit_skill(demos, n_basis=30, mode=mode, name="reach")
+
+
+def _old_rollout(dmp: PoseDMP, start: Pose, goal: Pose) -> tuple[np.ndarray, np.ndarray]:
+    """The former rollout: transforms and learned forcing computed afresh; (t, y, q)."""
+    pos, ori = dmp.position, dmp.orientation
+    assert ori is not None
+    tau, t = rollout_times(None, pos.tau, ROLLOUT_DT, pos.basis.size)
+    x_knots, x_mid = rollout_phases(t, tau, ROLLOUT_DT, pos.gains.alpha_x)
+    x = np.concatenate([x_knots, x_mid])
+    s_p, g_p = np.array(start.position), np.array(goal.position)
+    forces = pos.forcing(x, s_p, g_p, pos.transform(s_p, g_p))
+    k, gains = t.size, pos.gains
+    ys, zs = np.empty((k, 3)), np.empty((k, 3))
+    _kernels.position_rollout(
+        s_p, np.zeros(3), g_p, forces[:k], forces[k:], tau, ROLLOUT_DT, gains.alpha_z,
+        gains.beta_z, ys, zs,
+    )  # fmt: skip
+    q0, q1 = normalize_quaternion(start.quaternion), normalize_quaternion(goal.quaternion)
+    forces_q = ori.forcing(x_knots, q0, q1, ori.transform(q0, q1))
+    qs, etas = np.empty((k, 4)), np.empty((k, 3))
+    _kernels.quaternion_rollout(
+        q0, np.zeros(3), q1, forces_q, tau, ROLLOUT_DT, gains.alpha_z, gains.beta_z, qs, etas
+    )
+    s = t / t[-1]
+    return s, np.concatenate([ys, qs], axis=1)
+
+
+def _old_reset(
+    controller: DMPController, skill: Skill, goals: list, pose: Pose
+) -> dict[str, np.ndarray]:
+    """The arrays a reset made before: forcing maps and sampled rollouts, from scratch."""
+    dmp = skill.dmp
+    targets = [skill.goal_for(g.pose) for g in goals]
+    n = len(targets)
+    start_p = np.tile(pose.position, (n, 1))
+    goal_p = np.ascontiguousarray([g.position for g in targets], dtype=float)
+    start_q = np.tile(pose.quaternion, (n, 1))
+    goal_q = np.array([g.quaternion for g in targets])
+    maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q)
+    samples = controller.kernel_arrays().goals.predictor.reference_p.shape[1]
+    progress = np.linspace(0.0, 1.0, samples)
+    ref_p, ref_q = np.zeros((n, samples, 3)), np.zeros((n, samples, 4))
+    for g, target in enumerate(targets):
+        s, roll = _old_rollout(dmp, pose, target)
+        for j in range(3):
+            ref_p[g, :, j] = np.interp(progress, s, roll[:, j])
+        nearest = np.clip(np.searchsorted(s, progress), 0, s.size - 1)
+        ref_q[g] = roll[nearest, 3:]
+    steps = pose_distances(
+        ref_p[:, 1:], ref_p[:, :-1], ref_q[:, 1:], ref_q[:, :-1], controller.config.rho
+    )
+    length = np.zeros((n, samples))
+    length[:, 1:] = np.cumsum(steps, axis=1)
+    names = ("matrix_p", "offset_p", "matrix_q", "offset_q")
+    return {
+        **dict(zip(names, maps, strict=True)),
+        "reference_p": ref_p,
+        "reference_q": ref_q,
+        "path_length": length,
+    }
+
+
+def _arrays(controller: DMPController) -> dict[str, np.ndarray]:
+    bundle = controller.kernel_arrays()
+    movement, predictor = bundle.movement, bundle.goals.predictor
+    return {
+        "matrix_p": movement.matrix_p,
+        "offset_p": movement.offset_p,
+        "matrix_q": movement.matrix_q,
+        "offset_q": movement.offset_q,
+        "reference_p": predictor.reference_p,
+        "reference_q": predictor.reference_q,
+        "path_length": predictor.path_length,
+    }
+
+
+@pytest.mark.parametrize("mode", ["planar", "similarity", "ijspeert", "hoffmann"])
+def test_reset_gives_the_former_arrays_bit_for_bit(mode: str) -> None:
+    skill = _skill(mode)
+    start, goals = demo_scene()
+    other = Pose(start.position + [0.04, -0.02, 0.03], [0.1, -0.2, 0.05, 0.97])
+    controller = DMPController(skill)
+    for pose in (start, other, start):  # the kept forcing serves the later resets
+        controller.reset(goals, pose)
+        got, want = _arrays(controller), _old_reset(controller, skill, goals, pose)
+        for name, array in want.items():
+            np.testing.assert_array_equal(got[name], array, err_msg=name)
+
+
+def test_reset_computes_each_goals_transforms_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    skill = learn_demo_skill()
+    start, goals = demo_scene()
+    controller = DMPController(skill)
+    controller.reset(goals, start)
+    calls = {"position": 0, "orientation": 0}
+
+    def counted(name: str, function):  # type: ignore[no-untyped-def]
+        def wrapper(*args, **kwargs):  # type: ignore[no-untyped-def]
+            calls[name] += 1
+            return function(*args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(
+        "lfdassist.dmp._position.forcing_transform", counted("position", forcing_transform)
+    )
+    monkeypatch.setattr(_orientation, "_transform", counted("orientation", _orientation._transform))
+    controller.reset(goals, start)
+    # One per goal, for the forcing maps and the rollouts together (twice before).
+    assert calls == {"position": len(goals), "orientation": len(goals)}
+    controller.restart(start)
+    assert calls == {"position": 2 * len(goals), "orientation": 2 * len(goals)}
+
+
+def test_the_skills_reference_rotation_is_computed_once() -> None:
+    ori = learn_demo_skill().dmp.orientation
+    assert ori is not None
+    ref = ori._reference_error
+    assert ori._reference_error is ref
+    assert not ref.flags.writeable
+    np.testing.assert_array_equal(ref, _orientation.orientation_error(ori.ref_goal, ori.ref_start))
+
+
+def test_the_learned_forcing_is_kept_across_resets() -> None:
+    skill = learn_demo_skill()
+    start, goals = demo_scene()
+    controller = DMPController(skill)
+    _pose_dmp._FORCING.pop(skill.dmp, None)
+    controller.reset(goals, start)
+    kept = _pose_dmp._FORCING[skill.dmp]
+    assert len(kept) == 1
+    ((features, raw_p, raw_q),) = kept.values()
+    assert raw_q is not None and not raw_p.flags.writeable and not raw_q.flags.writeable
+    k = raw_q.shape[0]
+    ori = skill.dmp.orientation
+    assert ori is not None
+    np.testing.assert_array_equal(raw_p, features @ skill.dmp.position.weights)
+    np.testing.assert_array_equal(raw_q, features[:k] @ ori.weights)
+    controller.reset(goals, Pose(start.position + 0.02, start.quaternion))
+    ((_, again_p, again_q),) = _pose_dmp._FORCING[skill.dmp].values()
+    assert again_p is raw_p and again_q is raw_q  # not computed again
+    # Features computed afresh (the features' cache emptied) give a fresh forcing.
+    _pose_dmp._FEATURES.clear()
+    controller.reset(goals, start)
+    ((_, fresh_p, _),) = _pose_dmp._FORCING[skill.dmp].values()
+    assert fresh_p is not raw_p
+    np.testing.assert_array_equal(fresh_p, raw_p)
+
+
+def test_given_transforms_are_used_only_for_the_quaternions_they_were_made_for() -> None:
+    skill = learn_demo_skill()
+    dmp = skill.dmp
+    start, goals = demo_scene()
+    goal = skill.goal_for(goals[0].pose)
+    t_p, t_q = dmp.transforms(start.position[None], goal.position[None],
+                              start.quaternion[None], goal.quaternion[None])  # fmt: skip
+    assert t_q is not None
+    plain = dmp.rollout(start, goal, dt=ROLLOUT_DT)
+    given = dmp.rollout(start, goal, dt=ROLLOUT_DT, transforms=(t_p[0], t_q[0]))
+    for a, b in ((plain.position, given.position), (plain.orientation, given.orientation)):
+        np.testing.assert_array_equal(a, b)
+    # The given transforms are the ones used: wrong ones change the rollout...
+    wrong = dmp.rollout(start, goal, dt=ROLLOUT_DT, transforms=(2 * t_p[0], 2 * t_q[0]))
+    assert wrong.orientation is not None and plain.orientation is not None
+    assert not np.array_equal(wrong.position, plain.position)
+    assert not np.array_equal(wrong.orientation, plain.orientation)
+    # ...except the orientation's where normalising the quaternion changes its bits: the
+    # rollout's transform is that of the normalised quaternion, computed then.
+    rng = np.random.default_rng(3)
+    for _ in range(1000):
+        pose = Pose(start.position, rng.normal(size=4))
+        if not np.array_equal(normalize_quaternion(pose.quaternion), pose.quaternion):
+            break
+    else:
+        pytest.fail("no quaternion whose normalisation changes it")
+    t_p, t_q = dmp.transforms(pose.position[None], goal.position[None],
+                              pose.quaternion[None], goal.quaternion[None])  # fmt: skip
+    assert t_q is not None
+    plain = dmp.rollout(pose, goal, dt=ROLLOUT_DT)
+    wrong = dmp.rollout(pose, goal, dt=ROLLOUT_DT, transforms=(t_p[0], 2 * t_q[0]))
+    np.testing.assert_array_equal(wrong.orientation, plain.orientation)
+
+
+def test_a_position_only_rollout_is_the_position_dmps() -> None:
+    pos = learn_demo_skill().dmp.position
+    start, goal = np.array([0.25, -0.25, 0.3]), np.array([0.5, 0.05, 0.05])
+    for dt in (0.01, 0.02):
+        t, y, v = pos.rollout(start, goal, dt=dt)
+        roll = PoseDMP(pos).rollout(Pose(start), Pose(goal), dt=dt)
+        assert roll.orientation is None
+        for a, b in ((t, roll.t), (y, roll.position), (v, roll.velocity)):
+            np.testing.assert_array_equal(a, b)
