@@ -165,7 +165,7 @@ def test_the_learned_forcing_is_kept_across_resets() -> None:
     controller.reset(goals, start)
     kept = _pose_dmp._FORCING[skill.dmp]
     assert len(kept) == 1
-    ((features, raw_p, raw_q),) = kept.values()
+    ((features, _, _, raw_p, raw_q),) = kept.values()
     assert raw_q is not None and not raw_p.flags.writeable and not raw_q.flags.writeable
     k = raw_q.shape[0]
     ori = skill.dmp.orientation
@@ -173,12 +173,12 @@ def test_the_learned_forcing_is_kept_across_resets() -> None:
     np.testing.assert_array_equal(raw_p, features @ skill.dmp.position.weights)
     np.testing.assert_array_equal(raw_q, features[:k] @ ori.weights)
     controller.reset(goals, Pose(start.position + 0.02, start.quaternion))
-    ((_, again_p, again_q),) = _pose_dmp._FORCING[skill.dmp].values()
+    ((_, _, _, again_p, again_q),) = _pose_dmp._FORCING[skill.dmp].values()
     assert again_p is raw_p and again_q is raw_q  # not computed again
     # Features computed afresh (the features' cache emptied) give a fresh forcing.
     _pose_dmp._FEATURES.clear()
     controller.reset(goals, start)
-    ((_, fresh_p, _),) = _pose_dmp._FORCING[skill.dmp].values()
+    ((_, _, _, fresh_p, _),) = _pose_dmp._FORCING[skill.dmp].values()
     assert fresh_p is not raw_p
     np.testing.assert_array_equal(fresh_p, raw_p)
 
@@ -226,3 +226,74 @@ def test_a_position_only_rollout_is_the_position_dmps() -> None:
         assert roll.orientation is None
         for a, b in ((t, roll.t), (y, roll.position), (v, roll.velocity)):
             np.testing.assert_array_equal(a, b)
+
+
+def _old_vertical_rotation(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The former NumPy form of ``vertical_rotation``."""
+    a, b = reference[:2], new[:2]
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    dim = reference.size
+    if na < 1e-6 or nb < 1e-6:
+        return np.eye(dim)
+    angle = np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b)
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.eye(dim)
+    rot[:2, :2] = [[c, -s], [s, c]]
+    return rot
+
+
+def _old_planar(start: np.ndarray, goal: np.ndarray, r_start: np.ndarray, r_goal: np.ndarray):  # type: ignore[no-untyped-def]
+    """The former NumPy form of ``forcing_transform("planar", ...)`` in 3-D."""
+    new, ref = goal - start, r_goal - r_start
+    ref_h = np.linalg.norm(ref[:2])
+    scale_h = np.linalg.norm(new[:2]) / ref_h if ref_h > 1e-6 else 1.0
+    transform = _old_vertical_rotation(ref, new)
+    transform[:2, :2] *= scale_h
+    ref_norm = np.linalg.norm(ref)
+    if ref_norm > 1e-6:
+        transform[2, 2] = min(1.0, np.linalg.norm(new) / (0.5 * ref_norm))
+    return transform
+
+
+def _old_alignment(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The former NumPy form of ``alignment_transform``."""
+    nr, nn = np.linalg.norm(reference), np.linalg.norm(new)
+    if nr < 1e-6:
+        return np.eye(3)
+    if nn < 1e-6:
+        return np.zeros((3, 3))
+    a, b = reference / nr, new / nn
+    axis = np.cross(a, b)
+    sin, cos = np.linalg.norm(axis), float(a @ b)
+    if sin < 1e-6:
+        if cos > 0:
+            return (nn / nr) * np.eye(3)
+        perp = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
+        perp /= np.linalg.norm(perp)
+        return (nn / nr) * (2.0 * np.outer(perp, perp) - np.eye(3))
+    k = axis / sin
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    rot = np.eye(3) + sin * kx + (1.0 - cos) * kx @ kx
+    return (nn / nr) * rot
+
+
+def test_the_transforms_in_floats_are_the_former_numpy_ones_bit_for_bit() -> None:
+    from lfdassist.dmp._generalisation import alignment_transform, vertical_rotation
+
+    rng = np.random.default_rng(7)
+    vectors = rng.normal(size=(3000, 2, 3)) * rng.uniform(1e-3, 2.0, size=(3000, 2, 1))
+    vectors[:50, 1] = vectors[:50, 0] * rng.uniform(0.1, 3.0, size=(50, 1))  # parallel
+    vectors[50:100, 1] = -vectors[50:100, 0]  # opposite
+    vectors[100:120, 0, :2] = 0.0  # no horizontal part
+    vectors[120:140, 1] = 1e-9  # (near) zero
+    for ref, new in vectors:
+        np.testing.assert_array_equal(alignment_transform(ref, new), _old_alignment(ref, new))
+        np.testing.assert_array_equal(vertical_rotation(ref, new), _old_vertical_rotation(ref, new))
+        np.testing.assert_array_equal(
+            vertical_rotation(ref[:2], new[:2]), _old_vertical_rotation(ref[:2], new[:2])
+        )
+        start = rng.normal(size=3)
+        np.testing.assert_array_equal(
+            forcing_transform("planar", start, start + new, start, start + ref),
+            _old_planar(start, start + new, start, start + ref),
+        )

@@ -33,6 +33,7 @@ Three modes:
 
 from __future__ import annotations
 
+import math
 from typing import Literal, get_args
 
 import numpy as np
@@ -79,15 +80,26 @@ def vertical_rotation(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
     numpy.ndarray, shape (3, 3) or (2, 2)
         The identity when either horizontal part is (near) zero.
     """
-    a, b = reference[:2], new[:2]
-    na, nb = np.linalg.norm(a), np.linalg.norm(b)
-    dim = reference.size
-    if na < _EPS or nb < _EPS:
-        return np.eye(dim)
-    angle = np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b)
-    c, s = np.cos(angle), np.sin(angle)
+    r0, r1 = reference[:2].tolist()
+    n0, n1 = new[:2].tolist()
+    return _vertical_rotation(r0, r1, n0, n1, reference.size)
+
+
+def _vertical_rotation(r0: float, r1: float, n0: float, n1: float, dim: int) -> np.ndarray:
+    """:func:`vertical_rotation` of the horizontal parts ``(r0, r1)`` and ``(n0, n1)``.
+
+    In floats: a reset makes one per goal, and NumPy's calls on 2-vectors cost more than
+    the arithmetic. Each operation is NumPy's, in its order (``norm(v)`` is
+    ``sqrt(v @ v)``, a dot product summed left to right), so the result is the same bit
+    for bit.
+    """
+    na, nb = math.sqrt(r0 * r0 + r1 * r1), math.sqrt(n0 * n0 + n1 * n1)
     rot = np.eye(dim)
-    rot[:2, :2] = [[c, -s], [s, c]]
+    if na < _EPS or nb < _EPS:
+        return rot
+    angle = math.atan2(r0 * n1 - r1 * n0, r0 * n0 + r1 * n1)
+    c, s = math.cos(angle), math.sin(angle)
+    rot[0, 0], rot[0, 1], rot[1, 0], rot[1, 1] = c, -s, s, c
     return rot
 
 
@@ -128,13 +140,16 @@ def forcing_transform(
         ratio = np.where(safe, new / np.where(safe, ref, 1.0), 1.0)
         return np.diag(ratio)
     if mode == "planar" and d == 3:
-        ref_h = np.linalg.norm(ref[:2])
-        scale_h = np.linalg.norm(new[:2]) / ref_h if ref_h > _EPS else 1.0
-        transform = vertical_rotation(ref, new)
+        # In floats, NumPy's operations in their order (see _vertical_rotation).
+        (r0, r1, r2), (n0, n1, n2) = ref.tolist(), new.tolist()
+        ref_h = math.sqrt(r0 * r0 + r1 * r1)
+        scale_h = math.sqrt(n0 * n0 + n1 * n1) / ref_h if ref_h > _EPS else 1.0
+        transform = _vertical_rotation(r0, r1, n0, n1, 3)
         transform[:2, :2] *= scale_h
-        ref_norm = np.linalg.norm(ref)
+        ref_norm = math.sqrt((r0 * r0 + r1 * r1) + r2 * r2)
         if ref_norm > _EPS:
-            transform[2, 2] = min(1.0, np.linalg.norm(new) / (PLANAR_FULL_LIFT * ref_norm))
+            new_norm = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
+            transform[2, 2] = min(1.0, new_norm / (PLANAR_FULL_LIFT * ref_norm))
         return transform
     ref_norm = np.linalg.norm(ref)
     scale = np.linalg.norm(new) / ref_norm if ref_norm > _EPS else 1.0
@@ -157,22 +172,31 @@ def alignment_transform(reference: np.ndarray, new: np.ndarray) -> np.ndarray:
         ``|new| / |reference| * R`` with ``R reference || new``; the identity when the
         reference is (near) zero, the scale alone when ``new`` is (near) zero.
     """
-    nr, nn = np.linalg.norm(reference), np.linalg.norm(new)
+    # In floats, NumPy's operations in their order (see _vertical_rotation; np.cross is
+    # a1 b2 - a2 b1 and so on); the 3 x 3 product stays NumPy's (its BLAS fuses the
+    # multiply-adds).
+    r0, r1, r2 = reference.tolist()
+    n0, n1, n2 = new.tolist()
+    nr = math.sqrt((r0 * r0 + r1 * r1) + r2 * r2)
+    nn = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
     if nr < _EPS:
         return np.eye(3)
     if nn < _EPS:
         return np.zeros((3, 3))
-    a, b = reference / nr, new / nn
-    axis = np.cross(a, b)
-    sin, cos = np.linalg.norm(axis), float(a @ b)
+    a0, a1, a2 = r0 / nr, r1 / nr, r2 / nr
+    b0, b1, b2 = n0 / nn, n1 / nn, n2 / nn
+    x0, x1, x2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    sin = math.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
+    cos = (a0 * b0 + a1 * b1) + a2 * b2
     if sin < _EPS:
         if cos > 0:
             return (nn / nr) * np.eye(3)
         # Opposite directions: a half turn about any axis perpendicular to a.
+        a = np.array([a0, a1, a2])
         perp = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
         perp /= np.linalg.norm(perp)
         return (nn / nr) * (2.0 * np.outer(perp, perp) - np.eye(3))
-    k = axis / sin
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    k0, k1, k2 = x0 / sin, x1 / sin, x2 / sin
+    kx = np.array([[0.0, -k2, k1], [k2, 0.0, -k0], [-k1, k0, 0.0]])
     rot = np.eye(3) + sin * kx + (1.0 - cos) * kx @ kx
     return (nn / nr) * rot

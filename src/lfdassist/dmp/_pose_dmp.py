@@ -50,11 +50,14 @@ def _rollout_features(
 
 
 _FORCING: weakref.WeakKeyDictionary[
-    PoseDMP, dict[tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray | None]]
+    PoseDMP,
+    dict[
+        tuple[float, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]
+    ],
 ] = weakref.WeakKeyDictionary()
 """Per pose DMP, the learned forcing of the last rollouts' phases, by the key of
-:data:`_FEATURES`: the features it was computed from, then the position's and the
-orientation's ``features @ weights``."""
+:data:`_FEATURES`: the features it was computed from, the phases at the knots and at the
+midpoints, then the position's and the orientation's ``features @ weights``."""
 
 
 def _rollout_forcing(
@@ -62,28 +65,29 @@ def _rollout_forcing(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """The phases of a rollout at ``t`` and at the midpoints, and the learned forcing there.
 
-    The learned forcing ``features @ weights`` of a rollout's phases depends on the skill
-    alone (a controller rolls its skill out to each of its goals at each reset), so it is
-    computed once and kept, read-only, as long as the features it was computed from are
-    (:func:`_rollout_features`). Shapes (K,), (K - 1,), (2K - 1, d) (the knots' rows, then
-    the midpoints'), and (K, 3) for the orientation (None without one).
+    The phases and the learned forcing ``features @ weights`` of a rollout depend on the
+    skill alone (a controller rolls its skill out to each of its goals at each reset), so
+    they are computed once and kept, read-only, as long as the features they were
+    computed from are (:func:`_rollout_features`). Shapes (K,), (K - 1,), (2K - 1, d)
+    (the knots' rows, then the midpoints'), and (K, 3) for the orientation (None without
+    one).
     """
     pos, ori = dmp.position, dmp.orientation
-    x_knots, x_mid, features = _rollout_features(pos.basis, tau, dt, pos.gains.alpha_x, t)
-    kept = _FORCING.setdefault(dmp, {})
     key = (tau, dt, pos.gains.alpha_x, float(t.size))
+    kept = _FORCING.setdefault(dmp, {})
     entry = kept.get(key)
-    if entry is None or entry[0] is not features:
+    basis_kept = _FEATURES.get(pos.basis)
+    if entry is None or basis_kept is None or basis_kept.get(key) is not entry[0]:
+        x_knots, x_mid, features = _rollout_features(pos.basis, tau, dt, pos.gains.alpha_x, t)
         raw_p = features @ pos.weights
-        raw_p.flags.writeable = False
-        raw_q = None
-        if ori is not None:
-            raw_q = features[: t.size] @ ori.weights
-            raw_q.flags.writeable = False
+        raw_q = None if ori is None else features[: t.size] @ ori.weights
+        for array in (x_knots, x_mid, raw_p, raw_q):
+            if array is not None:
+                array.flags.writeable = False
         if key not in kept and len(kept) >= _FEATURES_KEPT:
             del kept[next(iter(kept))]
-        entry = kept[key] = (features, raw_p, raw_q)
-    return x_knots, x_mid, entry[1], entry[2]
+        entry = kept[key] = (features, x_knots, x_mid, raw_p, raw_q)
+    return entry[1], entry[2], entry[3], entry[4]
 
 
 @dataclass(frozen=True, eq=False)
