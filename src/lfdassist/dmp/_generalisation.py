@@ -146,10 +146,10 @@ def forcing_transform(
         scale_h = math.sqrt(n0 * n0 + n1 * n1) / ref_h if ref_h > _EPS else 1.0
         transform = _vertical_rotation(r0, r1, n0, n1, 3)
         transform[:2, :2] *= scale_h
-        ref_norm = math.sqrt((r0 * r0 + r1 * r1) + r2 * r2)
-        if ref_norm > _EPS:
-            new_norm = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
-            transform[2, 2] = min(1.0, new_norm / (PLANAR_FULL_LIFT * ref_norm))
+        ref_length = math.sqrt((r0 * r0 + r1 * r1) + r2 * r2)
+        if ref_length > _EPS:
+            new_length = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
+            transform[2, 2] = min(1.0, new_length / (PLANAR_FULL_LIFT * ref_length))
         return transform
     ref_norm = np.linalg.norm(ref)
     scale = np.linalg.norm(new) / ref_norm if ref_norm > _EPS else 1.0
