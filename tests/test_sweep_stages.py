@@ -7,8 +7,10 @@ compiled) the study loop, and for the 22 s its 20 cells' reports took after the 
 from __future__ import annotations
 
 import re
+import types
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lfdassist.study import LocalExecutor
@@ -29,8 +31,12 @@ GRID = {
 
 
 def _stages(err: str) -> list[str]:
-    """The stage lines of stderr (the progress bar's lines left out)."""
-    return [line for line in err.splitlines() if line and "━" not in line]
+    """The stage lines of stderr (the progress bar's and the reports' 4 s ticks left out)."""
+    return [
+        line
+        for line in err.splitlines()
+        if line and "━" not in line and "cells' reports (" not in line
+    ]
 
 
 def test_a_sweep_prints_its_stages_in_order_with_durations(
@@ -62,3 +68,21 @@ def test_a_sweep_without_progress_prints_nothing(
     run_sweep(grid, tmp_path / "out", LocalExecutor(1), progress=False)
     captured = capsys.readouterr()
     assert (captured.out, captured.err) == ("", "")
+
+
+def test_the_reports_stage_ticks_every_4_s(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # 72 cells' reports took 77 s of one line; a tick every 4 s says how many are written.
+    clock = iter(np.arange(0.0, 1000.0, 5.0))  # 5 s between any two readings
+    fake = types.SimpleNamespace(perf_counter=lambda: float(next(clock)))
+    monkeypatch.setattr("lfdassist.sweep._sweep.time", fake)
+    grid = grid_from_dict({**GRID, "grid": {"dmp.p_max": [0.7, 0.8, 0.95]}}, "g.yaml")
+    run_sweep(grid, tmp_path / "out", LocalExecutor(1), progress=True)
+    ticks = [line for line in capsys.readouterr().err.splitlines() if "cells' reports (" in line]
+    # Readings: the tick's start, then one per cell written; none after the last cell.
+    assert [t.split(" (")[0] for t in ticks] == [
+        "  1 of 3 cells' reports",
+        "  2 of 3 cells' reports",
+    ]
+    assert all(re.fullmatch(r"  \d of 3 cells' reports \(\d+\.\d s\)", t) for t in ticks)

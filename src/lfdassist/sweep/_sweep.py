@@ -21,7 +21,7 @@ import os
 import socket
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -223,7 +223,7 @@ def run_sweep(
         ran: dict[Path, list[str]] = {}
         for job in ended:
             ran.setdefault(job.folder, []).append(job.spec.key)
-        finished = _finish(studies, ran)
+        finished = _finish(studies, ran, progress)
         outcomes = {cell.name: o for cell, o in zip(grid.cells, finished, strict=True)}
     table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
     write_table(table, folder / "sweep.parquet")
@@ -254,20 +254,39 @@ def _say(verbose: bool, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
-def _finish(studies: list[OpenStudy], ran: dict[Path, list[str]]) -> list[StudyOutcome]:
+def _finish(
+    studies: list[OpenStudy], ran: dict[Path, list[str]], progress: bool = False
+) -> list[StudyOutcome]:
     """Write every cell's tables and report, in parallel on this machine's cores.
 
     The reports (a dozen figures per cell) take longer than the trials of a small cell;
-    they are written here, where the sweep runs, whatever ran the trials.
+    they are written here, where the sweep runs, whatever ran the trials. With
+    ``progress``, a line every 4 s says how many cells' reports are written (the 72 of
+    ``make sensitivity`` take over a minute).
     """
+    started = shown = time.perf_counter()
+
+    def tick(done: int) -> None:
+        nonlocal shown
+        now = time.perf_counter()
+        if done < len(studies) and now - shown >= 4.0:
+            shown = now
+            _say(progress, f"  {done} of {len(studies)} cells' reports ({now - started:.1f} s)")
+
     processes = min(len(studies), default_workers())
     if processes <= 1:
-        return [s.finish(ran.get(s.folder, [])) for s in studies]
+        outcomes = []
+        for study in studies:
+            outcomes.append(study.finish(ran.get(study.folder, [])))
+            tick(len(outcomes))
+        return outcomes
     # Forked: the workers share this process's loaded modules; each writes into one held
     # cell folder that this process keeps locked.
     context = multiprocessing.get_context("fork")
     with ProcessPoolExecutor(max_workers=processes, mp_context=context) as pool:
         futures = [pool.submit(s.finish, ran.get(s.folder, [])) for s in studies]
+        for done, _ in enumerate(as_completed(futures), start=1):
+            tick(done)
         return [f.result() for f in futures]
 
 
