@@ -7,6 +7,11 @@ roscore, servers, browsers). Whatever process is still below pytest when it ends
 (a test's child that outlived its test) is terminated, then killed. A SIGTERM or SIGINT
 handler that a test (or a fixture) installs in this process is replaced by the run's own
 before and after each test.
+
+Hypothesis's tests run without its per-example deadline (200 ms by default): that is a
+wall-clock bound, which only ``realtime`` tests may assert, and the first example of a
+test pays for loading its compiled kernels (a second on a loaded machine; a compile on
+a cold cache), which Hypothesis then reports as a flaky failure.
 """
 
 from __future__ import annotations
@@ -20,9 +25,13 @@ from types import FrameType
 import numpy as np
 import psutil
 import pytest
+from hypothesis import settings
 
 from lfdassist.demo import demo_scene, learn_demo_skill
 from lfdassist.dmp import Skill
+
+settings.register_profile("lfdassist", deadline=None)
+settings.load_profile("lfdassist")
 
 _before_run: dict[int, object] = {}  # the handlers before the run, put back at its end
 _run_handlers: dict[int, object] = {}  # the run's own
