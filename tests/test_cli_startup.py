@@ -73,6 +73,7 @@ def test_every_commands_help_imports_no_heavy_module(path: list[str]) -> None:
     assert f"Usage: lfdassist {' '.join(path)}" in out
 
 
+@pytest.mark.slow
 def test_import_lfdassist_is_light_and_serves_its_names() -> None:
     code = (
         "import sys, lfdassist; print(sorted(m for m in sys.modules if m.split('.')[0] in "

@@ -273,6 +273,7 @@ def test_no_module_imports_a_private_module_of_another_package() -> None:
     assert used == set(PRIVATE_ALLOWED), "an allow-list entry is no longer needed"
 
 
+@pytest.mark.slow
 def test_the_checks_see_what_they_should() -> None:
     """The scanner on the imports it must catch: in functions, relative, of a submodule."""
     edges = {(a, b) for a, b, _ in _edges()}

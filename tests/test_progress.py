@@ -12,6 +12,7 @@ from lfdassist.cli import main
 DONE = re.compile(r"^  done \(\d+\.\d s\)")
 
 
+@pytest.mark.slow
 def test_skills_build_says_each_stage(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["skills", "build", "--out", str(tmp_path), "--n", "1"]) == 0
     err = capsys.readouterr().err.splitlines()
@@ -52,6 +53,7 @@ def test_evaluate_sets_refuses_lasa_before_the_trials_without_its_package(
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_session_simulate_says_each_participant_and_trial(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

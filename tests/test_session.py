@@ -274,6 +274,7 @@ def test_analyse_takes_the_time_budget_from_the_logs_of_older_trials(tmp_path: P
     assert "## Where the time goes" in report and "figures/time_budget.png" in report
 
 
+@pytest.mark.slow
 def test_analyse_warns_of_a_method_it_does_not_know_and_refuses_a_rating_off_the_scale(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -32,6 +32,10 @@ SIGNALS = [pytest.param(signal.SIGTERM, id="sigterm"), pytest.param(signal.SIGIN
 GRACE = 30.0
 """Seconds a process may take to exit before it counts as not ending (then it is killed)."""
 
+# Each test starts a command in a fresh interpreter (and roscore, a server, a sweep's
+# workers): 2-12 s each alone, up to 22 s beside other jobs.
+pytestmark = pytest.mark.slow
+
 
 def _children(pid: int) -> set[int]:
     """The processes whose ancestor is ``pid`` (from /proc)."""
