@@ -36,11 +36,18 @@ study: $(STUDY_STAMP)
 	echo "== lfdassist is $(BIN)/lfdassist; to put it on PATH: source $(BIN)/activate"
 
 # The test tiers (README, "Tests"). `make check`: lint, types and the quick tests (those
-# marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, the
-# `realtime` ones (they assert wall-clock bounds) alone after the rest. SIGTERM or Ctrl-C
-# stops either, leaving no process behind (tests/conftest.py): each line `exec`s its
-# command, so that make's SIGTERM reaches it (the shell would die and leave it running).
+# marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, all but
+# the `realtime` ones on two pytest-xdist workers, a test file to a worker (its module
+# fixtures once: a Ray cluster, a doc file's interpreter; the controller loads or compiles
+# the kernels once before the workers start, tests/conftest.py), then the `realtime` ones
+# (they assert wall-clock bounds) alone. Two workers pay where the run has the 2 cores, as
+# CI's has: six of the heaviest files took 100 s on two against 159 s on one (run at nice
+# -10 beside other jobs), and nothing beside jobs that held the cores (290 s against 277
+# at the same priority). SIGTERM or Ctrl-C stops either, leaving no process behind
+# (tests/conftest.py): each line `exec`s its command, so that make's SIGTERM reaches it
+# (the shell would die and leave it running).
 PYTEST := $(BIN)/python -m pytest -q
+XDIST := -n 2 --dist loadfile
 
 check: $(STAMP)
 	exec $(BIN)/ruff check src tests benchmarks
@@ -52,7 +59,7 @@ test: $(STAMP)
 	exec $(BIN)/ruff check src tests benchmarks
 	exec $(BIN)/ruff format --check src tests benchmarks
 	exec $(BIN)/mypy
-	exec $(PYTEST) -m "not realtime"
+	exec $(PYTEST) $(XDIST) -m "not realtime"
 	exec $(PYTEST) -m realtime
 
 lint: $(STAMP)

@@ -8,6 +8,15 @@ roscore, servers, browsers). Whatever process is still below pytest when it ends
 handler that a test (or a fixture) installs in this process is replaced by the run's own
 before and after each test.
 
+Under pytest-xdist (``make test`` runs ``-n 2``) the controller runs no test: it passes a
+SIGTERM on to its workers at once, and each ends its test as above (pytest-xdist's own
+shutdown waits 5 s before it interrupts a busy worker and kills it at 10 s, cutting its
+fixtures' teardown short: a run with a Ray test ended 10 s after the SIGTERM instead of
+4.4-5.3 s); a Ctrl-C reaches the workers with it (one process group). Before the workers
+start, the controller loads (the first time on a machine: compiles) the study's compiled
+kernels once, so that the workers find them in the disk cache instead of each compiling
+them (a cold cache: 2.5 min).
+
 Hypothesis's tests run without its per-example deadline (200 ms by default): that is a
 wall-clock bound, which only ``realtime`` tests may assert, and the first example of a
 test pays for loading its compiled kernels (a second on a loaded machine; a compile on
@@ -37,9 +46,41 @@ _before_run: dict[int, object] = {}  # the handlers before the run, put back at 
 _run_handlers: dict[int, object] = {}  # the run's own
 
 
+_controller: list[bool] = []  # [True] in pytest-xdist's controller
+
+
 def _interrupt(signum: int, frame: FrameType | None) -> None:
-    """SIGTERM ends the run as Ctrl-C does."""
+    """SIGTERM ends the run as Ctrl-C does; pytest-xdist's controller first passes it on
+    to its workers (its children), so that each ends its test so."""
+    if _controller:
+        for worker in psutil.Process().children():
+            with contextlib.suppress(psutil.Error):
+                worker.send_signal(signal.SIGTERM)
     raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+
+def _is_xdist_controller(config: pytest.Config) -> bool:
+    """Whether this process hands the tests to pytest-xdist's workers (``-n N``)."""
+    return config.pluginmanager.has_plugin("dsession")
+
+
+def _warm_kernels() -> None:
+    """Load (the first time on a machine: compile) the kernels of a kinematic study:
+    the compiled loop and each method's controller (what a study does before it forks)."""
+    from lfdassist.engine import warm_up
+    from lfdassist.study import StudyConfig, study_plan
+    from lfdassist.study._trial import warm_methods
+
+    warm_up()
+    config = StudyConfig(users=1, trials=1)
+    warm_methods(study_plan(config), config)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session: pytest.Session) -> None:
+    if _is_xdist_controller(session.config):
+        _controller.append(True)
+        _warm_kernels()  # before pytest-xdist starts its workers (its own hook runs last)
 
 
 def pytest_configure(config: pytest.Config) -> None:

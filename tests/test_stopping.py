@@ -4,7 +4,9 @@ Each case starts a small pytest run of tests that start processes (a Ray cluster
 workers, roscore and the fake ROS 1 driver, the session server and Chromium) in a
 subprocess, waits until those processes run, signals it as ``make`` (SIGTERM to pytest
 alone) or a terminal's Ctrl-C (SIGINT to its whole process group) would, and checks that
-it ends within ``STOP_WITHIN`` and that none of the processes it started is left.
+it ends within ``STOP_WITHIN`` and that none of the processes it started is left. The
+``xdist`` cases run as ``make test`` does, on two pytest-xdist workers (``-n 2 --dist
+loadfile``), a Ray test on one and a browser test on the other.
 """
 
 from __future__ import annotations
@@ -28,22 +30,42 @@ AFTER = "tests/test_docs_examples.py::test_docs_stand_alone"
 STOP_WITHIN = 30.0  # s, from the signal to the end of the run (Ray's shutdown included)
 START_WITHIN = 300.0  # s, until the test's processes run (pytest's start-up, imports)
 
-# name -> (test ids, what must run below pytest before the signal, what skips the case)
-CASES: dict[str, tuple[list[str], list[str], str | None]] = {
+XDIST = ["-n", "2", "--dist", "loadfile"]  # make test's (Makefile)
+# The xdist cases' bound (s): the controller passes SIGTERM on to its workers at once
+# (tests/conftest.py); pytest-xdist alone waits 5 s before it interrupts a busy worker.
+XDIST_STOP_WITHIN = 8.0
+
+# name -> (test ids, what must run below pytest before the signal, what skips the case,
+# pytest's options)
+CASES: dict[str, tuple[list[str], list[str], str | None, list[str]]] = {
     "ray": (
         ["tests/test_sweep_ray.py::test_a_ray_sweep_gives_the_same_numbers_as_the_local_executor"],
         ["raylet", "gcs_server", "ray::lfdassist_trial"],
         None,
+        [],
     ),
     "ros1": (
         ["tests/test_robot_ros1.py::test_reach_and_grasp_over_the_fake_driver"],
         ["rosmaster", "fake-driver"],
         None if shutil.which("roscore") else "ROS 1 is not installed: no roscore on PATH",
+        [],
     ),
     "browser": (
         ["tests/test_session_browser.py::test_a_whole_study_in_chromium"],
         ["chromium", "session serve"],
         None if Path("/usr/bin/chromium").exists() else "needs Debian's chromium",
+        [],
+    ),
+    # AFTER's file is the third: loadfile queues it behind another, on its worker. Not the
+    # ROS 1 test: on a worker, its run took 5.8 s once and 11.4 s once to end.
+    "xdist": (
+        [
+            "tests/test_sweep_ray.py::test_a_ray_sweep_gives_the_same_numbers_as_the_local_executor",
+            "tests/test_session_browser.py::test_a_whole_study_in_chromium",
+        ],
+        ["raylet", "gcs_server", "ray::lfdassist_trial", "chromium", "session serve"],
+        None if Path("/usr/bin/chromium").exists() else "needs Debian's chromium",
+        XDIST,
     ),
 }
 
@@ -78,14 +100,21 @@ def _default_signals() -> None:
 @pytest.mark.realtime
 @pytest.mark.parametrize(
     ("case", "how"),
-    [("ray", "SIGTERM"), ("ros1", "Ctrl-C"), ("browser", "SIGTERM")],
-    ids=["ray-sigterm", "ros1-ctrl-c", "browser-sigterm"],
+    [
+        ("ray", "SIGTERM"),
+        ("ros1", "Ctrl-C"),
+        ("browser", "SIGTERM"),
+        ("xdist", "SIGTERM"),
+        ("xdist", "Ctrl-C"),
+    ],
+    ids=["ray-sigterm", "ros1-ctrl-c", "browser-sigterm", "xdist-sigterm", "xdist-ctrl-c"],
 )
 def test_a_stopped_test_run_ends_leaving_no_process(case: str, how: str, tmp_path: Path) -> None:
-    tests, needed, skip = CASES[case]
+    tests, needed, skip, options = CASES[case]
     if skip is not None:
         pytest.skip(skip)
-    command = [sys.executable, "-m", "pytest", "-q", "-rA", "-p", "no:cacheprovider", *tests, AFTER]
+    command = [sys.executable, "-m", "pytest", "-q", "-rA", "-p", "no:cacheprovider", *options]
+    command += [*tests, AFTER]
     log = tmp_path / "pytest.log"
     with log.open("wb") as out:
         run = subprocess.Popen(
@@ -141,4 +170,4 @@ def test_a_stopped_test_run_ends_leaving_no_process(case: str, how: str, tmp_pat
         if _alive(pid, t):
             os.kill(pid, signal.SIGKILL)
     assert left == [], f"left running after {how} ({took:.1f} s):\n{said}"
-    assert took < STOP_WITHIN
+    assert took < (XDIST_STOP_WITHIN if options else STOP_WITHIN), f"{took:.1f} s after {how}"
