@@ -26,6 +26,7 @@ a cold cache), which Hypothesis then reports as a flaky failure.
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 from collections.abc import Iterator
@@ -132,6 +133,31 @@ def _signal_handlers() -> Iterator[None]:
     _restore_run_handlers()
     yield
     _restore_run_handlers()
+
+
+@pytest.fixture(scope="session")
+def ros1_master(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """One private ROS master for the whole run (each pytest-xdist worker: its own); its URI.
+
+    A process joins ROS 1 once: rospy's node stays with the master it was started on, and
+    a second master started later for another test file would never see this process's
+    publishers and subscribers (``tests/test_session_robot.py`` waited forever for its
+    ``/joy`` after ``tests/test_robot_ros1.py``). So every test file whose own process
+    joins ROS 1 takes this master (``ROS_MASTER_URI`` is set to it for the run).
+    """
+    from robot_helpers import free_port, roscore
+
+    folder = tmp_path_factory.mktemp("roscore")
+    previous = os.environ.get("ROS_MASTER_URI")
+    with roscore(free_port(), folder / "roscore.log") as uri:
+        os.environ["ROS_MASTER_URI"] = uri
+        try:
+            yield uri
+        finally:
+            if previous is None:
+                os.environ.pop("ROS_MASTER_URI", None)
+            else:
+                os.environ["ROS_MASTER_URI"] = previous
 
 
 @pytest.fixture(scope="session")

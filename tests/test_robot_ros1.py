@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import shutil
 import signal
 import time
@@ -26,11 +25,9 @@ from robot_helpers import (
     Pacer,
     bag_counts,
     child_env,
-    free_port,
     frozen_stops,
     lfdassist,
     read_record,
-    roscore,
     stop,
     wait_for,
 )
@@ -97,42 +94,43 @@ def test_finger_turns_and_openings_invert() -> None:
 
 
 @pytest.fixture(scope="module")
-def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
-    """roscore on a free port and the fake m1n6s200 driver (recording what it receives)."""
+def graph(tmp_path_factory: pytest.TempPathFactory, ros1_master: str) -> Iterator[dict[str, Any]]:
+    """The run's ROS master and the fake m1n6s200 driver (recording what it receives)."""
     folder = tmp_path_factory.mktemp("ros1")
-    port = free_port()
-    with roscore(port, folder / "roscore.log") as uri:
-        os.environ["ROS_MASTER_URI"] = uri
-        env = child_env(ROS_MASTER_URI=uri)
-        record = folder / "driver.csv"
-        goals = folder / "objects.json"
-        goals.write_text(
-            json.dumps(
-                {
-                    "goals": [
-                        {"name": "bottle", "position": [0.50, 0.15, 0.0]},
-                        {"name": "cup", "position": [0.56, -0.08, 0.0]},
-                        {"name": "bowl", "position": [0.44, -0.28, 0.0]},
-                    ]
-                }
-            )
+    uri = ros1_master
+    env = child_env(ROS_MASTER_URI=uri)
+    record = folder / "driver.csv"
+    goals = folder / "objects.json"
+    goals.write_text(
+        json.dumps(
+            {
+                "goals": [
+                    {"name": "bottle", "position": [0.50, 0.15, 0.0]},
+                    {"name": "cup", "position": [0.56, -0.08, 0.0]},
+                    {"name": "bowl", "position": [0.44, -0.28, 0.0]},
+                ]
+            }
         )
-        driver = lfdassist(
-            *("robot", "fake-driver", "ros1", "--record", str(record), "--objects", str(goals)),
-            env=env,
-            log=folder / "driver.log",
-        )
-        try:
-            yield {"uri": uri, "env": env, "record": record, "folder": folder, "port": port}
-        finally:
-            stop(driver)
+    )
+    driver = lfdassist(
+        *("robot", "fake-driver", "ros1", "--record", str(record), "--objects", str(goals)),
+        env=env,
+        log=folder / "driver.log",
+    )
+    try:
+        yield {"uri": uri, "env": env, "record": record, "folder": folder}
+    finally:
+        stop(driver)
 
 
 @pytest.fixture(scope="module")
 def backend(graph: dict[str, Any]) -> Iterator[Ros1KinovaBackend]:
     b = Ros1KinovaBackend("m1n6s200")
-    wait_for(lambda: b.state().pose is not None, 20.0, "the fake driver's tool_pose")
-    yield b
+    try:
+        wait_for(lambda: b.state().pose is not None, 20.0, "the fake driver's tool_pose")
+        yield b
+    finally:
+        b.close()  # the run's master outlives the module: leave nothing of it on the graph
 
 
 def _world(backend: Ros1KinovaBackend, **kwargs: Any) -> RobotWorld:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import html
-import os
 import re
 import shutil
 import signal
@@ -32,7 +31,7 @@ import pandas as pd
 import pytest
 
 from lfdassist.robot import RosUnavailableError
-from robot_helpers import child_env, free_port, lfdassist, read_record, roscore, stop, wait_for
+from robot_helpers import child_env, free_port, lfdassist, read_record, stop, wait_for
 from test_session_http import Client, _token
 
 try:
@@ -97,38 +96,31 @@ class ToolPose:
 
 
 @pytest.fixture(scope="module")
-def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
-    """A private roscore, the fake driver, this process's ``/joy`` and ``tool_pose``."""
+def graph(tmp_path_factory: pytest.TempPathFactory, ros1_master: str) -> Iterator[dict[str, Any]]:
+    """The run's ROS master, the fake driver, this process's ``/joy`` and ``tool_pose``."""
     folder = tmp_path_factory.mktemp("session-robot")
-    with roscore(free_port(), folder / "roscore.log") as uri:
-        previous = os.environ.get("ROS_MASTER_URI")
-        os.environ["ROS_MASTER_URI"] = uri  # this process's node
-        record = folder / "driver.csv"
-        env = child_env(ROS_MASTER_URI=uri)
-        driver = lfdassist(
-            *("robot", "fake-driver", "ros1", "--record", str(record)),
-            env=env,
-            log=folder / "driver.log",
-        )
-        joystick = None
-        try:
-            joystick = Joystick()
-            yield {
-                "folder": folder,
-                "env": env,
-                "record": record,
-                "driver": driver,
-                "joystick": joystick,
-                "pose": ToolPose(),
-            }
-        finally:
-            if joystick is not None:
-                joystick.close()
-            stop(driver)
-            if previous is None:
-                os.environ.pop("ROS_MASTER_URI", None)
-            else:
-                os.environ["ROS_MASTER_URI"] = previous
+    record = folder / "driver.csv"
+    env = child_env(ROS_MASTER_URI=ros1_master)
+    driver = lfdassist(
+        *("robot", "fake-driver", "ros1", "--record", str(record)),
+        env=env,
+        log=folder / "driver.log",
+    )
+    joystick = None
+    try:
+        joystick = Joystick()
+        yield {
+            "folder": folder,
+            "env": env,
+            "record": record,
+            "driver": driver,
+            "joystick": joystick,
+            "pose": ToolPose(),
+        }
+    finally:
+        if joystick is not None:
+            joystick.close()
+        stop(driver)
 
 
 @contextlib.contextmanager
