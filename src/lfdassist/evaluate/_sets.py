@@ -89,7 +89,7 @@ def build_sets(
     if "sim" in kinds:
         tell(
             f"simulated users on direct control, {len(populations)} population(s), in the "
-            "study's compiled loop (the first time on a machine: compiling it, about 80 s)"
+            "study's compiled loop (the first time on a machine: compiling it, 50-95 s)"
         )
         sets += simulated_sets(users, trials, seed, backend, populations, say=say)
         done()

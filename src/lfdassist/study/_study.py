@@ -486,7 +486,7 @@ def run_study(
 
 COMPILE_NOTE = (
     "loading the simulation's compiled loop (the first time on a machine: compiling it, "
-    "about 80 s on a shared 2-core machine; cached on disk afterwards)"
+    "50-95 s on a shared 2-core machine, by its load; cached on disk afterwards)"
 )
 """What a study says before it loads its compiled loop."""
 
