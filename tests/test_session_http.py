@@ -58,6 +58,16 @@ class Client:
         except urllib.error.HTTPError as exc:
             return exc.code, exc.read().decode()
 
+    def wait_until_up(self, server: subprocess.Popen[bytes], log: Path) -> None:
+        """Until the server answers ``/`` with 200; fails with its log if it exits first."""
+        while True:
+            assert server.poll() is None, log.read_text()
+            try:
+                if self.request("/")[0] == 200:
+                    return
+            except (urllib.error.URLError, ConnectionError):
+                time.sleep(0.2)
+
     def own(self, path: str, form: dict[str, str]) -> tuple[int, str]:
         """A post as the app's own page sends it (same Origin)."""
         return self.request(path, form, {"Origin": self.url})
@@ -83,13 +93,7 @@ def server(tmp_path: Path) -> Iterator[tuple[Client, Path]]:
         proc = subprocess.Popen(command, env=os.environ.copy(), stderr=err)
     client = Client(f"http://127.0.0.1:{port}")
     try:
-        while True:
-            assert proc.poll() is None, log.read_text()
-            try:
-                if client.request("/")[0] == 200:
-                    break
-            except (urllib.error.URLError, ConnectionError):
-                time.sleep(0.2)
+        client.wait_until_up(proc, log)
         assert not stale.exists()  # cleaned at start
         assert stale.parent.is_dir()
         yield client, db

@@ -21,7 +21,6 @@ import signal
 import sqlite3
 import threading
 import time
-import urllib.error
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -137,13 +136,7 @@ def _serve(graph: dict[str, Any], name: str, *args: str) -> Iterator[dict[str, A
     )
     client = Client(f"http://127.0.0.1:{port}")
     try:
-        while True:
-            assert server.poll() is None, log.read_text()
-            try:
-                if client.request("/")[0] == 200:
-                    break
-            except (urllib.error.URLError, ConnectionError):
-                time.sleep(0.2)
+        client.wait_until_up(server, log)
         yield {"client": client, "db": db, "server": server, "log": log}
     finally:
         stop(server)

@@ -15,7 +15,6 @@ import sqlite3
 import subprocess
 import sys
 import time
-import urllib.error
 from pathlib import Path
 from typing import Any
 
@@ -92,13 +91,7 @@ def test_a_session_practice_drives_the_fake_servo_arm_and_stores_its_bag(tmp_pat
     )
     client = Client(f"http://127.0.0.1:{port}")
     try:
-        while True:
-            assert server.poll() is None, log.read_text()
-            try:
-                if client.request("/")[0] == 200:
-                    break
-            except (urllib.error.URLError, ConnectionError):
-                time.sleep(0.2)
+        client.wait_until_up(server, log)
         csrf = _token(client.request("/")[1])
         study = {"name": "ros2", "methods": "direct,dmp", "trials": "1", "csrf": csrf}
         study |= {"practice_time": "3", "max_time": "20", "participants": "2"}
