@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 
 from lfdassist.command import AXES
+from lfdassist.errors import InvalidInputError
 from lfdassist.loop import _log
 from lfdassist.study import _budget, _metrics
 from lfdassist.study import _trial as trial
@@ -172,3 +173,117 @@ def test_write_table_writes_the_bytes_of_to_parquet(tmp_path: Path, zstd: bool) 
     log.attrs["source"] = "test"
     write_table(log, tmp_path / "attrs.parquet", zstd=zstd)
     assert pd.read_parquet(tmp_path / "attrs.parquet").attrs == {"source": "test"}
+
+
+# --- the measures' kernels against the NumPy forms they replace ------------------------------
+
+
+def _numpy_angles(u: np.ndarray, a: np.ndarray, active_only: bool) -> np.ndarray:
+    """The former ``angle_between``: masks, norms, ``einsum`` and ``arccos`` in NumPy."""
+    if active_only:
+        halves = np.stack([np.any(u[:, :3] != 0, axis=1), np.any(u[:, 3:] != 0, axis=1)], 1)
+        a = np.where(np.repeat(halves, 3, axis=1), a, 0.0)
+    nu, na = np.linalg.norm(u, axis=1), np.linalg.norm(a, axis=1)
+    ok = (nu > 1e-9) & (na > 1e-9)
+    cos = np.einsum("ij,ij->i", u, a) / np.where(ok, nu * na, 1.0)
+    return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), np.nan)
+
+
+def _numpy_apart(u: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """The former ``_against``'s rows: both non-zero within the mode, a negative product."""
+    halves = np.stack([np.any(u[:, :3] != 0, axis=1), np.any(u[:, 3:] != 0, axis=1)], 1)
+    a = np.where(np.repeat(halves, 3, axis=1), a, 0.0)
+    both = (np.linalg.norm(u, axis=1) > 1e-9) & (np.linalg.norm(a, axis=1) > 1e-9)
+    return both & (np.einsum("ij,ij->i", u, a) < 0.0)
+
+
+def _numpy_away(u: np.ndarray, a: np.ndarray, subtask: np.ndarray, p: np.ndarray) -> float:
+    """The former ``_away_share``, by masks per subtask."""
+    end = np.empty_like(p)
+    for index in np.unique(subtask):
+        rows = subtask == index
+        end[rows] = p[np.flatnonzero(rows)[-1]]
+    to_end = end - p
+    counted = np.any(u[:, :3] != 0.0, axis=1) & (np.linalg.norm(to_end, axis=1) > 0.05)
+    if not counted.any():
+        return float("nan")
+    return float(np.mean((np.einsum("ij,ij->i", a[:, :3], to_end) < 0.0)[counted]))
+
+
+def _numpy_runs(log: pd.DataFrame) -> tuple[int, list[float]]:
+    """The former per-subtask loop of ``trial_metrics``: goal changes, times to stable."""
+    correct = (log["goal"] == log["intended"]).to_numpy(dtype=bool)
+    subtask, goals, t = log["subtask"].to_numpy(), log["goal"].to_numpy(), log["t"].to_numpy()
+    switches, stable = 0, []
+    for index in np.unique(subtask):
+        rows = subtask == index
+        g, ok = goals[rows], correct[rows]
+        switches += int(np.count_nonzero(g[1:] != g[:-1]))
+        wrong = np.flatnonzero(~ok)
+        if wrong.size == 0:
+            stable.append(0.0)
+        elif wrong[-1] == ok.size - 1:
+            stable.append(float("nan"))
+        else:
+            stable.append(float(t[rows][wrong[-1] + 1] - t[rows][0]))
+    return switches, stable
+
+
+def _bits(x: float) -> bytes:
+    return np.float64(x).tobytes()
+
+
+@pytest.mark.parametrize(("n", "seed"), [(400, 0), (37, 1), (5000, 2), (20000, 3)])
+def test_the_measures_kernels_give_the_numpy_forms_bit_for_bit(n: int, seed: int) -> None:
+    """The per-row kernels (``study._kernels``) against the NumPy expressions they replace.
+
+    The angles, the rows against the assistance, the away share, the path length and
+    the per-subtask goal changes and times to stable, on logs with zero commands, zero
+    halves and wrong predictions; the subtasks interleave in the last log.
+    """
+    log = _log_frame(n, seed)
+    if n == 20000:
+        log["subtask"] = np.random.default_rng(seed).integers(0, 4, size=n)
+    user = columns_matrix(log, [f"cmd_{a}" for a in AXES])
+    assist = columns_matrix(log, [f"assist_{a}" for a in AXES])
+    terms = _budget.command_terms(user, assist)
+    for got, active_only in ((terms.angle, True), (terms.angle_full, False)):
+        assert got is not None
+        assert got.tobytes() == _numpy_angles(user, assist, active_only).tobytes()
+    np.testing.assert_array_equal(terms.active, np.any(user != 0.0, axis=1))
+    np.testing.assert_array_equal(terms.apart, _numpy_apart(user, assist))
+    position = columns_matrix(log, ["x", "y", "z"])
+    subtask = log["subtask"].to_numpy()
+    away = _budget._away_share(user, assist, subtask, position)
+    assert _bits(away) == _bits(_numpy_away(user, assist, subtask, position))
+    path = float(np.sum(np.linalg.norm(np.diff(position, axis=0), axis=1)))
+    assert _bits(_budget.path_length(position)) == _bits(path)
+    switches, stable = _numpy_runs(log)
+    metrics = trial_metrics(log, 0.01, success=True)
+    assert metrics.prediction_switches == float(switches)
+    assert _bits(metrics.time_to_stable) == _bits(float(np.nanmean(stable)))
+    angle = _numpy_angles(user, assist, True)
+    assert _bits(metrics.angle) == _bits(float(np.nanmean(angle)))
+
+
+def test_the_string_columns_are_numbered_as_factorize_numbers_them() -> None:
+    """pyarrow's dictionary codes of a log's strings are ``pd.factorize``'s, and the goal's
+    codes are shared with the intended goal's."""
+    log = _log_frame(500, 4)
+    assert log["state"].dtype.storage == "pyarrow"  # the step log's strings
+    codes, names = pd.factorize(log["state"].astype(str))
+    labels = _budget.state_labels(log)
+    np.testing.assert_array_equal(labels.codes, codes)
+    assert labels.names == tuple(names)
+    goal, correct = _metrics._goal_codes(log)
+    np.testing.assert_array_equal(correct, (log["goal"] == log["intended"]).to_numpy())
+    np.testing.assert_array_equal(goal, pd.factorize(log["goal"])[0])
+    # A column with a missing value is numbered by factorize (missing: -1).
+    gaps = log["state"].astype(object)
+    gaps.iloc[3] = None
+    assert Labels.of(pd.Series(gaps, dtype="str")).codes[3] == -1
+
+
+def test_angle_between_refuses_arrays_of_other_shapes() -> None:
+    with pytest.raises(InvalidInputError, match="angle_between"):
+        _metrics.angle_between(np.zeros((3, 6)), np.zeros((3, 3)))

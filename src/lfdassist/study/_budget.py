@@ -24,18 +24,22 @@ columns the log lacks (``restart``; ``x, y, z``) is NaN too.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from lfdassist.command import AXES
+from lfdassist.study import _kernels
 
 __all__ = [
     "AGAINST_ALPHA",
     "AWAY_RADIUS",
     "BUDGET",
     "BUDGET_LABELS",
+    "CommandTerms",
     "TimeBudget",
+    "command_terms",
     "time_budget",
 ]
 
@@ -74,7 +78,6 @@ AWAY_RADIUS = 0.05
 _PAUSE_KINDS = {"planning": "plan_s", "checking": "check_s", "looking": "look_s"}
 _PAUSES = ("pausing", "idle", *_PAUSE_KINDS)
 _MODES = {"translation": 0, "rotation": 1, "gripper": 2}
-_EPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -144,11 +147,38 @@ class TimeBudget:
 
 def _mode_numbers(mode: pd.Series) -> np.ndarray:
     """The joystick mode of each step as 0, 1, 2 (from numbers or the modes' names)."""
-    if pd.api.types.is_numeric_dtype(mode):
+    if pd.api.types.is_numeric_dtype(mode.dtype):
         return mode.to_numpy(dtype=float)
     names = mode.astype(str).str.lower().map(_MODES)
     numbers = pd.to_numeric(mode, errors="coerce")
     return names.fillna(numbers).to_numpy(dtype=float)
+
+
+def column(log: pd.DataFrame, name: str) -> Any:
+    """The values of ``log``'s column ``name`` (a NumPy or an extension array), as stored.
+
+    ``log[name].array`` without building the Series (a twentieth of its time): a trial's
+    measures read some thirty columns. A missing column raises ``KeyError``.
+    """
+    loc = log.columns.get_loc(name)
+    take = getattr(log, "_get_column_array", None)
+    if isinstance(loc, int) and take is not None:
+        return take(loc)
+    return log[name].array
+
+
+def float_column(log: pd.DataFrame, name: str) -> np.ndarray:
+    """``log[name].to_numpy(dtype=float)`` (:func:`column`); no copy of a float column."""
+    values = column(log, name)
+    if isinstance(values, np.ndarray) and values.dtype.kind in "fiub":
+        return values.astype(float, copy=False)
+    return log[name].to_numpy(dtype=float)
+
+
+def has_columns(log: pd.DataFrame, *names: str) -> bool:
+    """Whether ``log`` has every column of ``names`` (without a set of all its columns)."""
+    columns = log.columns
+    return all(name in columns for name in names)
 
 
 def command_matrix(log: pd.DataFrame, prefix: str) -> np.ndarray:
@@ -168,7 +198,7 @@ def columns_matrix(log: pd.DataFrame, names: list[str]) -> np.ndarray:
     """
     out = np.empty((len(log), len(names)), order="F")
     for i, name in enumerate(names):
-        out[:, i] = log[name].to_numpy(dtype=float)
+        out[:, i] = float_column(log, name)
     return out
 
 
@@ -193,6 +223,9 @@ class Labels:
     @classmethod
     def of(cls, column: pd.Series) -> Labels:
         """The labels of ``column``, its values as strings (missing values: no name)."""
+        encoded = _arrow_codes(column.array)
+        if encoded is not None:
+            return cls(*encoded)
         codes, names = pd.factorize(column.astype(str))
         return cls(np.asarray(codes), tuple(str(n) for n in names))
 
@@ -204,40 +237,104 @@ class Labels:
         return np.isin(self.codes, wanted)
 
 
+def _arrow_codes(*columns: Any) -> tuple[np.ndarray, tuple[str, ...]] | None:
+    """``pd.factorize(column.astype(str))`` of columns of strings in pyarrow, by pyarrow.
+
+    A step log's string columns (pandas' ``str`` in pyarrow, their arrays given here):
+    their dictionary encoding numbers the distinct strings in the order of their first
+    row, as ``factorize`` does, in a small fraction of its time. Several columns are
+    numbered as one, one after the other. None where a column is not of strings in
+    pyarrow or misses a value (``astype(str)`` would name it).
+    """
+    import pyarrow as pa
+
+    chunks: list[Any] = []
+    for values in columns:
+        array = getattr(values, "_pa_array", None)
+        if array is None or getattr(values.dtype, "storage", None) != "pyarrow":
+            return None
+        if not (pa.types.is_string(array.type) or pa.types.is_large_string(array.type)):
+            return None
+        if array.null_count:
+            return None
+        chunks += array.chunks
+    if len({c.type for c in chunks}) > 1:
+        return None
+    encoded = pa.chunked_array(chunks).combine_chunks().dictionary_encode()
+    codes = encoded.indices.to_numpy(zero_copy_only=False).astype(np.intp, copy=False)
+    return codes, tuple(encoded.dictionary.to_pylist())
+
+
+class CommandTerms(NamedTuple):
+    """Per row of a step log, the comparison of the user's and the assistive command.
+
+    Attributes
+    ----------
+    active : numpy.ndarray of bool, shape (N,)
+        The user's command is not zero.
+    angle, angle_full : numpy.ndarray, shape (N,) or None
+        The angle between the two within the user's joystick mode, and over all six
+        components (:func:`lfdassist.study.angle_between`), rad; None without assistance.
+    apart : numpy.ndarray of bool, shape (N,) or None
+        Both non-zero within the mode and pointing apart (negative product); None
+        without assistance.
+    """
+
+    active: np.ndarray
+    angle: np.ndarray | None
+    angle_full: np.ndarray | None
+    apart: np.ndarray | None
+
+
+def command_terms(user: np.ndarray, assist: np.ndarray | None) -> CommandTerms:
+    """The :class:`CommandTerms` of the commands ``user`` and ``assist`` (N, 6), one pass.
+
+    ``assist`` None: only ``active``. The kernel is ``study._kernels.command_terms``.
+    """
+    n = user.shape[0]
+    has = assist is not None
+    active = np.empty(n, dtype=bool)
+    angle, full = (np.empty(n), np.empty(n)) if has else (None, None)
+    apart = np.empty(n, dtype=bool) if has else None
+    none = np.empty(0)  # stand-ins of the outputs not filled without assistance
+    _kernels.command_terms(
+        user, assist if assist is not None else np.empty((0, 6), order="F"), has, active,
+        none if angle is None else angle, none if full is None else full,
+        active if apart is None else apart,
+    )  # fmt: skip
+    return CommandTerms(active, angle, full, apart)
+
+
 def _commands(log: pd.DataFrame, prefix: str) -> np.ndarray | None:
     """:func:`command_matrix`, or None where the log lacks one of its columns."""
-    if not {f"{prefix}{a}" for a in AXES} <= set(log.columns):
+    if not has_columns(log, *(f"{prefix}{a}" for a in AXES)):
         return None
     return command_matrix(log, prefix)
 
 
 def _against(
-    user: np.ndarray | None, assist: np.ndarray | None, alpha: np.ndarray | None,
-    moving: np.ndarray, dt: float,
-) -> float:  # fmt: skip
+    terms: CommandTerms | None, alpha: np.ndarray | None, moving: np.ndarray, dt: float
+) -> float:
     """Seconds of moving steps against the assistance (see :class:`TimeBudget`).
 
-    ``user`` and ``assist`` (N, 6) are the commands (None where the log lacks them),
+    ``terms`` are the commands' :class:`CommandTerms` (None where the log lacks them),
     ``alpha`` (N,) the blending factor (None likewise), ``moving`` (N,) the moving steps.
     """
-    if user is None or assist is None or alpha is None:
+    if terms is None or terms.apart is None or alpha is None:
         return float("nan")
     # Within the user's mode, as ``angle_between(..., active_only=True)``.
-    halves = np.stack([np.any(user[:, :3] != 0, axis=1), np.any(user[:, 3:] != 0, axis=1)], 1)
-    assist = np.where(np.repeat(halves, 3, axis=1), assist, 0.0)
-    both = (np.linalg.norm(user, axis=1) > _EPS) & (np.linalg.norm(assist, axis=1) > _EPS)
-    apart = both & (np.einsum("ij,ij->i", user, assist) < 0.0)
-    return float(np.count_nonzero(moving & apart & (alpha > AGAINST_ALPHA)) * dt)
+    return float(np.count_nonzero(moving & terms.apart & (alpha > AGAINST_ALPHA)) * dt)
 
 
 def _restarts(log: pd.DataFrame, states: Labels) -> tuple[float, float, float, float]:
     """The restarts, and those after switching, planning and the other pauses."""
-    if "restart" not in log:
+    if "restart" not in log.columns:
         return (float("nan"),) * 4
-    restart = log["restart"]
-    if restart.dtype != bool:  # an older log's column may hold missing values
-        restart = restart.astype("boolean").fillna(False)
-    rows = np.flatnonzero(restart.to_numpy(dtype=bool))
+    flags = column(log, "restart")
+    if not (isinstance(flags, np.ndarray) and flags.dtype == bool):
+        # An older log's column may hold missing values.
+        flags = log["restart"].astype("boolean").fillna(False).to_numpy(dtype=bool)
+    rows = np.flatnonzero(flags)
     before = Labels(states.codes[rows[rows > 0] - 1], states.names)
     return (
         float(rows.size),
@@ -255,20 +352,24 @@ def _away_share(
 
     ``user`` and ``assist`` (N, 6) are the commands and ``subtask`` (N,) the subtask
     indices (None where the log lacks them), ``position`` (N, 3) the end effector's, m.
+    The kernel is ``study._kernels.away_counts``.
     """
     if user is None or assist is None or subtask is None:
         return float("nan")
-    end = np.empty_like(position)
-    for index in np.unique(subtask):
-        rows = subtask == index
-        end[rows] = position[np.flatnonzero(rows)[-1]]
-    to_end = end - position
-    far = np.linalg.norm(to_end, axis=1) > AWAY_RADIUS
-    counted = np.any(user[:, :3] != 0.0, axis=1) & far
-    if not counted.any():
+    values, part = np.unique(subtask, return_inverse=True)
+    counted, away = _kernels.away_counts(
+        user, assist, part.reshape(-1), values.size, position, AWAY_RADIUS
+    )
+    if counted == 0:
         return float("nan")
-    away = np.einsum("ij,ij->i", assist[:, :3], to_end) < 0.0
-    return float(np.mean(away[counted]))
+    return away / counted
+
+
+def path_length(position: np.ndarray) -> float:
+    """The summed step lengths of a path ``position`` (N, 3), m (NumPy's pairwise sum)."""
+    segments = np.empty(max(position.shape[0] - 1, 0))
+    _kernels.path_segments(position, segments)
+    return float(np.sum(segments))
 
 
 def time_budget(log: pd.DataFrame, dt: float, assisted: bool = True) -> TimeBudget:
@@ -289,36 +390,44 @@ def time_budget(log: pd.DataFrame, dt: float, assisted: bool = True) -> TimeBudg
     -------
     TimeBudget
     """
-    return budget_of(
-        log, dt, assisted, _commands(log, "cmd_"), _commands(log, "assist_"), state_labels(log)
-    )
+    user, assist = _commands(log, "cmd_"), _commands(log, "assist_")
+    terms = None if user is None else command_terms(user, assist)
+    return budget_of(log, dt, assisted, user, assist, states=state_labels(log), terms=terms)
 
 
 def state_labels(log: pd.DataFrame) -> Labels:
     """The ``state`` column's :class:`Labels` (none where the log lacks the column)."""
-    if "state" not in log:
+    if "state" not in log.columns:
         return Labels(np.zeros(0, dtype=np.intp), ())
-    return Labels.of(log["state"])
+    encoded = _arrow_codes(column(log, "state"))
+    return Labels(*encoded) if encoded is not None else Labels.of(log["state"])
 
 
 def budget_of(
     log: pd.DataFrame, dt: float, assisted: bool, user: np.ndarray | None,
-    assist: np.ndarray | None, states: Labels,
+    assist: np.ndarray | None, states: Labels, terms: CommandTerms | None = None,
 ) -> TimeBudget:  # fmt: skip
     """:func:`time_budget` with the log's commands and states read already.
 
     ``user`` and ``assist`` are ``command_matrix(log, "cmd_")`` and
     ``command_matrix(log, "assist_")`` (None where the log lacks their columns),
-    ``states`` is ``state_labels(log)``, so that a caller that has them
-    (``trial_metrics``) does not read them again.
+    ``states`` is ``state_labels(log)`` and ``terms`` ``command_terms(user, assist)``
+    (computed here where None), so that a caller that has them (``trial_metrics``)
+    does not read or compute them again.
     """
+    if terms is None and user is not None:
+        terms = command_terms(user, assist)
+    if assist is None and terms is not None:
+        terms = terms._replace(apart=None)
     nan = float("nan")
-    columns = set(log.columns)
+    columns = log.columns
     seconds = dict.fromkeys(BUDGET, nan)
     moving = states.rows("moving")
     against = nan
     if "state" in columns and "mode" in columns:
-        mode = _mode_numbers(log["mode"])
+        codes = column(log, "mode")
+        numeric = isinstance(codes, np.ndarray) and codes.dtype.kind in "iuf"
+        mode = codes.astype(float, copy=False) if numeric else _mode_numbers(log["mode"])
         kinds = "restart" in columns or bool(states.rows(*_PAUSE_KINDS).any())
         counts = {
             "switch_s": states.rows("switching"),
@@ -334,15 +443,15 @@ def budget_of(
             counts["pause_s"] = states.rows(*_PAUSES)
         seconds |= {name: float(np.count_nonzero(rows) * dt) for name, rows in counts.items()}
         if assisted:
-            alpha = log["alpha"].to_numpy(dtype=float) if "alpha" in columns else None
-            against = _against(user, assist, alpha, moving, dt)
+            alpha = float_column(log, "alpha") if "alpha" in columns else None
+            against = _against(terms, alpha, moving, dt)
     restarts = _restarts(log, states)
     away = path = nan
-    if {"x", "y", "z"} <= columns:
+    if has_columns(log, "x", "y", "z"):
         position = columns_matrix(log, ["x", "y", "z"])
-        path = float(np.sum(np.linalg.norm(np.diff(position, axis=0), axis=1)))
+        path = path_length(position)
         if assisted:
-            subtask = log["subtask"].to_numpy() if "subtask" in columns else None
+            subtask = np.asarray(column(log, "subtask")) if "subtask" in columns else None
             away = _away_share(user, assist, subtask, position)
     return TimeBudget(
         **seconds,

@@ -31,13 +31,18 @@ import pandas as pd
 
 from lfdassist.command import AXES
 from lfdassist.errors import InvalidInputError
-from lfdassist.study._budget import budget_of, state_labels
+from lfdassist.study import _kernels
+from lfdassist.study._budget import (
+    _arrow_codes,
+    budget_of,
+    column,
+    command_terms,
+    float_column,
+    state_labels,
+)
 from lfdassist.study._budget import command_matrix as _commands
 
 __all__ = ["AXES", "TrialMetrics", "angle_between", "trial_metrics"]
-
-
-_EPS = 1e-9
 
 
 def angle_between(u: np.ndarray, a: np.ndarray, active_only: bool = True) -> np.ndarray:
@@ -54,19 +59,19 @@ def angle_between(u: np.ndarray, a: np.ndarray, active_only: bool = True) -> np.
     Returns
     -------
     numpy.ndarray, shape (N,)
+        ``arccos`` of the commands' cosine; NaN where a norm is at most 1e-9.
     """
-    if active_only:
-        groups = np.repeat(
-            np.stack([np.any(u[:, :3] != 0, axis=1), np.any(u[:, 3:] != 0, axis=1)], axis=1),
-            3,
-            axis=1,
+    u = np.asarray(u, dtype=float)
+    a = np.asarray(a, dtype=float)
+    if u.ndim != 2 or u.shape[1:] != (6,) or a.shape != u.shape:
+        raise InvalidInputError(
+            f"angle_between: expected two command arrays of shape (N, 6), got {u.shape} "
+            f"and {a.shape}"
         )
-        a = np.where(groups, a, 0.0)
-    nu = np.linalg.norm(u, axis=1)
-    na = np.linalg.norm(a, axis=1)
-    ok = (nu > _EPS) & (na > _EPS)
-    cos = np.einsum("ij,ij->i", u, a) / np.where(ok, nu * na, 1.0)
-    return np.where(ok, np.arccos(np.clip(cos, -1.0, 1.0)), np.nan)
+    terms = command_terms(u, a)
+    angle = terms.angle if active_only else terms.angle_full
+    assert angle is not None
+    return angle
 
 
 @dataclass(frozen=True)
@@ -208,46 +213,29 @@ def trial_metrics(
     TrialMetrics
     """
     needed = {"t", "deflection", "switched", "state", "subtask", "intended", "goal"}
-    missing = needed - set(log.columns)
+    missing = {name for name in needed if name not in log.columns}
     if missing:
         raise InvalidInputError(f"trial log lacks columns {sorted(missing)}")
     if log.empty:
         raise InvalidInputError("trial log is empty")
     user = _commands(log, "cmd_")
     states = state_labels(log)
-    active = np.any(user != 0.0, axis=1)
     angle = angle_full = float("nan")
-    assist = None
-    if assisted:
-        assist = _commands(log, "assist_")
-        a = angle_between(user, assist, active_only=True)
-        f = angle_between(user, assist, active_only=False)
-        angle = float(np.nanmean(a)) if np.any(np.isfinite(a)) else float("nan")
-        angle_full = float(np.nanmean(f)) if np.any(np.isfinite(f)) else float("nan")
-    correct = (log["goal"] == log["intended"]).to_numpy(dtype=bool)
+    assist = _commands(log, "assist_") if assisted else None
+    terms = command_terms(user, assist)
+    active = terms.active
+    if terms.angle is not None and terms.angle_full is not None:
+        angle, angle_full = _mean_angle(terms.angle), _mean_angle(terms.angle_full)
+    goal, correct = _goal_codes(log)
     accuracy = float(np.mean(correct[active])) if active.any() and assisted else float("nan")
-    stable = []
-    switches = 0
-    subtask = log["subtask"].to_numpy()
-    all_goals = log["goal"].to_numpy()
-    all_t = log["t"].to_numpy()
-    # Per subtask, in order, the rows in log order (as ``groupby("subtask", sort=True)``).
-    for index in np.unique(subtask):
-        rows = subtask == index
-        goals = all_goals[rows]
-        switches += int(np.count_nonzero(goals[1:] != goals[:-1]))
-        ok = correct[rows]
-        wrong = np.flatnonzero(~ok)
-        if wrong.size == 0:
-            stable.append(0.0)
-        elif wrong[-1] == ok.size - 1:
-            stable.append(float("nan"))
-        else:
-            t = all_t[rows]
-            stable.append(float(t[wrong[-1] + 1] - t[0]))
-    deflection = log["deflection"].to_numpy(dtype=float)
-    inputs = float(np.sum(deflection))
-    duration = float(log["t"].iloc[-1] - log["t"].iloc[0] + dt)
+    # Per subtask, in order, its rows in log order (as ``groupby("subtask", sort=True)``).
+    values, part = np.unique(np.asarray(column(log, "subtask")), return_inverse=True)
+    t = float_column(log, "t")
+    switches = np.empty(values.size, dtype=np.int64)
+    stable = np.empty(values.size)
+    _kernels.subtask_runs(part.reshape(-1), values.size, goal, correct, t, switches, stable)
+    inputs = float(np.sum(float_column(log, "deflection")))
+    duration = float(t[-1] - t[0] + dt)
     failed_time = duration if time_limit is None else max(duration, float(time_limit))
     return TrialMetrics(
         time=duration if success else failed_time,
@@ -258,7 +246,7 @@ def trial_metrics(
         input_seconds=inputs * dt,
         angle=angle,
         angle_full=angle_full,
-        mode_switches=int(log["switched"].sum()),
+        mode_switches=_count(log, "switched"),
         switching_share=float(np.mean(states.rows("switching"))),
         spill=float(spill),
         poured=float(poured),
@@ -266,11 +254,41 @@ def trial_metrics(
         time_to_stable=(
             float(np.nanmean(stable)) if assisted and np.any(np.isfinite(stable)) else float("nan")
         ),
-        prediction_switches=float(switches) if assisted else float("nan"),
+        prediction_switches=float(np.sum(switches)) if assisted else float("nan"),
         mean_alpha=(
-            float(np.mean(log["alpha"].to_numpy(dtype=float)[active]))
+            float(np.mean(float_column(log, "alpha")[active]))
             if assisted and "alpha" in log and active.any()
             else float("nan")
         ),
-        **budget_of(log, dt, assisted, user, assist, states).as_dict(),
+        **budget_of(log, dt, assisted, user, assist, states, terms).as_dict(),
     )
+
+
+def _mean_angle(angles: np.ndarray) -> float:
+    """``nanmean`` of a row's angles, NaN where none is finite."""
+    return float(np.nanmean(angles)) if np.any(np.isfinite(angles)) else float("nan")
+
+
+def _goal_codes(log: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The predicted goal of each row as a code (-1: missing), and whether it is the intended.
+
+    Equal names have equal codes. The two columns of strings of a step log are numbered
+    together by pyarrow (the intended goal is then the one of the same code); others by
+    ``pandas.factorize``, and compared as ``log["goal"] == log["intended"]``.
+    """
+    n = len(log)
+    both = _arrow_codes(column(log, "goal"), column(log, "intended"))
+    if both is not None:
+        codes = both[0].astype(np.int64, copy=False)
+        return np.ascontiguousarray(codes[:n]), codes[:n] == codes[n:]
+    correct = (log["goal"] == log["intended"]).to_numpy(dtype=bool)
+    goal = np.asarray(pd.factorize(log["goal"])[0], dtype=np.int64)
+    return goal, correct
+
+
+def _count(log: pd.DataFrame, name: str) -> int:
+    """``int(log[name].sum())``: the rows of a column of flags that are set."""
+    values = column(log, name)
+    if isinstance(values, np.ndarray) and values.dtype == bool:
+        return int(np.count_nonzero(values))
+    return int(log[name].sum())
