@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfdassist.assist import DMPController
+from lfdassist.assist import DMPController, _dmp
 from lfdassist.demo import demo_scene, learn_demo_skill, synthetic_reach
 from lfdassist.dmp import PoseDMP, Skill, _kernels, _orientation, _pose_dmp, fit_skill
 from lfdassist.dmp._basis import rollout_phases, rollout_times
@@ -141,6 +141,7 @@ def test_reset_computes_each_goals_transforms_once(monkeypatch: pytest.MonkeyPat
         "lfdassist.dmp._position.forcing_transform", counted("position", forcing_transform)
     )
     monkeypatch.setattr(_orientation, "_transform", counted("orientation", _orientation._transform))
+    _dmp._PLANS.clear()  # the first reset's plan computed again
     controller.reset(goals, start)
     # One per goal, for the forcing maps and the rollouts together (twice before).
     assert calls == {"position": len(goals), "orientation": len(goals)}
@@ -177,6 +178,7 @@ def test_the_learned_forcing_is_kept_across_resets() -> None:
     assert again_p is raw_p and again_q is raw_q  # not computed again
     # Features computed afresh (the features' cache emptied) give a fresh forcing.
     _pose_dmp._FEATURES.clear()
+    _dmp._PLANS.clear()  # not the first reset's plan: its rollouts again
     controller.reset(goals, start)
     ((_, _, _, fresh_p, _),) = _pose_dmp._FORCING[skill.dmp].values()
     assert fresh_p is not raw_p
@@ -297,3 +299,56 @@ def test_the_transforms_in_floats_are_the_former_numpy_ones_bit_for_bit() -> Non
             forcing_transform("planar", start, start + new, start, start + ref),
             _old_planar(start, start + new, start, start + ref),
         )
+
+
+def _state(controller: DMPController) -> list[np.ndarray]:
+    """Every array a reset leaves for the step kernels, with the goal poses."""
+    bundle = controller.kernel_arrays()
+    arrays = [bundle.state, *bundle.movement, *bundle.goals[:7], *bundle.goals.predictor]
+    arrays += [np.concatenate([p.position, p.quaternion]) for p in controller.goal_poses]
+    return [np.array(a) for a in arrays]
+
+
+def test_a_reset_from_the_same_pose_to_the_same_goals_is_planned_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A reset's rollouts and forcing maps are kept (``_dmp._PLANS``): a study trial's first
+    subtask starts from the same pose with the same goals every trial. The kept plan gives
+    the state a computed one gives, bit for bit, in arrays of the controller's own."""
+    skill = learn_demo_skill()
+    start, goals = demo_scene()
+    rollouts: list[int] = []
+    plain = PoseDMP.rollout
+
+    def counted(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        rollouts.append(1)
+        return plain(self, *args, **kwargs)
+
+    monkeypatch.setattr(PoseDMP, "rollout", counted)
+    _dmp._PLANS.clear()
+    first = DMPController(skill)
+    first.reset(goals, start)
+    assert len(rollouts) == len(goals)
+    computed = _state(first)
+    second = DMPController(skill)
+    second.reset(goals, start)
+    assert len(rollouts) == len(goals)  # none: the plan was kept
+    kept = _state(second)
+    assert len(kept) == len(computed)
+    for a, b in zip(kept, computed, strict=True):
+        assert a.tobytes() == b.tobytes()
+    ours, theirs = second.kernel_arrays(), first.kernel_arrays()
+    for a, b in zip(ours.movement, theirs.movement, strict=True):
+        assert not np.shares_memory(a, b)
+    # Another pose, other goals' poses, other options or another skill: computed.
+    moved = Pose(start.position + 0.01, start.quaternion)
+    DMPController(skill).reset(goals, moved)
+    assert len(rollouts) == 2 * len(goals)
+    DMPController(skill).reset(goals[:2], start)
+    assert len(rollouts) == 2 * len(goals) + 2
+    DMPController(learn_demo_skill()).reset(goals, start)
+    assert len(rollouts) == 3 * len(goals) + 2
+    # At most PLANS_KEPT plans are kept, the least recently used forgotten first.
+    for k in range(_dmp.PLANS_KEPT + 2):
+        DMPController(skill).reset(goals, Pose(start.position + 0.001 * k, start.quaternion))
+    assert len(_dmp._PLANS) == _dmp.PLANS_KEPT

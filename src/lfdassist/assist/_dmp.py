@@ -14,6 +14,7 @@ restart of the movements after a pause.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -476,12 +477,28 @@ class DMPController:
             raise InvalidInputError("reset: expected at least one candidate goal")
         self._check_pose(pose)
         self._goals = list(goals)
-        self._targets = [self.skill.goal_for(g.pose) for g in self._goals]
+        key = _plan_key(self.skill, self.config, self._goals, pose)
+        plan = _PLANS.get(key)
+        if plan is not None and plan.skill is not self.skill:
+            plan = None  # another skill at the same address
+        self._targets = (
+            list(plan.targets) if plan else [self.skill.goal_for(g.pose) for g in self._goals]
+        )
         self._set_goal_arrays(len(self._goals))
         self._reset_belief()
-        transforms = self._restart(pose)
-        if self._needs_reference:
-            self._roll_out(pose, transforms)
+        if plan is None:
+            transforms = self._restart(pose)
+            assert transforms is not None
+            if self._needs_reference:
+                self._roll_out(pose, transforms)
+            _remember(key, _Plan.of(self))
+        else:
+            _PLANS.move_to_end(key)
+            self._restart(pose, plan.movement)
+            if self._needs_reference:
+                self._reference_p[:] = plan.reference_p
+                self._reference_q[:] = plan.reference_q
+                self._path_length[:] = plan.path_length
         self._restarts = 0
 
     def _check_pose(self, pose: Pose) -> None:
@@ -509,30 +526,23 @@ class DMPController:
             self._reset_belief()
             self._start_prior(pose)
 
-    def _restart(self, pose: Pose) -> tuple[np.ndarray, np.ndarray | None]:
+    def _restart(
+        self, pose: Pose, movement: DMPMovement | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None] | None:
         """Each goal's movement from ``pose``, at rest; returns the forcing transforms.
 
         The transforms (``PoseDMP.transforms`` of ``pose`` and each goal pose, (n, d, d)
         and (n, 3, 3) or None) are computed once: the forcing maps are made of them, and
-        a reset's rollouts take them too.
+        a reset's rollouts take them too. ``movement``: the movement of this pose and
+        these goals, computed before (a reset's :class:`_Plan`); copied, and None returned.
         """
-        n = len(self._goals)
-        dmp = self.skill.dmp
-        start_p = np.tile(pose.position, (n, 1))
-        goal_p = np.ascontiguousarray([g.position for g in self._targets], dtype=float)
-        has_q = dmp.orientation is not None
-        start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
-        goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
-        transforms = dmp.transforms(start_p, goal_p, start_q, goal_q)
-        maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q, transforms)
-        start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
+        transforms = None
+        if movement is None:
+            movement, transforms = self._movement_from(pose)
+        else:
+            movement = DMPMovement(*(np.array(a) for a in movement))
         self._bundle = None
-        self._movement = DMPMovement(
-            np.ascontiguousarray(start_distance, dtype=float),
-            goal_p,
-            np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q),
-            *(np.ascontiguousarray(m, dtype=float) for m in maps),
-        )
+        self._movement = movement
         self._velocity[:] = 0.0
         self._start_prior(pose)
         if self.config.predictor == "promp":
@@ -544,6 +554,31 @@ class DMPController:
         state["operated"] = False
         state["has_previous"] = False
         return transforms
+
+    def _movement_from(
+        self, pose: Pose
+    ) -> tuple[DMPMovement, tuple[np.ndarray, np.ndarray | None]]:
+        """Each goal's movement from ``pose`` (its start distance, goal and forcing maps).
+
+        Returns it and the forcing transforms it is made of (see :meth:`_restart`).
+        """
+        n = len(self._goals)
+        dmp = self.skill.dmp
+        start_p = np.tile(pose.position, (n, 1))
+        goal_p = np.ascontiguousarray([g.position for g in self._targets], dtype=float)
+        has_q = dmp.orientation is not None
+        start_q = np.tile(pose.quaternion, (n, 1)) if has_q else None
+        goal_q = np.array([g.quaternion for g in self._targets]) if has_q else None
+        transforms = dmp.transforms(start_p, goal_p, start_q, goal_q)
+        maps = dmp.forcing_maps(start_p, goal_p, start_q, goal_q, transforms)
+        start_distance = pose_distances(start_p, goal_p, start_q, goal_q, self.config.rho)
+        movement = DMPMovement(
+            np.ascontiguousarray(start_distance, dtype=float),
+            goal_p,
+            np.zeros((n, 0)) if goal_q is None else np.ascontiguousarray(goal_q),
+            *(np.ascontiguousarray(m, dtype=float) for m in maps),
+        )
+        return movement, transforms
 
     def _roll_out(self, pose: Pose, transforms: tuple[np.ndarray, np.ndarray | None]) -> None:
         """Each goal's rollout from ``pose``, sampled at even progress (pursuit, trajectory).
@@ -764,6 +799,62 @@ _ANY_VECTOR.flags.writeable = False
 
 _ROLLOUT_DT = 0.02
 """Time step of the trajectory predictor's rollouts, s."""
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What a reset works out from the skill, the options, the goals and the pose alone.
+
+    The goals' end-effector poses, each goal's movement from the pose (the forcing maps of
+    its transforms, its start distance) and, for the pursuit and the trajectory predictor,
+    each goal's rollout path and its length: copies, taken after a reset computed them.
+    A study's every trial starts its first subtask from the same pose with the same
+    goals, so that the reset of its first controller is the same every time.
+    """
+
+    skill: Skill
+    targets: tuple[Pose, ...]
+    movement: DMPMovement
+    reference_p: np.ndarray
+    reference_q: np.ndarray
+    path_length: np.ndarray
+
+    @classmethod
+    def of(cls, controller: DMPController) -> _Plan:
+        """The plan of ``controller`` just after its reset (copies of its arrays)."""
+        c = controller
+        return cls(
+            c.skill, tuple(c._targets), DMPMovement(*(np.array(a) for a in c._movement)),
+            c._reference_p.copy(), c._reference_q.copy(), c._path_length.copy(),
+        )  # fmt: skip
+
+
+_PLANS: OrderedDict[tuple[object, ...], _Plan] = OrderedDict()
+"""The latest resets' plans, the least recently used first (at most :data:`PLANS_KEPT`)."""
+
+PLANS_KEPT = 16
+"""Plans kept per process: a study trial makes three (its subtasks), the first the same
+in every trial."""
+
+
+def _pose_key(pose: Pose) -> tuple[bytes, bytes | None]:
+    """A pose's position and orientation, bit for bit."""
+    orientation = pose.orientation
+    return pose.position.tobytes(), None if orientation is None else orientation.tobytes()
+
+
+def _plan_key(
+    skill: Skill, config: DMPAssistConfig, goals: Sequence[Goal], pose: Pose
+) -> tuple[object, ...]:
+    """What a reset's :class:`_Plan` depends on: the skill, the options, the poses."""
+    return (id(skill), config, _pose_key(pose), tuple(_pose_key(g.pose) for g in goals))
+
+
+def _remember(key: tuple[object, ...], plan: _Plan) -> None:
+    """Keep ``plan`` under ``key``, forgetting the least recently used beyond the limit."""
+    _PLANS[key] = plan
+    while len(_PLANS) > PLANS_KEPT:
+        _PLANS.popitem(last=False)
 
 
 def _transfer_code(arbitration: Arbitration) -> tuple[int, float, float] | None:
