@@ -5,7 +5,9 @@ configuration (the trajectory predictor and the pursuit: each reset rolls the sk
 every goal) and the demonstration scene's three candidate objects; ``reset`` and
 ``restart`` are timed from the scene's start pose, the fastest of ``--runs`` runs of
 ``--calls`` calls each kept (the figures of a machine shared with other jobs move far less
-than the mean).
+than the mean). ``reset`` computes its plan (the kept plans are forgotten before each
+call, as for a subtask that starts from a new pose); ``kept`` is a reset that finds the
+plan of the same pose and goals kept (a study trial's first subtask).
 
 Run: ``taskset -c 1 .venv/bin/python benchmarks/dmp_reset.py`` (``--calls 200 --runs 5``).
 """
@@ -17,7 +19,7 @@ import time
 
 from threadpoolctl import threadpool_limits
 
-from lfdassist.assist import DMPController
+from lfdassist.assist import DMPController, _dmp
 from lfdassist.demo import demo_scene
 from lfdassist.skills import shipped_skills
 
@@ -44,9 +46,18 @@ def main() -> None:
     for name, skill in shipped_skills().items():
         controller = DMPController(skill)
         controller.reset(goals, start)  # kernels loaded
-        reset = time_calls(lambda c=controller: c.reset(goals, start), args.calls, args.runs)
+
+        def computed(c: DMPController = controller) -> None:
+            _dmp._PLANS.clear()
+            c.reset(goals, start)
+
+        reset = time_calls(computed, args.calls, args.runs)
+        kept = time_calls(lambda c=controller: c.reset(goals, start), args.calls, args.runs)
         restart = time_calls(lambda c=controller: c.restart(start), args.calls, args.runs)
-        print(f"{name:<8} reset {1e3 * reset:7.3f} ms  restart {1e3 * restart:7.3f} ms")
+        print(
+            f"{name:<8} reset {1e3 * reset:7.3f} ms  kept {1e3 * kept:7.3f} ms  "
+            f"restart {1e3 * restart:7.3f} ms"
+        )
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ from lfdassist.demo import demo_scene, learn_demo_skill, synthetic_reach
 from lfdassist.dmp import PoseDMP, Skill, _kernels, _orientation, _pose_dmp, fit_skill
 from lfdassist.dmp._basis import rollout_phases, rollout_times
 from lfdassist.dmp._generalisation import forcing_transform
+from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose, normalize_quaternion, pose_distances
 
 ROLLOUT_DT = 0.02
@@ -352,3 +353,16 @@ def test_a_reset_from_the_same_pose_to_the_same_goals_is_planned_once(
     for k in range(_dmp.PLANS_KEPT + 2):
         DMPController(skill).reset(goals, Pose(start.position + 0.001 * k, start.quaternion))
     assert len(_dmp._PLANS) == _dmp.PLANS_KEPT
+
+
+def test_one_quaternion_is_normalised_as_a_batch_of_them_bit_for_bit() -> None:
+    """``normalize_quaternion`` of one (4,) array: float arithmetic, the array form's bits."""
+    rng = np.random.default_rng(5)
+    qs = rng.normal(size=(3000, 4)) * 10.0 ** rng.integers(-8, 150, size=(3000, 1))
+    qs[:5] = [[0, 0, 0, 1], [0, 0, 0, -1], [-0.0, 0, 0, 1], [1e-9, 0, 0, 0], [1e150, 1, 0, 0]]
+    batch = normalize_quaternion(qs)
+    for q, expected in zip(qs, batch, strict=True):
+        assert normalize_quaternion(q).tobytes() == expected.tobytes()
+    for bad in ([0.0, 0.0, 0.0, 1e-12], [np.nan, 0, 0, 1], [np.inf, 0, 0, 1], [1, 0, 0, np.nan]):
+        with pytest.raises(InvalidInputError, match="quaternion"):
+            normalize_quaternion(np.array(bad))

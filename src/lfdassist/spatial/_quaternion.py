@@ -135,6 +135,14 @@ def normalize_quaternion(q: npt.ArrayLike, name: str = "quaternion") -> np.ndarr
     InvalidInputError
         If a quaternion is not finite or has (near) zero norm.
     """
+    one = _floats(q, 4)
+    if one is not None:
+        x, y, z, w = one
+        # One quaternion: the formula below in floats, in ``numpy.linalg.norm``'s order.
+        if max(abs(x), abs(y), abs(z), abs(w)) <= _HUGE:  # False for NaN and Inf too
+            norm = math.sqrt(((x * x + y * y) + z * z) + w * w)
+            if norm >= 1e-9:
+                return np.array([x / norm, y / norm, z / norm, w / norm])
     arr = np.asarray(q, dtype=float)
     if arr.shape[-1:] != (4,):
         raise InvalidInputError(f"{name}: expected shape (..., 4), got {arr.shape}")
