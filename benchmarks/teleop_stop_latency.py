@@ -7,17 +7,22 @@ device every 1-4 ms for 50-165 ms and goes silent; every command reaching the wo
 stamped with :func:`time.monotonic`). Real-time runs in which the machine woke a step more
 than ``STOP_LEAD`` late are listed apart, with that lateness.
 
-Run: ``.venv/bin/python benchmarks/teleop_stop_latency.py``
+Run: ``.venv/bin/python benchmarks/teleop_stop_latency.py``; ``--record FILE`` also writes
+the figures as a record (``docs/data/README.md``: ``docs/data/teleop/stop-latency.json`` is
+docs/teleop.md's).
 """
 
 from __future__ import annotations
 
+import argparse
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from lfdassist._records import write_record
 from lfdassist.assist import make_controller
 from lfdassist.sim import DT, Observation, make_world
 from lfdassist.skills import shipped_skills
@@ -123,7 +128,7 @@ def real() -> tuple[list[float], list[tuple[float, float]]]:
     return good, disturbed
 
 
-def main() -> None:
+def main(record: Path | None = None) -> None:
     sim = np.array(simulated(np.random.default_rng(14))) * 1e3
     good, disturbed = real()
     rt = np.array(good) * 1e3
@@ -133,7 +138,20 @@ def main() -> None:
           f"min {rt.min():.2f} ms over {rt.size} runs")  # fmt: skip
     shown = ", ".join(f"{a * 1e3:.1f} ms (woken {b * 1e3:.1f} ms late)" for a, b in disturbed)
     print(f"disturbed real-time runs: {len(disturbed)}{': ' + shown if shown else ''}")
+    if record is not None:  # docs/teleop.md's figures (docs/data/README.md)
+        write_record(
+            record,
+            "teleop safety stop: last report to the first zero command, ms",
+            ("clock", "runs", "max", "median", "min"),
+            [
+                (name, str(v.size), *(f"{f(v):.1f}" for f in (np.max, np.median, np.min)))
+                for name, v in (("simulated", sim), ("real", rt))
+            ],
+            figures={"runs": str(RUNS), "disturbed": str(len(disturbed))},
+        )
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", type=Path, help="also write the figures as a record (JSON)")
+    main(parser.parse_args().record)
