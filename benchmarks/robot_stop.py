@@ -24,7 +24,9 @@ Run: ``python benchmarks/robot_stop.py ros1`` (starts a private roscore) or
 ``python benchmarks/robot_stop.py ros2`` (rclpy from lfdassist[ros2], Fast DDS, its own
 domain, localhost discovery); ``--runs N`` (default 20 per fault), ``--fault input|state``
 for one of them. Prints one JSON line: per fault the median and max in ms, every run's
-figure and the machine's load average.
+figure and the machine's load average; ``--record FILE`` also writes the medians and
+maxima as a record (``docs/data/README.md``: ``docs/data/robot/stop-ros1.json`` and
+``stop-ros2.json`` are the figures of docs/robot.md).
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from lfdassist._records import write_record
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from robot_helpers import (
@@ -189,12 +193,28 @@ def measure(ros: str, runs: int, faults: list[str], folder: Path) -> dict[str, A
     return out
 
 
+def record_rows(result: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The record's rows: per fault measured, its runs, ``median / max`` (ms) and how many
+    runs had the arm moving until the fault."""
+    return [
+        (
+            fault,
+            str(result[fault]["runs"]),
+            f"{result[fault]['median_ms']:.1f} / {result[fault]['max_ms']:.1f}",
+            str(result[fault]["moving_before"]),
+        )
+        for fault in ("input", "state")
+        if fault in result
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("ros", choices=["ros1", "ros2"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--fault", choices=["input", "state", "both"], default="both")
     parser.add_argument("--keep", type=Path, help="keep the logs and records in this folder")
+    parser.add_argument("--record", type=Path, help="also write the figures as a record (JSON)")
     parser.add_argument("--joystick", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--sign", type=float, default=1.0, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -209,6 +229,14 @@ def main() -> None:
             result = measure(args.ros, args.runs, faults, folder)
     load = [round(x, 2) for x in os.getloadavg()]
     print(json.dumps({"ros": args.ros, "load_1_5_15": load, **result}))
+    if args.record is not None:  # docs/robot.md's figures (docs/data/README.md)
+        write_record(
+            args.record,
+            f"stop of lfdassist teleop over {args.ros}: last input or pose to the first zero "
+            "twist at the driver, ms",
+            ("fault", "runs", "median / max", "moving until the fault"),
+            record_rows(result),
+        )
 
 
 if __name__ == "__main__":
