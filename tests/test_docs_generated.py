@@ -35,7 +35,17 @@ DATA = ROOT / "docs" / "data"
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 WHOLLY_GENERATED = ("docs/evaluation.md", "docs/benchmarks.md")
 """Pages whose every table of results is a generated block."""
-CHECKED = ("README.md", *WHOLLY_GENERATED)
+CHECKED = (
+    "README.md",
+    *WHOLLY_GENERATED,
+    "docs/architecture.md",
+    "docs/baselines.md",
+    "docs/dmp.md",
+    "docs/prediction.md",
+    "docs/robot.md",
+    "docs/session.md",
+    "docs/teleop.md",
+)
 """Pages on which no table holds a figure typed by hand (README's are made of inline parts)."""
 DESCRIPTIVE = "<!-- descriptive table -->"
 
