@@ -131,7 +131,7 @@ record-bench: $(STAMP)
 		--record docs/data/benchmarks/control-step.json
 
 # Where assistance pays off: H1/H2 over planning and switch time, acceptance and skill (docs/study.md).
-sensitivity: $(STAMP)
+sensitivity: $(STUDY_STAMP)
 	$(BIN)/lfdassist sweep benchmarks/sensitivity.yaml --out sensitivity-results --resume
 
 clean:

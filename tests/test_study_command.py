@@ -218,3 +218,24 @@ def test_overwrite_deletes_nothing_outside_a_study_folder(
     assert main(["study", *SMALL, "--overwrite", "--out", str(tmp_path)]) == 2
     assert "not a study folder" in capsys.readouterr().err
     assert mine.read_bytes() == b"not a study figure"
+
+
+@pytest.mark.parametrize(
+    "command", [["study", "--users", "0", "--out"], ["sweep", "missing.yaml", "--out"]]
+)
+def test_the_first_line_comes_before_the_studys_modules_load(
+    command: list[str],
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Importing the study's modules took 3.7-5.5 s on the loaded 2-core machine, and the
+    # command said nothing until its first stage. A bad setting, refused after the import,
+    # shows the order: the loading line, its duration, then the refusal.
+    monkeypatch.chdir(tmp_path)
+    rc = main([*command, "x"])
+    lines = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert lines[0] == "loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)"
+    assert lines[1].startswith("  the study's modules are loaded (") and lines[1].endswith(" s)")
+    assert len(lines) == 3 and lines[2].startswith("lfdassist: ")

@@ -7,13 +7,12 @@ compiled) the study loop, and for the 22 s its 20 cells' reports took after the 
 from __future__ import annotations
 
 import re
-import types
+import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from lfdassist.study import LocalExecutor
+from lfdassist.study import LocalExecutor, OpenStudy
 from lfdassist.sweep import grid_from_dict, run_sweep
 
 pytestmark = pytest.mark.slow
@@ -70,19 +69,42 @@ def test_a_sweep_without_progress_prints_nothing(
     assert (captured.out, captured.err) == ("", "")
 
 
-def test_the_reports_stage_ticks_every_4_s(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_reports_stage_ticks_while_no_cell_ends(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, workers: int
 ) -> None:
-    # 72 cells' reports took 77 s of one line; a tick every 4 s says how many are written.
-    clock = iter(np.arange(0.0, 1000.0, 5.0))  # 5 s between any two readings
-    fake = types.SimpleNamespace(perf_counter=lambda: float(next(clock)))
-    monkeypatch.setattr("lfdassist.sweep._sweep.time", fake)
+    # The tick came only when a cell's report was written, so a 5 s report was a 5 s
+    # silence. Each report here waits until a tick has said "0 of 3": without a tick of
+    # its own clock the sweep would wait the full minute and the assertion fail.
+    said: list[str] = []
+    ticked = tmp_path / "ticked"
+
+    def say(verbose: bool, text: str) -> None:
+        if verbose:
+            said.append(text)
+            if text.startswith("  0 of 3 cells' reports"):
+                ticked.touch()
+
+    finish = OpenStudy.finish
+
+    def slow_finish(self: OpenStudy, ran: list[str]) -> object:
+        waited = 0.0
+        while not ticked.exists() and waited < 60.0:  # forked or not: a file tells
+            time.sleep(0.01)
+            waited += 0.01
+        return finish(self, ran)
+
+    slow_finish.__name__ = "finish"  # the pool pickles the bound method by its name
+    monkeypatch.setattr("lfdassist.sweep._sweep.TICK", 0.02)
+    monkeypatch.setattr("lfdassist.sweep._sweep._say", say)
+    monkeypatch.setattr("lfdassist.sweep._sweep.default_workers", lambda: workers)
+    monkeypatch.setattr(OpenStudy, "finish", slow_finish)
     grid = grid_from_dict({**GRID, "grid": {"dmp.p_max": [0.7, 0.8, 0.95]}}, "g.yaml")
     run_sweep(grid, tmp_path / "out", LocalExecutor(1), progress=True)
-    ticks = [line for line in capsys.readouterr().err.splitlines() if "cells' reports (" in line]
-    # Readings: the tick's start, then one per cell written; none after the last cell.
-    assert [t.split(" (")[0] for t in ticks] == [
-        "  1 of 3 cells' reports",
-        "  2 of 3 cells' reports",
-    ]
+    ticks = [line for line in said if "cells' reports (" in line]
+    assert ticks[0].startswith("  0 of 3 cells' reports ("), ticks
     assert all(re.fullmatch(r"  \d of 3 cells' reports \(\d+\.\d s\)", t) for t in ticks)
+    # The tick stops with the stage: nothing is said after the sweep returned.
+    count = len(said)
+    time.sleep(0.2)
+    assert len(said) == count

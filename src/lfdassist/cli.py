@@ -118,6 +118,20 @@ def _say(text: str) -> None:
     typer.echo(text, err=True)
 
 
+@contextlib.contextmanager
+def _loading_study(verbose: bool) -> Iterator[None]:
+    """Announce importing the study's modules (3-5 s on a loaded 2-core machine) when ``verbose``.
+
+    Without it a study or a sweep said nothing for those seconds before its first stage.
+    """
+    if verbose:
+        _say("loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)")
+    started = time.perf_counter()
+    yield
+    if verbose:
+        _say(f"  the study's modules are loaded ({time.perf_counter() - started:.1f} s)")
+
+
 def _parse_pose(text: str | None, option: str) -> Pose | None:
     from lfdassist.spatial import Pose
 
@@ -639,7 +653,8 @@ def study(
     ] = "paper",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
-    from lfdassist.study import StudyConfig, console_table, default_workers, run_study
+    with _loading_study(progress):
+        from lfdassist.study import StudyConfig, console_table, default_workers, run_study
 
     _require_study_extra()
 
@@ -881,8 +896,9 @@ def sweep(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Run a grid of studies (one study folder per cell) and plot the measures per parameter."""
-    from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
-    from lfdassist.sweep import check_ray_address, read_grid, run_sweep
+    with _loading_study(progress):
+        from lfdassist.study import Executor, LocalExecutor, RayExecutor, default_workers
+        from lfdassist.sweep import check_ray_address, read_grid, run_sweep
 
     _require_study_extra()
 

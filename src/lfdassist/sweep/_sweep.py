@@ -20,9 +20,11 @@ import multiprocessing
 import os
 import socket
 import sys
+import threading
 import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -254,6 +256,10 @@ def _say(verbose: bool, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
+TICK = 4.0
+"""Seconds between two lines of the reports' stage, s."""
+
+
 def _finish(
     studies: list[OpenStudy], ran: dict[Path, list[str]], progress: bool = False
 ) -> list[StudyOutcome]:
@@ -261,33 +267,56 @@ def _finish(
 
     The reports (a dozen figures per cell) take longer than the trials of a small cell;
     they are written here, where the sweep runs, whatever ran the trials. With
-    ``progress``, a line every 4 s says how many cells' reports are written (the 72 of
-    ``make sensitivity`` take over a minute).
+    ``progress``, a line every :data:`TICK` s says how many cells' reports are written
+    (the 72 of ``make sensitivity`` take over a minute), from a thread, so that it comes
+    on time also while no cell ends (one cell's report took 5 s).
     """
-    started = shown = time.perf_counter()
+    written = [0]
 
-    def tick(done: int) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if done < len(studies) and now - shown >= 4.0:
-            shown = now
-            _say(progress, f"  {done} of {len(studies)} cells' reports ({now - started:.1f} s)")
+    def line(elapsed: float) -> str:
+        return f"  {written[0]} of {len(studies)} cells' reports ({elapsed:.1f} s)"
 
     processes = min(len(studies), default_workers())
     if processes <= 1:
         outcomes = []
-        for study in studies:
-            outcomes.append(study.finish(ran.get(study.folder, [])))
-            tick(len(outcomes))
+        with _ticking(progress, line):
+            for study in studies:
+                outcomes.append(study.finish(ran.get(study.folder, [])))
+                written[0] = len(outcomes)
         return outcomes
     # Forked: the workers share this process's loaded modules; each writes into one held
-    # cell folder that this process keeps locked.
+    # cell folder that this process keeps locked. The pool forks them all at the first
+    # submission, before the tick's thread starts (a fork while it printed could leave a
+    # child with a held lock).
     context = multiprocessing.get_context("fork")
     with ProcessPoolExecutor(max_workers=processes, mp_context=context) as pool:
         futures = [pool.submit(s.finish, ran.get(s.folder, [])) for s in studies]
-        for done, _ in enumerate(as_completed(futures), start=1):
-            tick(done)
+        with _ticking(progress, line):
+            for done, _ in enumerate(as_completed(futures), start=1):
+                written[0] = done
         return [f.result() for f in futures]
+
+
+@contextmanager
+def _ticking(verbose: bool, line: Callable[[float], str]) -> Iterator[None]:
+    """While the block runs, print ``line(seconds since it began)`` every :data:`TICK` s."""
+    if not verbose:
+        yield
+        return
+    started = time.perf_counter()
+    stop = threading.Event()
+
+    def tick() -> None:
+        while not stop.wait(TICK):
+            _say(True, line(time.perf_counter() - started))
+
+    thread = threading.Thread(target=tick, name="sweep-reports-tick", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
 
 
 def _figures(table: pd.DataFrame, grid: SweepGrid, folder: Path) -> list[str]:
