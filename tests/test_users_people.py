@@ -232,9 +232,15 @@ def test_calibrate_prints_the_measured_numbers() -> None:
 
 def test_cli_users_calibrate(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["users", "calibrate", "--users", "2", "--user", "plan_pause=x0.5"]) == 0
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
+    out = captured.out
     assert "population people: 2 users x 1 direct-control trials" in out
     assert "plan_pause" in out and "'plan_pause': 'x0.5'" in out
+    # Its stages on stderr (24 trials, the default, ran 9 s with nothing printed).
+    stages = captured.err.splitlines()
+    assert stages[0].startswith("loading the study's modules")
+    assert stages[2] == "running 2 direct-control trial(s) of the population people"
+    assert re.fullmatch(r"  2 of 2 trials \(\d+\.\d s\)", stages[-1])
 
 
 @pytest.mark.slow

@@ -956,10 +956,21 @@ def users_calibrate(
     ] = None,
 ) -> None:
     """Run direct-control trials of a population and print its fit to people's measures."""
-    from lfdassist.study import calibrate_users, format_calibration
+    with _loading_study(True):
+        from lfdassist.study import calibrate_users, format_calibration
+
+    _say(f"running {users * trials} direct-control trial(s) of the population {population}")
+    started = shown = time.perf_counter()
+
+    def ran(done: int, total: int) -> None:
+        nonlocal shown
+        now = time.perf_counter()
+        if done == total or now - shown >= 4.0:
+            shown = now
+            _say(f"  {done} of {total} trials ({now - started:.1f} s)")
 
     result = calibrate_users(
-        population, users, trials, seed, backend, max_time, _user_overrides(user)
+        population, users, trials, seed, backend, max_time, _user_overrides(user), ran
     )
     typer.echo(format_calibration(result))
 

@@ -9,7 +9,7 @@ users who were never tuned to them. ``lfdassist users calibrate`` prints the res
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,6 +149,7 @@ def calibrate_users(
     backend: str = "kinematic",
     max_time: float = 180.0,
     user: Mapping[str, object] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> UserCalibration:
     """Run direct-control trials of a population and compare them with people.
 
@@ -166,6 +167,8 @@ def calibrate_users(
         A trial not done by then fails and counts with this time, s (as in the study).
     user : mapping, optional
         User-parameter overrides (:func:`lfdassist.users.with_overrides`).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each trial.
 
     Returns
     -------
@@ -187,10 +190,12 @@ def calibrate_users(
     specs = trial_plan(users, trials, ("direct",), seed, population=population)
     measures = [t.measure for t in CALIBRATION_TARGETS]
     rows: dict[str, list[float]] = {m: [] for m in (*measures, "success")}
-    for spec in specs:
+    for done, spec in enumerate(specs, start=1):
         metrics = run_study_trial(spec, config).metrics
         for m in rows:
             rows[m].append(float(metrics[m]))  # type: ignore[arg-type]
+        if progress is not None:
+            progress(done, len(specs))
     values = {m: np.asarray(v) for m, v in rows.items()}
     out = []
     for target in CALIBRATION_TARGETS:
