@@ -15,8 +15,16 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from lfdassist._records import (
+    calibration_record,
+    read_record,
+    sizes_record,
+    studies_record,
+    suite_record,
+    timed,
+    write_record,
+)
 from lfdassist._records import main as records_main
-from lfdassist._records import read_record, suite_record, timed, write_record
 from lfdassist.errors import InvalidInputError
 from lfdassist.study._docs import (
     BEGIN,
@@ -37,6 +45,9 @@ WHOLLY_GENERATED = ("docs/evaluation.md", "docs/benchmarks.md")
 """Pages whose every table of results is a generated block."""
 CHECKED = ("README.md", *WHOLLY_GENERATED)
 """Pages on which no table holds a figure typed by hand (README's are made of inline parts)."""
+DESCRIBED = ("docs/study.md", "docs/sweep.md", "docs/users.md", "docs/sim.md")
+"""Pages whose every table is generated, made of inline parts or marked descriptive (a
+descriptive table may hold figures: options, parameters, published data)."""
 DESCRIPTIVE = "<!-- descriptive table -->"
 
 
@@ -409,3 +420,174 @@ def test_where_a_records_figures_come_from(tmp_path: Path) -> None:
     assert render_docs(other, Sources(None, tmp_path)) == other.replace(
         "?", "transcribed from a page"
     )
+
+
+def _descriptive(lines: list[str], first: int) -> bool:
+    return first > 0 and lines[first - 1].strip() == DESCRIPTIVE
+
+
+@pytest.mark.parametrize("page", DESCRIBED)
+def test_no_table_of_results_is_typed_by_hand_on_the_described_pages(page: str) -> None:
+    text = (ROOT / page).read_text(encoding="utf-8")
+    assert _hand_typed_tables(text) == [], page
+    # A table that is not descriptive holds no figure outside its generated parts.
+    lines = text.splitlines()
+    kept = [
+        line if not any(first <= k <= last and _descriptive(lines, first)
+                        for first, last in _tables(text)) else ""
+        for k, line in enumerate(lines)
+    ]  # fmt: skip
+    assert _bare_figures("\n".join(kept)) == [], page
+    # The page's results are generated: more parts than tables of results.
+    assert len(BEGIN.findall(text)) >= 5, page
+
+
+def _study(folder: Path, **changes: float) -> Path:
+    """A copy of the default study's record, with summary cells changed (``method.column``)."""
+    shutil.copytree(DATA / "study", folder)
+    summary = pd.read_csv(folder / "summary.csv")
+    for key, value in changes.items():
+        method, column = key.split(".")
+        summary[column] = summary[column].astype(float)
+        summary.loc[summary["method"] == method, column] = value
+    summary.to_csv(folder / "summary.csv", index=False)
+    return folder
+
+
+def _part(spec: str, sources: Sources) -> str:
+    text = f"<!-- generated: {spec} -->?<!-- end generated -->"
+    rendered = render_docs(text, sources, "p.md")
+    return rendered.removeprefix(text.split("?")[0]).removesuffix("<!-- end generated -->")
+
+
+@pytest.mark.parametrize(
+    ("spec", "shown"),
+    [
+        ("stat people time p", "0.011"),  # as the report prints it
+        ("stat people time w", "0.75"),
+        ("stat people time min-p", "0.0025"),
+        ("stat people time conover dmp direct", "< 0.001"),
+        ("stat people time conover direct hindsight", "1"),  # stored as hindsight vs direct
+        ("stat people time diff dmp direct", "-11.6"),
+        ("stat people time diff direct dmp", "11.6"),
+        ("stat people time diff-ci dmp direct", "[-14.2, -9.0]"),
+        ("stat people time diff-ci direct dmp", "[9.0, 14.2]"),
+        ("stat people inputs conover dmp direct", "0.0012"),
+        ("stat people angle diff dmp hindsight", "-1.33"),  # rad, 2 decimals
+        ("stat people order p", "0.85"),
+        ("value plan_s+switch_s dmp people", "45.0"),  # 31.640 + 13.365
+        ("less inputs_success dmp direct", "9"),  # 1661.7 against 1830.4
+        ("failed hindsight people", "4 of 30"),
+    ],
+)
+def test_the_studys_statistics_and_sums(sources: Sources, spec: str, shown: str) -> None:
+    assert _part(spec, sources) == shown
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("stat others time p", "stats.json has no population 'others'; it has people"),
+        ("stat people speed p", "no test 'speed' for 'people'"),
+        ("stat people time conover dmp distance", "no pair dmp vs distance in conover_p"),
+        ("stat people time median", "expected <!-- generated: stat POPULATION TEST"),
+        ("stat people time diff dmp", "expected <!-- generated: stat POPULATION TEST"),
+        ("value time_s+angle_rad dmp people", "a sum of columns with different rounding"),
+        ("table@study x.json", "a study's part may name another study"),
+        ("value@nowhere time dmp people", "nowhere/study.json: missing"),
+    ],
+)
+def test_bad_study_parts_are_named(sources: Sources, spec: str, message: str) -> None:
+    with pytest.raises(InvalidInputError, match=r"^p\.md:1: .*" + re.escape(message)):
+        _part(spec, sources)
+
+
+def test_a_study_part_of_another_study(tmp_path: Path) -> None:
+    _study(tmp_path / "other", **{"dmp.time_user_mean": 50.04, "direct.time_user_mean": 100.0})
+    sources = Sources(StudyNumbers.read(DATA / "study"), tmp_path)
+    assert _part("value time dmp people", sources) == "97.3"  # the default study
+    assert _part("value@other time dmp people", sources) == "50.0"
+    assert _part("ratio@other time direct dmp", sources) == "2.00"
+    # The other study's stats.json is its own: without one, its statistics are refused.
+    (tmp_path / "other" / "stats.json").unlink()
+    fresh = Sources(StudyNumbers.read(DATA / "study"), tmp_path)
+    with pytest.raises(InvalidInputError, match=r"has no stats\.json"):
+        _part("stat@other people time p", fresh)
+    assert _part("stat people time p", fresh) == "0.011"
+
+
+def test_a_table_of_studies_is_recorded(tmp_path: Path) -> None:
+    _study(tmp_path / "a")
+    _study(tmp_path / "b", **{"dmp.time_user_mean": 61.26, "dmp.away_share": 0.0333})
+    target = tmp_path / "t.json"
+    argv = ["studies", str(target), "two studies", "form"]
+    argv += ["--column", "time (s)", "{dmp:time} s, {dmp:success}"]
+    argv += ["--column", "away", "{dmp:away_share:1} %, {dmp:away_share} %"]
+    argv += ["--column", "who", "{population}: {distance:time}"]  # no distance: empty
+    argv += ["--row", "default", str(tmp_path / "a"), "people"]
+    argv += ["--row", "other", str(tmp_path / "b"), "people"]
+    assert records_main(argv) == 0
+    record = read_record(target)
+    assert record.header == ("form", "time (s)", "away", "who")
+    assert record.rows == (
+        ("default", "97.3 s, 100 %", "3.3 %, 3 %", ""),
+        ("other", "61.3 s, 100 %", "3.3 %, 3 %", ""),
+    )
+    # A share of liquid lost is shown with the success, as the results table shows it.
+    _study(tmp_path / "c", **{"dmp.success_rate": 0.5, "dmp.liquid_lost_rate": 0.25})
+    one = studies_record(
+        target, "x", "f", [("c", "{dmp:success}")], [("c", tmp_path / "c", "people")]
+    )
+    assert one.rows == (("c", "50 % (25 % liquid lost)"),)
+    for columns, rows, message in [
+        ([("c", "{dmp:speed}")], [("c", tmp_path / "c", "people")], "unknown column 'speed'"),
+        ([("c", "{dmp:time}")], [("c", tmp_path / "c", "axis")], "has no population 'axis'"),
+        ([("c", "{dmp:time}")], [("c", tmp_path / "none", "people")], "missing"),
+        ([("c", "{dmp:time}")], [], "expected at least one row"),
+    ]:
+        with pytest.raises(InvalidInputError, match=re.escape(message)):
+            studies_record(tmp_path / "u.json", "x", "f", columns, rows)
+    assert not (tmp_path / "u.json").exists()
+
+
+def test_the_size_of_folders_is_recorded(tmp_path: Path) -> None:
+    (tmp_path / "s" / "logs").mkdir(parents=True)
+    (tmp_path / "s" / "logs" / "a.parquet").write_bytes(b"x" * 1_500_000)
+    (tmp_path / "s" / "summary.csv").write_bytes(b"x" * 500_000)
+    (tmp_path / "t").mkdir()
+    (tmp_path / "t" / "big").write_bytes(b"x" * 12_400_000)
+    rows = [("small", tmp_path / "s"), ("big", tmp_path / "t")]
+    record = sizes_record(tmp_path / "r.json", "sizes", rows)
+    assert record.rows == (("small", "2.0 MB", "1.5 MB"), ("big", "12 MB", ""))
+    assert dict(record.figures) == {
+        "small": "2.0 MB", "small.logs": "1.5 MB", "big": "12 MB", "big.logs": "",
+    }  # fmt: skip
+    with pytest.raises(InvalidInputError, match="no such folder"):
+        sizes_record(tmp_path / "r.json", "sizes", [("x", tmp_path / "none")])
+
+
+def test_the_users_calibration_is_recorded(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import numpy as np
+
+    import lfdassist.study as study
+    from lfdassist.study._calibrate import CALIBRATION_TARGETS, CalibrationRow, UserCalibration
+
+    def calibrate(population: str, users: int, trials: int, seed: int) -> UserCalibration:
+        means = {"time": 103.84 + seed, "inputs": 1826.2, "switching_share": 0.1724}
+        rows = tuple(
+            CalibrationRow(t, means[t.measure], 1.0, 0.9 * means[t.measure],
+                           1.1 * means[t.measure], True)
+            for t in CALIBRATION_TARGETS
+        )  # fmt: skip
+        return UserCalibration(population, users, trials, rows, 1.0 - seed / 24, {}, {}, {})
+
+    monkeypatch.setattr(study, "calibrate_users", calibrate)
+    record = calibration_record(tmp_path / "c.json", (0, 1), users=24, command="cmd")
+    assert record.header == ("target", "people", "seed 0", "seed 1")
+    assert record.rows[0] == ("completion time, s", "103", "103.8 [93.5, 114.2]",
+                              "104.8 [94.4, 115.3]")  # fmt: skip
+    assert record.rows[1][1:3] == ("2612", "1826 [1644, 2009]")
+    assert record.rows[2][1:3] == ("17.4 %", "17.2 % [15.5, 19.0]")
+    assert record.rows[3] == ("trials finished", "all", "24 of 24", "23 of 24")
+    assert dict(record.figures) == {"inputs_short": "30 %", "inputs_longer": "43 %"}
+    assert np.isclose(1826.2 / 2612, 0.70, atol=0.005)  # the 30 % short

@@ -25,15 +25,31 @@ population; ``COLUMN``: a column of ``summary.csv``):
 - ``brief``: one row per method, a column per population: time and success;
 - ``settings``: the study in words (backend, seed, number of trials);
 - ``range COLUMN METHOD``: the lowest and highest value over the populations, ``a-b``;
-- ``value COLUMN METHOD POPULATION``: one value;
+- ``value COLUMN METHOD POPULATION``: one value (``COLUMN`` may be a sum of columns
+  with one rounding rule, ``check_s+look_s+pause_s``);
 - ``ratio COLUMN A B``: ``A``'s value over ``B``'s (the users' means), the lowest and
-  highest over the populations, two decimals (``ratio time direct dmp``: the speed-up).
+  highest over the populations, two decimals (``ratio time direct dmp``: the speed-up);
+- ``less COLUMN A B``: by how many percent ``A``'s value is below ``B``'s, ``100 (1 -
+  A / B)``, the lowest and highest over the populations, no decimals;
+- ``failed METHOD POPULATION``: the method's failed trials, ``4 of 30``;
+- ``stat POPULATION TEST p|w|min-p``: the Friedman p-value (as the report prints it: two
+  significant digits, or ``< 0.001``), Kendall's W (two decimals) or the smallest
+  p-value the test can reach of a test of
+  ``stats.json`` (``time``, ``inputs``, ``angle``, ``time_success``; ``order``: the
+  order effect);
+- ``stat POPULATION TEST conover A B``, ``diff A B``, ``diff-ci A B``: for the pair of
+  methods, the Conover p-value, the mean paired difference ``A - B`` and its 95 %
+  interval ``[low, high]`` (by the measure's rule).
 
 A ``COLUMN`` is a measure's name (``time``, ``inputs_success``, ...: the users' means
 that Table I of ``report.md`` and the console show) or a column of ``summary.csv`` with
 a rounding rule. Every figure is rounded as :func:`lfdassist.study._measures.shown`
 rounds it, inline and in tables alike, so the docs show the report's figures; rates and
 shares print as percentages without the sign.
+
+Each of these takes another study than the default where its name is followed by
+``@FOLDER``, a study folder of the data folder (``study.json``, ``summary.csv`` and
+``stats.json``): ``value@study-variants/clear time dmp people``.
 
 The records' parts (``FILE``: a path relative to the data folder):
 
@@ -86,6 +102,7 @@ __all__ = [
     "render_docs",
     "render_images",
     "stale_parts",
+    "study_cell",
 ]
 
 BEGIN = re.compile(r"<!-- generated: (?P<spec>[^>]*?) -->")
@@ -119,15 +136,21 @@ class StudyNumbers:
         ``study.json``.
     summary : pandas.DataFrame
         ``summary.csv``: one row per population and method.
+    stats : dict
+        ``stats.json`` (empty where the folder has none): per population the tests, the
+        verdicts and the order effect.
     """
 
     folder: Path
     settings: dict[str, object]
     summary: pd.DataFrame
+    stats: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
     def read(cls, folder: str | os.PathLike[str]) -> StudyNumbers:
         """Read a finished study folder (``make study``'s ``study-results``).
+
+        ``stats.json`` is read where it is there (the ``stat`` parts need it).
 
         Raises
         ------
@@ -147,7 +170,11 @@ class StudyNumbers:
         missing = REQUIRED - set(summary.columns)
         if missing:
             raise InvalidInputError(f"{paths[1]}: no column {', '.join(sorted(missing))}")
-        return cls(base, settings, summary)
+        stats_path = base / "stats.json"
+        stats = json.loads(stats_path.read_text(encoding="utf-8")) if stats_path.is_file() else {}
+        if not isinstance(stats, dict):
+            raise InvalidInputError(f"{stats_path}: expected an object of populations")
+        return cls(base, settings, summary, stats)
 
     def order(self, key: str, column: str) -> list[str]:
         """The study's methods or populations in its own order (``study.json``)."""
@@ -265,8 +292,157 @@ def _range(numbers: StudyNumbers, args: list[str], where: str) -> str:
 
 def _value(numbers: StudyNumbers, args: list[str], where: str) -> str:
     _arity(args, 3, "value COLUMN METHOD POPULATION", where)
+    columns = [_column(numbers, c, where) for c in args[0].split("+")]
+    rules = {_number(1.0 / 3.0, c) for c in columns}
+    if len(rules) > 1:
+        raise InvalidInputError(
+            f"{where}: {args[0]!r}: a sum of columns with different rounding rules"
+        )
+    row = numbers.row(args[1], args[2], where)
+    return _number(sum(float(row[c]) for c in columns), columns[0])
+
+
+def _less(numbers: StudyNumbers, args: list[str], where: str) -> str:
+    _arity(args, 3, "less COLUMN A B", where)
     column = _column(numbers, args[0], where)
-    return _number(float(numbers.row(args[1], args[2], where)[column]), column)
+    shares = []
+    for population in numbers.order("populations", "population"):
+        a = float(numbers.row(args[1], population, where)[column])
+        b = float(numbers.row(args[2], population, where)[column])
+        if math.isfinite(a) and math.isfinite(b) and b != 0:
+            shares.append(100.0 * (1.0 - a / b))
+    if not shares:
+        return MISSING
+    low, high = (f"{v:.0f}" for v in (min(shares), max(shares)))
+    return low if low == high else f"{low}-{high}"
+
+
+def _failed(numbers: StudyNumbers, args: list[str], where: str) -> str:
+    _arity(args, 2, "failed METHOD POPULATION", where)
+    row = numbers.row(args[0], args[1], where)
+    trials, successes = int(row["n_trials"]), int(row["n_success"])
+    return f"{trials - successes} of {trials}"
+
+
+FIELD = re.compile(r"\{(?P<method>[^{}:]+):(?P<column>[^{}:]+)(?::(?P<decimals>\d))?\}")
+"""A field of a cell template: ``{METHOD:COLUMN}`` or ``{METHOD:COLUMN:DECIMALS}``."""
+
+
+def study_cell(numbers: StudyNumbers, template: str, population: str, where: str) -> str:
+    """A table cell of a study's figures: ``template`` with each ``{METHOD:COLUMN}`` filled.
+
+    ``COLUMN`` is a measure's name or a column of ``summary.csv`` with a rounding rule (as
+    the parts take them), or ``success`` (the success rate with its sign and the share of
+    liquid lost, as the ``results`` table shows it); each is rounded as the report
+    rounds it, or to ``DECIMALS`` decimals (a share in %: ``{dmp:away_share:1}``, 3.3).
+    ``{population}`` is the population's name.
+
+    Parameters
+    ----------
+    numbers : StudyNumbers
+    template : str
+        ``{dmp:time} s, {dmp:success}``.
+    population : str
+    where : str
+        Where the template comes from, for the errors.
+
+    Returns
+    -------
+    str
+        The cell; empty where the study did not run a method the template names.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown column, or a population the study did not run.
+    """
+    if population not in numbers.order("populations", "population"):
+        raise InvalidInputError(
+            f"{where}: the study in {numbers.folder} has no population {population!r}"
+        )
+    methods = numbers.order("methods", "method")
+    template = template.replace("{population}", population)
+    fields = list(FIELD.finditer(template))
+    if any(f.group("method") not in methods for f in fields):
+        return ""
+
+    def fill(match: re.Match[str]) -> str:
+        row = numbers.row(match.group("method"), population, where)
+        if match.group("column") == "success":
+            return _success(row)
+        column = _column(numbers, match.group("column"), where)
+        value = float(row[column])
+        if match.group("decimals") is None or not math.isfinite(value):
+            return _number(value, column)
+        scale = 100.0 if column in PERCENT else 1.0
+        return f"{scale * value:.{int(match.group('decimals'))}f}"
+
+    return FIELD.sub(fill, template)
+
+
+STAT_TESTS = {"time": "time", "inputs": "inputs_success", "angle": "angle"}
+"""The tests of ``stats.json`` by name, and the measure whose rule rounds their
+differences (``time_success`` and ``order``, the order effect, are times too)."""
+
+
+def _p(value: float) -> str:
+    """A p-value as the report prints it: two significant digits, or ``< 0.001``."""
+    from lfdassist.study._report import _p as report_p
+
+    return report_p(value)
+
+
+def _pair(result: dict[str, Any], field_: str, a: str, b: str, where: str) -> tuple[Any, bool]:
+    """``result[field_]`` of the pair ``a vs b`` and whether it is stored as ``b vs a``."""
+    pairs = result.get(field_) or {}
+    if f"{a} vs {b}" in pairs:
+        return pairs[f"{a} vs {b}"], False
+    if f"{b} vs {a}" in pairs:
+        return pairs[f"{b} vs {a}"], True
+    raise InvalidInputError(
+        f"{where}: no pair {a} vs {b} in {field_}; the test has {', '.join(pairs) or 'none'}"
+    )
+
+
+def _stat(numbers: StudyNumbers, args: list[str], where: str) -> str:
+    usage = "stat POPULATION TEST p|w|min-p|conover A B|diff A B|diff-ci A B"
+    if len(args) not in (3, 5):
+        raise InvalidInputError(f"{where}: expected <!-- generated: {usage} -->")
+    population, test, what = args[0], args[1], args[2]
+    if not numbers.stats:
+        raise InvalidInputError(f"{where}: the study in {numbers.folder} has no stats.json")
+    if population not in numbers.stats:
+        raise InvalidInputError(
+            f"{where}: stats.json has no population {population!r}; it has "
+            f"{', '.join(numbers.stats)}"
+        )
+    block = numbers.stats[population]
+    result = (
+        block.get("order_effect") if test == "order" else (block.get("statistics") or {}).get(test)
+    )
+    if not isinstance(result, dict):
+        known = ", ".join([*(block.get("statistics") or {}), "order"])
+        raise InvalidInputError(f"{where}: no test {test!r} for {population!r}; expected {known}")
+    pair = what in ("conover", "diff", "diff-ci")
+    kinds = ("p", "w", "min-p", "conover", "diff", "diff-ci")
+    if len(args) != (5 if pair else 3) or what not in kinds:
+        raise InvalidInputError(f"{where}: expected <!-- generated: {usage} -->")
+    if what == "p":
+        return _p(float(result["friedman_p"]))
+    if what == "w":
+        return f"{float(result['kendall_w']):.2f}"
+    if what == "min-p":
+        return _p(float(result["friedman_min_p"]))
+    if what == "conover":
+        value, _ = _pair(result, "conover_p", args[3], args[4], where)
+        return _p(float(value))
+    (mean, low, high), flipped = _pair(result, "mean_difference", args[3], args[4], where)
+    if flipped:
+        mean, low, high = -mean, -high, -low
+    measure = STAT_TESTS.get(test, "time")
+    if what == "diff":
+        return _number(float(mean), measure)
+    return f"[{_number(float(low), measure)}, {_number(float(high), measure)}]"
 
 
 def _ratio(numbers: StudyNumbers, args: list[str], where: str) -> str:
@@ -320,6 +496,18 @@ class Sources:
             raise InvalidInputError(f"{where}: record {name!r}: expected a path inside {self.data}")
         return path
 
+    def other_study(self, name: str, where: str) -> Sources:
+        """Sources whose study is the study folder ``name`` of the data folder."""
+        key = f"study:{name}"
+        if key not in self._cache:
+            path = self.path(name, where)
+            try:
+                self._cache[key] = Sources(StudyNumbers.read(path), self.data)
+            except InvalidInputError as exc:
+                raise InvalidInputError(f"{where}: {exc}") from None
+        other: Sources = self._cache[key]
+        return other
+
     def record(self, name: str, where: str) -> Record:
         """The record file ``name`` (read once)."""
         key = f"record:{name}"
@@ -359,6 +547,10 @@ def _of_study(
         return part(sources.numbers(where), args, where)
 
     return run
+
+
+STUDY_PARTS = ("results", "brief", "settings", "range", "value", "ratio", "less", "failed", "stat")
+"""The study's parts; ``PART@FOLDER`` takes another study's (a folder of the data)."""
 
 
 def _record_table(sources: Sources, args: list[str], where: str) -> str:
@@ -478,6 +670,9 @@ PARTS: dict[str, Callable[[Sources, list[str], str], str]] = {
     "range": _of_study(_range),
     "value": _of_study(_value),
     "ratio": _of_study(_ratio),
+    "less": _of_study(_less),
+    "failed": _of_study(_failed),
+    "stat": _of_study(_stat),
     "table": _record_table,
     "cell": _record_cell,
     "about": _record_about,
@@ -528,11 +723,14 @@ def _render(part: _Part, numbers: Sources, name: str) -> str:
         words = shlex.split(part.spec)
     except ValueError as exc:
         raise InvalidInputError(f"{where}: {part.spec!r}: {exc}") from None
-    if not words or words[0] not in PARTS:
+    kind, _, folder = words[0].partition("@") if words else ("", "", "")
+    if kind not in PARTS or (folder and kind not in STUDY_PARTS):
         raise InvalidInputError(
             f"{where}: unknown generated part {part.spec!r}; expected one of {', '.join(PARTS)}"
+            f" (a study's part may name another study: {STUDY_PARTS[0]}@FOLDER)"
         )
-    content = PARTS[words[0]](numbers, words[1:], where)
+    sources = numbers.other_study(folder, where) if folder else numbers
+    content = PARTS[kind](sources, words[1:], where)
     return f"\n{content}\n" if part.block else content
 
 
