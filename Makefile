@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .PHONY: study check test lint bench clean skills images examples docs docs-check sensitivity \
-	record-study record-evaluation record-bench
+	record-study record-evaluation record-bench record-study-variants record-study-tables record-logs record-users record-sim
 
 # Each stage says what it does and how long it took (seconds since the epoch: POSIX sh).
 # The study installs the core dependencies and the `study` extra only ($(STUDY_STAMP));
@@ -129,6 +129,88 @@ record-bench: $(STAMP)
 		--record docs/data/benchmarks/generalisation.json
 	taskset -c 0 $(BIN)/python benchmarks/control_step.py --runs 3 \
 		--record docs/data/benchmarks/control-step.json
+
+# docs/study.md's figures of other studies than the default: the DMP method's forms, the
+# literal settings, the clear layout, the earlier populations, seed 1 (each a study under
+# work/record/variants/, its study.json, summary.csv and stats.json kept under
+# docs/data/study-variants/NAME/, and the page's tables made from those; about 10 min on
+# two cores), and the outputs' size per --logs (record-logs).
+VARIANTS := $(RECORD)/variants
+VARIANT := $(BIN)/lfdassist study --overwrite --logs none
+DMP_ONLY := $(VARIANT) --methods dmp
+KEPT := docs/data/study-variants
+STUDIES := $(BIN)/python -m lfdassist._records studies
+
+record-study-variants: $(STUDY_STAMP)
+	$(DMP_ONLY) --param dmp.motion=rollout --out $(VARIANTS)/rollout
+	$(DMP_ONLY) --param dmp.blend_axes=active --out $(VARIANTS)/active
+	$(DMP_ONLY) --param dmp.blend_axes=all --out $(VARIANTS)/all
+	$(DMP_ONLY) --param dmp.lookahead=0.05 --out $(VARIANTS)/lookahead-0.05
+	$(DMP_ONLY) --param dmp.lookahead=0.2 --out $(VARIANTS)/lookahead-0.2
+	$(DMP_ONLY) --param dmp.restart_on_pause=false --out $(VARIANTS)/no-restart
+	$(DMP_ONLY) --param dmp.preset=paper --out $(VARIANTS)/paper
+	$(VARIANT) --param dmp.preset=paper --param dmp.predictor=cosine --param dmp.evidence=step \
+		--param hindsight.targets=pose --out $(VARIANTS)/literal
+	$(VARIANT) --layout clear --out $(VARIANTS)/clear
+	$(VARIANT) --population demo-like,direct,axis --out $(VARIANTS)/populations
+	$(VARIANT) --seed 1 --out $(VARIANTS)/seed-1
+	for v in rollout active all lookahead-0.05 lookahead-0.2 no-restart paper literal clear \
+		populations seed-1; do mkdir -p $(KEPT)/$$v && \
+		cp $(VARIANTS)/$$v/study.json $(VARIANTS)/$$v/summary.csv $(VARIANTS)/$$v/stats.json \
+		$(KEPT)/$$v/ || exit 1; done
+	$(MAKE) record-study-tables
+
+# The tables of those studies, from what docs/data/study-variants/ keeps of them (seconds).
+record-study-tables: $(STAMP)
+	$(STUDIES) $(KEPT)/dmp-forms.json \
+		"the DMP method's forms: 6 people users x 5 trials, kinematic, seed 0" "DMP form" \
+		--column "time (s)" "{dmp:time}" --column success "{dmp:success_rate} %" \
+		--column "restarts (in switches)" "{dmp:restarts} ({dmp:restarts_switch})" \
+		--column away "{dmp:away_share:1} %" --column "path (m)" "{dmp:path_length_m}" \
+		--column accuracy "{dmp:accuracy} %" --column "mode switches" "{dmp:mode_switches}" \
+		--row "default (pursuit, hybrid blend)" docs/data/study people \
+		--row "the paper's open-loop motion (\`motion=rollout\`)" $(KEPT)/rollout people \
+		--row "blend of the active mode only (\`blend_axes=active\`)" $(KEPT)/active people \
+		--row "the paper's 6-D blend (\`blend_axes=all\`)" $(KEPT)/all people \
+		--row "pursuit look-ahead 0.05 of the skill (\`lookahead=0.05\`)" \
+			$(KEPT)/lookahead-0.05 people \
+		--row "pursuit look-ahead 0.2 (\`lookahead=0.2\`)" $(KEPT)/lookahead-0.2 people \
+		--row "no restart after pauses (\`restart_on_pause=false\`)" $(KEPT)/no-restart people \
+		--row "Algorithm 1's assistance (\`preset=paper\`)" $(KEPT)/paper people
+	$(STUDIES) $(KEPT)/settings.json \
+		"mean time per trial (failed trials at 180 s) and success per setting and population" \
+		setting --column population "{population}" \
+		--column DMP-based "{dmp:time} s, {dmp:success}" \
+		--column hindsight "{hindsight:time} s, {hindsight:success}" \
+		--column direct "{direct:time} s, {direct:success}" \
+		--row default docs/data/study people \
+		--row "DMP: Algorithm 1's assistance (\`dmp.preset=paper\`)" $(KEPT)/paper people \
+		--row "literal: \`dmp.preset=paper\`, the cosine (\`dmp.predictor=cosine\`, \`dmp.evidence=step\`), hindsight's pose targets (\`hindsight.targets=pose\`)" \
+			$(KEPT)/literal people \
+		--row "the cup off the carry path (\`--layout clear\`)" $(KEPT)/clear people \
+		--row "default (\`--population demo-like\`)" $(KEPT)/populations demo-like \
+		--row default $(KEPT)/populations direct \
+		--row default $(KEPT)/populations axis
+
+# The default study's outputs per --logs (docs/study.md, "Outputs"): du -sb of each folder.
+record-logs: $(STUDY_STAMP)
+	$(BIN)/lfdassist study --overwrite --logs full --out $(VARIANTS)/logs-full
+	$(BIN)/lfdassist study --overwrite --logs compact --out $(VARIANTS)/logs-compact
+	$(BIN)/lfdassist study --overwrite --logs none --out $(VARIANTS)/logs-none
+	$(BIN)/python -m lfdassist._records sizes docs/data/study-variants/logs.json \
+		"outputs of the default study per --logs, bytes of the files in the folder and in its logs/" \
+		--row full $(VARIANTS)/logs-full --row compact $(VARIANTS)/logs-compact \
+		--row none $(VARIANTS)/logs-none
+
+# docs/users.md's tables: the people population's fit at seeds 0-2 (about a minute) and
+# every population under direct control (the Python loop: 2-5 min on one core).
+record-users: $(STAMP)
+	$(BIN)/python -m lfdassist._records calibration docs/data/users/calibration.json
+	taskset -c 0 $(BIN)/python benchmarks/users_direct.py --record docs/data/users/direct.json
+
+# docs/sim.md's table: the model's accuracy, the step times, the scripted trials (a minute).
+record-sim: $(STAMP)
+	taskset -c 0 $(BIN)/python benchmarks/sim_step.py --record docs/data/sim/measured.json
 
 # Where assistance pays off: H1/H2 over planning and switch time, acceptance and skill (docs/study.md).
 sensitivity: $(STAMP)

@@ -11,16 +11,20 @@ step sees a fresh state: reaching, grasping, carrying, pouring, returning):
 - kinematic ``world.step``: the same task on the ideal twist integrator.
 
 Also printed: the forward-kinematics error of the MuJoCo model against Kinova's DH table
-(500 random postures) and the twist-tracking error over the test motions of
-``tests/test_sim_control.py``.
+(500 random postures), the twist-tracking error over the test motions of
+``tests/test_sim_control.py`` and the scripted trial of ``tests/test_sim_task.py`` in
+each backend (its time and the liquid). ``--record FILE`` also writes them as docs/sim.md's
+table (a record, ``docs/data/README.md``).
 
-Run: ``.venv/bin/python benchmarks/sim_step.py``
+Run: ``.venv/bin/python benchmarks/sim_step.py [--record docs/data/sim/measured.json]``
 """
 
 from __future__ import annotations
 
+import argparse
 import platform
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -37,6 +41,7 @@ from lfdassist.sim import (
     TaskWorld,
     dh_forward,
     pose_velocity,
+    run_scripted_trial,
 )
 
 REPEATS = 3
@@ -50,6 +55,27 @@ def report(label: str, samples: np.ndarray) -> None:
         f"p99 {np.percentile(us, 99):7.1f}  max {us.max():8.1f}  "
         f"({100 * us.mean() / (1e6 * DT):.1f}% of the 10 ms period)"
     )
+
+
+def ms(samples: np.ndarray, median: bool = False) -> str:
+    """``mean 0.18 ms, p99 0.40 ms`` (with the median: ``mean .., median .., p99 ..``)."""
+    parts = [f"mean {1e3 * samples.mean():.2f} ms"]
+    if median:
+        parts.append(f"median {1e3 * np.median(samples):.2f} ms")
+    return ", ".join([*parts, f"p99 {1e3 * np.percentile(samples, 99):.2f} ms"])
+
+
+def scripted(backend: str) -> str:
+    """The scripted trial's outcome, as docs/sim.md states it."""
+    trace = run_scripted_trial(backend)
+    done = next((o for o in trace if o.success), None)
+    if done is None:
+        return "the task not done in 60 s"
+    last = trace[-1].liquid
+    initial = trace[0].liquid.in_bottle
+    bowl = f"{last.in_bowl:.1f} ml" + (f" of {initial:.0f} ml" if backend == "mujoco" else "")
+    spilled = f"{last.spilled:.0f} ml spilled"
+    return f"all three subtasks in {done.t:.1f} s; {bowl} in the bowl, {spilled}"
 
 
 def time_trial(world: TaskWorld, core_only: bool) -> np.ndarray:
@@ -75,7 +101,8 @@ def time_trial(world: TaskWorld, core_only: bool) -> np.ndarray:
     return np.array(samples[100:])
 
 
-def fk_error() -> float:
+def fk_error() -> tuple[float, float]:
+    """The largest position (m) and orientation (rad) error of the model's FK vs the DH's."""
     world = MujocoWorld()
     m, d = world.model, world.data
     adr = [int(m.joint(n).qposadr[0]) for n in JOINT_NAMES]
@@ -83,12 +110,16 @@ def fk_error() -> float:
     rng = np.random.default_rng(0)
     lo = np.where(np.isfinite(JOINT_LOWER), JOINT_LOWER, -np.pi)
     hi = np.where(np.isfinite(JOINT_UPPER), JOINT_UPPER, np.pi)
-    worst = 0.0
+    worst, worst_angle = 0.0, 0.0
     for q in rng.uniform(lo, hi, (500, 6)):
         d.qpos[adr] = q
         mujoco.mj_kinematics(m, d)
-        worst = max(worst, float(np.linalg.norm(d.site_xpos[site] - dh_forward(q)[:3, 3])))
-    return worst
+        dh = dh_forward(q)
+        worst = max(worst, float(np.linalg.norm(d.site_xpos[site] - dh[:3, 3])))
+        rotation = d.site_xmat[site].reshape(3, 3).T @ dh[:3, :3]
+        cos = np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)
+        worst_angle = max(worst_angle, float(np.arccos(cos)))
+    return worst, worst_angle
 
 
 def tracking_errors() -> tuple[float, float]:
@@ -111,22 +142,63 @@ def tracking_errors() -> tuple[float, float]:
     return worst_lin, worst_ang
 
 
-def main() -> None:
+def main(record: Path | None = None) -> None:
     print(
         f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
         f"MuJoCo {mujoco.__version__}, NumPy {np.__version__}; one thread"
     )
-    report("MuJoCo physics + IK", time_trial(MujocoWorld(), core_only=True))
-    report("MuJoCo world.step", time_trial(MujocoWorld(), core_only=False))
-    report("kinematic world.step", time_trial(KinematicWorld(), core_only=False))
-    print(f"FK, MuJoCo model vs Kinova DH, 500 postures: max {1e3 * fk_error():.3f} mm")
+    core = time_trial(MujocoWorld(), core_only=True)
+    report("MuJoCo physics + IK", core)
+    step = time_trial(MujocoWorld(), core_only=False)
+    report("MuJoCo world.step", step)
+    kinematic = time_trial(KinematicWorld(), core_only=False)
+    report("kinematic world.step", kinematic)
+    fk, fk_angle = fk_error()
+    print(
+        f"FK, MuJoCo model vs Kinova DH, 500 postures: max {1e3 * fk:.3f} mm, "
+        f"{np.degrees(fk_angle):.4f} deg"
+    )
     lin, ang = tracking_errors()
     print(
         "twist tracking over the test motions (error / |twist|): "
         f"translation {100 * lin:.2f}%, rotation {100 * ang:.2f}%"
     )
+    trials = {b: scripted(b) for b in ("mujoco", "kinematic")}
+    for backend, outcome in trials.items():
+        print(f"scripted trial, {backend}: {outcome}")
+    if record is not None:  # docs/sim.md's table (docs/data/README.md)
+        from lfdassist._records import write_record
+
+        script = "`.venv/bin/python benchmarks/sim_step.py`"
+        rows = [
+            ("FK of the MuJoCo model vs Kinova's DH table, 500 random postures",
+             f"max {1e3 * fk:.2f} mm (D3 is 0.1231 m in the URDF, 0.1233 m in the DH "
+             f"table), orientation {np.degrees(fk_angle):.3f}°",
+             "`.venv/bin/pytest -q tests/test_sim_kinematics.py`; `benchmarks/sim_step.py`"),
+            ("twist tracking, MuJoCo, 5 test motions from home (1.2 s each, mean velocity "
+             "after 0.2 s)",
+             f"error / \\|twist\\|: translation {100 * lin:.2f} %, rotation {100 * ang:.2f} % "
+             "(test bound 5 %, also per step at the 95th percentile)",
+             "`.venv/bin/pytest -q tests/test_sim_control.py -k tracks`; `benchmarks/sim_step.py`"),
+            ("one control step, MuJoCo physics + IK (Jacobian, IK, 5 substeps)",
+             ms(core, median=True), script),
+            ("one `MujocoWorld.step` (with task logic and observation)", ms(step), "same"),
+            ("one `KinematicWorld.step`", ms(kinematic), "same"),
+            ("scripted trial, MuJoCo", trials["mujoco"],
+             "`.venv/bin/pytest -q tests/test_sim_task.py`; `benchmarks/sim_step.py`"),
+            ("scripted trial, kinematic", trials["kinematic"], "same"),
+        ]  # fmt: skip
+        write_record(
+            record,
+            f"the simulated world's accuracy and step time (MuJoCo {mujoco.__version__})",
+            ("what", "result", "command"),
+            rows,
+        )
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", type=Path, help="also write docs/sim.md's table (JSON)")
+    args = parser.parse_args()
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main()
+        main(args.record)

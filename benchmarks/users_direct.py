@@ -7,13 +7,16 @@ input (per-step deflection summed over 100 Hz steps) and the mean deflection on 
 with input. The paper's direct-control trials took 103 s with 2612 total inputs; able-
 bodied Jaco users spend about 17 % of their time switching modes (Herlant et al. 2016).
 
-Run: ``.venv/bin/python benchmarks/users_direct.py``
+Run: ``.venv/bin/python benchmarks/users_direct.py [--record docs/data/users/direct.json]``
+(``--record FILE`` also writes the table as docs/users.md shows it, a record:
+``docs/data/README.md``; ``--backend mujoco`` runs the MuJoCo world).
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -27,9 +30,9 @@ from lfdassist.users import POPULATIONS, SimulatedUser, population
 N = 12
 
 
-def main() -> None:
-    backend = sys.argv[1] if len(sys.argv) > 1 else "kinematic"
+def main(backend: str = "kinematic", record: Path | None = None) -> None:
     layout = paper_layout()
+    rows = []
     begin = time.perf_counter()
     print(f"{N} users per population, direct control, {backend} backend, default scene")
     print(
@@ -61,9 +64,37 @@ def main() -> None:
             f"{100 * np.mean(shares):9.1f}% {np.mean(switches):9.1f} "
             f"{np.mean(inputs):7.0f} ± {np.std(inputs):4.0f} {np.mean(deflections):11.2f}"
         )
-    print(f"wall time {time.perf_counter() - begin:.1f} s")
+        rows.append(
+            (
+                name,
+                f"{ok}/{N}",
+                f"{np.mean(times):.1f} ± {np.std(times):.1f}",
+                f"{100 * np.mean(shares):.1f} %",
+                f"{np.mean(switches):.1f}",
+                f"{np.mean(inputs):.0f} ± {np.std(inputs):.0f}",
+                f"{np.mean(deflections):.2f}",
+            )
+        )
+    wall = time.perf_counter() - begin
+    print(f"wall time {wall:.1f} s")
+    if record is not None:  # docs/users.md's table (docs/data/README.md)
+        from lfdassist._records import duration, write_record
+
+        write_record(
+            record,
+            f"{N} users per population under direct control, {backend} backend, the Python "
+            "loop: mean ± SD over the users",
+            ("population", "success", "completion time (s)", "time switching modes")
+            + ("mode switches", "total input", "mean deflection"),
+            rows,
+            figures={"wall": duration(wall)},
+        )
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--backend", default="kinematic", help="kinematic or mujoco")
+    parser.add_argument("--record", type=Path, help="also write the table as a record (JSON)")
+    args = parser.parse_args()
     with threadpool_limits(limits=1):  # one BLAS thread: the cores are not oversubscribed
-        main()
+        main(args.backend, args.record)
