@@ -416,6 +416,8 @@ def test_where_a_records_figures_come_from(tmp_path: Path) -> None:
     write_record(tmp_path / "t.json", "x", ("a",), [("1",)], source="transcribed from a page")
     text = "(<!-- generated: about r.json -->?<!-- end generated -->)"
     assert render_docs(text, Sources(None, tmp_path)) == text.replace("?", "`cmd --x`, today")
+    measured = "(<!-- generated: measured r.json -->?<!-- end generated -->)"
+    assert render_docs(measured, Sources(None, tmp_path)) == measured.replace("?", "today")
     other = text.replace("r.json", "t.json")
     assert render_docs(other, Sources(None, tmp_path)) == other.replace(
         "?", "transcribed from a page"

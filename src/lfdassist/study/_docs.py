@@ -60,6 +60,7 @@ The records' parts (``FILE``: a path relative to the data folder):
 - ``figure FILE KEY``: one of a record's figures;
 - ``about FILE``: where a record's figures come from: for a run, its command and its
   ``measured`` (date, machine, load), else its ``source``;
+- ``measured FILE``: a record's ``measured`` alone (a page that names the command itself);
 - ``evaluation FILE``: the summary table of an evaluation (``evaluation.json`` of
   ``lfdassist evaluate run``, or the part of it that ``record-evaluation`` keeps), as
   ``evaluation.md`` shows it;
@@ -608,6 +609,11 @@ def _record_about(sources: Sources, args: list[str], where: str) -> str:
     return f"`{record.command}`, {record.measured}"
 
 
+def _record_measured(sources: Sources, args: list[str], where: str) -> str:
+    _arity(args, 1, "measured FILE", where)
+    return sources.record(args[0], where).measured
+
+
 def _evaluation(sources: Sources, args: list[str], where: str) -> str:
     from lfdassist.evaluate import summary_table
 
@@ -676,6 +682,7 @@ PARTS: dict[str, Callable[[Sources, list[str], str], str]] = {
     "table": _record_table,
     "cell": _record_cell,
     "about": _record_about,
+    "measured": _record_measured,
     "figure": _record_figure,
     "evaluation": _evaluation,
     "eval-range": _eval_range,
