@@ -139,7 +139,7 @@ VARIANTS := $(RECORD)/variants
 VARIANT := $(BIN)/lfdassist study --overwrite --logs none
 DMP_ONLY := $(VARIANT) --methods dmp
 KEPT := docs/data/study-variants
-STUDIES := $(BIN)/python -m lfdassist._records studies
+STUDIES := $(BIN)/python -m lfdassist.study._study_records studies
 
 record-study-variants: $(STUDY_STAMP)
 	$(DMP_ONLY) --param dmp.motion=rollout --out $(VARIANTS)/rollout
@@ -205,7 +205,7 @@ record-logs: $(STUDY_STAMP)
 # docs/users.md's tables: the people population's fit at seeds 0-2 (about a minute) and
 # every population under direct control (the Python loop: 2-5 min on one core).
 record-users: $(STAMP)
-	$(BIN)/python -m lfdassist._records calibration docs/data/users/calibration.json
+	$(BIN)/python -m lfdassist.study._study_records calibration docs/data/users/calibration.json
 	taskset -c 0 $(BIN)/python benchmarks/users_direct.py --record docs/data/users/direct.json
 
 # docs/sim.md's table: the model's accuracy, the step times, the scripted trials (a minute).

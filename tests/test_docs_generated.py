@@ -15,16 +15,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from lfdassist._records import (
-    calibration_record,
-    read_record,
-    sizes_record,
-    studies_record,
-    suite_record,
-    timed,
-    write_record,
-)
 from lfdassist._records import main as records_main
+from lfdassist._records import read_record, sizes_record, suite_record, timed, write_record
 from lfdassist.errors import InvalidInputError
 from lfdassist.study._docs import (
     BEGIN,
@@ -37,6 +29,8 @@ from lfdassist.study._docs import (
     stale_parts,
 )
 from lfdassist.study._measures import MEASURES
+from lfdassist.study._study_records import calibration_record, studies_record
+from lfdassist.study._study_records import main as study_records_main
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data"
@@ -528,7 +522,7 @@ def test_a_table_of_studies_is_recorded(tmp_path: Path) -> None:
     argv += ["--column", "who", "{population}: {distance:time}"]  # no distance: empty
     argv += ["--row", "default", str(tmp_path / "a"), "people"]
     argv += ["--row", "other", str(tmp_path / "b"), "people"]
-    assert records_main(argv) == 0
+    assert study_records_main(argv) == 0
     record = read_record(target)
     assert record.header == ("form", "time (s)", "away", "who")
     assert record.rows == (
@@ -571,7 +565,7 @@ def test_the_size_of_folders_is_recorded(tmp_path: Path) -> None:
 def test_the_users_calibration_is_recorded(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import numpy as np
 
-    import lfdassist.study as study
+    import lfdassist.study._study_records as study_records
     from lfdassist.study._calibrate import CALIBRATION_TARGETS, CalibrationRow, UserCalibration
 
     def calibrate(population: str, users: int, trials: int, seed: int) -> UserCalibration:
@@ -583,7 +577,7 @@ def test_the_users_calibration_is_recorded(tmp_path: Path, monkeypatch: pytest.M
         )  # fmt: skip
         return UserCalibration(population, users, trials, rows, 1.0 - seed / 24, {}, {}, {})
 
-    monkeypatch.setattr(study, "calibrate_users", calibrate)
+    monkeypatch.setattr(study_records, "calibrate_users", calibrate)
     record = calibration_record(tmp_path / "c.json", (0, 1), users=24, command="cmd")
     assert record.header == ("target", "people", "seed 0", "seed 1")
     assert record.rows[0] == ("completion time, s", "103", "103.8 [93.5, 114.2]",

@@ -36,7 +36,6 @@ from lfdassist.io import write_text_atomic
 __all__ = [
     "FORMAT",
     "Record",
-    "calibration_record",
     "duration",
     "folder_bytes",
     "keep_evaluation",
@@ -44,7 +43,6 @@ __all__ = [
     "read_record",
     "set_sizes",
     "sizes_record",
-    "studies_record",
     "suite_record",
     "timed",
     "write_record",
@@ -381,120 +379,6 @@ def suite_record(
     )
 
 
-def calibration_record(
-    target: str | os.PathLike[str],
-    seeds: Sequence[int] = (0, 1, 2),
-    users: int = 24,
-    population: str = "people",
-    command: str | None = None,
-) -> Record:
-    """Run ``lfdassist users calibrate`` at each seed and record its fit as a table.
-
-    One row per target (its label, the people's value, per seed the simulated mean and
-    its 95 % interval, rounded as the command prints them) and a row of the trials that
-    finished; one column per seed (``seed 0``, ...). At the first seed, the figure
-    ``inputs_short`` is how far the inputs' mean falls short of the people's, in % of
-    theirs (``30 %``), and ``inputs_longer`` how much longer the users' paths would have
-    to be to give the people's inputs, in % (``43 %``).
-
-    Parameters
-    ----------
-    target : path-like
-        The record to write (``docs/data/users/calibration.json``).
-    seeds : sequence of int, optional
-    users : int, optional
-        Users drawn per seed, one direct-control trial each (the command's default, 24).
-    population : str, optional
-    command : str, optional
-        The command to record (default: this process's).
-
-    Raises
-    ------
-    InvalidInputError
-        No seed, or settings ``lfdassist users calibrate`` refuses.
-    """
-    from lfdassist.study import calibrate_users
-    from lfdassist.study._calibrate import CALIBRATION_TARGETS
-
-    if not seeds:
-        raise InvalidInputError("calibration: expected at least one seed")
-    results = [calibrate_users(population, users, 1, seed) for seed in seeds]
-
-    def shown(value: float, measure: str) -> str:
-        if measure == "switching_share":
-            return f"{100 * value:.1f}"
-        return f"{value:.0f}" if measure == "inputs" else f"{value:.1f}"
-
-    rows: list[list[str]] = []
-    for i, t in enumerate(CALIBRATION_TARGETS):
-        share = t.measure == "switching_share"
-        people = f"{100 * t.value:g} %" if share else f"{t.value:g}"
-        cells = [t.label, people]
-        for result in results:
-            r = result.rows[i]
-            mean = shown(r.mean, t.measure) + (" %" if share else "")
-            cells.append(f"{mean} [{shown(r.low, t.measure)}, {shown(r.high, t.measure)}]")
-        rows.append(cells)
-    finished = [f"{round(r.success * r.users)} of {r.users}" for r in results]
-    rows.append(["trials finished", "all", *finished])
-    inputs = next(r for r in results[0].rows if r.target.measure == "inputs")
-    short = f"{100 * (1 - inputs.mean / inputs.target.value):.0f} %"
-    longer = f"{100 * (inputs.target.value / inputs.mean - 1):.0f} %"
-    return write_record(
-        target,
-        f"lfdassist users calibrate --population {population} --users {users}: the fit to "
-        "people's direct control, mean [95 % CI] per seed",
-        ("target", "people", *(f"seed {s}" for s in seeds)),
-        rows,
-        figures={"inputs_short": short, "inputs_longer": longer},
-        command=command,
-    )
-
-
-def studies_record(
-    target: str | os.PathLike[str],
-    what: str,
-    label: str,
-    columns: Sequence[tuple[str, str]],
-    rows: Sequence[tuple[str, str | os.PathLike[str], str]],
-    command: str | None = None,
-) -> Record:
-    """Record a table of figures of finished studies: a row per study (and population).
-
-    Parameters
-    ----------
-    target : path-like
-        The record to write.
-    what : str
-        What the table shows.
-    label : str
-        The header of the first column, which holds each row's label.
-    columns : sequence of (header, template)
-        The other columns: each cell is the template filled from the row's study
-        (:func:`lfdassist.study._docs.study_cell`: ``{dmp:time} s, {dmp:success}``).
-    rows : sequence of (label, folder, population)
-        Each row: its label, a finished study folder, the population.
-    command : str, optional
-        The command to record (default: this process's).
-
-    Raises
-    ------
-    InvalidInputError
-        A folder that is not a finished study, a population it did not run, an unknown
-        column in a template, or no row.
-    """
-    from lfdassist.study._docs import StudyNumbers, study_cell
-
-    if not rows or not columns:
-        raise InvalidInputError(f"{target}: expected at least one row and one column")
-    table = []
-    for name, folder, population in rows:
-        numbers = StudyNumbers.read(folder)
-        where = f"{folder} ({name})"
-        table.append([name, *(study_cell(numbers, t, population, where) for _, t in columns)])
-    return write_record(target, what, (label, *(h for h, _ in columns)), table, command=command)
-
-
 def folder_bytes(folder: str | os.PathLike[str]) -> int:
     """The bytes of every file under ``folder`` (``du -sb`` less the directories' own)."""
     return sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file())
@@ -587,10 +471,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Write a record: ``python -m lfdassist._records ACTION ...``.
 
     ``evaluation SRC DST``, ``sets DIR DST``, ``suite SRC DST [--only PREFIX...]``,
-    ``calibration DST [--seeds S...] [--users N]``, ``sizes DST WHAT --row LABEL
-    FOLDER...``, ``studies DST WHAT LABEL --column
-    HEADER TEMPLATE... --row LABEL STUDY POPULATION...`` or ``time RECORD WHAT CMD...``;
-    returns the exit code (2: bad input).
+    ``sizes DST WHAT --row LABEL FOLDER...`` or ``time RECORD WHAT CMD...``; returns the
+    exit code (2: bad input). The records made of studies are
+    :mod:`lfdassist.study._study_records`'s.
     """
     import argparse
 
@@ -608,31 +491,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     suite.add_argument("source", help="the timing suite's JSON (lfdassist bench --json FILE)")
     suite.add_argument("target", help="the record to write")
     suite.add_argument("--only", nargs="+", default=[], help="keep figures with these prefixes")
-    cal = sub.add_parser("calibration", help="run lfdassist users calibrate per seed")
-    cal.add_argument("target", help="the record to write")
-    cal.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="the seeds")
-    cal.add_argument("--users", type=int, default=24, help="users per seed")
-    cal.add_argument("--population", default="people", help="the population")
-    studies = sub.add_parser("studies", help="record a table of finished studies' figures")
-    studies.add_argument("target", help="the record to write")
-    studies.add_argument("what", help="what the table shows, in words")
-    studies.add_argument("label", help="the header of the rows' label column")
-    studies.add_argument(
-        "--column",
-        nargs=2,
-        action="append",
-        default=[],
-        metavar=("HEADER", "TEMPLATE"),
-        help="a column: its header and its cells' template ({dmp:time} s, {dmp:success})",
-    )
-    studies.add_argument(
-        "--row",
-        nargs=3,
-        action="append",
-        default=[],
-        metavar=("LABEL", "STUDY", "POPULATION"),
-        help="a row: its label, a finished study folder, the population",
-    )
     size = sub.add_parser("sizes", help="record the size of folders and of their logs/")
     size.add_argument("target", help="the record to write")
     size.add_argument("what", help="what the folders are, in words")
@@ -659,14 +517,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.action == "sizes":
             sizes_record(args.target, args.what, [(n, f) for n, f in args.row], command)
-            return 0
-        if args.action == "calibration":
-            calibration_record(args.target, args.seeds, args.users, args.population, command)
-            return 0
-        if args.action == "studies":
-            columns = [(h, t) for h, t in args.column]
-            rows = [(n, f, p) for n, f, p in args.row]
-            studies_record(args.target, args.what, args.label, columns, rows, command)
             return 0
         if not args.command:
             raise InvalidInputError("time: expected a command after RECORD WHAT")
