@@ -121,8 +121,13 @@ def test_check_finds_a_stale_doc_and_make_docs_rewrites_it(
 
 @pytest.mark.slow
 def test_the_repository_docs_have_parts_this_study_fills(study: Path) -> None:
-    numbers = Sources(StudyNumbers.read(study), ROOT / "docs" / "data")  # and the records
-    for name, part in (("README.md", "brief"), ("docs/study.md", "results")):
+    data = ROOT / "docs" / "data"  # and the records
+    for name, part, numbers in (
+        ("README.md", "brief", Sources(StudyNumbers.read(study), data)),
+        # docs/study.md's figures name the default study's population (`value time dmp
+        # people`): the default study's record fills them.
+        ("docs/study.md", "results", Sources(StudyNumbers.read(data / "study"), data)),
+    ):
         text = (ROOT / name).read_text(encoding="utf-8")
         assert f"<!-- generated: {part} -->\n" in text
         rendered = render_docs(text, numbers, name)  # every part's name and arguments valid
