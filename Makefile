@@ -213,7 +213,7 @@ record-sim: $(STAMP)
 	taskset -c 0 $(BIN)/python benchmarks/sim_step.py --record docs/data/sim/measured.json
 
 # Where assistance pays off: H1/H2 over planning and switch time, acceptance and skill (docs/study.md).
-sensitivity: $(STAMP)
+sensitivity: $(STUDY_STAMP)
 	$(BIN)/lfdassist sweep benchmarks/sensitivity.yaml --out sensitivity-results --resume
 
 clean:
