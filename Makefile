@@ -161,7 +161,7 @@ record-study-variants: $(STUDY_STAMP)
 	$(MAKE) record-study-tables
 
 # The tables of those studies, from what docs/data/study-variants/ keeps of them (seconds).
-record-study-tables: $(STAMP)
+record-study-tables: $(STUDY_STAMP)
 	$(STUDIES) $(KEPT)/dmp-forms.json \
 		"the DMP method's forms: 6 people users x 5 trials, kinematic, seed 0" "DMP form" \
 		--column "time (s)" "{dmp:time}" --column success "{dmp:success_rate} %" \
