@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shlex
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -36,10 +37,12 @@ __all__ = [
     "FORMAT",
     "Record",
     "duration",
+    "folder_bytes",
     "keep_evaluation",
     "machine",
     "read_record",
     "set_sizes",
+    "sizes_record",
     "suite_record",
     "timed",
     "write_record",
@@ -376,6 +379,55 @@ def suite_record(
     )
 
 
+def folder_bytes(folder: str | os.PathLike[str]) -> int:
+    """The bytes of every file under ``folder`` (``du -sb`` less the directories' own)."""
+    return sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file())
+
+
+def sizes_record(
+    target: str | os.PathLike[str],
+    what: str,
+    rows: Sequence[tuple[str, str | os.PathLike[str]]],
+    command: str | None = None,
+) -> Record:
+    """Record the size of study folders: a row per folder, the whole and its ``logs/``.
+
+    The cells read ``64 MB`` (MB = 10^6 bytes; one decimal under 10 MB); the figures hold
+    each row's ``LABEL`` and ``LABEL.logs``.
+
+    Parameters
+    ----------
+    target : path-like
+        The record to write.
+    what : str
+    rows : sequence of (label, folder)
+    command : str, optional
+        The command to record (default: this process's).
+
+    Raises
+    ------
+    InvalidInputError
+        A folder that does not exist, or no row.
+    """
+    if not rows:
+        raise InvalidInputError(f"{target}: expected at least one folder")
+
+    def mb(n: int) -> str:
+        return f"{n / 1e6:.1f} MB" if n < 10e6 else f"{n / 1e6:.0f} MB"
+
+    table, figures = [], {}
+    for label, folder in rows:
+        if not Path(folder).is_dir():
+            raise InvalidInputError(f"{folder}: no such folder ({label})")
+        whole = mb(folder_bytes(folder))
+        logs = mb(folder_bytes(Path(folder) / "logs")) if (Path(folder) / "logs").is_dir() else ""
+        table.append((label, whole, logs))
+        figures[label], figures[f"{label}.logs"] = whole, logs
+    return write_record(
+        target, what, ("folder", "outputs", "logs"), table, figures=figures, command=command
+    )
+
+
 def timed(record: str | os.PathLike[str], what: str, command: Sequence[str]) -> int:
     """Run ``command`` and record its wall and CPU time (``figures``: ``wall``, ``cpu``).
 
@@ -418,8 +470,10 @@ def duration(seconds: float) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Write a record: ``python -m lfdassist._records ACTION ...``.
 
-    ``evaluation SRC DST``, ``sets DIR DST``, ``suite SRC DST [--only PREFIX...]`` or
-    ``time RECORD WHAT CMD...``; returns the exit code (2: bad input).
+    ``evaluation SRC DST``, ``sets DIR DST``, ``suite SRC DST [--only PREFIX...]``,
+    ``sizes DST WHAT --row LABEL FOLDER...`` or ``time RECORD WHAT CMD...``; returns the
+    exit code (2: bad input). The records made of studies are
+    :mod:`lfdassist.study._study_records`'s.
     """
     import argparse
 
@@ -437,13 +491,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     suite.add_argument("source", help="the timing suite's JSON (lfdassist bench --json FILE)")
     suite.add_argument("target", help="the record to write")
     suite.add_argument("--only", nargs="+", default=[], help="keep figures with these prefixes")
+    size = sub.add_parser("sizes", help="record the size of folders and of their logs/")
+    size.add_argument("target", help="the record to write")
+    size.add_argument("what", help="what the folders are, in words")
+    size.add_argument(
+        "--row", nargs=2, action="append", default=[], metavar=("LABEL", "FOLDER"),
+        help="a row: its label and a folder",
+    )  # fmt: skip
     run = sub.add_parser("time", help="run a command and record its wall and CPU time")
     run.add_argument("record", help="the record to write")
     run.add_argument("what", help="what the command does, in words")
     run.add_argument("command", nargs=argparse.REMAINDER, help="the command and its arguments")
     args = parser.parse_args(argv)
     given = list(sys.argv[1:] if argv is None else argv)
-    command = " ".join(["python -m lfdassist._records", *given])
+    command = "python -m lfdassist._records " + shlex.join(given)
     try:
         if args.action == "evaluation":
             keep_evaluation(args.source, args.target)
@@ -453,6 +514,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.action == "suite":
             suite_record(args.source, args.target, args.only, command)
+            return 0
+        if args.action == "sizes":
+            sizes_record(args.target, args.what, [(n, f) for n, f in args.row], command)
             return 0
         if not args.command:
             raise InvalidInputError("time: expected a command after RECORD WHAT")
