@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfdassist.assist import DMPController, _dmp
+from lfdassist.assist import DMPAssistConfig, DMPController, _dmp
 from lfdassist.demo import demo_scene, learn_demo_skill, synthetic_reach
 from lfdassist.dmp import PoseDMP, Skill, _kernels, _orientation, _pose_dmp, fit_skill
 from lfdassist.dmp._basis import rollout_phases, rollout_times
@@ -366,3 +366,29 @@ def test_one_quaternion_is_normalised_as_a_batch_of_them_bit_for_bit() -> None:
     for bad in ([0.0, 0.0, 0.0, 1e-12], [np.nan, 0, 0, 1], [np.inf, 0, 0, 1], [1, 0, 0, np.nan]):
         with pytest.raises(InvalidInputError, match="quaternion"):
             normalize_quaternion(np.array(bad))
+
+
+def test_options_that_passed_are_not_checked_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``DMPAssistConfig`` checks a set of values (by type and value) once per process."""
+    checked: list[int] = []
+    plain = _dmp.check_options
+
+    def counted(values):  # type: ignore[no-untyped-def]
+        checked.append(1)
+        return plain(values)
+
+    monkeypatch.setattr(_dmp, "check_options", counted)
+    _dmp._CHECKED.clear()
+    DMPAssistConfig(alpha_max=0.7)
+    DMPAssistConfig(alpha_max=0.7)
+    assert len(checked) == 1
+    DMPAssistConfig(alpha_max=0.6)
+    assert len(checked) == 2
+    # A value of another type is checked on its own: a bool is not taken for a number.
+    with pytest.raises(InvalidInputError):
+        DMPAssistConfig(speed_weight=1)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError):
+        DMPAssistConfig(alpha_max=1.5)
+    with pytest.raises(InvalidInputError):
+        DMPAssistConfig(alpha_max=1.5)  # refused every time
+    assert len(checked) == 5

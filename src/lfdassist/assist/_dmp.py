@@ -279,8 +279,19 @@ class DMPAssistConfig:
     scale: CommandScale = field(default_factory=CommandScale)
 
     def __post_init__(self) -> None:
-        # Every option's choices or bounds: assist/_dmp_options.py's table.
-        check_options({name: getattr(self, name) for name in OPTIONS})
+        # Every option's choices or bounds: assist/_dmp_options.py's table. A study makes
+        # two configurations per controller, of the same values every time: values that
+        # passed once (by type and value) are not checked again.
+        values = {name: getattr(self, name) for name in OPTIONS}
+        key: tuple[object, ...] | None = tuple((type(v), v) for v in values.values())
+        try:
+            if key in _CHECKED:
+                return
+        except TypeError:  # an unhashable value: checked every time
+            key = None
+        check_options(values)
+        if key is not None and len(_CHECKED) < CHECKED_KEPT:
+            _CHECKED.add(key)
 
     @property
     def beta(self) -> float:
@@ -799,6 +810,13 @@ _ANY_VECTOR.flags.writeable = False
 
 _ROLLOUT_DT = 0.02
 """Time step of the trajectory predictor's rollouts, s."""
+
+
+_CHECKED: set[tuple[object, ...]] = set()
+"""The options' values (each with its type) that passed ``check_options`` in this process."""
+
+CHECKED_KEPT = 256
+"""At most this many sets of options' values are remembered as checked."""
 
 
 @dataclass(frozen=True)
