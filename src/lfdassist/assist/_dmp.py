@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
+from contextlib import suppress
 from dataclasses import dataclass, field
 from functools import cache
 from types import ModuleType
@@ -504,7 +505,8 @@ class DMPController:
                 self._roll_out(pose, transforms)
             _remember(key, _Plan.of(self))
         else:
-            _PLANS.move_to_end(key)
+            with suppress(KeyError):  # forgotten since, by a reset in another thread
+                _PLANS.move_to_end(key)
             self._restart(pose, plan.movement)
             if self._needs_reference:
                 self._reference_p[:] = plan.reference_p
