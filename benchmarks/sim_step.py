@@ -65,17 +65,24 @@ def ms(samples: np.ndarray, median: bool = False) -> str:
     return ", ".join([*parts, f"p99 {1e3 * np.percentile(samples, 99):.2f} ms"])
 
 
-def scripted(backend: str) -> str:
-    """The scripted trial's outcome, as docs/sim.md states it."""
+def scripted(backend: str) -> tuple[str, dict[str, str]]:
+    """The scripted trial's outcome, as docs/sim.md states it, and its figures (README's)."""
     trace = run_scripted_trial(backend)
     done = next((o for o in trace if o.success), None)
     if done is None:
-        return "the task not done in 60 s"
+        return "the task not done in 60 s", {}
     last = trace[-1].liquid
-    initial = trace[0].liquid.in_bottle
-    bowl = f"{last.in_bowl:.1f} ml" + (f" of {initial:.0f} ml" if backend == "mujoco" else "")
-    spilled = f"{last.spilled:.0f} ml spilled"
-    return f"all three subtasks in {done.t:.1f} s; {bowl} in the bowl, {spilled}"
+    figures = {
+        "time": f"{done.t:.1f} s",
+        "bowl": f"{last.in_bowl:.1f} ml",
+        "bottle": f"{trace[0].liquid.in_bottle:.0f} ml",
+        "spilled": f"{last.spilled:.0f} ml",
+    }
+    bowl = figures["bowl"] + (f" of {figures['bottle']}" if backend == "mujoco" else "")
+    text = (
+        f"all three subtasks in {figures['time']}; {bowl} in the bowl, {figures['spilled']} spilled"
+    )
+    return text, {f"{backend}_{k}": v for k, v in figures.items()}
 
 
 def time_trial(world: TaskWorld, core_only: bool) -> np.ndarray:
@@ -163,7 +170,8 @@ def main(record: Path | None = None) -> None:
         "twist tracking over the test motions (error / |twist|): "
         f"translation {100 * lin:.2f}%, rotation {100 * ang:.2f}%"
     )
-    trials = {b: scripted(b) for b in ("mujoco", "kinematic")}
+    outcomes = {b: scripted(b) for b in ("mujoco", "kinematic")}
+    trials = {b: text for b, (text, _) in outcomes.items()}
     for backend, outcome in trials.items():
         print(f"scripted trial, {backend}: {outcome}")
     if record is not None:  # docs/sim.md's table (docs/data/README.md)
@@ -193,6 +201,7 @@ def main(record: Path | None = None) -> None:
             f"the simulated world's accuracy and step time (MuJoCo {mujoco.__version__})",
             ("what", "result", "command"),
             rows,
+            figures={k: v for _, figures in outcomes.values() for k, v in figures.items()},
         )
 
 
