@@ -108,7 +108,7 @@ def plan_subtask(
     goal = (goal_names or {}).get(obs.subtask.name, obs.intended)
     spots = layout.spot_poses()
     target = spots.get(goal) or next(g.pose for g in obs.candidates if g.name == goal)
-    plan = subtask_plan(obs.subtask.name, goal, target, obs.ee_pose, layout, hand_in_bottle)
+    plan = subtask_plan(obs.subtask, goal, target, obs.ee_pose, layout, hand_in_bottle)
     if not obs.grasped and obs.subtask.name == "reach" and closure(obs) > 0.5:
         plan.insert(0, UserTask(obs.ee_pose, "open", goal))
     return plan, hand_in_bottle

@@ -32,11 +32,18 @@ import math
 import numpy as np
 
 from lfdassist._compile import kernel
+from lfdassist.tasks._subtasks import MAX_SUBTASKS
 
 __all__ = [
+    "COND_GRASPED",
+    "COND_PLACED_ON",
+    "COND_POURED_INTO",
     "EVENT_GRASP",
     "EVENT_NONE",
     "EVENT_RELEASE",
+    "FAIL_LOST",
+    "FAIL_SPILL",
+    "MAX_SUBTASKS",
     "NO_STREAM",
     "TARGETS",
     "TARGET_BOWL",
@@ -72,12 +79,25 @@ EVENT_NONE = 0
 EVENT_GRASP = 1
 EVENT_RELEASE = 2
 
+COND_GRASPED = 0
+"""Success condition code: the bottle is held."""
+COND_POURED_INTO = 1
+"""Success condition code: the bowl holds :func:`pour_needed`."""
+COND_PLACED_ON = 2
+"""Success condition code: the released bottle is :func:`placed_on` its spot."""
+
+FAIL_LOST = 1
+"""Failure bit: the bowl and the bottle together hold less than :func:`pour_needed`."""
+FAIL_SPILL = 2
+"""Failure bit: more than ``spill_limit`` ml went on the table."""
+
+
 TASK_STATE = np.dtype(
     [
         ("grasped", np.bool_),
         ("subtask", np.int64),
         # 1 once a subtask succeeded (numba has no arrays of booleans in records)
-        ("done", np.int8, (3,)),
+        ("done", np.int8, (MAX_SUBTASKS,)),
         # in_bottle, poured, in_bowl, in_cup, spilled, ml
         ("liquid", np.float64, (5,)),
         ("stream", np.int64),
@@ -117,13 +137,20 @@ TASK_PARAMS = np.dtype(
         # rim height, x, y, rim radius (m), highest rim first
         ("containers", np.float64, (N_CONTAINERS, 4)),
         ("targets", np.int64, (N_CONTAINERS,)),
+        # the task definition's subtasks: their count, success codes, failure bits
+        ("n_subtasks", np.int64),
+        ("conditions", np.int64, (MAX_SUBTASKS,)),
+        ("failures", np.int64, (MAX_SUBTASKS,)),
+        ("spill_limit", np.float64),
     ]
 )
 """The task's constants: the bottle (radius, height, m; liquid, ml; its home pose, (7,)),
 the tolerances of :class:`~lfdassist.tasks.TaskTolerances` (m, rad, fractions), the pour
 model of :class:`~lfdassist.tasks.PourModel` (rad, ml/s, m/s) with gravity (m/s^2), the
-pour target (a fraction of the liquid), and the containers in the order the stream meets
-them (highest rim first) with their target codes."""
+pour target (a fraction of the liquid), the containers in the order the stream meets
+them (highest rim first) with their target codes, and the task definition's subtasks:
+their number, each one's success condition (``COND_*``) and failure bits (``FAIL_*``),
+and the spill limit, ml."""
 
 
 # --- geometry --------------------------------------------------------------------------------
@@ -419,32 +446,43 @@ def placed_on(params: np.ndarray, bottle: np.ndarray) -> bool:
 def advance_task(state: np.ndarray, params: np.ndarray, bottle: np.ndarray, dt: float) -> None:
     """Pour for ``dt`` s from the bottle at ``bottle`` (7,), then update the subtasks.
 
-    Reach is done once the bottle is grasped, pour once the bowl holds
-    :func:`pour_needed`, return once the released bottle is :func:`placed_on` its spot;
-    the first two move on to the next subtask.
+    The current subtask is done once its condition (``params["conditions"]``) holds:
+    :data:`COND_GRASPED` once the bottle is grasped, :data:`COND_POURED_INTO` once the
+    bowl holds :func:`pour_needed`, :data:`COND_PLACED_ON` once the released bottle is
+    :func:`placed_on` its spot; every subtask but the last then moves on to the next.
     """
     pour(state, params, bottle, dt)
     s = state[0]
+    p = params[0]
     done = s["done"]
     subtask = s["subtask"]
-    if subtask == 0 and s["grasped"]:
-        done[0] = 1
-        s["subtask"] = 1
-    elif subtask == 1:
-        if s["liquid"][2] >= pour_needed(params):
-            done[1] = 1
-            s["subtask"] = 2
-    elif subtask == 2 and not done[2] and not s["grasped"] and placed_on(params, bottle):
-        done[2] = 1
+    if done[subtask]:
+        return
+    code = p["conditions"][subtask]
+    if code == COND_GRASPED:
+        met = s["grasped"]
+    elif code == COND_POURED_INTO:
+        met = s["liquid"][2] >= pour_needed(params)
+    else:
+        met = not s["grasped"] and placed_on(params, bottle)
+    if met:
+        done[subtask] = 1
+        if subtask < p["n_subtasks"] - 1:
+            s["subtask"] = subtask + 1
 
 
 @kernel
 def lost(state: np.ndarray, params: np.ndarray) -> bool:
-    """Whether the pour can no longer succeed.
+    """Whether the task can no longer succeed: a failure of the current subtask holds.
 
-    In the pour subtask, once the bowl and the bottle together hold less than
-    :func:`pour_needed` (the rest went into the cup or on the table).
+    :data:`FAIL_LOST`: the bowl and the bottle together hold less than
+    :func:`pour_needed` (the rest went into the cup or on the table);
+    :data:`FAIL_SPILL`: more than ``spill_limit`` ml is on the table.
     """
     s = state[0]
+    p = params[0]
+    failures = p["failures"][s["subtask"]]
     liquid = s["liquid"]
-    return s["subtask"] == 1 and liquid[2] + liquid[0] < pour_needed(params)
+    if failures & FAIL_LOST and liquid[2] + liquid[0] < pour_needed(params):
+        return True
+    return bool(failures & FAIL_SPILL) and liquid[4] > p["spill_limit"]

@@ -5,20 +5,12 @@ its z axis up; the table top is the plane ``z = 0`` of the robot's base frame (t
 stands on the table). Positions on the table are ``(x, y)`` in m, base frame; x points
 from the robot towards the objects.
 
-The default, :func:`paper_layout`, reproduces the arrangement of the paper's Fig. 3 as
-far as a description allows: the orange bottle in front of the robot, the blue cup beside
-it on the way to the white bowl (so that it competes as a goal both when reaching for the
-bottle and when carrying it to the bowl), and the bowl on the other side. The paper gives
-no measurements; the distances were chosen so that every object can be grasped or poured
-into with the hand horizontal (radial distance 0.48-0.62 m from the base axis, the
-comfortable part of the Mico's workspace). :func:`random_layout` draws arrangements with
-the same structure for sweeps.
-
-:func:`clear_layout` is the paper layout with the distractor moved off every path: the cup
-stands beyond the bowl, on the side away from the bottle, so that no movement of the task
-(home to the bottle, the bottle to the bowl, the bowl back to the bottle's spot) passes
-it; it is still a candidate goal. :data:`LAYOUTS` names both (``paper``, the distractor on
-the carry path, and ``clear``), and the study's ``layout`` setting picks one.
+The scenes of a task are data (its definition's ``[layouts]`` and ``[random_layout]``,
+:mod:`lfdassist.tasks._definition`); this module holds their model
+(:class:`SceneLayout`, its :class:`Bottle` and :class:`Container`) and the drawing of a
+random scene from the definition's ranges (:func:`draw_layout`). The pouring task's
+scenes, :func:`~lfdassist.tasks.paper_layout`, :func:`~lfdassist.tasks.clear_layout`
+and :func:`~lfdassist.tasks.random_layout`, are built from ``tasks/data/pour.toml``.
 """
 
 from __future__ import annotations
@@ -34,16 +26,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 
-__all__ = [
-    "LAYOUTS",
-    "Bottle",
-    "Container",
-    "SceneLayout",
-    "clear_layout",
-    "layout_named",
-    "paper_layout",
-    "random_layout",
-]
+__all__ = ["Bottle", "Container", "RandomLayoutRanges", "SceneLayout", "draw_layout"]
 
 
 def _xy(value: npt.ArrayLike, name: str) -> np.ndarray:
@@ -190,93 +173,109 @@ class SceneLayout:
         return replace(self, bottle=replace(self.bottle, xy=np.asarray(xy, dtype=float)))
 
 
-def paper_layout() -> SceneLayout:
-    """The default scene (see the module docstring)."""
-    return SceneLayout(
-        bottle=Bottle(np.array([0.52, 0.12])),
-        cup=Container(np.array([0.56, -0.08]), radius=0.04, height=0.10),
-        bowl=Container(np.array([0.44, -0.28]), radius=0.085, height=0.065),
-        free_spots=(np.array([0.40, 0.32]), np.array([0.61, 0.02])),
-    )
-
-
-CLEAR_CUP_XY = (0.275, -0.476)
-"""Where :func:`clear_layout` puts the cup, m: 0.55 m from the base axis at -60 deg, 0.26 m
-beyond the bowl's centre and 0.64 m from the bottle, away from every path of the task."""
-
-
-def clear_layout() -> SceneLayout:
-    """The paper layout with the distractor (the cup) off every path (module docstring)."""
-    paper = paper_layout()
-    return replace(paper, cup=replace(paper.cup, xy=np.array(CLEAR_CUP_XY)))
-
-
-LAYOUTS = {"paper": paper_layout, "clear": clear_layout}
-"""The study's scenes by name: ``paper`` (the distractor on the carry path) and ``clear``
-(the distractor off every path)."""
-
-
-def layout_named(name: str) -> SceneLayout:
-    """The scene of :data:`LAYOUTS` called ``name``.
-
-    Raises
-    ------
-    InvalidInputError
-        If there is no scene of that name (the message lists them).
-    """
-    if name not in LAYOUTS:
-        raise InvalidInputError(f"layout: expected one of {', '.join(LAYOUTS)}, got {name!r}")
-    return LAYOUTS[name]()
-
-
-def random_layout(seed: int | np.random.Generator | None = None) -> SceneLayout:
-    """A random scene with the structure of :func:`paper_layout`.
-
-    The bottle and the bowl are drawn on an arc of radius 0.50-0.60 m in front of the
-    robot, at least 0.30 m apart; the cup stands near the middle of the way between them
-    (offset sideways by up to 4 cm), so that it competes with the bottle when reaching and
-    with the bowl when pouring; two free spots are drawn on the arc away from everything.
+@dataclass(frozen=True)
+class RandomLayoutRanges:
+    """The ranges :func:`draw_layout` draws a scene from (a task's ``[random_layout]``).
 
     Parameters
     ----------
+    radius : tuple of 2 float
+        Distance from the base axis of the bottle, the bowl, the cup and the free spots,
+        m (low, high); the cup is pulled into it after its sideways offset.
+    angle : tuple of 2 float
+        Azimuth of the bottle and the bowl, rad (low, high).
+    separation : float
+        Least distance between the bottle and the bowl, m.
+    between_offset : float
+        Largest sideways offset of the cup from the middle of the way between the bottle
+        and the bowl, m.
+    spot_angle : tuple of 2 float
+        Azimuth of the free spots, rad (low, high).
+    spot_draws : int
+        Candidate spots drawn per attempt; the first two clear of everything are kept.
+    spot_clearance : float
+        Least gap, m, between a free spot's bottle footprint and any other footprint.
+    yaw : tuple of 2 float
+        The bottle's rotation about the vertical, rad (low, high).
+    attempts : int
+        Arrangements tried before giving up.
+    """
+
+    radius: tuple[float, float]
+    angle: tuple[float, float]
+    separation: float
+    between_offset: float
+    spot_angle: tuple[float, float]
+    spot_draws: int
+    spot_clearance: float
+    yaw: tuple[float, float]
+    attempts: int
+
+
+def draw_layout(
+    ranges: RandomLayoutRanges, sizes: SceneLayout, seed: int | np.random.Generator | None = None
+) -> SceneLayout:
+    """A random scene with the structure of a task's fixed layouts.
+
+    The bottle and the bowl are drawn on an arc (``ranges.radius``, ``ranges.angle``) in
+    front of the robot, at least ``ranges.separation`` apart; the cup stands near the
+    middle of the way between them (offset sideways by up to ``ranges.between_offset``),
+    so that it competes with the bottle when reaching and with the bowl when pouring; two
+    free spots are drawn on the arc (``ranges.spot_angle``) away from everything.
+
+    Parameters
+    ----------
+    ranges : RandomLayoutRanges
+    sizes : SceneLayout
+        A layout whose objects' sizes (radius, height, liquid) the drawn one keeps.
     seed : int or numpy.random.Generator, optional
 
     Returns
     -------
     SceneLayout
+
+    Raises
+    ------
+    InvalidInputError
+        If no valid arrangement is found in ``ranges.attempts`` tries.
     """
     rng = np.random.default_rng(seed)
+    r_lo, r_hi = ranges.radius
+    r_bottle, r_cup, r_bowl = sizes.bottle.radius, sizes.cup.radius, sizes.bowl.radius
 
     def on_arc(lo: float, hi: float) -> np.ndarray:
-        r = rng.uniform(0.50, 0.60)
+        r = rng.uniform(r_lo, r_hi)
         a = rng.uniform(lo, hi)
         return np.array([r * np.cos(a), r * np.sin(a)])
 
-    for _ in range(1000):
-        bottle = on_arc(-0.7, 0.7)
-        bowl = on_arc(-0.7, 0.7)
-        if np.linalg.norm(bottle - bowl) < 0.30:
+    for _ in range(ranges.attempts):
+        bottle = on_arc(*ranges.angle)
+        bowl = on_arc(*ranges.angle)
+        if np.linalg.norm(bottle - bowl) < ranges.separation:
             continue
         mid = 0.5 * (bottle + bowl)
         side = np.array([-(bowl - bottle)[1], (bowl - bottle)[0]])
-        cup = mid + rng.uniform(-0.04, 0.04) * side / np.linalg.norm(side)
-        cup *= np.clip(np.linalg.norm(cup), 0.50, 0.60) / np.linalg.norm(cup)
-        spots = [on_arc(-0.8, 0.8) for _ in range(20)]
-        taken = [(bottle, 0.033), (bowl, 0.085), (cup, 0.04)]
+        offset = ranges.between_offset
+        cup = mid + rng.uniform(-offset, offset) * side / np.linalg.norm(side)
+        cup *= np.clip(np.linalg.norm(cup), r_lo, r_hi) / np.linalg.norm(cup)
+        spots = [on_arc(*ranges.spot_angle) for _ in range(ranges.spot_draws)]
+        taken = [(bottle, r_bottle), (bowl, r_bowl), (cup, r_cup)]
         free: list[np.ndarray] = []
         for s in spots:
-            if all(np.linalg.norm(s - xy) > r + 0.033 + 0.05 for xy, r in taken):
+            if all(
+                np.linalg.norm(s - xy) > r + r_bottle + ranges.spot_clearance for xy, r in taken
+            ):
                 free.append(s)
-                taken.append((s, 0.033))
+                taken.append((s, r_bottle))
             if len(free) == 2:
                 break
         if len(free) < 2:
             continue
         try:
             return SceneLayout(
-                bottle=Bottle(bottle, yaw=float(rng.uniform(-np.pi, np.pi))),
-                cup=Container(cup, radius=0.04, height=0.10),
-                bowl=Container(bowl, radius=0.085, height=0.065),
+                bottle=replace(sizes.bottle, xy=bottle, yaw=float(rng.uniform(*ranges.yaw))),
+                cup=replace(sizes.cup, xy=cup),
+                bowl=replace(sizes.bowl, xy=bowl),
                 free_spots=tuple(free),
             )
         except InvalidInputError:

@@ -4,11 +4,13 @@ A world (either simulation backend) owns the motion; each control step it asks t
 task state where closing fingers would stop (:meth:`TaskState.grasp_stop`), reports how
 the gripper moved (:meth:`TaskState.update_grasp`, which decides grasp and release),
 and, once the bottle has moved, lets the task pour and advance
-(:meth:`TaskState.advance`). A subtask is done when its condition holds:
+(:meth:`TaskState.advance`). A subtask is done when its condition (chosen by the task
+definition, :class:`TaskConfig`'s ``task``) holds; the pouring task's are
 
-- reach: the fingers have closed on the bottle;
-- pour: at least ``pour_target`` of the initial liquid is in the bowl;
-- return: the bottle has been let go and stands upright on its original spot.
+- reach (``grasped``): the fingers have closed on the bottle;
+- pour (``poured_into``): at least ``pour_target`` of the initial liquid is in the bowl;
+- return (``placed_on``): the bottle has been let go and stands upright on its original
+  spot.
 """
 
 from __future__ import annotations
@@ -23,9 +25,11 @@ import numpy as np
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose
 from lfdassist.tasks._conditions import TaskTolerances, condition_params
+from lfdassist.tasks._default import POUR
+from lfdassist.tasks._definition import TaskDefinition
 from lfdassist.tasks._layout import SceneLayout
 from lfdassist.tasks._liquid import GRAVITY, PourModel, StreamLanding, container_rows, pose_array
-from lfdassist.tasks._subtasks import SUBTASKS, Subtask
+from lfdassist.tasks._subtasks import CONDITIONS, FAILURES, Subtask
 
 __all__ = ["GraspEvent", "LiquidState", "TaskConfig", "TaskState", "task_params", "task_state"]
 
@@ -51,11 +55,15 @@ class TaskConfig:
     pour_target : float
         Fraction of the initial liquid that must be in the bowl for the pour subtask to
         succeed (default 0.8).
+    task : TaskDefinition
+        The subtasks, their conditions and failures (default the pouring task,
+        :data:`lfdassist.tasks.POUR`).
     """
 
     pour: PourModel = field(default_factory=PourModel)
     tolerances: TaskTolerances = field(default_factory=TaskTolerances)
     pour_target: float = 0.8
+    task: TaskDefinition = POUR
 
     def __post_init__(self) -> None:
         if not (0.0 < self.pour_target <= 1.0):
@@ -114,8 +122,8 @@ class TaskState:
 
     @property
     def done(self) -> list[bool]:
-        """Success of each subtask, in order."""
-        return [bool(d) for d in self.state[0]["done"]]
+        """Success of each subtask of the task, in order."""
+        return [bool(d) for d in self.state[0]["done"][: len(self.config.task.subtasks)]]
 
     @property
     def liquid(self) -> LiquidState:
@@ -134,7 +142,7 @@ class TaskState:
     @property
     def subtask(self) -> Subtask:
         """The current subtask (the last one once everything is done)."""
-        return SUBTASKS[int(self.state[0]["subtask"])]
+        return self.config.task.subtasks[int(self.state[0]["subtask"])]
 
     @property
     def success(self) -> bool:
@@ -143,10 +151,11 @@ class TaskState:
 
     @property
     def lost(self) -> bool:
-        """Whether the pour can no longer succeed.
+        """Whether the task can no longer succeed: a failure of the current subtask holds.
 
-        True in the pour subtask once the bowl and the bottle together hold less than
-        ``pour_target`` of the liquid (it went into the cup or on the table).
+        ``lost`` (the pouring task's pour): the bowl and the bottle together hold less
+        than ``pour_target`` of the liquid (it went into the cup or on the table);
+        ``spill``: more than the task's ``spill_limit`` went on the table.
         """
         return bool(_kernels().lost(self.state, self.params))
 
@@ -201,6 +210,12 @@ def task_params(layout: SceneLayout, config: TaskConfig) -> np.ndarray:
     names, rows = container_rows({"cup": layout.cup, "bowl": layout.bowl})
     p["containers"] = rows
     p["targets"] = [_kernels().TARGETS.index(name) for name in names]
+    subtasks = config.task.subtasks
+    p["n_subtasks"] = len(subtasks)
+    for i, sub in enumerate(subtasks):
+        p["conditions"][i] = CONDITIONS.index(sub.success)
+        p["failures"][i] = sum(1 << FAILURES.index(f) for f in sub.failures)
+    p["spill_limit"] = config.task.spill_limit
     return params
 
 
@@ -215,4 +230,6 @@ def task_state(params: np.ndarray) -> np.ndarray:
     state = np.zeros(1, kernels.TASK_STATE)
     state[0]["liquid"][0] = params[0]["liquid"]
     state[0]["stream"] = kernels.NO_STREAM
+    # a task of fewer subtasks than the record holds: the rest count as done
+    state[0]["done"][params[0]["n_subtasks"] :] = 1
     return state

@@ -1,4 +1,8 @@
-"""The three subtasks in sequence and their candidate goals.
+"""A task's subtasks: their goals, candidate goals, conditions and the operators' plans.
+
+A :class:`Subtask` is one entry of a task definition's ``[[subtasks]]``
+(:mod:`lfdassist.tasks._definition`); the pouring task's three
+(:data:`lfdassist.tasks.SUBTASKS`) are
 
 1. ``reach``: reach and grasp the bottle. Candidates: ``bottle``, ``cup``, ``bowl``.
 2. ``pour``: pour into the bowl. Candidates: ``cup``, ``bowl``.
@@ -17,14 +21,90 @@ offsets to these frames.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
 from lfdassist.tasks._layout import SceneLayout
 from lfdassist.tasks._poses import goal_frame
 
-__all__ = ["SUBTASKS", "Subtask", "candidate_goals"]
+__all__ = [
+    "CONDITIONS",
+    "FAILURES",
+    "GOAL_POSES",
+    "GRIPS",
+    "MAX_SUBTASKS",
+    "STEP_POSES",
+    "PlanStep",
+    "Subtask",
+    "candidate_goals",
+]
+
+GOAL_POSES = ("pregrasp", "grasp", "over_container", "pour", "place")
+"""The hand poses a subtask's goal can be (:mod:`lfdassist.tasks._poses`): above and
+behind a grasp, the grasp of the bottle, the upright bottle over a container, pouring
+into a container, the bottle standing on a spot."""
+
+STEP_POSES = (*GOAL_POSES, "lift")
+"""The hand poses of a plan step: those of the goal and ``lift`` (the hand where it is,
+raised or lowered to a height)."""
+
+GRIPS = ("close", "open")
+"""Finger actions at the end of a step."""
+
+CONDITIONS = ("grasped", "poured_into", "placed_on")
+"""Success conditions; each is a code of the task's kernels (``COND_*`` of
+:mod:`lfdassist.tasks.kernels`, in this order): the bottle held, the pour target in the
+goal container, the released bottle upright on its own spot."""
+
+FAILURES = ("lost", "spill")
+"""Failure conditions (``FAIL_*`` bits of :mod:`lfdassist.tasks.kernels`, in this order):
+``lost``, the goal container and the bottle together hold less than the pour target;
+``spill``, more than the task's ``spill_limit`` went on the table."""
+
+MAX_SUBTASKS = 3
+"""Most subtasks a task may have: its compiled state records three
+(``TASK_STATE["done"]`` of :mod:`lfdassist.tasks.kernels`); a task with fewer has the
+rest marked done from the start."""
+
+Grip = Literal["close", "open"]
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One step of an operator's plan: a hand pose, its tolerances and a finger action.
+
+    Parameters
+    ----------
+    pose : str
+        One of :data:`STEP_POSES`.
+    grip : {"close", "open"} or None
+        Finger action once the pose is reached.
+    position_tolerance, angle_tolerance : float or None
+        How close the operator must come (m, rad); None: the operator's own.
+    upright : bool
+        Keep the held bottle upright (within ``angle_tolerance``) on the way.
+    keep_position : bool
+        Stay where the hand is and take only the pose's orientation (turn in place).
+    height : float or None
+        ``lift``: height of the hand above the table, m.
+    back, up : float or None
+        ``pregrasp``: how far behind and above the grasp, m (default 0.05, 0.10).
+    lift : float or None
+        ``place``: height of the bottle's base above the spot, m (default 0.003).
+    """
+
+    pose: str
+    grip: Grip | None = None
+    position_tolerance: float | None = None
+    angle_tolerance: float | None = None
+    upright: bool = False
+    keep_position: bool = False
+    height: float | None = None
+    back: float | None = None
+    up: float | None = None
+    lift: float | None = None
 
 
 @dataclass(frozen=True)
@@ -34,47 +114,58 @@ class Subtask:
     Attributes
     ----------
     index : int
-        0, 1 or 2.
+        Position in the task, from 0.
     name : str
-        ``"reach"``, ``"pour"`` or ``"return"``.
+        E.g. ``"reach"``, ``"pour"`` or ``"return"``.
     intended : str
         The name of the goal the user is asked to go for.
+    candidates : tuple of str
+        The objects competing as goals, in order (the roles of the definition expanded).
+    spots : bool
+        Whether the layout's spots (the bottle's own, then the free ones) are candidates
+        too, after the objects.
+    success : str
+        One of :data:`CONDITIONS`.
+    failures : tuple of str
+        Some of :data:`FAILURES`.
+    plan : tuple of PlanStep
+        The operators' steps: the via points, then the goal (whose ``pose`` is one of
+        :data:`GOAL_POSES`).
     """
 
     index: int
     name: str
     intended: str
+    candidates: tuple[str, ...] = field(repr=False)
+    spots: bool = field(repr=False)
+    success: str = field(repr=False)
+    failures: tuple[str, ...] = field(repr=False)
+    plan: tuple[PlanStep, ...] = field(repr=False)
 
-
-SUBTASKS = (
-    Subtask(0, "reach", "bottle"),
-    Subtask(1, "pour", "bowl"),
-    Subtask(2, "return", "bottle_spot"),
-)
-"""The task's subtasks in order."""
+    @property
+    def goal_step(self) -> PlanStep:
+        """The last step of the plan: the hand pose and finger action at the goal."""
+        return self.plan[-1]
 
 
 def candidate_goals(
     subtask: Subtask, objects: Mapping[str, Pose], layout: SceneLayout
 ) -> tuple[Goal, ...]:
-    """Candidate goals of ``subtask``.
+    """Candidate goals of ``subtask``: its objects, then the layout's spots if it has them.
 
     Parameters
     ----------
     subtask : Subtask
     objects : mapping of str to Pose
-        Current poses of ``bottle``, ``cup`` and ``bowl``.
+        Current poses of the objects (at least the subtask's candidates).
     layout : SceneLayout
-        For the spots of the return subtask.
+        For the spots.
 
     Returns
     -------
     tuple of Goal
     """
-    if subtask.name == "reach":
-        names: tuple[str, ...] = ("bottle", "cup", "bowl")
-    elif subtask.name == "pour":
-        names = ("cup", "bowl")
-    else:
-        return tuple(Goal(g.name, goal_frame(g.pose.position)) for g in layout.spot_goals)
-    return tuple(Goal(n, goal_frame(objects[n].position)) for n in names)
+    goals = tuple(Goal(n, goal_frame(objects[n].position)) for n in subtask.candidates)
+    if subtask.spots:
+        goals += tuple(Goal(g.name, goal_frame(g.pose.position)) for g in layout.spot_goals)
+    return goals

@@ -6,9 +6,15 @@ imports numba.
 
 from lfdassist.tasks._conditions import condition_params
 from lfdassist.tasks._kernels import (
+    COND_GRASPED,
+    COND_PLACED_ON,
+    COND_POURED_INTO,
     EVENT_GRASP,
     EVENT_NONE,
     EVENT_RELEASE,
+    FAIL_LOST,
+    FAIL_SPILL,
+    MAX_SUBTASKS,
     NO_STREAM,
     TARGET_BOWL,
     TARGET_CUP,
@@ -35,9 +41,15 @@ from lfdassist.tasks._liquid import container_rows
 from lfdassist.tasks._state import task_params, task_state
 
 __all__ = [
+    "COND_GRASPED",
+    "COND_PLACED_ON",
+    "COND_POURED_INTO",
     "EVENT_GRASP",
     "EVENT_NONE",
     "EVENT_RELEASE",
+    "FAIL_LOST",
+    "FAIL_SPILL",
+    "MAX_SUBTASKS",
     "NO_STREAM",
     "TARGETS",
     "TARGET_BOWL",

@@ -1,10 +1,13 @@
 """What an operator plans to do in each subtask, as steps for the user models.
 
-A person asked to grasp the bottle goes above and behind it, then to the grasp, then
-closes the fingers; asked to pour, lifts the bottle, carries it upright over the
-container, moves to where the stream will land in it and tilts; asked to put it back,
-turns it upright, carries it over the spot, lowers it and opens the fingers. The poses are
-those of :mod:`lfdassist.tasks` (the same the scripted operator uses).
+The steps are data: each subtask of the task definition (:mod:`lfdassist.tasks`) has
+its plan, via points then the goal, each a hand pose of a named kind with its tolerances
+and finger action. In the pouring task a person asked to grasp the bottle goes above and
+behind it, then to the grasp, then closes the fingers; asked to pour, lifts the bottle,
+carries it upright over the container, moves to where the stream will land in it and
+tilts; asked to put it back, turns it upright, carries it over the spot, lowers it and
+opens the fingers. The poses are those of :mod:`lfdassist.tasks` (the same the scripted
+operator uses); the demonstrator follows the same plans.
 """
 
 from __future__ import annotations
@@ -14,7 +17,11 @@ import numpy as np
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose, quat_conjugate, quat_rotate
 from lfdassist.tasks import (
+    POUR,
+    Container,
+    PlanStep,
     SceneLayout,
+    Subtask,
     grasp_pose,
     over_container_pose,
     place_pose,
@@ -23,48 +30,102 @@ from lfdassist.tasks import (
 )
 from lfdassist.users._task import UserTask
 
-__all__ = ["CARRY_TILT", "LIFT_HEIGHT", "VIA_TOLERANCE", "subtask_plan"]
+__all__ = ["CARRY_TILT", "LIFT_HEIGHT", "VIA_TOLERANCE", "step_target", "subtask_plan"]
 
-LIFT_HEIGHT = 0.25
-"""Height the hand lifts the grasped bottle to before carrying it, m."""
+LIFT_HEIGHT = float(POUR.subtask("pour").plan[0].height or 0.0)
+"""Height the hand lifts the grasped bottle to before carrying it in the pouring task, m
+(its ``lift`` step)."""
 
-VIA_TOLERANCE = 0.04
-"""How close an operator passes a via point (above the bottle, over the container), m.
+VIA_TOLERANCE = float(POUR.subtask("reach").plan[0].position_tolerance or 0.0)
+"""How close an operator passes a via point of the pouring task (above the bottle, over
+the container), m.
 
 People treat intermediate points loosely: they head on to the goal once near them, and
 their orientation there does not matter.
 """
 
+CARRY_TILT = float(POUR.subtask("pour").plan[0].angle_tolerance or 0.0)
+"""How far an operator lets a carried bottle tilt before turning it back upright in the
+pouring task, rad."""
 
-CARRY_TILT = 0.5
-"""How far an operator lets a carried bottle tilt before turning it back upright, rad."""
+_NEEDS_GRASP = ("over_container", "pour", "place")
+"""Step poses that are poses of the held bottle (they need the grasp)."""
 
 
-def _via(
-    pose: Pose, goal: str, angle: float = np.pi, upright: np.ndarray | None = None
-) -> UserTask:
-    return UserTask(
-        pose,
-        name=goal,
-        position_tolerance=VIA_TOLERANCE,
-        angle_tolerance=angle,
-        upright_axis=upright,
-    )
+def step_target(
+    step: PlanStep,
+    goal: str,
+    goal_pose: Pose,
+    hand: Pose,
+    layout: SceneLayout,
+    hand_in_bottle: Pose | None,
+) -> Pose:
+    """The hand pose of one plan step towards ``goal``.
+
+    Parameters
+    ----------
+    step : PlanStep
+    goal : str
+        Name of the goal (a container's name for ``over_container`` and ``pour``).
+    goal_pose : Pose
+        The goal object's (or spot's) pose.
+    hand : Pose
+        The hand's pose when the plan is made.
+    layout : SceneLayout
+        Sizes and places of the objects.
+    hand_in_bottle : Pose or None
+        The grasp; needed by ``over_container``, ``pour`` and ``place``.
+
+    Returns
+    -------
+    Pose
+    """
+    kind = step.pose
+    if kind in ("pregrasp", "grasp"):
+        grasp = grasp_pose(layout, goal_pose.position[:2])
+        if kind == "grasp":
+            pose = grasp
+        else:
+            back = 0.05 if step.back is None else step.back
+            up = 0.10 if step.up is None else step.up
+            pose = pregrasp_pose(grasp, back, up)
+    elif kind == "lift":
+        pose = Pose([hand.position[0], hand.position[1], step.height], hand.quaternion)
+    else:
+        assert hand_in_bottle is not None
+        if kind == "place":
+            pose = place_pose(goal_pose, hand_in_bottle, 0.003 if step.lift is None else step.lift)
+        else:
+            containers: dict[str, Container] = {"bowl": layout.bowl, "cup": layout.cup}
+            if goal not in containers:
+                raise InvalidInputError(
+                    f"plan: cannot pour into {goal!r}; expected {' or '.join(containers)}"
+                )
+            box = containers[goal]
+            if kind == "over_container":
+                pose = over_container_pose(layout, hand_in_bottle, box)
+            else:
+                pose = pour_pose(layout, hand_in_bottle, box)
+    if step.keep_position:
+        return Pose(hand.position, pose.quaternion)
+    return pose
 
 
 def subtask_plan(
-    subtask: str,
+    subtask: str | Subtask,
     goal: str,
     goal_pose: Pose,
     hand: Pose,
     layout: SceneLayout,
     hand_in_bottle: Pose | None = None,
 ) -> list[UserTask]:
-    """Steps of a subtask towards one goal.
+    """Steps of a subtask towards one goal, from the subtask's plan in its definition.
 
     Parameters
     ----------
-    subtask : {"reach", "pour", "return"}
+    subtask : Subtask or str
+        The subtask, or the name of a subtask of the pouring task (``"reach"``,
+        ``"pour"``, ``"return"``).
     goal : str
         Name of the goal (``bottle``; ``bowl`` or ``cup``; a spot name).
     goal_pose : Pose
@@ -80,38 +141,28 @@ def subtask_plan(
     -------
     list of UserTask
     """
-    if subtask == "reach":
-        grasp = grasp_pose(layout, goal_pose.position[:2])
-        return [
-            _via(pregrasp_pose(grasp), goal),
-            UserTask(grasp, "close", goal, position_tolerance=0.008, angle_tolerance=0.15),
-        ]
-    if hand_in_bottle is None:
-        raise InvalidInputError(f"plan: the {subtask!r} subtask needs the grasp (hand in bottle)")
-    # The bottle's axis in the hand frame: the user keeps it upright while carrying.
-    axis = quat_rotate(quat_conjugate(hand_in_bottle.quaternion), np.array([0.0, 0.0, 1.0]))
-    if subtask == "pour":
-        containers = {"bowl": layout.bowl, "cup": layout.cup}
-        if goal not in containers:
-            raise InvalidInputError(f"plan: cannot pour into {goal!r}; expected bowl or cup")
-        box = containers[goal]
-        lifted = Pose([hand.position[0], hand.position[1], LIFT_HEIGHT], hand.quaternion)
-        return [
-            _via(lifted, goal, CARRY_TILT, axis),
-            _via(over_container_pose(layout, hand_in_bottle, box), goal, CARRY_TILT, axis),
-            UserTask(pour_pose(layout, hand_in_bottle, box), name=goal, position_tolerance=0.01),
-        ]
-    if subtask == "return":
-        above = place_pose(goal_pose, hand_in_bottle, 0.06)
-        return [
-            UserTask(Pose(hand.position, above.quaternion), name=goal, position_tolerance=0.05),
-            _via(above, goal, CARRY_TILT, axis),
-            UserTask(
-                place_pose(goal_pose, hand_in_bottle, 0.003),
-                "open",
-                goal,
-                position_tolerance=0.006,
-                angle_tolerance=0.1,
-            ),
-        ]
-    raise InvalidInputError(f"plan: unknown subtask {subtask!r}; expected reach, pour or return")
+    if isinstance(subtask, str):
+        if subtask not in {s.name for s in POUR.subtasks}:
+            names = ", ".join(s.name for s in POUR.subtasks)
+            raise InvalidInputError(f"plan: unknown subtask {subtask!r}; expected {names}")
+        subtask = POUR.subtask(subtask)
+    needs_grasp = any(s.upright or s.pose in _NEEDS_GRASP for s in subtask.plan)
+    if needs_grasp and hand_in_bottle is None:
+        raise InvalidInputError(
+            f"plan: the {subtask.name!r} subtask needs the grasp (hand in bottle)"
+        )
+    axis = None
+    if hand_in_bottle is not None:
+        # The bottle's axis in the hand frame: the user keeps it upright while carrying.
+        axis = quat_rotate(quat_conjugate(hand_in_bottle.quaternion), np.array([0.0, 0.0, 1.0]))
+    return [
+        UserTask(
+            step_target(step, goal, goal_pose, hand, layout, hand_in_bottle),
+            step.grip,
+            goal,
+            position_tolerance=step.position_tolerance,
+            angle_tolerance=step.angle_tolerance,
+            upright_axis=axis if step.upright else None,
+        )
+        for step in subtask.plan
+    ]
