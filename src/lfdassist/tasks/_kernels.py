@@ -32,7 +32,14 @@ import math
 import numpy as np
 
 from lfdassist._compile import kernel
-from lfdassist.tasks._subtasks import MAX_SUBTASKS
+from lfdassist.tasks._codes import (
+    COND_GRASPED,
+    COND_PLACED_ON,
+    COND_POURED_INTO,
+    FAIL_LOST,
+    FAIL_SPILL,
+    MAX_SUBTASKS,
+)
 
 __all__ = [
     "COND_GRASPED",
@@ -78,18 +85,6 @@ TARGETS = ("table", "cup", "bowl")
 EVENT_NONE = 0
 EVENT_GRASP = 1
 EVENT_RELEASE = 2
-
-COND_GRASPED = 0
-"""Success condition code: the bottle is held."""
-COND_POURED_INTO = 1
-"""Success condition code: the bowl holds :func:`pour_needed`."""
-COND_PLACED_ON = 2
-"""Success condition code: the released bottle is :func:`placed_on` its spot."""
-
-FAIL_LOST = 1
-"""Failure bit: the bowl and the bottle together hold less than :func:`pour_needed`."""
-FAIL_SPILL = 2
-"""Failure bit: more than ``spill_limit`` ml went on the table."""
 
 
 TASK_STATE = np.dtype(

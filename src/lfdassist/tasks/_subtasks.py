@@ -26,6 +26,7 @@ from typing import Literal
 
 from lfdassist.goals import Goal
 from lfdassist.spatial import Pose
+from lfdassist.tasks._codes import CONDITIONS, FAILURES, MAX_SUBTASKS
 from lfdassist.tasks._layout import SceneLayout
 from lfdassist.tasks._poses import goal_frame
 
@@ -52,21 +53,6 @@ raised or lowered to a height)."""
 
 GRIPS = ("close", "open")
 """Finger actions at the end of a step."""
-
-CONDITIONS = ("grasped", "poured_into", "placed_on")
-"""Success conditions; each is a code of the task's kernels (``COND_*`` of
-:mod:`lfdassist.tasks.kernels`, in this order): the bottle held, the pour target in the
-goal container, the released bottle upright on its own spot."""
-
-FAILURES = ("lost", "spill")
-"""Failure conditions (``FAIL_*`` bits of :mod:`lfdassist.tasks.kernels`, in this order):
-``lost``, the goal container and the bottle together hold less than the pour target;
-``spill``, more than the task's ``spill_limit`` went on the table."""
-
-MAX_SUBTASKS = 3
-"""Most subtasks a task may have: its compiled state records three
-(``TASK_STATE["done"]`` of :mod:`lfdassist.tasks.kernels`); a task with fewer has the
-rest marked done from the start."""
 
 Grip = Literal["close", "open"]
 
