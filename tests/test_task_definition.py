@@ -371,41 +371,44 @@ def test_the_kernels_codes_are_the_vocabularies_order() -> None:
     assert params["failures"].tolist() == [0, tk.FAIL_LOST, 0]
 
 
-REACH_AND_PLACE = """
+REACH_AND_POUR = """
+# A task of two subtasks, defined here alone: grasp the bottle, pour it into the bowl.
 format = 1
-name = "reach_and_place"
+name = "reach_and_pour"
 [scene.bottle]
 kind = "bottle"
 radius = 0.033
 height = 0.20
-liquid = 250.0
+liquid = 200.0
 [scene.cup]
 kind = "container"
 radius = 0.04
 height = 0.10
+roles = ["vessel"]
 [scene.bowl]
 kind = "container"
-radius = 0.085
-height = 0.065
-[layouts.table]
-bottle = [0.52, 0.12]
-cup = [0.56, -0.08]
-bowl = [0.44, -0.28]
-free_spots = [[0.40, 0.32], [0.61, 0.02]]
+radius = 0.10
+height = 0.06
+roles = ["vessel"]
+[layouts.near]
+bottle = [0.50, 0.20]
+cup = [0.58, 0.0]
+bowl = [0.50, -0.22]
+free_spots = [[0.35, 0.40], [0.62, 0.14]]
 [random_layout]
 radius = [0.50, 0.60]
-angle = [-0.7, 0.7]
+angle = [-0.6, 0.6]
 separation = 0.30
-between_offset = 0.04
+between_offset = 0.02
 spot_angle = [-0.8, 0.8]
-spot_draws = 20
+spot_draws = 30
 spot_clearance = 0.05
 yaw = [-3.0, 3.0]
-attempts = 100
+attempts = 200
 [[subtasks]]
 name = "reach"
 goal = "bottle"
-candidates = ["bottle", "cup"]
+candidates = ["bottle", "vessel"]
 success = "grasped"
 pose = "grasp"
 grip = "close"
@@ -413,20 +416,26 @@ position_tolerance = 0.008
 angle_tolerance = 0.15
 [[subtasks.via]]
 pose = "pregrasp"
+back = 0.06
+up = 0.08
 position_tolerance = 0.04
 angle_tolerance = "any"
 [[subtasks]]
-name = "return"
-goal = "bottle_spot"
-candidates = ["spots"]
-success = "placed_on"
-pose = "place"
-grip = "open"
-position_tolerance = 0.006
-angle_tolerance = 0.1
+name = "pour"
+goal = "bowl"
+candidates = ["vessel"]
+success = "poured_into"
+failures = ["lost"]
+pose = "pour"
+position_tolerance = 0.01
 [[subtasks.via]]
-pose = "place"
-lift = 0.06
+pose = "lift"
+height = 0.28
+position_tolerance = 0.04
+angle_tolerance = 0.5
+upright = true
+[[subtasks.via]]
+pose = "over_container"
 position_tolerance = 0.04
 angle_tolerance = 0.5
 upright = true
@@ -434,19 +443,22 @@ upright = true
 
 
 def test_a_two_subtask_task_advances_by_its_own_conditions() -> None:
-    task = parse_task(REACH_AND_PLACE, "reach_and_place.toml")
+    task = parse_task(REACH_AND_POUR, "reach_and_pour.toml")
     layout = task.layout()
     state = TaskState(layout, TaskConfig(task=task))
     assert state.done == [False, False] and state.subtask.name == "reach"
     assert state.state[0]["done"].tolist() == [0, 0, 1]  # the unused slot counts as done
+    assert state.params[0]["liquid"] == 200.0
     bottle = layout.bottle.pose
     state.state[0]["grasped"] = True
     state.advance(bottle, 0.01)
-    assert state.done == [True, False] and state.subtask.name == "return"
-    assert not state.lost
-    state.advance(bottle, 0.01)  # still held: not placed
-    assert not state.success
-    state.state[0]["grasped"] = False
+    assert state.done == [True, False] and state.subtask.name == "pour"
+    state.state[0]["liquid"][:] = [39.0, 161.0, 159.0, 0.0, 2.0]
+    state.advance(bottle, 0.01)
+    assert not state.success and not state.lost  # 159 ml < 0.8 x 200 ml; 198 ml still there
+    state.state[0]["liquid"][:] = [0.0, 200.0, 159.0, 0.0, 41.0]
+    assert state.lost
+    state.state[0]["liquid"][:] = [0.0, 200.0, 160.0, 0.0, 40.0]
     state.advance(bottle, 0.01)
     assert state.done == [True, True] and state.success
     # the pour task's second subtask is the pour: grasped then advanced, it is not done
@@ -456,6 +468,33 @@ def test_a_two_subtask_task_advances_by_its_own_conditions() -> None:
     pour.state[0]["grasped"] = False
     pour.advance(bottle, 0.01)
     assert pour.done == [True, False, False] and pour.subtask.name == "pour"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["direct", "dmp"])
+def test_a_task_from_a_file_alone_runs_as_a_trial(tmp_path: Path, method: str) -> None:
+    from lfdassist.assist import make_controller
+    from lfdassist.engine import run_compiled_episode
+    from lfdassist.sim import KinematicWorld
+    from lfdassist.study._trial import load_skills
+    from lfdassist.users import SimulatedUser, population
+
+    path = tmp_path / "reach_and_pour.toml"
+    path.write_text(REACH_AND_POUR, encoding="utf-8")
+    task = load_task(path)
+    layout = task.layout("near")
+    world = KinematicWorld(layout, TaskConfig(task=task))
+    world.reset(layout)
+    user = SimulatedUser(population("people", 1, seed=0)[0], seed=1)
+    skills = load_skills(None)
+    episode = run_compiled_episode(
+        world, layout, user, lambda sub: make_controller(method, skills[sub]), 150.0
+    )
+    final = episode.final
+    assert episode.outcome == "success", (episode.outcome, final.t, final.done)
+    assert final.done == (True, True) and len(episode.subtask_starts) == 2
+    assert final.in_bowl >= 0.8 * 200.0 - 1e-9
+    assert sorted(set(episode.log["subtask"])) == [0, 1]
 
 
 def test_the_spill_failure_ends_a_subtask_that_declares_it() -> None:
