@@ -512,3 +512,10 @@ def test_the_spill_failure_ends_a_subtask_that_declares_it() -> None:
     assert not spill.lost
     lost_only.state[0]["liquid"][:] = [150.0, 100.0, 0.0, 0.0, 100.0]
     assert lost_only.lost  # 150 ml < 0.8 x 250 ml
+
+
+def test_the_docs_worked_example_is_the_shipped_file() -> None:
+    docs = Path(__file__).resolve().parents[1] / "docs" / "tasks.md"
+    text = docs.read_text(encoding="utf-8")
+    example = text.split("## Worked example", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    assert example == POUR_TEXT
