@@ -293,6 +293,29 @@ def test_unknown_names_and_inconsistent_keys_are_refused(
     _refused(_edit(old, new), key, what)
 
 
+def test_poses_that_cannot_be_reached_from_their_candidates_or_order_are_refused() -> None:
+    _refused(
+        _edit('candidates = ["container"]', 'candidates = ["object"]'),
+        r"subtasks\[1\]\.via\[1\]\.pose",
+        "the 'over_container' pose needs containers as the candidates, got 'bottle'",
+    )
+    # the pour first: its steps hold a bottle not grasped yet
+    reach_at = POUR_TEXT.index('[[subtasks]]\nname = "reach"')
+    pour_at = POUR_TEXT.index("# Asked to pour")
+    return_at = POUR_TEXT.index("# Asked to put it back")
+    swapped = (
+        POUR_TEXT[:reach_at]
+        + POUR_TEXT[pour_at:return_at]
+        + POUR_TEXT[reach_at:pour_at]
+        + POUR_TEXT[return_at:]
+    )
+    _refused(
+        swapped,
+        r"subtasks\[0\]\.via\[0\]\.pose",
+        "the 'lift' step holds the bottle: expected a subtask with the 'grasped' condition",
+    )
+
+
 def test_duplicate_names_and_bad_files_are_refused() -> None:
     # a table named twice (an object, a layout) is refused by the TOML reader itself
     with pytest.raises(InvalidInputError, match=r"^bad\.toml: not valid TOML: .*line"):

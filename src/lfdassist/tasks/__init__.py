@@ -49,9 +49,11 @@ from lfdassist.tasks._poses import (
 from lfdassist.tasks._state import GraspEvent, LiquidState, TaskConfig, TaskState
 from lfdassist.tasks._subtasks import (
     CONDITIONS,
+    CONTAINER_POSES,
     FAILURES,
     GOAL_POSES,
     GRIPS,
+    HELD_POSES,
     STEP_POSES,
     PlanStep,
     Subtask,
@@ -60,9 +62,11 @@ from lfdassist.tasks._subtasks import (
 
 __all__ = [
     "CONDITIONS",
+    "CONTAINER_POSES",
     "FAILURES",
     "GOAL_POSES",
     "GRIPS",
+    "HELD_POSES",
     "LAYOUTS",
     "POUR",
     "POUR_TILT",

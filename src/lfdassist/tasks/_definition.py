@@ -31,9 +31,11 @@ from lfdassist.tasks._layout import (
 )
 from lfdassist.tasks._subtasks import (
     CONDITIONS,
+    CONTAINER_POSES,
     FAILURES,
     GOAL_POSES,
     GRIPS,
+    HELD_POSES,
     MAX_SUBTASKS,
     STEP_POSES,
     Grip,
@@ -50,6 +52,7 @@ __all__ = [
     "LayoutSpec",
     "SceneObject",
     "TaskDefinition",
+    "build_layout",
     "load_task",
     "parse_task",
 ]
@@ -216,29 +219,35 @@ class TaskDefinition:
             raise InvalidInputError(
                 f"layout: expected one of {', '.join(self.layout_names)}, got {name!r}"
             )
-        return self._build(dict(spec.positions), spec.free_spots)
+        return build_layout(spec, self.objects)
 
     def random_layout(self, seed: int | np.random.Generator | None = None) -> SceneLayout:
         """A random scene drawn from :attr:`random` with the scene's sizes."""
         return draw_layout(self.random, self.layout(), seed)
 
-    def _build(
-        self,
-        positions: Mapping[str, tuple[float, float]],
-        free_spots: Sequence[tuple[float, float]],
-    ) -> SceneLayout:
-        bottle, cup, bowl = (self.object(n) for n in ("bottle", "cup", "bowl"))
-        return SceneLayout(
-            bottle=Bottle(
-                np.array(positions["bottle"]),
-                radius=bottle.radius,
-                height=bottle.height,
-                liquid=cast(float, bottle.liquid),
-            ),
-            cup=Container(np.array(positions["cup"]), radius=cup.radius, height=cup.height),
-            bowl=Container(np.array(positions["bowl"]), radius=bowl.radius, height=bowl.height),
-            free_spots=tuple(np.array(s) for s in free_spots),
-        )
+
+def build_layout(spec: LayoutSpec, objects: Sequence[SceneObject]) -> SceneLayout:
+    """The :class:`SceneLayout` of a fixed layout with the scene's sizes.
+
+    Raises
+    ------
+    InvalidInputError
+        From :class:`SceneLayout`'s checks (overlapping objects or spots).
+    """
+    size = {o.name: o for o in objects}
+    xy = {name: np.array(position) for name, position in spec.positions}
+    bottle, cup, bowl = size["bottle"], size["cup"], size["bowl"]
+    return SceneLayout(
+        bottle=Bottle(
+            xy["bottle"],
+            radius=bottle.radius,
+            height=bottle.height,
+            liquid=cast(float, bottle.liquid),
+        ),
+        cup=Container(xy["cup"], radius=cup.radius, height=cup.height),
+        bowl=Container(xy["bowl"], radius=bowl.radius, height=bowl.height),
+        free_spots=tuple(np.array(s) for s in spec.free_spots),
+    )
 
 
 # --- reading ----------------------------------------------------------------------------------
@@ -469,7 +478,7 @@ class _Reader:
                 spots.append(xy)
             spec = LayoutSpec(lname, tuple(positions), tuple(spots))
             try:
-                _check_layout(spec, objects)
+                build_layout(spec, objects)
             except InvalidInputError as exc:
                 raise self.fail(key, str(exc)) from None
             specs.append(spec)
@@ -601,6 +610,24 @@ class _Reader:
             ]
             goal_entry = {k: v for k, v in entry.items() if k in _GOAL_KEYS}
             plan.append(self.step(goal_entry, key, GOAL_POSES, via=False))
+            kinds = {o.name: o.kind for o in objects}
+            grasped = any(s.success == "grasped" for s in subtasks)
+            for j, step in enumerate(plan):
+                where = f"{key}.via[{j}]" if j < len(plan) - 1 else key
+                if step.pose in CONTAINER_POSES:
+                    other = [n for n in candidates if kinds[n] != "container"]
+                    if spots or other:
+                        raise self.fail(
+                            f"{where}.pose",
+                            f"the {step.pose!r} pose needs containers as the candidates, got "
+                            f"{(other or ['spots'])[0]!r}",
+                        )
+                if (step.pose in HELD_POSES or step.upright) and not grasped:
+                    raise self.fail(
+                        f"{where}.pose",
+                        f"the {step.pose!r} step holds the bottle: expected a subtask with the "
+                        "'grasped' condition before it",
+                    )
             subtasks.append(
                 Subtask(index, name, goal, tuple(candidates), spots, success, failures, tuple(plan))
             )
@@ -664,15 +691,6 @@ class _Reader:
             param("up", -math.inf),
             param("lift"),
         )
-
-
-def _check_layout(spec: LayoutSpec, objects: tuple[SceneObject, ...]) -> None:
-    """Build the layout once, so that overlaps are refused (``SceneLayout``'s checks)."""
-    definition = TaskDefinition("", "", objects, (spec,), _NO_RANGES, (), 0.0)
-    definition.layout()
-
-
-_NO_RANGES = RandomLayoutRanges((0.0, 1.0), (0.0, 1.0), 0.0, 0.0, (0.0, 1.0), 2, 0.0, (0.0, 1.0), 1)
 
 
 def _join(key: str, name: str) -> str:

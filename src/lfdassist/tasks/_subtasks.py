@@ -32,9 +32,11 @@ from lfdassist.tasks._poses import goal_frame
 
 __all__ = [
     "CONDITIONS",
+    "CONTAINER_POSES",
     "FAILURES",
     "GOAL_POSES",
     "GRIPS",
+    "HELD_POSES",
     "MAX_SUBTASKS",
     "STEP_POSES",
     "PlanStep",
@@ -50,6 +52,12 @@ into a container, the bottle standing on a spot."""
 STEP_POSES = (*GOAL_POSES, "lift")
 """The hand poses of a plan step: those of the goal and ``lift`` (the hand where it is,
 raised or lowered to a height)."""
+
+HELD_POSES = ("over_container", "pour", "place")
+"""The poses of the held bottle: they need the grasp (a subtask that grasps comes first)."""
+
+CONTAINER_POSES = ("over_container", "pour")
+"""The poses relative to a container: their subtask's candidates are containers."""
 
 GRIPS = ("close", "open")
 """Finger actions at the end of a step."""

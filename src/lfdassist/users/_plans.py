@@ -17,6 +17,7 @@ import numpy as np
 from lfdassist.errors import InvalidInputError
 from lfdassist.spatial import Pose, quat_conjugate, quat_rotate
 from lfdassist.tasks import (
+    HELD_POSES,
     POUR,
     Container,
     PlanStep,
@@ -32,11 +33,19 @@ from lfdassist.users._task import UserTask
 
 __all__ = ["CARRY_TILT", "LIFT_HEIGHT", "VIA_TOLERANCE", "step_target", "subtask_plan"]
 
-LIFT_HEIGHT = float(POUR.subtask("pour").plan[0].height or 0.0)
-"""Height the hand lifts the grasped bottle to before carrying it in the pouring task, m
-(its ``lift`` step)."""
 
-VIA_TOLERANCE = float(POUR.subtask("reach").plan[0].position_tolerance or 0.0)
+def _pour_number(subtask: str, step: int, name: str) -> float:
+    """A number of a plan step of the pouring task (the constants below are its)."""
+    value = getattr(POUR.subtask(subtask).plan[step], name)
+    assert isinstance(value, float)
+    return value
+
+
+LIFT_HEIGHT = _pour_number("pour", 0, "height")
+"""Height the hand lifts the grasped bottle to before carrying it in the pouring task, m
+(the ``height`` of its pour's ``lift`` step)."""
+
+VIA_TOLERANCE = _pour_number("reach", 0, "position_tolerance")
 """How close an operator passes a via point of the pouring task (above the bottle, over
 the container), m.
 
@@ -44,12 +53,9 @@ People treat intermediate points loosely: they head on to the goal once near the
 their orientation there does not matter.
 """
 
-CARRY_TILT = float(POUR.subtask("pour").plan[0].angle_tolerance or 0.0)
+CARRY_TILT = _pour_number("pour", 0, "angle_tolerance")
 """How far an operator lets a carried bottle tilt before turning it back upright in the
 pouring task, rad."""
-
-_NEEDS_GRASP = ("over_container", "pour", "place")
-"""Step poses that are poses of the held bottle (they need the grasp)."""
 
 
 def step_target(
@@ -146,7 +152,7 @@ def subtask_plan(
             names = ", ".join(s.name for s in POUR.subtasks)
             raise InvalidInputError(f"plan: unknown subtask {subtask!r}; expected {names}")
         subtask = POUR.subtask(subtask)
-    needs_grasp = any(s.upright or s.pose in _NEEDS_GRASP for s in subtask.plan)
+    needs_grasp = any(s.upright or s.pose in HELD_POSES for s in subtask.plan)
     if needs_grasp and hand_in_bottle is None:
         raise InvalidInputError(
             f"plan: the {subtask.name!r} subtask needs the grasp (hand in bottle)"
