@@ -86,7 +86,6 @@ EVENT_NONE = 0
 EVENT_GRASP = 1
 EVENT_RELEASE = 2
 
-
 TASK_STATE = np.dtype(
     [
         ("grasped", np.bool_),
