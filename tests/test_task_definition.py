@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -542,3 +543,48 @@ def test_the_docs_worked_example_is_the_shipped_file() -> None:
     text = docs.read_text(encoding="utf-8")
     example = text.split("## Worked example", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
     assert example == POUR_TEXT
+
+
+@pytest.mark.parametrize(
+    ("condition", "replans"), [("grasped", True), ("poured_into", False), ("placed_on", True)]
+)
+def test_an_operator_done_early_plans_again_except_in_a_pour(condition: str, replans: bool) -> None:
+    # The operator does not start a pour again when done early (the stream goes on after
+    # the hand is in place). run_episode found the pour by its name ("pour"), the compiled
+    # loop by its index (1): a task naming or placing it otherwise made the two disagree.
+    # Both now pass the subtask's success condition to the one rule.
+    from lfdassist.loop._step import LOOP_STATE, replan_due
+
+    loop = np.zeros(1, LOOP_STATE)
+    code = CONDITIONS.index(condition)
+    assert not replan_due(loop, 0.0, True, code, 1.5)  # done from t = 0
+    assert not replan_due(loop, 1.0, True, code, 1.5)
+    assert replan_due(loop, 2.0, True, code, 1.5) is replans
+
+
+@pytest.mark.slow
+def test_both_loops_agree_on_a_task_whose_pour_has_another_name() -> None:
+    # The whole trial of a task whose pour is called "tip", in both loops, with
+    # replan_after = 0 (any step of being done early outside a pour plans again).
+    from lfdassist.assist import make_controller
+    from lfdassist.engine import run_compiled_episode
+    from lfdassist.episode import run_episode
+    from lfdassist.sim import KinematicWorld
+    from lfdassist.users import SimulatedUser, population
+
+    text = REACH_AND_POUR.replace('name = "pour"', 'name = "tip"')
+    task = parse_task(text, "reach_and_tip.toml")
+    assert task.subtasks[1].name == "tip"
+    layout = task.layout("near")
+    episodes = []
+    for run in (run_episode, run_compiled_episode):
+        world = KinematicWorld(layout, TaskConfig(task=task))
+        world.reset(layout)
+        user = SimulatedUser(population("people", 1, seed=0)[0], seed=1)
+        episodes.append(
+            run(world, layout, user, lambda _: make_controller("direct"), 150.0, replan_after=0.0)
+        )
+    python, compiled = episodes
+    assert python.outcome == compiled.outcome == "success"
+    assert python.subtask_starts == compiled.subtask_starts
+    pd.testing.assert_frame_equal(python.log, compiled.log)

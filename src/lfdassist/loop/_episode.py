@@ -27,7 +27,7 @@ from lfdassist.loop._step import replan_due
 from lfdassist.loop._stepper import Stepper, closure
 from lfdassist.sim import DT, Observation, World
 from lfdassist.spatial import Pose
-from lfdassist.tasks import SceneLayout
+from lfdassist.tasks import CONDITIONS, SceneLayout
 from lfdassist.users import UserAction, UserTask, subtask_plan
 
 __all__ = [
@@ -165,8 +165,8 @@ def run_episode(
                 stepper.begin(controller_for(obs.subtask.name), obs)
                 stepper.loop[0]["idle"] = False
             action = operator.act(obs.t, obs.ee_pose, closure(obs), stepper.mode, DT)
-            done, pour = action.state == "done", obs.subtask.name == "pour"
-            if replan_due(stepper.loop, obs.t, done, pour, replan_after):
+            done, condition = action.state == "done", CONDITIONS.index(obs.subtask.success)
+            if replan_due(stepper.loop, obs.t, done, condition, replan_after):
                 # The operator starts the subtask again; the controller goes on.
                 plan, hand_in_bottle = plan_subtask(obs, layout, hand_in_bottle, goal_names)
                 operator.start(plan, obs.ee_pose, obs.t)

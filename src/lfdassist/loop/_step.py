@@ -35,6 +35,7 @@ from lfdassist._compile import kernel
 from lfdassist.joystick.kernels import read_joystick
 from lfdassist.loop._log import write_row
 from lfdassist.loop._registry import ERR_BELIEF, PYTHON, Bundles, before_control, control
+from lfdassist.tasks._codes import COND_POURED_INTO
 
 __all__ = [
     "EV_CONTROL",
@@ -143,12 +144,15 @@ def finger_closure(grasped: bool, opening: float, open_hand: float) -> float:
 
 
 @kernel
-def replan_due(loop: np.ndarray, t: float, done: bool, pour: bool, replan_after: float) -> bool:
+def replan_due(loop: np.ndarray, t: float, done: bool, condition: int, replan_after: float) -> bool:
     """Whether an operator done with its plan (``done``) should plan the subtask again.
 
-    After ``replan_after`` s of being done while the subtask goes on, never in the pour
-    (``pour``); keeps ``loop["idle"]`` and ``loop["idle_since"]`` (s).
+    After ``replan_after`` s of being done while the subtask goes on, never in a pour (a
+    subtask whose success ``condition``, a code of :data:`lfdassist.tasks.CONDITIONS`, is
+    ``poured_into``: the stream goes on after the hand is in place); keeps
+    ``loop["idle"]`` and ``loop["idle_since"]`` (s).
     """
+    pour = condition == COND_POURED_INTO
     s = loop[0]
     if not done:
         s["idle"] = False

@@ -77,9 +77,6 @@ ERR_TWIST = 1
 ERR_SEEN = 2
 ERR_WORLD = 6
 
-POUR = 1
-"""The pour subtask's index (the operator does not start it again when done early)."""
-
 
 @kernel
 def world_step(loop: np.ndarray, W: WorldArrays, twist: np.ndarray, command: float) -> int:
@@ -159,8 +156,8 @@ def advance(
             st["spilled"] = t["liquid"][4]
             st["subtask"] = t["subtask"]
             st["action"] = action
-            pour = t["subtask"] == POUR
-            if replan_due(loop, w["t"], action == USER_DONE, pour, k["replan_after"]):
+            condition = task_params[0]["conditions"][t["subtask"]]
+            if replan_due(loop, w["t"], action == USER_DONE, condition, k["replan_after"]):
                 s["stage"] = 2
                 return EV_REPLAN
             stage = 2
