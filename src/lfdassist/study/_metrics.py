@@ -265,7 +265,7 @@ def trial_metrics(
 
 
 def _mean_angle(angles: np.ndarray) -> float:
-    """``nanmean`` of a row's angles, NaN where none is finite."""
+    """``nanmean`` of the rows' angles (N,), rad; NaN where none is finite."""
     return float(np.nanmean(angles)) if np.any(np.isfinite(angles)) else float("nan")
 
 
