@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from lfdassist import cli
 from lfdassist.cli import main
 from lfdassist.episode import LOG_COLUMNS
 from lfdassist.study import BUDGET, StudyConfig, run_study
@@ -220,22 +223,30 @@ def test_overwrite_deletes_nothing_outside_a_study_folder(
     assert mine.read_bytes() == b"not a study figure"
 
 
-@pytest.mark.parametrize(
-    "command", [["study", "--users", "0", "--out"], ["sweep", "missing.yaml", "--out"]]
-)
-def test_the_first_line_comes_before_the_studys_modules_load(
-    command: list[str],
-    capsys: pytest.CaptureFixture[str],
-    tmp_path: Path,
+def test_a_slow_loading_of_the_study_is_announced_and_timed(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    # Importing the study's modules took 3.7-5.5 s on the loaded 2-core machine, and the
-    # command said nothing until its first stage. A bad setting, refused after the import,
-    # shows the order: the loading line, its duration, then the refusal.
-    monkeypatch.chdir(tmp_path)
-    rc = main([*command, "x"])
-    lines = capsys.readouterr().err.splitlines()
-    assert rc == 2
-    assert lines[0] == "loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)"
-    assert lines[1].startswith("  the study's modules are loaded (") and lines[1].endswith(" s)")
-    assert len(lines) == 3 and lines[2].startswith("lfdassist: ")
+    # Importing the study's modules took 3.7-5.5 s in a fresh process on the loaded
+    # 2-core machine, and `lfdassist study` said nothing until its first stage.
+    said: list[str] = []
+    monkeypatch.setattr(cli, "_say", said.append)
+    monkeypatch.setattr(cli, "LOADING_NOTICE", 0.01)
+    with cli._loading_study(True):  # a slow import: it waits for the announcement
+        for _ in range(6000):
+            if said:
+                break
+            time.sleep(0.01)
+    assert said[0] == "loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)"
+    assert re.fullmatch(r"  the study's modules are loaded \(\d+\.\d s\)", said[1])
+    assert len(said) == 2
+
+
+def test_a_quick_loading_or_no_progress_says_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    said: list[str] = []
+    monkeypatch.setattr(cli, "_say", said.append)
+    with cli._loading_study(True):  # loaded already: well under the notice's 1 s
+        pass
+    monkeypatch.setattr(cli, "LOADING_NOTICE", 0.0)
+    with cli._loading_study(False):
+        time.sleep(0.05)
+    assert said == []

@@ -249,7 +249,13 @@ def test_the_measures_kernels_give_the_numpy_forms_bit_for_bit(n: int, seed: int
     terms = _budget.command_terms(user, assist)
     for got, active_only in ((terms.angle, True), (terms.angle_full, False)):
         assert got is not None
-        assert got.tobytes() == _numpy_angles(user, assist, active_only).tobytes()
+        expected = _numpy_angles(user, assist, active_only)
+        # The kernel's acos is the C library's; NumPy's arccos is the same one on this
+        # machine's x86-64 without AVX-512 (the shipped study: bit for bit), its own SIMD
+        # routine where there is AVX-512, within one unit in the last place of it.
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
+        finite = ~np.isnan(expected)
+        np.testing.assert_array_max_ulp(got[finite], expected[finite], maxulp=1)
     np.testing.assert_array_equal(terms.active, np.any(user != 0.0, axis=1))
     np.testing.assert_array_equal(terms.apart, _numpy_apart(user, assist))
     position = columns_matrix(log, ["x", "y", "z"])

@@ -238,8 +238,7 @@ def test_cli_users_calibrate(capsys: pytest.CaptureFixture[str]) -> None:
     assert "plan_pause" in out and "'plan_pause': 'x0.5'" in out
     # Its stages on stderr (24 trials, the default, ran 9 s with nothing printed).
     stages = captured.err.splitlines()
-    assert stages[0].startswith("loading the study's modules")
-    assert stages[2] == "running 2 direct-control trial(s) of the population people"
+    assert stages[0] == "running 2 direct-control trial(s) of the population people"
     assert re.fullmatch(r"  2 of 2 trials \(\d+\.\d s\)", stages[-1])
 
 

@@ -7,6 +7,7 @@ import importlib
 import importlib.util
 import signal
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -118,18 +119,38 @@ def _say(text: str) -> None:
     typer.echo(text, err=True)
 
 
+LOADING_NOTICE = 1.0
+"""After how long loading the study's modules is announced, s."""
+
+
 @contextlib.contextmanager
 def _loading_study(verbose: bool) -> Iterator[None]:
-    """Announce importing the study's modules (3-5 s on a loaded 2-core machine) when ``verbose``.
+    """Announce importing the study's modules when it takes over :data:`LOADING_NOTICE` s.
 
-    Without it a study or a sweep said nothing for those seconds before its first stage.
+    In a fresh process the import took 3.7-5.5 s on a loaded 2-core machine, and a study
+    or a sweep said nothing before its first stage; where the modules are already loaded
+    (or load at once) nothing is printed, and a refused setting stays one line.
     """
-    if verbose:
-        _say("loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)")
+    if not verbose:
+        yield
+        return
     started = time.perf_counter()
-    yield
-    if verbose:
-        _say(f"  the study's modules are loaded ({time.perf_counter() - started:.1f} s)")
+    said = threading.Event()
+
+    def announce() -> None:
+        said.set()
+        _say("loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)")
+
+    timer = threading.Timer(LOADING_NOTICE, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if said.is_set():
+            timer.join()  # its line first
+            _say(f"  the study's modules are loaded ({time.perf_counter() - started:.1f} s)")
 
 
 def _parse_pose(text: str | None, option: str) -> Pose | None:

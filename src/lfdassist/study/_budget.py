@@ -250,9 +250,9 @@ def _arrow_codes(*columns: Any) -> tuple[np.ndarray, tuple[str, ...]] | None:
 
     chunks: list[Any] = []
     for values in columns:
-        array = getattr(values, "_pa_array", None)
-        if array is None or getattr(values.dtype, "storage", None) != "pyarrow":
+        if getattr(values.dtype, "storage", None) != "pyarrow":
             return None
+        array = values.__arrow_array__()  # the pyarrow protocol: the column's chunked array
         if not (pa.types.is_string(array.type) or pa.types.is_large_string(array.type)):
             return None
         if array.null_count:
