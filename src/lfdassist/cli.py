@@ -119,6 +119,30 @@ def _say(text: str) -> None:
     typer.echo(text, err=True)
 
 
+class _Ticks:
+    """When a long stage's next progress line is due: every :data:`TICK` s, or at its end.
+
+    Parameters
+    ----------
+    started : float
+        The stage's start, ``time.perf_counter()`` s.
+    """
+
+    def __init__(self, started: float) -> None:
+        self.started = self.shown = started
+
+    def due(self, last: bool = False) -> float | None:
+        """The seconds since the start when a line is due (``last``: always), else None."""
+        now = time.perf_counter()
+        if not (last or now - self.shown >= TICK):
+            return None
+        self.shown = now
+        return now - self.started
+
+
+TICK = 4.0
+"""Seconds between two progress lines of a long stage, s."""
+
 LOADING_NOTICE = 1.0
 """After how long loading the study's modules is announced, s."""
 
@@ -506,28 +530,21 @@ def render_trial_command(
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")
     check_writable(out)
-    started = time.perf_counter()
+    run = _Ticks(time.perf_counter())
     _say(f"a scripted run of the whole task ({backend})")
-    shown = started
 
     def simulated(t: float) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if now - shown >= 4.0:
-            shown = now
-            _say(f"  {t:.1f} s of the task simulated ({now - started:.1f} s)")
+        if (elapsed := run.due()) is not None:
+            _say(f"  {t:.1f} s of the task simulated ({elapsed:.1f} s)")
 
     trace = run_scripted_trial(backend, progress=simulated)
-    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing the frames")
+    _say(f"  done ({time.perf_counter() - run.started:.1f} s); drawing the frames")
     started = time.perf_counter()
-    shown = started
+    frames = _Ticks(started)
 
     def drawn(done: int, total: int) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if done == total or now - shown >= 4.0:
-            shown = now
-            _say(f"  frame {done}/{total} ({now - started:.1f} s)")
+        if (elapsed := frames.due(done == total)) is not None:
+            _say(f"  frame {done}/{total} ({elapsed:.1f} s)")
 
     written = render_trial(out, trace, progress=drawn)
     _say(f"  done ({time.perf_counter() - started:.1f} s): frames drawn and the GIF encoded")
@@ -821,7 +838,8 @@ def evaluate_run(
     command = shlex.join(words)
     total = sum(len(s.movements) for s in loaded) * len(specs)
     count = 0
-    started = shown = time.perf_counter()
+    started = time.perf_counter()
+    ticks = _Ticks(started)
     _say(
         f"scoring {len(specs)} predictor(s) on {total // max(len(specs), 1)} movements of "
         f"{len(loaded)} set(s)"
@@ -829,14 +847,10 @@ def evaluate_run(
 
     def progress(set_name: str, label: str, done: int, of: int) -> None:
         # A line when a set is done, and one every 4 s within a long set.
-        nonlocal count, shown
+        nonlocal count
         count += 1
-        now = time.perf_counter()
-        if done == of or now - shown >= 4.0:
-            typer.echo(
-                f"  {set_name} / {label}: {done} of {of} movements ({count}/{total})", err=True
-            )
-            shown = now
+        if ticks.due(done == of) is not None:
+            _say(f"  {set_name} / {label}: {done} of {of} movements ({count}/{total})")
 
     evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
     _say(f"  done ({time.perf_counter() - started:.1f} s); writing the report and its figures")
@@ -981,14 +995,11 @@ def users_calibrate(
         from lfdassist.study import calibrate_users, format_calibration
 
     _say(f"running {users * trials} direct-control trial(s) of the population {population}")
-    started = shown = time.perf_counter()
+    ticks = _Ticks(time.perf_counter())
 
     def ran(done: int, total: int) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if done == total or now - shown >= 4.0:
-            shown = now
-            _say(f"  {done} of {total} trials ({now - started:.1f} s)")
+        if (elapsed := ticks.due(done == total)) is not None:
+            _say(f"  {done} of {total} trials ({elapsed:.1f} s)")
 
     result = calibrate_users(
         population, users, trials, seed, backend, max_time, _user_overrides(user), ran
