@@ -686,9 +686,17 @@ def study(
     layout: Annotated[
         str,
         typer.Option(
-            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it)."
+            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it); "
+            "another task's: one of its layouts."
         ),
     ] = "paper",
+    task: Annotated[
+        str,
+        typer.Option(
+            metavar="NAME|FILE",
+            help="The task: pour (the paper's) or a task definition file (docs/tasks.md).",
+        ),
+    ] = "pour",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     with _loading_study(progress):
@@ -708,6 +716,7 @@ def study(
         params=_study_params(param),
         layout=layout,
         user=_user_overrides(user),
+        task=task,
     )
     with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
         outcome = run_study(

@@ -6,7 +6,7 @@ from lfdassist.errors import InvalidInputError
 from lfdassist.sim._base import TaskWorld
 from lfdassist.sim._kinematic import KinematicWorld
 from lfdassist.sim._mujoco import MujocoWorld
-from lfdassist.tasks import SceneLayout
+from lfdassist.tasks import SceneLayout, TaskConfig
 
 __all__ = ["BACKENDS", "make_world"]
 
@@ -14,7 +14,9 @@ BACKENDS = ("mujoco", "kinematic")
 """Names of the simulation backends."""
 
 
-def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> TaskWorld:
+def make_world(
+    backend: str = "mujoco", layout: SceneLayout | None = None, config: TaskConfig | None = None
+) -> TaskWorld:
     """A world of the named backend.
 
     Parameters
@@ -24,6 +26,8 @@ def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> Ta
         :class:`~lfdassist.sim.KinematicWorld` (ideal twist integration).
     layout : SceneLayout, optional
         The scene; default :func:`~lfdassist.tasks.paper_layout`.
+    config : TaskConfig, optional
+        The task's parameters and definition (default: the pouring task's).
 
     Returns
     -------
@@ -35,7 +39,7 @@ def make_world(backend: str = "mujoco", layout: SceneLayout | None = None) -> Ta
         If ``backend`` is not one of :data:`BACKENDS`.
     """
     if backend == "mujoco":
-        return MujocoWorld(layout)
+        return MujocoWorld(layout, config)
     if backend == "kinematic":
-        return KinematicWorld(layout)
+        return KinematicWorld(layout, config)
     raise InvalidInputError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")

@@ -53,11 +53,11 @@ from lfdassist.study._runner import (
 )
 from lfdassist.study._stats import FriedmanResult
 from lfdassist.study._trial import (
-    LAYOUT_NAMES,
     StudyConfig,
     compiled_methods,
     load_skills,
     run_study_trial,
+    study_task,
     warm_methods,
 )
 from lfdassist.study._version import code_version
@@ -161,9 +161,20 @@ def check_config(config: StudyConfig) -> None:
         raise InvalidInputError(
             f"--backend: expected one of {', '.join(BACKENDS)}, got {config.backend!r}"
         )
-    if config.layout not in LAYOUT_NAMES:
+    task = study_task(config.task)  # a bad file: one line naming the file and the key
+    if config.layout not in task.layout_names:
         raise InvalidInputError(
-            f"--layout: expected one of {', '.join(LAYOUT_NAMES)}, got {config.layout!r}"
+            f"--layout: expected one of {', '.join(task.layout_names)} (the layouts of the "
+            f"task {task.name}), got {config.layout!r}"
+        )
+    skills = load_skills(config.skills)
+    missing = [s.name for s in task.subtasks if s.name not in skills]
+    needing = [m for m in config.methods if m != "direct"]
+    if missing and needing:
+        raise InvalidInputError(
+            f"--task {config.task}: {', '.join(needing)} take each subtask's skill by its "
+            f"name, and there is none for {', '.join(repr(m) for m in missing)} (the "
+            f"skills: {', '.join(skills)})"
         )
     if not (np.isfinite(config.max_time) and config.max_time > 0):
         raise InvalidInputError(f"--max-time: expected > 0 s, got {config.max_time}")
@@ -197,6 +208,8 @@ def study_plan(config: StudyConfig) -> list[TrialSpec]:
 
 def _settings(config: StudyConfig) -> dict[str, object]:
     settings = asdict(config)
+    if config.task == "pour":  # the study.json of folders from before there was a choice
+        del settings["task"]
     settings["methods"] = list(config.methods)
     settings["populations"] = list(config.populations)
     settings["params"] = {m: dict(v) for m, v in config.params.items()}
@@ -347,8 +360,12 @@ class OpenStudy:
             "seed": config.seed,
             "max time (s)": config.max_time,
             "skills": config.skills or "shipped",
-            "layout": f"{config.layout} (the distractor {_DISTRACTOR[config.layout]})",
+            "layout": f"{config.layout} (the distractor {_DISTRACTOR[config.layout]})"
+            if config.layout in _DISTRACTOR and config.task == "pour"
+            else config.layout,
         }
+        if config.task != "pour":
+            settings["task"] = config.task
         if config.params:
             settings["params"] = json.dumps({m: dict(v) for m, v in config.params.items()})
         figures = _belief_figures(folder, plan, config.methods)

@@ -19,7 +19,7 @@ from lfdassist.skills import shipped_skills
 from lfdassist.study._job import TrialResult
 from lfdassist.study._metrics import trial_metrics
 from lfdassist.study._protocol import TrialSpec
-from lfdassist.tasks import LAYOUTS, layout_named
+from lfdassist.tasks import LAYOUTS, TaskConfig, TaskDefinition, load_task
 from lfdassist.users import SimulatedUser, UserParams, population, with_overrides
 
 __all__ = [
@@ -73,6 +73,10 @@ class StudyConfig:
         User-parameter overrides applied to every drawn user of every population
         (:func:`lfdassist.users.with_overrides`: a number sets the parameter, ``xF``
         scales each user's own value by ``F``), e.g. ``{"speed": "x0.8"}``.
+    task : str
+        The task: a shipped task's name (``pour``, the paper's) or a task definition
+        file (:func:`lfdassist.tasks.load_task`); ``layout`` names one of its layouts.
+        Each subtask's skill is the one of its name (``skills``).
     """
 
     users: int = 6
@@ -87,6 +91,22 @@ class StudyConfig:
     params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     layout: str = "paper"
     user: Mapping[str, Any] = field(default_factory=dict)
+    task: str = "pour"
+
+
+def study_task(task: str) -> TaskDefinition:
+    """The task of a study (:attr:`StudyConfig.task`), read once per process and file state.
+
+    A definition file is read again when its size or modification time changed.
+    """
+    path = Path(task)
+    stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path.is_file() else None
+    return _read_task(task, stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_task(task: str, stamp: tuple[int, int] | None) -> TaskDefinition:
+    return load_task(task)
 
 
 def load_skills(folder: str | None) -> dict[str, Skill]:
@@ -107,12 +127,11 @@ def compiled_methods(config: StudyConfig, engine: str = "auto") -> set[str]:
         raise InvalidInputError(f"--engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
     if engine == "python":
         return set()
-    skills = load_skills(config.skills)
+    skill = load_skills(config.skills).get(study_task(config.task).subtasks[0].name)
     return {
         m
         for m in config.methods
-        if compiled_kind(make_controller(m, skills["reach"], config.params.get(m), config.scale))
-        is not None
+        if compiled_kind(make_controller(m, skill, config.params.get(m), config.scale)) is not None
     }
 
 
@@ -137,13 +156,14 @@ def run_study_trial(spec: TrialSpec, config: StudyConfig, engine: str = "auto") 
     drawn = _users(spec.population, config.users, config.seed)[spec.user]
     params = with_overrides(drawn, config.user)
     user = SimulatedUser(params, seed=spec.seed)
-    layout = layout_named(config.layout)
-    world = make_world(config.backend, layout)
+    task = study_task(config.task)
+    layout = task.layout(config.layout)
+    world = make_world(config.backend, layout, TaskConfig(task=task))
     world.reset(layout)
 
     def controller_for(subtask: str):  # type: ignore[no-untyped-def]
         return make_controller(
-            spec.method, skills[subtask], config.params.get(spec.method), config.scale
+            spec.method, skills.get(subtask), config.params.get(spec.method), config.scale
         )
 
     compiled = _runs_compiled(spec.method, config, engine)
