@@ -269,3 +269,23 @@ def test_the_cli_refuses_an_unknown_executor_and_an_address_without_ray(
     assert main(["sweep", grid, "--out", out, "--executor", "ray", "--retries", "-1"]) == 2
     assert "--retries: expected >= 0" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_grid_sweeps_tasks_a_file_relative_to_the_grid_file(tmp_path: Path) -> None:
+    from test_task_definition import REACH_AND_POUR
+
+    _write(tmp_path, "reach_and_pour.toml", REACH_AND_POUR)
+    grid = grid_from_dict(
+        {"study": {"methods": ["direct"], "layout": "near", "task": "reach_and_pour.toml"}},
+        base_folder=tmp_path,
+    )
+    assert grid.cells[0].config.task == str((tmp_path / "reach_and_pour.toml").resolve())
+    assert (
+        grid_from_dict({"study": {"task": "pour"}}, base_folder=tmp_path).cells[0].config.task
+        == "pour"
+    )  # a shipped task's name stays a name
+    with pytest.raises(InvalidInputError, match=r"layout=paper: --layout: expected one of near"):
+        grid_from_dict(
+            {"study": {"task": "reach_and_pour.toml"}, "grid": {"layout": ["paper"]}},
+            base_folder=tmp_path,
+        )

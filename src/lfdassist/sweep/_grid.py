@@ -16,7 +16,8 @@ With both ``grid`` and ``cells``, each listed cell is combined with each grid po
 Settings are the options of ``lfdassist study``: ``users``, ``trials``, ``methods``,
 ``population`` (or ``populations``), ``backend``, ``seed``, ``max_time``, ``skills``
 (relative to the grid file), ``layout`` (``paper`` or ``clear``: the distractor on or off
-the carry path; ``layout: [paper, clear]`` in ``grid`` runs and reports both),
+the carry path; ``layout: [paper, clear]`` in ``grid`` runs and reports both), ``task``
+(a shipped task's name, or a task definition file relative to the grid file),
 ``METHOD.NAME`` for a method's parameter (a nested table ``dmp: {p_max: 0.9}`` is the
 same as ``dmp.p_max: 0.9``; TOML writes it so) and ``user.NAME`` for a user parameter
 applied to every drawn user (a number sets it, a text ``xF`` scales each user's own
@@ -44,6 +45,7 @@ from typing import Any
 from lfdassist.assist import CONTROLLERS
 from lfdassist.errors import DataFileError, InvalidInputError, LfdassistError
 from lfdassist.study import StudyConfig, check_config
+from lfdassist.tasks import SHIPPED_TASKS
 
 __all__ = [
     "MAX_CELLS",
@@ -62,7 +64,7 @@ MAX_SWEEP_TRIALS = 1_000_000
 
 SETTINGS = (
     *("users", "trials", "methods", "population", "backend", "seed", "max_time", "skills"),
-    "layout",
+    *("layout", "task"),
 )
 """The study settings a grid may set (besides ``METHOD.NAME`` parameters)."""
 
@@ -302,6 +304,12 @@ def _config(
         elif key in ("backend", "layout"):
             if not isinstance(value, str):
                 raise InvalidInputError(f"{what}: expected a name, got {value!r}")
+            changes[key] = value
+        elif key == "task":
+            if not isinstance(value, str) or not value:
+                raise InvalidInputError(f"{what}: expected a task's name or file, got {value!r}")
+            if value not in SHIPPED_TASKS and base_folder is not None:
+                value = str((Path(base_folder) / value).resolve())
             changes[key] = value
         elif key == "skills":
             if value is not None and not isinstance(value, str):
