@@ -52,7 +52,22 @@ CHECKED = (
 DESCRIBED = ("docs/study.md", "docs/sweep.md", "docs/users.md", "docs/sim.md")
 """Pages whose every table is generated, made of inline parts or marked descriptive (a
 descriptive table may hold figures: options, parameters, published data)."""
+DESCRIPTIVE_PAGES = ("docs/tasks.md",)
+"""Pages that report no result: every table is marked descriptive (a format, options)."""
 DESCRIPTIVE = "<!-- descriptive table -->"
+
+
+def test_every_page_is_held_to_one_of_the_rules() -> None:
+    named = {*CHECKED, *DESCRIBED, *DESCRIPTIVE_PAGES}
+    assert sorted(str(p.relative_to(ROOT)) for p in PAGES) == sorted(named)
+
+
+@pytest.mark.parametrize("page", DESCRIPTIVE_PAGES)
+def test_a_page_without_results_has_only_descriptive_tables(page: str) -> None:
+    text = (ROOT / page).read_text(encoding="utf-8")
+    lines = text.splitlines()
+    assert [first + 1 for first, _ in _tables(text) if not _descriptive(lines, first)] == []
+    assert not BEGIN.findall(text), page
 
 
 @pytest.fixture(scope="module")
