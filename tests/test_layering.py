@@ -66,7 +66,7 @@ ALLOWED: dict[str, set[str]] = {
     },
     # The study's docs generator (study._docs) writes the evaluation's tables too.
     "study": {
-        *("errors", "command", "io", "dmp", "assist", "tasks", "sim", "users"),
+        *("errors", "_compile", "command", "io", "dmp", "assist", "tasks", "sim", "users"),
         *("_atomic", "episode", "skills", "engine", "_records", "evaluate"),
     },
     "teleop": {
@@ -80,7 +80,7 @@ ALLOWED: dict[str, set[str]] = {
         *("tasks", "sim"),
     },
     "demo": {"command", "spatial", "goals", "dmp", "assist"},
-    "sweep": {"errors", "io", "assist", "study"},
+    "sweep": {"errors", "io", "assist", "tasks", "study"},
     # Running the study with people: the web app, its database and its analysis.
     "session": {
         *("errors", "command", "io", "assist", "sim", "skills", "users"),

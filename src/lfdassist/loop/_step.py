@@ -35,7 +35,7 @@ from lfdassist._compile import kernel
 from lfdassist.joystick.kernels import read_joystick
 from lfdassist.loop._log import write_row
 from lfdassist.loop._registry import ERR_BELIEF, PYTHON, Bundles, before_control, control
-from lfdassist.tasks._codes import COND_POURED_INTO
+from lfdassist.tasks.kernels import COND_POURED_INTO
 
 __all__ = [
     "EV_CONTROL",
