@@ -48,7 +48,7 @@ study: $(STUDY_STAMP)
 # (tests/conftest.py): each line `exec`s its command, so that make's SIGTERM reaches it
 # (the shell would die and leave it running).
 PYTEST := $(BIN)/python -m pytest -q
-XDIST := -n 2 --dist loadfile
+XDIST := -n 2 --dist loadfile --no-loadscope-reorder
 
 check: $(STAMP)
 	exec $(BIN)/ruff check src tests benchmarks

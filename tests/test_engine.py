@@ -269,6 +269,7 @@ print("ok")
 
 
 @pytest.mark.slow
+@pytest.mark.own_cache
 def test_the_loop_compiles_on_a_machine_with_an_empty_cache(tmp_path: Path) -> None:
     """A fresh machine compiles the loop first (``make study`` calls ``warm_up``)."""
     import os

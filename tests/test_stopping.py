@@ -30,7 +30,7 @@ AFTER = "tests/test_docs_examples.py::test_docs_stand_alone"
 STOP_WITHIN = 30.0  # s, from the signal to the end of the run (Ray's shutdown included)
 START_WITHIN = 300.0  # s, until the test's processes run (pytest's start-up, imports)
 
-XDIST = ["-n", "2", "--dist", "loadfile"]  # make test's (Makefile)
+XDIST = ["-n", "2", "--dist", "loadfile", "--no-loadscope-reorder"]  # make test's (Makefile)
 
 # name -> (test ids, what must run below pytest before the signal, what skips the case,
 # pytest's options)
