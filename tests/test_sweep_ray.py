@@ -88,9 +88,10 @@ def test_a_ray_sweep_gives_the_same_numbers_as_the_local_executor(
 ) -> None:
     _, grid = _grid(tmp_path, users=1, trials=1)
     assert len(grid.cells) == 4
-    local = run_sweep(grid, tmp_path / "local", LocalExecutor(2), progress=False)
+    # Ray's first: tests/test_stopping.py stops a run of this test once Ray runs a trial.
     shared = run_sweep(grid, tmp_path / "shared", RayExecutor(store="shared"), progress=False)
     head = run_sweep(grid, tmp_path / "head", RayExecutor(store="head"), progress=False)
+    local = run_sweep(grid, tmp_path / "local", LocalExecutor(2), progress=False)
     assert local.ran == shared.ran == head.ran == 4 * 2
     assert local.table["time_s"].notna().all() and local.table["inputs"].gt(0).all()
     for other in (shared, head):
