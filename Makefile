@@ -39,8 +39,9 @@ study: $(STUDY_STAMP)
 # The test tiers (README, "Tests"). `make check`: lint, types and the quick tests (those
 # marked neither `slow` nor `realtime`). `make test` (what CI runs): every test, all but
 # the `realtime` ones on two pytest-xdist workers, a test file to a worker (its module
-# fixtures once: a Ray cluster, a doc file's interpreter; the controller loads or compiles
-# the kernels once before the workers start, tests/conftest.py), then the `realtime` ones
+# fixtures once: a Ray cluster, a doc file's interpreter), the heaviest files first (in
+# the collection's order, which tests/conftest.py sorts: --no-loadscope-reorder), while
+# the controller loads or compiles the kernels once beside them; then the `realtime` ones
 # (they assert wall-clock bounds) alone. Two workers pay where the run has the 2 cores, as
 # CI's has: six of the heaviest files took 100 s on two against 159 s on one (run at nice
 # -10 beside other jobs), and nothing beside jobs that held the cores (290 s against 277

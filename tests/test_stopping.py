@@ -6,7 +6,7 @@ subprocess, waits until those processes run, signals it as ``make`` (SIGTERM to 
 alone) or a terminal's Ctrl-C (SIGINT to its whole process group) would, and checks that
 it ends within ``STOP_WITHIN`` and that none of the processes it started is left. The
 ``xdist`` cases run as ``make test`` does, on two pytest-xdist workers (``-n 2 --dist
-loadfile``), a Ray test on one and a browser test on the other.
+loadfile --no-loadscope-reorder``), a Ray test on one and a browser test on the other.
 """
 
 from __future__ import annotations
