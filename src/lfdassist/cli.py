@@ -7,6 +7,7 @@ import importlib
 import importlib.util
 import signal
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -118,18 +119,62 @@ def _say(text: str) -> None:
     typer.echo(text, err=True)
 
 
+class _Ticks:
+    """When a long stage's next progress line is due: every :data:`TICK` s, or at its end.
+
+    Parameters
+    ----------
+    started : float
+        The stage's start, ``time.perf_counter()`` s.
+    """
+
+    def __init__(self, started: float) -> None:
+        self.started = self.shown = started
+
+    def due(self, last: bool = False) -> float | None:
+        """The seconds since the start when a line is due (``last``: always), else None."""
+        now = time.perf_counter()
+        if not (last or now - self.shown >= TICK):
+            return None
+        self.shown = now
+        return now - self.started
+
+
+TICK = 4.0
+"""Seconds between two progress lines of a long stage, s."""
+
+LOADING_NOTICE = 1.0
+"""After how long loading the study's modules is announced, s."""
+
+
 @contextlib.contextmanager
 def _loading_study(verbose: bool) -> Iterator[None]:
-    """Announce importing the study's modules (3-5 s on a loaded 2-core machine) when ``verbose``.
+    """Announce importing the study's modules when it takes over :data:`LOADING_NOTICE` s.
 
-    Without it a study or a sweep said nothing for those seconds before its first stage.
+    In a fresh process the import took 3.7-5.5 s on a loaded 2-core machine, and a study
+    or a sweep said nothing before its first stage; where the modules are already loaded
+    (or load at once) nothing is printed, and a refused setting stays one line.
     """
-    if verbose:
-        _say("loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)")
+    if not verbose:
+        yield
+        return
     started = time.perf_counter()
-    yield
-    if verbose:
-        _say(f"  the study's modules are loaded ({time.perf_counter() - started:.1f} s)")
+    said = threading.Event()
+
+    def announce() -> None:
+        said.set()
+        _say("loading the study's modules (NumPy, SciPy, pandas, Matplotlib, numba)")
+
+    timer = threading.Timer(LOADING_NOTICE, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if said.is_set():
+            timer.join()  # its line first
+            _say(f"  the study's modules are loaded ({time.perf_counter() - started:.1f} s)")
 
 
 def _parse_pose(text: str | None, option: str) -> Pose | None:
@@ -485,28 +530,21 @@ def render_trial_command(
     _check_backend(backend)
     _check_out(out, [], (".gif",), "a trial animation")
     check_writable(out)
-    started = time.perf_counter()
+    run = _Ticks(time.perf_counter())
     _say(f"a scripted run of the whole task ({backend})")
-    shown = started
 
     def simulated(t: float) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if now - shown >= 4.0:
-            shown = now
-            _say(f"  {t:.1f} s of the task simulated ({now - started:.1f} s)")
+        if (elapsed := run.due()) is not None:
+            _say(f"  {t:.1f} s of the task simulated ({elapsed:.1f} s)")
 
     trace = run_scripted_trial(backend, progress=simulated)
-    _say(f"  done ({time.perf_counter() - started:.1f} s); drawing the frames")
+    _say(f"  done ({time.perf_counter() - run.started:.1f} s); drawing the frames")
     started = time.perf_counter()
-    shown = started
+    frames = _Ticks(started)
 
     def drawn(done: int, total: int) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if done == total or now - shown >= 4.0:
-            shown = now
-            _say(f"  frame {done}/{total} ({now - started:.1f} s)")
+        if (elapsed := frames.due(done == total)) is not None:
+            _say(f"  frame {done}/{total} ({elapsed:.1f} s)")
 
     written = render_trial(out, trace, progress=drawn)
     _say(f"  done ({time.perf_counter() - started:.1f} s): frames drawn and the GIF encoded")
@@ -648,9 +686,17 @@ def study(
     layout: Annotated[
         str,
         typer.Option(
-            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it)."
+            help="Scene: paper (the distractor cup on the carry path) or clear (moved off it); "
+            "another task's: one of its layouts."
         ),
     ] = "paper",
+    task: Annotated[
+        str,
+        typer.Option(
+            metavar="NAME|FILE",
+            help="The task: pour (the paper's) or a task definition file (docs/tasks.md).",
+        ),
+    ] = "pour",
 ) -> None:
     """Run the paper's pilot study with simulated users and write its report."""
     with _loading_study(progress):
@@ -670,6 +716,7 @@ def study(
         params=_study_params(param),
         layout=layout,
         user=_user_overrides(user),
+        task=task,
     )
     with _ends_when_asked(f"finished trials are kept; --resume continues in {out}"):
         outcome = run_study(
@@ -800,7 +847,8 @@ def evaluate_run(
     command = shlex.join(words)
     total = sum(len(s.movements) for s in loaded) * len(specs)
     count = 0
-    started = shown = time.perf_counter()
+    started = time.perf_counter()
+    ticks = _Ticks(started)
     _say(
         f"scoring {len(specs)} predictor(s) on {total // max(len(specs), 1)} movements of "
         f"{len(loaded)} set(s)"
@@ -808,14 +856,10 @@ def evaluate_run(
 
     def progress(set_name: str, label: str, done: int, of: int) -> None:
         # A line when a set is done, and one every 4 s within a long set.
-        nonlocal count, shown
+        nonlocal count
         count += 1
-        now = time.perf_counter()
-        if done == of or now - shown >= 4.0:
-            typer.echo(
-                f"  {set_name} / {label}: {done} of {of} movements ({count}/{total})", err=True
-            )
-            shown = now
+        if ticks.due(done == of) is not None:
+            _say(f"  {set_name} / {label}: {done} of {of} movements ({count}/{total})")
 
     evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
     _say(f"  done ({time.perf_counter() - started:.1f} s); writing the report and its figures")
@@ -960,14 +1004,11 @@ def users_calibrate(
         from lfdassist.study import calibrate_users, format_calibration
 
     _say(f"running {users * trials} direct-control trial(s) of the population {population}")
-    started = shown = time.perf_counter()
+    ticks = _Ticks(time.perf_counter())
 
     def ran(done: int, total: int) -> None:
-        nonlocal shown
-        now = time.perf_counter()
-        if done == total or now - shown >= 4.0:
-            shown = now
-            _say(f"  {done} of {total} trials ({now - started:.1f} s)")
+        if (elapsed := ticks.due(done == total)) is not None:
+            _say(f"  {done} of {total} trials ({elapsed:.1f} s)")
 
     result = calibrate_users(
         population, users, trials, seed, backend, max_time, _user_overrides(user), ran
