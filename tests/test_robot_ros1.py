@@ -448,7 +448,9 @@ def test_dry_run_reads_the_robot_and_publishes_nothing(
         wait_for(lambda: pub.get_num_connections() > 0, 30.0, "the dry run's /joy")
         start = time.monotonic()
         pacer = Pacer(0.02)
-        for _ in range(100):
+        # The stick is held until the run's 3 s are over (on a loaded machine its clock
+        # may start well after /joy connects), 60 s at most.
+        while proc.poll() is None and time.monotonic() - start < 60.0:
             _joy(pub, [-0.5, 0.0, 0.0])
             pacer.tick()
         assert proc.wait(60) == 0, log.read_text()
