@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from lfdassist.study import LocalExecutor, OpenStudy
+from lfdassist.sweep import _sweep as sweep_module
 from lfdassist.sweep import grid_from_dict, run_sweep
 
 pytestmark = pytest.mark.slow
@@ -30,11 +31,14 @@ GRID = {
 
 
 def _stages(err: str) -> list[str]:
-    """The stage lines of stderr (the progress bar's and the reports' 4 s ticks left out)."""
+    """The stage lines of stderr (the progress bar and the stages' 4 s ticks left out)."""
     return [
         line
         for line in err.splitlines()
-        if line and "━" not in line and "cells' reports (" not in line
+        if line
+        and "━" not in line
+        and "cells' reports (" not in line
+        and "the sweep's table and figures (" not in line
     ]
 
 
@@ -53,7 +57,8 @@ def test_a_sweep_prints_its_stages_in_order_with_durations(
         r"running 4 of 4 trials of 2 cells",
         r"  trials done \(\d+\.\d s\); writing the cells' reports and the sweep's table and "
         r"figures",
-        r"  reports written \(\d+\.\d s\)",
+        r"  2 cells' reports written \(\d+\.\d s\); drawing the sweep's table and figures",
+        r"  the sweep's table and figures drawn \(\d+\.\d s\)",
     ]
     assert len(lines) == len(expected), lines
     for line, pattern in zip(lines, expected, strict=True):
@@ -108,3 +113,36 @@ def test_the_reports_stage_ticks_while_no_cell_ends(
     count = len(said)
     time.sleep(0.2)
     assert len(said) == count
+
+
+def test_the_sweep_figures_stage_ticks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # After the last cell's report the sweep's own table and figures took 8 s of a 20-cell
+    # sweep with nothing said. The figures here wait until a tick of that stage has been
+    # said: without the tick the sweep would wait the full minute and the assertion fail.
+    said: list[str] = []
+    figures = sweep_module._figures
+
+    def say(verbose: bool, text: str) -> None:
+        if verbose:
+            said.append(text)
+
+    def slow_figures(*args: object) -> list[str]:
+        waited = 0.0
+        while not any("the sweep's table and figures (" in s for s in said) and waited < 60.0:
+            time.sleep(0.01)
+            waited += 0.01
+        return figures(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr("lfdassist.sweep._sweep.TICK", 0.02)
+    monkeypatch.setattr("lfdassist.sweep._sweep._say", say)
+    monkeypatch.setattr("lfdassist.sweep._sweep._figures", slow_figures)
+    run_sweep(grid_from_dict(GRID, "g.yaml"), tmp_path / "out", LocalExecutor(1), progress=True)
+    announced = [k for k, s in enumerate(said) if "; drawing the sweep's table and figures" in s]
+    ticks = [k for k, s in enumerate(said) if "the sweep's table and figures (" in s]
+    assert len(announced) == 1 and ticks, said
+    assert all(announced[0] < k < len(said) - 1 for k in ticks), said
+    assert all(
+        re.fullmatch(r"  the sweep's table and figures \(\d+\.\d s\)", said[k]) for k in ticks
+    )
+    assert re.fullmatch(r"  the sweep's table and figures drawn \(\d+\.\d s\)", said[-1])
+    assert (tmp_path / "out" / "sweep.md").is_file()

@@ -227,26 +227,35 @@ def run_sweep(
             ran.setdefault(job.folder, []).append(job.spec.key)
         finished = _finish(studies, ran, progress)
         outcomes = {cell.name: o for cell, o in zip(grid.cells, finished, strict=True)}
-    table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
-    write_table(table, folder / "sweep.parquet")
-    figures = _figures(table, grid, folder)
-    stats = {c.name: outcomes[c.name].stats for c in grid.cells}
-    sensitivity = sensitivity_table(table, stats, grid.parameters)
-    sensitivity_figures = []
-    if len(sensitivity):
-        write_table(sensitivity, folder / "sensitivity.csv")
-        for parameter in grid.parameters:
-            if sensitivity[parameter_column(parameter)].nunique(dropna=False) < 2:
-                continue
-            name = f"figures/ratio_vs_{_safe(parameter)}.png"
-            by = next((p for p in grid.parameters if p != parameter and _method_param(p)), None)
-            sensitivity_plot(sensitivity, parameter, folder / name, by)
-            sensitivity_figures.append(name)
+        _say(
+            progress,
+            f"  {len(studies)} cells' reports written ({time.perf_counter() - started:.1f} s); "
+            "drawing the sweep's table and figures",
+        )
+    drawing = time.perf_counter()
+    # The sweep's own figures (two per measure and parameter) took 8 s of a 20-cell sweep
+    # after the last cell's report: the tick says that time too.
+    with _ticking(progress, lambda elapsed: f"  the sweep's table and figures ({elapsed:.1f} s)"):
+        table = sweep_table([(c.name, c.config, outcomes[c.name].summary) for c in grid.cells])
+        write_table(table, folder / "sweep.parquet")
+        figures = _figures(table, grid, folder)
+        stats = {c.name: outcomes[c.name].stats for c in grid.cells}
+        sensitivity = sensitivity_table(table, stats, grid.parameters)
+        sensitivity_figures = []
+        if len(sensitivity):
+            write_table(sensitivity, folder / "sensitivity.csv")
+            for parameter in grid.parameters:
+                if sensitivity[parameter_column(parameter)].nunique(dropna=False) < 2:
+                    continue
+                name = f"figures/ratio_vs_{_safe(parameter)}.png"
+                by = next((p for p in grid.parameters if p != parameter and _method_param(p)), None)
+                sensitivity_plot(sensitivity, parameter, folder / name, by)
+                sensitivity_figures.append(name)
     text = _markdown(table, grid, figures)
     if len(sensitivity):
         text += _sensitivity_markdown(sensitivity, grid, sensitivity_figures)
     write_text_atomic(folder / "sweep.md", text)
-    _say(progress, f"  reports written ({time.perf_counter() - started:.1f} s)")
+    _say(progress, f"  the sweep's table and figures drawn ({time.perf_counter() - drawing:.1f} s)")
     return SweepOutcome(folder, table, outcomes, len(ended))
 
 
