@@ -26,13 +26,18 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 def _run(folder: Path, script: str) -> str:
     """Run ``script`` in ``folder``; its stdout (a failure shows its stderr)."""
+    return _run_both(folder, script)[0]
+
+
+def _run_both(folder: Path, script: str) -> tuple[str, str]:
+    """Run ``script`` in ``folder``; its stdout and stderr (a failure shows its stderr)."""
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
     env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")])
     done = subprocess.run(
         [sys.executable, script], cwd=folder, env=env, capture_output=True, text=True
     )
     assert done.returncode == 0, done.stderr
-    return done.stdout
+    return done.stdout, done.stderr
 
 
 def _numbers(pattern: str, text: str) -> tuple[float, ...]:
@@ -111,7 +116,15 @@ def test_controller_loop(folder: Path) -> None:
 
 @pytest.mark.slow
 def test_small_study(folder: Path) -> None:
-    out = _run(folder, "small_study.py")
+    out, err = _run_both(folder, "small_study.py")
+    # The study's stages come on stderr, so that its seconds (the first time: the compiled
+    # loop's minute of compiling) are not silent; stdout holds only the summary.
+    stages = [line for line in err.splitlines() if line and not line.startswith("\r")]
+    loading = next(k for k, x in enumerate(stages) if x.startswith("loading the simulation's"))
+    running = next(k for k, x in enumerate(stages) if x == "running 3 of 3 trials on 1 process(es)")
+    assert loading < running, stages
+    assert any(x.startswith("  report written (") for x in stages[running:]), stages
+    assert "loading" not in out
     summary = pd.read_csv(folder / "small-study" / "summary.csv")
     assert list(summary["method"]) == ["dmp", "hindsight", "direct"]
     assert list(summary["n_trials"]) == [1, 1, 1]
