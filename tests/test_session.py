@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import re
 import sqlite3
 from collections import Counter
 from pathlib import Path
@@ -190,6 +191,20 @@ def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None
     assert list(exported["kind"]).count("practice") == 9 and len(exported) == 18
     assert len(pd.read_csv(tmp_path / "export" / "answers.csv")) == 9 * 5
     assert len(pd.read_csv(tmp_path / "export" / "blinding_key.csv")) == 9
+
+
+def test_simulated_sessions_say_each_method_and_trial_number(tmp_path: Path) -> None:
+    # The line said "trial 1 done" for each of method 1's trials: the method's number, read
+    # as the trial's.
+    said: list[str] = []
+    simulate_session(tmp_path / "s.sqlite", "demo-like", 1, settings(1, trials=2), say=said.append)
+    steps = [re.sub(r" done \(\d+\.\d s\)$", "", line) for line in said[1:]]
+    expected = []
+    for label in (1, 2, 3):
+        expected += [f"  S001: method {label}: practice"]
+        expected += [f"  S001: method {label}: trial {k} of 2" for k in (1, 2)]
+    assert said[0] == "S001 (1 of 1)"
+    assert steps == expected, said
 
 
 def test_the_cli_refuses_a_newer_database_in_one_line(

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from lfdassist.errors import InvalidInputError
-from lfdassist.session._app import SessionApp
+from lfdassist.session._app import SessionApp, _step_text
 from lfdassist.session._questionnaire import SCALES, Item, check_answers
 from lfdassist.session._store import SessionStore, StudySettings
 from lfdassist.session._trials import SimulatedRunner
@@ -114,7 +114,10 @@ def simulate_session(
                         raise InvalidInputError(f"{code}: trial failed: {app.failures[code]}")
                     if say is not None:
                         took = time.perf_counter() - started
-                        say(f"  {code}: {step.what} {step.label} done ({took:.1f} s)")
+                        # "method 2: trial 3 of 5": the method's number alone ("trial 2",
+                        # five times over) read as the trial's.
+                        of = f" of {study.trials}" if step.what == "trial" else ""
+                        say(f"  {code}: {_step_text(step)}{of} done ({took:.1f} s)")
                     continue
                 method = store.method_of(code, step.label)
                 given = (answers or (lambda i, m, p: scripted_answers(i, m, p, seed)))(
