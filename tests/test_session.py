@@ -205,6 +205,14 @@ def test_simulated_sessions_say_each_method_and_trial_number(tmp_path: Path) -> 
         expected += [f"  S001: method {label}: trial {k} of 2" for k in (1, 2)]
     assert said[0] == "S001 (1 of 1)"
     assert steps == expected, said
+    # The analysis says its stages too (90 trials took 11 s with nothing said).
+    said.clear()
+    analyse_sessions(tmp_path / "s.sqlite", tmp_path / "out", say=said.append)
+    assert said[0] == f"reading the trials and their logs in {tmp_path / 's.sqlite'}"
+    assert re.fullmatch(
+        r"  6 trials of 1 participant\(s\) \(\d+\.\d s\); writing the report", said[1]
+    )
+    assert re.fullmatch(r"  report written \(\d+\.\d s\)", said[2]) and len(said) == 3
 
 
 def test_the_cli_refuses_a_newer_database_in_one_line(

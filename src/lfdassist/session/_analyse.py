@@ -23,7 +23,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -261,7 +263,11 @@ def h3_verdict(results: dict[str, FriedmanResult]) -> tuple[bool | None, str]:
     )
 
 
-def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) -> SessionAnalysis:
+def analyse_sessions(
+    db: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    say: Callable[[str], None] | None = None,
+) -> SessionAnalysis:
     """Write the study's report of the sessions in ``db`` and the subjective measures.
 
     The database is opened read-only: nothing is written into it (a database in a
@@ -276,16 +282,23 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
         The session database.
     out : path-like
         Output folder (created).
+    say : callable, optional
+        Called with a line as each stage (reading the trials and their logs, writing the
+        report) starts and ends, with its duration in seconds.
 
     Returns
     -------
     SessionAnalysis
     """
+    # The stages' lines: 90 trials took 11 s here with nothing said (the command's stderr).
+    tell = say if say is not None else (lambda text: None)
+    started = time.perf_counter()
     store = SessionStore(db, readonly=True)
     try:
         settings = store.settings()
         if settings is None:
             raise InvalidInputError(f"{db}: no study in the database")
+        tell(f"reading the trials and their logs in {db}")  # after the refusals of the file
         methods = list(settings.methods)
         trials = _trials_table(store)
         if trials.empty:
@@ -304,6 +317,11 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
     )
     folder = Path(out)
     _check_out(folder, Path(db))
+    tell(
+        f"  {len(trials)} trials of {trials['participant'].nunique()} participant(s) "
+        f"({time.perf_counter() - started:.1f} s); writing the report"
+    )
+    started = time.perf_counter()
     folder.mkdir(parents=True, exist_ok=True)
     write_table(trials, folder / "trials.parquet")
     report_settings: dict[str, object] = {
@@ -345,6 +363,7 @@ def analyse_sessions(db: str | os.PathLike[str], out: str | os.PathLike[str]) ->
     report = (folder / "report.md").read_text(encoding="utf-8")
     report += _subjective_markdown(table, results, h3, figures, methods, ratings)
     write_text_atomic(folder / "report.md", report)
+    tell(f"  report written ({time.perf_counter() - started:.1f} s)")
     return SessionAnalysis(trials, ratings, table, results, h3, notes)
 
 

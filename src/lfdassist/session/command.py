@@ -234,7 +234,7 @@ def analyse(
     """The study's report of the sessions, with Table II, its statistics and H3."""
     from lfdassist.session._analyse import analyse_sessions
 
-    result = analyse_sessions(db, out)
+    result = analyse_sessions(db, out, say=lambda t: typer.echo(t, err=True))
     for note in result.warnings:
         typer.echo(f"lfdassist: warning: {note}", err=True)
     word = {True: "holds", False: "does not hold", None: "not tested"}[result.h3[0]]
