@@ -283,14 +283,14 @@ def analyse_sessions(
     out : path-like
         Output folder (created).
     say : callable, optional
-        Called with a line as each stage (reading the trials and their logs, writing the
-        report) starts and ends, with its duration in seconds.
+        Called with a line when the checked trials are read and the report's writing
+        starts, and one when it is written, each with its duration in seconds.
 
     Returns
     -------
     SessionAnalysis
     """
-    # The stages' lines: 90 trials took 11 s here with nothing said (the command's stderr).
+    # The stages' lines: the report of 90 trials took 7 s here with nothing said.
     tell = say if say is not None else (lambda text: None)
     started = time.perf_counter()
     store = SessionStore(db, readonly=True)
@@ -298,7 +298,6 @@ def analyse_sessions(
         settings = store.settings()
         if settings is None:
             raise InvalidInputError(f"{db}: no study in the database")
-        tell(f"reading the trials and their logs in {db}")  # after the refusals of the file
         methods = list(settings.methods)
         trials = _trials_table(store)
         if trials.empty:
@@ -317,8 +316,9 @@ def analyse_sessions(
     )
     folder = Path(out)
     _check_out(folder, Path(db))
+    # Said once every row and ``out`` are checked, so that a refusal stays one line.
     tell(
-        f"  {len(trials)} trials of {trials['participant'].nunique()} participant(s) "
+        f"{len(trials)} trials of {trials['participant'].nunique()} participant(s) read "
         f"({time.perf_counter() - started:.1f} s); writing the report"
     )
     started = time.perf_counter()
