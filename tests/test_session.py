@@ -205,14 +205,14 @@ def test_simulated_sessions_say_each_method_and_trial_number(tmp_path: Path) -> 
         expected += [f"  S001: method {label}: trial {k} of 2" for k in (1, 2)]
     assert said[0] == "S001 (1 of 1)"
     assert steps == expected, said
-    # The analysis says its stages too (90 trials took 11 s with nothing said).
+    # The analysis says its stages too (the report of 90 trials took 7 s with nothing said).
     said.clear()
     analyse_sessions(tmp_path / "s.sqlite", tmp_path / "out", say=said.append)
-    assert said[0] == f"reading the trials and their logs in {tmp_path / 's.sqlite'}"
+    assert len(said) == 2, said
     assert re.fullmatch(
-        r"  6 trials of 1 participant\(s\) \(\d+\.\d s\); writing the report", said[1]
+        r"6 trials of 1 participant\(s\) read \(\d+\.\d s\); writing the report", said[0]
     )
-    assert re.fullmatch(r"  report written \(\d+\.\d s\)", said[2]) and len(said) == 3
+    assert re.fullmatch(r"  report written \(\d+\.\d s\)", said[1])
 
 
 def test_the_cli_refuses_a_newer_database_in_one_line(
@@ -313,7 +313,9 @@ def test_analyse_warns_of_a_method_it_does_not_know_and_refuses_a_rating_off_the
         con.execute("UPDATE blinding_key SET method = 'mystery' WHERE method = 'direct'")
     con.close()
     assert main(["session", "analyse", str(db), "--out", str(tmp_path / "out")]) == 0
-    err = capsys.readouterr().err.splitlines()
+    stages = capsys.readouterr().err.splitlines()
+    err = [line for line in stages if not re.search(r"read \(|report written \(", line)]
+    assert len(stages) == len(err) + 2
     assert err == [
         f"lfdassist: warning: {db}: method 'mystery' is not one this lfdassist knows "
         "(direct, distance, dmp, hindsight); analysed under its stored name"
