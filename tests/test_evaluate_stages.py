@@ -64,3 +64,25 @@ def test_evaluate_run_ticks_within_a_set_every_4_s(
         "  logs / distance: 1 of 2 movements (1/2)",
         "  logs / distance: 2 of 2 movements (2/2)",
     ]
+
+
+def test_evaluate_sets_ticks_while_it_writes_the_sets(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Writing the 16 sets of 6 users x 2 trials took 9 s after its one line: now a line
+    # comes every WRITE_TICK s (here every set but the last, whose "done" follows).
+    from lfdassist.evaluate._sets import build_sets
+
+    monkeypatch.setattr("lfdassist.evaluate._sets.WRITE_TICK", 0.0)
+    said: list[str] = []
+    build_sets(
+        tmp_path / "sets", ("sim", "demos"), users=1, populations=("direct",), say=said.append
+    )
+    start = said.index(f"writing 3 set(s) to {tmp_path / 'sets'}")
+    written = said[start + 1 :]
+    assert [re.sub(r" \(\d+\.\d s\)$", "", line) for line in written] == [
+        "  1 of 3 sets written",
+        "  2 of 3 sets written",
+        "  done",
+    ], said
+    assert all(re.search(r"\(\d+\.\d s\)$", line) for line in written)

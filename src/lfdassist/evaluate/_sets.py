@@ -22,6 +22,10 @@ SET_KINDS = ("sim", "demos", "lasa")
 """The families of sets :func:`build_sets` makes."""
 
 
+WRITE_TICK = 4.0
+"""Seconds between two lines of the sets' writing, s."""
+
+
 def build_sets(
     out: str | os.PathLike[str],
     kinds: Sequence[str] = SET_KINDS,
@@ -102,11 +106,17 @@ def build_sets(
         sets.append(lasa_set(lasa_shapes() if lasa is None else lasa, rate=lasa_rate))
         done()
     tell(f"writing {len(sets)} set(s) to {out}")
-    for s in sets:
+    # A line every WRITE_TICK s: the 16 sets of 6 users x 2 trials took 9 s to write.
+    writing = shown = time.perf_counter()
+    for k, s in enumerate(sets, start=1):
         folder = Path(out) / s.name
         if (folder / SET_FILE).is_file():
             shutil.rmtree(folder)
         write_set(s, folder)
+        now = time.perf_counter()
+        if k < len(sets) and now - shown >= WRITE_TICK:
+            shown = now
+            tell(f"  {k} of {len(sets)} sets written ({now - writing:.1f} s)")
     done()
     return sets
 
