@@ -86,3 +86,29 @@ def test_evaluate_sets_ticks_while_it_writes_the_sets(
         "  done",
     ], said
     assert all(re.search(r"\(\d+\.\d s\)$", line) for line in written)
+
+
+def test_write_evaluation_says_each_file_as_it_is_written(tmp_path: Path) -> None:
+    # The report of 9 predictors on 16 sets took 15 s after its one line; write_evaluation
+    # now says each of its files (for the command to pass its stage lines' printer).
+    from lfdassist.command import CommandScale
+    from lfdassist.evaluate import (
+        REPORT_FILES,
+        EvalSet,
+        evaluate,
+        movements_from_log,
+        parse_predictor,
+        write_evaluation,
+    )
+
+    _inputs(tmp_path)
+    found = tuple(movements_from_log(tmp_path / "log.csv", tmp_path / "goals.json", None, None))
+    logs = [EvalSet("logs", found, CommandScale(), "1 log file(s)")]
+    specs = [parse_predictor("distance")]
+    said: list[str] = []
+    paths = write_evaluation(evaluate(logs, specs), tmp_path / "r", specs, logs, say=said.append)
+    assert [p.name for p in paths] == list(REPORT_FILES)
+    assert [re.sub(r", \d+\.\d s\)$", ")", line) for line in said] == [
+        f"  {name} ({k} of {len(REPORT_FILES)})" for k, name in enumerate(REPORT_FILES, start=1)
+    ]
+    assert all(re.search(r", \d+\.\d s\)$", line) for line in said)

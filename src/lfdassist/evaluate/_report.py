@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -184,6 +185,7 @@ def write_evaluation(
     predictors: Sequence[PredictorSpec] = (),
     sets: Sequence[EvalSet] = (),
     command: str | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> list[Path]:
     """Write :data:`REPORT_FILES` into ``folder``, each atomically.
 
@@ -193,6 +195,9 @@ def write_evaluation(
     folder : path-like
     predictors, sets, command : optional
         As :func:`summary_markdown`; also recorded in the JSON.
+    say : callable, optional
+        Called with a line as each file is written, with the seconds since the start (the
+        report of 9 predictors on 16 sets took 15 s: the command's progress).
 
     Returns
     -------
@@ -201,7 +206,15 @@ def write_evaluation(
     """
     base = Path(folder)
     paths = [base / name for name in REPORT_FILES]
+    started = time.perf_counter()
+
+    def wrote(k: int) -> None:
+        if say is not None:
+            elapsed = time.perf_counter() - started
+            say(f"  {paths[k].name} ({k + 1} of {len(paths)}, {elapsed:.1f} s)")
+
     write_text_atomic(paths[0], summary_markdown(evaluation, predictors, sets, command) + "\n")
+    wrote(0)
     curves: dict[str, dict[str, dict[str, list[float]]]] = {}
     for (set_name, label), part in evaluation.curves.groupby(["set", "predictor"], sort=False):
         metrics = {c: part[c].tolist() for c in part.columns if c not in ("set", "predictor")}
@@ -225,8 +238,13 @@ def write_evaluation(
         "movements": evaluation.movements.to_dict(orient="records"),
     }
     write_text_atomic(paths[1], json.dumps(_plain(document), indent=1) + "\n")
+    wrote(1)
     write_table(evaluation.movements, paths[2])
+    wrote(2)
     curve_figure(evaluation.curves, "top1", "true goal on top", paths[3])
+    wrote(3)
     curve_figure(evaluation.curves, "p_true", "p(true goal)", paths[4])
+    wrote(4)
     reliability_figure(evaluation.calibration, paths[5])
+    wrote(5)
     return paths
