@@ -6,7 +6,7 @@ subprocess, waits until those processes run, signals it as ``make`` (SIGTERM to 
 alone) or a terminal's Ctrl-C (SIGINT to its whole process group) would, and checks that
 it ends within ``STOP_WITHIN`` and that none of the processes it started is left. The
 ``xdist`` cases run as ``make test`` does, on two pytest-xdist workers (``-n 2 --dist
-loadfile``), a Ray test on one and a browser test on the other.
+loadfile --no-loadscope-reorder``), a Ray test on one and a browser test on the other.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ AFTER = "tests/test_docs_examples.py::test_docs_stand_alone"
 STOP_WITHIN = 30.0  # s, from the signal to the end of the run (Ray's shutdown included)
 START_WITHIN = 300.0  # s, until the test's processes run (pytest's start-up, imports)
 
-XDIST = ["-n", "2", "--dist", "loadfile"]  # make test's (Makefile)
+XDIST = ["-n", "2", "--dist", "loadfile", "--no-loadscope-reorder"]  # make test's (Makefile)
 
 # name -> (test ids, what must run below pytest before the signal, what skips the case,
 # pytest's options)
