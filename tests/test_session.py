@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import re
 import sqlite3
 from collections import Counter
 from pathlib import Path
@@ -192,6 +193,28 @@ def test_simulated_sessions_analysed_by_the_study_report(tmp_path: Path) -> None
     assert len(pd.read_csv(tmp_path / "export" / "blinding_key.csv")) == 9
 
 
+def test_simulated_sessions_say_each_method_and_trial_number(tmp_path: Path) -> None:
+    # The line said "trial 1 done" for each of method 1's trials: the method's number, read
+    # as the trial's.
+    said: list[str] = []
+    simulate_session(tmp_path / "s.sqlite", "demo-like", 1, settings(1, trials=2), say=said.append)
+    steps = [re.sub(r" done \(\d+\.\d s\)$", "", line) for line in said[1:]]
+    expected = []
+    for label in (1, 2, 3):
+        expected += [f"  S001: method {label}: practice"]
+        expected += [f"  S001: method {label}: trial {k} of 2" for k in (1, 2)]
+    assert said[0] == "S001 (1 of 1)"
+    assert steps == expected, said
+    # The analysis says its stages too (the report of 90 trials took 7 s with nothing said).
+    said.clear()
+    analyse_sessions(tmp_path / "s.sqlite", tmp_path / "out", say=said.append)
+    assert len(said) == 2, said
+    assert re.fullmatch(
+        r"6 trials of 1 participant\(s\) read \(\d+\.\d s\); writing the report", said[0]
+    )
+    assert re.fullmatch(r"  report written \(\d+\.\d s\)", said[1])
+
+
 def test_the_cli_refuses_a_newer_database_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -290,7 +313,9 @@ def test_analyse_warns_of_a_method_it_does_not_know_and_refuses_a_rating_off_the
         con.execute("UPDATE blinding_key SET method = 'mystery' WHERE method = 'direct'")
     con.close()
     assert main(["session", "analyse", str(db), "--out", str(tmp_path / "out")]) == 0
-    err = capsys.readouterr().err.splitlines()
+    stages = capsys.readouterr().err.splitlines()
+    err = [line for line in stages if not re.search(r"read \(|report written \(", line)]
+    assert len(stages) == len(err) + 2
     assert err == [
         f"lfdassist: warning: {db}: method 'mystery' is not one this lfdassist knows "
         "(direct, distance, dmp, hindsight); analysed under its stored name"
