@@ -19,13 +19,13 @@ $(BIN)/python:
 	echo "   done ($$(( $$(date +%s) - t )) s)"
 
 $(STUDY_STAMP): pyproject.toml | $(BIN)/python
-	@echo "== installing lfdassist with the study's dependencies: pip install -e '.[study]'"; \
+	@echo "== installing lfdassist with the study's dependencies: pip install -e '.[study]' (about a minute; pip says nothing while it unpacks)"; \
 	t=$$(date +%s); $(BIN)/python -m pip install --progress-bar on -e '.[study]' && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
 	@touch $(STUDY_STAMP)
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	@echo "== installing lfdassist with every extra and the tools: pip install -e '.[dev]'"; \
+	@echo "== installing lfdassist with every extra and the tools: pip install -e '.[dev]' (a few minutes; pip says nothing while it unpacks)"; \
 	t=$$(date +%s); $(BIN)/python -m pip install --progress-bar on -e '.[dev]' && \
 	echo "   done ($$(( $$(date +%s) - t )) s)"
 	@touch $(STAMP) $(STUDY_STAMP)

@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from lfdassist.cli import main
+from lfdassist.evaluate import REPORT_FILES
 from lfdassist.goals import Goal
 from lfdassist.io import write_goals, write_table
 from lfdassist.spatial import Pose
@@ -43,8 +44,10 @@ def test_evaluate_run_prints_its_stages_with_durations(
         r"scoring 1 predictor\(s\) on 2 movements of 1 set\(s\)",
         r"  logs / distance: 2 of 2 movements \(2/2\)",
         r"  done \(\d+\.\d s\); writing the report and its figures",
+        *[rf"  {re.escape(name)} \({k} of {len(REPORT_FILES)}, \d+\.\d s\)"
+          for k, name in enumerate(REPORT_FILES, start=1)],
         r"  report written \(\d+\.\d s\)",
-    ]
+    ]  # fmt: skip
     assert len(err) == len(expected), err
     for line, pattern in zip(err, expected, strict=True):
         assert re.fullmatch(pattern, line), (line, pattern)

@@ -53,7 +53,8 @@ def test_render_trial_prints_the_runs_progress_every_4_s(
     # Readings at 0 (start), then one per step at 1.5, 3.0, 4.5, ...: a line at 4.5 s and
     # at 9.0 s of wall time, i.e. after the third and the sixth step.
     assert err[:3] == [
-        "a scripted run of the whole task (kinematic)",
+        "a scripted run of the whole task (kinematic; the first time on a machine: compiling "
+        "the world's kernels first, about 15 s)",
         "  0.0 s of the task simulated (4.5 s)",
         "  0.1 s of the task simulated (9.0 s)",
     ]

@@ -531,7 +531,10 @@ def render_trial_command(
     _check_out(out, [], (".gif",), "a trial animation")
     check_writable(out)
     run = _Ticks(time.perf_counter())
-    _say(f"a scripted run of the whole task ({backend})")
+    _say(
+        f"a scripted run of the whole task ({backend}; the first time on a machine: compiling "
+        "the world's kernels first, about 15 s)"
+    )
 
     def simulated(t: float) -> None:
         if (elapsed := run.due()) is not None:
@@ -864,7 +867,7 @@ def evaluate_run(
     evaluation = evaluate(loaded, specs, floor, bins, points, progress, by)
     _say(f"  done ({time.perf_counter() - started:.1f} s); writing the report and its figures")
     started = time.perf_counter()
-    paths = write_evaluation(evaluation, out, specs, loaded, command)
+    paths = write_evaluation(evaluation, out, specs, loaded, command, say=_say)
     _say(f"  report written ({time.perf_counter() - started:.1f} s)")
     Console(width=160).print(summary_rich(evaluation))
     typer.echo(f"wrote {', '.join(p.name for p in paths)} -> {out}")
