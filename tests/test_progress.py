@@ -63,5 +63,9 @@ def test_session_simulate_says_each_participant_and_trial(
     assert main([*args, "--max-time", "60", "--population", "axis"]) == 0
     err = capsys.readouterr().err.splitlines()
     assert err[0] == "S001 (1 of 2)" and "S002 (2 of 2)" in err
-    trials = [line for line in err if re.match(r"^  S00[12]: trial \d done \(\d+\.\d s\)$", line)]
+    trials = [
+        line
+        for line in err
+        if re.match(r"^  S00[12]: method [12]: trial 1 of 1 done \(\d+\.\d s\)$", line)
+    ]
     assert len(trials) == 4  # 2 participants x 2 methods x 1 trial
