@@ -312,9 +312,17 @@ def _less(numbers: StudyNumbers, args: list[str], where: str) -> str:
         b = float(numbers.row(args[2], population, where)[column])
         if math.isfinite(a) and math.isfinite(b) and b != 0:
             shares.append(100.0 * (1.0 - a / b))
-    if not shares:
+    return _span(shares, 0)
+
+
+def _span(values: list[float], decimals: int) -> str:
+    """``low-high`` of ``values`` at ``decimals``; one figure where both print the same.
+
+    :data:`MISSING` for no values.
+    """
+    if not values:
         return MISSING
-    low, high = (f"{v:.0f}" for v in (min(shares), max(shares)))
+    low, high = (f"{v:.{decimals}f}" for v in (min(values), max(values)))
     return low if low == high else f"{low}-{high}"
 
 
@@ -644,11 +652,7 @@ def _eval_range(sources: Sources, args: list[str], where: str) -> str:
     if not args[4].isdigit():
         raise InvalidInputError(f"{where}: DECIMALS {args[4]!r}: expected a whole number")
     values = [float(v) for v in _eval_rows(frame, args[2], args[3], where)[args[1]]]
-    finite = [v for v in values if math.isfinite(v)]
-    if not finite:
-        return MISSING
-    low, high = (f"{v:.{int(args[4])}f}" for v in (min(finite), max(finite)))
-    return low if low == high else f"{low}-{high}"
+    return _span([v for v in values if math.isfinite(v)], int(args[4]))
 
 
 def _eval_below(sources: Sources, args: list[str], where: str) -> str:
