@@ -11,10 +11,45 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def require_ros1() -> Any:
+    """``lfdassist.robot.ros1()``; at a test module's top, skip it where ROS 1 is missing.
+
+    Missing: rospy and the message packages do not import, or there is no ``roscore``.
+    """
+    import shutil
+
+    from lfdassist.robot import RosUnavailableError, ros1
+
+    try:
+        modules = ros1()
+    except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is missing
+        pytest.skip(f"ROS 1 is not installed: {exc}", allow_module_level=True)
+    if shutil.which("roscore") is None:  # pragma: no cover
+        pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
+    return modules
+
+
+def require_ros2() -> None:
+    """At a test module's top, skip it where rclpy and its messages do not import in a child."""
+    probe = subprocess.run(
+        [sys.executable, "-c", "import rclpy, geometry_msgs.msg, sensor_msgs.msg"],
+        capture_output=True,
+        text=True,
+        env=child_env(),
+    )
+    if probe.returncode != 0:  # pragma: no cover - only where the wheels are missing
+        pytest.skip(
+            f"ROS 2 (rclpy) is not installed: {probe.stderr.strip().splitlines()[-1:]}",
+            allow_module_level=True,
+        )
 
 
 def free_port() -> int:

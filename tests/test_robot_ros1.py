@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import shutil
 import signal
 import time
 from collections.abc import Iterator
@@ -20,27 +19,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lfdassist.robot import RosUnavailableError
-from robot_helpers import (
-    Pacer,
-    bag_counts,
-    child_env,
-    frozen_stops,
-    lfdassist,
-    read_record,
-    stop,
-    wait_for,
-)
-
-try:
-    from lfdassist.robot import kinova_msgs, ros1
-
-    R = ros1()
-except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is missing
-    pytest.skip(f"ROS 1 is not installed: {exc}", allow_module_level=True)
-if shutil.which("roscore") is None:  # pragma: no cover
-    pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
-
 from lfdassist.io import read_trajectory
 from lfdassist.robot import (
     STATE_LEAD,
@@ -49,12 +27,26 @@ from lfdassist.robot import (
     Ros1KinovaBackend,
     SafetyLimits,
     init_ros1_node,
+    kinova_msgs,
     opening_of_turns,
     turns_of_opening,
 )
 from lfdassist.sim import home_pose
 from lfdassist.teleop import STALE_AFTER, STOP_LEAD, InputState, TeleopLoop
+from robot_helpers import (
+    Pacer,
+    bag_counts,
+    child_env,
+    frozen_stops,
+    lfdassist,
+    read_record,
+    require_ros1,
+    stop,
+    wait_for,
+)
 from test_teleop import FakeDevice, controllers, reach_and_grasp
+
+R = require_ros1()  # skips the module where ROS 1 or roscore is missing
 
 pytestmark = pytest.mark.slow
 

@@ -18,21 +18,11 @@ import pytest
 
 from lfdassist.robot import STATE_LEAD, SafetyLimits
 from lfdassist.teleop import STALE_AFTER, STOP_LEAD
-from robot_helpers import bag_counts, child_env
+from robot_helpers import bag_counts, child_env, require_ros2
 
 HERE = Path(__file__).resolve().parent
 
-_probe = subprocess.run(
-    [sys.executable, "-c", "import rclpy, geometry_msgs.msg, sensor_msgs.msg"],
-    capture_output=True,
-    text=True,
-    env=child_env(),
-)
-if _probe.returncode != 0:  # pragma: no cover - only where the wheels are missing
-    pytest.skip(
-        f"ROS 2 (rclpy) is not installed: {_probe.stderr.strip().splitlines()[-1:]}",
-        allow_module_level=True,
-    )
+require_ros2()
 
 pytestmark = pytest.mark.slow
 

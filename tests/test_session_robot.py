@@ -16,7 +16,6 @@ from __future__ import annotations
 import contextlib
 import html
 import re
-import shutil
 import signal
 import sqlite3
 import threading
@@ -29,22 +28,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from lfdassist.robot import RosUnavailableError
-from robot_helpers import child_env, free_port, lfdassist, read_record, stop, wait_for
-from test_session_http import Client, _token
-
-try:
-    from lfdassist.robot import ros1
-
-    R = ros1()
-except RosUnavailableError as exc:  # pragma: no cover - only where ROS 1 is missing
-    pytest.skip(f"ROS 1 is not installed: {exc}", allow_module_level=True)
-if shutil.which("roscore") is None:  # pragma: no cover
-    pytest.skip("ROS 1 is not installed: no roscore on PATH", allow_module_level=True)
-
 from lfdassist.robot import SafetyLimits, init_ros1_node
 from lfdassist.sim import home_pose
 from lfdassist.tasks import paper_layout
+from robot_helpers import child_env, free_port, lfdassist, read_record, require_ros1, stop, wait_for
+from test_session_http import Client, _token
+
+R = require_ros1()  # skips the module where ROS 1 or roscore is missing
 
 pytestmark = pytest.mark.slow
 

@@ -23,20 +23,10 @@ import pandas as pd
 import pytest
 
 from lfdassist.robot import SafetyLimits
-from robot_helpers import child_env, free_port, lfdassist, read_record, stop, wait_for
+from robot_helpers import child_env, free_port, lfdassist, read_record, require_ros2, stop, wait_for
 from test_session_http import Client, _token
 
-_probe = subprocess.run(
-    [sys.executable, "-c", "import rclpy, geometry_msgs.msg, sensor_msgs.msg"],
-    capture_output=True,
-    text=True,
-    env=child_env(),
-)
-if _probe.returncode != 0:  # pragma: no cover - only where the wheels are missing
-    pytest.skip(
-        f"ROS 2 (rclpy) is not installed: {_probe.stderr.strip().splitlines()[-1:]}",
-        allow_module_level=True,
-    )
+require_ros2()
 pytest.importorskip("rosbags", reason="the ros2 extra (rosbags) is not installed")
 
 pytestmark = pytest.mark.slow
