@@ -305,13 +305,7 @@ def _value(numbers: StudyNumbers, args: list[str], where: str) -> str:
 
 def _less(numbers: StudyNumbers, args: list[str], where: str) -> str:
     _arity(args, 3, "less COLUMN A B", where)
-    column = _column(numbers, args[0], where)
-    shares = []
-    for population in numbers.order("populations", "population"):
-        a = float(numbers.row(args[1], population, where)[column])
-        b = float(numbers.row(args[2], population, where)[column])
-        if math.isfinite(a) and math.isfinite(b) and b != 0:
-            shares.append(100.0 * (1.0 - a / b))
+    shares = [100.0 * (1.0 - r) for r in _ratios(numbers, args, where)]
     return _span(shares, 0)
 
 
@@ -456,6 +450,11 @@ def _stat(numbers: StudyNumbers, args: list[str], where: str) -> str:
 
 def _ratio(numbers: StudyNumbers, args: list[str], where: str) -> str:
     _arity(args, 3, "ratio COLUMN A B", where)
+    return _span(_ratios(numbers, args, where), 2)
+
+
+def _ratios(numbers: StudyNumbers, args: list[str], where: str) -> list[float]:
+    """``A / B`` of the column ``args[0]`` in each population, where both are finite, B not 0."""
     column = _column(numbers, args[0], where)
     ratios = []
     for population in numbers.order("populations", "population"):
@@ -463,10 +462,7 @@ def _ratio(numbers: StudyNumbers, args: list[str], where: str) -> str:
         b = float(numbers.row(args[2], population, where)[column])
         if math.isfinite(a) and math.isfinite(b) and b != 0:
             ratios.append(a / b)
-    if not ratios:
-        return MISSING
-    low, high = (f"{v:.2f}" for v in (min(ratios), max(ratios)))
-    return low if low == high else f"{low}-{high}"
+    return ratios
 
 
 def _arity(args: list[str], n: int, usage: str, where: str) -> None:
