@@ -100,8 +100,10 @@ def study_task(task: str) -> TaskDefinition:
     A definition file is read again when its size or modification time changed.
     """
     path = Path(task)
-    stamp = (path.stat().st_mtime_ns, path.stat().st_size) if path.is_file() else None
-    return _read_task(task, stamp)
+    if not path.is_file():
+        return _read_task(task, None)  # a shipped task's name, or a path load_task refuses
+    state = path.stat()
+    return _read_task(task, (state.st_mtime_ns, state.st_size))
 
 
 @functools.lru_cache(maxsize=8)
