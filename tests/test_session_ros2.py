@@ -57,7 +57,6 @@ def _rows(db: Path) -> list[tuple[Any, ...]]:
         return c.execute("SELECT kind, idx, attempt, valid, log_path FROM trial").fetchall()
 
 
-@pytest.mark.realtime  # the floor's cut and the /joy count hold at the loop's pace (alone)
 def test_a_session_practice_drives_the_fake_servo_arm_and_stores_its_bag(tmp_path: Path) -> None:
     env = child_env(
         ROS_DOMAIN_ID=str(1 + (os.getpid() + 57) % 100), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"
