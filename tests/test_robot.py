@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -175,7 +176,40 @@ def test_a_cancel_ends_the_wait_for_the_first_pose() -> None:
         without.reset()
 
 
-def test_dry_run_prints_and_never_publishes() -> None:
+class LaggingArm(Backend):
+    """A backend whose pose is one period behind the twists it was sent (a fake servo)."""
+
+    def __init__(self, z: float) -> None:
+        self.z, self.reported, self.sent = z, z, []
+
+    def state(self) -> RobotState:
+        now = time.monotonic()
+        return RobotState(
+            Pose(np.array([0.4, 0.0, self.reported]), np.array([0, 0, 0, 1.0])), now, None
+        )
+
+    def publish(self, twist: np.ndarray) -> None:
+        self.reported = self.z  # the pose read next: before this twist moved the arm
+        self.z += float(twist[2]) * DT
+        self.sent.append(np.array(twist))
+
+    def set_fingers(self, opening: float) -> None:
+        pass
+
+
+def test_the_box_cut_counts_the_twist_still_in_flight() -> None:
+    # The pose a step reads is one period old. Cut from it, a downward push passed the
+    # floor (z = 0.02 m) by one step's motion: 1.3 mm in the ROS 2 session test.
+    arm = LaggingArm(0.03)
+    world = RobotWorld(arm, wait=1.0)  # type: ignore[arg-type]
+    world.reset()
+    for _ in range(30):
+        world.step(np.array([0.0, 0.0, -0.2, 0.0, 0.0, 0.0]))
+    floor = SafetyLimits().lower[2]
+    assert arm.z >= floor - 1e-12, arm.z
+    assert arm.z <= floor + 0.2 * DT  # stopped within one step of the face
+    assert abs(arm.sent[-1][2]) < 1e-12  # and then not pushed on
+
     out = io.StringIO()
     dry = DryRun(Backend(), out=out, every=10)  # type: ignore[arg-type]
     for k in range(25):

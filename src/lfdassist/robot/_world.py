@@ -308,7 +308,11 @@ class RobotWorld(TaskWorld):
                 LOG.warning("%s: robot state is back", self.backend.name)
             self.stale = False
             s["ee"] = state.pose.as_array()
-            v, bad = safe_twist(twist, s["ee"][:3], self.limits, DT)
+            # The pose read is about a period old: the twist published last is still
+            # carrying the arm. The box's cut takes the position that twist leads to, or
+            # the arm would pass a face by one step's motion (1.3 mm at 0.2 m/s).
+            ahead = s["ee"][:3] + self.last_twist[:3] * DT
+            v, bad = safe_twist(twist, ahead, self.limits, DT)
             if bad:
                 self.nonfinite += 1
                 LOG.error("%s: a twist that is not finite (%r) -> zero", self.backend.name, twist)
